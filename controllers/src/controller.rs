@@ -1,0 +1,31 @@
+//! The shape every controller shares: configure once, then one `step` per control tick.
+
+use crate::config::ConfigError;
+use crate::status::Command;
+use serde::{Deserialize, Serialize};
+
+/// The off-line configuration sent once, before start, in a `Configure` frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Configure<P> {
+    /// The fixed control rate; one `step` is one period 1/rate.
+    pub control_rate_hz: f32,
+    pub params: P,
+}
+
+/// A fixed-step controller: a small state machine over plain f32 data, with no I/O.
+///
+/// Time inside is an integer tick count: the k-th `step` after `configure` runs at t = k / rate.
+pub trait Controller {
+    type Params;
+    type Sensors;
+    /// Validates and applies a configuration; resets the tick count. A refusal keeps the previous state.
+    fn configure(&mut self, cfg: &Configure<Self::Params>) -> Result<(), ConfigError>;
+    /// One control tick. Never panics, never returns a NaN or infinite command.
+    fn step(&mut self, sensors: &Self::Sensors) -> Command;
+}
+
+/// Elapsed time in seconds at `tick` for a period `dt_s`; exact for tick < 2²⁴.
+pub(crate) fn tick_time(tick: u32, dt_s: f32) -> f32 {
+    tick as f32 * dt_s
+}

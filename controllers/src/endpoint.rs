@@ -1,0 +1,116 @@
+//! The robot side of a link: bytes in, controller step, bytes out. Firmware runs exactly this.
+
+use crate::controller::Controller;
+use crate::status::{flags, Command, Mode};
+use crate::wire::{encode, Decoder, DecodeStats, Frame, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
+use serde::de::DeserializeOwned;
+
+/// What the endpoint did with a completed frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// A `Configure` frame was applied (Ok) or refused (Err).
+    Configured(Result<(), crate::config::ConfigError>),
+    /// A `Sensors` frame was stepped.
+    Stepped,
+    /// A frame was rejected.
+    Rejected(FrameError),
+}
+
+/// A reply ready to send, and what caused it.
+#[derive(Clone, Copy, Debug)]
+pub struct Reply {
+    pub bytes: [u8; MAX_FRAME],
+    pub len: usize,
+    pub event: Event,
+}
+
+impl Reply {
+    /// The encoded reply frame.
+    pub fn as_bytes(&self) -> &[u8] {
+        self.bytes.get(..self.len).unwrap_or(&[])
+    }
+}
+
+/// One robot's controller behind the frame codec.
+///
+/// Every completed frame gets exactly one reply: the command for a `Sensors` frame, a zero command
+/// with mode `Ready` (or flag `CONFIG_REJECTED`) for a `Configure` frame, and for a rejected frame the
+/// last command again with `FRAME_ERROR` set and the error counted in `frame_errors`.
+#[derive(Debug)]
+pub struct Endpoint<C: Controller> {
+    ctrl: C,
+    decoder: Decoder,
+    last: Command,
+    last_seq: u32,
+    frame_errors: u16,
+    error_since_reply: bool,
+}
+
+impl<C> Endpoint<C>
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+{
+    /// An endpoint around a fresh controller.
+    pub fn new(ctrl: C) -> Self {
+        Endpoint {
+            ctrl,
+            decoder: Decoder::new(SeqPolicy::Increasing),
+            last: Command::zero(Mode::Unconfigured, 0),
+            last_seq: 0,
+            frame_errors: 0,
+            error_since_reply: false,
+        }
+    }
+
+    /// The controller inside.
+    pub fn controller(&self) -> &C {
+        &self.ctrl
+    }
+
+    /// The decoder's counters.
+    pub fn stats(&self) -> &DecodeStats {
+        self.decoder.stats()
+    }
+
+    /// Feeds one received byte; returns the reply when it completes a frame.
+    pub fn push(&mut self, byte: u8) -> Option<Reply> {
+        let frame = self.decoder.push::<ToRobot<C::Params, C::Sensors>>(byte)?;
+        let (seq, mut cmd, event) = match frame {
+            Ok(Frame { seq, msg: ToRobot::Configure(cfg) }) => {
+                let r = self.ctrl.configure(&cfg);
+                let cmd = match r {
+                    Ok(()) => Command::zero(Mode::Ready, 0),
+                    Err(_) => Command::zero(self.last.status.mode, flags::CONFIG_REJECTED),
+                };
+                self.last = cmd;
+                (seq, cmd, Event::Configured(r))
+            }
+            Ok(Frame { seq, msg: ToRobot::Sensors(s) }) => {
+                let cmd = self.ctrl.step(&s);
+                self.last = cmd;
+                (seq, cmd, Event::Stepped)
+            }
+            Err(e) => {
+                self.frame_errors = self.frame_errors.saturating_add(1);
+                self.error_since_reply = true;
+                (self.last_seq, self.last, Event::Rejected(e))
+            }
+        };
+        if !matches!(event, Event::Rejected(_)) {
+            self.last_seq = seq;
+        }
+        if self.error_since_reply {
+            cmd.status.flags |= flags::FRAME_ERROR;
+        }
+        if !matches!(event, Event::Rejected(_)) {
+            self.error_since_reply = false;
+        }
+        cmd.status.frame_errors = self.frame_errors;
+        let mut bytes = [0u8; MAX_FRAME];
+        // A Command always fits; if it somehow did not, answering nothing is the safe failure.
+        let len = encode(seq, &cmd, &mut bytes).ok()?;
+        Some(Reply { bytes, len, event })
+    }
+}

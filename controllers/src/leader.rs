@@ -1,0 +1,305 @@
+//! The leader: it knows the goal, moves, and feels only its own pose and its free joint φ_l.
+//!
+//! Three laws, chosen by the `Configure` frame: open-loop point stabilisation (2.53)–(2.55), closed-loop
+//! car-like point stabilisation (2.59)–(2.66) with the b₁ stop (2.72), and a scripted manoeuvre (A1).
+
+use crate::chained::{design3, design4, Gains3, Gains4};
+use crate::config::{self, ConfigError, Reason};
+use crate::controller::{tick_time, Configure, Controller};
+use crate::math::{all_finite, sincos, wrap_angle};
+use crate::status::{flags, Command, Mode, Status};
+use core::f32::consts::PI;
+use nalgebra::{Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+
+/// |cos| below this makes a leader law singular (u ∝ 1/cos): commands go to zero, flagged `SINGULAR`.
+pub const COS_MIN: f32 = 1.0e-3;
+/// The most turns a scripted leader holds.
+pub const MAX_TURNS: usize = 4;
+
+/// What the leader's own sensors report: its pose and the angle of its free joint.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct LeaderSensors {
+    /// Own position x (m).
+    pub x_m: f32,
+    /// Own position y (m).
+    pub y_m: f32,
+    /// Own heading θ_l (rad).
+    pub theta_rad: f32,
+    /// Free-joint angle φ_l = θ_l − θ (rad), from the joint encoder.
+    pub phi_l_rad: f32,
+}
+
+/// Open-loop point stabilisation, §2.3.2. Keys of the scenario's `[leader]` table with `law = "open-loop"`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(deny_unknown_fields)]
+pub struct OpenLoopParams {
+    /// k of (2.51) (1/s).
+    pub k_per_s: f32,
+    /// Requested eigenvalues of Λ (n = 3), negative (1/s).
+    pub eigenvalues_per_s: [f32; 2],
+    /// ε: stop when |k x_l| ≤ ε (m/s).
+    pub stop_epsilon_mps: f32,
+    /// Localisation range: |x|, |y| above it is a sensor fault (m).
+    pub position_range_m: f32,
+}
+
+/// Closed-loop car-like point stabilisation, §2.3.3–2.3.4. `law = "closed-loop"`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(deny_unknown_fields)]
+pub struct ClosedLoopParams {
+    /// k of (2.51) (1/s).
+    pub k_per_s: f32,
+    /// Requested eigenvalues of Λ (n = 4), negative (1/s).
+    pub eigenvalues_per_s: [f32; 3],
+    /// b₁: stop when |z₁| ≤ b₁ (2.72) (m).
+    pub stop_bound_m: f32,
+    /// L_d: inter-robot distance at F = F_d, the car's wheelbase l in (2.59)–(2.64) (m).
+    pub bar_length_desired_m: f32,
+    /// L₀: natural bar length, used in (2.66) (m).
+    pub bar_length_natural_m: f32,
+    /// Localisation range (m).
+    pub position_range_m: f32,
+}
+
+/// One smooth turn: r = (2·angle/D)·sin²(π(t − t₀)/D) for t ∈ [t₀, t₀ + D).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Turn {
+    pub start_s: f32,
+    pub duration_s: f32,
+    pub angle_rad: f32,
+}
+
+/// A scripted leader for scenario A1: constant speed and up to [`MAX_TURNS`] smooth turns.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ScriptedParams {
+    pub speed_mps: f32,
+    /// The first `turn_count` entries are used.
+    pub turns: [Turn; MAX_TURNS],
+    pub turn_count: u8,
+    /// Localisation range (m).
+    pub position_range_m: f32,
+}
+
+/// Which leader law to run, with its parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum LeaderParams {
+    OpenLoop(OpenLoopParams),
+    ClosedLoop(ClosedLoopParams),
+    Scripted(ScriptedParams),
+}
+
+impl ScriptedParams {
+    /// The turns in use.
+    pub fn active_turns(&self) -> &[Turn] {
+        self.turns.get(..self.turn_count as usize).unwrap_or(&[])
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        config::finite("speed_mps", self.speed_mps)?;
+        config::positive("position_range_m", self.position_range_m)?;
+        config::in_range("turns", self.turn_count as f32, 0.0, MAX_TURNS as f32)?;
+        for t in self.active_turns() {
+            config::finite("turns.start_s", t.start_s)?;
+            config::positive("turns.duration_s", t.duration_s)?;
+            config::finite("turns.angle_rad", t.angle_rad)?;
+        }
+        Ok(())
+    }
+}
+
+impl LeaderParams {
+    /// Checks every parameter; the error names the first offending key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        match self {
+            LeaderParams::OpenLoop(p) => {
+                design3(p.k_per_s, p.eigenvalues_per_s)?;
+                config::positive("stop_epsilon_mps", p.stop_epsilon_mps)?;
+                config::positive("position_range_m", p.position_range_m)
+            }
+            LeaderParams::ClosedLoop(p) => {
+                design4(p.k_per_s, p.eigenvalues_per_s)?;
+                config::positive("stop_bound_m", p.stop_bound_m)?;
+                config::positive("bar_length_desired_m", p.bar_length_desired_m)?;
+                config::positive("bar_length_natural_m", p.bar_length_natural_m)?;
+                if p.bar_length_desired_m > p.bar_length_natural_m {
+                    return Err(ConfigError {
+                        param: "bar_length_desired_m",
+                        reason: Reason::AtMost("bar_length_natural_m"),
+                    });
+                }
+                config::positive("position_range_m", p.position_range_m)
+            }
+            LeaderParams::Scripted(p) => p.validate(),
+        }
+    }
+
+    fn position_range_m(&self) -> f32 {
+        match self {
+            LeaderParams::OpenLoop(p) => p.position_range_m,
+            LeaderParams::ClosedLoop(p) => p.position_range_m,
+            LeaderParams::Scripted(p) => p.position_range_m,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Law {
+    OpenLoop { p: OpenLoopParams, g: Gains3 },
+    ClosedLoop { p: ClosedLoopParams, g: Gains4 },
+    Scripted { p: ScriptedParams },
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Active {
+    law: Law,
+    position_range_m: f32,
+    dt_s: f32,
+}
+
+/// The leader controller.
+#[derive(Clone, Debug, Default)]
+pub struct Leader {
+    active: Option<Active>,
+    tick: u32,
+}
+
+/// A law's output before it becomes a [`Command`].
+enum Out {
+    Run(f32, f32),
+    Stop,
+    Singular,
+}
+
+/// Open-loop inputs (2.55) from chained form (2.53)–(2.54), with the ε stop.
+fn open_loop(p: &OpenLoopParams, g: &Gains3, s: &LeaderSensors) -> Out {
+    if (g.k * s.x_m).abs() <= p.stop_epsilon_mps {
+        return Out::Stop;
+    }
+    let (sin_t, cos_t) = sincos(s.theta_rad);
+    if cos_t.abs() < COS_MIN {
+        return Out::Singular;
+    }
+    // Chained form (2.53): z = (x_l, tan θ_l, y_l).
+    let z = Vector3::new(s.x_m, sin_t / cos_t, s.y_m);
+    let v = g.law(&z);
+    // Inputs (2.54): u_l = v₁/cos θ_l, r_l = v₂ cos²θ_l; with (2.51) this is (2.55).
+    Out::Run(v.x / cos_t, v.y * cos_t * cos_t)
+}
+
+/// Closed-loop inputs (2.63)–(2.64) and (2.66) from chained form (2.59), with the b₁ stop (2.72).
+fn closed_loop(p: &ClosedLoopParams, g: &Gains4, s: &LeaderSensors) -> Out {
+    let l = p.bar_length_desired_m;
+    // Object heading θ = θ_l − φ_l, and the estimated rear point (x, y) = p_l − L_d(cos θ, sin θ).
+    let theta = wrap_angle(s.theta_rad - s.phi_l_rad);
+    let (sin_t, cos_t) = sincos(theta);
+    let (sin_p, cos_p) = sincos(s.phi_l_rad);
+    // cos φ_l ≤ COS_MIN also catches |φ_l| ≥ π/2 (jack-knife), where the car model no longer holds.
+    if cos_t.abs() < COS_MIN || cos_p < COS_MIN {
+        return Out::Singular;
+    }
+    let x = s.x_m - l * cos_t;
+    let y = s.y_m - l * sin_t;
+    if x.abs() <= p.stop_bound_m {
+        return Out::Stop;
+    }
+    let sec_t = 1.0 / cos_t;
+    let tan_t = sin_t * sec_t;
+    let tan_p = sin_p / cos_p;
+    // Chained form (2.59): z = (x, sec³θ tan φ_l / L_d, tan θ, y).
+    let z = Vector4::new(x, sec_t * sec_t * sec_t * tan_p / l, tan_t, y);
+    let v = g.law(&z);
+    // u = v₁/(cos φ cos θ) (2.63).
+    let u = v.x / (cos_p * cos_t);
+    // r = −(3/l) sin²φ tan θ sec θ · v₁ + l cos²φ cos³θ · v₂ (2.64).
+    let r = -(3.0 / l) * sin_p * sin_p * tan_t * sec_t * v.x + l * cos_p * cos_p * cos_t * cos_t * cos_t * v.y;
+    // r_l = r + u_l sin φ_l / L₀, from (2.66).
+    Out::Run(u, r + u * sin_p / p.bar_length_natural_m)
+}
+
+/// Scripted A1 manoeuvre: u = speed, r = Σ (2·angle/D)·sin²(π(t − t₀)/D) over active turns.
+fn scripted(p: &ScriptedParams, t_s: f32) -> Out {
+    let mut r = 0.0;
+    for turn in p.active_turns() {
+        let tau = t_s - turn.start_s;
+        if tau >= 0.0 && tau < turn.duration_s {
+            let (s, _) = sincos(PI * tau / turn.duration_s);
+            r += 2.0 * turn.angle_rad / turn.duration_s * s * s;
+        }
+    }
+    Out::Run(p.speed_mps, r)
+}
+
+impl Leader {
+    /// A leader that waits for its configuration.
+    pub const fn new() -> Self {
+        Leader { active: None, tick: 0 }
+    }
+
+    /// The gains of the configured chained-form law, if any: (k, p₂, p₃, p₄) with p₄ = 0 for n = 3.
+    pub fn gains(&self) -> Option<[f32; 4]> {
+        match self.active?.law {
+            Law::OpenLoop { g, .. } => Some([g.k, g.p.x, g.p.y, 0.0]),
+            Law::ClosedLoop { g, .. } => Some([g.k, g.p.x, g.p.y, g.p.z]),
+            Law::Scripted { .. } => None,
+        }
+    }
+}
+
+impl Controller for Leader {
+    type Params = LeaderParams;
+    type Sensors = LeaderSensors;
+
+    fn configure(&mut self, cfg: &Configure<LeaderParams>) -> Result<(), ConfigError> {
+        config::control_rate(cfg.control_rate_hz)?;
+        cfg.params.validate()?;
+        let law = match cfg.params {
+            LeaderParams::OpenLoop(p) => Law::OpenLoop { p, g: design3(p.k_per_s, p.eigenvalues_per_s)? },
+            LeaderParams::ClosedLoop(p) => Law::ClosedLoop { p, g: design4(p.k_per_s, p.eigenvalues_per_s)? },
+            LeaderParams::Scripted(p) => Law::Scripted { p },
+        };
+        self.active = Some(Active {
+            law,
+            position_range_m: cfg.params.position_range_m(),
+            dt_s: 1.0 / cfg.control_rate_hz,
+        });
+        self.tick = 0;
+        Ok(())
+    }
+
+    fn step(&mut self, s: &LeaderSensors) -> Command {
+        let Some(a) = self.active else {
+            return Command::zero(Mode::Unconfigured, flags::NOT_CONFIGURED);
+        };
+        let t = tick_time(self.tick, a.dt_s);
+        self.tick = self.tick.saturating_add(1);
+        let ok = all_finite(&[s.x_m, s.y_m, s.theta_rad, s.phi_l_rad])
+            && s.x_m.abs() <= a.position_range_m
+            && s.y_m.abs() <= a.position_range_m;
+        if !ok {
+            return Command::zero(Mode::Fault, flags::SENSOR_FAULT);
+        }
+        let out = match &a.law {
+            Law::OpenLoop { p, g } => open_loop(p, g, s),
+            Law::ClosedLoop { p, g } => closed_loop(p, g, s),
+            Law::Scripted { p } => scripted(p, t),
+        };
+        match out {
+            // Finite sensors and |cos| ≥ COS_MIN keep these finite, but a command is checked once more
+            // before it leaves: a non-finite value would be a bug, and it must not reach a motor.
+            Out::Run(u, r) if u.is_finite() && r.is_finite() => Command {
+                u_mps: u,
+                r_radps: r,
+                status: Status { mode: Mode::Running, flags: 0, funnel_margin: 1.0, frame_errors: 0 },
+            },
+            Out::Run(..) | Out::Singular => Command::zero(Mode::Fault, flags::SINGULAR),
+            Out::Stop => Command::zero(Mode::Stopped, 0),
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! tacit-controllers: the leader and follower controllers of two robots that carry one object
+//! together without ever exchanging a message, and the frame codec that feeds them sensor readings.
+//!
+//! `no_std`, no allocation, f32 throughout, all transcendental math through `libm` (or the
+//! polynomial [`math::sincos`]), so host and Cortex-M4F produce the same bits.
+//!
+//! Laws, by thesis equation:
+//! - prescribed performance, the guarded transform: [`ppc`];
+//! - chained form, Astolfi's law (2.51), gains for (2.46)/(2.52): [`chained`];
+//! - follower (2.25)–(2.26): [`follower`];
+//! - leader, open loop (2.53)–(2.55), closed loop (2.59)–(2.66) and (2.72), scripted: [`leader`].
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_debug_implementations)]
+
+pub mod chained;
+pub mod config;
+pub mod controller;
+pub mod endpoint;
+pub mod follower;
+pub mod leader;
+pub mod math;
+pub mod ppc;
+pub mod status;
+pub mod wire;
+
+pub use config::ConfigError;
+pub use controller::{Configure, Controller};
+pub use follower::{Follower, FollowerParams, FollowerSensors};
+pub use leader::{ClosedLoopParams, Leader, LeaderParams, LeaderSensors, OpenLoopParams, ScriptedParams, Turn};
+pub use status::{flags, Command, Mode, Status};

@@ -1,0 +1,115 @@
+//! Prescribed performance: performance functions, normalised errors and the funnel transform.
+
+use crate::config::{self, ConfigError, Reason};
+use serde::{Deserialize, Serialize};
+
+/// Largest |ξ| fed to the transform. Past it the input is clipped and flagged.
+///
+/// 1 − 2⁻²⁰ is exactly representable in f32 and keeps 1 − |ξ| ≥ 2⁻²⁰, so the transform stays finite.
+pub const XI_LIMIT: f32 = 1.0 - 1.0 / 1_048_576.0;
+
+/// The transform's value at [`XI_LIMIT`]: ln((2 − 2⁻²⁰)/2⁻²⁰) = ln(2²¹ − 1) ≈ 14.556. Commands never
+/// exceed gain × this.
+pub const TRANSFORM_LIMIT: f32 = 14.556_087;
+
+/// ρ(t) = (ρ₀ − ρ_∞)·e^{−l t} + ρ_∞, thesis §2.2.3 (performance function of (2.19), (2.22)).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Performance {
+    /// ρ₀: initial width.
+    pub initial: f32,
+    /// ρ_∞: steady-state width.
+    pub steady: f32,
+    /// l: decay rate (1/s).
+    pub decay_per_s: f32,
+}
+
+impl Performance {
+    /// Refuses ρ_∞ ≤ 0, ρ₀ < ρ_∞, l ≤ 0 or any non-finite value. `names` are (ρ₀, ρ_∞, l) keys.
+    pub fn validate(&self, names: [&'static str; 3]) -> Result<(), ConfigError> {
+        let [n0, ninf, nl] = names;
+        config::positive(n0, self.initial)?;
+        config::positive(ninf, self.steady)?;
+        config::positive(nl, self.decay_per_s)?;
+        if self.initial < self.steady {
+            return Err(ConfigError { param: n0, reason: Reason::AtLeast(ninf) });
+        }
+        Ok(())
+    }
+
+    /// ρ at time `t_s` (seconds).
+    pub fn at(&self, t_s: f32) -> f32 {
+        (self.initial - self.steady) * libm::expf(-self.decay_per_s * t_s) + self.steady
+    }
+}
+
+/// The funnel transform of one normalised error, with what the guard did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transformed {
+    /// ln((1+ξ)/(1−ξ)), or its saturated value.
+    pub value: f32,
+    /// |ξ| ≥ 1 (or ξ is NaN): the error is outside its funnel.
+    pub exited: bool,
+    /// The input was clipped to ±[`XI_LIMIT`].
+    pub saturated: bool,
+}
+
+/// ln((1+ξ)/(1−ξ)) = 2·atanh ξ, the transform of (2.25)–(2.26), guarded.
+///
+/// Computed as sign(ξ)·log1p(2|ξ|/(1−|ξ|)): for |ξ| ≥ ½ the subtraction 1 − |ξ| is exact, and log1p keeps
+/// full precision for small ξ. Odd symmetry avoids log1p(−1 + δ) for ξ → −1.
+///
+/// Guard: |ξ| > [`XI_LIMIT`] is clipped to ±XI_LIMIT (value ±[`TRANSFORM_LIMIT`]) and flagged
+/// `saturated`; |ξ| ≥ 1 is also flagged `exited`. NaN gives 0, flagged both. Never NaN, never ∞.
+pub fn transform(xi: f32) -> Transformed {
+    if xi.is_nan() {
+        return Transformed { value: 0.0, exited: true, saturated: true };
+    }
+    let a = xi.abs();
+    let exited = a >= 1.0;
+    let saturated = a > XI_LIMIT;
+    let a = if saturated { XI_LIMIT } else { a };
+    let v = libm::log1pf(2.0 * a / (1.0 - a));
+    Transformed { value: if xi < 0.0 { -v } else { v }, exited, saturated }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transform_matches_reference_and_is_odd() {
+        let mut x = -0.999f32;
+        while x < 0.999 {
+            let t = transform(x);
+            let reference = libm::log((1.0 + x as f64) / (1.0 - x as f64));
+            assert!((t.value as f64 - reference).abs() <= 1e-6 * (1.0 + reference.abs()), "{x}");
+            assert_eq!(transform(-x).value, -t.value);
+            assert!(!t.exited && !t.saturated);
+            x += 0.000_7;
+        }
+    }
+
+    #[test]
+    fn guard_saturates_and_flags() {
+        for x in [1.0f32, -1.0, 1.5, -7.0, f32::INFINITY, f32::NEG_INFINITY] {
+            let t = transform(x);
+            assert!(t.exited && t.saturated, "{x}");
+            assert_eq!(t.value.abs(), transform(XI_LIMIT).value);
+        }
+        assert!((transform(XI_LIMIT).value - TRANSFORM_LIMIT).abs() < 1e-5);
+        let n = transform(f32::NAN);
+        assert!(n.exited && n.value == 0.0);
+    }
+
+    #[test]
+    fn performance_function_shape() {
+        let p = Performance { initial: 50.0, steady: 0.1, decay_per_s: 0.5 };
+        assert_eq!(p.at(0.0), 50.0);
+        assert!((p.at(2.0) - (49.9 * libm::expf(-1.0) + 0.1)).abs() < 1e-5);
+        assert!((p.at(1000.0) - 0.1).abs() < 1e-7);
+        assert!(p.validate(["a", "b", "c"]).is_ok());
+        let bad = Performance { initial: 0.05, ..p };
+        assert_eq!(bad.validate(["a", "b", "c"]).unwrap_err().param, "a");
+    }
+}

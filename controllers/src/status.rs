@@ -1,0 +1,88 @@
+//! The status word each controller returns with every command.
+
+use serde::{Deserialize, Serialize};
+
+/// Operating mode of a controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
+pub enum Mode {
+    /// No valid `Configure` frame yet: commands are zero.
+    #[default]
+    Unconfigured = 0,
+    /// Running the configured law.
+    Running = 1,
+    /// Goal reached (ε stop of the open-loop leader, b₁ stop of the closed-loop leader): commands are zero.
+    Stopped = 2,
+    /// A fault (see the flags) forced zero commands this tick.
+    Fault = 3,
+    /// Configured, waiting for the first `Sensors` frame (the answer to a `Configure` frame).
+    Ready = 4,
+}
+
+/// Fault and event flags, one bit each.
+pub mod flags {
+    /// A sensor reading was NaN, infinite or outside the configured sensor range: commands are zero.
+    pub const SENSOR_FAULT: u16 = 1 << 0;
+    /// |ξ_f| ≥ 1: the force error left its funnel; the transform saturated.
+    pub const FUNNEL_EXIT_FORCE: u16 = 1 << 1;
+    /// |ξ_τ| ≥ 1: the torque error left its funnel; the transform saturated.
+    pub const FUNNEL_EXIT_TORQUE: u16 = 1 << 2;
+    /// A transform input was clipped to ±[`crate::ppc::XI_LIMIT`].
+    pub const SATURATED: u16 = 1 << 3;
+    /// The leader's law is singular at this state (cos θ or cos φ_l ≈ 0, |φ_l| ≥ π/2): commands are zero.
+    pub const SINGULAR: u16 = 1 << 4;
+    /// A frame addressed to this controller was rejected since the last command (see `frame_errors`).
+    pub const FRAME_ERROR: u16 = 1 << 5;
+    /// A `Configure` frame was refused; the previous configuration (if any) stays.
+    pub const CONFIG_REJECTED: u16 = 1 << 6;
+    /// Sensors arrived before any valid configuration.
+    pub const NOT_CONFIGURED: u16 = 1 << 7;
+}
+
+/// Mode, flags and funnel margin: the status word carried in every `Command` frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Status {
+    pub mode: Mode,
+    /// Bitwise OR of [`flags`].
+    pub flags: u16,
+    /// Follower: 1 − max(|ξ_f|, |ξ_τ|), in (0, 1] inside both funnels, ≤ 0 outside. Leaders: 1.
+    pub funnel_margin: f32,
+    /// Rejected frames since boot (saturating).
+    pub frame_errors: u16,
+}
+
+impl Status {
+    /// Packs mode and flags into one integer for traces: `mode << 16 | flags`.
+    pub fn word(&self) -> u32 {
+        ((self.mode as u32) << 16) | self.flags as u32
+    }
+}
+
+/// A velocity command for a unicycle: forward speed and turn rate, with its status.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Command {
+    /// Forward speed u (m/s).
+    pub u_mps: f32,
+    /// Turn rate r (rad/s).
+    pub r_radps: f32,
+    pub status: Status,
+}
+
+impl Command {
+    /// Zero velocity with the given mode and flags.
+    pub fn zero(mode: Mode, flags: u16) -> Self {
+        Command {
+            u_mps: 0.0,
+            r_radps: 0.0,
+            status: Status {
+                mode,
+                flags,
+                funnel_margin: 1.0,
+                frame_errors: 0,
+            },
+        }
+    }
+}

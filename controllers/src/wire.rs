@@ -1,0 +1,246 @@
+//! The frame codec shared by firmware and host: postcard payload, CRC-32, COBS framing.
+//!
+//! On the wire a frame is `COBS(postcard(Frame { seq, msg }) ‖ crc32_le) 0x00`. The CRC
+//! (CRC-32/ISO-HDLC) covers the postcard bytes. The decoder takes one byte at a time into a fixed
+//! buffer, so it needs no allocation, resynchronises at the next `0x00` after garbage, and returns a
+//! typed [`FrameError`] for each way a frame can be wrong.
+
+use crate::controller::Configure;
+use crate::follower::{FollowerParams, FollowerSensors};
+use crate::leader::{LeaderParams, LeaderSensors};
+use crate::status::Command;
+use core::fmt;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+/// Largest payload (postcard bytes + 4 CRC bytes) of any frame.
+pub const MAX_PAYLOAD: usize = 128;
+/// Largest encoded frame, COBS overhead and the `0x00` delimiter included.
+pub const MAX_FRAME: usize = cobs::max_encoding_length(MAX_PAYLOAD) + 1;
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+const CRC_LEN: usize = 4;
+
+/// One frame: a sequence number and a message.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Frame<M> {
+    pub seq: u32,
+    pub msg: M,
+}
+
+/// What the simulator sends a robot: its configuration once, then one sensor frame per tick.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ToRobot<P, S> {
+    Configure(Configure<P>),
+    Sensors(S),
+}
+
+/// Host → follower. The follower's sensor type has no field that could carry leader information.
+pub type ToFollower = ToRobot<FollowerParams, FollowerSensors>;
+/// Host → leader.
+pub type ToLeader = ToRobot<LeaderParams, LeaderSensors>;
+/// Robot → host: always a [`Command`], whose `seq` echoes the frame it answers.
+pub type FromRobot = Command;
+
+/// Every way an incoming frame can be wrong.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum FrameError {
+    /// More than [`MAX_FRAME`] bytes arrived without a delimiter; they were dropped.
+    Oversized,
+    /// The bytes between delimiters are not valid COBS.
+    Cobs,
+    /// The decoded frame is shorter than a CRC: a truncated frame.
+    TooShort { len: u8 },
+    /// The CRC does not match the payload.
+    Crc { expected: u32, found: u32 },
+    /// The CRC matched but postcard could not decode the message (unknown variant, bad varint, …).
+    Decode,
+    /// The message decoded with bytes left over.
+    TrailingBytes { extra: u8 },
+    /// The sequence number did not increase.
+    OutOfOrder { last: u32, got: u32 },
+}
+
+impl FrameError {
+    /// A small integer per kind, for counters: 0..[`FrameError::KINDS`].
+    pub fn kind(&self) -> usize {
+        match self {
+            FrameError::Oversized => 0,
+            FrameError::Cobs => 1,
+            FrameError::TooShort { .. } => 2,
+            FrameError::Crc { .. } => 3,
+            FrameError::Decode => 4,
+            FrameError::TrailingBytes { .. } => 5,
+            FrameError::OutOfOrder { .. } => 6,
+        }
+    }
+    /// How many kinds there are.
+    pub const KINDS: usize = 7;
+}
+
+impl fmt::Display for FrameError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FrameError::Oversized => write!(f, "frame longer than {MAX_FRAME} bytes, dropped"),
+            FrameError::Cobs => write!(f, "invalid COBS encoding"),
+            FrameError::TooShort { len } => write!(f, "truncated frame ({len} bytes, shorter than its CRC)"),
+            FrameError::Crc { expected, found } => {
+                write!(f, "CRC mismatch (frame says {expected:#010x}, payload gives {found:#010x})")
+            }
+            FrameError::Decode => write!(f, "payload does not decode as the expected message"),
+            FrameError::TrailingBytes { extra } => write!(f, "{extra} bytes after the message"),
+            FrameError::OutOfOrder { last, got } => {
+                write!(f, "sequence number {got} does not follow {last}")
+            }
+        }
+    }
+}
+
+/// Why a frame could not be encoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum EncodeError {
+    /// The message is larger than [`MAX_PAYLOAD`] or the output buffer is too small.
+    TooLarge,
+}
+
+/// Encodes `Frame { seq, msg }` into `out`, delimiter included; returns the byte count.
+pub fn encode<M: Serialize>(seq: u32, msg: &M, out: &mut [u8]) -> Result<usize, EncodeError> {
+    let mut payload = [0u8; MAX_PAYLOAD];
+    let body_len = postcard::to_slice(&Frame { seq, msg }, &mut payload[..MAX_PAYLOAD - CRC_LEN])
+        .map_err(|_| EncodeError::TooLarge)?
+        .len();
+    let crc = CRC.checksum(payload.get(..body_len).ok_or(EncodeError::TooLarge)?);
+    let total = body_len + CRC_LEN;
+    payload
+        .get_mut(body_len..total)
+        .ok_or(EncodeError::TooLarge)?
+        .copy_from_slice(&crc.to_le_bytes());
+    let src = payload.get(..total).ok_or(EncodeError::TooLarge)?;
+    let n = cobs::try_encode(src, out).map_err(|_| EncodeError::TooLarge)?;
+    *out.get_mut(n).ok_or(EncodeError::TooLarge)? = 0;
+    Ok(n + 1)
+}
+
+/// Whether the decoder requires strictly increasing sequence numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SeqPolicy {
+    /// Robot side: each accepted frame must carry a larger `seq` than the last (the first is free).
+    Increasing,
+    /// Host side: replies echo the frame they answer; the link checks them.
+    Any,
+}
+
+/// Counters of what a decoder has seen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DecodeStats {
+    /// Frames accepted.
+    pub frames: u32,
+    /// Frames rejected, by [`FrameError::kind`].
+    pub errors: [u32; FrameError::KINDS],
+    /// Sequence numbers skipped between accepted frames (frames lost upstream).
+    pub seq_gaps: u32,
+    /// Empty frames (two delimiters in a row), which senders may use to resynchronise.
+    pub empty: u32,
+}
+
+impl DecodeStats {
+    /// All rejected frames.
+    pub fn total_errors(&self) -> u32 {
+        self.errors.iter().fold(0u32, |a, &b| a.saturating_add(b))
+    }
+}
+
+/// An allocation-free streaming frame decoder.
+#[derive(Clone, Debug)]
+pub struct Decoder {
+    buf: heapless::Vec<u8, MAX_FRAME>,
+    overflow: bool,
+    policy: SeqPolicy,
+    last_seq: Option<u32>,
+    stats: DecodeStats,
+}
+
+impl Decoder {
+    /// A decoder with the given sequence policy.
+    pub const fn new(policy: SeqPolicy) -> Self {
+        Decoder { buf: heapless::Vec::new(), overflow: false, policy, last_seq: None, stats: DecodeStats {
+            frames: 0,
+            errors: [0; FrameError::KINDS],
+            seq_gaps: 0,
+            empty: 0,
+        } }
+    }
+
+    /// What the decoder has seen so far.
+    pub fn stats(&self) -> &DecodeStats {
+        &self.stats
+    }
+
+    /// Forgets the last sequence number (e.g. after a new `Configure`).
+    pub fn reset_sequence(&mut self) {
+        self.last_seq = None;
+    }
+
+    /// Feeds one byte. Returns `Some` when a delimiter closes a non-empty frame.
+    pub fn push<M: DeserializeOwned>(&mut self, byte: u8) -> Option<Result<Frame<M>, FrameError>> {
+        if byte != 0 {
+            if !self.overflow && self.buf.push(byte).is_err() {
+                self.overflow = true;
+            }
+            return None;
+        }
+        let result = if self.overflow {
+            Some(Err(FrameError::Oversized))
+        } else if self.buf.is_empty() {
+            self.stats.empty = self.stats.empty.saturating_add(1);
+            None
+        } else {
+            Some(self.decode_buffer())
+        };
+        self.buf.clear();
+        self.overflow = false;
+        match &result {
+            Some(Ok(_)) => self.stats.frames = self.stats.frames.saturating_add(1),
+            Some(Err(e)) => {
+                if let Some(c) = self.stats.errors.get_mut(e.kind()) {
+                    *c = c.saturating_add(1);
+                }
+            }
+            None => {}
+        }
+        result
+    }
+
+    fn decode_buffer<M: DeserializeOwned>(&mut self) -> Result<Frame<M>, FrameError> {
+        let len = cobs::decode_in_place(&mut self.buf).map_err(|_| FrameError::Cobs)?;
+        let data = self.buf.get(..len).ok_or(FrameError::Cobs)?;
+        if len <= CRC_LEN {
+            return Err(FrameError::TooShort { len: len as u8 });
+        }
+        let (body, crc_bytes) = data.split_at(len - CRC_LEN);
+        let mut c = [0u8; CRC_LEN];
+        c.copy_from_slice(crc_bytes);
+        let expected = u32::from_le_bytes(c);
+        let found = CRC.checksum(body);
+        if expected != found {
+            return Err(FrameError::Crc { expected, found });
+        }
+        let (frame, rest): (Frame<M>, &[u8]) = postcard::take_from_bytes(body).map_err(|_| FrameError::Decode)?;
+        if !rest.is_empty() {
+            return Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 });
+        }
+        if self.policy == SeqPolicy::Increasing {
+            if let Some(last) = self.last_seq {
+                if frame.seq <= last {
+                    return Err(FrameError::OutOfOrder { last, got: frame.seq });
+                }
+                self.stats.seq_gaps = self.stats.seq_gaps.saturating_add(frame.seq - last - 1);
+            }
+            self.last_seq = Some(frame.seq);
+        }
+        Ok(frame)
+    }
+}
