@@ -1,1 +1,131 @@
+//! tacit-sim: the software-in-the-loop simulator for the tacit controllers.
+//!
+//! The data flows one way: sensor models → frame bytes → controller → command bytes → zero-order
+//! hold → plant integration → trace and report.
 
+pub mod link;
+pub mod plant;
+pub mod plot;
+pub mod report;
+pub mod scenario;
+pub mod sim;
+
+pub use scenario::{Scenario, ScenarioError};
+pub use sim::{LinkKind, Record, Simulation};
+
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Where the shipped scenarios live in a source checkout.
+pub fn default_scenario_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+}
+
+/// Every `.toml` under `dir`, sorted.
+pub fn scenario_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else { continue };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Options of one `tacit run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub link: LinkKind,
+    /// Output directory; nothing is written when `None`.
+    pub out: Option<PathBuf>,
+    /// Write every n-th tick to `trace.csv` (1 = every tick).
+    pub trace_every: u64,
+    pub plots: bool,
+    /// Show a progress bar once the run has taken more than a second.
+    pub progress: bool,
+}
+
+/// What one run produced.
+#[derive(Debug)]
+pub struct RunOutput {
+    pub summary: report::Summary,
+    pub files: Vec<PathBuf>,
+}
+
+/// Runs a scenario to the end, writing what `opts` asks for.
+pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
+    let mut sim = Simulation::new(sc, opts.link)?;
+    let steps = sim.steps();
+    let mut metrics = report::Metrics::new(sc);
+    let mut files = Vec::new();
+    let mut trace = match &opts.out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+            let p = dir.join("trace.csv");
+            let f = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
+            files.push(p);
+            Some(report::TraceWriter::new(std::io::BufWriter::with_capacity(1 << 20, f))?)
+        }
+        None => None,
+    };
+    let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64);
+    let bar = indicatif::ProgressBar::hidden();
+    bar.set_length(steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ticks, {per_sec}, eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(sc.name.clone());
+    let every = opts.trace_every.max(1);
+    let start = Instant::now();
+    let mut shown = false;
+    let mut write_err: Option<csv::Error> = None;
+    while let Some(r) = sim.step()? {
+        metrics.add(&r);
+        if let Some(tw) = trace.as_mut() {
+            if r.tick % every == 0 || r.tick + 1 == steps {
+                if let Err(e) = tw.write(&r) {
+                    write_err.get_or_insert(e);
+                }
+            }
+        }
+        if opts.plots && opts.out.is_some() {
+            plot.add(&r, r.tick + 1 == steps);
+        }
+        if r.tick % 8192 == 0 {
+            if opts.progress && !shown && start.elapsed().as_secs_f64() > 1.0 {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                shown = true;
+            }
+            bar.set_position(r.tick);
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    if let Some(e) = write_err {
+        return Err(e).context("writing trace.csv");
+    }
+    if let Some(tw) = trace {
+        tw.finish().context("writing trace.csv")?;
+    }
+    let summary = report::Summary::new(sc, opts.link.name(), wall_s, metrics);
+    if let Some(dir) = &opts.out {
+        let p = dir.join("summary.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)?).with_context(|| format!("cannot write {}", p.display()))?;
+        files.push(p);
+        if opts.plots {
+            files.extend(plot::write_plots(dir, &sc.name, &plot.points)?);
+        }
+    }
+    Ok(RunOutput { summary, files })
+}

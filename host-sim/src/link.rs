@@ -1,0 +1,224 @@
+//! Links between the simulator and one robot's controller. The simulator speaks to every kind the
+//! same way: one `Configure`, then per tick one sensor frame out and one command back.
+
+use embedded_io::{ErrorType, Read, Write};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::collections::VecDeque;
+use std::convert::Infallible;
+use std::marker::PhantomData;
+use tacit_controllers::endpoint::Endpoint;
+use tacit_controllers::wire::{encode, Decoder, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
+use tacit_controllers::{flags, Command, Configure, Controller, Mode};
+
+/// How a link failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    #[error("{robot}: reply frame rejected: {err}")]
+    Frame { robot: &'static str, err: FrameError },
+    #[error("{robot}: could not encode a frame")]
+    Encode { robot: &'static str },
+    #[error("{robot}: link I/O failed: {detail}")]
+    Io { robot: &'static str, detail: String },
+    #[error("{robot}: link closed before the reply")]
+    Closed { robot: &'static str },
+    #[error("{robot}: reply answers frame {got}, expected {sent}")]
+    WrongSeq { robot: &'static str, sent: u32, got: u32 },
+    #[error("{robot}: the controller refused its configuration: {detail}")]
+    ConfigRejected { robot: &'static str, detail: String },
+}
+
+/// One robot's controller as the simulator sees it.
+pub trait RobotLink<C: Controller> {
+    /// Sends the off-line configuration; fails if the controller refuses it.
+    fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError>;
+    /// Sends one sensor frame and waits for the command.
+    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError>;
+}
+
+/// `inproc`: direct calls into the controller.
+#[derive(Debug)]
+pub struct InProc<C> {
+    ctrl: C,
+    robot: &'static str,
+}
+
+impl<C> InProc<C> {
+    pub fn new(ctrl: C, robot: &'static str) -> Self {
+        InProc { ctrl, robot }
+    }
+}
+
+impl<C: Controller> RobotLink<C> for InProc<C> {
+    fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
+        self.ctrl
+            .configure(cfg)
+            .map_err(|e| LinkError::ConfigRejected { robot: self.robot, detail: e.to_string() })
+    }
+
+    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
+        Ok(self.ctrl.step(sensors))
+    }
+}
+
+/// Frames over any byte stream: encodes each message, decodes each reply, checks its sequence number.
+#[derive(Debug)]
+pub struct Framed<C, T> {
+    io: T,
+    robot: &'static str,
+    seq: u32,
+    decoder: Decoder,
+    rx: [u8; 256],
+    rx_len: usize,
+    rx_pos: usize,
+    _c: PhantomData<fn() -> C>,
+}
+
+impl<C, T> Framed<C, T> {
+    pub fn new(io: T, robot: &'static str) -> Self {
+        Framed {
+            io,
+            robot,
+            seq: 0,
+            decoder: Decoder::new(SeqPolicy::Any),
+            rx: [0; 256],
+            rx_len: 0,
+            rx_pos: 0,
+            _c: PhantomData,
+        }
+    }
+
+    /// The transport inside.
+    pub fn transport(&self) -> &T {
+        &self.io
+    }
+}
+
+impl<C, T> Framed<C, T>
+where
+    C: Controller,
+    C::Params: Serialize,
+    C::Sensors: Serialize,
+    T: Read + Write,
+{
+    fn exchange(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<Command, LinkError> {
+        let robot = self.robot;
+        let mut out = [0u8; MAX_FRAME];
+        let n = encode(self.seq, msg, &mut out).map_err(|_| LinkError::Encode { robot })?;
+        self.io
+            .write_all(&out[..n])
+            .map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+        self.io.flush().map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+        let sent = self.seq;
+        self.seq = self.seq.wrapping_add(1);
+        loop {
+            if self.rx_pos == self.rx_len {
+                self.rx_len = self.io.read(&mut self.rx).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+                self.rx_pos = 0;
+                if self.rx_len == 0 {
+                    return Err(LinkError::Closed { robot });
+                }
+            }
+            let b = self.rx[self.rx_pos];
+            self.rx_pos += 1;
+            match self.decoder.push::<Command>(b) {
+                None => continue,
+                Some(Err(err)) => return Err(LinkError::Frame { robot, err }),
+                Some(Ok(f)) if f.seq != sent => return Err(LinkError::WrongSeq { robot, sent, got: f.seq }),
+                Some(Ok(f)) => return Ok(f.msg),
+            }
+        }
+    }
+}
+
+impl<C, T> RobotLink<C> for Framed<C, T>
+where
+    C: Controller,
+    C::Params: Serialize + Copy,
+    C::Sensors: Serialize + Copy,
+    T: Read + Write,
+{
+    fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
+        let reply = self.exchange(&ToRobot::Configure(*cfg))?;
+        if reply.status.mode == Mode::Ready && reply.status.flags & flags::CONFIG_REJECTED == 0 {
+            Ok(())
+        } else {
+            Err(LinkError::ConfigRejected { robot: self.robot, detail: format!("status {:?}", reply.status) })
+        }
+    }
+
+    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
+        self.exchange(&ToRobot::Sensors(*sensors))
+    }
+}
+
+/// An in-memory byte stream to a robot [`Endpoint`]: every byte written goes through the same
+/// decoder, controller and encoder that the firmware runs; the replies queue for reading.
+#[derive(Debug)]
+pub struct Loopback<C: Controller> {
+    endpoint: Endpoint<C>,
+    replies: VecDeque<u8>,
+}
+
+impl<C> Loopback<C>
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+{
+    pub fn new(ctrl: C) -> Self {
+        Loopback { endpoint: Endpoint::new(ctrl), replies: VecDeque::with_capacity(2 * MAX_FRAME) }
+    }
+
+    /// The endpoint inside.
+    pub fn endpoint(&self) -> &Endpoint<C> {
+        &self.endpoint
+    }
+}
+
+impl<C: Controller> ErrorType for Loopback<C> {
+    type Error = Infallible;
+}
+
+impl<C> Write for Loopback<C>
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+{
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
+        for &b in buf {
+            if let Some(reply) = self.endpoint.push(b) {
+                self.replies.extend(reply.as_bytes());
+            }
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> Result<(), Infallible> {
+        Ok(())
+    }
+}
+
+impl<C: Controller> Read for Loopback<C> {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
+        let n = buf.len().min(self.replies.len());
+        for (dst, src) in buf.iter_mut().zip(self.replies.drain(..n)) {
+            *dst = src;
+        }
+        Ok(n)
+    }
+}
+
+/// `bytes`: every frame encoded and decoded, both ways, through the firmware's endpoint code.
+pub type Bytes<C> = Framed<C, Loopback<C>>;
+
+/// A `bytes` link around a fresh controller.
+pub fn bytes<C>(ctrl: C, robot: &'static str) -> Bytes<C>
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+{
+    Framed::new(Loopback::new(ctrl), robot)
+}

@@ -1,0 +1,168 @@
+//! `tacit`: run and list the simulated scenarios.
+
+use anyhow::{bail, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use tacit_sim::{default_scenario_dir, run_scenario, scenario_files, LinkKind, RunOptions, Scenario};
+
+#[derive(Parser)]
+#[command(name = "tacit", version, about = "Two robots carry one object and never exchange a message: simulate it")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Link {
+    /// Direct calls into the controllers.
+    Inproc,
+    /// Every frame encoded and decoded, both ways, through the firmware's endpoint code.
+    Bytes,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario and write trace.csv, summary.json and plots.
+    Run {
+        /// The scenario file (see `tacit list`).
+        scenario: PathBuf,
+        /// How frames reach the controllers.
+        #[arg(long, value_enum, default_value = "inproc")]
+        link: Link,
+        /// Output directory [default: out/<scenario name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write every N-th control tick to trace.csv.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        trace_every: u64,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// List the shipped scenarios, one line each.
+    List {
+        /// Directory to search [default: the checkout's scenarios/].
+        #[arg(long)]
+        dir: Option<PathBuf>,
+    },
+    /// Run a scenario at several control rates and report where the follower's funnel holds.
+    RateStudy {
+        scenario: PathBuf,
+        /// Control rates to try (Hz), comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![1000.0, 2000.0, 5000.0, 10000.0, 20000.0, 50000.0])]
+        rates_hz: Vec<f64>,
+    },
+    /// Validate scenario files without running them.
+    Check { scenarios: Vec<PathBuf> },
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
+    match Cli::parse().cmd {
+        Cmd::Run { scenario, link, out, trace_every, no_plots } => {
+            let sc = Scenario::load(&scenario)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+            let link = match link {
+                Link::Inproc => LinkKind::InProc,
+                Link::Bytes => LinkKind::Bytes,
+            };
+            eprintln!(
+                "running {} ({} ticks at {} Hz, link {})",
+                sc.name,
+                sc.steps(),
+                sc.sim.control_rate_hz,
+                link.name()
+            );
+            let opts = RunOptions { link, out: Some(out), trace_every, plots: !no_plots, progress: true };
+            let r = run_scenario(&sc, &opts)?;
+            let s = &r.summary;
+            let m = &s.metrics;
+            println!("{}: {} ticks in {:.2} s ({:.0} ticks/s)", s.scenario, s.steps, s.wall_s, s.steps_per_s);
+            println!(
+                "  funnel violations: {} ({} after the first sample), min margin {:.3}",
+                s.funnel_violations, s.funnel_violations_after_first, m.min_funnel_margin
+            );
+            println!("  max |φ_l| = {:.3} rad, max |φ_f| = {:.3} rad", s.max_abs_phi_l, m.max_abs_phi_f_rad);
+            let f = &m.final_state;
+            println!(
+                "  final: leader at ({:.3}, {:.3}) m, θ = {:.4} rad, φ_l = {:.4} rad, L − L_d = {:.4} m",
+                f.x_l_m, f.y_l_m, f.theta_rad, f.phi_l_rad, f.length_error_m
+            );
+            if m.contact_failure_ticks > 0 {
+                println!("  CONTACT FAILURE: compressed past its maximum on {} ticks", m.contact_failure_ticks);
+            }
+            for p in &r.files {
+                println!("  wrote {}", p.display());
+            }
+            Ok(())
+        }
+        Cmd::List { dir } => {
+            let dir = dir.unwrap_or_else(default_scenario_dir);
+            let files = scenario_files(&dir);
+            if files.is_empty() {
+                bail!("no scenario files under {}", dir.display());
+            }
+            let cwd = std::env::current_dir().unwrap_or_default();
+            for f in files {
+                let shown = f.canonicalize().unwrap_or(f.clone());
+                let shown = shown.strip_prefix(&cwd).map(|p| p.to_path_buf()).unwrap_or(shown);
+                match Scenario::load(&f) {
+                    Ok(sc) => println!(
+                        "{:<48} {:>7} Hz {:>5} s  {}",
+                        shown.display(),
+                        sc.sim.control_rate_hz,
+                        sc.sim.duration_s,
+                        sc.description
+                    ),
+                    Err(e) => println!("{:<48} INVALID: {e}", shown.display()),
+                }
+            }
+            Ok(())
+        }
+        Cmd::RateStudy { scenario, rates_hz } => {
+            let sc = Scenario::load(&scenario)?;
+            println!("{}: funnel violations after the first sample, by control rate", sc.name);
+            println!("{:>10} {:>10} {:>12} {:>10} {:>12}", "rate_hz", "ticks", "violations", "first_s", "min_margin");
+            for rate in rates_hz {
+                let s = sc.with_control_rate(rate)?;
+                let opts = RunOptions { link: LinkKind::InProc, out: None, trace_every: 1, plots: false, progress: false };
+                let m = run_scenario(&s, &opts)?.summary.metrics;
+                println!(
+                    "{:>10} {:>10} {:>12} {:>10} {:>12.4}",
+                    rate,
+                    m.steps,
+                    m.funnel_violations_after_first,
+                    m.first_violation_s.map_or("-".to_string(), |t| format!("{t:.4}")),
+                    m.min_funnel_margin
+                );
+            }
+            Ok(())
+        }
+        Cmd::Check { scenarios } => {
+            let mut bad = 0;
+            for p in &scenarios {
+                match Scenario::load(p) {
+                    Ok(sc) => println!("{}: ok ({}, {} ticks)", p.display(), sc.name, sc.steps()),
+                    Err(e) => {
+                        println!("{e}");
+                        bad += 1;
+                    }
+                }
+            }
+            if bad > 0 {
+                bail!("{bad} of {} scenario files are invalid", scenarios.len());
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,205 @@
+//! The true plant of Scenario A: two unicycles (2.2)–(2.3) whose reference points hold a bar through a
+//! compliant contact. Integrated in f64 from the unicycle equations, never from the analysis model (2.18).
+
+use crate::scenario::{InitialSection, PlantSection};
+use std::f64::consts::{PI, TAU};
+
+/// Wraps an angle to (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let w = a - TAU * (a / TAU).round();
+    if w <= -PI {
+        w + TAU
+    } else if w > PI {
+        w - TAU
+    } else {
+        w
+    }
+}
+
+/// The true contact: F = K_F·(L₀ − L) for L ≤ L₀, else 0; T = K_T·sin φ_f.
+#[derive(Clone, Copy, Debug)]
+pub struct Contact {
+    pub force_stiffness_n_per_m: f64,
+    pub torque_stiffness_nm: f64,
+    pub natural_length_m: f64,
+    pub max_compression_m: f64,
+}
+
+impl From<&PlantSection> for Contact {
+    fn from(p: &PlantSection) -> Self {
+        Contact {
+            force_stiffness_n_per_m: p.force_stiffness_n_per_m,
+            torque_stiffness_nm: p.torque_stiffness_nm,
+            natural_length_m: p.natural_length_m,
+            max_compression_m: p.max_compression_m,
+        }
+    }
+}
+
+/// Poses of both robots. Headings are kept unwrapped; [`State::derive`] wraps what it reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub x_l: f64,
+    pub y_l: f64,
+    pub theta_l: f64,
+    pub x_f: f64,
+    pub y_f: f64,
+    pub theta_f: f64,
+}
+
+/// The bar's geometry and the contact's force and torque at a state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Derived {
+    /// Object heading θ = atan2(y_l − y_f, x_l − x_f).
+    pub theta: f64,
+    /// Inter-robot distance L.
+    pub length: f64,
+    /// φ_l = θ_l − θ, wrapped.
+    pub phi_l: f64,
+    /// φ_f = θ − θ_f, wrapped.
+    pub phi_f: f64,
+    /// Compression force F (N).
+    pub force: f64,
+    /// Torque T (N·m).
+    pub torque: f64,
+    /// The contact is compressed past its maximum.
+    pub contact_failure: bool,
+}
+
+/// Commands held over one control period (zero-order hold).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Inputs {
+    pub u_l: f64,
+    pub r_l: f64,
+    pub u_f: f64,
+    pub r_f: f64,
+}
+
+impl State {
+    /// The state with the thesis's initial configuration: from (x_l, y_l, φ_l, θ, F, T) with
+    /// L = L₀ − F/K_F, φ_f = asin(T/K_T), θ_l = θ + φ_l, θ_f = θ − φ_f and p_f = p_l − L(cos θ, sin θ) (2.14).
+    pub fn initial(i: &InitialSection, c: &Contact) -> State {
+        let length = c.natural_length_m - i.force_n / c.force_stiffness_n_per_m;
+        let phi_f = (i.torque_nm / c.torque_stiffness_nm).asin();
+        State {
+            x_l: i.x_l_m,
+            y_l: i.y_l_m,
+            theta_l: i.theta_rad + i.phi_l_rad,
+            x_f: i.x_l_m - length * i.theta_rad.cos(),
+            y_f: i.y_l_m - length * i.theta_rad.sin(),
+            theta_f: i.theta_rad - phi_f,
+        }
+    }
+
+    /// The bar geometry and contact forces.
+    pub fn derive(&self, c: &Contact) -> Derived {
+        let dx = self.x_l - self.x_f;
+        let dy = self.y_l - self.y_f;
+        let theta = dy.atan2(dx);
+        let length = dx.hypot(dy);
+        let phi_l = wrap(self.theta_l - theta);
+        let phi_f = wrap(theta - self.theta_f);
+        let compression = c.natural_length_m - length;
+        Derived {
+            theta,
+            length,
+            phi_l,
+            phi_f,
+            force: if compression > 0.0 { c.force_stiffness_n_per_m * compression } else { 0.0 },
+            torque: c.torque_stiffness_nm * phi_f.sin(),
+            contact_failure: compression > c.max_compression_m,
+        }
+    }
+}
+
+/// One unicycle's RK4 increment over `h` with constant (u, r), from heading `th` with (cos, sin) `cs0`.
+///
+/// The field (u cos θ, u sin θ, r) depends on θ alone and θ̇ = r is constant, so RK4's two midpoint
+/// stages are evaluated at the same heading θ + r h/2 and its last at θ + r h; evaluating that midpoint
+/// once is RK4 exactly, not an approximation of it. Returns (Δx, Δy, Δθ, (cos, sin) at the end).
+#[inline]
+fn unicycle_rk4(u: f64, r: f64, th: f64, cs0: (f64, f64), h: f64) -> (f64, f64, f64, (f64, f64)) {
+    let (sm, cm) = (th + 0.5 * r * h).sin_cos();
+    let (s1, c1) = (th + r * h).sin_cos();
+    let k = h / 6.0 * u;
+    (k * (cs0.0 + 4.0 * cm + c1), k * (cs0.1 + 4.0 * sm + s1), r * h, (c1, s1))
+}
+
+/// Integrates the plant with RK4, caching cos/sin of each heading between calls.
+#[derive(Clone, Debug)]
+pub struct Integrator {
+    substeps: u32,
+    cache_l: (f64, (f64, f64)),
+    cache_f: (f64, (f64, f64)),
+}
+
+fn cos_sin(th: f64) -> (f64, f64) {
+    let (s, c) = th.sin_cos();
+    (c, s)
+}
+
+impl Integrator {
+    /// An integrator taking `substeps` RK4 steps per control period.
+    pub fn new(substeps: u32) -> Self {
+        Integrator { substeps: substeps.max(1), cache_l: (f64::NAN, (0.0, 0.0)), cache_f: (f64::NAN, (0.0, 0.0)) }
+    }
+
+    fn heading(cache: &mut (f64, (f64, f64)), th: f64) -> (f64, f64) {
+        if cache.0.to_bits() != th.to_bits() {
+            *cache = (th, cos_sin(th));
+        }
+        cache.1
+    }
+
+    /// Advances `s` by `dt` under inputs held constant.
+    pub fn advance(&mut self, s: &mut State, inp: &Inputs, dt: f64) {
+        let h = dt / self.substeps as f64;
+        for _ in 0..self.substeps {
+            let csl = Self::heading(&mut self.cache_l, s.theta_l);
+            let (dx, dy, dth, cs1) = unicycle_rk4(inp.u_l, inp.r_l, s.theta_l, (csl.0, csl.1), h);
+            s.x_l += dx;
+            s.y_l += dy;
+            s.theta_l += dth;
+            self.cache_l = (s.theta_l, cs1);
+            let csf = Self::heading(&mut self.cache_f, s.theta_f);
+            let (dx, dy, dth, cs1) = unicycle_rk4(inp.u_f, inp.r_f, s.theta_f, (csf.0, csf.1), h);
+            s.x_f += dx;
+            s.y_f += dy;
+            s.theta_f += dth;
+            self.cache_f = (s.theta_f, cs1);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rk4_matches_the_exact_arc() {
+        // Constant (u, r): the exact solution is a circular arc of radius u/r.
+        let (u, r, th0) = (0.7, 0.9, 0.3);
+        let mut s = State { x_l: 0.0, y_l: 0.0, theta_l: th0, x_f: 0.0, y_f: 0.0, theta_f: 0.0 };
+        let mut integ = Integrator::new(4);
+        let inp = Inputs { u_l: u, r_l: r, u_f: 0.0, r_f: 0.0 };
+        for _ in 0..100 {
+            integ.advance(&mut s, &inp, 0.01);
+        }
+        let th1 = th0 + r * 1.0;
+        let x = u / r * (th1.sin() - th0.sin());
+        let y = -u / r * (th1.cos() - th0.cos());
+        assert!((s.x_l - x).abs() < 1e-12 && (s.y_l - y).abs() < 1e-12, "{} {}", s.x_l - x, s.y_l - y);
+        assert!((s.theta_l - th1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn contact_is_compression_only() {
+        let c = Contact { force_stiffness_n_per_m: 500.0, torque_stiffness_nm: 40.0, natural_length_m: 1.0, max_compression_m: 0.1 };
+        let s = State { x_l: 1.2, y_l: 0.0, theta_l: 0.0, x_f: 0.0, y_f: 0.0, theta_f: 0.0 };
+        assert_eq!(s.derive(&c).force, 0.0);
+        let s = State { x_l: 0.95, ..s };
+        assert!((s.derive(&c).force - 25.0).abs() < 1e-9);
+        let s = State { x_l: 0.85, ..s };
+        assert!(s.derive(&c).contact_failure);
+    }
+}

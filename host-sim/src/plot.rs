@@ -1,0 +1,278 @@
+//! PNG plots of a run: trajectories, force/torque errors against their funnels, φ_l, inputs.
+
+use crate::sim::Record;
+use anyhow::{anyhow, Context, Result};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// One decimated sample for plotting.
+#[derive(Clone, Copy, Debug)]
+pub struct PlotPoint {
+    pub t: f64,
+    pub x_l: f64,
+    pub y_l: f64,
+    pub x_f: f64,
+    pub y_f: f64,
+    pub phi_l: f64,
+    pub e_f: f64,
+    pub rho_f: f64,
+    pub torque: f64,
+    pub rho_tau: f64,
+    pub u_l: f64,
+    pub r_l: f64,
+    pub u_f: f64,
+    pub r_f: f64,
+}
+
+/// Keeps about `target` evenly spaced samples of a run, plus the last.
+#[derive(Debug)]
+pub struct PlotData {
+    every: u64,
+    f_d: f64,
+    pub points: Vec<PlotPoint>,
+}
+
+impl PlotData {
+    pub fn new(steps: u64, target: u64, f_d: f64) -> Self {
+        PlotData { every: (steps / target.max(1)).max(1), f_d, points: Vec::with_capacity(target as usize + 2) }
+    }
+
+    pub fn add(&mut self, r: &Record, last: bool) {
+        if r.tick % self.every == 0 || last {
+            self.points.push(PlotPoint {
+                t: r.t,
+                x_l: r.state.x_l,
+                y_l: r.state.y_l,
+                x_f: r.state.x_f,
+                y_f: r.state.y_f,
+                phi_l: r.derived.phi_l,
+                e_f: r.derived.force - self.f_d,
+                rho_f: r.rho_f,
+                torque: r.derived.torque,
+                rho_tau: r.rho_tau,
+                u_l: r.leader.u_mps as f64,
+                r_l: r.leader.r_radps as f64,
+                u_f: r.follower.u_mps as f64,
+                r_f: r.follower.r_radps as f64,
+            });
+        }
+    }
+}
+
+const FONT_DIRS: [&str; 2] = ["/usr/share/fonts", "/usr/local/share/fonts"];
+const FONT: &str = "sans-serif";
+
+fn find_font(dir: &Path, depth: u32) -> Option<PathBuf> {
+    let preferred = dir.join("truetype/dejavu/DejaVuSans.ttf");
+    if preferred.is_file() {
+        return Some(preferred);
+    }
+    let mut entries: Vec<_> = std::fs::read_dir(dir).ok()?.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in &entries {
+        if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("ttf")) {
+            return Some(p.clone());
+        }
+    }
+    if depth > 0 {
+        for p in entries.iter().filter(|p| p.is_dir()) {
+            if let Some(f) = find_font(p, depth - 1) {
+                return Some(f);
+            }
+        }
+    }
+    None
+}
+
+/// Registers a system TrueType font with plotters, once.
+fn ensure_font() -> Result<()> {
+    static DONE: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        let path = FONT_DIRS
+            .iter()
+            .find_map(|d| find_font(Path::new(d), 3))
+            .ok_or_else(|| "no TrueType font found under /usr/share/fonts (install fonts-dejavu-core)".to_string())?;
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        plotters::style::register_font(FONT, FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
+            .map_err(|_| format!("{}: not a usable font", path.display()))
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
+
+type Series<'a> = (&'a str, RGBColor, Box<dyn Fn(&PlotPoint) -> f64 + 'a>);
+
+fn range(points: &[PlotPoint], fs: &[&dyn Fn(&PlotPoint) -> f64]) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for p in points {
+        for f in fs {
+            let v = f(p);
+            if v.is_finite() {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+fn time_panel(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    y_label: &str,
+    points: &[PlotPoint],
+    series: Vec<Series<'_>>,
+) -> Result<()> {
+    let fs: Vec<&dyn Fn(&PlotPoint) -> f64> = series.iter().map(|s| s.2.as_ref()).collect();
+    let (lo, hi) = range(points, &fs);
+    let t_end = points.last().map_or(1.0, |p| p.t.max(1e-9));
+    let t_start = points.first().map_or(0.0, |p| p.t);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(t_start..t_end, lo..hi)?;
+    chart.configure_mesh().x_desc("t (s)").y_desc(y_label).label_style((FONT, 13)).draw()?;
+    for (name, color, f) in &series {
+        let c = *color;
+        chart
+            .draw_series(LineSeries::new(points.iter().map(|p| (p.t, f(p))), c.stroke_width(2)))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .draw()?;
+    Ok(())
+}
+
+/// Writes `trajectories.png`, `funnels.png`, `phi_l.png` and `inputs.png` into `dir`.
+pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<PathBuf>> {
+    ensure_font()?;
+    let mut written = Vec::new();
+
+    let path = dir.join("trajectories.png");
+    {
+        let root = BitMapBackend::new(&path, (900, 700)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (xlo, xhi) = range(points, &[&|p: &PlotPoint| p.x_l, &|p: &PlotPoint| p.x_f]);
+        let (ylo, yhi) = range(points, &[&|p: &PlotPoint| p.y_l, &|p: &PlotPoint| p.y_f]);
+        // Equal scales on both axes, so the bar keeps its length on the page.
+        let span = (xhi - xlo).max((yhi - ylo) * 9.0 / 7.0);
+        let (cx, cy) = (0.5 * (xlo + xhi), 0.5 * (ylo + yhi));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{title}: trajectories"), (FONT, 20))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(cx - span / 2.0..cx + span / 2.0, cy - span * 7.0 / 18.0..cy + span * 7.0 / 18.0)?;
+        chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").label_style((FONT, 13)).draw()?;
+        let n = points.len().max(1);
+        for i in (0..n).step_by((n / 12).max(1)) {
+            if let Some(p) = points.get(i) {
+                chart.draw_series(std::iter::once(PathElement::new(vec![(p.x_f, p.y_f), (p.x_l, p.y_l)], RGBColor(150, 150, 150))))?;
+            }
+        }
+        chart
+            .draw_series(LineSeries::new(points.iter().map(|p| (p.x_l, p.y_l)), BLUE.stroke_width(2)))?
+            .label("leader")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(points.iter().map(|p| (p.x_f, p.y_f)), RED.stroke_width(2)))?
+            .label("follower")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font((FONT, 13)).draw()?;
+        root.present().context("trajectories.png")?;
+    }
+    written.push(path);
+
+    let path = dir.join("funnels.png");
+    {
+        let root = BitMapBackend::new(&path, (1200, 800)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let cells = root.split_evenly((2, 2));
+        // Right column: the tail of the run, where the funnels are narrow.
+        let tail_from = points.len() / 5;
+        let tail = points.get(tail_from..).unwrap_or(points);
+        for (i, (pts, label)) in [(points, "whole run"), (tail, "after 20% of the run")].into_iter().enumerate() {
+            time_panel(
+                &cells[i],
+                &format!("force error, {label}"),
+                "N",
+                pts,
+                vec![
+                    ("F − F_d", BLUE, Box::new(|p: &PlotPoint| p.e_f)),
+                    ("ρ_f", RED, Box::new(|p: &PlotPoint| p.rho_f)),
+                    ("0", BLACK, Box::new(|_: &PlotPoint| 0.0)),
+                ],
+            )?;
+            time_panel(
+                &cells[2 + i],
+                &format!("torque, {label}"),
+                "N·m",
+                pts,
+                vec![
+                    ("T", BLUE, Box::new(|p: &PlotPoint| p.torque)),
+                    ("ρ_τ", RED, Box::new(|p: &PlotPoint| p.rho_tau)),
+                    ("−ρ_τ", RED, Box::new(|p: &PlotPoint| -p.rho_tau)),
+                ],
+            )?;
+        }
+        root.present().context("funnels.png")?;
+    }
+    written.push(path);
+
+    let path = dir.join("phi_l.png");
+    {
+        let root = BitMapBackend::new(&path, (900, 500)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        time_panel(
+            &root,
+            &format!("{title}: leader free-joint angle φ_l"),
+            "rad",
+            points,
+            vec![
+                ("φ_l", BLUE, Box::new(|p: &PlotPoint| p.phi_l)),
+                ("±π/2", RED, Box::new(move |_: &PlotPoint| half_pi)),
+                ("", RED, Box::new(move |_: &PlotPoint| -half_pi)),
+            ],
+        )?;
+        root.present().context("phi_l.png")?;
+    }
+    written.push(path);
+
+    let path = dir.join("inputs.png");
+    {
+        let root = BitMapBackend::new(&path, (900, 700)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (top, bottom) = root.split_vertically(350);
+        time_panel(
+            &top,
+            "forward speeds",
+            "m/s",
+            points,
+            vec![("u_l", BLUE, Box::new(|p: &PlotPoint| p.u_l)), ("u_f", RED, Box::new(|p: &PlotPoint| p.u_f))],
+        )?;
+        time_panel(
+            &bottom,
+            "turn rates",
+            "rad/s",
+            points,
+            vec![("r_l", BLUE, Box::new(|p: &PlotPoint| p.r_l)), ("r_f", RED, Box::new(|p: &PlotPoint| p.r_f))],
+        )?;
+        root.present().context("inputs.png")?;
+    }
+    written.push(path);
+    Ok(written)
+}

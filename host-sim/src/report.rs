@@ -1,0 +1,246 @@
+//! What a run leaves behind: metrics accumulated tick by tick, `summary.json` and `trace.csv`.
+
+use crate::scenario::Scenario;
+use crate::sim::Record;
+use serde::Serialize;
+use std::io::Write;
+use tacit_controllers::{flags, LeaderParams, Mode};
+
+/// The true state at the end of a run.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct FinalState {
+    pub t_s: f64,
+    pub x_l_m: f64,
+    pub y_l_m: f64,
+    pub theta_l_rad: f64,
+    pub x_f_m: f64,
+    pub y_f_m: f64,
+    pub theta_f_rad: f64,
+    pub theta_rad: f64,
+    pub length_m: f64,
+    pub phi_l_rad: f64,
+    pub phi_f_rad: f64,
+    pub force_n: f64,
+    pub torque_nm: f64,
+    /// |p_l|: the leader's distance from the goal (the origin).
+    pub leader_distance_m: f64,
+    /// z₁ = x_l − L_d cos θ, the closed-loop leader's chained-form coordinate (2.59); NaN for other laws.
+    pub z1_m: f64,
+    /// L − L_d, with L_d = L₀ − F_d/K_F the distance at the desired force.
+    pub length_error_m: f64,
+}
+
+/// Metrics accumulated over a run, one record at a time.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Metrics {
+    pub steps: u64,
+    /// Samples with 0 < F − F_d < ρ_f or |T| < ρ_τ broken.
+    pub funnel_violations: u64,
+    /// The same, not counting the first sample (t = 0, fixed by the initial state).
+    pub funnel_violations_after_first: u64,
+    pub first_violation_s: Option<f64>,
+    pub max_abs_phi_l_rad: f64,
+    pub max_abs_phi_f_rad: f64,
+    /// Smallest of 1 − |ξ_f| and 1 − |ξ_τ| after the first sample (from the true force and torque).
+    pub min_funnel_margin: f64,
+    pub contact_failure_ticks: u64,
+    /// First time the leader reported `Stopped`.
+    pub leader_stopped_at_s: Option<f64>,
+    /// Ticks on which each status flag was raised, by robot.
+    pub leader_flag_ticks: FlagTicks,
+    pub follower_flag_ticks: FlagTicks,
+    pub max_abs_u_f_mps: f64,
+    pub max_abs_r_f_radps: f64,
+    #[serde(rename = "final")]
+    pub final_state: FinalState,
+    #[serde(skip)]
+    force_desired: f64,
+    #[serde(skip)]
+    length_desired: f64,
+    #[serde(skip)]
+    leader_bar_length: Option<f64>,
+}
+
+/// Ticks on which each status flag was set.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct FlagTicks {
+    pub sensor_fault: u64,
+    pub funnel_exit_force: u64,
+    pub funnel_exit_torque: u64,
+    pub saturated: u64,
+    pub singular: u64,
+    pub frame_error: u64,
+}
+
+impl FlagTicks {
+    fn add(&mut self, f: u16) {
+        let bump = |bit: u16, c: &mut u64| {
+            if f & bit != 0 {
+                *c += 1
+            }
+        };
+        bump(flags::SENSOR_FAULT, &mut self.sensor_fault);
+        bump(flags::FUNNEL_EXIT_FORCE, &mut self.funnel_exit_force);
+        bump(flags::FUNNEL_EXIT_TORQUE, &mut self.funnel_exit_torque);
+        bump(flags::SATURATED, &mut self.saturated);
+        bump(flags::SINGULAR, &mut self.singular);
+        bump(flags::FRAME_ERROR, &mut self.frame_error);
+    }
+}
+
+impl Metrics {
+    pub fn new(sc: &Scenario) -> Self {
+        Metrics {
+            min_funnel_margin: f64::INFINITY,
+            force_desired: sc.follower.force_desired_n as f64,
+            length_desired: sc.plant.natural_length_m - sc.follower.force_desired_n as f64 / sc.plant.force_stiffness_n_per_m,
+            leader_bar_length: match sc.leader {
+                LeaderParams::ClosedLoop(p) => Some(p.bar_length_desired_m as f64),
+                _ => None,
+            },
+            ..Default::default()
+        }
+    }
+
+    /// Adds one tick.
+    pub fn add(&mut self, r: &Record) {
+        self.steps += 1;
+        let d = &r.derived;
+        if !r.in_funnels(self.force_desired) {
+            self.funnel_violations += 1;
+            if r.tick > 0 {
+                self.funnel_violations_after_first += 1;
+            }
+            self.first_violation_s.get_or_insert(r.t);
+        }
+        if r.tick > 0 {
+            self.min_funnel_margin = self.min_funnel_margin.min(1.0 - r.xi_f.abs().max(r.xi_tau.abs()));
+        }
+        self.max_abs_phi_l_rad = self.max_abs_phi_l_rad.max(d.phi_l.abs());
+        self.max_abs_phi_f_rad = self.max_abs_phi_f_rad.max(d.phi_f.abs());
+        if d.contact_failure {
+            self.contact_failure_ticks += 1;
+        }
+        if r.leader.status.mode == Mode::Stopped {
+            self.leader_stopped_at_s.get_or_insert(r.t);
+        }
+        self.leader_flag_ticks.add(r.leader.status.flags);
+        self.follower_flag_ticks.add(r.follower.status.flags);
+        self.max_abs_u_f_mps = self.max_abs_u_f_mps.max((r.follower.u_mps as f64).abs());
+        self.max_abs_r_f_radps = self.max_abs_r_f_radps.max((r.follower.r_radps as f64).abs());
+        let s = &r.state;
+        self.final_state = FinalState {
+            t_s: r.t,
+            x_l_m: s.x_l,
+            y_l_m: s.y_l,
+            theta_l_rad: crate::plant::wrap(s.theta_l),
+            x_f_m: s.x_f,
+            y_f_m: s.y_f,
+            theta_f_rad: crate::plant::wrap(s.theta_f),
+            theta_rad: d.theta,
+            length_m: d.length,
+            phi_l_rad: d.phi_l,
+            phi_f_rad: d.phi_f,
+            force_n: d.force,
+            torque_nm: d.torque,
+            leader_distance_m: s.x_l.hypot(s.y_l),
+            z1_m: self.leader_bar_length.map_or(f64::NAN, |l| s.x_l - l * d.theta.cos()),
+            length_error_m: d.length - self.length_desired,
+        };
+    }
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub description: String,
+    pub link: String,
+    pub leader_law: String,
+    pub control_rate_hz: f64,
+    pub substeps: u32,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+    pub funnel_violations: u64,
+    pub funnel_violations_after_first: u64,
+    pub max_abs_phi_l: f64,
+    pub metrics: Metrics,
+}
+
+impl Summary {
+    pub fn new(sc: &Scenario, link: &str, wall_s: f64, m: Metrics) -> Self {
+        Summary {
+            scenario: sc.name.clone(),
+            description: sc.description.clone(),
+            link: link.to_string(),
+            leader_law: sc.leader_law().to_string(),
+            control_rate_hz: sc.sim.control_rate_hz,
+            substeps: sc.sim.substeps,
+            steps: m.steps,
+            wall_s,
+            steps_per_s: if wall_s > 0.0 { m.steps as f64 / wall_s } else { f64::NAN },
+            funnel_violations: m.funnel_violations,
+            funnel_violations_after_first: m.funnel_violations_after_first,
+            max_abs_phi_l: m.max_abs_phi_l_rad,
+            metrics: m,
+        }
+    }
+}
+
+/// The exact `trace.csv` header.
+pub const TRACE_COLUMNS: [&str; 23] = [
+    "t", "x_l", "y_l", "theta_l", "x_f", "y_f", "theta_f", "theta", "L", "phi_l", "phi_f", "F", "T", "u_l", "r_l",
+    "u_f", "r_f", "xi_f", "xi_tau", "rho_f", "rho_tau", "status_l", "status_f",
+];
+
+/// Streams `trace.csv`, one row per control tick.
+pub struct TraceWriter<W: Write> {
+    w: csv::Writer<W>,
+}
+
+impl<W: Write> TraceWriter<W> {
+    pub fn new(out: W) -> csv::Result<Self> {
+        let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
+        w.write_record(TRACE_COLUMNS)?;
+        Ok(TraceWriter { w })
+    }
+
+    pub fn write(&mut self, r: &Record) -> csv::Result<()> {
+        let s = &r.state;
+        let d = &r.derived;
+        let mut b = ryu::Buffer::new();
+        let f64s = [
+            r.t,
+            s.x_l,
+            s.y_l,
+            crate::plant::wrap(s.theta_l),
+            s.x_f,
+            s.y_f,
+            crate::plant::wrap(s.theta_f),
+            d.theta,
+            d.length,
+            d.phi_l,
+            d.phi_f,
+            d.force,
+            d.torque,
+        ];
+        for v in f64s {
+            self.w.write_field(b.format(v))?;
+        }
+        for v in [r.leader.u_mps, r.leader.r_radps, r.follower.u_mps, r.follower.r_radps] {
+            self.w.write_field(b.format(v))?;
+        }
+        for v in [r.xi_f, r.xi_tau, r.rho_f, r.rho_tau] {
+            self.w.write_field(b.format(v))?;
+        }
+        let mut i = itoa::Buffer::new();
+        self.w.write_field(i.format(r.leader.status.word()))?;
+        self.w.write_field(i.format(r.follower.status.word()))?;
+        self.w.write_record(None::<&[u8]>)
+    }
+
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
+}

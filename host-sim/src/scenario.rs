@@ -1,0 +1,313 @@
+//! Scenario files: every parameter of a run, in TOML, with units in the key names.
+//!
+//! [`Scenario::load`] parses and validates; an invalid file is refused before the run with a
+//! [`ScenarioError`] that names the offending key and says why.
+
+use serde::Deserialize;
+use std::path::Path;
+use tacit_controllers::{
+    ClosedLoopParams, FollowerParams, LeaderParams, OpenLoopParams, ScriptedParams, Turn,
+};
+
+/// A refused scenario: the key and the reason.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read {path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: `{key}` {reason}")]
+    Invalid { path: String, key: String, reason: String },
+}
+
+impl ScenarioError {
+    /// The offending key, when the error is about one.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ScenarioError::Invalid { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+}
+
+/// `[sim]`: how the simulator runs.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    /// Control rate of both controllers (Hz); the plant is sampled and commanded at this rate.
+    pub control_rate_hz: f64,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// RK4 substeps per control period.
+    pub substeps: u32,
+}
+
+/// `[plant]`: the true contact, unknown to the controllers.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    /// K_F in F = K_F·(L₀ − L) for L ≤ L₀ (N/m).
+    pub force_stiffness_n_per_m: f64,
+    /// K_T in T = K_T·sin φ_f (N·m).
+    pub torque_stiffness_nm: f64,
+    /// L₀: natural inter-robot distance (m).
+    pub natural_length_m: f64,
+    /// L₀ − L at the contact's maximum compression; past it the run is flagged a contact failure (m).
+    pub max_compression_m: f64,
+}
+
+/// `[initial]`: the thesis's initial configuration (x_l, y_l, φ_l, θ, F, T).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSection {
+    pub x_l_m: f64,
+    pub y_l_m: f64,
+    pub phi_l_rad: f64,
+    pub theta_rad: f64,
+    pub force_n: f64,
+    pub torque_nm: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScriptedToml {
+    speed_mps: f32,
+    position_range_m: f32,
+    #[serde(default)]
+    turns: Vec<Turn>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "law", rename_all = "kebab-case")]
+enum LeaderToml {
+    OpenLoop(OpenLoopParams),
+    ClosedLoop(ClosedLoopParams),
+    Scripted(ScriptedToml),
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioToml {
+    name: String,
+    description: String,
+    sim: SimSection,
+    plant: PlantSection,
+    initial: InitialSection,
+    follower: FollowerParams,
+    leader: LeaderToml,
+}
+
+/// A validated scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub sim: SimSection,
+    pub plant: PlantSection,
+    pub initial: InitialSection,
+    pub follower: FollowerParams,
+    pub leader: LeaderParams,
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
+        Scenario::parse(&text, &p)
+    }
+
+    /// Parses and validates scenario text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let raw: ScenarioToml = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let leader = match raw.leader {
+            LeaderToml::OpenLoop(p) => LeaderParams::OpenLoop(p),
+            LeaderToml::ClosedLoop(p) => LeaderParams::ClosedLoop(p),
+            LeaderToml::Scripted(s) => {
+                if s.turns.len() > tacit_controllers::leader::MAX_TURNS {
+                    return Err(invalid(
+                        origin,
+                        "leader.turns",
+                        format!("has {} entries; at most {} are supported", s.turns.len(), tacit_controllers::leader::MAX_TURNS),
+                    ));
+                }
+                let mut turns = [Turn::default(); tacit_controllers::leader::MAX_TURNS];
+                turns[..s.turns.len()].copy_from_slice(&s.turns);
+                LeaderParams::Scripted(ScriptedParams {
+                    speed_mps: s.speed_mps,
+                    turns,
+                    turn_count: s.turns.len() as u8,
+                    position_range_m: s.position_range_m,
+                })
+            }
+        };
+        let sc = Scenario {
+            name: raw.name,
+            description: raw.description,
+            sim: raw.sim,
+            plant: raw.plant,
+            initial: raw.initial,
+            follower: raw.follower,
+            leader,
+        };
+        sc.validate(origin)?;
+        Ok(sc)
+    }
+
+    /// The same scenario at another control rate, validated again.
+    pub fn with_control_rate(&self, rate_hz: f64) -> Result<Scenario, ScenarioError> {
+        let mut s = self.clone();
+        s.sim.control_rate_hz = rate_hz;
+        s.validate(&format!("{} at {rate_hz} Hz", self.name))?;
+        Ok(s)
+    }
+
+    /// Number of control ticks in the run.
+    pub fn steps(&self) -> u64 {
+        (self.sim.duration_s * self.sim.control_rate_hz).round() as u64
+    }
+
+    /// The law name as written in the file.
+    pub fn leader_law(&self) -> &'static str {
+        match self.leader {
+            LeaderParams::OpenLoop(_) => "open-loop",
+            LeaderParams::ClosedLoop(_) => "closed-loop",
+            LeaderParams::Scripted(_) => "scripted",
+        }
+    }
+
+    fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let bad = |key: &str, reason: String| Err(invalid(origin, key, reason));
+        let s = &self.sim;
+        if !(s.control_rate_hz.is_finite() && (1.0..=1.0e6).contains(&s.control_rate_hz)) {
+            return bad("sim.control_rate_hz", format!("is {}; it must lie in [1, 1e6] Hz", s.control_rate_hz));
+        }
+        if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
+            return bad("sim.duration_s", format!("is {}; it must be > 0", s.duration_s));
+        }
+        if self.steps() > u32::MAX as u64 {
+            return bad("sim.duration_s", "gives more than 2^32 control ticks".into());
+        }
+        if !(1..=1000).contains(&s.substeps) {
+            return bad("sim.substeps", format!("is {}; it must lie in [1, 1000]", s.substeps));
+        }
+        let p = &self.plant;
+        for (key, v) in [
+            ("plant.force_stiffness_n_per_m", p.force_stiffness_n_per_m),
+            ("plant.torque_stiffness_nm", p.torque_stiffness_nm),
+            ("plant.natural_length_m", p.natural_length_m),
+            ("plant.max_compression_m", p.max_compression_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(key, format!("is {v}; it must be > 0"));
+            }
+        }
+        if p.max_compression_m >= p.natural_length_m {
+            return bad("plant.max_compression_m", "must be below `plant.natural_length_m`".into());
+        }
+        let i = &self.initial;
+        for (key, v) in [
+            ("initial.x_l_m", i.x_l_m),
+            ("initial.y_l_m", i.y_l_m),
+            ("initial.phi_l_rad", i.phi_l_rad),
+            ("initial.theta_rad", i.theta_rad),
+            ("initial.force_n", i.force_n),
+            ("initial.torque_nm", i.torque_nm),
+        ] {
+            if !v.is_finite() {
+                return bad(key, format!("is {v}; it must be finite"));
+            }
+        }
+        let f_max = p.force_stiffness_n_per_m * p.max_compression_m;
+        if !(i.force_n > 0.0 && i.force_n < f_max) {
+            return bad(
+                "initial.force_n",
+                format!("is {} N; the contact gives forces in (0, {f_max}) N (compression only, below maximum compression)", i.force_n),
+            );
+        }
+        if i.torque_nm.abs() >= p.torque_stiffness_nm {
+            return bad(
+                "initial.torque_nm",
+                format!("is {} N·m; |T| = K_T·|sin φ_f| < {} N·m for |φ_f| < π/2", i.torque_nm, p.torque_stiffness_nm),
+            );
+        }
+        if i.phi_l_rad.abs() >= std::f64::consts::FRAC_PI_2 {
+            return bad("initial.phi_l_rad", "must lie in (−π/2, π/2)".into());
+        }
+
+        // Follower: the controller's own checks, then the assumptions that tie it to the initial state.
+        let fp = &self.follower;
+        fp.validate().map_err(|e| invalid(origin, &format!("follower.{}", e.param), reason_of(&e)))?;
+        let e0 = i.force_n - fp.force_desired_n as f64;
+        if !(e0 > 0.0 && e0 < fp.rho_f0_n as f64) {
+            return bad(
+                "follower.rho_f0_n",
+                format!(
+                    "Assumption 2.1 violated: need 0 < F(0) − F_d < ρ_f(0), but F(0) − F_d = {e0} N and ρ_f(0) = {} N",
+                    fp.rho_f0_n
+                ),
+            );
+        }
+        if i.torque_nm.abs() >= fp.rho_tau0_nm as f64 {
+            return bad(
+                "follower.rho_tau0_nm",
+                format!("Assumption 2.2 violated: need |T(0)| < ρ_τ(0), but |T(0)| = {} N·m and ρ_τ(0) = {} N·m", i.torque_nm.abs(), fp.rho_tau0_nm),
+            );
+        }
+        if fp.torque_max_nm as f64 >= p.torque_stiffness_nm {
+            return bad(
+                "follower.torque_max_nm",
+                format!("(2.22) requires T̄ < |T(±π/2)| = {} N·m", p.torque_stiffness_nm),
+            );
+        }
+        if fp.force_max_n as f64 > f_max + 1e-9 {
+            return bad(
+                "follower.force_max_n",
+                format!("(2.7) requires F̄ ≤ the force at maximum compression, {f_max} N"),
+            );
+        }
+
+        // Leader: the controller's own checks, then the start it needs.
+        self.leader
+            .validate()
+            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), reason_of(&e)))?;
+        match &self.leader {
+            LeaderParams::OpenLoop(lp) => {
+                if (lp.k_per_s as f64 * i.x_l_m).abs() <= lp.stop_epsilon_mps as f64 {
+                    return bad("initial.x_l_m", "starts inside the ε stop region |k x_l| ≤ ε: the leader would never move".into());
+                }
+                if (i.theta_rad + i.phi_l_rad).cos().abs() < 1e-3 {
+                    return bad("initial.theta_rad", "gives cos θ_l ≈ 0, where the open-loop law (2.55) is singular".into());
+                }
+            }
+            LeaderParams::ClosedLoop(lp) => {
+                let z1 = i.x_l_m - lp.bar_length_desired_m as f64 * i.theta_rad.cos();
+                if z1.abs() <= lp.stop_bound_m as f64 {
+                    return bad(
+                        "initial.x_l_m",
+                        format!("gives |z₁(0)| = {:.4} m ≤ b₁: the closed-loop leader would never move (Remark 2.18)", z1.abs()),
+                    );
+                }
+                if i.theta_rad.cos().abs() < 1e-3 {
+                    return bad("initial.theta_rad", "gives cos θ ≈ 0, where the chained form (2.59) is singular".into());
+                }
+            }
+            LeaderParams::Scripted(_) => {}
+        }
+        Ok(())
+    }
+}
+
+fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError {
+    ScenarioError::Invalid { path: origin.to_string(), key: key.to_string(), reason }
+}
+
+/// The controller's refusal, reworded without its own key prefix.
+fn reason_of(e: &tacit_controllers::ConfigError) -> String {
+    let full = e.to_string();
+    let prefix = format!("`{}` ", e.param);
+    full.strip_prefix(&prefix).unwrap_or(&full).to_string()
+}

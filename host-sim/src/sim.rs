@@ -1,0 +1,207 @@
+//! The lockstep tick: the simulator owns the clock, as PX4 and ArduPilot SITL do.
+//!
+//! Each tick it (1) samples each robot's own sensors, (2) sends each controller its sensor frame,
+//! (3) waits for each command, (4) holds the commands over the period (zero-order hold) while
+//! integrating the plant in f64.
+
+use crate::link::{bytes, InProc, LinkError, RobotLink};
+use crate::plant::{wrap, Contact, Derived, Inputs, Integrator, State};
+use crate::scenario::Scenario;
+use tacit_controllers::{Command, Configure, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors};
+
+/// Which link carries the frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkKind {
+    /// Direct calls.
+    InProc,
+    /// Every frame encoded and decoded, both ways.
+    Bytes,
+}
+
+impl LinkKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            LinkKind::InProc => "inproc",
+            LinkKind::Bytes => "bytes",
+        }
+    }
+}
+
+/// The leader's sensor model: its own pose and its own free-joint encoder. Nothing of the follower's.
+pub fn leader_sensors(s: &State, d: &Derived) -> LeaderSensors {
+    LeaderSensors {
+        x_m: s.x_l as f32,
+        y_m: s.y_l as f32,
+        theta_rad: wrap(s.theta_l) as f32,
+        phi_l_rad: d.phi_l as f32,
+    }
+}
+
+/// The follower's sensor model: the contact's force and torque and its own odometry. Nothing of the
+/// leader's: the frame type has no field for it.
+pub fn follower_sensors(s: &State, d: &Derived) -> FollowerSensors {
+    FollowerSensors {
+        force_n: d.force as f32,
+        torque_nm: d.torque as f32,
+        odom_x_m: s.x_f as f32,
+        odom_y_m: s.y_f as f32,
+        odom_theta_rad: wrap(s.theta_f) as f32,
+    }
+}
+
+/// The follower's funnels as the scenario defines them, evaluated in f64 by the simulator.
+#[derive(Clone, Copy, Debug)]
+pub struct Funnels {
+    p: FollowerParams,
+}
+
+impl Funnels {
+    pub fn new(p: &FollowerParams) -> Self {
+        Funnels { p: *p }
+    }
+
+    /// (ρ_f, ρ_τ) at `t`.
+    pub fn rho(&self, t: f64) -> (f64, f64) {
+        let p = &self.p;
+        let f = (p.rho_f0_n as f64 - p.rho_f_inf_n as f64) * (-(p.rho_f_decay_per_s as f64) * t).exp() + p.rho_f_inf_n as f64;
+        let tau = (p.rho_tau0_nm as f64 - p.rho_tau_inf_nm as f64) * (-(p.rho_tau_decay_per_s as f64) * t).exp()
+            + p.rho_tau_inf_nm as f64;
+        (f, tau)
+    }
+
+    /// F_d.
+    pub fn force_desired(&self) -> f64 {
+        self.p.force_desired_n as f64
+    }
+}
+
+/// One control tick, as sampled: the true state, what each robot commanded, and the funnels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record {
+    pub tick: u64,
+    pub t: f64,
+    pub state: State,
+    pub derived: Derived,
+    pub leader: Command,
+    pub follower: Command,
+    pub rho_f: f64,
+    pub rho_tau: f64,
+    /// ξ_f = 2(F − F_d − ρ_f/2)/ρ_f from the true force.
+    pub xi_f: f64,
+    /// ξ_τ = T/ρ_τ from the true torque.
+    pub xi_tau: f64,
+}
+
+impl Record {
+    /// 0 < F − F_d < ρ_f and |T| < ρ_τ (Theorem 2.1).
+    pub fn in_funnels(&self, f_d: f64) -> bool {
+        let e = self.derived.force - f_d;
+        e > 0.0 && e < self.rho_f && self.derived.torque.abs() < self.rho_tau
+    }
+}
+
+/// A running simulation of Scenario A.
+pub struct Simulation {
+    contact: Contact,
+    integrator: Integrator,
+    state: State,
+    funnels: Funnels,
+    leader: Box<dyn RobotLink<Leader>>,
+    follower: Box<dyn RobotLink<Follower>>,
+    tick: u64,
+    steps: u64,
+    rate_hz: f64,
+    dt: f64,
+}
+
+impl Simulation {
+    /// A simulation of `sc` over the given link kind, both controllers configured.
+    pub fn new(sc: &Scenario, link: LinkKind) -> Result<Simulation, LinkError> {
+        let (l, f): (Box<dyn RobotLink<Leader>>, Box<dyn RobotLink<Follower>>) = match link {
+            LinkKind::InProc => (Box::new(InProc::new(Leader::new(), "leader")), Box::new(InProc::new(Follower::new(), "follower"))),
+            LinkKind::Bytes => (Box::new(bytes(Leader::new(), "leader")), Box::new(bytes(Follower::new(), "follower"))),
+        };
+        Simulation::with_links(sc, l, f)
+    }
+
+    /// A simulation of `sc` over the given links, both controllers configured.
+    pub fn with_links(
+        sc: &Scenario,
+        mut leader: Box<dyn RobotLink<Leader>>,
+        mut follower: Box<dyn RobotLink<Follower>>,
+    ) -> Result<Simulation, LinkError> {
+        let rate = sc.sim.control_rate_hz as f32;
+        leader.configure(&Configure { control_rate_hz: rate, params: sc.leader })?;
+        follower.configure(&Configure { control_rate_hz: rate, params: sc.follower })?;
+        let contact = Contact::from(&sc.plant);
+        Ok(Simulation {
+            contact,
+            integrator: Integrator::new(sc.sim.substeps),
+            state: State::initial(&sc.initial, &contact),
+            funnels: Funnels::new(&sc.follower),
+            leader,
+            follower,
+            tick: 0,
+            steps: sc.steps(),
+            rate_hz: sc.sim.control_rate_hz,
+            dt: 1.0 / sc.sim.control_rate_hz,
+        })
+    }
+
+    /// Ticks in the whole run.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The true state now.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The true contact.
+    pub fn contact(&self) -> &Contact {
+        &self.contact
+    }
+
+    /// Runs one tick; `None` once the run is over.
+    pub fn step(&mut self) -> Result<Option<Record>, LinkError> {
+        if self.tick >= self.steps {
+            return Ok(None);
+        }
+        // Time from the integer tick, so it does not drift over long runs.
+        let t = self.tick as f64 / self.rate_hz;
+        let d = self.state.derive(&self.contact);
+        let cl = self.leader.step(&leader_sensors(&self.state, &d))?;
+        let cf = self.follower.step(&follower_sensors(&self.state, &d))?;
+        let (rho_f, rho_tau) = self.funnels.rho(t);
+        let rec = Record {
+            tick: self.tick,
+            t,
+            state: self.state,
+            derived: d,
+            leader: cl,
+            follower: cf,
+            rho_f,
+            rho_tau,
+            xi_f: 2.0 * (d.force - self.funnels.force_desired() - 0.5 * rho_f) / rho_f,
+            xi_tau: d.torque / rho_tau,
+        };
+        let inputs = Inputs {
+            u_l: cl.u_mps as f64,
+            r_l: cl.r_radps as f64,
+            u_f: cf.u_mps as f64,
+            r_f: cf.r_radps as f64,
+        };
+        self.integrator.advance(&mut self.state, &inputs, self.dt);
+        self.tick += 1;
+        Ok(Some(rec))
+    }
+
+    /// Runs to the end, handing each record to `sink`.
+    pub fn run(&mut self, mut sink: impl FnMut(&Record)) -> Result<(), LinkError> {
+        while let Some(r) = self.step()? {
+            sink(&r);
+        }
+        Ok(())
+    }
+}
