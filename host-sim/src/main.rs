@@ -118,13 +118,13 @@ fn real_main() -> Result<()> {
                 let shown = shown.strip_prefix(&cwd).map(|p| p.to_path_buf()).unwrap_or(shown);
                 match Scenario::load(&f) {
                     Ok(sc) => println!(
-                        "{:<48} {:>7} Hz {:>5} s  {}",
+                        "{:<56} {:>7} Hz {:>5} s  {}",
                         shown.display(),
                         sc.sim.control_rate_hz,
                         sc.sim.duration_s,
                         sc.description
                     ),
-                    Err(e) => println!("{:<48} INVALID: {e}", shown.display()),
+                    Err(e) => println!("{:<56} INVALID: {e}", shown.display()),
                 }
             }
             Ok(())
