@@ -1,0 +1,202 @@
+//! Bad input: NaN and infinite sensors, and invalid scenario files.
+
+use proptest::prelude::*;
+use tacit_controllers::*;
+use tacit_sim::Scenario;
+use tacit_tests::{load, scenario_path, MOBILE};
+
+fn configured_follower() -> Follower {
+    let sc = load("a1-follower-manoeuvres");
+    let mut f = Follower::new();
+    f.configure(&Configure { control_rate_hz: 5000.0, params: sc.follower }).unwrap();
+    f
+}
+
+fn configured_leaders() -> Vec<Leader> {
+    ["a1-follower-manoeuvres", "a2-open-loop-forward", "a5-closed-loop-backward-pos"]
+        .iter()
+        .map(|n| {
+            let sc = load(n);
+            let mut l = Leader::new();
+            l.configure(&Configure { control_rate_hz: sc.sim.control_rate_hz as f32, params: sc.leader }).unwrap();
+            l
+        })
+        .collect()
+}
+
+const BAD: [f32; 3] = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+
+fn assert_fault(c: &Command, what: &str) {
+    assert_eq!(c.status.mode, Mode::Fault, "{what}");
+    assert!(c.status.flags & flags::SENSOR_FAULT != 0, "{what}");
+    assert_eq!((c.u_mps, c.r_radps), (0.0, 0.0), "{what}");
+}
+
+#[test]
+fn non_finite_sensors_give_a_fault_and_zero_commands() {
+    let good = FollowerSensors { force_n: 40.0, torque_nm: 8.0, ..Default::default() };
+    for bad in BAD {
+        for field in 0..5 {
+            let mut f = configured_follower();
+            let mut s = good;
+            match field {
+                0 => s.force_n = bad,
+                1 => s.torque_nm = bad,
+                2 => s.odom_x_m = bad,
+                3 => s.odom_y_m = bad,
+                _ => s.odom_theta_rad = bad,
+            }
+            assert_fault(&f.step(&s), &format!("follower field {field} = {bad}"));
+            // And it recovers on the next good sample.
+            let c = f.step(&good);
+            assert_eq!(c.status.mode, Mode::Running);
+        }
+    }
+    let good = LeaderSensors { x_m: 4.0, y_m: 1.0, theta_rad: 0.3, phi_l_rad: 0.0 };
+    for bad in BAD {
+        for field in 0..4 {
+            for mut l in configured_leaders() {
+                let mut s = good;
+                match field {
+                    0 => s.x_m = bad,
+                    1 => s.y_m = bad,
+                    2 => s.theta_rad = bad,
+                    _ => s.phi_l_rad = bad,
+                }
+                assert_fault(&l.step(&s), &format!("leader field {field} = {bad}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn out_of_range_sensors_give_a_fault() {
+    let mut f = configured_follower();
+    assert_fault(&f.step(&FollowerSensors { force_n: 1.0e6, ..Default::default() }), "huge force");
+    let mut l = configured_leaders().remove(2);
+    assert_fault(&l.step(&LeaderSensors { x_m: 1.0e5, ..Default::default() }), "leader far away");
+}
+
+#[test]
+fn unconfigured_controllers_command_zero() {
+    let c = Follower::new().step(&FollowerSensors::default());
+    assert_eq!((c.u_mps, c.r_radps, c.status.mode), (0.0, 0.0, Mode::Unconfigured));
+    assert!(c.status.flags & flags::NOT_CONFIGURED != 0);
+    let c = Leader::new().step(&LeaderSensors::default());
+    assert_eq!((c.u_mps, c.r_radps, c.status.mode), (0.0, 0.0, Mode::Unconfigured));
+}
+
+proptest! {
+    /// Any f32 sensor values: never a NaN or infinite command.
+    #[test]
+    fn commands_are_always_finite(a in any::<f32>(), b in any::<f32>(), c in any::<f32>(), d in any::<f32>(), e in any::<f32>(), n in 0u32..50) {
+        let mut f = configured_follower();
+        let mut leaders = configured_leaders();
+        for _ in 0..n {
+            f.step(&FollowerSensors { force_n: 40.0, torque_nm: 8.0, ..Default::default() });
+        }
+        let cmd = f.step(&FollowerSensors { force_n: a, torque_nm: b, odom_x_m: c, odom_y_m: d, odom_theta_rad: e });
+        prop_assert!(cmd.u_mps.is_finite() && cmd.r_radps.is_finite());
+        for l in leaders.iter_mut() {
+            let cmd = l.step(&LeaderSensors { x_m: a, y_m: b, theta_rad: c, phi_l_rad: d });
+            prop_assert!(cmd.u_mps.is_finite() && cmd.r_radps.is_finite(), "{:?}", cmd);
+        }
+    }
+
+    /// Plausible-range sensors far outside the funnel: finite, flagged commands.
+    #[test]
+    fn funnel_exit_saturates_and_flags(force in -50.0f32..150.0, torque in -60.0f32..60.0) {
+        let mut f = configured_follower();
+        for _ in 0..200_000 { f.step(&FollowerSensors { force_n: 10.05, ..Default::default() }); }
+        let cmd = f.step(&FollowerSensors { force_n: force, torque_nm: torque, ..Default::default() });
+        prop_assert!(cmd.u_mps.is_finite() && cmd.r_radps.is_finite());
+        let outside = !(force - 10.0 > 0.0 && force - 10.0 < 0.1000001) || torque.abs() >= 0.1000001;
+        if outside {
+            prop_assert!(cmd.status.flags & (flags::FUNNEL_EXIT_FORCE | flags::FUNNEL_EXIT_TORQUE) != 0);
+            prop_assert!(cmd.status.funnel_margin <= 0.0);
+        }
+        prop_assert!(cmd.u_mps.abs() <= 0.1 * ppc::TRANSFORM_LIMIT + 1e-6);
+    }
+}
+
+/// The follower's sensor frame has no field that could carry the leader's information: this
+/// destructuring stops compiling if one is ever added.
+#[test]
+fn follower_frame_holds_only_its_own_sensors() {
+    let FollowerSensors { force_n, torque_nm, odom_x_m, odom_y_m, odom_theta_rad } = FollowerSensors::default();
+    assert_eq!([force_n, torque_nm, odom_x_m, odom_y_m, odom_theta_rad], [0.0; 5]);
+}
+
+fn mutate(name: &str, key: &str, value: &str) -> String {
+    let text = std::fs::read_to_string(scenario_path(name)).unwrap();
+    let mut found = false;
+    let out: Vec<String> = text
+        .lines()
+        .map(|l| {
+            if l.split('=').next().map(str::trim) == Some(key) && !found {
+                found = true;
+                format!("{key} = {value}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    assert!(found, "{name} has no key {key}");
+    out.join("\n")
+}
+
+#[test]
+fn invalid_scenarios_are_refused_naming_the_key() {
+    let cases = [
+        ("a1-follower-manoeuvres", "rho_f0_n", "5.0", "follower.rho_f0_n", "Assumption 2.1"),
+        ("a1-follower-manoeuvres", "rho_tau0_nm", "4.0", "follower.rho_tau0_nm", "Assumption 2.2"),
+        ("a1-follower-manoeuvres", "k_f_mps", "0.0", "follower.k_f_mps", "> 0"),
+        ("a1-follower-manoeuvres", "k_tau_radps", "-1.0", "follower.k_tau_radps", "> 0"),
+        ("a1-follower-manoeuvres", "rho_f_inf_n", "60.0", "follower.rho_f0_n", "rho_f_inf_n"),
+        ("a1-follower-manoeuvres", "torque_max_nm", "45.0", "follower.torque_max_nm", ""),
+        ("a1-follower-manoeuvres", "control_rate_hz", "0.0", "sim.control_rate_hz", "[1, 1e6]"),
+        ("a1-follower-manoeuvres", "substeps", "0", "sim.substeps", ""),
+        ("a1-follower-manoeuvres", "force_n", "60.0", "initial.force_n", ""),
+        ("a1-follower-manoeuvres", "torque_nm", "41.0", "initial.torque_nm", ""),
+        ("a1-follower-manoeuvres", "duration_s", "-1.0", "sim.duration_s", ""),
+        ("a5-closed-loop-backward-pos", "k_per_s", "0.0", "leader.k_per_s", "> 0"),
+        ("a5-closed-loop-backward-pos", "eigenvalues_per_s", "[-0.5, 0.5, -0.5]", "leader.eigenvalues_per_s", "< 0"),
+        ("a5-closed-loop-backward-pos", "stop_bound_m", "0.0", "leader.stop_bound_m", ""),
+        ("a5-closed-loop-backward-pos", "x_l_m", "0.9362", "initial.x_l_m", "Remark 2.18"),
+        ("a2-open-loop-forward", "eigenvalues_per_s", "[-0.5, 0.0]", "leader.eigenvalues_per_s", ""),
+        ("a2-open-loop-forward", "stop_epsilon_mps", "-0.01", "leader.stop_epsilon_mps", ""),
+        ("a2-open-loop-forward", "x_l_m", "0.01", "initial.x_l_m", "ε"),
+        ("a4-closed-loop-forward-pos", "max_compression_m", "2.0", "plant.max_compression_m", ""),
+    ];
+    for (file, key, value, want_key, want_text) in cases {
+        let text = mutate(file, key, value);
+        let err = Scenario::parse(&text, file).expect_err(&format!("{file}: {key} = {value} was accepted"));
+        assert_eq!(err.key(), Some(want_key), "{file}: {key} = {value}: {err}");
+        let msg = err.to_string();
+        assert!(msg.contains(want_key) && msg.contains(want_text), "{file}: message `{msg}` lacks `{want_text}`");
+    }
+}
+
+#[test]
+fn unknown_missing_and_mistyped_keys_are_refused_by_name() {
+    let base = std::fs::read_to_string(scenario_path("a5-closed-loop-backward-pos")).unwrap();
+    let unknown = base.replace("k_f_mps = 1.0", "k_f_mps = 1.0\nk_f_typo = 2.0");
+    let e = Scenario::parse(&unknown, "x").unwrap_err().to_string();
+    assert!(e.contains("k_f_typo"), "{e}");
+    let missing = base.replace("k_f_mps = 1.0\n", "");
+    let e = Scenario::parse(&missing, "x").unwrap_err().to_string();
+    assert!(e.contains("k_f_mps"), "{e}");
+    let typed = base.replace("k_f_mps = 1.0", "k_f_mps = \"fast\"");
+    let e = Scenario::parse(&typed, "x").unwrap_err().to_string();
+    assert!(e.contains("k_f_mps"), "{e}");
+    let law = base.replace("law = \"closed-loop\"", "law = \"teleport\"");
+    let e = Scenario::parse(&law, "x").unwrap_err().to_string();
+    assert!(e.contains("teleport"), "{e}");
+}
+
+#[test]
+fn every_shipped_scenario_is_valid() {
+    for n in MOBILE {
+        load(n);
+    }
+}
