@@ -78,9 +78,15 @@ impl Gains4 {
     /// Λ of (2.46) for n = 4.
     pub fn lambda(&self) -> Matrix3<f32> {
         Matrix3::new(
-            self.p.x, self.p.y, self.p.z, //
-            -self.k, self.k, 0.0, //
-            0.0, -self.k, 2.0 * self.k,
+            self.p.x,
+            self.p.y,
+            self.p.z, //
+            -self.k,
+            self.k,
+            0.0, //
+            0.0,
+            -self.k,
+            2.0 * self.k,
         )
     }
 
@@ -88,10 +94,7 @@ impl Gains4 {
     /// from 0.
     pub fn law(&self, z: &Vector4<f32>) -> Vector2<f32> {
         let z1 = z.x;
-        Vector2::new(
-            -self.k * z1,
-            self.p.x * z.y + self.p.y * z.z / z1 + self.p.z * z.w / (z1 * z1),
-        )
+        Vector2::new(-self.k * z1, self.p.x * z.y + self.p.y * z.z / z1 + self.p.z * z.w / (z1 * z1))
     }
 }
 

@@ -2,7 +2,7 @@
 
 use crate::controller::Controller;
 use crate::status::{flags, Command, Mode};
-use crate::wire::{encode, Decoder, DecodeStats, Frame, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
+use crate::wire::{encode, DecodeStats, Decoder, Frame, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
 use serde::de::DeserializeOwned;
 
 /// What the endpoint did with a completed frame.

@@ -70,11 +70,7 @@ impl FollowerParams {
 
     /// ρ_τ as a [`Performance`].
     pub fn rho_tau(&self) -> Performance {
-        Performance {
-            initial: self.rho_tau0_nm,
-            steady: self.rho_tau_inf_nm,
-            decay_per_s: self.rho_tau_decay_per_s,
-        }
+        Performance { initial: self.rho_tau0_nm, steady: self.rho_tau_inf_nm, decay_per_s: self.rho_tau_decay_per_s }
     }
 
     /// Checks every parameter; the error names the first offending key.

@@ -264,11 +264,8 @@ impl Controller for Leader {
             LeaderParams::ClosedLoop(p) => Law::ClosedLoop { p, g: design4(p.k_per_s, p.eigenvalues_per_s)? },
             LeaderParams::Scripted(p) => Law::Scripted { p },
         };
-        self.active = Some(Active {
-            law,
-            position_range_m: cfg.params.position_range_m(),
-            dt_s: 1.0 / cfg.control_rate_hz,
-        });
+        self.active =
+            Some(Active { law, position_range_m: cfg.params.position_range_m(), dt_s: 1.0 / cfg.control_rate_hz });
         self.tick = 0;
         Ok(())
     }

@@ -74,15 +74,6 @@ pub struct Command {
 impl Command {
     /// Zero velocity with the given mode and flags.
     pub fn zero(mode: Mode, flags: u16) -> Self {
-        Command {
-            u_mps: 0.0,
-            r_radps: 0.0,
-            status: Status {
-                mode,
-                flags,
-                funnel_margin: 1.0,
-                frame_errors: 0,
-            },
-        }
+        Command { u_mps: 0.0, r_radps: 0.0, status: Status { mode, flags, funnel_margin: 1.0, frame_errors: 0 } }
     }
 }

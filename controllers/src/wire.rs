@@ -114,10 +114,7 @@ pub fn encode<M: Serialize>(seq: u32, msg: &M, out: &mut [u8]) -> Result<usize, 
         .len();
     let crc = CRC.checksum(payload.get(..body_len).ok_or(EncodeError::TooLarge)?);
     let total = body_len + CRC_LEN;
-    payload
-        .get_mut(body_len..total)
-        .ok_or(EncodeError::TooLarge)?
-        .copy_from_slice(&crc.to_le_bytes());
+    payload.get_mut(body_len..total).ok_or(EncodeError::TooLarge)?.copy_from_slice(&crc.to_le_bytes());
     let src = payload.get(..total).ok_or(EncodeError::TooLarge)?;
     let n = cobs::try_encode(src, out).map_err(|_| EncodeError::TooLarge)?;
     *out.get_mut(n).ok_or(EncodeError::TooLarge)? = 0;
@@ -166,12 +163,13 @@ pub struct Decoder {
 impl Decoder {
     /// A decoder with the given sequence policy.
     pub const fn new(policy: SeqPolicy) -> Self {
-        Decoder { buf: heapless::Vec::new(), overflow: false, policy, last_seq: None, stats: DecodeStats {
-            frames: 0,
-            errors: [0; FrameError::KINDS],
-            seq_gaps: 0,
-            empty: 0,
-        } }
+        Decoder {
+            buf: heapless::Vec::new(),
+            overflow: false,
+            policy,
+            last_seq: None,
+            stats: DecodeStats { frames: 0, errors: [0; FrameError::KINDS], seq_gaps: 0, empty: 0 },
+        }
     }
 
     /// What the decoder has seen so far.

@@ -121,7 +121,8 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let summary = report::Summary::new(sc, opts.link.name(), wall_s, metrics);
     if let Some(dir) = &opts.out {
         let p = dir.join("summary.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&summary)?).with_context(|| format!("cannot write {}", p.display()))?;
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
+            .with_context(|| format!("cannot write {}", p.display()))?;
         files.push(p);
         if opts.plots {
             files.extend(plot::write_plots(dir, &sc.name, &plot.points)?);

@@ -51,9 +51,7 @@ impl<C> InProc<C> {
 
 impl<C: Controller> RobotLink<C> for InProc<C> {
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
-        self.ctrl
-            .configure(cfg)
-            .map_err(|e| LinkError::ConfigRejected { robot: self.robot, detail: e.to_string() })
+        self.ctrl.configure(cfg).map_err(|e| LinkError::ConfigRejected { robot: self.robot, detail: e.to_string() })
     }
 
     fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
@@ -105,15 +103,14 @@ where
         let robot = self.robot;
         let mut out = [0u8; MAX_FRAME];
         let n = encode(self.seq, msg, &mut out).map_err(|_| LinkError::Encode { robot })?;
-        self.io
-            .write_all(&out[..n])
-            .map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+        self.io.write_all(&out[..n]).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
         self.io.flush().map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
         let sent = self.seq;
         self.seq = self.seq.wrapping_add(1);
         loop {
             if self.rx_pos == self.rx_len {
-                self.rx_len = self.io.read(&mut self.rx).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+                self.rx_len =
+                    self.io.read(&mut self.rx).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
                 self.rx_pos = 0;
                 if self.rx_len == 0 {
                     return Err(LinkError::Closed { robot });

@@ -135,7 +135,8 @@ fn real_main() -> Result<()> {
             println!("{:>10} {:>10} {:>12} {:>10} {:>12}", "rate_hz", "ticks", "violations", "first_s", "min_margin");
             for rate in rates_hz {
                 let s = sc.with_control_rate(rate)?;
-                let opts = RunOptions { link: LinkKind::InProc, out: None, trace_every: 1, plots: false, progress: false };
+                let opts =
+                    RunOptions { link: LinkKind::InProc, out: None, trace_every: 1, plots: false, progress: false };
                 let m = run_scenario(&s, &opts)?.summary.metrics;
                 println!(
                     "{:>10} {:>10} {:>12} {:>10} {:>12.4}",

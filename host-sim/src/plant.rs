@@ -194,7 +194,12 @@ mod tests {
 
     #[test]
     fn contact_is_compression_only() {
-        let c = Contact { force_stiffness_n_per_m: 500.0, torque_stiffness_nm: 40.0, natural_length_m: 1.0, max_compression_m: 0.1 };
+        let c = Contact {
+            force_stiffness_n_per_m: 500.0,
+            torque_stiffness_nm: 40.0,
+            natural_length_m: 1.0,
+            max_compression_m: 0.1,
+        };
         let s = State { x_l: 1.2, y_l: 0.0, theta_l: 0.0, x_f: 0.0, y_f: 0.0, theta_f: 0.0 };
         assert_eq!(s.derive(&c).force, 0.0);
         let s = State { x_l: 0.95, ..s };

@@ -180,7 +180,10 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
         let n = points.len().max(1);
         for i in (0..n).step_by((n / 12).max(1)) {
             if let Some(p) = points.get(i) {
-                chart.draw_series(std::iter::once(PathElement::new(vec![(p.x_f, p.y_f), (p.x_l, p.y_l)], RGBColor(150, 150, 150))))?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(p.x_f, p.y_f), (p.x_l, p.y_l)],
+                    RGBColor(150, 150, 150),
+                )))?;
             }
         }
         chart
@@ -191,7 +194,12 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
             .draw_series(LineSeries::new(points.iter().map(|p| (p.x_f, p.y_f)), RED.stroke_width(2)))?
             .label("follower")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font((FONT, 13)).draw()?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()?;
         root.present().context("trajectories.png")?;
     }
     written.push(path);

@@ -93,7 +93,8 @@ impl Metrics {
         Metrics {
             min_funnel_margin: f64::INFINITY,
             force_desired: sc.follower.force_desired_n as f64,
-            length_desired: sc.plant.natural_length_m - sc.follower.force_desired_n as f64 / sc.plant.force_stiffness_n_per_m,
+            length_desired: sc.plant.natural_length_m
+                - sc.follower.force_desired_n as f64 / sc.plant.force_stiffness_n_per_m,
             leader_bar_length: match sc.leader {
                 LeaderParams::ClosedLoop(p) => Some(p.bar_length_desired_m as f64),
                 _ => None,

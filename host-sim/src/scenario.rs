@@ -5,9 +5,7 @@
 
 use serde::Deserialize;
 use std::path::Path;
-use tacit_controllers::{
-    ClosedLoopParams, FollowerParams, LeaderParams, OpenLoopParams, ScriptedParams, Turn,
-};
+use tacit_controllers::{ClosedLoopParams, FollowerParams, LeaderParams, OpenLoopParams, ScriptedParams, Turn};
 
 /// A refused scenario: the key and the reason.
 #[derive(Debug, thiserror::Error)]
@@ -131,7 +129,11 @@ impl Scenario {
                     return Err(invalid(
                         origin,
                         "leader.turns",
-                        format!("has {} entries; at most {} are supported", s.turns.len(), tacit_controllers::leader::MAX_TURNS),
+                        format!(
+                            "has {} entries; at most {} are supported",
+                            s.turns.len(),
+                            tacit_controllers::leader::MAX_TURNS
+                        ),
                     ));
                 }
                 let mut turns = [Turn::default(); tacit_controllers::leader::MAX_TURNS];
@@ -225,7 +227,10 @@ impl Scenario {
         if !(i.force_n > 0.0 && i.force_n < f_max) {
             return bad(
                 "initial.force_n",
-                format!("is {} N; the contact gives forces in (0, {f_max}) N (compression only, below maximum compression)", i.force_n),
+                format!(
+                    "is {} N; the contact gives forces in (0, {f_max}) N (compression only, below maximum compression)",
+                    i.force_n
+                ),
             );
         }
         if i.torque_nm.abs() >= p.torque_stiffness_nm {
@@ -254,7 +259,11 @@ impl Scenario {
         if i.torque_nm.abs() >= fp.rho_tau0_nm as f64 {
             return bad(
                 "follower.rho_tau0_nm",
-                format!("Assumption 2.2 violated: need |T(0)| < ρ_τ(0), but |T(0)| = {} N·m and ρ_τ(0) = {} N·m", i.torque_nm.abs(), fp.rho_tau0_nm),
+                format!(
+                    "Assumption 2.2 violated: need |T(0)| < ρ_τ(0), but |T(0)| = {} N·m and ρ_τ(0) = {} N·m",
+                    i.torque_nm.abs(),
+                    fp.rho_tau0_nm
+                ),
             );
         }
         if fp.torque_max_nm as f64 >= p.torque_stiffness_nm {
@@ -271,16 +280,20 @@ impl Scenario {
         }
 
         // Leader: the controller's own checks, then the start it needs.
-        self.leader
-            .validate()
-            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), reason_of(&e)))?;
+        self.leader.validate().map_err(|e| invalid(origin, &format!("leader.{}", e.param), reason_of(&e)))?;
         match &self.leader {
             LeaderParams::OpenLoop(lp) => {
                 if (lp.k_per_s as f64 * i.x_l_m).abs() <= lp.stop_epsilon_mps as f64 {
-                    return bad("initial.x_l_m", "starts inside the ε stop region |k x_l| ≤ ε: the leader would never move".into());
+                    return bad(
+                        "initial.x_l_m",
+                        "starts inside the ε stop region |k x_l| ≤ ε: the leader would never move".into(),
+                    );
                 }
                 if (i.theta_rad + i.phi_l_rad).cos().abs() < 1e-3 {
-                    return bad("initial.theta_rad", "gives cos θ_l ≈ 0, where the open-loop law (2.55) is singular".into());
+                    return bad(
+                        "initial.theta_rad",
+                        "gives cos θ_l ≈ 0, where the open-loop law (2.55) is singular".into(),
+                    );
                 }
             }
             LeaderParams::ClosedLoop(lp) => {
@@ -288,11 +301,17 @@ impl Scenario {
                 if z1.abs() <= lp.stop_bound_m as f64 {
                     return bad(
                         "initial.x_l_m",
-                        format!("gives |z₁(0)| = {:.4} m ≤ b₁: the closed-loop leader would never move (Remark 2.18)", z1.abs()),
+                        format!(
+                            "gives |z₁(0)| = {:.4} m ≤ b₁: the closed-loop leader would never move (Remark 2.18)",
+                            z1.abs()
+                        ),
                     );
                 }
                 if i.theta_rad.cos().abs() < 1e-3 {
-                    return bad("initial.theta_rad", "gives cos θ ≈ 0, where the chained form (2.59) is singular".into());
+                    return bad(
+                        "initial.theta_rad",
+                        "gives cos θ ≈ 0, where the chained form (2.59) is singular".into(),
+                    );
                 }
             }
             LeaderParams::Scripted(_) => {}

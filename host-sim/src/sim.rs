@@ -29,12 +29,7 @@ impl LinkKind {
 
 /// The leader's sensor model: its own pose and its own free-joint encoder. Nothing of the follower's.
 pub fn leader_sensors(s: &State, d: &Derived) -> LeaderSensors {
-    LeaderSensors {
-        x_m: s.x_l as f32,
-        y_m: s.y_l as f32,
-        theta_rad: wrap(s.theta_l) as f32,
-        phi_l_rad: d.phi_l as f32,
-    }
+    LeaderSensors { x_m: s.x_l as f32, y_m: s.y_l as f32, theta_rad: wrap(s.theta_l) as f32, phi_l_rad: d.phi_l as f32 }
 }
 
 /// The follower's sensor model: the contact's force and torque and its own odometry. Nothing of the
@@ -63,7 +58,8 @@ impl Funnels {
     /// (ρ_f, ρ_τ) at `t`.
     pub fn rho(&self, t: f64) -> (f64, f64) {
         let p = &self.p;
-        let f = (p.rho_f0_n as f64 - p.rho_f_inf_n as f64) * (-(p.rho_f_decay_per_s as f64) * t).exp() + p.rho_f_inf_n as f64;
+        let f = (p.rho_f0_n as f64 - p.rho_f_inf_n as f64) * (-(p.rho_f_decay_per_s as f64) * t).exp()
+            + p.rho_f_inf_n as f64;
         let tau = (p.rho_tau0_nm as f64 - p.rho_tau_inf_nm as f64) * (-(p.rho_tau_decay_per_s as f64) * t).exp()
             + p.rho_tau_inf_nm as f64;
         (f, tau)
@@ -118,7 +114,9 @@ impl Simulation {
     /// A simulation of `sc` over the given link kind, both controllers configured.
     pub fn new(sc: &Scenario, link: LinkKind) -> Result<Simulation, LinkError> {
         let (l, f): (Box<dyn RobotLink<Leader>>, Box<dyn RobotLink<Follower>>) = match link {
-            LinkKind::InProc => (Box::new(InProc::new(Leader::new(), "leader")), Box::new(InProc::new(Follower::new(), "follower"))),
+            LinkKind::InProc => {
+                (Box::new(InProc::new(Leader::new(), "leader")), Box::new(InProc::new(Follower::new(), "follower")))
+            }
             LinkKind::Bytes => (Box::new(bytes(Leader::new(), "leader")), Box::new(bytes(Follower::new(), "follower"))),
         };
         Simulation::with_links(sc, l, f)
@@ -186,12 +184,8 @@ impl Simulation {
             xi_f: 2.0 * (d.force - self.funnels.force_desired() - 0.5 * rho_f) / rho_f,
             xi_tau: d.torque / rho_tau,
         };
-        let inputs = Inputs {
-            u_l: cl.u_mps as f64,
-            r_l: cl.r_radps as f64,
-            u_f: cf.u_mps as f64,
-            r_f: cf.r_radps as f64,
-        };
+        let inputs =
+            Inputs { u_l: cl.u_mps as f64, r_l: cl.r_radps as f64, u_f: cf.u_mps as f64, r_f: cf.r_radps as f64 };
         self.integrator.advance(&mut self.state, &inputs, self.dt);
         self.tick += 1;
         Ok(Some(rec))

@@ -14,8 +14,12 @@ fn any_f32() -> impl Strategy<Value = f32> {
 }
 
 fn leader_sensors() -> impl Strategy<Value = LeaderSensors> {
-    (any_f32(), any_f32(), any_f32(), any_f32())
-        .prop_map(|(x_m, y_m, theta_rad, phi_l_rad)| LeaderSensors { x_m, y_m, theta_rad, phi_l_rad })
+    (any_f32(), any_f32(), any_f32(), any_f32()).prop_map(|(x_m, y_m, theta_rad, phi_l_rad)| LeaderSensors {
+        x_m,
+        y_m,
+        theta_rad,
+        phi_l_rad,
+    })
 }
 
 fn follower_sensors() -> impl Strategy<Value = FollowerSensors> {
@@ -29,15 +33,17 @@ fn follower_sensors() -> impl Strategy<Value = FollowerSensors> {
 }
 
 fn command() -> impl Strategy<Value = Command> {
-    (any_f32(), any_f32(), 0u8..5, any::<u16>(), any_f32(), any::<u16>()).prop_map(|(u, r, mode, flags, m, e)| Command {
-        u_mps: u,
-        r_radps: r,
-        status: Status {
-            mode: [Mode::Unconfigured, Mode::Running, Mode::Stopped, Mode::Fault, Mode::Ready][mode as usize],
-            flags,
-            funnel_margin: m,
-            frame_errors: e,
-        },
+    (any_f32(), any_f32(), 0u8..5, any::<u16>(), any_f32(), any::<u16>()).prop_map(|(u, r, mode, flags, m, e)| {
+        Command {
+            u_mps: u,
+            r_radps: r,
+            status: Status {
+                mode: [Mode::Unconfigured, Mode::Running, Mode::Stopped, Mode::Fault, Mode::Ready][mode as usize],
+                flags,
+                funnel_margin: m,
+                frame_errors: e,
+            },
+        }
     })
 }
 

@@ -38,10 +38,14 @@ fn n4_gains_give_the_requested_spectrum() {
             }
             // Distinct eigenvalues can be checked directly.
             if l[0] != l[1] && l[1] != l[2] && l[0] != l[2] {
-                let mut ev: Vec<f64> = lam.complex_eigenvalues().iter().map(|c| {
-                    assert!(c.im.abs() < 1e-3, "complex eigenvalue {c}");
-                    c.re
-                }).collect();
+                let mut ev: Vec<f64> = lam
+                    .complex_eigenvalues()
+                    .iter()
+                    .map(|c| {
+                        assert!(c.im.abs() < 1e-3, "complex eigenvalue {c}");
+                        c.re
+                    })
+                    .collect();
                 ev.sort_by(f64::total_cmp);
                 let mut want: Vec<f64> = l.iter().map(|&x| x as f64).collect();
                 want.sort_by(f64::total_cmp);
