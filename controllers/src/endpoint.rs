@@ -76,7 +76,17 @@ where
 
     /// Feeds one received byte; returns the reply when it completes a frame.
     pub fn push(&mut self, byte: u8) -> Option<Reply> {
-        let frame = self.decoder.push::<ToRobot<C::Params, C::Sensors>>(byte)?;
+        self.feed(&[byte]).1
+    }
+
+    /// Feeds received bytes up to the first frame they complete; returns how many were consumed and
+    /// the reply, if a frame completed. Call again with the rest.
+    pub fn feed(&mut self, bytes: &[u8]) -> (usize, Option<Reply>) {
+        let (used, frame) = self.decoder.feed::<ToRobot<C::Params, C::Sensors>>(bytes);
+        (used, frame.and_then(|f| self.answer(f)))
+    }
+
+    fn answer(&mut self, frame: Result<Frame<ToRobot<C::Params, C::Sensors>>, FrameError>) -> Option<Reply> {
         let (seq, mut cmd, event) = match frame {
             Ok(Frame { seq, msg: ToRobot::Configure(cfg) }) => {
                 let r = self.ctrl.configure(&cfg);

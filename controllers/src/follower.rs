@@ -3,9 +3,9 @@
 //! It feels the bar force F and torque T at its compliant joint. It never sees the leader.
 
 use crate::config::{self, ConfigError, Reason};
-use crate::controller::{tick_time, Configure, Controller};
+use crate::controller::{Configure, Controller};
 use crate::math::all_finite;
-use crate::ppc::{transform, Performance};
+use crate::ppc::{transform, Performance, PerformanceClock};
 use crate::status::{flags, Command, Mode, Status};
 use serde::{Deserialize, Serialize};
 
@@ -98,9 +98,8 @@ impl FollowerParams {
 #[derive(Clone, Copy, Debug)]
 struct Active {
     p: FollowerParams,
-    rho_f: Performance,
-    rho_tau: Performance,
-    dt_s: f32,
+    rho_f: PerformanceClock,
+    rho_tau: PerformanceClock,
 }
 
 /// The follower controller.
@@ -168,22 +167,25 @@ impl Controller for Follower {
     fn configure(&mut self, cfg: &Configure<FollowerParams>) -> Result<(), ConfigError> {
         config::control_rate(cfg.control_rate_hz)?;
         cfg.params.validate()?;
+        let dt_s = 1.0 / cfg.control_rate_hz;
         self.active = Some(Active {
             p: cfg.params,
-            rho_f: cfg.params.rho_f(),
-            rho_tau: cfg.params.rho_tau(),
-            dt_s: 1.0 / cfg.control_rate_hz,
+            rho_f: PerformanceClock::new(cfg.params.rho_f(), dt_s),
+            rho_tau: PerformanceClock::new(cfg.params.rho_tau(), dt_s),
         });
         self.tick = 0;
         Ok(())
     }
 
     fn step(&mut self, s: &FollowerSensors) -> Command {
-        let Some(a) = self.active else {
+        let Some(a) = self.active.as_mut() else {
             return Command::zero(Mode::Unconfigured, flags::NOT_CONFIGURED);
         };
-        let t = tick_time(self.tick, a.dt_s);
+        let tick = self.tick;
         self.tick = self.tick.saturating_add(1);
+        // The funnels advance every tick, whatever the sensors say, so they stay in step with time.
+        let rho_f = a.rho_f.at_tick(tick);
+        let rho_tau = a.rho_tau.at_tick(tick);
         let in_range = all_finite(&[s.force_n, s.torque_nm, s.odom_x_m, s.odom_y_m, s.odom_theta_rad])
             && s.force_n.abs() <= a.p.force_range_n
             && s.torque_nm.abs() <= a.p.torque_range_nm
@@ -192,7 +194,7 @@ impl Controller for Follower {
         if !in_range {
             return Command::zero(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let law = follower_law(&a.p, s.force_n, s.torque_nm, a.rho_f.at(t), a.rho_tau.at(t));
+        let law = follower_law(&a.p, s.force_n, s.torque_nm, rho_f, rho_tau);
         Command {
             u_mps: law.u_mps,
             r_radps: law.r_radps,

@@ -43,6 +43,39 @@ impl Performance {
     }
 }
 
+/// Ticks between exact re-evaluations of e^{−l t} in [`PerformanceClock`].
+pub const ANCHOR_TICKS: u32 = 256;
+
+/// ρ(t) tick by tick, cheaply: e^{−l t} is advanced by one multiplication per tick and re-anchored
+/// with an exact `expf` every [`ANCHOR_TICKS`] ticks, so rounding cannot accumulate (relative error of
+/// the decaying part ≤ 256 ulp ≈ 1.5·10⁻⁵) and every target computes the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PerformanceClock {
+    perf: Performance,
+    dt_s: f32,
+    factor: f32,
+    decay: f32,
+    next_tick: u32,
+}
+
+impl PerformanceClock {
+    /// A clock for `perf` sampled every `dt_s` seconds.
+    pub fn new(perf: Performance, dt_s: f32) -> Self {
+        PerformanceClock { perf, dt_s, factor: libm::expf(-perf.decay_per_s * dt_s), decay: 1.0, next_tick: 0 }
+    }
+
+    /// ρ at `tick`. Sequential ticks cost one multiplication; any other tick is evaluated exactly.
+    pub fn at_tick(&mut self, tick: u32) -> f32 {
+        if tick % ANCHOR_TICKS == 0 || tick != self.next_tick {
+            self.decay = libm::expf(-self.perf.decay_per_s * (tick as f32 * self.dt_s));
+        } else {
+            self.decay *= self.factor;
+        }
+        self.next_tick = tick.wrapping_add(1);
+        (self.perf.initial - self.perf.steady) * self.decay + self.perf.steady
+    }
+}
+
 /// The funnel transform of one normalised error, with what the guard did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transformed {
@@ -100,6 +133,21 @@ mod tests {
         assert!((transform(XI_LIMIT).value - TRANSFORM_LIMIT).abs() < 1e-5);
         let n = transform(f32::NAN);
         assert!(n.exited && n.value == 0.0);
+    }
+
+    #[test]
+    fn performance_clock_tracks_the_exact_function() {
+        let p = Performance { initial: 50.0, steady: 0.1, decay_per_s: 2.0 };
+        let dt = 1.0 / 20_000.0;
+        let mut c = PerformanceClock::new(p, dt);
+        let mut worst = 0.0f64;
+        for k in 0..400_000u32 {
+            let exact = 49.9 * libm::exp(-2.0 * k as f64 * dt as f64) + 0.1;
+            worst = worst.max((c.at_tick(k) as f64 - exact).abs() / exact);
+        }
+        assert!(worst < 3e-5, "worst relative error {worst}");
+        // Out-of-sequence ticks are evaluated exactly.
+        assert_eq!(c.at_tick(7), p.at(7.0 * dt));
     }
 
     #[test]

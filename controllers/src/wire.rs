@@ -17,7 +17,12 @@ use serde::{Deserialize, Serialize};
 pub const MAX_PAYLOAD: usize = 128;
 /// Largest encoded frame, COBS overhead and the `0x00` delimiter included.
 pub const MAX_FRAME: usize = cobs::max_encoding_length(MAX_PAYLOAD) + 1;
-const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+/// CRC-32/ISO-HDLC. The MCU uses the 1 KiB byte-wise table; hosts use slice-by-16 (16 KiB) for speed.
+/// Both compute the same checksum.
+#[cfg(target_os = "none")]
+const CRC: crc::Crc<u32, crc::Table<1>> = crc::Crc::<u32, crc::Table<1>>::new(&crc::CRC_32_ISO_HDLC);
+#[cfg(not(target_os = "none"))]
+const CRC: crc::Crc<u32, crc::Table<16>> = crc::Crc::<u32, crc::Table<16>>::new(&crc::CRC_32_ISO_HDLC);
 const CRC_LEN: usize = 4;
 
 /// One frame: a sequence number and a message.
@@ -184,12 +189,18 @@ impl Decoder {
 
     /// Feeds one byte. Returns `Some` when a delimiter closes a non-empty frame.
     pub fn push<M: DeserializeOwned>(&mut self, byte: u8) -> Option<Result<Frame<M>, FrameError>> {
-        if byte != 0 {
-            if !self.overflow && self.buf.push(byte).is_err() {
-                self.overflow = true;
-            }
-            return None;
-        }
+        self.feed(&[byte]).1
+    }
+
+    /// Feeds bytes up to and including the first delimiter. Returns how many bytes were consumed and,
+    /// if a delimiter closed a non-empty frame, the frame or why it was rejected. Call again with the
+    /// rest of the slice to continue.
+    pub fn feed<M: DeserializeOwned>(&mut self, bytes: &[u8]) -> (usize, Option<Result<Frame<M>, FrameError>>) {
+        let Some(end) = bytes.iter().position(|&b| b == 0) else {
+            self.append(bytes);
+            return (bytes.len(), None);
+        };
+        self.append(bytes.get(..end).unwrap_or(&[]));
         let result = if self.overflow {
             Some(Err(FrameError::Oversized))
         } else if self.buf.is_empty() {
@@ -209,7 +220,13 @@ impl Decoder {
             }
             None => {}
         }
-        result
+        (end + 1, result)
+    }
+
+    fn append(&mut self, bytes: &[u8]) {
+        if !self.overflow && self.buf.extend_from_slice(bytes).is_err() {
+            self.overflow = true;
+        }
     }
 
     fn decode_buffer<M: DeserializeOwned>(&mut self) -> Result<Frame<M>, FrameError> {

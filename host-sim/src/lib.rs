@@ -91,16 +91,16 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let mut shown = false;
     let mut write_err: Option<csv::Error> = None;
     while let Some(r) = sim.step()? {
-        metrics.add(&r);
+        metrics.add(r);
         if let Some(tw) = trace.as_mut() {
             if r.tick % every == 0 || r.tick + 1 == steps {
-                if let Err(e) = tw.write(&r) {
+                if let Err(e) = tw.write(r) {
                     write_err.get_or_insert(e);
                 }
             }
         }
         if opts.plots && opts.out.is_some() {
-            plot.add(&r, r.tick + 1 == steps);
+            plot.add(r, r.tick + 1 == steps);
         }
         if r.tick % 8192 == 0 {
             if opts.progress && !shown && start.elapsed().as_secs_f64() > 1.0 {
@@ -111,6 +111,9 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
         }
     }
     let wall_s = start.elapsed().as_secs_f64();
+    if let Some(last) = sim.last_record() {
+        metrics.finish(last);
+    }
     bar.finish_and_clear();
     if let Some(e) = write_err {
         return Err(e).context("writing trace.csv");

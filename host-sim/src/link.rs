@@ -4,7 +4,6 @@
 use embedded_io::{ErrorType, Read, Write};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
-use std::collections::VecDeque;
 use std::convert::Infallible;
 use std::marker::PhantomData;
 use tacit_controllers::endpoint::Endpoint;
@@ -116,9 +115,9 @@ where
                     return Err(LinkError::Closed { robot });
                 }
             }
-            let b = self.rx[self.rx_pos];
-            self.rx_pos += 1;
-            match self.decoder.push::<Command>(b) {
+            let (used, frame) = self.decoder.feed::<Command>(&self.rx[self.rx_pos..self.rx_len]);
+            self.rx_pos += used;
+            match frame {
                 None => continue,
                 Some(Err(err)) => return Err(LinkError::Frame { robot, err }),
                 Some(Ok(f)) if f.seq != sent => return Err(LinkError::WrongSeq { robot, sent, got: f.seq }),
@@ -154,7 +153,8 @@ where
 #[derive(Debug)]
 pub struct Loopback<C: Controller> {
     endpoint: Endpoint<C>,
-    replies: VecDeque<u8>,
+    replies: Vec<u8>,
+    read_pos: usize,
 }
 
 impl<C> Loopback<C>
@@ -164,7 +164,7 @@ where
     C::Sensors: DeserializeOwned,
 {
     pub fn new(ctrl: C) -> Self {
-        Loopback { endpoint: Endpoint::new(ctrl), replies: VecDeque::with_capacity(2 * MAX_FRAME) }
+        Loopback { endpoint: Endpoint::new(ctrl), replies: Vec::with_capacity(2 * MAX_FRAME), read_pos: 0 }
     }
 
     /// The endpoint inside.
@@ -184,10 +184,17 @@ where
     C::Sensors: DeserializeOwned,
 {
     fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
-        for &b in buf {
-            if let Some(reply) = self.endpoint.push(b) {
-                self.replies.extend(reply.as_bytes());
+        if self.read_pos == self.replies.len() {
+            self.replies.clear();
+            self.read_pos = 0;
+        }
+        let mut rest = buf;
+        while !rest.is_empty() {
+            let (used, reply) = self.endpoint.feed(rest);
+            if let Some(reply) = reply {
+                self.replies.extend_from_slice(reply.as_bytes());
             }
+            rest = rest.get(used..).unwrap_or(&[]);
         }
         Ok(buf.len())
     }
@@ -199,10 +206,10 @@ where
 
 impl<C: Controller> Read for Loopback<C> {
     fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
-        let n = buf.len().min(self.replies.len());
-        for (dst, src) in buf.iter_mut().zip(self.replies.drain(..n)) {
-            *dst = src;
-        }
+        let pending = self.replies.get(self.read_pos..).unwrap_or(&[]);
+        let n = buf.len().min(pending.len());
+        buf[..n].copy_from_slice(&pending[..n]);
+        self.read_pos += n;
         Ok(n)
     }
 }

@@ -6,6 +6,9 @@ use std::f64::consts::{PI, TAU};
 
 /// Wraps an angle to (−π, π].
 pub fn wrap(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        return a;
+    }
     let w = a - TAU * (a / TAU).round();
     if w <= -PI {
         w + TAU
@@ -96,7 +99,7 @@ impl State {
         let dx = self.x_l - self.x_f;
         let dy = self.y_l - self.y_f;
         let theta = dy.atan2(dx);
-        let length = dx.hypot(dy);
+        let length = (dx * dx + dy * dy).sqrt();
         let phi_l = wrap(self.theta_l - theta);
         let phi_f = wrap(theta - self.theta_f);
         let compression = c.natural_length_m - length;
@@ -112,25 +115,51 @@ impl State {
     }
 }
 
-/// One unicycle's RK4 increment over `h` with constant (u, r), from heading `th` with (cos, sin) `cs0`.
-///
-/// The field (u cos θ, u sin θ, r) depends on θ alone and θ̇ = r is constant, so RK4's two midpoint
-/// stages are evaluated at the same heading θ + r h/2 and its last at θ + r h; evaluating that midpoint
-/// once is RK4 exactly, not an approximation of it. Returns (Δx, Δy, Δθ, (cos, sin) at the end).
+/// sin and cos of a small angle: Taylor series to full f64 precision for |δ| ≤ 10⁻², else libm.
 #[inline]
-fn unicycle_rk4(u: f64, r: f64, th: f64, cs0: (f64, f64), h: f64) -> (f64, f64, f64, (f64, f64)) {
-    let (sm, cm) = (th + 0.5 * r * h).sin_cos();
-    let (s1, c1) = (th + r * h).sin_cos();
-    let k = h / 6.0 * u;
-    (k * (cs0.0 + 4.0 * cm + c1), k * (cs0.1 + 4.0 * sm + s1), r * h, (c1, s1))
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    if d.abs() > 1.0e-2 {
+        return d.sin_cos();
+    }
+    let d2 = d * d;
+    // Truncation below δ⁹/9! ≈ 3·10⁻²⁴ and δ¹⁰/10!: under an ulp.
+    let s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+    let c = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    (s, c)
 }
 
-/// Integrates the plant with RK4, caching cos/sin of each heading between calls.
+/// (cos, sin) of θ + δ from (cos θ, sin θ) and (sin δ, cos δ).
+#[inline]
+fn rotate((c, s): (f64, f64), (sd, cd): (f64, f64)) -> (f64, f64) {
+    (c * cd - s * sd, s * cd + c * sd)
+}
+
+/// One unicycle's RK4 step over `h` with constant (u, r), from a heading whose (cos, sin) is `cs0`.
+///
+/// The field (u cos θ, u sin θ, r) depends on θ alone and θ̇ = r is constant, so RK4's two midpoint
+/// stages are both at θ + r h/2 and its last at θ + r h: evaluating the midpoint once is RK4 exactly.
+/// The stage headings' cos/sin come from rotating by δ = r h/2. Returns (Δx, Δy, (cos, sin) at the end).
+#[inline]
+fn unicycle_rk4(u: f64, r: f64, cs0: (f64, f64), h: f64) -> (f64, f64, (f64, f64)) {
+    let half = small_sin_cos(0.5 * r * h);
+    let mid = rotate(cs0, half);
+    let end = rotate(mid, half);
+    let k = h / 6.0 * u;
+    (k * (cs0.0 + 4.0 * mid.0 + end.0), k * (cs0.1 + 4.0 * mid.1 + end.1), end)
+}
+
+/// Periods between fresh evaluations of each heading's cos/sin; in between they are carried forward
+/// by exact-to-rounding rotations, so at most this many roundings (≈ 10⁻¹⁴) accumulate.
+const REFRESH_PERIODS: u32 = 64;
+
+/// Integrates the plant with RK4, `substeps` steps per control period.
 #[derive(Clone, Debug)]
 pub struct Integrator {
     substeps: u32,
-    cache_l: (f64, (f64, f64)),
-    cache_f: (f64, (f64, f64)),
+    periods: u32,
+    /// (θ, (cos θ, sin θ)) of each robot at the end of the last period.
+    heading_l: (f64, (f64, f64)),
+    heading_f: (f64, (f64, f64)),
 }
 
 fn cos_sin(th: f64) -> (f64, f64) {
@@ -141,33 +170,43 @@ fn cos_sin(th: f64) -> (f64, f64) {
 impl Integrator {
     /// An integrator taking `substeps` RK4 steps per control period.
     pub fn new(substeps: u32) -> Self {
-        Integrator { substeps: substeps.max(1), cache_l: (f64::NAN, (0.0, 0.0)), cache_f: (f64::NAN, (0.0, 0.0)) }
+        Integrator {
+            substeps: substeps.max(1),
+            periods: 0,
+            heading_l: (f64::NAN, (1.0, 0.0)),
+            heading_f: (f64::NAN, (1.0, 0.0)),
+        }
     }
 
-    fn heading(cache: &mut (f64, (f64, f64)), th: f64) -> (f64, f64) {
-        if cache.0.to_bits() != th.to_bits() {
-            *cache = (th, cos_sin(th));
+    fn start(cache: (f64, (f64, f64)), th: f64, refresh: bool) -> (f64, f64) {
+        if refresh || cache.0.to_bits() != th.to_bits() {
+            cos_sin(th)
+        } else {
+            cache.1
         }
-        cache.1
     }
 
     /// Advances `s` by `dt` under inputs held constant.
     pub fn advance(&mut self, s: &mut State, inp: &Inputs, dt: f64) {
         let h = dt / self.substeps as f64;
+        let refresh = self.periods % REFRESH_PERIODS == 0;
+        self.periods = self.periods.wrapping_add(1);
+        let mut csl = Self::start(self.heading_l, s.theta_l, refresh);
+        let mut csf = Self::start(self.heading_f, s.theta_f, refresh);
         for _ in 0..self.substeps {
-            let csl = Self::heading(&mut self.cache_l, s.theta_l);
-            let (dx, dy, dth, cs1) = unicycle_rk4(inp.u_l, inp.r_l, s.theta_l, (csl.0, csl.1), h);
+            let (dx, dy, end) = unicycle_rk4(inp.u_l, inp.r_l, csl, h);
             s.x_l += dx;
             s.y_l += dy;
-            s.theta_l += dth;
-            self.cache_l = (s.theta_l, cs1);
-            let csf = Self::heading(&mut self.cache_f, s.theta_f);
-            let (dx, dy, dth, cs1) = unicycle_rk4(inp.u_f, inp.r_f, s.theta_f, (csf.0, csf.1), h);
+            s.theta_l += inp.r_l * h;
+            csl = end;
+            let (dx, dy, end) = unicycle_rk4(inp.u_f, inp.r_f, csf, h);
             s.x_f += dx;
             s.y_f += dy;
-            s.theta_f += dth;
-            self.cache_f = (s.theta_f, cs1);
+            s.theta_f += inp.r_f * h;
+            csf = end;
         }
+        self.heading_l = (s.theta_l, csl);
+        self.heading_f = (s.theta_f, csf);
     }
 }
 
@@ -190,6 +229,16 @@ mod tests {
         let y = -u / r * (th1.cos() - th0.cos());
         assert!((s.x_l - x).abs() < 1e-12 && (s.y_l - y).abs() < 1e-12, "{} {}", s.x_l - x, s.y_l - y);
         assert!((s.theta_l - th1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn small_angle_sin_cos_is_exact_to_rounding() {
+        for i in -1000..=1000 {
+            let d = i as f64 * 1.0e-5;
+            let (s, c) = small_sin_cos(d);
+            assert!((s - d.sin()).abs() <= 2.0 * f64::EPSILON * d.abs().max(1e-300));
+            assert!((c - d.cos()).abs() <= 2.0 * f64::EPSILON);
+        }
     }
 
     #[test]

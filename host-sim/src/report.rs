@@ -103,6 +103,30 @@ impl Metrics {
         }
     }
 
+    /// Records the final state from the run's last tick.
+    pub fn finish(&mut self, r: &Record) {
+        let d = &r.derived;
+        let s = &r.state;
+        self.final_state = FinalState {
+            t_s: r.t,
+            x_l_m: s.x_l,
+            y_l_m: s.y_l,
+            theta_l_rad: crate::plant::wrap(s.theta_l),
+            x_f_m: s.x_f,
+            y_f_m: s.y_f,
+            theta_f_rad: crate::plant::wrap(s.theta_f),
+            theta_rad: d.theta,
+            length_m: d.length,
+            phi_l_rad: d.phi_l,
+            phi_f_rad: d.phi_f,
+            force_n: d.force,
+            torque_nm: d.torque,
+            leader_distance_m: s.x_l.hypot(s.y_l),
+            z1_m: self.leader_bar_length.map_or(f64::NAN, |l| s.x_l - l * d.theta.cos()),
+            length_error_m: d.length - self.length_desired,
+        };
+    }
+
     /// Adds one tick.
     pub fn add(&mut self, r: &Record) {
         self.steps += 1;
@@ -129,25 +153,6 @@ impl Metrics {
         self.follower_flag_ticks.add(r.follower.status.flags);
         self.max_abs_u_f_mps = self.max_abs_u_f_mps.max((r.follower.u_mps as f64).abs());
         self.max_abs_r_f_radps = self.max_abs_r_f_radps.max((r.follower.r_radps as f64).abs());
-        let s = &r.state;
-        self.final_state = FinalState {
-            t_s: r.t,
-            x_l_m: s.x_l,
-            y_l_m: s.y_l,
-            theta_l_rad: crate::plant::wrap(s.theta_l),
-            x_f_m: s.x_f,
-            y_f_m: s.y_f,
-            theta_f_rad: crate::plant::wrap(s.theta_f),
-            theta_rad: d.theta,
-            length_m: d.length,
-            phi_l_rad: d.phi_l,
-            phi_f_rad: d.phi_f,
-            force_n: d.force,
-            torque_nm: d.torque,
-            leader_distance_m: s.x_l.hypot(s.y_l),
-            z1_m: self.leader_bar_length.map_or(f64::NAN, |l| s.x_l - l * d.theta.cos()),
-            length_error_m: d.length - self.length_desired,
-        };
     }
 }
 

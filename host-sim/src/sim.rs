@@ -108,6 +108,7 @@ pub struct Simulation {
     steps: u64,
     rate_hz: f64,
     dt: f64,
+    record: Option<Record>,
 }
 
 impl Simulation {
@@ -143,6 +144,7 @@ impl Simulation {
             steps: sc.steps(),
             rate_hz: sc.sim.control_rate_hz,
             dt: 1.0 / sc.sim.control_rate_hz,
+            record: None,
         })
     }
 
@@ -161,8 +163,13 @@ impl Simulation {
         &self.contact
     }
 
-    /// Runs one tick; `None` once the run is over.
-    pub fn step(&mut self) -> Result<Option<Record>, LinkError> {
+    /// The record of the last tick run, if any.
+    pub fn last_record(&self) -> Option<&Record> {
+        self.record.as_ref()
+    }
+
+    /// Runs one tick and returns its record; `None` once the run is over.
+    pub fn step(&mut self) -> Result<Option<&Record>, LinkError> {
         if self.tick >= self.steps {
             return Ok(None);
         }
@@ -172,7 +179,7 @@ impl Simulation {
         let cl = self.leader.step(&leader_sensors(&self.state, &d))?;
         let cf = self.follower.step(&follower_sensors(&self.state, &d))?;
         let (rho_f, rho_tau) = self.funnels.rho(t);
-        let rec = Record {
+        let rec = self.record.insert(Record {
             tick: self.tick,
             t,
             state: self.state,
@@ -183,7 +190,7 @@ impl Simulation {
             rho_tau,
             xi_f: 2.0 * (d.force - self.funnels.force_desired() - 0.5 * rho_f) / rho_f,
             xi_tau: d.torque / rho_tau,
-        };
+        });
         let inputs =
             Inputs { u_l: cl.u_mps as f64, r_l: cl.r_radps as f64, u_f: cf.u_mps as f64, r_f: cf.r_radps as f64 };
         self.integrator.advance(&mut self.state, &inputs, self.dt);
@@ -194,7 +201,7 @@ impl Simulation {
     /// Runs to the end, handing each record to `sink`.
     pub fn run(&mut self, mut sink: impl FnMut(&Record)) -> Result<(), LinkError> {
         while let Some(r) = self.step()? {
-            sink(&r);
+            sink(r);
         }
         Ok(())
     }
