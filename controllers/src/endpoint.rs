@@ -2,7 +2,7 @@
 
 use crate::controller::Controller;
 use crate::status::{flags, Command, Mode};
-use crate::wire::{encode, DecodeStats, Decoder, Frame, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
+use crate::wire::{encode, DecodeStats, Decoder, Frame, FrameError, SeqPolicy, ToRobot};
 use serde::de::DeserializeOwned;
 
 /// What the endpoint did with a completed frame.
@@ -16,19 +16,11 @@ pub enum Event {
     Rejected(FrameError),
 }
 
-/// A reply ready to send, and what caused it.
-#[derive(Clone, Copy, Debug)]
+/// A reply written to the caller's buffer: its length, and what caused it.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reply {
-    pub bytes: [u8; MAX_FRAME],
     pub len: usize,
     pub event: Event,
-}
-
-impl Reply {
-    /// The encoded reply frame.
-    pub fn as_bytes(&self) -> &[u8] {
-        self.bytes.get(..self.len).unwrap_or(&[])
-    }
 }
 
 /// One robot's controller behind the frame codec.
@@ -74,19 +66,25 @@ where
         self.decoder.stats()
     }
 
-    /// Feeds one received byte; returns the reply when it completes a frame.
-    pub fn push(&mut self, byte: u8) -> Option<Reply> {
-        self.feed(&[byte]).1
+    /// Feeds one received byte; when it completes a frame, writes the reply into `out` (at least
+    /// [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes) and returns it.
+    pub fn push(&mut self, byte: u8, out: &mut [u8]) -> Option<Reply> {
+        self.feed(&[byte], out).1
     }
 
-    /// Feeds received bytes up to the first frame they complete; returns how many were consumed and
-    /// the reply, if a frame completed. Call again with the rest.
-    pub fn feed(&mut self, bytes: &[u8]) -> (usize, Option<Reply>) {
+    /// Feeds received bytes up to the first frame they complete; returns how many were consumed and,
+    /// if a frame completed, the reply written into `out` (at least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes). Call again
+    /// with the rest.
+    pub fn feed(&mut self, bytes: &[u8], out: &mut [u8]) -> (usize, Option<Reply>) {
         let (used, frame) = self.decoder.feed::<ToRobot<C::Params, C::Sensors>>(bytes);
-        (used, frame.and_then(|f| self.answer(f)))
+        (used, frame.and_then(|f| self.answer(f, out)))
     }
 
-    fn answer(&mut self, frame: Result<Frame<ToRobot<C::Params, C::Sensors>>, FrameError>) -> Option<Reply> {
+    fn answer(
+        &mut self,
+        frame: Result<Frame<ToRobot<C::Params, C::Sensors>>, FrameError>,
+        out: &mut [u8],
+    ) -> Option<Reply> {
         let (seq, mut cmd, event) = match frame {
             Ok(Frame { seq, msg: ToRobot::Configure(cfg) }) => {
                 let r = self.ctrl.configure(&cfg);
@@ -118,9 +116,8 @@ where
             self.error_since_reply = false;
         }
         cmd.status.frame_errors = self.frame_errors;
-        let mut bytes = [0u8; MAX_FRAME];
-        // A Command always fits; if it somehow did not, answering nothing is the safe failure.
-        let len = encode(seq, &cmd, &mut bytes).ok()?;
-        Some(Reply { bytes, len, event })
+        // A Command always fits MAX_FRAME; with a smaller buffer, answering nothing is the safe failure.
+        let len = encode(seq, &cmd, out).ok()?;
+        Some(Reply { len, event })
     }
 }

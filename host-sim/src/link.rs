@@ -190,10 +190,10 @@ where
         }
         let mut rest = buf;
         while !rest.is_empty() {
-            let (used, reply) = self.endpoint.feed(rest);
-            if let Some(reply) = reply {
-                self.replies.extend_from_slice(reply.as_bytes());
-            }
+            let at = self.replies.len();
+            self.replies.resize(at + MAX_FRAME, 0);
+            let (used, reply) = self.endpoint.feed(rest, &mut self.replies[at..]);
+            self.replies.truncate(at + reply.map_or(0, |r| r.len));
             rest = rest.get(used..).unwrap_or(&[]);
         }
         Ok(buf.len())
