@@ -1,0 +1,97 @@
+//! The `tacit` binary as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tacit() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tacit"))
+}
+
+fn scenarios() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/mobile")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tacit-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A1 shortened to 2 s, so the test is quick.
+fn short_a1(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(scenarios().join("a1-follower-manoeuvres.toml")).unwrap();
+    let text = text.replace("duration_s = 25.0", "duration_s = 2.0");
+    assert!(text.contains("duration_s = 2.0"));
+    let p = dir.join("a1-short.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn list_shows_every_shipped_scenario_on_one_line() {
+    let out = tacit().arg("list").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 9, "{text}");
+    for name in ["a1-follower-manoeuvres.toml", "a5-closed-loop-backward-pos-1khz.toml", "a7-closed-loop-backward-neg.toml"] {
+        assert_eq!(lines.iter().filter(|l| l.contains(name)).count(), 1, "{name} in {text}");
+    }
+    assert!(!text.contains("INVALID"), "{text}");
+}
+
+#[test]
+fn run_writes_trace_summary_and_plots() {
+    let dir = temp_dir("run");
+    let sc = short_a1(&dir);
+    let out_dir = dir.join("out");
+    for link in ["inproc", "bytes"] {
+        let o = tacit().args(["run"]).arg(&sc).args(["--link", link, "--out"]).arg(&out_dir).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let trace = std::fs::read_to_string(out_dir.join("trace.csv")).unwrap();
+        let mut lines = trace.lines();
+        assert_eq!(
+            lines.next().unwrap(),
+            "t,x_l,y_l,theta_l,x_f,y_f,theta_f,theta,L,phi_l,phi_f,F,T,u_l,r_l,u_f,r_f,xi_f,xi_tau,rho_f,rho_tau,status_l,status_f"
+        );
+        // One row per control tick: 2 s at 5 kHz.
+        assert_eq!(lines.clone().count(), 10_000);
+        let first: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(first.len(), 23);
+        assert_eq!(first[0], 0.0);
+        assert!((first[11] - 40.0).abs() < 1e-9, "F(0) = {}", first[11]);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+        for key in ["scenario", "link", "control_rate_hz", "steps", "wall_s", "steps_per_s", "funnel_violations", "max_abs_phi_l"] {
+            assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+        }
+        assert_eq!(summary["link"], link);
+        assert_eq!(summary["steps"], 10_000);
+        assert_eq!(summary["funnel_violations"], 0);
+        assert!(summary["metrics"]["final"]["x_l_m"].as_f64().unwrap() > 2.0);
+        for png in ["trajectories.png", "funnels.png", "phi_l.png", "inputs.png"] {
+            let bytes = std::fs::read(out_dir.join(png)).unwrap();
+            assert!(bytes.len() > 10_000 && bytes.starts_with(b"\x89PNG"), "{png}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn invalid_scenario_is_refused_before_the_run_naming_the_key() {
+    let dir = temp_dir("invalid");
+    let sc = short_a1(&dir);
+    let text = std::fs::read_to_string(&sc).unwrap().replace("rho_f0_n = 50.0", "rho_f0_n = 20.0");
+    std::fs::write(&sc, text).unwrap();
+    let out_dir = dir.join("out");
+    let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out_dir).output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("follower.rho_f0_n") && err.contains("Assumption 2.1"), "{err}");
+    assert!(!out_dir.exists(), "an invalid scenario must not start a run");
+    let o = tacit().arg("run").arg(dir.join("missing.toml")).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing.toml"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
