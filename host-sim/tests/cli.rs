@@ -35,7 +35,9 @@ fn list_shows_every_shipped_scenario_on_one_line() {
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 9, "{text}");
-    for name in ["a1-follower-manoeuvres.toml", "a5-closed-loop-backward-pos-1khz.toml", "a7-closed-loop-backward-neg.toml"] {
+    for name in
+        ["a1-follower-manoeuvres.toml", "a5-closed-loop-backward-pos-1khz.toml", "a7-closed-loop-backward-neg.toml"]
+    {
         assert_eq!(lines.iter().filter(|l| l.contains(name)).count(), 1, "{name} in {text}");
     }
     assert!(!text.contains("INVALID"), "{text}");
@@ -63,7 +65,16 @@ fn run_writes_trace_summary_and_plots() {
         assert!((first[11] - 40.0).abs() < 1e-9, "F(0) = {}", first[11]);
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
-        for key in ["scenario", "link", "control_rate_hz", "steps", "wall_s", "steps_per_s", "funnel_violations", "max_abs_phi_l"] {
+        for key in [
+            "scenario",
+            "link",
+            "control_rate_hz",
+            "steps",
+            "wall_s",
+            "steps_per_s",
+            "funnel_violations",
+            "max_abs_phi_l",
+        ] {
             assert!(summary.get(key).is_some(), "summary.json lacks {key}");
         }
         assert_eq!(summary["link"], link);
