@@ -5,6 +5,9 @@ use crate::status::{flags, Command, Mode};
 use crate::wire::{encode, DecodeStats, Decoder, Frame, FrameError, SeqPolicy, ToRobot};
 use serde::de::DeserializeOwned;
 
+/// What a controller's robot receives.
+type Inbound<C> = ToRobot<<C as Controller>::Params, <C as Controller>::Sensors>;
+
 /// What the endpoint did with a completed frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Event {
@@ -80,11 +83,7 @@ where
         (used, frame.and_then(|f| self.answer(f, out)))
     }
 
-    fn answer(
-        &mut self,
-        frame: Result<Frame<ToRobot<C::Params, C::Sensors>>, FrameError>,
-        out: &mut [u8],
-    ) -> Option<Reply> {
+    fn answer(&mut self, frame: Result<Frame<Inbound<C>>, FrameError>, out: &mut [u8]) -> Option<Reply> {
         let (seq, mut cmd, event) = match frame {
             Ok(Frame { seq, msg: ToRobot::Configure(cfg) }) => {
                 let r = self.ctrl.configure(&cfg);

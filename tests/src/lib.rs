@@ -61,7 +61,7 @@ pub fn first_difference(a: &mut Simulation, b: &mut Simulation) -> Option<(u64, 
         match (ra, rb) {
             (None, None) => return None,
             (Some(x), Some(y)) => {
-                if record_bits(&x) != record_bits(&y) {
+                if record_bits(x) != record_bits(y) {
                     return Some((x.tick, format!("{x:?}\n  vs\n{y:?}")));
                 }
             }
