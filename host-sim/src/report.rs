@@ -51,7 +51,8 @@ pub struct Metrics {
     pub follower_flag_ticks: FlagTicks,
     pub max_abs_u_f_mps: f64,
     pub max_abs_r_f_radps: f64,
-    #[serde(rename = "final")]
+    /// Reported at the top level of `summary.json` as `final`.
+    #[serde(skip)]
     pub final_state: FinalState,
     #[serde(skip)]
     force_desired: f64,
@@ -171,6 +172,9 @@ pub struct Summary {
     pub funnel_violations: u64,
     pub funnel_violations_after_first: u64,
     pub max_abs_phi_l: f64,
+    /// The true state at the last sample.
+    #[serde(rename = "final")]
+    pub final_state: FinalState,
     pub metrics: Metrics,
 }
 
@@ -189,6 +193,7 @@ impl Summary {
             funnel_violations: m.funnel_violations,
             funnel_violations_after_first: m.funnel_violations_after_first,
             max_abs_phi_l: m.max_abs_phi_l_rad,
+            final_state: m.final_state.clone(),
             metrics: m,
         }
     }

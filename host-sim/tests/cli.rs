@@ -74,13 +74,14 @@ fn run_writes_trace_summary_and_plots() {
             "steps_per_s",
             "funnel_violations",
             "max_abs_phi_l",
+            "final",
         ] {
             assert!(summary.get(key).is_some(), "summary.json lacks {key}");
         }
         assert_eq!(summary["link"], link);
         assert_eq!(summary["steps"], 10_000);
         assert_eq!(summary["funnel_violations"], 0);
-        assert!(summary["metrics"]["final"]["x_l_m"].as_f64().unwrap() > 2.0);
+        assert!(summary["final"]["x_l_m"].as_f64().unwrap() > 2.0);
         for png in ["trajectories.png", "funnels.png", "phi_l.png", "inputs.png"] {
             let bytes = std::fs::read(out_dir.join(png)).unwrap();
             assert!(bytes.len() > 10_000 && bytes.starts_with(b"\x89PNG"), "{png}");
