@@ -123,7 +123,7 @@ fn range(points: &[PlotPoint], fs: &[&dyn Fn(&PlotPoint) -> f64]) -> (f64, f64) 
 }
 
 fn time_panel(
-    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    area: &Area<'_>,
     title: &str,
     y_label: &str,
     points: &[PlotPoint],
@@ -156,21 +156,32 @@ fn time_panel(
     Ok(())
 }
 
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// Draws one PNG of `size` pixels into `dir/name` and returns its path.
+fn png(dir: &Path, name: &str, size: (u32, u32), draw: impl FnOnce(&Area<'_>) -> Result<()>) -> Result<PathBuf> {
+    let path = dir.join(name);
+    {
+        let root = BitMapBackend::new(&path, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        draw(&root).with_context(|| name.to_string())?;
+        root.present().with_context(|| name.to_string())?;
+    }
+    Ok(path)
+}
+
 /// Writes `trajectories.png`, `funnels.png`, `phi_l.png` and `inputs.png` into `dir`.
 pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<PathBuf>> {
     ensure_font()?;
     let mut written = Vec::new();
 
-    let path = dir.join("trajectories.png");
-    {
-        let root = BitMapBackend::new(&path, (900, 700)).into_drawing_area();
-        root.fill(&WHITE)?;
+    written.push(png(dir, "trajectories.png", (900, 700), |root| {
         let (xlo, xhi) = range(points, &[&|p: &PlotPoint| p.x_l, &|p: &PlotPoint| p.x_f]);
         let (ylo, yhi) = range(points, &[&|p: &PlotPoint| p.y_l, &|p: &PlotPoint| p.y_f]);
         // Equal scales on both axes, so the bar keeps its length on the page.
         let span = (xhi - xlo).max((yhi - ylo) * 9.0 / 7.0);
         let (cx, cy) = (0.5 * (xlo + xhi), 0.5 * (ylo + yhi));
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(format!("{title}: trajectories"), (FONT, 20))
             .margin(10)
             .x_label_area_size(35)
@@ -200,14 +211,10 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
             .border_style(BLACK)
             .label_font((FONT, 13))
             .draw()?;
-        root.present().context("trajectories.png")?;
-    }
-    written.push(path);
+        Ok(())
+    })?);
 
-    let path = dir.join("funnels.png");
-    {
-        let root = BitMapBackend::new(&path, (1200, 800)).into_drawing_area();
-        root.fill(&WHITE)?;
+    written.push(png(dir, "funnels.png", (1200, 800), |root| {
         let cells = root.split_evenly((2, 2));
         // Right column: the tail of the run, where the funnels are narrow.
         let tail_from = points.len() / 5;
@@ -236,17 +243,13 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
                 ],
             )?;
         }
-        root.present().context("funnels.png")?;
-    }
-    written.push(path);
+        Ok(())
+    })?);
 
-    let path = dir.join("phi_l.png");
-    {
-        let root = BitMapBackend::new(&path, (900, 500)).into_drawing_area();
-        root.fill(&WHITE)?;
+    written.push(png(dir, "phi_l.png", (900, 500), |root| {
         let half_pi = std::f64::consts::FRAC_PI_2;
         time_panel(
-            &root,
+            root,
             &format!("{title}: leader free-joint angle φ_l"),
             "rad",
             points,
@@ -255,15 +258,10 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
                 ("±π/2", RED, Box::new(move |_: &PlotPoint| half_pi)),
                 ("", RED, Box::new(move |_: &PlotPoint| -half_pi)),
             ],
-        )?;
-        root.present().context("phi_l.png")?;
-    }
-    written.push(path);
+        )
+    })?);
 
-    let path = dir.join("inputs.png");
-    {
-        let root = BitMapBackend::new(&path, (900, 700)).into_drawing_area();
-        root.fill(&WHITE)?;
+    written.push(png(dir, "inputs.png", (900, 700), |root| {
         let (top, bottom) = root.split_vertically(350);
         time_panel(
             &top,
@@ -279,8 +277,7 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
             points,
             vec![("r_l", BLUE, Box::new(|p: &PlotPoint| p.r_l)), ("r_f", RED, Box::new(|p: &PlotPoint| p.r_f))],
         )?;
-        root.present().context("inputs.png")?;
-    }
-    written.push(path);
+        Ok(())
+    })?);
     Ok(written)
 }
