@@ -64,6 +64,16 @@ where
         &self.ctrl
     }
 
+    /// The last command answered (for a rejected frame: the one repeated).
+    pub fn last_command(&self) -> &Command {
+        &self.last
+    }
+
+    /// Rejected frames since boot (saturating), as reported in the status word.
+    pub fn frame_errors(&self) -> u16 {
+        self.frame_errors
+    }
+
     /// The decoder's counters.
     pub fn stats(&self) -> &DecodeStats {
         self.decoder.stats()

@@ -1,7 +1,187 @@
-//! Placeholder for the Cortex-M4F images. The board glue (UART, start-up, logging) and the lockstep
-//! main loop land with the firmware issue; the controllers it will run already build for the target
-//! (`cargo xtask thumb`).
+//! Board glue for the tacit controllers on QEMU's mps2-an386 (Cortex-M4F): start-up, the CMSDK
+//! UART, SysTick instruction counting, stack painting, logs, and the lockstep main loop.
+//!
+//! Everything that decides anything lives in `tacit-controllers`; this crate only moves bytes:
+//! UART → [`Endpoint`] (decode, step, encode) → UART.
 #![no_std]
-#![forbid(unsafe_code)]
+#![deny(unsafe_op_in_unsafe_fn)]
 
-pub use tacit_controllers as controllers;
+pub mod actuator;
+pub mod stack;
+pub mod timing;
+pub mod uart;
+
+use core::panic::PanicInfo;
+use cortex_m_rt::{exception, ExceptionFrame};
+use cortex_m_semihosting::{debug, hprintln};
+use embedded_hal::digital::OutputPin;
+use embedded_io::Write;
+use serde::de::DeserializeOwned;
+use tacit_controllers::endpoint::{Endpoint, Event};
+use tacit_controllers::wire::MAX_FRAME;
+use tacit_controllers::{Command, ConfigError, Configure, Controller, Mode};
+
+#[cfg(feature = "defmt")]
+use defmt_semihosting as _;
+
+/// A log line: plain text over semihosting, or a defmt frame with the `defmt` feature.
+#[macro_export]
+macro_rules! log {
+    ($fmt:literal $(, $arg:expr)* $(,)?) => {{
+        #[cfg(feature = "defmt")]
+        {
+            ::defmt::info!($fmt $(, $arg)*);
+        }
+        #[cfg(not(feature = "defmt"))]
+        {
+            ::cortex_m_semihosting::hprintln!($fmt $(, $arg)*);
+        }
+    }};
+}
+
+/// A controller whose every `step` is timed in SysTick counts: the "controller step alone" budget.
+#[derive(Debug)]
+pub struct Timed<C> {
+    inner: C,
+    last_step: u32,
+}
+
+impl<C: Controller> Controller for Timed<C> {
+    type Params = C::Params;
+    type Sensors = C::Sensors;
+
+    fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), ConfigError> {
+        self.inner.configure(cfg)
+    }
+
+    fn step(&mut self, s: &C::Sensors) -> Command {
+        let t0 = timing::now();
+        let c = self.inner.step(s);
+        self.last_step = timing::elapsed(t0, timing::now());
+        c
+    }
+}
+
+fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Unconfigured => "unconfigured",
+        Mode::Running => "running",
+        Mode::Stopped => "stopped",
+        Mode::Fault => "fault",
+        Mode::Ready => "ready",
+    }
+}
+
+/// The lockstep loop: wait for a frame, answer it, forever.
+///
+/// Bytes are gathered up to each `0x00` delimiter (or a full buffer) and handed to the endpoint,
+/// which answers every completed frame with exactly one `Command` frame: the configuration's
+/// acknowledgement, the step's command, or, for a rejected frame, the last command again with the
+/// error counted in the status word. Nothing here can panic on bad input.
+pub fn run<C>(role: &'static str, ctrl: C) -> !
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+{
+    stack::paint();
+    let Some(cp) = cortex_m::Peripherals::take() else { fatal("core peripherals already taken") };
+    timing::start(cp.SYST);
+    let overhead = {
+        let t0 = timing::now();
+        timing::elapsed(t0, timing::now())
+    };
+    // SAFETY: UART0 of mps2-an386, driven only from here.
+    let mut uart = unsafe { uart::Uart::new(uart::UART0_BASE) };
+    // SAFETY: the FPGA I/O LED register of mps2-an386, driven only from here.
+    let mut enable = unsafe { actuator::EnableLine::new() };
+    let _ = enable.set_low();
+    log!("tacit-firmware {}: up; waiting for a Configure frame", role);
+    if cfg!(feature = "bench") {
+        hprintln!("C {}", overhead);
+    }
+
+    let mut ep = Endpoint::new(Timed { inner: ctrl, last_step: 0 });
+    let mut rx = [0u8; MAX_FRAME];
+    let mut n = 0usize;
+    let mut out = [0u8; MAX_FRAME];
+    let mut mode = Mode::Unconfigured;
+    let mut ticks: u32 = 0;
+    loop {
+        let b = uart.read_byte();
+        if let Some(slot) = rx.get_mut(n) {
+            *slot = b;
+            n += 1;
+        }
+        if b != 0 && n < rx.len() {
+            continue;
+        }
+        // A delimiter (or a full buffer, which the decoder reports as an oversized frame).
+        let t0 = timing::now();
+        let mut rest = rx.get(..n).unwrap_or(&[]);
+        let mut event = None;
+        let mut new_mode = mode;
+        while !rest.is_empty() {
+            let (used, reply) = ep.feed(rest, &mut out);
+            rest = rest.get(used..).unwrap_or(&[]);
+            if let Some(r) = reply {
+                let _ = uart.write_all(out.get(..r.len).unwrap_or(&[]));
+                event = Some(r.event);
+                new_mode = ep.last_command().status.mode;
+            }
+        }
+        let tick = timing::elapsed(t0, timing::now());
+        n = 0;
+
+        // Everything below is outside the measured window.
+        let _ = if new_mode == Mode::Running { enable.set_high() } else { enable.set_low() };
+        match event {
+            Some(Event::Configured(Ok(()))) => log!("configured; ready"),
+            Some(Event::Configured(Err(e))) => log!("configuration refused: {}", e),
+            Some(Event::Rejected(e)) => log!("frame rejected ({} so far): {}", ep.frame_errors(), e),
+            Some(Event::Stepped) => {
+                ticks = ticks.wrapping_add(1);
+                if cfg!(feature = "bench") {
+                    hprintln!("B {} {}", ep.controller().last_step, tick);
+                    if ticks % 1000 == 0 {
+                        hprintln!("S {} {}", stack::high_water(), stack::static_ram());
+                    }
+                }
+            }
+            None => {}
+        }
+        if new_mode != mode {
+            log!("mode: {} -> {}", mode_name(mode), mode_name(new_mode));
+            mode = new_mode;
+        }
+    }
+}
+
+fn fatal(why: &str) -> ! {
+    hprintln!("tacit-firmware: fatal: {}", why);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// Reports the panic over semihosting and exits QEMU with a failure status.
+#[panic_handler]
+fn panic(info: &PanicInfo) -> ! {
+    cortex_m::interrupt::disable();
+    hprintln!("tacit-firmware: panic: {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// A fault is reported and ends the run; it never hangs silently.
+#[exception]
+unsafe fn HardFault(ef: &ExceptionFrame) -> ! {
+    hprintln!("tacit-firmware: hard fault at pc {:#010x}", ef.pc());
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}

@@ -6,6 +6,7 @@
 pub mod link;
 pub mod plant;
 pub mod plot;
+pub mod qemu;
 pub mod report;
 pub mod scenario;
 pub mod sim;
@@ -52,6 +53,8 @@ pub struct RunOptions {
     pub plots: bool,
     /// Show a progress bar once the run has taken more than a second.
     pub progress: bool,
+    /// For `LinkKind::Qemu`.
+    pub qemu: qemu::QemuOptions,
 }
 
 /// What one run produced.
@@ -63,7 +66,10 @@ pub struct RunOutput {
 
 /// Runs a scenario to the end, writing what `opts` asks for.
 pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
-    let mut sim = Simulation::new(sc, opts.link)?;
+    let mut sim = match opts.link {
+        LinkKind::Qemu => Simulation::new_qemu(sc, &opts.qemu)?,
+        other => Simulation::new(sc, other)?,
+    };
     let steps = sim.steps();
     let mut metrics = report::Metrics::new(sc);
     let mut files = Vec::new();

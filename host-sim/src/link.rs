@@ -23,6 +23,8 @@ pub enum LinkError {
     Closed { robot: &'static str },
     #[error("{robot}: reply answers frame {got}, expected {sent}")]
     WrongSeq { robot: &'static str, sent: u32, got: u32 },
+    #[error("{robot}: {detail}")]
+    Qemu { robot: &'static str, detail: String },
     #[error("{robot}: the controller refused its configuration: {detail}")]
     ConfigRejected { robot: &'static str, detail: String },
 }
@@ -68,8 +70,12 @@ pub struct Framed<C, T> {
     rx: [u8; 256],
     rx_len: usize,
     rx_pos: usize,
+    tap: Option<Tap>,
     _c: PhantomData<fn() -> C>,
 }
+
+/// A shared record of every reply frame's bytes, as received (tests compare links with it).
+pub type Tap = std::rc::Rc<std::cell::RefCell<Vec<u8>>>;
 
 impl<C, T> Framed<C, T> {
     pub fn new(io: T, robot: &'static str) -> Self {
@@ -81,8 +87,20 @@ impl<C, T> Framed<C, T> {
             rx: [0; 256],
             rx_len: 0,
             rx_pos: 0,
+            tap: None,
             _c: PhantomData,
         }
+    }
+
+    /// Records every received byte into `tap`.
+    pub fn with_tap(mut self, tap: Tap) -> Self {
+        self.tap = Some(tap);
+        self
+    }
+
+    /// The transport inside, mutably.
+    pub fn transport_mut(&mut self) -> &mut T {
+        &mut self.io
     }
 
     /// The transport inside.
@@ -115,7 +133,11 @@ where
                     return Err(LinkError::Closed { robot });
                 }
             }
-            let (used, frame) = self.decoder.feed::<Command>(&self.rx[self.rx_pos..self.rx_len]);
+            let chunk = &self.rx[self.rx_pos..self.rx_len];
+            let (used, frame) = self.decoder.feed::<Command>(chunk);
+            if let Some(t) = &self.tap {
+                t.borrow_mut().extend_from_slice(&chunk[..used]);
+            }
             self.rx_pos += used;
             match frame {
                 None => continue,

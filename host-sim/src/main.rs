@@ -19,6 +19,8 @@ enum Link {
     Inproc,
     /// Every frame encoded and decoded, both ways, through the firmware's endpoint code.
     Bytes,
+    /// The firmware images in QEMU (mps2-an386), one per robot, over an emulated UART.
+    Qemu,
 }
 
 #[derive(Subcommand)]
@@ -39,6 +41,16 @@ enum Cmd {
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
+        /// With --link qemu: directory holding the `leader` and `follower` images
+        /// [default: firmware/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR].
+        #[arg(long)]
+        images: Option<PathBuf>,
+        /// With --link qemu: the emulator to run.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: PathBuf,
+        /// With --link qemu: run QEMU with `-icount shift=N` (deterministic instruction timing).
+        #[arg(long)]
+        icount_shift: Option<u32>,
     },
     /// List the shipped scenarios, one line each.
     List {
@@ -69,13 +81,20 @@ fn main() -> ExitCode {
 
 fn real_main() -> Result<()> {
     match Cli::parse().cmd {
-        Cmd::Run { scenario, link, out, trace_every, no_plots } => {
+        Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
             let sc = Scenario::load(&scenario)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
             let link = match link {
                 Link::Inproc => LinkKind::InProc,
                 Link::Bytes => LinkKind::Bytes,
+                Link::Qemu => LinkKind::Qemu,
             };
+            let mut qemu_opts = tacit_sim::qemu::QemuOptions { qemu, icount_shift, ..Default::default() };
+            if let Some(d) = images {
+                qemu_opts.images = d;
+            }
+            // The firmware's semihosting logs go next to the trace.
+            qemu_opts.log_dir = Some(out.clone());
             eprintln!(
                 "running {} ({} ticks at {} Hz, link {})",
                 sc.name,
@@ -83,7 +102,8 @@ fn real_main() -> Result<()> {
                 sc.sim.control_rate_hz,
                 link.name()
             );
-            let opts = RunOptions { link, out: Some(out), trace_every, plots: !no_plots, progress: true };
+            let opts =
+                RunOptions { link, out: Some(out), trace_every, plots: !no_plots, progress: true, qemu: qemu_opts };
             let r = run_scenario(&sc, &opts)?;
             let s = &r.summary;
             let m = &s.metrics;
@@ -135,8 +155,14 @@ fn real_main() -> Result<()> {
             println!("{:>10} {:>10} {:>12} {:>10} {:>12}", "rate_hz", "ticks", "violations", "first_s", "min_margin");
             for rate in rates_hz {
                 let s = sc.with_control_rate(rate)?;
-                let opts =
-                    RunOptions { link: LinkKind::InProc, out: None, trace_every: 1, plots: false, progress: false };
+                let opts = RunOptions {
+                    link: LinkKind::InProc,
+                    out: None,
+                    trace_every: 1,
+                    plots: false,
+                    progress: false,
+                    qemu: Default::default(),
+                };
                 let m = run_scenario(&s, &opts)?.summary.metrics;
                 println!(
                     "{:>10} {:>10} {:>12} {:>10} {:>12.4}",

@@ -16,6 +16,8 @@ pub enum LinkKind {
     InProc,
     /// Every frame encoded and decoded, both ways.
     Bytes,
+    /// Each robot's firmware image in QEMU, over an emulated UART (see [`crate::qemu`]).
+    Qemu,
 }
 
 impl LinkKind {
@@ -23,6 +25,7 @@ impl LinkKind {
         match self {
             LinkKind::InProc => "inproc",
             LinkKind::Bytes => "bytes",
+            LinkKind::Qemu => "qemu",
         }
     }
 }
@@ -119,8 +122,19 @@ impl Simulation {
                 (Box::new(InProc::new(Leader::new(), "leader")), Box::new(InProc::new(Follower::new(), "follower")))
             }
             LinkKind::Bytes => (Box::new(bytes(Leader::new(), "leader")), Box::new(bytes(Follower::new(), "follower"))),
+            LinkKind::Qemu => return Simulation::new_qemu(sc, &crate::qemu::QemuOptions::default()),
         };
         Simulation::with_links(sc, l, f)
+    }
+
+    /// A simulation of `sc` against the firmware images in QEMU, both configured over their UARTs.
+    pub fn new_qemu(sc: &Scenario, opts: &crate::qemu::QemuOptions) -> Result<Simulation, LinkError> {
+        // Check both images before booting either, so a missing one fails fast.
+        crate::qemu::image_path(opts, "leader")?;
+        crate::qemu::image_path(opts, "follower")?;
+        let l = crate::qemu::link::<Leader>(opts, "leader")?;
+        let f = crate::qemu::link::<Follower>(opts, "follower")?;
+        Simulation::with_links(sc, Box::new(l), Box::new(f))
     }
 
     /// A simulation of `sc` over the given links, both controllers configured.
