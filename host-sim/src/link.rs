@@ -33,8 +33,15 @@ pub enum LinkError {
 pub trait RobotLink<C: Controller> {
     /// Sends the off-line configuration; fails if the controller refuses it.
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError>;
+    /// Sends one sensor frame.
+    fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError>;
+    /// Waits for the command answering the last frame sent.
+    fn receive(&mut self) -> Result<Command, LinkError>;
     /// Sends one sensor frame and waits for the command.
-    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError>;
+    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
+        self.send(sensors)?;
+        self.receive()
+    }
 }
 
 /// `inproc`: direct calls into the controller.
@@ -42,17 +49,27 @@ pub trait RobotLink<C: Controller> {
 pub struct InProc<C> {
     ctrl: C,
     robot: &'static str,
+    pending: Option<Command>,
 }
 
 impl<C> InProc<C> {
     pub fn new(ctrl: C, robot: &'static str) -> Self {
-        InProc { ctrl, robot }
+        InProc { ctrl, robot, pending: None }
     }
 }
 
 impl<C: Controller> RobotLink<C> for InProc<C> {
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
         self.ctrl.configure(cfg).map_err(|e| LinkError::ConfigRejected { robot: self.robot, detail: e.to_string() })
+    }
+
+    fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError> {
+        self.pending = Some(self.ctrl.step(sensors));
+        Ok(())
+    }
+
+    fn receive(&mut self) -> Result<Command, LinkError> {
+        self.pending.take().ok_or(LinkError::Closed { robot: self.robot })
     }
 
     fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
@@ -117,13 +134,23 @@ where
     T: Read + Write,
 {
     fn exchange(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<Command, LinkError> {
+        self.send_msg(msg)?;
+        self.recv()
+    }
+
+    fn send_msg(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<(), LinkError> {
         let robot = self.robot;
         let mut out = [0u8; MAX_FRAME];
         let n = encode(self.seq, msg, &mut out).map_err(|_| LinkError::Encode { robot })?;
         self.io.write_all(&out[..n]).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
         self.io.flush().map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
-        let sent = self.seq;
         self.seq = self.seq.wrapping_add(1);
+        Ok(())
+    }
+
+    fn recv(&mut self) -> Result<Command, LinkError> {
+        let robot = self.robot;
+        let sent = self.seq.wrapping_sub(1);
         loop {
             if self.rx_pos == self.rx_len {
                 self.rx_len =
@@ -165,8 +192,12 @@ where
         }
     }
 
-    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
-        self.exchange(&ToRobot::Sensors(*sensors))
+    fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError> {
+        self.send_msg(&ToRobot::Sensors(*sensors))
+    }
+
+    fn receive(&mut self) -> Result<Command, LinkError> {
+        self.recv()
     }
 }
 

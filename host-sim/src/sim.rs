@@ -190,8 +190,12 @@ impl Simulation {
         // Time from the integer tick, so it does not drift over long runs.
         let t = self.tick as f64 / self.rate_hz;
         let d = self.state.derive(&self.contact);
-        let cl = self.leader.step(&leader_sensors(&self.state, &d))?;
-        let cf = self.follower.step(&follower_sensors(&self.state, &d))?;
+        // Both frames go out before either reply is awaited, so robots on separate processors
+        // (QEMU) work in parallel; each still answers exactly the frame it was sent.
+        self.leader.send(&leader_sensors(&self.state, &d))?;
+        self.follower.send(&follower_sensors(&self.state, &d))?;
+        let cl = self.leader.receive()?;
+        let cf = self.follower.receive()?;
         let (rho_f, rho_tau) = self.funnels.rho(t);
         let rec = self.record.insert(Record {
             tick: self.tick,

@@ -1,8 +1,14 @@
 //! `cargo xtask <task>`: the project's tasks, in plain Rust so they run wherever cargo does.
 //!
-//! - `ci`: the whole suite: fmt, clippy, the thumbv7em build of the controllers, the tests.
+//! - `ci`: the whole suite: fmt, clippy, the thumbv7em builds, size snapshots, all tests (QEMU included).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
-//! - `setup`: install what the suite needs (Debian cross toolchain pieces, fonts for plots).
+//! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
+//! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
+//! - `budget`: instruction counts per step under QEMU `-icount`, into `firmware/BUDGET.md` and the README.
+//! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots).
+
+mod budget;
+mod size;
 
 use std::env;
 use std::path::{Path, PathBuf};
@@ -12,20 +18,25 @@ const TARGET: &str = "thumbv7em-none-eabihf";
 const DEB_TOOLCHAIN: &str = "deb-web";
 const DEB_PACKAGES: [&str; 4] = ["rustc-web", "cargo-web", "rust-web-src", "lld"];
 const FONT_PACKAGE: &str = "fonts-dejavu-core";
+const QEMU_PACKAGE: &str = "qemu-system-arm";
 
 fn main() {
     let args: Vec<String> = env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("ci") => ci(),
         Some("thumb") => thumb(),
+        Some("firmware") => firmware(&[Variant::Release, Variant::Bench, Variant::Defmt]),
+        Some("size") => size::check(args.iter().any(|a| a == "--update")),
+        Some("budget") => budget::run(),
         Some("setup") => setup(),
         _ => {
-            eprintln!("usage: cargo xtask <ci|thumb|setup>");
-            eprintln!(
-                "  ci     fmt --check, clippy -D warnings, thumbv7em build of tacit-controllers, all tests (release)"
-            );
-            eprintln!("  thumb  build tacit-controllers for {TARGET}");
-            eprintln!("  setup  install the Debian cross toolchain pieces and a font for plots (needs root)");
+            eprintln!("usage: cargo xtask <ci|thumb|firmware|size|budget|setup>");
+            eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
+            eprintln!("  thumb     build tacit-controllers for {TARGET}");
+            eprintln!("  firmware  build the leader and follower images (release, bench and defmt variants)");
+            eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
+            eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
+            eprintln!("  setup     install the Debian cross toolchain pieces, QEMU and a font (needs root)");
             exit(2);
         }
     };
@@ -35,19 +46,19 @@ fn main() {
     }
 }
 
-type Result<T = ()> = std::result::Result<T, String>;
+pub(crate) type Result<T = ()> = std::result::Result<T, String>;
 
-fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."))
 }
 
-fn cargo() -> Command {
+pub(crate) fn cargo() -> Command {
     let mut c = Command::new(env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
     c
 }
 
-fn run(step: &str, mut c: Command) -> Result {
+pub(crate) fn run(step: &str, mut c: Command) -> Result {
     eprintln!("\n==> {step}");
     let status = c.status().map_err(|e| format!("{step}: cannot start: {e}"))?;
     if status.success() {
@@ -66,9 +77,13 @@ fn ci() -> Result {
     clippy.args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]);
     run("cargo clippy --all-targets -- -D warnings", clippy)?;
     thumb()?;
+    firmware(&[Variant::Release, Variant::Bench, Variant::Defmt])?;
+    size::check(false)?;
     let mut test = cargo();
-    test.args(["test", "--workspace", "--release"]);
-    run("cargo test --workspace --release", test)
+    // The QEMU tests are #[ignore]d for a plain `cargo test` (they need the images and QEMU); here
+    // both exist, so they run.
+    test.args(["test", "--workspace", "--release", "--", "--include-ignored"]);
+    run("cargo test --workspace --release -- --include-ignored", test)
 }
 
 fn has_rustup_target() -> bool {
@@ -104,6 +119,10 @@ fn font_present() -> bool {
     any_ttf(Path::new("/usr/share/fonts"), 3)
 }
 
+fn on_path(bin: &str) -> bool {
+    env::var_os("PATH").is_some_and(|p| env::split_paths(&p).any(|d| d.join(bin).is_file()))
+}
+
 /// Installs what is missing, when this is a Debian machine and we are root; otherwise says what to do.
 fn setup_if_possible() {
     if let Err(e) = setup() {
@@ -118,6 +137,9 @@ fn setup() -> Result {
     }
     if !font_present() {
         missing.push(FONT_PACKAGE);
+    }
+    if !on_path("qemu-system-arm") {
+        missing.push(QEMU_PACKAGE);
     }
     if !missing.is_empty() {
         if !is_root() || !Path::new("/usr/bin/apt-get").exists() {
@@ -142,43 +164,121 @@ fn setup() -> Result {
     Ok(())
 }
 
+/// Which way this machine builds for the Cortex-M4F.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Toolchain {
+    /// `rustup target add thumbv7em-none-eabihf`: prebuilt `core`, rust-lld.
+    Rustup,
+    /// Debian's rustc-web 1.96 with its library source: `core` built from source, ld.lld.
+    Debian,
+}
+
+fn toolchain() -> Result<Toolchain> {
+    if has_rustup_target() {
+        return Ok(Toolchain::Rustup);
+    }
+    if !deb_toolchain_ready() {
+        setup()?;
+    }
+    if deb_toolchain_ready() {
+        Ok(Toolchain::Debian)
+    } else {
+        Err(format!(
+            "no {TARGET} toolchain: `rustup target add {TARGET}`, or install Debian's {} and run \
+             `rustup toolchain link {DEB_TOOLCHAIN} /usr`",
+            DEB_PACKAGES.join(" ")
+        ))
+    }
+}
+
+/// `cargo build --release --target thumbv7em-none-eabihf` in `dir`, the way `tc` needs it.
+fn cross_build(dir: &Path, tc: Toolchain, target_dir: &Path) -> Command {
+    let mut c = Command::new("cargo");
+    c.current_dir(dir).env_remove("RUSTUP_TOOLCHAIN").env_remove("CARGO").env_remove("RUSTC");
+    match tc {
+        Toolchain::Rustup => {
+            c.args(["build", "--release", "--target", TARGET]);
+        }
+        Toolchain::Debian => {
+            // Only `core` (and compiler_builtins with its mem functions) is built: an `alloc`
+            // anywhere in the crate graph would fail to build here.
+            c.env("RUSTC_BOOTSTRAP", "1")
+                .env("CARGO_TARGET_THUMBV7EM_NONE_EABIHF_LINKER", "ld.lld")
+                .args([&format!("+{DEB_TOOLCHAIN}"), "build", "--release", "--target", TARGET])
+                .args(["-Zbuild-std=core", "-Zbuild-std-features=compiler-builtins-mem"]);
+        }
+    }
+    c.arg("--target-dir").arg(target_dir);
+    c
+}
+
 /// Builds the controllers for the Cortex-M4F with whichever toolchain this machine has.
 fn thumb() -> Result {
+    let tc = toolchain()?;
     let target_dir = root().join("target/thumb");
-    let mut c;
-    let how;
-    if has_rustup_target() {
-        c = cargo();
-        c.args(["build", "--release", "-p", "tacit-controllers", "--target", TARGET]);
-        how = "rustup target";
-    } else {
-        if !deb_toolchain_ready() {
-            setup()?;
-        }
-        if !deb_toolchain_ready() {
-            return Err(format!(
-                "no {TARGET} toolchain: `rustup target add {TARGET}`, or install Debian's {} and run \
-                 `rustup toolchain link {DEB_TOOLCHAIN} /usr`",
-                DEB_PACKAGES.join(" ")
-            ));
-        }
-        // build-std of `core` alone: an `alloc` anywhere in the crate graph would fail to build here.
-        c = Command::new("cargo");
-        c.current_dir(root().join("controllers"))
-            .env("RUSTC_BOOTSTRAP", "1")
-            .env_remove("RUSTUP_TOOLCHAIN")
-            .env_remove("CARGO")
-            .env_remove("RUSTC")
-            .args([&format!("+{DEB_TOOLCHAIN}"), "build", "--release", "-Zbuild-std=core", "--target", TARGET]);
-        how = "Debian rustc-web + build-std";
-    }
-    c.arg("--target-dir").arg(&target_dir);
-    run(&format!("tacit-controllers for {TARGET} ({how})"), c)?;
+    run(
+        &format!("tacit-controllers for {TARGET} ({tc:?} toolchain)"),
+        cross_build(&root().join("controllers"), tc, &target_dir),
+    )?;
     let lib = target_dir.join(TARGET).join("release/libtacit_controllers.rlib");
     if !lib.is_file() {
         return Err(format!("build reported success but {} is missing", lib.display()));
     }
-    let size = std::fs::metadata(&lib).map(|m| m.len()).unwrap_or(0);
-    eprintln!("built {} ({size} bytes)", lib.display());
+    eprintln!("built {}", lib.display());
+    Ok(())
+}
+
+/// The firmware builds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Variant {
+    /// The images `--link qemu` runs.
+    Release,
+    /// Per-tick instruction counts over semihosting.
+    Bench,
+    /// Logs as defmt frames.
+    Defmt,
+}
+
+impl Variant {
+    fn target_dir(self) -> PathBuf {
+        let fw = root().join("firmware/target");
+        match self {
+            Variant::Release => fw,
+            Variant::Bench => fw.join("bench"),
+            Variant::Defmt => fw.join("defmt"),
+        }
+    }
+
+    /// Where this variant's `leader` and `follower` ELF files land.
+    pub(crate) fn image_dir(self) -> PathBuf {
+        self.target_dir().join(TARGET).join("release")
+    }
+}
+
+/// Builds the firmware images.
+pub(crate) fn firmware(variants: &[Variant]) -> Result {
+    let tc = toolchain()?;
+    for &v in variants {
+        let mut c = cross_build(&root().join("firmware"), tc, &v.target_dir());
+        match v {
+            Variant::Release => {}
+            Variant::Bench => {
+                c.args(["--features", "bench"]);
+            }
+            Variant::Defmt => {
+                c.args(["--features", "defmt"]);
+                // Merged with .cargo/config.toml's `-Tlink.x`.
+                c.env("CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS", "-C link-arg=-Tdefmt.x");
+            }
+        }
+        run(&format!("firmware images, {v:?} ({tc:?} toolchain)"), c)?;
+        for img in ["leader", "follower"] {
+            let p = v.image_dir().join(img);
+            if !p.is_file() {
+                return Err(format!("build reported success but {} is missing", p.display()));
+            }
+        }
+        eprintln!("images in {}", v.image_dir().display());
+    }
     Ok(())
 }

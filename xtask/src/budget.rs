@@ -1,0 +1,231 @@
+//! Timing and memory budgets of the firmware, measured in QEMU.
+//!
+//! The bench images time, in SysTick counts, (a) the controller's `step` alone and (b) the whole
+//! tick from a frame's delimiter to the last byte of the reply (decode, step, encode, UART writes);
+//! gathering the frame's bytes off the UART is outside both. Under `-icount shift=10` every
+//! instruction advances virtual time by 1024 ns, so the 25 MHz SysTick moves 25.6 counts per
+//! instruction: counts / 25.6 are instruction counts, exact and repeatable. The stack is painted at
+//! boot and its high-water mark read every 1000 ticks.
+
+use crate::size::{self, FLASH_GOAL, IMAGES, RAM_GOAL};
+use crate::{cargo, firmware, root, run as run_step, Result, Variant};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const ICOUNT_SHIFT: u32 = 10;
+/// SysTick counts per instruction at `ICOUNT_SHIFT`: 25 MHz × 2^10 ns.
+const COUNTS_PER_INSTRUCTION: f64 = 25.0e6 * 1024.0e-9;
+const CPU_HZ: f64 = 168.0e6;
+const RATES_HZ: [f64; 3] = [1_000.0, 5_000.0, 20_000.0];
+const GOAL_FOLLOWER: f64 = 300.0;
+const GOAL_CLOSED_LOOP: f64 = 800.0;
+const GOAL_TICK: f64 = 2_500.0;
+const README_START: &str = "<!-- budget:start -->";
+const README_END: &str = "<!-- budget:end -->";
+
+/// One measured run: a scenario, optionally at another control rate.
+struct Spec {
+    scenario: &'static str,
+    rate_hz: Option<f64>,
+    /// Which roles' numbers this run reports, with the law's name.
+    report: &'static [(&'static str, &'static str)],
+}
+
+const SPECS: [Spec; 3] = [
+    Spec {
+        scenario: "a1-follower-manoeuvres-1khz",
+        rate_hz: None,
+        report: &[("follower", "follower (A1-1khz)"), ("leader", "scripted leader (A1-1khz)")],
+    },
+    Spec {
+        scenario: "a5-closed-loop-backward-pos-1khz",
+        rate_hz: None,
+        report: &[("follower", "follower (A5-1khz)"), ("leader", "closed-loop leader (A5-1khz)")],
+    },
+    // The open-loop leader's arithmetic does not depend on the rate; 1 kHz keeps the run short.
+    Spec {
+        scenario: "a2-open-loop-forward",
+        rate_hz: Some(1000.0),
+        report: &[("leader", "open-loop leader (A2 at 1 kHz)")],
+    },
+];
+
+#[derive(Default)]
+struct Samples {
+    overhead: u32,
+    step: Vec<f64>,
+    tick: Vec<f64>,
+    stack_high_water: u64,
+}
+
+fn parse_log(path: &Path) -> Result<Samples> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut s = Samples::default();
+    let mut raw = Vec::new();
+    for line in text.lines() {
+        let mut w = line.split_whitespace();
+        match (w.next(), w.next(), w.next()) {
+            (Some("C"), Some(c), None) => s.overhead = c.parse().map_err(|_| format!("bad line `{line}`"))?,
+            (Some("B"), Some(a), Some(b)) => {
+                let a: u32 = a.parse().map_err(|_| format!("bad line `{line}`"))?;
+                let b: u32 = b.parse().map_err(|_| format!("bad line `{line}`"))?;
+                raw.push((a, b));
+            }
+            (Some("S"), Some(h), Some(_)) => {
+                s.stack_high_water = s.stack_high_water.max(h.parse().map_err(|_| format!("bad line `{line}`"))?)
+            }
+            _ => {}
+        }
+    }
+    if raw.is_empty() {
+        return Err(format!("{}: no bench samples (was the bench image run?)", path.display()));
+    }
+    let to_instr = |c: u32| (c.saturating_sub(s.overhead) as f64 / COUNTS_PER_INSTRUCTION).round();
+    s.step = raw.iter().map(|&(a, _)| to_instr(a)).collect();
+    s.tick = raw.iter().map(|&(_, b)| to_instr(b)).collect();
+    Ok(s)
+}
+
+fn stats(v: &[f64]) -> (f64, f64, f64) {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    (v[0], v[v.len() / 2], v[v.len() - 1])
+}
+
+fn scenario_file(spec: &Spec, dir: &Path) -> Result<PathBuf> {
+    let src = root().join("scenarios/mobile").join(format!("{}.toml", spec.scenario));
+    let mut text = std::fs::read_to_string(&src).map_err(|e| format!("{}: {e}", src.display()))?;
+    if let Some(rate) = spec.rate_hz {
+        let line = text.lines().find(|l| l.starts_with("control_rate_hz")).ok_or("no control_rate_hz")?.to_string();
+        text = text.replace(&line, &format!("control_rate_hz = {rate:.1}"));
+    }
+    let p = dir.join(format!("{}.toml", spec.scenario));
+    std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
+    Ok(p)
+}
+
+fn pct(instr: f64, rate: f64, cpi: f64) -> f64 {
+    100.0 * instr * cpi * rate / CPU_HZ
+}
+
+/// Builds the bench images, runs the scenarios in QEMU, writes `firmware/BUDGET.md` and the README table.
+pub(crate) fn run() -> Result {
+    firmware(&[Variant::Release, Variant::Bench])?;
+    let mut build = cargo();
+    build.args(["build", "--release", "-p", "tacit-sim"]);
+    run_step("cargo build --release -p tacit-sim", build)?;
+    let tacit = root().join("target/release/tacit");
+    let work = root().join("target/budget");
+    std::fs::create_dir_all(&work).map_err(|e| format!("{}: {e}", work.display()))?;
+
+    // role label → samples
+    let mut rows: Vec<(String, &'static str, Samples)> = Vec::new();
+    let mut stack: BTreeMap<&str, u64> = BTreeMap::new();
+    for spec in &SPECS {
+        let file = scenario_file(spec, &work)?;
+        let out = work.join(spec.scenario);
+        let mut c = Command::new(&tacit);
+        c.arg("run")
+            .arg(&file)
+            .args(["--link", "qemu", "--no-plots", "--trace-every", "1000", "--icount-shift"])
+            .arg(ICOUNT_SHIFT.to_string())
+            .arg("--images")
+            .arg(Variant::Bench.image_dir())
+            .arg("--out")
+            .arg(&out);
+        run_step(&format!("{} in QEMU -icount shift={ICOUNT_SHIFT}", spec.scenario), c)?;
+        for &(role, label) in spec.report {
+            let s = parse_log(&out.join(format!("{role}.log")))?;
+            let e = stack.entry(role).or_insert(0);
+            *e = (*e).max(s.stack_high_water);
+            rows.push((label.to_string(), role, s));
+        }
+    }
+
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "Measured by `cargo xtask budget`: the bench images in QEMU (mps2-an386, Cortex-M4F) under \
+         `-icount shift={ICOUNT_SHIFT}`, over whole scenarios. Instructions, not cycles: QEMU has no \
+         cycle model. *step* is the controller's `step` alone; *tick* is a frame's delimiter to the \
+         reply's last byte (COBS + CRC + postcard decode, step, encode, UART writes).\n"
+    );
+    let _ = writeln!(md, "| role | ticks | step min / median / max | tick min / median / max | goal |");
+    let _ = writeln!(md, "|---|---:|---:|---:|---|");
+    for (label, role, s) in &rows {
+        let (a, b, c) = stats(&s.step);
+        let (d, e, f) = stats(&s.tick);
+        let goal = if *role == "follower" {
+            format!("step ≤ {GOAL_FOLLOWER:.0}: {}", if c <= GOAL_FOLLOWER { "met" } else { "**not met**" })
+        } else if label.starts_with("closed-loop") {
+            format!("step ≤ {GOAL_CLOSED_LOOP:.0}: {}", if c <= GOAL_CLOSED_LOOP { "met" } else { "**not met**" })
+        } else {
+            "—".to_string()
+        };
+        let tick_goal = if f <= GOAL_TICK { "met" } else { "**not met**" };
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {a:.0} / {b:.0} / {c:.0} | {d:.0} / {e:.0} / {f:.0} | {goal}; tick ≤ {GOAL_TICK:.0}: {tick_goal} |",
+            s.step.len()
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nShare of the control period used by the worst tick on a 168 MHz Cortex-M4F, for 1.0 and 2.0 \
+         cycles per instruction (the M4F's CPI on this code lies in that range: flash wait states, \
+         divides and FPU latencies push it above 1):\n"
+    );
+    let _ = write!(md, "| role |");
+    for r in RATES_HZ {
+        let _ = write!(md, " {} kHz |", r / 1000.0);
+    }
+    let _ = writeln!(md);
+    let _ = write!(md, "|---|");
+    for _ in RATES_HZ {
+        let _ = write!(md, "---:|");
+    }
+    let _ = writeln!(md);
+    for (label, _, s) in &rows {
+        let (_, _, worst) = stats(&s.tick);
+        let _ = write!(md, "| {label} |");
+        for r in RATES_HZ {
+            let _ = write!(md, " {:.2}–{:.2}% |", pct(worst, r, 1.0), pct(worst, r, 2.0));
+        }
+        let _ = writeln!(md);
+    }
+    let _ = writeln!(
+        md,
+        "\nMemory per image (flash = vector table + text + rodata + data; RAM = data + bss + measured peak stack):\n"
+    );
+    let _ = writeln!(md, "| image | flash | static RAM | peak stack | RAM total | goal (64 KiB flash, 16 KiB RAM) |");
+    let _ = writeln!(md, "|---|---:|---:|---:|---:|---|");
+    for img in IMAGES {
+        let sz = size::measure(img)?;
+        let st = stack.get(img).copied().unwrap_or(0);
+        let total = sz.ram + st;
+        let ok = sz.flash <= FLASH_GOAL && total <= RAM_GOAL;
+        let _ = writeln!(
+            md,
+            "| {img} | {} B | {} B | {st} B | {total} B | {} |",
+            sz.flash,
+            sz.ram,
+            if ok { "met" } else { "**not met**" }
+        );
+    }
+
+    let budget_md = root().join("firmware/BUDGET.md");
+    std::fs::write(&budget_md, format!("# Firmware budgets\n\n{md}"))
+        .map_err(|e| format!("{}: {e}", budget_md.display()))?;
+    let readme = root().join("README.md");
+    let text = std::fs::read_to_string(&readme).map_err(|e| format!("{}: {e}", readme.display()))?;
+    if let (Some(a), Some(b)) = (text.find(README_START), text.find(README_END)) {
+        let new = format!("{}{README_START}\n{md}{}", &text[..a], &text[b..]);
+        std::fs::write(&readme, new).map_err(|e| format!("{}: {e}", readme.display()))?;
+        eprintln!("updated the budget table in README.md");
+    }
+    eprintln!("\n{md}");
+    eprintln!("wrote {}", budget_md.display());
+    Ok(())
+}
