@@ -1,0 +1,261 @@
+//! Processor-in-the-loop: the firmware images in QEMU against the host's own controller code.
+//!
+//! These need `qemu-system-arm` and the images (`cargo xtask firmware`), so a plain `cargo test`
+//! skips them (ignored); `cargo xtask ci` builds the images and runs them with `--include-ignored`.
+
+use std::io::{Read, Write};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use tacit_controllers::endpoint::Endpoint;
+use tacit_controllers::wire::{encode, Decoder, SeqPolicy, ToFollower, ToLeader, MAX_FRAME};
+use tacit_controllers::{flags, Command, Configure, Controller, Follower, FollowerSensors, Leader, LeaderSensors, Mode};
+use tacit_sim::link::{bytes, Tap};
+use tacit_sim::qemu::{self, QemuOptions};
+use tacit_sim::{Scenario, Simulation};
+use tacit_tests::{first_difference, load};
+
+const NEEDS: &str = "needs qemu-system-arm and the firmware images (cargo xtask firmware)";
+
+fn options(log_dir: Option<PathBuf>) -> QemuOptions {
+    let o = QemuOptions { log_dir, ..Default::default() };
+    for img in ["leader", "follower"] {
+        assert!(
+            o.images.join(img).is_file(),
+            "firmware image {} missing: build it with `cargo xtask firmware`",
+            o.images.join(img).display()
+        );
+    }
+    o
+}
+
+fn shortened(name: &str, seconds: f64) -> Scenario {
+    let mut sc = load(name);
+    sc.sim.duration_s = seconds;
+    sc
+}
+
+/// Runs `sc` over QEMU and over `bytes` side by side: identical records every tick, and identical
+/// reply bytes from the firmware and from the host's endpoint.
+fn pil_matches_bytes(sc: &Scenario) {
+    let opts = options(None);
+    let (ql, qf, bl, bf) = (Tap::default(), Tap::default(), Tap::default(), Tap::default());
+    let mut on_chip = Simulation::with_links(
+        sc,
+        Box::new(qemu::link::<Leader>(&opts, "leader").unwrap().with_tap(ql.clone())),
+        Box::new(qemu::link::<Follower>(&opts, "follower").unwrap().with_tap(qf.clone())),
+    )
+    .unwrap();
+    let mut on_host = Simulation::with_links(
+        sc,
+        Box::new(bytes(Leader::new(), "leader").with_tap(bl.clone())),
+        Box::new(bytes(Follower::new(), "follower").with_tap(bf.clone())),
+    )
+    .unwrap();
+    assert!(sc.steps() >= 5000, "at least 5 s of simulated time at 1 kHz");
+    if let Some((tick, diff)) = first_difference(&mut on_chip, &mut on_host) {
+        panic!("{}: QEMU and bytes traces differ at tick {tick}:\n{diff}", sc.name);
+    }
+    for (robot, chip, host) in [("leader", &ql, &bl), ("follower", &qf, &bf)] {
+        let (chip, host) = (chip.borrow(), host.borrow());
+        let frames = chip.iter().filter(|&&b| b == 0).count() as u64;
+        assert_eq!(frames, sc.steps() + 1, "{robot}: one reply per tick plus the Configure acknowledgement");
+        assert!(*chip == *host, "{robot}: command bytes from the firmware differ from the host's");
+    }
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_closed_loop_is_bit_exact_with_the_host() {
+    pil_matches_bytes(&shortened("a5-closed-loop-backward-pos-1khz", 5.0));
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_follower_only_is_bit_exact_with_the_host() {
+    pil_matches_bytes(&shortened("a1-follower-manoeuvres-1khz", 5.0));
+}
+
+fn enc<M: serde::Serialize>(seq: u32, m: &M) -> Vec<u8> {
+    let mut b = [0u8; MAX_FRAME];
+    let n = encode(seq, m, &mut b).unwrap();
+    b[..n].to_vec()
+}
+
+/// A scripted exchange with bad input in it: a refused and an accepted configuration, steps, a NaN
+/// sensor, a CRC error, garbage, a truncated frame, a replayed sequence number, then good frames.
+fn script<P: serde::Serialize + Copy, S: serde::Serialize + Copy>(
+    bad_cfg: Configure<P>,
+    cfg: Configure<P>,
+    sensors: &[S],
+    nan: S,
+) -> Vec<u8>
+where
+    tacit_controllers::wire::ToRobot<P, S>: serde::Serialize,
+{
+    use tacit_controllers::wire::ToRobot;
+    let mut s = Vec::new();
+    let mut seq = 0;
+    let mut frame = |m: ToRobot<P, S>, s: &mut Vec<u8>| {
+        s.extend(enc(seq, &m));
+        seq += 1;
+    };
+    frame(ToRobot::Configure(bad_cfg), &mut s);
+    frame(ToRobot::Configure(cfg), &mut s);
+    for x in &sensors[..3] {
+        frame(ToRobot::Sensors(*x), &mut s);
+    }
+    frame(ToRobot::Sensors(nan), &mut s);
+    // A CRC error: one payload byte changed.
+    let mut bad = enc(100, &ToRobot::<P, S>::Sensors(sensors[3]));
+    bad[3] ^= 0x40;
+    s.extend(&bad);
+    // Garbage with delimiters in it.
+    s.extend([0x13, 0x37, 0xff, 0x00, 0x42, 0x00]);
+    // A truncated frame.
+    let t = enc(101, &ToRobot::<P, S>::Sensors(sensors[3]));
+    s.extend(&t[..t.len() / 2]);
+    s.push(0);
+    // A replayed sequence number (seq 2 again), then good frames again.
+    s.extend(enc(2, &ToRobot::<P, S>::Sensors(sensors[3])));
+    let mut seq = 200;
+    for x in &sensors[3..] {
+        s.extend(enc(seq, &ToRobot::<P, S>::Sensors(*x)));
+        seq += 1;
+    }
+    s
+}
+
+/// What the host's endpoint answers to `stream`: the reference the firmware must match byte for byte.
+fn host_replies<C>(ctrl: C, stream: &[u8]) -> Vec<u8>
+where
+    C: Controller,
+    C::Params: serde::de::DeserializeOwned,
+    C::Sensors: serde::de::DeserializeOwned,
+{
+    let mut ep = Endpoint::new(ctrl);
+    let mut out = Vec::new();
+    let mut buf = [0u8; MAX_FRAME];
+    let mut rest = stream;
+    while !rest.is_empty() {
+        let (used, r) = ep.feed(rest, &mut buf);
+        if let Some(r) = r {
+            out.extend_from_slice(&buf[..r.len]);
+        }
+        rest = &rest[used..];
+    }
+    out
+}
+
+/// Boots `robot`, sends `stream` over its UART, reads `replies` frames back.
+fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, String) {
+    let dir = std::env::temp_dir().join(format!("tacit-golden-{robot}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = options(Some(dir.clone()));
+    let mut t = qemu::spawn(&opts, robot).unwrap();
+    let s = t.stream();
+    s.write_all(stream).unwrap();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 256];
+    while got.iter().filter(|&&b| b == 0).count() < replies {
+        let n = s.read(&mut buf).expect("reply from the firmware");
+        assert!(n > 0, "{robot}: UART closed");
+        got.extend_from_slice(&buf[..n]);
+    }
+    // The firmware logs an event after its reply is sent; wait until the log stops growing.
+    let log_path = dir.join(format!("{robot}.log"));
+    let mut log = String::new();
+    let start = Instant::now();
+    let mut stable = 0;
+    while start.elapsed() < Duration::from_secs(10) && stable < 20 {
+        std::thread::sleep(Duration::from_millis(25));
+        let now = std::fs::read_to_string(&log_path).unwrap_or_default();
+        if now == log && !now.is_empty() {
+            stable += 1;
+        } else {
+            stable = 0;
+            log = now;
+        }
+    }
+    drop(t);
+    let _ = std::fs::remove_dir_all(&dir);
+    (got, log)
+}
+
+fn decode_all(bytes: &[u8]) -> Vec<Command> {
+    let mut d = Decoder::new(SeqPolicy::Any);
+    bytes.iter().filter_map(|&b| d.push::<Command>(b)).map(|r| r.expect("a valid reply frame").msg).collect()
+}
+
+/// The checked-in expected log; `TACIT_BLESS=1` rewrites it from `actual` (then review the diff).
+fn golden(robot: &str, actual: &str) -> String {
+    let p = tacit_sim::default_scenario_dir().join("../tests/golden").join(format!("{robot}.out"));
+    if std::env::var_os("TACIT_BLESS").is_some() {
+        std::fs::write(&p, actual).unwrap();
+    }
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn check_bad_input_replies(robot: &str, replies: &[Command]) {
+    // 2 configures + 3 steps + NaN + CRC + 2 garbage + truncated + replay + good frames.
+    let errors: Vec<u16> = replies.iter().map(|c| c.status.frame_errors).collect();
+    assert_eq!(replies[0].status.flags & flags::CONFIG_REJECTED, flags::CONFIG_REJECTED, "{robot}: {replies:?}");
+    assert_eq!(replies[1].status.mode, Mode::Ready, "{robot}");
+    assert_eq!(replies[2].status.mode, Mode::Running, "{robot}");
+    assert_eq!(replies[5].status.mode, Mode::Fault, "{robot}: NaN sensor");
+    assert!(replies[5].status.flags & flags::SENSOR_FAULT != 0 && replies[5].u_mps == 0.0);
+    // CRC error, two garbage frames, truncated, replay: five rejected frames, counted 1..=5.
+    assert_eq!(&errors[6..11], &[1, 2, 3, 4, 5], "{robot}: frame error counts {errors:?}");
+    for c in &replies[6..11] {
+        assert!(c.status.flags & flags::FRAME_ERROR != 0, "{robot}: {c:?}");
+    }
+    // Resynchronised: good commands again, the count kept, the flag reported once more then cleared.
+    let after = &replies[11..];
+    assert!(after.len() >= 2);
+    assert!(after.iter().all(|c| c.status.mode == Mode::Running && c.status.frame_errors == 5), "{robot}: {after:?}");
+    assert!(after[0].status.flags & flags::FRAME_ERROR != 0 && after[1].status.flags & flags::FRAME_ERROR == 0);
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn follower_golden_log_and_bad_bytes() {
+    let _ = NEEDS;
+    let sc = load("a1-follower-manoeuvres-1khz");
+    let cfg = Configure { control_rate_hz: 1000.0, params: sc.follower };
+    let mut bad = cfg;
+    bad.params.k_f_mps = 0.0;
+    let sensors: Vec<FollowerSensors> = (0..6)
+        .map(|i| FollowerSensors { force_n: 40.0 - i as f32, torque_nm: 8.0 - 0.5 * i as f32, ..Default::default() })
+        .collect();
+    let nan = FollowerSensors { force_n: f32::NAN, ..sensors[0] };
+    let stream = script::<_, FollowerSensors>(bad, cfg, &sensors, nan);
+    let _ = ToFollower::Sensors(nan);
+    let host = host_replies(Follower::new(), &stream);
+    let replies = host.iter().filter(|&&b| b == 0).count();
+    let (chip, log) = exchange("follower", &stream, replies);
+    assert!(chip == host, "follower: firmware replies differ from the host endpoint's");
+    check_bad_input_replies("follower", &decode_all(&chip));
+    assert_eq!(log, golden("follower", &log), "follower semihosting log differs from tests/golden/follower.out");
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn leader_golden_log_and_bad_bytes() {
+    let sc = load("a5-closed-loop-backward-pos-1khz");
+    let cfg = Configure { control_rate_hz: 1000.0, params: sc.leader };
+    let mut bad = cfg;
+    if let tacit_controllers::LeaderParams::ClosedLoop(p) = &mut bad.params {
+        p.k_per_s = 0.0;
+    }
+    let sensors: Vec<LeaderSensors> = (0..6)
+        .map(|i| LeaderSensors { x_m: 4.0 - 0.01 * i as f32, y_m: 1.0, theta_rad: 0.3, phi_l_rad: 0.001 * i as f32 })
+        .collect();
+    let nan = LeaderSensors { theta_rad: f32::INFINITY, ..sensors[0] };
+    let stream = script::<_, LeaderSensors>(bad, cfg, &sensors, nan);
+    let _ = ToLeader::Sensors(nan);
+    let host = host_replies(Leader::new(), &stream);
+    let replies = host.iter().filter(|&&b| b == 0).count();
+    let (chip, log) = exchange("leader", &stream, replies);
+    assert!(chip == host, "leader: firmware replies differ from the host endpoint's");
+    check_bad_input_replies("leader", &decode_all(&chip));
+    assert_eq!(log, golden("leader", &log), "leader semihosting log differs from tests/golden/leader.out");
+}
