@@ -4,8 +4,7 @@
 
 use crate::config::{self, ConfigError, Reason};
 use crate::controller::{Configure, Controller};
-use crate::math::all_finite;
-use crate::ppc::{transform, Performance, PerformanceClock};
+use crate::ppc::{transform, Performance, PerformanceClock, ANCHOR_TICKS};
 use crate::status::{flags, Command, Mode, Status};
 use serde::{Deserialize, Serialize};
 
@@ -148,6 +147,16 @@ pub fn follower_law(p: &FollowerParams, force_n: f32, torque_nm: f32, rho_f: f32
     }
 }
 
+/// The larger of two finite values, without `f32::max`'s NaN handling (ξ is finite here: the
+/// sensors were checked and ρ > 0), which costs a dozen instructions on the M4F.
+fn larger(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 impl Follower {
     /// A follower that waits for its configuration.
     pub const fn new() -> Self {
@@ -171,7 +180,7 @@ impl Controller for Follower {
         self.active = Some(Active {
             p: cfg.params,
             rho_f: PerformanceClock::new(cfg.params.rho_f(), dt_s),
-            rho_tau: PerformanceClock::new(cfg.params.rho_tau(), dt_s),
+            rho_tau: PerformanceClock::with_phase(cfg.params.rho_tau(), dt_s, ANCHOR_TICKS / 2),
         });
         self.tick = 0;
         Ok(())
@@ -186,7 +195,8 @@ impl Controller for Follower {
         // The funnels advance every tick, whatever the sensors say, so they stay in step with time.
         let rho_f = a.rho_f.at_tick(tick);
         let rho_tau = a.rho_tau.at_tick(tick);
-        let in_range = all_finite(&[s.force_n, s.torque_nm, s.odom_x_m, s.odom_y_m, s.odom_theta_rad])
+        // `|v| <= range` is false for NaN and ±∞ (the ranges are finite), so it is the finiteness check too.
+        let in_range = s.odom_theta_rad.is_finite()
             && s.force_n.abs() <= a.p.force_range_n
             && s.torque_nm.abs() <= a.p.torque_range_nm
             && s.odom_x_m.abs() <= a.p.position_range_m
@@ -201,7 +211,7 @@ impl Controller for Follower {
             status: Status {
                 mode: Mode::Running,
                 flags: law.flags,
-                funnel_margin: 1.0 - law.xi_f.abs().max(law.xi_tau.abs()),
+                funnel_margin: 1.0 - larger(law.xi_f.abs(), law.xi_tau.abs()),
                 frame_errors: 0,
             },
         }

@@ -6,7 +6,7 @@
 use crate::chained::{design3, design4, Gains3, Gains4};
 use crate::config::{self, ConfigError, Reason};
 use crate::controller::{tick_time, Configure, Controller};
-use crate::math::{all_finite, sincos, wrap_angle};
+use crate::math::{sincos, wrap_angle};
 use crate::status::{flags, Command, Mode, Status};
 use core::f32::consts::PI;
 use nalgebra::{Vector3, Vector4};
@@ -276,7 +276,9 @@ impl Controller for Leader {
         };
         let t = tick_time(self.tick, a.dt_s);
         self.tick = self.tick.saturating_add(1);
-        let ok = all_finite(&[s.x_m, s.y_m, s.theta_rad, s.phi_l_rad])
+        // `|v| <= range` is false for NaN and ±∞ (the range is finite), so it checks finiteness too.
+        let ok = s.theta_rad.is_finite()
+            && s.phi_l_rad.is_finite()
             && s.x_m.abs() <= a.position_range_m
             && s.y_m.abs() <= a.position_range_m;
         if !ok {

@@ -56,8 +56,3 @@ pub fn wrap_angle(a: f32) -> f32 {
         w
     }
 }
-
-/// True when every value is finite (neither NaN nor ±∞).
-pub fn all_finite(values: &[f32]) -> bool {
-    values.iter().all(|v| v.is_finite())
-}

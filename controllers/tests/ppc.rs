@@ -30,13 +30,17 @@ fn guard_saturates_and_flags() {
 fn performance_clock_tracks_the_exact_function() {
     let p = Performance { initial: 50.0, steady: 0.1, decay_per_s: 2.0 };
     let dt = 1.0 / 20_000.0;
-    let mut c = PerformanceClock::new(p, dt);
-    let mut worst = 0.0f64;
-    for k in 0..400_000u32 {
-        let exact = 49.9 * libm::exp(-2.0 * k as f64 * dt as f64) + 0.1;
-        worst = worst.max((c.at_tick(k) as f64 - exact).abs() / exact);
+    for phase in [0, 1, 128, 255] {
+        let mut c = PerformanceClock::with_phase(p, dt, phase);
+        let mut worst = 0.0f64;
+        for k in 0..400_000u32 {
+            let exact = 49.9 * libm::exp(-2.0 * k as f64 * dt as f64) + 0.1;
+            worst = worst.max((c.at_tick(k) as f64 - exact).abs() / exact);
+        }
+        assert!(worst < 3e-5, "phase {phase}: worst relative error {worst}");
+        assert_eq!(PerformanceClock::with_phase(p, dt, phase).at_tick(0), 50.0);
     }
-    assert!(worst < 3e-5, "worst relative error {worst}");
+    let mut c = PerformanceClock::new(p, dt);
     // Out-of-sequence ticks are evaluated exactly.
     assert_eq!(c.at_tick(7), p.at(7.0 * dt));
 }

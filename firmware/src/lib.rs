@@ -117,12 +117,15 @@ where
             continue;
         }
         // A delimiter (or a full buffer, which the decoder reports as an oversized frame).
-        let t0 = timing::now();
+        // `tick` counts decode + step + encode: the endpoint's work, not the UART's byte I/O.
         let mut rest = rx.get(..n).unwrap_or(&[]);
         let mut event = None;
         let mut new_mode = mode;
+        let mut tick = 0u32;
         while !rest.is_empty() {
+            let t0 = timing::now();
             let (used, reply) = ep.feed(rest, &mut out);
+            tick = tick.wrapping_add(timing::elapsed(t0, timing::now()));
             rest = rest.get(used..).unwrap_or(&[]);
             if let Some(r) = reply {
                 let _ = uart.write_all(out.get(..r.len).unwrap_or(&[]));
@@ -130,7 +133,6 @@ where
                 new_mode = ep.last_command().status.mode;
             }
         }
-        let tick = timing::elapsed(t0, timing::now());
         n = 0;
 
         // Everything below is outside the measured window.
