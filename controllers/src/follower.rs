@@ -119,6 +119,7 @@ pub struct FollowerLaw {
 }
 
 /// Force/torque law (2.25)–(2.26) with normalised errors (2.27)–(2.28) and the funnel guard.
+#[inline(always)]
 pub fn follower_law(p: &FollowerParams, force_n: f32, torque_nm: f32, rho_f: f32, rho_tau: f32) -> FollowerLaw {
     // e_f = F − F_d − ρ_f/2 and ξ_f = 2e_f/ρ_f (2.27); ξ_τ = T/ρ_τ (2.28).
     let e_f = force_n - p.force_desired_n - 0.5 * rho_f;

@@ -109,6 +109,7 @@ pub struct Transformed {
 ///
 /// Guard: |ξ| > [`XI_LIMIT`] is clipped to ±XI_LIMIT (value ±[`TRANSFORM_LIMIT`]) and flagged
 /// `saturated`; |ξ| ≥ 1 is also flagged `exited`. NaN gives 0, flagged both. Never NaN, never ∞.
+#[inline(always)]
 pub fn transform(xi: f32) -> Transformed {
     if xi.is_nan() {
         return Transformed { value: 0.0, exited: true, saturated: true };

@@ -8,7 +8,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tacit_controllers::endpoint::Endpoint;
 use tacit_controllers::wire::{encode, Decoder, SeqPolicy, ToFollower, ToLeader, MAX_FRAME};
-use tacit_controllers::{flags, Command, Configure, Controller, Follower, FollowerSensors, Leader, LeaderSensors, Mode};
+use tacit_controllers::{
+    flags, Command, Configure, Controller, Follower, FollowerSensors, Leader, LeaderSensors, Mode,
+};
 use tacit_sim::link::{bytes, Tap};
 use tacit_sim::qemu::{self, QemuOptions};
 use tacit_sim::{Scenario, Simulation};
