@@ -1,8 +1,8 @@
 //! Timing and memory budgets of the firmware, measured in QEMU.
 //!
 //! The bench images time, in SysTick counts, (a) the controller's `step` alone and (b) the whole
-//! tick from a frame's delimiter to the last byte of the reply (decode, step, encode, UART writes);
-//! gathering the frame's bytes off the UART is outside both. Under `-icount shift=10` every
+//! tick: the endpoint's work on a frame once its delimiter arrives (decode, step, encode). Moving
+//! bytes through the UART is outside both. Under `-icount shift=10` every
 //! instruction advances virtual time by 1024 ns, so the 25 MHz SysTick moves 25.6 counts per
 //! instruction: counts / 25.6 are instruction counts, exact and repeatable. The stack is painted at
 //! boot and its high-water mark read every 1000 ticks.
@@ -149,8 +149,9 @@ pub(crate) fn run() -> Result {
         md,
         "Measured by `cargo xtask budget`: the bench images in QEMU (mps2-an386, Cortex-M4F) under \
          `-icount shift={ICOUNT_SHIFT}`, over whole scenarios. Instructions, not cycles: QEMU has no \
-         cycle model. *step* is the controller's `step` alone; *tick* is a frame's delimiter to the \
-         reply's last byte (COBS + CRC + postcard decode, step, encode, UART writes).\n"
+         cycle model. *step* is the controller's `step` alone; *tick* is the endpoint's whole work on a \
+         frame once its delimiter arrives: COBS + CRC + postcard decode, the step, and the reply's \
+         encode (the UART's byte I/O is outside it).\n"
     );
     let _ = writeln!(md, "| role | ticks | step min / median / max | tick min / median / max | goal |");
     let _ = writeln!(md, "|---|---:|---:|---:|---|");
