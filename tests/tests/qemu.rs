@@ -119,10 +119,8 @@ where
     s.push(0);
     // A replayed sequence number (seq 2 again), then good frames again.
     s.extend(enc(2, &ToRobot::<P, S>::Sensors(sensors[3])));
-    let mut seq = 200;
-    for x in &sensors[3..] {
+    for (seq, x) in (200..).zip(&sensors[3..]) {
         s.extend(enc(seq, &ToRobot::<P, S>::Sensors(*x)));
-        seq += 1;
     }
     s
 }

@@ -73,6 +73,9 @@ fn ci() -> Result {
     let mut fmt = cargo();
     fmt.args(["fmt", "--all", "--", "--check"]);
     run("cargo fmt --check", fmt)?;
+    let mut fmt = cargo();
+    fmt.args(["fmt", "--all", "--manifest-path", "firmware/Cargo.toml", "--", "--check"]);
+    run("cargo fmt --check (firmware)", fmt)?;
     let mut clippy = cargo();
     clippy.args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]);
     run("cargo clippy --all-targets -- -D warnings", clippy)?;
