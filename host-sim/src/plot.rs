@@ -2,6 +2,7 @@
 
 use crate::sim::Record;
 use anyhow::{anyhow, Context, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -141,12 +142,24 @@ fn time_panel(
         .build_cartesian_2d(t_start..t_end, lo..hi)?;
     chart.configure_mesh().x_desc("t (s)").y_desc(y_label).label_style((FONT, 13)).draw()?;
     for (name, color, f) in &series {
-        let c = *color;
-        chart
-            .draw_series(LineSeries::new(points.iter().map(|p| (p.t, f(p))), c.stroke_width(2)))?
-            .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        line(&mut chart, points.iter().map(|p| (p.t, f(p))), *color, name)?;
     }
+    legend(&mut chart)
+}
+
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// One labelled line.
+fn line(chart: &mut Chart<'_, '_>, pts: impl Iterator<Item = (f64, f64)>, c: RGBColor, name: &str) -> Result<()> {
+    chart
+        .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
+        .label(name)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    Ok(())
+}
+
+/// The legend box, in the same style on every chart.
+fn legend<'a>(chart: &mut Chart<'a, 'a>) -> Result<()> {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
@@ -197,21 +210,9 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
                 )))?;
             }
         }
-        chart
-            .draw_series(LineSeries::new(points.iter().map(|p| (p.x_l, p.y_l)), BLUE.stroke_width(2)))?
-            .label("leader")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(2)));
-        chart
-            .draw_series(LineSeries::new(points.iter().map(|p| (p.x_f, p.y_f)), RED.stroke_width(2)))?
-            .label("follower")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()?;
-        Ok(())
+        line(&mut chart, points.iter().map(|p| (p.x_l, p.y_l)), BLUE, "leader")?;
+        line(&mut chart, points.iter().map(|p| (p.x_f, p.y_f)), RED, "follower")?;
+        legend(&mut chart)
     })?);
 
     written.push(png(dir, "funnels.png", (1200, 800), |root| {

@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tacit_controllers::endpoint::Endpoint;
-use tacit_controllers::wire::{encode, Decoder, SeqPolicy, ToFollower, ToLeader, MAX_FRAME};
+use tacit_controllers::wire::{encode, Decoder, SeqPolicy, MAX_FRAME};
 use tacit_controllers::{
     flags, Command, Configure, Controller, Follower, FollowerSensors, Leader, LeaderSensors, Mode,
 };
@@ -15,8 +15,6 @@ use tacit_sim::link::{bytes, Tap};
 use tacit_sim::qemu::{self, QemuOptions};
 use tacit_sim::{Scenario, Simulation};
 use tacit_tests::{first_difference, load};
-
-const NEEDS: &str = "needs qemu-system-arm and the firmware images (cargo xtask firmware)";
 
 fn options(log_dir: Option<PathBuf>) -> QemuOptions {
     let o = QemuOptions { log_dir, ..Default::default() };
@@ -215,10 +213,32 @@ fn check_bad_input_replies(robot: &str, replies: &[Command]) {
     assert!(after[0].status.flags & flags::FRAME_ERROR != 0 && after[1].status.flags & flags::FRAME_ERROR == 0);
 }
 
+/// Sends the scripted exchange to `robot`'s image: its replies must equal the host endpoint's byte for
+/// byte, count the bad frames, and its log must equal the golden file.
+fn golden_and_bad_bytes<C>(
+    robot: &'static str,
+    ctrl: C,
+    bad: Configure<C::Params>,
+    cfg: Configure<C::Params>,
+    sensors: &[C::Sensors],
+    nan: C::Sensors,
+) where
+    C: Controller,
+    C::Params: serde::Serialize + serde::de::DeserializeOwned + Copy,
+    C::Sensors: serde::Serialize + serde::de::DeserializeOwned + Copy,
+{
+    let stream = script::<C::Params, C::Sensors>(bad, cfg, sensors, nan);
+    let host = host_replies(ctrl, &stream);
+    let replies = host.iter().filter(|&&b| b == 0).count();
+    let (chip, log) = exchange(robot, &stream, replies);
+    assert!(chip == host, "{robot}: firmware replies differ from the host endpoint's");
+    check_bad_input_replies(robot, &decode_all(&chip));
+    assert_eq!(log, golden(robot, &log), "{robot} semihosting log differs from tests/golden/{robot}.out");
+}
+
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn follower_golden_log_and_bad_bytes() {
-    let _ = NEEDS;
     let sc = load("a1-follower-manoeuvres-1khz");
     let cfg = Configure { control_rate_hz: 1000.0, params: sc.follower };
     let mut bad = cfg;
@@ -227,14 +247,7 @@ fn follower_golden_log_and_bad_bytes() {
         .map(|i| FollowerSensors { force_n: 40.0 - i as f32, torque_nm: 8.0 - 0.5 * i as f32, ..Default::default() })
         .collect();
     let nan = FollowerSensors { force_n: f32::NAN, ..sensors[0] };
-    let stream = script::<_, FollowerSensors>(bad, cfg, &sensors, nan);
-    let _ = ToFollower::Sensors(nan);
-    let host = host_replies(Follower::new(), &stream);
-    let replies = host.iter().filter(|&&b| b == 0).count();
-    let (chip, log) = exchange("follower", &stream, replies);
-    assert!(chip == host, "follower: firmware replies differ from the host endpoint's");
-    check_bad_input_replies("follower", &decode_all(&chip));
-    assert_eq!(log, golden("follower", &log), "follower semihosting log differs from tests/golden/follower.out");
+    golden_and_bad_bytes("follower", Follower::new(), bad, cfg, &sensors, nan);
 }
 
 #[test]
@@ -250,12 +263,5 @@ fn leader_golden_log_and_bad_bytes() {
         .map(|i| LeaderSensors { x_m: 4.0 - 0.01 * i as f32, y_m: 1.0, theta_rad: 0.3, phi_l_rad: 0.001 * i as f32 })
         .collect();
     let nan = LeaderSensors { theta_rad: f32::INFINITY, ..sensors[0] };
-    let stream = script::<_, LeaderSensors>(bad, cfg, &sensors, nan);
-    let _ = ToLeader::Sensors(nan);
-    let host = host_replies(Leader::new(), &stream);
-    let replies = host.iter().filter(|&&b| b == 0).count();
-    let (chip, log) = exchange("leader", &stream, replies);
-    assert!(chip == host, "leader: firmware replies differ from the host endpoint's");
-    check_bad_input_replies("leader", &decode_all(&chip));
-    assert_eq!(log, golden("leader", &log), "leader semihosting log differs from tests/golden/leader.out");
+    golden_and_bad_bytes("leader", Leader::new(), bad, cfg, &sensors, nan);
 }
