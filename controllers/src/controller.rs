@@ -1,7 +1,7 @@
 //! The shape every controller shares: configure once, then one `step` per control tick.
 
 use crate::config::ConfigError;
-use crate::status::Command;
+use crate::status::{Mode, Status};
 use serde::{Deserialize, Serialize};
 
 /// The off-line configuration sent once, before start, in a `Configure` frame.
@@ -19,10 +19,22 @@ pub struct Configure<P> {
 pub trait Controller {
     type Params;
     type Sensors;
+    /// What it answers each tick, carrying a [`Status`].
+    type Command: Reply;
     /// Validates and applies a configuration; resets the tick count. A refusal keeps the previous state.
     fn configure(&mut self, cfg: &Configure<Self::Params>) -> Result<(), ConfigError>;
     /// One control tick. Never panics, never returns a NaN or infinite command.
-    fn step(&mut self, sensors: &Self::Sensors) -> Command;
+    fn step(&mut self, sensors: &Self::Sensors) -> Self::Command;
+}
+
+/// A command frame's payload: any value with a status word, and a zero (safe) value.
+pub trait Reply: Copy + core::fmt::Debug {
+    /// The status word.
+    fn status(&self) -> &Status;
+    /// The status word, to update (frame-error counts).
+    fn status_mut(&mut self) -> &mut Status;
+    /// The safe command: actuators at zero, with this mode and these flags.
+    fn idle(mode: Mode, flags: u16) -> Self;
 }
 
 /// Elapsed time in seconds at `tick` for a period `dt_s`; exact for tick < 2²⁴.

@@ -1,9 +1,10 @@
 //! The robot side of a link: bytes in, controller step, bytes out. Firmware runs exactly this.
 
-use crate::controller::Controller;
-use crate::status::{flags, Command, Mode};
+use crate::controller::{Controller, Reply as _};
+use crate::status::{flags, Mode};
 use crate::wire::{encode, DecodeStats, Decoder, Frame, FrameError, SeqPolicy, ToRobot};
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 
 /// What a controller's robot receives.
 type Inbound<C> = ToRobot<<C as Controller>::Params, <C as Controller>::Sensors>;
@@ -35,7 +36,7 @@ pub struct Reply {
 pub struct Endpoint<C: Controller> {
     ctrl: C,
     decoder: Decoder,
-    last: Command,
+    last: C::Command,
     last_seq: u32,
     frame_errors: u16,
     error_since_reply: bool,
@@ -46,13 +47,14 @@ where
     C: Controller,
     C::Params: DeserializeOwned,
     C::Sensors: DeserializeOwned,
+    C::Command: Serialize,
 {
     /// An endpoint around a fresh controller.
     pub fn new(ctrl: C) -> Self {
         Endpoint {
             ctrl,
             decoder: Decoder::new(SeqPolicy::Increasing),
-            last: Command::zero(Mode::Unconfigured, 0),
+            last: <C::Command as crate::controller::Reply>::idle(Mode::Unconfigured, 0),
             last_seq: 0,
             frame_errors: 0,
             error_since_reply: false,
@@ -65,7 +67,7 @@ where
     }
 
     /// The last command answered (for a rejected frame: the one repeated).
-    pub fn last_command(&self) -> &Command {
+    pub fn last_command(&self) -> &C::Command {
         &self.last
     }
 
@@ -98,8 +100,8 @@ where
             Ok(Frame { seq, msg: ToRobot::Configure(cfg) }) => {
                 let r = self.ctrl.configure(&cfg);
                 let cmd = match r {
-                    Ok(()) => Command::zero(Mode::Ready, 0),
-                    Err(_) => Command::zero(self.last.status.mode, flags::CONFIG_REJECTED),
+                    Ok(()) => C::Command::idle(Mode::Ready, 0),
+                    Err(_) => C::Command::idle(self.last.status().mode, flags::CONFIG_REJECTED),
                 };
                 self.last = cmd;
                 (seq, cmd, Event::Configured(r))
@@ -119,12 +121,12 @@ where
             self.last_seq = seq;
         }
         if self.error_since_reply {
-            cmd.status.flags |= flags::FRAME_ERROR;
+            cmd.status_mut().flags |= flags::FRAME_ERROR;
         }
         if !matches!(event, Event::Rejected(_)) {
             self.error_since_reply = false;
         }
-        cmd.status.frame_errors = self.frame_errors;
+        cmd.status_mut().frame_errors = self.frame_errors;
         // A Command always fits MAX_FRAME; with a smaller buffer, answering nothing is the safe failure.
         let len = encode(seq, &cmd, out).ok()?;
         Some(Reply { len, event })

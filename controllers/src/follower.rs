@@ -173,6 +173,7 @@ impl Follower {
 impl Controller for Follower {
     type Params = FollowerParams;
     type Sensors = FollowerSensors;
+    type Command = Command;
 
     fn configure(&mut self, cfg: &Configure<FollowerParams>) -> Result<(), ConfigError> {
         config::control_rate(cfg.control_rate_hz)?;

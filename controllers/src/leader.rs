@@ -255,6 +255,7 @@ impl Leader {
 impl Controller for Leader {
     type Params = LeaderParams;
     type Sensors = LeaderSensors;
+    type Command = Command;
 
     fn configure(&mut self, cfg: &Configure<LeaderParams>) -> Result<(), ConfigError> {
         config::control_rate(cfg.control_rate_hz)?;

@@ -8,7 +8,8 @@
 //! - prescribed performance, the guarded transform: [`ppc`];
 //! - chained form, Astolfi's law (2.51), gains for (2.46)/(2.52): [`chained`];
 //! - follower (2.25)–(2.26): [`follower`];
-//! - leader, open loop (2.53)–(2.55), closed loop (2.59)–(2.66) and (2.72), scripted: [`leader`].
+//! - leader, open loop (2.53)–(2.55), closed loop (2.59)–(2.66) and (2.72), scripted: [`leader`];
+//! - Scenario B in one coordinate: impedance (3.10)–(3.14), estimator (3.18)–(3.19): [`manip`].
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_debug_implementations)]
@@ -19,13 +20,14 @@ pub mod controller;
 pub mod endpoint;
 pub mod follower;
 pub mod leader;
+pub mod manip;
 pub mod math;
 pub mod ppc;
 pub mod status;
 pub mod wire;
 
 pub use config::ConfigError;
-pub use controller::{Configure, Controller};
+pub use controller::{Configure, Controller, Reply};
 pub use follower::{Follower, FollowerParams, FollowerSensors};
 pub use leader::{ClosedLoopParams, Leader, LeaderParams, LeaderSensors, OpenLoopParams, ScriptedParams, Turn};
 pub use status::{flags, Command, Mode, Status};

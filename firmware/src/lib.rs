@@ -19,7 +19,7 @@ use embedded_io::Write;
 use serde::de::DeserializeOwned;
 use tacit_controllers::endpoint::{Endpoint, Event};
 use tacit_controllers::wire::MAX_FRAME;
-use tacit_controllers::{Command, ConfigError, Configure, Controller, Mode};
+use tacit_controllers::{ConfigError, Configure, Controller, Mode, Reply};
 
 #[cfg(feature = "defmt")]
 use defmt_semihosting as _;
@@ -49,12 +49,13 @@ pub struct Timed<C> {
 impl<C: Controller> Controller for Timed<C> {
     type Params = C::Params;
     type Sensors = C::Sensors;
+    type Command = C::Command;
 
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), ConfigError> {
         self.inner.configure(cfg)
     }
 
-    fn step(&mut self, s: &C::Sensors) -> Command {
+    fn step(&mut self, s: &C::Sensors) -> C::Command {
         let t0 = timing::now();
         let c = self.inner.step(s);
         self.last_step = timing::elapsed(t0, timing::now());
@@ -83,6 +84,7 @@ where
     C: Controller,
     C::Params: DeserializeOwned,
     C::Sensors: DeserializeOwned,
+    C::Command: serde::Serialize,
 {
     stack::paint();
     let Some(cp) = cortex_m::Peripherals::take() else { fatal("core peripherals already taken") };
@@ -130,7 +132,7 @@ where
             if let Some(r) = reply {
                 let _ = uart.write_all(out.get(..r.len).unwrap_or(&[]));
                 event = Some(r.event);
-                new_mode = ep.last_command().status.mode;
+                new_mode = ep.last_command().status().mode;
             }
         }
         n = 0;

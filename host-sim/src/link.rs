@@ -8,7 +8,7 @@ use std::convert::Infallible;
 use std::marker::PhantomData;
 use tacit_controllers::endpoint::Endpoint;
 use tacit_controllers::wire::{encode, Decoder, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
-use tacit_controllers::{flags, Command, Configure, Controller, Mode};
+use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
 
 /// How a link failed.
 #[derive(Debug, thiserror::Error)]
@@ -36,9 +36,9 @@ pub trait RobotLink<C: Controller> {
     /// Sends one sensor frame.
     fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError>;
     /// Waits for the command answering the last frame sent.
-    fn receive(&mut self) -> Result<Command, LinkError>;
+    fn receive(&mut self) -> Result<C::Command, LinkError>;
     /// Sends one sensor frame and waits for the command.
-    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
+    fn step(&mut self, sensors: &C::Sensors) -> Result<C::Command, LinkError> {
         self.send(sensors)?;
         self.receive()
     }
@@ -46,13 +46,13 @@ pub trait RobotLink<C: Controller> {
 
 /// `inproc`: direct calls into the controller.
 #[derive(Debug)]
-pub struct InProc<C> {
+pub struct InProc<C: Controller> {
     ctrl: C,
     robot: &'static str,
-    pending: Option<Command>,
+    pending: Option<C::Command>,
 }
 
-impl<C> InProc<C> {
+impl<C: Controller> InProc<C> {
     pub fn new(ctrl: C, robot: &'static str) -> Self {
         InProc { ctrl, robot, pending: None }
     }
@@ -68,11 +68,11 @@ impl<C: Controller> RobotLink<C> for InProc<C> {
         Ok(())
     }
 
-    fn receive(&mut self) -> Result<Command, LinkError> {
+    fn receive(&mut self) -> Result<C::Command, LinkError> {
         self.pending.take().ok_or(LinkError::Closed { robot: self.robot })
     }
 
-    fn step(&mut self, sensors: &C::Sensors) -> Result<Command, LinkError> {
+    fn step(&mut self, sensors: &C::Sensors) -> Result<C::Command, LinkError> {
         Ok(self.ctrl.step(sensors))
     }
 }
@@ -131,9 +131,10 @@ where
     C: Controller,
     C::Params: Serialize,
     C::Sensors: Serialize,
+    C::Command: DeserializeOwned,
     T: Read + Write,
 {
-    fn exchange(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<Command, LinkError> {
+    fn exchange(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<C::Command, LinkError> {
         self.send_msg(msg)?;
         self.recv()
     }
@@ -148,7 +149,7 @@ where
         Ok(())
     }
 
-    fn recv(&mut self) -> Result<Command, LinkError> {
+    fn recv(&mut self) -> Result<C::Command, LinkError> {
         let robot = self.robot;
         let sent = self.seq.wrapping_sub(1);
         loop {
@@ -161,7 +162,7 @@ where
                 }
             }
             let chunk = &self.rx[self.rx_pos..self.rx_len];
-            let (used, frame) = self.decoder.feed::<Command>(chunk);
+            let (used, frame) = self.decoder.feed::<C::Command>(chunk);
             if let Some(t) = &self.tap {
                 t.borrow_mut().extend_from_slice(&chunk[..used]);
             }
@@ -181,14 +182,16 @@ where
     C: Controller,
     C::Params: Serialize + Copy,
     C::Sensors: Serialize + Copy,
+    C::Command: DeserializeOwned,
     T: Read + Write,
 {
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
         let reply = self.exchange(&ToRobot::Configure(*cfg))?;
-        if reply.status.mode == Mode::Ready && reply.status.flags & flags::CONFIG_REJECTED == 0 {
+        let st = reply.status();
+        if st.mode == Mode::Ready && st.flags & flags::CONFIG_REJECTED == 0 {
             Ok(())
         } else {
-            Err(LinkError::ConfigRejected { robot: self.robot, detail: format!("status {:?}", reply.status) })
+            Err(LinkError::ConfigRejected { robot: self.robot, detail: format!("status {st:?}") })
         }
     }
 
@@ -196,7 +199,7 @@ where
         self.send_msg(&ToRobot::Sensors(*sensors))
     }
 
-    fn receive(&mut self) -> Result<Command, LinkError> {
+    fn receive(&mut self) -> Result<C::Command, LinkError> {
         self.recv()
     }
 }
@@ -215,6 +218,7 @@ where
     C: Controller,
     C::Params: DeserializeOwned,
     C::Sensors: DeserializeOwned,
+    C::Command: Serialize,
 {
     pub fn new(ctrl: C) -> Self {
         Loopback { endpoint: Endpoint::new(ctrl), replies: Vec::with_capacity(2 * MAX_FRAME), read_pos: 0 }
@@ -235,6 +239,7 @@ where
     C: Controller,
     C::Params: DeserializeOwned,
     C::Sensors: DeserializeOwned,
+    C::Command: Serialize,
 {
     fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
         if self.read_pos == self.replies.len() {
@@ -276,6 +281,7 @@ where
     C: Controller,
     C::Params: DeserializeOwned,
     C::Sensors: DeserializeOwned,
+    C::Command: Serialize,
 {
     Framed::new(Loopback::new(ctrl), robot)
 }

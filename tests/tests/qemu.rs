@@ -129,6 +129,7 @@ where
     C: Controller,
     C::Params: serde::de::DeserializeOwned,
     C::Sensors: serde::de::DeserializeOwned,
+    C::Command: serde::Serialize,
 {
     let mut ep = Endpoint::new(ctrl);
     let mut out = Vec::new();
@@ -226,6 +227,7 @@ fn golden_and_bad_bytes<C>(
     C: Controller,
     C::Params: serde::Serialize + serde::de::DeserializeOwned + Copy,
     C::Sensors: serde::Serialize + serde::de::DeserializeOwned + Copy,
+    C::Command: serde::Serialize,
 {
     let stream = script::<C::Params, C::Sensors>(bad, cfg, sensors, nan);
     let host = host_replies(ctrl, &stream);

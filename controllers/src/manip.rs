@@ -1,0 +1,370 @@
+//! Scenario B in one task coordinate (thesis §3.3): impedance control with load sharing
+//! (3.10)–(3.14) and the follower's trajectory estimator (3.18)–(3.19).
+//!
+//! Each robot is a holonomic base moving along one axis, rigidly holding the object at a known
+//! offset; it senses its own position and velocity and the force at its wrist, nothing else.
+//!
+//! **Sampled-data mitigation.** At a sample, the wrist force is the constraint force under the
+//! *previous* command, so (3.10)–(3.11) feed it back with gain (M_i/M_t − 1), where M_t is the
+//! inertia in the impedance relation; the thesis uses M_t = M_o, which diverges once M_i > 2·M_o.
+//! Here M_t (`target_inertia_kg`) is a design parameter, the same on both robots. With
+//! r = M_o/M_t the closed loop settles at p_o = ((1 + r c_l) p_dl + (1 + r c_f) p_df)/(2 + r)
+//! (this is (3.17) for r = 1), so the follower's estimation error is e = (2 + r)(p_o − p_df)/(1 + r c_l).
+
+use crate::config::{self, ConfigError, Reason};
+use crate::controller::{tick_time, Configure, Controller};
+use crate::math::sincos;
+use crate::ppc::{transform, Performance};
+use crate::status::{flags, Mode};
+use core::f32::consts::TAU;
+use serde::{Deserialize, Serialize};
+
+/// What one manipulator's own sensors report.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipSensors {
+    /// Its end effector's position along the task axis (m), from its own joint encoders.
+    pub position_m: f32,
+    /// Its end effector's velocity (m/s).
+    pub velocity_mps: f32,
+    /// The wrist force the object exerts on it (N), F_i in (3.5).
+    pub force_n: f32,
+}
+
+/// One manipulator's command: the task-space force U_i of (3.10), its own desired position (telemetry
+/// for the trace; it never reaches the other robot), and the status word.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipCommand {
+    /// U_i (N).
+    pub force_n: f32,
+    /// p_di: the leader's desired position, or the follower's estimate p_df (m).
+    pub desired_m: f32,
+    pub status: crate::status::Status,
+}
+
+/// The impedance law's parameters, set off-line (Remark 3.3). Keys of `[leader]`/`[follower]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(deny_unknown_fields)]
+pub struct ImpedanceParams {
+    /// M_i: this robot's task-space inertia (kg).
+    pub robot_mass_kg: f32,
+    /// M_o (kg).
+    pub object_mass_kg: f32,
+    /// Gravity along the task axis (m/s², 0 for horizontal motion).
+    pub gravity_mps2: f32,
+    /// c_i of (3.12)–(3.13), in (0, 1).
+    pub load_share: f32,
+    /// F_int,i: this robot's internal-force set point (N); the two must sum to zero.
+    pub internal_force_n: f32,
+    /// D of (3.14) (1/s).
+    pub damping_per_s: f32,
+    /// K of (3.14) (1/s²).
+    pub stiffness_per_s2: f32,
+    /// M_t: the inertia of the impedance relation (kg); M_o reproduces the thesis. See the module doc.
+    pub target_inertia_kg: f32,
+    /// l_i: the grasp offset, p_o = p_i − l_i (3.2) (m).
+    pub grasp_offset_m: f32,
+    /// Force-sensor full scale (N).
+    pub force_range_n: f32,
+    /// Position range (m).
+    pub position_range_m: f32,
+}
+
+impl ImpedanceParams {
+    fn validate(&self) -> Result<(), ConfigError> {
+        config::positive("robot_mass_kg", self.robot_mass_kg)?;
+        config::positive("object_mass_kg", self.object_mass_kg)?;
+        config::finite("gravity_mps2", self.gravity_mps2)?;
+        config::positive("load_share", self.load_share)?;
+        if self.load_share >= 1.0 {
+            return Err(ConfigError { param: "load_share", reason: Reason::OutOfRange { lo: 0.0, hi: 1.0 } });
+        }
+        config::finite("internal_force_n", self.internal_force_n)?;
+        config::positive("damping_per_s", self.damping_per_s)?;
+        config::positive("stiffness_per_s2", self.stiffness_per_s2)?;
+        config::positive("target_inertia_kg", self.target_inertia_kg)?;
+        config::finite("grasp_offset_m", self.grasp_offset_m)?;
+        config::positive("force_range_n", self.force_range_n)?;
+        config::positive("position_range_m", self.position_range_m)
+    }
+
+    /// r = M_o/M_t.
+    fn ratio(&self) -> f32 {
+        self.object_mass_kg / self.target_inertia_kg
+    }
+}
+
+/// The leader's desired trajectory, generated on board: p_dl = p₀ + v t + A sin(2π f t).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(deny_unknown_fields)]
+pub struct SinusoidParams {
+    pub offset_m: f32,
+    pub velocity_mps: f32,
+    pub amplitude_m: f32,
+    pub frequency_hz: f32,
+}
+
+impl SinusoidParams {
+    /// (p, ṗ, p̈) at `t_s`.
+    pub fn at(&self, t_s: f32) -> (f32, f32, f32) {
+        let w = TAU * self.frequency_hz;
+        let (s, c) = sincos(w * t_s);
+        let a = self.amplitude_m;
+        (self.offset_m + self.velocity_mps * t_s + a * s, self.velocity_mps + a * w * c, -a * w * w * s)
+    }
+}
+
+/// The follower's estimator of the leader's desired trajectory.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Estimator {
+    /// Prescribed performance (3.18) with the exact derivative of (3.19).
+    Ppc { rho0_m: f32, rho_inf_m: f32, decay_per_s: f32, gain_mps: f32 },
+    /// The **baseline**: a linear estimator p̈_df = K_v ė + K_p e (not the thesis's method); it converges
+    /// only when the leader's desired acceleration is zero.
+    Baseline { kp_per_s2: f32, kv_per_s: f32 },
+}
+
+/// Leader parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipLeaderParams {
+    pub impedance: ImpedanceParams,
+    pub trajectory: SinusoidParams,
+}
+
+/// Follower parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipFollowerParams {
+    pub impedance: ImpedanceParams,
+    pub estimator: Estimator,
+}
+
+/// The commanded acceleration (3.14) and the impedance law (3.10)–(3.12) in one coordinate.
+///
+/// Returns U_i for the object state (p_o, v_o), the desired (p_d, ṗ_d, p̈_d) and the wrist force F_i.
+pub fn impedance_law(p: &ImpedanceParams, po: f32, vo: f32, d: (f32, f32, f32), force: f32) -> f32 {
+    let (pd, vd, ad) = d;
+    // p̈_cmd = p̈_d − D(ṗ_o − ṗ_d) − K(p_o − p_d), thesis (3.14).
+    let a_cmd = ad - p.damping_per_s * (vo - vd) - p.stiffness_per_s2 * (po - pd);
+    // F_d = F_int − c_i(G_o + M_o p̈_cmd), thesis (3.12) (C_o = 0 in one coordinate, J_oi = 1).
+    let g_o = p.object_mass_kg * p.gravity_mps2;
+    let f_d = p.internal_force_n - p.load_share * (g_o + p.object_mass_kg * a_cmd);
+    // V = p̈_cmd + M_t⁻¹(F − F_d), thesis (3.11) with M_t in place of M_o.
+    let v = a_cmd + (force - f_d) / p.target_inertia_kg;
+    // U = −F + M_i V + G_i, thesis (3.10).
+    -force + p.robot_mass_kg * v + p.robot_mass_kg * p.gravity_mps2
+}
+
+fn sensors_ok(p: &ImpedanceParams, s: &ManipSensors) -> bool {
+    // |v| ≤ range is false for NaN and ±∞.
+    s.position_m.abs() <= p.position_range_m
+        && s.velocity_mps.abs() <= p.position_range_m
+        && s.force_n.abs() <= p.force_range_n
+}
+
+fn command(u: f32, desired: f32, flags: u16, margin: f32) -> ManipCommand {
+    let ok = u.is_finite() && desired.is_finite();
+    ManipCommand {
+        force_n: if ok { u } else { 0.0 },
+        desired_m: if ok { desired } else { 0.0 },
+        status: crate::status::Status {
+            mode: if ok { Mode::Running } else { Mode::Fault },
+            flags: if ok { flags } else { flags | flags::SENSOR_FAULT },
+            funnel_margin: margin,
+            frame_errors: 0,
+        },
+    }
+}
+
+fn fault(f: u16) -> ManipCommand {
+    use crate::controller::Reply;
+    ManipCommand::idle(if f == flags::NOT_CONFIGURED { Mode::Unconfigured } else { Mode::Fault }, f)
+}
+
+/// The Scenario B leader: tracks its own on-board trajectory.
+#[derive(Clone, Debug, Default)]
+pub struct ManipLeader {
+    active: Option<(ManipLeaderParams, f32)>,
+    tick: u32,
+}
+
+impl ManipLeader {
+    pub const fn new() -> Self {
+        ManipLeader { active: None, tick: 0 }
+    }
+}
+
+impl Controller for ManipLeader {
+    type Params = ManipLeaderParams;
+    type Sensors = ManipSensors;
+    type Command = ManipCommand;
+
+    fn configure(&mut self, cfg: &Configure<ManipLeaderParams>) -> Result<(), ConfigError> {
+        config::control_rate(cfg.control_rate_hz)?;
+        cfg.params.impedance.validate()?;
+        let t = &cfg.params.trajectory;
+        for (k, v) in [("offset_m", t.offset_m), ("velocity_mps", t.velocity_mps), ("amplitude_m", t.amplitude_m)] {
+            config::finite(k, v)?;
+        }
+        config::in_range("frequency_hz", t.frequency_hz, 0.0, 100.0)?;
+        self.active = Some((cfg.params, 1.0 / cfg.control_rate_hz));
+        self.tick = 0;
+        Ok(())
+    }
+
+    fn step(&mut self, s: &ManipSensors) -> ManipCommand {
+        let Some((p, dt)) = self.active else { return fault(flags::NOT_CONFIGURED) };
+        let t = tick_time(self.tick, dt);
+        self.tick = self.tick.saturating_add(1);
+        if !sensors_ok(&p.impedance, s) {
+            return fault(flags::SENSOR_FAULT);
+        }
+        let d = p.trajectory.at(t);
+        let po = s.position_m - p.impedance.grasp_offset_m;
+        command(impedance_law(&p.impedance, po, s.velocity_mps, d, s.force_n), d.0, 0, 1.0)
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct FollowerState {
+    p: ManipFollowerParams,
+    dt: f32,
+    /// κ = (2 + r)/(1 + r c_l): e = κ(p_o − p_df).
+    kappa: f32,
+    p_df: f32,
+    v_df: f32,
+    started: bool,
+}
+
+/// The Scenario B follower: estimates the leader's desired trajectory from its own motion.
+#[derive(Clone, Debug, Default)]
+pub struct ManipFollower {
+    active: Option<FollowerState>,
+    tick: u32,
+}
+
+impl ManipFollower {
+    pub const fn new() -> Self {
+        ManipFollower { active: None, tick: 0 }
+    }
+}
+
+/// The PPC estimator (3.18) and the exact derivative of (3.19), ρ̇ term included.
+///
+/// ṗ_df = k ln((1+ξ)/(1−ξ)) with ξ = e/ρ; p̈_df = k·2/(1−ξ²)·(ė/ρ − ξ ρ̇/ρ). Returns (ṗ_df, p̈_df, ξ,
+/// flags). The thesis's (3.19) omits −ξρ̇/ρ.
+pub fn ppc_estimate(gain: f32, e: f32, e_dot: f32, rho: f32, rho_dot: f32) -> (f32, f32, f32, u16) {
+    let xi = e / rho;
+    let t = transform(xi);
+    let mut fl = 0;
+    if t.exited {
+        fl |= flags::FUNNEL_EXIT_FORCE;
+    }
+    if t.saturated {
+        fl |= flags::SATURATED;
+    }
+    let xi_c = if t.saturated { crate::ppc::XI_LIMIT.copysign(xi) } else { xi };
+    let v = gain * t.value;
+    let a = gain * 2.0 / (1.0 - xi_c * xi_c) * (e_dot / rho - xi_c * rho_dot / rho);
+    (v, a, xi, fl)
+}
+
+impl Controller for ManipFollower {
+    type Params = ManipFollowerParams;
+    type Sensors = ManipSensors;
+    type Command = ManipCommand;
+
+    fn configure(&mut self, cfg: &Configure<ManipFollowerParams>) -> Result<(), ConfigError> {
+        config::control_rate(cfg.control_rate_hz)?;
+        let imp = &cfg.params.impedance;
+        imp.validate()?;
+        match cfg.params.estimator {
+            Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps } => {
+                Performance { initial: rho0_m, steady: rho_inf_m, decay_per_s }.validate([
+                    "rho0_m",
+                    "rho_inf_m",
+                    "decay_per_s",
+                ])?;
+                config::positive("gain_mps", gain_mps)?;
+            }
+            Estimator::Baseline { kp_per_s2, kv_per_s } => {
+                config::positive("kp_per_s2", kp_per_s2)?;
+                config::positive("kv_per_s", kv_per_s)?;
+            }
+        }
+        let r = imp.ratio();
+        let c_l = 1.0 - imp.load_share;
+        self.active = Some(FollowerState {
+            p: cfg.params,
+            dt: 1.0 / cfg.control_rate_hz,
+            kappa: (2.0 + r) / (1.0 + r * c_l),
+            p_df: 0.0,
+            v_df: 0.0,
+            started: false,
+        });
+        self.tick = 0;
+        Ok(())
+    }
+
+    fn step(&mut self, s: &ManipSensors) -> ManipCommand {
+        let Some(st) = self.active.as_mut() else { return fault(flags::NOT_CONFIGURED) };
+        let t = tick_time(self.tick, st.dt);
+        self.tick = self.tick.saturating_add(1);
+        let imp = st.p.impedance;
+        if !sensors_ok(&imp, s) {
+            return fault(flags::SENSOR_FAULT);
+        }
+        let po = s.position_m - imp.grasp_offset_m;
+        if !st.started {
+            // p_df(0) = p_o(0): the follower knows where the object starts (§3.3).
+            st.p_df = po;
+            st.started = true;
+        }
+        let e = st.kappa * (po - st.p_df);
+        let (v_df, a_df, margin, fl) = match st.p.estimator {
+            Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps } => {
+                let decay = libm::expf(-decay_per_s * t);
+                let rho = (rho0_m - rho_inf_m) * decay + rho_inf_m;
+                let rho_dot = -decay_per_s * (rho0_m - rho_inf_m) * decay;
+                // ė = κ(ṗ_o − ṗ_df), with ṗ_df from (3.18) at this sample.
+                let v = gain_mps * transform(e / rho).value;
+                let e_dot = st.kappa * (s.velocity_mps - v);
+                let (v, a, xi, fl) = ppc_estimate(gain_mps, e, e_dot, rho, rho_dot);
+                (v, a, 1.0 - xi.abs(), fl)
+            }
+            Estimator::Baseline { kp_per_s2, kv_per_s } => {
+                let e_dot = st.kappa * (s.velocity_mps - st.v_df);
+                (st.v_df, kv_per_s * e_dot + kp_per_s2 * e, 1.0, 0)
+            }
+        };
+        let d = (st.p_df, v_df, a_df);
+        let u = impedance_law(&imp, po, s.velocity_mps, d, s.force_n);
+        // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
+        match st.p.estimator {
+            Estimator::Ppc { .. } => st.p_df += st.dt * v_df,
+            Estimator::Baseline { .. } => {
+                st.v_df += st.dt * a_df;
+                st.p_df += st.dt * st.v_df;
+            }
+        }
+        command(u, d.0, fl, margin)
+    }
+}
+
+impl crate::controller::Reply for ManipCommand {
+    fn status(&self) -> &crate::status::Status {
+        &self.status
+    }
+    fn status_mut(&mut self) -> &mut crate::status::Status {
+        &mut self.status
+    }
+    fn idle(mode: Mode, f: u16) -> Self {
+        let c = crate::status::Command::zero(mode, f);
+        ManipCommand { force_n: 0.0, desired_m: 0.0, status: c.status }
+    }
+}
