@@ -4,6 +4,7 @@
 //! hold → plant integration → trace and report.
 
 pub mod link;
+pub mod manip;
 pub mod plant;
 pub mod plot;
 pub mod qemu;
@@ -140,4 +141,79 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
         }
     }
     Ok(RunOutput { summary, files })
+}
+
+/// What one manipulator run produced.
+#[derive(Debug)]
+pub struct ManipRunOutput {
+    pub metrics: manip::ManipMetrics,
+    pub wall_s: f64,
+    pub files: Vec<PathBuf>,
+}
+
+/// Runs a one-coordinate manipulator scenario, writing `trace.csv`, `summary.json` and plots.
+pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
+    let steps = sc.steps();
+    let mut files = Vec::new();
+    let mut trace = match &opts.out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+            let p = dir.join("trace.csv");
+            let f = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
+            files.push(p);
+            Some(manip::ManipTrace::new(std::io::BufWriter::with_capacity(1 << 20, f))?)
+        }
+        None => None,
+    };
+    let every = opts.trace_every.max(1);
+    let plot_every = (steps / 4000).max(1);
+    let mut points = Vec::new();
+    let mut write_err: Option<csv::Error> = None;
+    let start = Instant::now();
+    let metrics = manip::run(sc, opts.link, |r| {
+        if let Some(tw) = trace.as_mut() {
+            if r.tick % every == 0 || r.tick + 1 == steps {
+                if let Err(e) = tw.write(r) {
+                    write_err.get_or_insert(e);
+                }
+            }
+        }
+        if r.tick % plot_every == 0 {
+            points.push(plot::ManipPoint {
+                t: r.t,
+                e_est: r.p_dl() - r.p_df(),
+                e_track: r.p_o - r.p_dl(),
+                rho: r.rho.unwrap_or(f64::NAN),
+                f_l: r.f_l,
+                f_f: r.f_f,
+            });
+        }
+    })?;
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(e) = write_err {
+        return Err(e).context("writing trace.csv");
+    }
+    if let Some(tw) = trace {
+        tw.finish().context("writing trace.csv")?;
+    }
+    if let Some(dir) = &opts.out {
+        let summary = serde_json::json!({
+            "scenario": sc.name,
+            "description": sc.description,
+            "link": opts.link.name(),
+            "control_rate_hz": sc.sim.control_rate_hz,
+            "steps": metrics.steps,
+            "wall_s": wall_s,
+            "steps_per_s": metrics.steps as f64 / wall_s.max(1e-9),
+            "metrics": metrics,
+        });
+        let p = dir.join("summary.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
+            .with_context(|| format!("cannot write {}", p.display()))?;
+        files.push(p);
+        if opts.plots {
+            files.extend(plot::write_manip_plots(dir, &sc.name, &points)?);
+        }
+    }
+    Ok(ManipRunOutput { metrics, wall_s, files })
 }

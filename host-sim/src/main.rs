@@ -82,6 +82,44 @@ fn main() -> ExitCode {
 fn real_main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
+            if tacit_sim::manip::is_manip_file(&scenario) {
+                let sc = tacit_sim::manip::ManipScenario::load(&scenario)?;
+                let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+                let link = match link {
+                    Link::Inproc => LinkKind::InProc,
+                    Link::Bytes => LinkKind::Bytes,
+                    Link::Qemu => LinkKind::Qemu,
+                };
+                eprintln!(
+                    "running {} ({} ticks at {} Hz, link {})",
+                    sc.name,
+                    sc.steps(),
+                    sc.sim.control_rate_hz,
+                    link.name()
+                );
+                let opts = RunOptions {
+                    link,
+                    out: Some(out),
+                    trace_every,
+                    plots: !no_plots,
+                    progress: false,
+                    qemu: Default::default(),
+                };
+                let r = tacit_sim::run_manip_scenario(&sc, &opts)?;
+                let m = &r.metrics;
+                println!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
+                if let Some(t) = m.diverged_at_s {
+                    println!("  DIVERGED at t = {t:.3} s");
+                }
+                println!(
+                    "  estimator funnel violations: {} (max |ξ| = {:.3}); last quarter: max |e_est| = {:.4} m, max |e_track| = {:.4} m",
+                    m.funnel_violations, m.max_abs_xi, m.tail_max_abs_e_est_m, m.tail_max_abs_e_track_m
+                );
+                for p in &r.files {
+                    println!("  wrote {}", p.display());
+                }
+                return Ok(());
+            }
             let sc = Scenario::load(&scenario)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
             let link = match link {
@@ -136,13 +174,18 @@ fn real_main() -> Result<()> {
             for f in files {
                 let shown = f.canonicalize().unwrap_or(f.clone());
                 let shown = shown.strip_prefix(&cwd).map(|p| p.to_path_buf()).unwrap_or(shown);
-                match Scenario::load(&f) {
-                    Ok(sc) => println!(
+                let loaded = if tacit_sim::manip::is_manip_file(&f) {
+                    tacit_sim::manip::ManipScenario::load(&f).map(|s| (s.sim, s.description))
+                } else {
+                    Scenario::load(&f).map(|s| (s.sim, s.description))
+                };
+                match loaded {
+                    Ok((sim, description)) => println!(
                         "{:<56} {:>7} Hz {:>5} s  {}",
                         shown.display(),
-                        sc.sim.control_rate_hz,
-                        sc.sim.duration_s,
-                        sc.description
+                        sim.control_rate_hz,
+                        sim.duration_s,
+                        description
                     ),
                     Err(e) => println!("{:<56} INVALID: {e}", shown.display()),
                 }
@@ -178,8 +221,13 @@ fn real_main() -> Result<()> {
         Cmd::Check { scenarios } => {
             let mut bad = 0;
             for p in &scenarios {
-                match Scenario::load(p) {
-                    Ok(sc) => println!("{}: ok ({}, {} ticks)", p.display(), sc.name, sc.steps()),
+                let loaded = if tacit_sim::manip::is_manip_file(p) {
+                    tacit_sim::manip::ManipScenario::load(p).map(|s| (s.name.clone(), s.steps()))
+                } else {
+                    Scenario::load(p).map(|s| (s.name.clone(), s.steps()))
+                };
+                match loaded {
+                    Ok((name, steps)) => println!("{}: ok ({name}, {steps} ticks)", p.display()),
                     Err(e) => {
                         println!("{e}");
                         bad += 1;

@@ -102,9 +102,20 @@ fn ensure_font() -> Result<()> {
     .map_err(|e| anyhow!(e))
 }
 
-type Series<'a> = (&'a str, RGBColor, Box<dyn Fn(&PlotPoint) -> f64 + 'a>);
+type Series<'a, T = PlotPoint> = (&'a str, RGBColor, Box<dyn Fn(&T) -> f64 + 'a>);
 
-fn range(points: &[PlotPoint], fs: &[&dyn Fn(&PlotPoint) -> f64]) -> (f64, f64) {
+/// Samples that carry a time.
+pub trait Timed {
+    fn t(&self) -> f64;
+}
+
+impl Timed for PlotPoint {
+    fn t(&self) -> f64 {
+        self.t
+    }
+}
+
+fn range<T>(points: &[T], fs: &[&dyn Fn(&T) -> f64]) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for p in points {
@@ -123,17 +134,17 @@ fn range(points: &[PlotPoint], fs: &[&dyn Fn(&PlotPoint) -> f64]) -> (f64, f64) 
     (lo - pad, hi + pad)
 }
 
-fn time_panel(
+fn time_panel<T: Timed>(
     area: &Area<'_>,
     title: &str,
     y_label: &str,
-    points: &[PlotPoint],
-    series: Vec<Series<'_>>,
+    points: &[T],
+    series: Vec<Series<'_, T>>,
 ) -> Result<()> {
-    let fs: Vec<&dyn Fn(&PlotPoint) -> f64> = series.iter().map(|s| s.2.as_ref()).collect();
+    let fs: Vec<&dyn Fn(&T) -> f64> = series.iter().map(|s| s.2.as_ref()).collect();
     let (lo, hi) = range(points, &fs);
-    let t_end = points.last().map_or(1.0, |p| p.t.max(1e-9));
-    let t_start = points.first().map_or(0.0, |p| p.t);
+    let t_end = points.last().map_or(1.0, |p| p.t().max(1e-9));
+    let t_start = points.first().map_or(0.0, |p| p.t());
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 20))
         .margin(10)
@@ -142,7 +153,7 @@ fn time_panel(
         .build_cartesian_2d(t_start..t_end, lo..hi)?;
     chart.configure_mesh().x_desc("t (s)").y_desc(y_label).label_style((FONT, 13)).draw()?;
     for (name, color, f) in &series {
-        line(&mut chart, points.iter().map(|p| (p.t, f(p))), *color, name)?;
+        line(&mut chart, points.iter().map(|p| (p.t(), f(p))), *color, name)?;
     }
     legend(&mut chart)
 }
@@ -279,6 +290,57 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
             vec![("r_l", BLUE, Box::new(|p: &PlotPoint| p.r_l)), ("r_f", RED, Box::new(|p: &PlotPoint| p.r_f))],
         )?;
         Ok(())
+    })?);
+    Ok(written)
+}
+
+/// One decimated sample of a one-coordinate manipulator run.
+#[derive(Clone, Copy, Debug)]
+pub struct ManipPoint {
+    pub t: f64,
+    pub e_est: f64,
+    pub e_track: f64,
+    pub rho: f64,
+    pub f_l: f64,
+    pub f_f: f64,
+}
+
+impl Timed for ManipPoint {
+    fn t(&self) -> f64 {
+        self.t
+    }
+}
+
+/// Writes `errors.png` (estimation and tracking errors against ±ρ) and `forces.png` into `dir`.
+pub fn write_manip_plots(dir: &Path, title: &str, points: &[ManipPoint]) -> Result<Vec<PathBuf>> {
+    ensure_font()?;
+    let has_rho = points.iter().any(|p| p.rho.is_finite());
+    let mut written = Vec::new();
+    written.push(png(dir, "errors.png", (1000, 700), |root| {
+        let (top, bottom) = root.split_vertically(350);
+        let mut est: Vec<Series<'_, ManipPoint>> =
+            vec![("e_est = p_dl − p_df", BLUE, Box::new(|p: &ManipPoint| p.e_est))];
+        if has_rho {
+            est.push(("±ρ", RED, Box::new(|p: &ManipPoint| p.rho)));
+            est.push(("", RED, Box::new(|p: &ManipPoint| -p.rho)));
+        }
+        time_panel(&top, &format!("{title}: estimation error"), "m", points, est)?;
+        time_panel(
+            &bottom,
+            "tracking error",
+            "m",
+            points,
+            vec![("e_track = p_o − p_dl", BLUE, Box::new(|p: &ManipPoint| p.e_track))],
+        )
+    })?);
+    written.push(png(dir, "forces.png", (1000, 400), |root| {
+        time_panel(
+            root,
+            &format!("{title}: wrist forces"),
+            "N",
+            points,
+            vec![("F_l", BLUE, Box::new(|p: &ManipPoint| p.f_l)), ("F_f", RED, Box::new(|p: &ManipPoint| p.f_f))],
+        )
     })?);
     Ok(written)
 }

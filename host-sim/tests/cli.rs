@@ -34,9 +34,8 @@ fn list_shows_every_shipped_scenario_on_one_line() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 9, "{text}");
-    for name in
-        ["a1-follower-manoeuvres.toml", "a5-closed-loop-backward-pos-1khz.toml", "a7-closed-loop-backward-neg.toml"]
+    assert_eq!(lines.len(), 11, "{text}");
+    for name in ["a1-follower-manoeuvres.toml", "a5-closed-loop-backward-pos-1khz.toml", "b1-sinusoid-1d-baseline.toml"]
     {
         assert_eq!(lines.iter().filter(|l| l.contains(name)).count(), 1, "{name} in {text}");
     }
@@ -187,6 +186,26 @@ fn ctrl_c_stops_every_qemu() {
     while running() > 0 {
         assert!(start.elapsed().as_secs() < 5, "QEMU outlived the interrupted run");
         std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn manipulator_run_writes_the_one_coordinate_trace() {
+    let dir = temp_dir("b1");
+    let text = std::fs::read_to_string(scenarios().join("../manipulator/b1-sinusoid-1d.toml")).unwrap();
+    let text = text.replace("duration_s = 60.0", "duration_s = 2.0");
+    let sc = dir.join("b1-short.toml");
+    std::fs::write(&sc, text).unwrap();
+    let out = dir.join("out");
+    let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    assert_eq!(lines.next().unwrap(), "t,p_o,v_o,p_dl,p_df,e_track,e_est,rho,F_l,F_f,U_l,U_f,status_l,status_f");
+    assert_eq!(lines.count(), 2000);
+    for f in ["summary.json", "errors.png", "forces.png"] {
+        assert!(out.join(f).is_file(), "{f}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

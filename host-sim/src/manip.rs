@@ -1,0 +1,481 @@
+//! Scenario B in one task coordinate (thesis §3.3): two manipulators rigidly holding one object.
+//!
+//! The plant is the true closed chain in f64: with rigid grasps every body shares the object's
+//! acceleration, so each substep solves the constrained dynamics for that acceleration and for the
+//! grasp forces (no spring stands in for the grasp). The wrist sensors report the grasp force as a
+//! real sensor would: at the sample instant, under the command held over the last period.
+
+use crate::link::{bytes, InProc, LinkError, RobotLink};
+use crate::sim::LinkKind;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use tacit_controllers::manip::{
+    Estimator, ImpedanceParams, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams, ManipSensors,
+    SinusoidParams,
+};
+use tacit_controllers::{Configure, Reply};
+
+use crate::scenario::{ScenarioError, SimSection};
+
+/// `[plant]` of a manipulator scenario.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ManipPlant {
+    pub leader_mass_kg: f64,
+    pub follower_mass_kg: f64,
+    pub object_mass_kg: f64,
+    /// Gravity along the task axis (m/s²).
+    pub gravity_mps2: f64,
+    /// l_l: leader end effector minus object position (m).
+    pub leader_grasp_offset_m: f64,
+    pub follower_grasp_offset_m: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ManipInitial {
+    pub object_position_m: f64,
+    pub object_velocity_mps: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+enum EstimatorToml {
+    Ppc { rho0_m: f32, rho_inf_m: f32, decay_per_s: f32, gain_mps: f32 },
+    Baseline { kp_per_s2: f32, kv_per_s: f32 },
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LeaderToml {
+    impedance: ImpedanceParams,
+    trajectory: SinusoidParams,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FollowerToml {
+    impedance: ImpedanceParams,
+    estimator: EstimatorToml,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ManipToml {
+    #[allow(dead_code)]
+    kind: String,
+    name: String,
+    description: String,
+    sim: SimSection,
+    plant: ManipPlant,
+    initial: ManipInitial,
+    leader: LeaderToml,
+    follower: FollowerToml,
+}
+
+/// A validated one-coordinate manipulator scenario.
+#[derive(Clone, Debug)]
+pub struct ManipScenario {
+    pub name: String,
+    pub description: String,
+    pub sim: SimSection,
+    pub plant: ManipPlant,
+    pub initial: ManipInitial,
+    pub leader: ManipLeaderParams,
+    pub follower: ManipFollowerParams,
+}
+
+/// The `kind` every manipulator scenario file declares.
+pub const KIND: &str = "manipulator-1d";
+
+fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError {
+    ScenarioError::Invalid { path: origin.to_string(), key: key.to_string(), reason }
+}
+
+impl ManipScenario {
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
+        Self::parse(&text, &p)
+    }
+
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let raw: ManipToml = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let estimator = match raw.follower.estimator {
+            EstimatorToml::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps } => {
+                Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps }
+            }
+            EstimatorToml::Baseline { kp_per_s2, kv_per_s } => Estimator::Baseline { kp_per_s2, kv_per_s },
+        };
+        let sc = ManipScenario {
+            name: raw.name,
+            description: raw.description,
+            sim: raw.sim,
+            plant: raw.plant,
+            initial: raw.initial,
+            leader: ManipLeaderParams { impedance: raw.leader.impedance, trajectory: raw.leader.trajectory },
+            follower: ManipFollowerParams { impedance: raw.follower.impedance, estimator },
+        };
+        sc.validate(origin)?;
+        Ok(sc)
+    }
+
+    fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let s = &self.sim;
+        if !(s.control_rate_hz.is_finite() && (1.0..=1.0e6).contains(&s.control_rate_hz)) {
+            return Err(invalid(origin, "sim.control_rate_hz", "must lie in [1, 1e6] Hz".into()));
+        }
+        if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
+            return Err(invalid(origin, "sim.duration_s", "must be > 0".into()));
+        }
+        if !(1..=1000).contains(&s.substeps) {
+            return Err(invalid(origin, "sim.substeps", "must lie in [1, 1000]".into()));
+        }
+        let p = &self.plant;
+        for (k, v) in [
+            ("plant.leader_mass_kg", p.leader_mass_kg),
+            ("plant.follower_mass_kg", p.follower_mass_kg),
+            ("plant.object_mass_kg", p.object_mass_kg),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(origin, k, format!("is {v}; it must be > 0")));
+            }
+        }
+        let rate = s.control_rate_hz as f32;
+        let mut l = ManipLeader::new();
+        tacit_controllers::Controller::configure(&mut l, &Configure { control_rate_hz: rate, params: self.leader })
+            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), e.to_string()))?;
+        let mut f = ManipFollower::new();
+        tacit_controllers::Controller::configure(&mut f, &Configure { control_rate_hz: rate, params: self.follower })
+            .map_err(|e| invalid(origin, &format!("follower.{}", e.param), e.to_string()))?;
+        let (li, fi) = (&self.leader.impedance, &self.follower.impedance);
+        if ((li.load_share + fi.load_share) - 1.0).abs() > 1e-6 {
+            return Err(invalid(
+                origin,
+                "follower.impedance.load_share",
+                format!("c_l + c_f must be 1 (3.13); they are {} + {}", li.load_share, fi.load_share),
+            ));
+        }
+        if (li.internal_force_n + fi.internal_force_n).abs() > 1e-6 {
+            return Err(invalid(
+                origin,
+                "follower.impedance.internal_force_n",
+                "internal forces must cancel (they lie in the null space of G, (3.9))".into(),
+            ));
+        }
+        if li.target_inertia_kg != fi.target_inertia_kg {
+            return Err(invalid(
+                origin,
+                "follower.impedance.target_inertia_kg",
+                "both robots must use the same target inertia".into(),
+            ));
+        }
+        // Assumption 3.1 holds by construction: p_df(0) = p_o(0) gives e(0) = 0 < ρ(0).
+        Ok(())
+    }
+
+    pub fn steps(&self) -> u64 {
+        (self.sim.duration_s * self.sim.control_rate_hz).round() as u64
+    }
+
+    /// κ = (2 + r)/(1 + r c_l): the follower's error is e = κ(p_o − p_df) (see `tacit_controllers::manip`).
+    pub fn kappa(&self) -> f64 {
+        let i = &self.follower.impedance;
+        let r = i.object_mass_kg as f64 / i.target_inertia_kg as f64;
+        (2.0 + r) / (1.0 + r * (1.0 - i.load_share as f64))
+    }
+
+    /// ρ(t) of the PPC estimator, or `None` for the baseline.
+    pub fn rho(&self, t: f64) -> Option<f64> {
+        match self.follower.estimator {
+            Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, .. } => {
+                Some((rho0_m as f64 - rho_inf_m as f64) * (-(decay_per_s as f64) * t).exp() + rho_inf_m as f64)
+            }
+            Estimator::Baseline { .. } => None,
+        }
+    }
+}
+
+/// True for a file that declares `kind = "manipulator-1d"`.
+pub fn is_manip_file(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| t.get("kind").and_then(|k| k.as_str().map(|s| s == KIND)))
+        .unwrap_or(false)
+}
+
+/// One tick of a manipulator run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ManipRecord {
+    pub tick: u64,
+    pub t: f64,
+    pub p_o: f64,
+    pub v_o: f64,
+    /// Acceleration held over the period that starts at this sample.
+    pub a_o: f64,
+    /// Grasp forces at the sample (under the previous command), as the wrists measured them.
+    pub f_l: f64,
+    pub f_f: f64,
+    pub cmd_l: tacit_controllers::manip::ManipCommand,
+    pub cmd_f: tacit_controllers::manip::ManipCommand,
+    pub rho: Option<f64>,
+}
+
+impl ManipRecord {
+    pub fn p_dl(&self) -> f64 {
+        self.cmd_l.desired_m as f64
+    }
+    pub fn p_df(&self) -> f64 {
+        self.cmd_f.desired_m as f64
+    }
+}
+
+/// The closed chain, the clock and the two links.
+pub struct ManipSim {
+    sc: ManipScenario,
+    leader: Box<dyn RobotLink<ManipLeader>>,
+    follower: Box<dyn RobotLink<ManipFollower>>,
+    p: f64,
+    v: f64,
+    f_l: f64,
+    f_f: f64,
+    tick: u64,
+    record: Option<ManipRecord>,
+}
+
+impl ManipSim {
+    pub fn new(sc: &ManipScenario, link: LinkKind) -> Result<Self, LinkError> {
+        let (l, f): (Box<dyn RobotLink<ManipLeader>>, Box<dyn RobotLink<ManipFollower>>) = match link {
+            LinkKind::InProc => (
+                Box::new(InProc::new(ManipLeader::new(), "leader")),
+                Box::new(InProc::new(ManipFollower::new(), "follower")),
+            ),
+            LinkKind::Bytes => {
+                (Box::new(bytes(ManipLeader::new(), "leader")), Box::new(bytes(ManipFollower::new(), "follower")))
+            }
+            LinkKind::Qemu => {
+                return Err(LinkError::Qemu {
+                    robot: "leader",
+                    detail: "the Scenario B firmware roles are not built yet; use --link inproc or bytes".into(),
+                })
+            }
+        };
+        Self::with_links(sc, l, f)
+    }
+
+    pub fn with_links(
+        sc: &ManipScenario,
+        mut leader: Box<dyn RobotLink<ManipLeader>>,
+        mut follower: Box<dyn RobotLink<ManipFollower>>,
+    ) -> Result<Self, LinkError> {
+        let rate = sc.sim.control_rate_hz as f32;
+        leader.configure(&Configure { control_rate_hz: rate, params: sc.leader })?;
+        follower.configure(&Configure { control_rate_hz: rate, params: sc.follower })?;
+        Ok(ManipSim {
+            sc: sc.clone(),
+            leader,
+            follower,
+            p: sc.initial.object_position_m,
+            v: sc.initial.object_velocity_mps,
+            // Before the first command nothing pushes: the grasps carry only what gravity asks of a
+            // passive chain, which is no force between bodies falling together.
+            f_l: 0.0,
+            f_f: 0.0,
+            tick: 0,
+            record: None,
+        })
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.sc.steps()
+    }
+
+    pub fn last_record(&self) -> Option<&ManipRecord> {
+        self.record.as_ref()
+    }
+
+    /// Solves the rigid closed chain for the common acceleration and the grasp forces, given the
+    /// robots' task-space forces: (M_l + M_f + M_o) a = U_l + U_f − (M_l + M_f + M_o) g, and from
+    /// (3.5) F_i = M_i (a + g) − U_i (the object's (3.8) then holds: M_o(a + g) = −F_l − F_f).
+    pub fn constrained(&self, u_l: f64, u_f: f64) -> (f64, f64, f64) {
+        let p = &self.sc.plant;
+        let m = p.leader_mass_kg + p.follower_mass_kg + p.object_mass_kg;
+        let a = (u_l + u_f) / m - p.gravity_mps2;
+        (a, p.leader_mass_kg * (a + p.gravity_mps2) - u_l, p.follower_mass_kg * (a + p.gravity_mps2) - u_f)
+    }
+
+    /// One tick; `None` at the end.
+    pub fn step(&mut self) -> Result<Option<&ManipRecord>, LinkError> {
+        if self.tick >= self.steps() {
+            return Ok(None);
+        }
+        let t = self.tick as f64 / self.sc.sim.control_rate_hz;
+        let pl = &self.sc.plant;
+        let ls = ManipSensors {
+            position_m: (self.p + pl.leader_grasp_offset_m) as f32,
+            velocity_mps: self.v as f32,
+            force_n: self.f_l as f32,
+        };
+        let fs = ManipSensors {
+            position_m: (self.p + pl.follower_grasp_offset_m) as f32,
+            velocity_mps: self.v as f32,
+            force_n: self.f_f as f32,
+        };
+        self.leader.send(&ls)?;
+        self.follower.send(&fs)?;
+        let cl = self.leader.receive()?;
+        let cf = self.follower.receive()?;
+        let (a, f_l, f_f) = self.constrained(cl.force_n as f64, cf.force_n as f64);
+        let rec = self.record.insert(ManipRecord {
+            tick: self.tick,
+            t,
+            p_o: self.p,
+            v_o: self.v,
+            a_o: a,
+            f_l: self.f_l,
+            f_f: self.f_f,
+            cmd_l: cl,
+            cmd_f: cf,
+            rho: self.sc.rho(t),
+        });
+        // Zero-order hold: a is constant over the period, so the substeps integrate it exactly.
+        let h = 1.0 / self.sc.sim.control_rate_hz / self.sc.sim.substeps as f64;
+        for _ in 0..self.sc.sim.substeps {
+            self.p += self.v * h + 0.5 * a * h * h;
+            self.v += a * h;
+        }
+        // What the wrists will read at the next sample: the forces under the command just held.
+        self.f_l = f_l;
+        self.f_f = f_f;
+        self.tick += 1;
+        Ok(Some(rec))
+    }
+}
+
+/// Metrics of a manipulator run.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ManipMetrics {
+    pub steps: u64,
+    /// Samples where |e| ≥ ρ (PPC estimator only), e = κ(p_o − p_df).
+    pub funnel_violations: u64,
+    pub max_abs_xi: f64,
+    /// Over the last quarter of the run.
+    pub tail_max_abs_e_est_m: f64,
+    pub tail_max_abs_e_track_m: f64,
+    pub max_abs_grasp_force_n: f64,
+    /// The state left the physical range or went non-finite; the run was stopped there.
+    pub diverged_at_s: Option<f64>,
+    /// Ticks on which either robot reported a fault (e.g. a wrist force past its sensor's range).
+    pub fault_ticks: u64,
+    pub first_fault_s: Option<f64>,
+    pub final_rho_m: Option<f64>,
+    pub kappa: f64,
+}
+
+/// Runs a manipulator scenario to the end (or to divergence), handing each record to `sink`.
+pub fn run(sc: &ManipScenario, link: LinkKind, mut sink: impl FnMut(&ManipRecord)) -> anyhow::Result<ManipMetrics> {
+    let mut sim = ManipSim::new(sc, link)?;
+    let steps = sim.steps();
+    let tail_from = steps - steps / 4;
+    let kappa = sc.kappa();
+    let mut m = ManipMetrics { kappa, ..Default::default() };
+    while let Some(r) = sim.step()? {
+        m.steps += 1;
+        sink(r);
+        if !(r.p_o.is_finite() && r.p_o.abs() < 1e3 && r.f_l.abs() < 1e6) {
+            m.diverged_at_s = Some(r.t);
+            break;
+        }
+        if let Some(rho) = r.rho {
+            let xi = kappa * (r.p_o - r.p_df()) / rho;
+            m.max_abs_xi = m.max_abs_xi.max(xi.abs());
+            if xi.abs() >= 1.0 {
+                m.funnel_violations += 1;
+            }
+            m.final_rho_m = Some(rho);
+        }
+        m.max_abs_grasp_force_n = m.max_abs_grasp_force_n.max(r.f_l.abs()).max(r.f_f.abs());
+        if r.cmd_l.status.mode == tacit_controllers::Mode::Fault
+            || r.cmd_f.status.mode == tacit_controllers::Mode::Fault
+        {
+            m.fault_ticks += 1;
+            m.first_fault_s.get_or_insert(r.t);
+        }
+        if r.tick >= tail_from {
+            m.tail_max_abs_e_est_m = m.tail_max_abs_e_est_m.max((r.p_dl() - r.p_df()).abs());
+            m.tail_max_abs_e_track_m = m.tail_max_abs_e_track_m.max((r.p_o - r.p_dl()).abs());
+        }
+    }
+    Ok(m)
+}
+
+/// Load-sharing residuals over the last quarter: max |F_i − (F_int,i − c_i M_o (a + g))| per robot.
+///
+/// Each wrist should carry its share of the object's inertial and gravity load plus its internal
+/// force, the steady form of (3.12); F_i at a sample was measured under the previous period's a.
+pub fn load_share_residuals(sc: &ManipScenario, records: &[ManipRecord]) -> (f64, f64) {
+    let m_o = sc.plant.object_mass_kg;
+    let g = sc.plant.gravity_mps2;
+    let (li, fi) = (sc.leader.impedance, sc.follower.impedance);
+    let from = records.len() - records.len() / 4;
+    let mut worst = (0.0f64, 0.0f64);
+    for w in records[from.max(1)..].iter().zip(&records[from.max(1) - 1..]) {
+        let (r, prev) = w;
+        let load = m_o * (prev.a_o + g);
+        let want_l = li.internal_force_n as f64 - li.load_share as f64 * load;
+        let want_f = fi.internal_force_n as f64 - fi.load_share as f64 * load;
+        worst.0 = worst.0.max((r.f_l - want_l).abs());
+        worst.1 = worst.1.max((r.f_f - want_f).abs());
+    }
+    worst
+}
+
+/// The exact `trace.csv` header for one coordinate.
+pub const TRACE_COLUMNS: [&str; 14] =
+    ["t", "p_o", "v_o", "p_dl", "p_df", "e_track", "e_est", "rho", "F_l", "F_f", "U_l", "U_f", "status_l", "status_f"];
+
+/// Streams the one-coordinate `trace.csv`.
+pub struct ManipTrace<W: std::io::Write> {
+    w: csv::Writer<W>,
+}
+
+impl<W: std::io::Write> ManipTrace<W> {
+    pub fn new(out: W) -> csv::Result<Self> {
+        let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
+        w.write_record(TRACE_COLUMNS)?;
+        Ok(ManipTrace { w })
+    }
+
+    pub fn write(&mut self, r: &ManipRecord) -> csv::Result<()> {
+        let mut b = ryu::Buffer::new();
+        let vals = [
+            r.t,
+            r.p_o,
+            r.v_o,
+            r.p_dl(),
+            r.p_df(),
+            r.p_o - r.p_dl(),
+            r.p_dl() - r.p_df(),
+            r.rho.unwrap_or(f64::NAN),
+            r.f_l,
+            r.f_f,
+            r.cmd_l.force_n as f64,
+            r.cmd_f.force_n as f64,
+        ];
+        for v in vals {
+            self.w.write_field(b.format(v))?;
+        }
+        let mut i = itoa::Buffer::new();
+        self.w.write_field(i.format(r.cmd_l.status().word()))?;
+        self.w.write_field(i.format(r.cmd_f.status().word()))?;
+        self.w.write_record(None::<&[u8]>)
+    }
+
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
+}
