@@ -170,7 +170,7 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
     let mut points = Vec::new();
     let mut write_err: Option<csv::Error> = None;
     let start = Instant::now();
-    let metrics = manip::run(sc, opts.link, |r| {
+    let metrics = manip::run_with(sc, opts.link, &opts.qemu, |r| {
         if let Some(tw) = trace.as_mut() {
             if r.tick % every == 0 || r.tick + 1 == steps {
                 if let Err(e) = tw.write(r) {

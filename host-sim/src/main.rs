@@ -97,13 +97,18 @@ fn real_main() -> Result<()> {
                     sc.sim.control_rate_hz,
                     link.name()
                 );
+                let mut qemu_opts = tacit_sim::qemu::QemuOptions { qemu, icount_shift, ..Default::default() };
+                if let Some(d) = images {
+                    qemu_opts.images = d;
+                }
+                qemu_opts.log_dir = Some(out.clone());
                 let opts = RunOptions {
                     link,
                     out: Some(out),
                     trace_every,
                     plots: !no_plots,
                     progress: false,
-                    qemu: Default::default(),
+                    qemu: qemu_opts,
                 };
                 let r = tacit_sim::run_manip_scenario(&sc, &opts)?;
                 let m = &r.metrics;

@@ -257,14 +257,18 @@ impl ManipSim {
             LinkKind::Bytes => {
                 (Box::new(bytes(ManipLeader::new(), "leader")), Box::new(bytes(ManipFollower::new(), "follower")))
             }
-            LinkKind::Qemu => {
-                return Err(LinkError::Qemu {
-                    robot: "leader",
-                    detail: "the Scenario B firmware roles are not built yet; use --link inproc or bytes".into(),
-                })
-            }
+            LinkKind::Qemu => return Self::new_qemu(sc, &crate::qemu::QemuOptions::default()),
         };
         Self::with_links(sc, l, f)
+    }
+
+    /// Against the `manip-leader` and `manip-follower` firmware images in QEMU.
+    pub fn new_qemu(sc: &ManipScenario, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
+        crate::qemu::image_path(opts, "manip-leader")?;
+        crate::qemu::image_path(opts, "manip-follower")?;
+        let l = crate::qemu::link::<ManipLeader>(opts, "manip-leader")?;
+        let f = crate::qemu::link::<ManipFollower>(opts, "manip-follower")?;
+        Self::with_links(sc, Box::new(l), Box::new(f))
     }
 
     pub fn with_links(
@@ -377,8 +381,21 @@ pub struct ManipMetrics {
 }
 
 /// Runs a manipulator scenario to the end (or to divergence), handing each record to `sink`.
-pub fn run(sc: &ManipScenario, link: LinkKind, mut sink: impl FnMut(&ManipRecord)) -> anyhow::Result<ManipMetrics> {
-    let mut sim = ManipSim::new(sc, link)?;
+pub fn run(sc: &ManipScenario, link: LinkKind, sink: impl FnMut(&ManipRecord)) -> anyhow::Result<ManipMetrics> {
+    run_with(sc, link, &crate::qemu::QemuOptions::default(), sink)
+}
+
+/// [`run`], with QEMU options for `LinkKind::Qemu`.
+pub fn run_with(
+    sc: &ManipScenario,
+    link: LinkKind,
+    qemu: &crate::qemu::QemuOptions,
+    mut sink: impl FnMut(&ManipRecord),
+) -> anyhow::Result<ManipMetrics> {
+    let mut sim = match link {
+        LinkKind::Qemu => ManipSim::new_qemu(sc, qemu)?,
+        other => ManipSim::new(sc, other)?,
+    };
     let steps = sim.steps();
     let tail_from = steps - steps / 4;
     let kappa = sc.kappa();

@@ -18,7 +18,7 @@ use tacit_tests::{first_difference, load};
 
 fn options(log_dir: Option<PathBuf>) -> QemuOptions {
     let o = QemuOptions { log_dir, ..Default::default() };
-    for img in ["leader", "follower"] {
+    for img in ["leader", "follower", "manip-leader", "manip-follower"] {
         assert!(
             o.images.join(img).is_file(),
             "firmware image {} missing: build it with `cargo xtask firmware`",
@@ -266,4 +266,37 @@ fn leader_golden_log_and_bad_bytes() {
         .collect();
     let nan = LeaderSensors { theta_rad: f32::INFINITY, ..sensors[0] };
     golden_and_bad_bytes("leader", Leader::new(), bad, cfg, &sensors, nan);
+}
+
+/// Scenario B1 on the `manip-leader`/`manip-follower` images: identical to `bytes`, tick by tick.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_b1_is_bit_exact_with_the_host() {
+    use tacit_sim::manip::{ManipScenario, ManipSim};
+    let p = tacit_sim::default_scenario_dir().join("manipulator/b1-sinusoid-1d.toml");
+    let mut sc = ManipScenario::load(&p).unwrap();
+    sc.sim.duration_s = 5.0;
+    let opts = options(None);
+    let mut on_chip = ManipSim::new_qemu(&sc, &opts).unwrap();
+    let mut on_host = ManipSim::new(&sc, tacit_sim::LinkKind::Bytes).unwrap();
+    let mut ticks = 0;
+    loop {
+        match (on_chip.step().unwrap().copied(), on_host.step().unwrap().copied()) {
+            (None, None) => break,
+            (Some(a), Some(b)) => {
+                let bits = |r: &tacit_sim::manip::ManipRecord| {
+                    (r.p_o.to_bits(), r.f_l.to_bits(), r.f_f.to_bits(), r.cmd_l, r.cmd_f)
+                };
+                assert!(
+                    bits(&a) == bits(&b) && a.cmd_l.force_n.to_bits() == b.cmd_l.force_n.to_bits(),
+                    "tick {}: {a:?} vs {b:?}",
+                    a.tick
+                );
+                assert_eq!(a.cmd_f.force_n.to_bits(), b.cmd_f.force_n.to_bits(), "tick {}", a.tick);
+                ticks += 1;
+            }
+            _ => panic!("runs of different length"),
+        }
+    }
+    assert_eq!(ticks, 5000);
 }

@@ -33,7 +33,7 @@ struct Spec {
     report: &'static [(&'static str, &'static str)],
 }
 
-const SPECS: [Spec; 3] = [
+const SPECS: [Spec; 4] = [
     Spec {
         scenario: "a1-follower-manoeuvres-1khz",
         rate_hz: None,
@@ -49,6 +49,11 @@ const SPECS: [Spec; 3] = [
         scenario: "a2-open-loop-forward",
         rate_hz: Some(1000.0),
         report: &[("leader", "open-loop leader (A2 at 1 kHz)")],
+    },
+    Spec {
+        scenario: "b1-sinusoid-1d",
+        rate_hz: None,
+        report: &[("manip-follower", "B1 follower, PPC estimator"), ("manip-leader", "B1 leader (impedance)")],
     },
 ];
 
@@ -95,7 +100,8 @@ fn stats(v: &[f64]) -> (f64, f64, f64) {
 }
 
 fn scenario_file(spec: &Spec, dir: &Path) -> Result<PathBuf> {
-    let src = root().join("scenarios/mobile").join(format!("{}.toml", spec.scenario));
+    let family = if spec.scenario.starts_with('b') { "scenarios/manipulator" } else { "scenarios/mobile" };
+    let src = root().join(family).join(format!("{}.toml", spec.scenario));
     let mut text = std::fs::read_to_string(&src).map_err(|e| format!("{}: {e}", src.display()))?;
     if let Some(rate) = spec.rate_hz {
         let line = text.lines().find(|l| l.starts_with("control_rate_hz")).ok_or("no control_rate_hz")?.to_string();

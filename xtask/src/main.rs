@@ -275,7 +275,7 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             }
         }
         run(&format!("firmware images, {v:?} ({tc:?} toolchain)"), c)?;
-        for img in ["leader", "follower"] {
+        for img in size::IMAGES {
             let p = v.image_dir().join(img);
             if !p.is_file() {
                 return Err(format!("build reported success but {} is missing", p.display()));

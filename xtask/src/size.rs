@@ -11,7 +11,7 @@ pub(crate) struct Size {
     pub ram: u64,
 }
 
-pub(crate) const IMAGES: [&str; 2] = ["leader", "follower"];
+pub(crate) const IMAGES: [&str; 4] = ["leader", "follower", "manip-leader", "manip-follower"];
 const GROWTH_LIMIT: f64 = 1.10;
 pub(crate) const FLASH_GOAL: u64 = 64 * 1024;
 pub(crate) const RAM_GOAL: u64 = 16 * 1024;
@@ -68,7 +68,7 @@ pub(crate) fn check(update: bool) -> Result {
     eprintln!("\n==> firmware sizes");
     for (img, s) in &sizes {
         eprintln!(
-            "  {img:<9} flash {:>6} B ({:.0}% of the 64 KiB goal)   static RAM {:>5} B",
+            "  {img:<15} flash {:>6} B ({:.0}% of the 64 KiB goal)   static RAM {:>5} B",
             s.flash,
             100.0 * s.flash as f64 / FLASH_GOAL as f64,
             s.ram
