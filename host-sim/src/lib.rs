@@ -151,6 +151,25 @@ pub struct ManipRunOutput {
     pub files: Vec<PathBuf>,
 }
 
+/// Decimated plot samples of a one-coordinate manipulator run (in memory, nothing written).
+pub fn manip_points(sc: &manip::ManipScenario, link: LinkKind) -> Result<Vec<plot::ManipPoint>> {
+    let every = (sc.steps() / 4000).max(1);
+    let mut points = Vec::new();
+    manip::run(sc, link, |r| {
+        if r.tick % every == 0 {
+            points.push(plot::ManipPoint {
+                t: r.t,
+                e_est: r.p_dl() - r.p_df(),
+                e_track: r.p_o - r.p_dl(),
+                rho: r.rho.unwrap_or(f64::NAN),
+                f_l: r.f_l,
+                f_f: r.f_f,
+            });
+        }
+    })?;
+    Ok(points)
+}
+
 /// Runs a one-coordinate manipulator scenario, writing `trace.csv`, `summary.json` and plots.
 pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
     let steps = sc.steps();

@@ -65,6 +65,14 @@ enum Cmd {
         #[arg(long, value_delimiter = ',', default_values_t = vec![1000.0, 2000.0, 5000.0, 10000.0, 20000.0, 50000.0])]
         rates_hz: Vec<f64>,
     },
+    /// Superimpose the estimation errors of two one-coordinate manipulator scenarios in one PNG
+    /// (e.g. B1 against its baseline, as the thesis's Figure 3.5).
+    Compare {
+        first: PathBuf,
+        second: PathBuf,
+        #[arg(long, default_value = "comparison.png")]
+        out: PathBuf,
+    },
     /// Validate scenario files without running them.
     Check { scenarios: Vec<PathBuf> },
 }
@@ -221,6 +229,15 @@ fn real_main() -> Result<()> {
                     m.min_funnel_margin
                 );
             }
+            Ok(())
+        }
+        Cmd::Compare { first, second, out } => {
+            let a = tacit_sim::manip::ManipScenario::load(&first)?;
+            let b = tacit_sim::manip::ManipScenario::load(&second)?;
+            let pa = tacit_sim::manip_points(&a, LinkKind::InProc)?;
+            let pb = tacit_sim::manip_points(&b, LinkKind::InProc)?;
+            tacit_sim::plot::write_comparison(&out, (&a.name, &pa), (&b.name, &pb))?;
+            println!("wrote {}", out.display());
             Ok(())
         }
         Cmd::Check { scenarios } => {

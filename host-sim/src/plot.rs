@@ -344,3 +344,33 @@ pub fn write_manip_plots(dir: &Path, title: &str, points: &[ManipPoint]) -> Resu
     })?);
     Ok(written)
 }
+
+/// Superimposes the estimation errors of two one-coordinate runs (the thesis's Figure 3.5).
+pub fn write_comparison(path: &Path, a: (&str, &[ManipPoint]), b: (&str, &[ManipPoint])) -> Result<()> {
+    ensure_font()?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("comparison.png");
+    // Both runs are sampled at the same instants: pair them up.
+    #[derive(Clone, Copy)]
+    struct Pair {
+        t: f64,
+        a: f64,
+        b: f64,
+    }
+    impl Timed for Pair {
+        fn t(&self) -> f64 {
+            self.t
+        }
+    }
+    let pairs: Vec<Pair> = a.1.iter().zip(b.1).map(|(x, y)| Pair { t: x.t, a: x.e_est, b: y.e_est }).collect();
+    png(dir, name, (1000, 450), |root| {
+        time_panel(
+            root,
+            "estimation error p_dl − p_df",
+            "m",
+            &pairs,
+            vec![(a.0, BLUE, Box::new(|p: &Pair| p.a)), (b.0, RED, Box::new(|p: &Pair| p.b))],
+        )
+    })?;
+    Ok(())
+}
