@@ -14,6 +14,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_debug_implementations)]
 
+pub mod chain;
 pub mod chained;
 pub mod config;
 pub mod controller;

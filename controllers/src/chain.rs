@@ -1,0 +1,247 @@
+//! A serial chain from a Denavit–Hartenberg table: forward kinematics, the geometric Jacobian, the
+//! joint-space inertia M(q), and inverse dynamics by recursive Newton–Euler (which gives the
+//! Coriolis/centrifugal term C(q, q̇)q̇ and G(q)), for the manipulator model (3.1), (3.5).
+//!
+//! Fixed size (`N` joints, at most 9), no allocation, generic over the scalar: f32 on the robot, f64
+//! in the simulator's plant and the tests. A holonomic mobile base is two prismatic joints and one
+//! revolute joint at the head of the table.
+
+use nalgebra::{Matrix3, Matrix4, RealField, SMatrix, SVector, Vector3};
+
+/// The largest chain supported.
+pub const MAX_JOINTS: usize = 9;
+
+/// Revolute joints move θ, prismatic joints move d.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Joint {
+    Revolute,
+    Prismatic,
+}
+
+/// One row of the (standard) DH table, T = Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α), with the link's
+/// inertial data in its own frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link<T: RealField + Copy> {
+    pub joint: Joint,
+    pub a: T,
+    pub alpha: T,
+    /// d for a revolute joint; the offset added to q for a prismatic one.
+    pub d: T,
+    /// θ for a prismatic joint; the offset added to q for a revolute one.
+    pub theta: T,
+    pub mass: T,
+    /// Centre of mass in the link frame.
+    pub com: Vector3<T>,
+    /// Inertia about the centre of mass, in the link frame.
+    pub inertia: Matrix3<T>,
+}
+
+/// A serial chain of `N` links, its DH frame 0 placed at `base` in the world, under `gravity` (world).
+///
+/// DH puts joint 1's axis on z₀, so a base that slides along world x needs `base` to turn z₀ onto x.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chain<T: RealField + Copy, const N: usize> {
+    pub base: Matrix4<T>,
+    pub links: [Link<T>; N],
+    pub gravity: Vector3<T>,
+}
+
+/// A link's homogeneous transform for joint value `q` (DH convention).
+fn dh<T: RealField + Copy>(l: &Link<T>, q: T) -> Matrix4<T> {
+    let (theta, d) = match l.joint {
+        Joint::Revolute => (l.theta + q, l.d),
+        Joint::Prismatic => (l.theta, l.d + q),
+    };
+    let (st, ct) = theta.sin_cos();
+    let (sa, ca) = l.alpha.sin_cos();
+    let z = T::zero();
+    Matrix4::new(
+        ct,
+        -st * ca,
+        st * sa,
+        l.a * ct, //
+        st,
+        ct * ca,
+        -ct * sa,
+        l.a * st, //
+        z,
+        sa,
+        ca,
+        d, //
+        z,
+        z,
+        z,
+        T::one(),
+    )
+}
+
+fn rot<T: RealField + Copy>(m: &Matrix4<T>) -> Matrix3<T> {
+    m.fixed_view::<3, 3>(0, 0).into_owned()
+}
+
+fn pos<T: RealField + Copy>(m: &Matrix4<T>) -> Vector3<T> {
+    m.fixed_view::<3, 1>(0, 3).into_owned()
+}
+
+impl<T: RealField + Copy, const N: usize> Chain<T, N> {
+    const FITS: () = assert!(N >= 1 && N <= MAX_JOINTS, "a chain has 1 to 9 joints");
+
+    /// T₀ᵢ for every link: the frame after joint i, in the base frame (3.1).
+    pub fn frames(&self, q: &SVector<T, N>) -> [Matrix4<T>; N] {
+        let () = Self::FITS;
+        let mut out = [Matrix4::identity(); N];
+        let mut t = self.base;
+        for (i, l) in self.links.iter().enumerate() {
+            t *= dh(l, q[i]);
+            out[i] = t;
+        }
+        out
+    }
+
+    /// The end effector's pose, p = f(q) (3.1).
+    pub fn forward(&self, q: &SVector<T, N>) -> Matrix4<T> {
+        self.frames(q)[N - 1]
+    }
+
+    /// The geometric Jacobian of a point `p` (base frame) on link `upto`: rows (v; ω), ṗ = J q̇ (3.1).
+    fn point_jacobian(&self, frames: &[Matrix4<T>; N], upto: usize, p: &Vector3<T>) -> SMatrix<T, 6, N> {
+        let mut j = SMatrix::<T, 6, N>::zeros();
+        for i in 0..=upto.min(N - 1) {
+            // Joint i moves about/along z of frame i−1.
+            let (z, o) = if i == 0 {
+                (rot(&self.base).column(2).into_owned(), pos(&self.base))
+            } else {
+                (rot(&frames[i - 1]).column(2).into_owned(), pos(&frames[i - 1]))
+            };
+            let (v, w) = match self.links[i].joint {
+                Joint::Revolute => (z.cross(&(p - o)), z),
+                Joint::Prismatic => (z, Vector3::zeros()),
+            };
+            j.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
+            j.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
+        }
+        j
+    }
+
+    /// The end effector's geometric Jacobian J(q) (3.1).
+    pub fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, 6, N> {
+        let f = self.frames(q);
+        self.point_jacobian(&f, N - 1, &pos(&f[N - 1]))
+    }
+
+    /// M(q) = Σᵢ mᵢ J_vᵢᵀ J_vᵢ + J_ωᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_ωᵢ, from each link's centre-of-mass Jacobian (3.5).
+    pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        let f = self.frames(q);
+        let mut m = SMatrix::<T, N, N>::zeros();
+        for (i, l) in self.links.iter().enumerate() {
+            let r = rot(&f[i]);
+            let c = pos(&f[i]) + r * l.com;
+            let j = self.point_jacobian(&f, i, &c);
+            let jv = j.fixed_view::<3, N>(0, 0);
+            let jw = j.fixed_view::<3, N>(3, 0);
+            let i_world = r * l.inertia * r.transpose();
+            m += jv.transpose() * jv * l.mass + jw.transpose() * i_world * jw;
+        }
+        m
+    }
+
+    /// Inverse dynamics τ = M(q)q̈ + C(q, q̇)q̇ + G(q) by recursive Newton–Euler, with gravity `g`.
+    pub fn inverse_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        g: &Vector3<T>,
+    ) -> SVector<T, N> {
+        let f = self.frames(q);
+        // Forward pass in the base frame: angular velocity/acceleration and the link origin's
+        // linear acceleration. Gravity enters as a base acceleration of −g.
+        let mut w = Vector3::zeros();
+        let mut dw = Vector3::zeros();
+        let mut a_o = -g;
+        let mut o_prev = pos(&self.base);
+        let mut z_prev = rot(&self.base).column(2).into_owned();
+        let mut force = [Vector3::zeros(); N];
+        let mut moment = [Vector3::zeros(); N];
+        let mut origin = [Vector3::zeros(); N];
+        let mut com = [Vector3::zeros(); N];
+        for (i, l) in self.links.iter().enumerate() {
+            let o = pos(&f[i]);
+            let r = rot(&f[i]);
+            let (w_new, dw_new, a_new);
+            match l.joint {
+                Joint::Revolute => {
+                    w_new = w + z_prev * qd[i];
+                    dw_new = dw + z_prev * qdd[i] + w.cross(&(z_prev * qd[i]));
+                    let p = o - o_prev;
+                    a_new = a_o + dw_new.cross(&p) + w_new.cross(&w_new.cross(&p));
+                }
+                Joint::Prismatic => {
+                    w_new = w;
+                    dw_new = dw;
+                    let p = o - o_prev;
+                    let two = T::one() + T::one();
+                    a_new =
+                        a_o + dw.cross(&p) + w.cross(&w.cross(&p)) + z_prev * qdd[i] + w.cross(&(z_prev * qd[i])) * two;
+                }
+            }
+            let c = o + r * l.com;
+            let pc = c - o;
+            let a_c = a_new + dw_new.cross(&pc) + w_new.cross(&w_new.cross(&pc));
+            let i_world = r * l.inertia * r.transpose();
+            force[i] = a_c * l.mass;
+            moment[i] = i_world * dw_new + w_new.cross(&(i_world * w_new));
+            origin[i] = o;
+            com[i] = c;
+            w = w_new;
+            dw = dw_new;
+            a_o = a_new;
+            o_prev = o;
+            z_prev = r.column(2).into_owned();
+        }
+        // Backward pass: wrench transmitted through each joint, about the joint's origin.
+        let mut tau = SVector::<T, N>::zeros();
+        let mut f_next = Vector3::zeros();
+        let mut n_next = Vector3::zeros();
+        let mut o_next = Vector3::zeros();
+        for i in (0..N).rev() {
+            // The wrench link i needs, about origin i−1 (the joint's axis point).
+            let o_joint = if i == 0 { pos(&self.base) } else { origin[i - 1] };
+            let f_i = force[i] + f_next;
+            let n_i = moment[i] + (com[i] - o_joint).cross(&force[i]) + n_next + (o_next - o_joint).cross(&f_next);
+            let z = if i == 0 { rot(&self.base).column(2).into_owned() } else { rot(&f[i - 1]).column(2).into_owned() };
+            tau[i] = match self.links[i].joint {
+                Joint::Revolute => z.dot(&n_i),
+                Joint::Prismatic => z.dot(&f_i),
+            };
+            f_next = f_i;
+            n_next = n_i;
+            o_next = o_joint;
+        }
+        tau
+    }
+
+    /// G(q): the joint torques that hold the chain still under its gravity (3.5).
+    pub fn gravity_torque(&self, q: &SVector<T, N>) -> SVector<T, N> {
+        let z = SVector::<T, N>::zeros();
+        self.inverse_dynamics(q, &z, &z, &self.gravity)
+    }
+
+    /// C(q, q̇)q̇: the Coriolis and centrifugal torques (3.5).
+    pub fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        let z = SVector::<T, N>::zeros();
+        self.inverse_dynamics(q, qd, &z, &Vector3::zeros())
+    }
+
+    /// The chain's potential energy Σ −mᵢ gᵀcᵢ (for checks of G).
+    pub fn potential_energy(&self, q: &SVector<T, N>) -> T {
+        let f = self.frames(q);
+        let mut e = T::zero();
+        for (i, l) in self.links.iter().enumerate() {
+            let c = pos(&f[i]) + rot(&f[i]) * l.com;
+            e -= self.gravity.dot(&c) * l.mass;
+        }
+        e
+    }
+}
