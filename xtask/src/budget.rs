@@ -22,6 +22,8 @@ const RATES_HZ: [f64; 3] = [1_000.0, 5_000.0, 20_000.0];
 const GOAL_FOLLOWER: f64 = 300.0;
 const GOAL_CLOSED_LOOP: f64 = 800.0;
 const GOAL_TICK: f64 = 2_500.0;
+/// Scenario B's goal is a whole tick under 30,000 instructions (set for B2; B1 is one coordinate).
+const GOAL_TICK_B: f64 = 30_000.0;
 const README_START: &str = "<!-- budget:start -->";
 const README_END: &str = "<!-- budget:end -->";
 
@@ -171,10 +173,11 @@ pub(crate) fn run() -> Result {
         } else {
             "—".to_string()
         };
-        let tick_goal = if f <= GOAL_TICK { "met" } else { "**not met**" };
+        let tick_limit = if role.starts_with("manip") { GOAL_TICK_B } else { GOAL_TICK };
+        let tick_goal = if f <= tick_limit { "met" } else { "**not met**" };
         let _ = writeln!(
             md,
-            "| {label} | {} | {a:.0} / {b:.0} / {c:.0} | {d:.0} / {e:.0} / {f:.0} | {goal}; tick ≤ {GOAL_TICK:.0}: {tick_goal} |",
+            "| {label} | {} | {a:.0} / {b:.0} / {c:.0} | {d:.0} / {e:.0} / {f:.0} | {goal}; tick ≤ {tick_limit:.0}: {tick_goal} |",
             s.step.len()
         );
     }
