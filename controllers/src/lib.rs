@@ -20,11 +20,13 @@ pub mod config;
 pub mod controller;
 pub mod endpoint;
 pub mod follower;
+pub mod grasp;
 pub mod leader;
 pub mod manip;
 pub mod math;
 pub mod ppc;
 pub mod status;
+pub mod trajectory;
 pub mod wire;
 
 pub use config::ConfigError;
