@@ -245,3 +245,60 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         e
     }
 }
+
+/// Operational-space quantities of a chain for an `R`-coordinate task (rows of the geometric
+/// Jacobian picked by `rows`: e.g. x, y, yaw = [0, 1, 5] for planar tasks).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskSpace<T: RealField + Copy, const R: usize, const N: usize> {
+    /// J: the task Jacobian, ẋ = J q̇.
+    pub jacobian: SMatrix<T, R, N>,
+    /// Λ = (J M⁻¹ Jᵀ)⁻¹: the task-space inertia M_i of (3.5).
+    pub inertia: SMatrix<T, R, R>,
+    /// J̄ = M⁻¹ Jᵀ Λ: the dynamically consistent generalised inverse of J.
+    pub jbar: SMatrix<T, N, R>,
+}
+
+impl<T: RealField + Copy, const R: usize, const N: usize> TaskSpace<T, R, N> {
+    /// τ = Jᵀ U + (I − Jᵀ J̄ᵀ) τ_in, thesis (3.6): the task force U and a secondary torque that
+    /// produces no task acceleration.
+    pub fn torques(&self, u: &SVector<T, R>, tau_in: &SVector<T, N>) -> SVector<T, N> {
+        let jt = self.jacobian.transpose();
+        let null = SMatrix::<T, N, N>::identity() - jt * self.jbar.transpose();
+        jt * u + null * tau_in
+    }
+}
+
+impl<T: RealField + Copy, const N: usize> Chain<T, N> {
+    /// The task-space model at `q`, or `None` at a singular configuration (J M⁻¹ Jᵀ not invertible).
+    pub fn task_space<const R: usize>(&self, q: &SVector<T, N>, rows: [usize; R]) -> Option<TaskSpace<T, R, N>> {
+        let full = self.jacobian(q);
+        let mut j = SMatrix::<T, R, N>::zeros();
+        for (k, &r) in rows.iter().enumerate() {
+            if r >= 6 {
+                return None;
+            }
+            j.row_mut(k).copy_from(&full.row(r));
+        }
+        let m_inv = self.mass_matrix(q).cholesky()?.inverse();
+        let inertia = (j * m_inv * j.transpose()).try_inverse()?;
+        let jbar = m_inv * j.transpose() * inertia;
+        Some(TaskSpace { jacobian: j, inertia, jbar })
+    }
+
+    /// Manipulability w(q) = √det(J Jᵀ) of an `R`-coordinate task, the quantity the secondary
+    /// objective of §3.2.3 keeps large.
+    pub fn manipulability<const R: usize>(&self, q: &SVector<T, N>, rows: [usize; R]) -> T {
+        let full = self.jacobian(q);
+        let mut j = SMatrix::<T, R, N>::zeros();
+        for (k, &r) in rows.iter().enumerate() {
+            if r < 6 {
+                j.row_mut(k).copy_from(&full.row(r));
+            }
+        }
+        // √det(JJᵀ) = Π Lᵢᵢ for the Cholesky factor L; a singular JJᵀ has none, and w = 0.
+        match (j * j.transpose()).cholesky() {
+            Some(ch) => ch.l_dirty().diagonal().iter().fold(T::one(), |acc, &d| acc * d),
+            None => T::zero(),
+        }
+    }
+}

@@ -183,3 +183,45 @@ fn the_base_joints_move_along_x_y_and_turn_about_z() {
     let w = col(2).fixed_rows::<3>(3).into_owned();
     assert!((w - Vector3::z()).abs().max() < 1e-12, "yaw axis {w:?}");
 }
+
+const PLANAR: [usize; 3] = [0, 1, 5];
+
+/// τ = JᵀU gives the task acceleration Λ⁻¹U at rest; the null-space torque of (3.6) gives none.
+#[test]
+fn task_space_inertia_and_null_space_torques() {
+    let c = robot(0.0);
+    for k in 0..20 {
+        let (q, _, qdd) = sample(k);
+        let ts = c.task_space(&q, PLANAR).expect("not singular");
+        let m_inv = c.mass_matrix(&q).cholesky().unwrap().inverse();
+        let u = nalgebra::Vector3::new(3.0, -2.0, 0.5);
+        let tau_in = qdd * 4.0;
+        let qdd_task = m_inv * ts.torques(&u, &SVector::zeros());
+        let xdd = ts.jacobian * qdd_task;
+        assert!((ts.inertia * xdd - u).norm() < 1e-8 * (1.0 + u.norm()), "Λẍ = {:?} vs U = {u:?}", ts.inertia * xdd);
+        let qdd_null = m_inv * ts.torques(&nalgebra::Vector3::zeros(), &tau_in);
+        assert!((ts.jacobian * qdd_null).norm() < 1e-8 * (1.0 + tau_in.norm()), "null-space torque moved the task");
+        assert!(qdd_null.norm() > 1e-3, "the null space of a redundant chain is not empty");
+        assert!(ts.inertia.cholesky().is_some(), "Λ is positive definite");
+    }
+}
+
+/// Gradient ascent on manipulability (the secondary objective τ_in = −k∇V with V = −w) raises it.
+#[test]
+fn manipulability_gradient_ascent_raises_it() {
+    let c = robot(0.0);
+    let (mut q, _, _) = sample(2);
+    let w0 = c.manipulability(&q, PLANAR);
+    let h = 1e-6;
+    for _ in 0..50 {
+        let grad = SVector::<f64, N>::from_fn(|i, _| {
+            let (mut a, mut b) = (q, q);
+            a[i] += h;
+            b[i] -= h;
+            (c.manipulability(&a, PLANAR) - c.manipulability(&b, PLANAR)) / (2.0 * h)
+        });
+        q += grad * 0.05;
+    }
+    let w1 = c.manipulability(&q, PLANAR);
+    assert!(w1 > 1.05 * w0, "manipulability {w0} → {w1}");
+}
