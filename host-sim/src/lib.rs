@@ -157,14 +157,7 @@ pub fn manip_points(sc: &manip::ManipScenario, link: LinkKind) -> Result<Vec<plo
     let mut points = Vec::new();
     manip::run(sc, link, |r| {
         if r.tick % every == 0 {
-            points.push(plot::ManipPoint {
-                t: r.t,
-                e_est: r.p_dl() - r.p_df(),
-                e_track: r.p_o - r.p_dl(),
-                rho: r.rho.unwrap_or(f64::NAN),
-                f_l: r.f_l,
-                f_f: r.f_f,
-            });
+            points.push(plot::ManipPoint::from(r));
         }
     })?;
     Ok(points)
@@ -198,14 +191,7 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
             }
         }
         if r.tick % plot_every == 0 {
-            points.push(plot::ManipPoint {
-                t: r.t,
-                e_est: r.p_dl() - r.p_df(),
-                e_track: r.p_o - r.p_dl(),
-                rho: r.rho.unwrap_or(f64::NAN),
-                f_l: r.f_l,
-                f_f: r.f_f,
-            });
+            points.push(plot::ManipPoint::from(r));
         }
     })?;
     let wall_s = start.elapsed().as_secs_f64();

@@ -77,6 +77,35 @@ enum Cmd {
     Check { scenarios: Vec<PathBuf> },
 }
 
+impl Link {
+    fn kind(self) -> LinkKind {
+        match self {
+            Link::Inproc => LinkKind::InProc,
+            Link::Bytes => LinkKind::Bytes,
+            Link::Qemu => LinkKind::Qemu,
+        }
+    }
+}
+
+fn announce(name: &str, steps: u64, rate_hz: f64, link: LinkKind) {
+    eprintln!("running {name} ({steps} ticks at {rate_hz} Hz, link {})", link.name());
+}
+
+/// QEMU options from the CLI; the firmware's semihosting logs go next to the trace.
+fn qemu_options(
+    qemu: PathBuf,
+    icount_shift: Option<u32>,
+    images: Option<PathBuf>,
+    out: &std::path::Path,
+) -> tacit_sim::qemu::QemuOptions {
+    let mut o =
+        tacit_sim::qemu::QemuOptions { qemu, icount_shift, log_dir: Some(out.to_path_buf()), ..Default::default() };
+    if let Some(d) = images {
+        o.images = d;
+    }
+    o
+}
+
 fn main() -> ExitCode {
     match real_main() {
         Ok(()) => ExitCode::SUCCESS,
@@ -93,31 +122,10 @@ fn real_main() -> Result<()> {
             if tacit_sim::manip::is_manip_file(&scenario) {
                 let sc = tacit_sim::manip::ManipScenario::load(&scenario)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
-                let link = match link {
-                    Link::Inproc => LinkKind::InProc,
-                    Link::Bytes => LinkKind::Bytes,
-                    Link::Qemu => LinkKind::Qemu,
-                };
-                eprintln!(
-                    "running {} ({} ticks at {} Hz, link {})",
-                    sc.name,
-                    sc.steps(),
-                    sc.sim.control_rate_hz,
-                    link.name()
-                );
-                let mut qemu_opts = tacit_sim::qemu::QemuOptions { qemu, icount_shift, ..Default::default() };
-                if let Some(d) = images {
-                    qemu_opts.images = d;
-                }
-                qemu_opts.log_dir = Some(out.clone());
-                let opts = RunOptions {
-                    link,
-                    out: Some(out),
-                    trace_every,
-                    plots: !no_plots,
-                    progress: false,
-                    qemu: qemu_opts,
-                };
+                let link = link.kind();
+                announce(&sc.name, sc.steps(), sc.sim.control_rate_hz, link);
+                let qemu = qemu_options(qemu, icount_shift, images, &out);
+                let opts = RunOptions { link, out: Some(out), trace_every, plots: !no_plots, progress: false, qemu };
                 let r = tacit_sim::run_manip_scenario(&sc, &opts)?;
                 let m = &r.metrics;
                 println!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
@@ -135,26 +143,10 @@ fn real_main() -> Result<()> {
             }
             let sc = Scenario::load(&scenario)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
-            let link = match link {
-                Link::Inproc => LinkKind::InProc,
-                Link::Bytes => LinkKind::Bytes,
-                Link::Qemu => LinkKind::Qemu,
-            };
-            let mut qemu_opts = tacit_sim::qemu::QemuOptions { qemu, icount_shift, ..Default::default() };
-            if let Some(d) = images {
-                qemu_opts.images = d;
-            }
-            // The firmware's semihosting logs go next to the trace.
-            qemu_opts.log_dir = Some(out.clone());
-            eprintln!(
-                "running {} ({} ticks at {} Hz, link {})",
-                sc.name,
-                sc.steps(),
-                sc.sim.control_rate_hz,
-                link.name()
-            );
-            let opts =
-                RunOptions { link, out: Some(out), trace_every, plots: !no_plots, progress: true, qemu: qemu_opts };
+            let link = link.kind();
+            announce(&sc.name, sc.steps(), sc.sim.control_rate_hz, link);
+            let qemu = qemu_options(qemu, icount_shift, images, &out);
+            let opts = RunOptions { link, out: Some(out), trace_every, plots: !no_plots, progress: true, qemu };
             let r = run_scenario(&sc, &opts)?;
             let s = &r.summary;
             let m = &s.metrics;

@@ -15,7 +15,7 @@ use tacit_controllers::manip::{
 };
 use tacit_controllers::{Configure, Reply};
 
-use crate::scenario::{ScenarioError, SimSection};
+use crate::scenario::{invalid, ScenarioError, SimSection};
 
 /// `[plant]` of a manipulator scenario.
 #[derive(Clone, Debug, Deserialize)]
@@ -88,10 +88,6 @@ pub struct ManipScenario {
 /// The `kind` every manipulator scenario file declares.
 pub const KIND: &str = "manipulator-1d";
 
-fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError {
-    ScenarioError::Invalid { path: origin.to_string(), key: key.to_string(), reason }
-}
-
 impl ManipScenario {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let p = path.display().to_string();
@@ -100,10 +96,7 @@ impl ManipScenario {
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let raw: ManipToml = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            path: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let raw: ManipToml = crate::scenario::parse_toml(text, origin)?;
         let estimator = match raw.follower.estimator {
             EstimatorToml::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps } => {
                 Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps }

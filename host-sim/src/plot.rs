@@ -305,6 +305,19 @@ pub struct ManipPoint {
     pub f_f: f64,
 }
 
+impl From<&crate::manip::ManipRecord> for ManipPoint {
+    fn from(r: &crate::manip::ManipRecord) -> Self {
+        ManipPoint {
+            t: r.t,
+            e_est: r.p_dl() - r.p_df(),
+            e_track: r.p_o - r.p_dl(),
+            rho: r.rho.unwrap_or(f64::NAN),
+            f_l: r.f_l,
+            f_f: r.f_f,
+        }
+    }
+}
+
 impl Timed for ManipPoint {
     fn t(&self) -> f64 {
         self.t

@@ -117,10 +117,7 @@ impl Scenario {
 
     /// Parses and validates scenario text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let raw: ScenarioToml = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            path: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let raw: ScenarioToml = parse_toml(text, origin)?;
         let leader = match raw.leader {
             LeaderToml::OpenLoop(p) => LeaderParams::OpenLoop(p),
             LeaderToml::ClosedLoop(p) => LeaderParams::ClosedLoop(p),
@@ -320,7 +317,14 @@ impl Scenario {
     }
 }
 
-fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError {
+/// Parses TOML into `T`; the error carries toml's own message, which names the key.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, ScenarioError> {
+    toml::from_str(text)
+        .map_err(|e| ScenarioError::Parse { path: origin.to_string(), message: e.to_string().trim_end().to_string() })
+}
+
+/// A refusal naming `key`.
+pub(crate) fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError {
     ScenarioError::Invalid { path: origin.to_string(), key: key.to_string(), reason }
 }
 
