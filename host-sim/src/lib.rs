@@ -65,6 +65,15 @@ pub struct RunOutput {
     pub files: Vec<PathBuf>,
 }
 
+/// Creates `dir/trace.csv` (and `dir`), noting it in `files`.
+fn trace_file(dir: &Path, files: &mut Vec<PathBuf>) -> Result<std::io::BufWriter<std::fs::File>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let p = dir.join("trace.csv");
+    let f = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
+    files.push(p);
+    Ok(std::io::BufWriter::with_capacity(1 << 20, f))
+}
+
 /// Runs a scenario to the end, writing what `opts` asks for.
 pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let mut sim = match opts.link {
@@ -75,13 +84,7 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let mut metrics = report::Metrics::new(sc);
     let mut files = Vec::new();
     let mut trace = match &opts.out {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-            let p = dir.join("trace.csv");
-            let f = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
-            files.push(p);
-            Some(report::TraceWriter::new(std::io::BufWriter::with_capacity(1 << 20, f))?)
-        }
+        Some(dir) => Some(report::TraceWriter::new(trace_file(dir, &mut files)?)?),
         None => None,
     };
     let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64);
@@ -168,13 +171,7 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
     let steps = sc.steps();
     let mut files = Vec::new();
     let mut trace = match &opts.out {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-            let p = dir.join("trace.csv");
-            let f = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
-            files.push(p);
-            Some(manip::ManipTrace::new(std::io::BufWriter::with_capacity(1 << 20, f))?)
-        }
+        Some(dir) => Some(manip::ManipTrace::new(trace_file(dir, &mut files)?)?),
         None => None,
     };
     let every = opts.trace_every.max(1);
