@@ -3,6 +3,7 @@
 //! The data flows one way: sensor models → frame bytes → controller → command bytes → zero-order
 //! hold → plant integration → trace and report.
 
+pub mod closed_chain;
 pub mod link;
 pub mod manip;
 pub mod plant;
