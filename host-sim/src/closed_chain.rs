@@ -113,8 +113,8 @@ impl ClosedChain {
             self.object_inertia_kgm2,
         ));
         a.fixed_view_mut::<3, 3>(xo, xo).copy_from(&mo);
-        for i in 0..2 {
-            let c = &self.robots[i].chain;
+        for (i, (holder, t)) in self.robots.iter().zip(tau).enumerate() {
+            let c = &holder.chain;
             let (q, qd) = (&s.q[i], &s.qd[i]);
             let m = c.mass_matrix(q);
             let h = c.coriolis(q, qd) + c.gravity_torque(q);
@@ -126,7 +126,7 @@ impl ClosedChain {
             a.fixed_view_mut::<3, 3>(xo, f).copy_from(&joi.transpose());
             a.fixed_view_mut::<3, J>(f, r).copy_from(&ji);
             a.fixed_view_mut::<3, 3>(f, xo).copy_from(&(-joi));
-            b.fixed_rows_mut::<J>(r).copy_from(&(tau[i] - h));
+            b.fixed_rows_mut::<J>(r).copy_from(&(t - h));
             // J̇_i q̇_i by a central difference of J along q̇; J̇_oi ẋ_o is the grasp's centripetal term.
             let eps = 1e-6;
             let jd_qd = (task_jacobian(c, &(q + qd * eps)) - task_jacobian(c, &(q - qd * eps))) / (2.0 * eps) * qd;
@@ -150,8 +150,8 @@ impl ClosedChain {
     pub fn kinetic_energy(&self, s: &ChainState) -> f64 {
         let mut e = 0.5
             * (self.object_mass_kg * (s.xd.x * s.xd.x + s.xd.y * s.xd.y) + self.object_inertia_kgm2 * s.xd.z * s.xd.z);
-        for i in 0..2 {
-            e += 0.5 * s.qd[i].dot(&(self.robots[i].chain.mass_matrix(&s.q[i]) * s.qd[i]));
+        for (i, holder) in self.robots.iter().enumerate() {
+            e += 0.5 * s.qd[i].dot(&(holder.chain.mass_matrix(&s.q[i]) * s.qd[i]));
         }
         e
     }

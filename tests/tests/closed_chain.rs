@@ -117,8 +117,8 @@ fn a_squeeze_is_internal_and_felt_at_both_wrists() {
     let tau = [0, 1].map(|i| task_jacobian(&cc.robots[i].chain, &s.q[i]).transpose() * u[i]);
     let d = cc.solve(&s, &tau).unwrap();
     assert!(d.xdd.norm() < 1e-9, "object accelerated: {:?}", d.xdd);
-    for i in 0..2 {
-        assert!(d.qdd[i].norm() < 1e-8, "robot {i} accelerated: {:?}", d.qdd[i]);
-        assert!((d.wrench[i] + u[i]).norm() < 1e-8, "robot {i}: wrist {:?} vs push {:?}", d.wrench[i], u[i]);
+    for (i, (qdd, (wrench, push))) in d.qdd.iter().zip(d.wrench.iter().zip(&u)).enumerate() {
+        assert!(qdd.norm() < 1e-8, "robot {i} accelerated: {qdd:?}");
+        assert!((wrench + push).norm() < 1e-8, "robot {i}: wrist {wrench:?} vs push {push:?}");
     }
 }
