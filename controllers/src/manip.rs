@@ -70,6 +70,8 @@ pub struct ImpedanceParams {
     pub force_range_n: f32,
     /// Position range (m).
     pub position_range_m: f32,
+    /// Velocity range (m/s).
+    pub velocity_range_mps: f32,
 }
 
 impl ImpedanceParams {
@@ -87,7 +89,8 @@ impl ImpedanceParams {
         config::positive("target_inertia_kg", self.target_inertia_kg)?;
         config::finite("grasp_offset_m", self.grasp_offset_m)?;
         config::positive("force_range_n", self.force_range_n)?;
-        config::positive("position_range_m", self.position_range_m)
+        config::positive("position_range_m", self.position_range_m)?;
+        config::positive("velocity_range_mps", self.velocity_range_mps)
     }
 
     /// r = M_o/M_t.
@@ -163,7 +166,7 @@ pub fn impedance_law(p: &ImpedanceParams, po: f32, vo: f32, d: (f32, f32, f32), 
 fn sensors_ok(p: &ImpedanceParams, s: &ManipSensors) -> bool {
     // |v| ≤ range is false for NaN and ±∞.
     s.position_m.abs() <= p.position_range_m
-        && s.velocity_mps.abs() <= p.position_range_m
+        && s.velocity_mps.abs() <= p.velocity_range_mps
         && s.force_n.abs() <= p.force_range_n
 }
 
@@ -257,7 +260,7 @@ impl ManipFollower {
 /// The PPC estimator (3.18) and the exact derivative of (3.19), ρ̇ term included.
 ///
 /// ṗ_df = k ln((1+ξ)/(1−ξ)) with ξ = e/ρ; p̈_df = k·2/(1−ξ²)·(ė/ρ − ξ ρ̇/ρ). Returns (ṗ_df, p̈_df, ξ,
-/// flags). The thesis's (3.19) omits −ξρ̇/ρ.
+/// flags; an estimator funnel exit raises `FUNNEL_EXIT_FORCE`). The thesis's (3.19) omits −ξρ̇/ρ.
 pub fn ppc_estimate(gain: f32, e: f32, e_dot: f32, rho: f32, rho_dot: f32) -> (f32, f32, f32, u16) {
     let xi = e / rho;
     let t = transform(xi);
