@@ -259,11 +259,14 @@ impl ManipFollower {
 
 /// The PPC estimator (3.18) and the exact derivative of (3.19), ρ̇ term included.
 ///
-/// ṗ_df = k ln((1+ξ)/(1−ξ)) with ξ = e/ρ; p̈_df = k·2/(1−ξ²)·(ė/ρ − ξ ρ̇/ρ). Returns (ṗ_df, p̈_df, ξ,
-/// flags; an estimator funnel exit raises `FUNNEL_EXIT_FORCE`). The thesis's (3.19) omits −ξρ̇/ρ.
-pub fn ppc_estimate(gain: f32, e: f32, e_dot: f32, rho: f32, rho_dot: f32) -> (f32, f32, f32, u16) {
+/// ṗ_df = k ln((1+ξ)/(1−ξ)) with ξ = e/ρ; p̈_df = k·2/(1−ξ²)·(ė/ρ − ξ ρ̇/ρ), where
+/// ė = κ(ṗ_o − ṗ_df) uses this sample's ṗ_df. Returns (ṗ_df, p̈_df, ξ, flags; an estimator funnel
+/// exit raises `FUNNEL_EXIT_FORCE`). The thesis's (3.19) omits −ξρ̇/ρ.
+pub fn ppc_estimate(gain: f32, kappa: f32, e: f32, v_o: f32, rho: f32, rho_dot: f32) -> (f32, f32, f32, u16) {
     let xi = e / rho;
     let t = transform(xi);
+    let v = gain * t.value;
+    let e_dot = kappa * (v_o - v);
     let mut fl = 0;
     if t.exited {
         fl |= flags::FUNNEL_EXIT_FORCE;
@@ -272,7 +275,6 @@ pub fn ppc_estimate(gain: f32, e: f32, e_dot: f32, rho: f32, rho_dot: f32) -> (f
         fl |= flags::SATURATED;
     }
     let xi_c = if t.saturated { crate::ppc::XI_LIMIT.copysign(xi) } else { xi };
-    let v = gain * t.value;
     let a = gain * 2.0 / (1.0 - xi_c * xi_c) * (e_dot / rho - xi_c * rho_dot / rho);
     (v, a, xi, fl)
 }
@@ -334,10 +336,7 @@ impl Controller for ManipFollower {
                 let decay = libm::expf(-decay_per_s * t);
                 let rho = (rho0_m - rho_inf_m) * decay + rho_inf_m;
                 let rho_dot = -decay_per_s * (rho0_m - rho_inf_m) * decay;
-                // ė = κ(ṗ_o − ṗ_df), with ṗ_df from (3.18) at this sample.
-                let v = gain_mps * transform(e / rho).value;
-                let e_dot = st.kappa * (s.velocity_mps - v);
-                let (v, a, xi, fl) = ppc_estimate(gain_mps, e, e_dot, rho, rho_dot);
+                let (v, a, xi, fl) = ppc_estimate(gain_mps, st.kappa, e, s.velocity_mps, rho, rho_dot);
                 (v, a, 1.0 - xi.abs(), fl)
             }
             Estimator::Baseline { kp_per_s2, kv_per_s } => {
