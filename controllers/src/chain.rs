@@ -37,6 +37,15 @@ pub struct Link<T: RealField + Copy> {
     pub inertia: Matrix3<T>,
 }
 
+impl<T: RealField + Copy> Link<T> {
+    /// A link from its DH row `[a, α, d, θ]` and its inertial data (centre of mass and inertia about
+    /// it, both in the link frame).
+    pub fn from_dh(joint: Joint, dh: [T; 4], mass: T, com: Vector3<T>, inertia: Matrix3<T>) -> Self {
+        let [a, alpha, d, theta] = dh;
+        Link { joint, a, alpha, d, theta, mass, com, inertia }
+    }
+}
+
 /// A serial chain of `N` links, its DH frame 0 placed at `base` in the world, under `gravity` (world).
 ///
 /// DH puts joint 1's axis on z₀, so a base that slides along world x needs `base` to turn z₀ onto x.

@@ -8,18 +8,9 @@ const N: usize = 6;
 
 /// One DH row `[a, α, d, θ]` with its mass, centre of mass and principal inertias.
 fn link(joint: Joint, dh: [f64; 4], mass: f64, com: [f64; 3], i: [f64; 3]) -> Link<f64> {
-    let [a, alpha, d, theta] = dh;
-    Link {
-        joint,
-        a,
-        alpha,
-        d,
-        theta,
-        mass,
-        com: Vector3::from(com),
-        // A full (non-diagonal) inertia, to exercise every term.
-        inertia: Matrix3::new(i[0], 0.01, 0.002, 0.01, i[1], -0.003, 0.002, -0.003, i[2]),
-    }
+    // A full (non-diagonal) inertia, to exercise every term.
+    let inertia = Matrix3::new(i[0], 0.01, 0.002, 0.01, i[1], -0.003, 0.002, -0.003, i[2]);
+    Link::from_dh(joint, dh, mass, Vector3::from(com), inertia)
 }
 
 /// A holonomic base (prismatic x, prismatic y, revolute yaw) carrying a 3-joint spatial arm.

@@ -7,17 +7,7 @@ use tacit_controllers::chain::{Chain, Joint, Link};
 use tacit_sim::closed_chain::{ee_pose, ChainState, ClosedChain, Holder, PLANAR_ROWS};
 
 fn link(joint: Joint, dh: [f64; 4], mass: f64, com: [f64; 3], inertia: f64) -> Link<f64> {
-    let [a, alpha, d, theta] = dh;
-    Link {
-        joint,
-        a,
-        alpha,
-        d,
-        theta,
-        mass,
-        com: Vector3::from(com),
-        inertia: Matrix3::from_diagonal(&Vector3::new(inertia, inertia, inertia)),
-    }
+    Link::from_dh(joint, dh, mass, Vector3::from(com), Matrix3::from_diagonal(&Vector3::new(inertia, inertia, inertia)))
 }
 
 fn planar_robot() -> Chain<f64, 6> {
