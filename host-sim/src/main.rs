@@ -109,6 +109,10 @@ fn qemu_options(
 fn main() -> ExitCode {
     match real_main() {
         Ok(()) => ExitCode::SUCCESS,
+        Err(_) if tacit_sim::qemu::interrupted() => {
+            eprintln!("\ninterrupted: QEMU processes stopped");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

@@ -51,6 +51,13 @@ pub fn default_image_dir() -> PathBuf {
 
 static CHILDREN: Mutex<Vec<u32>> = Mutex::new(Vec::new());
 static HANDLER: Once = Once::new();
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// True once Ctrl-C has been caught. Killing QEMU makes the run's link fail, so the main thread may
+/// reach its error path before the handler exits: it checks this to exit as interrupted (130) too.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+}
 
 fn kill_pid(pid: u32) {
     let _ = Command::new("kill").arg("-KILL").arg(pid.to_string()).stderr(Stdio::null()).status();
@@ -60,6 +67,7 @@ fn kill_pid(pid: u32) {
 fn install_interrupt_handler() {
     HANDLER.call_once(|| {
         let _ = ctrlc::set_handler(|| {
+            INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
             let pids = CHILDREN.lock().map(|v| v.clone()).unwrap_or_default();
             for pid in pids {
                 kill_pid(pid);
