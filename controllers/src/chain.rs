@@ -135,18 +135,26 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
 
     /// The end effector's geometric Jacobian J(q) (3.1).
     pub fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, 6, N> {
-        let f = self.frames(q);
-        self.point_jacobian(&f, N - 1, &pos(&f[N - 1]))
+        self.jacobian_at(&self.frames(q))
+    }
+
+    /// [`Self::jacobian`] from frames already computed by [`Self::frames`].
+    pub fn jacobian_at(&self, f: &[Matrix4<T>; N]) -> SMatrix<T, 6, N> {
+        self.point_jacobian(f, N - 1, &pos(&f[N - 1]))
     }
 
     /// M(q) = Σᵢ mᵢ J_vᵢᵀ J_vᵢ + J_ωᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_ωᵢ, from each link's centre-of-mass Jacobian (3.5).
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        let f = self.frames(q);
+        self.mass_matrix_at(&self.frames(q))
+    }
+
+    /// [`Self::mass_matrix`] from frames already computed by [`Self::frames`].
+    pub fn mass_matrix_at(&self, f: &[Matrix4<T>; N]) -> SMatrix<T, N, N> {
         let mut m = SMatrix::<T, N, N>::zeros();
         for (i, l) in self.links.iter().enumerate() {
             let r = rot(&f[i]);
             let c = pos(&f[i]) + r * l.com;
-            let j = self.point_jacobian(&f, i, &c);
+            let j = self.point_jacobian(f, i, &c);
             let jv = j.fixed_view::<3, N>(0, 0);
             let jw = j.fixed_view::<3, N>(3, 0);
             let i_world = r * l.inertia * r.transpose();
@@ -163,7 +171,19 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         g: &Vector3<T>,
     ) -> SVector<T, N> {
-        let f = self.frames(q);
+        self.newton_euler_at(&self.frames(q), qd, qdd, g).0
+    }
+
+    /// Recursive Newton–Euler from frames already computed by [`Self::frames`]: the joint torques
+    /// M q̈ + C q̇ + G (with gravity `g`), and the end effector's spatial acceleration (v̇; ω̇) =
+    /// J q̈ + J̇ q̇ of its origin, without gravity (with q̈ = 0 this is the bias J̇ q̇ of (3.4)).
+    pub fn newton_euler_at(
+        &self,
+        f: &[Matrix4<T>; N],
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        g: &Vector3<T>,
+    ) -> (SVector<T, N>, SVector<T, 6>) {
         // Forward pass in the base frame: angular velocity/acceleration and the link origin's
         // linear acceleration. Gravity enters as a base acceleration of −g.
         let mut w = Vector3::zeros();
@@ -228,7 +248,10 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             n_next = n_i;
             o_next = o_joint;
         }
-        tau
+        let mut ee = SVector::<T, 6>::zeros();
+        ee.fixed_rows_mut::<3>(0).copy_from(&(a_o + g));
+        ee.fixed_rows_mut::<3>(3).copy_from(&dw);
+        (tau, ee)
     }
 
     /// G(q): the joint torques that hold the chain still under its gravity (3.5).

@@ -92,7 +92,8 @@ pub struct Obstacle {
 }
 
 /// A planar potential-field path: the desired point descends U = ½k_a|p − goal|² + Σ ½k_r(1/ρ − 1/ρ₀)²
-/// (ρ the distance to an obstacle's surface, inside its influence ρ₀), at a speed capped at `max_speed`.
+/// (ρ the distance to an obstacle's surface, inside its influence ρ₀), at a speed capped at `max_speed`
+/// and an acceleration capped at `max_accel` (so the start and the turns are smooth enough to track).
 /// Integrated on board, one step per tick; the acceleration is the change of velocity over the tick.
 #[derive(Clone, Debug)]
 pub struct PotentialField {
@@ -102,6 +103,7 @@ pub struct PotentialField {
     k_repulse: f32,
     influence_m: f32,
     max_speed: f32,
+    max_accel: f32,
     p: SVector<f32, 2>,
     v: SVector<f32, 2>,
 }
@@ -114,12 +116,14 @@ impl PotentialField {
         obstacles: &[Obstacle],
         gains: (f32, f32),
         influence_m: f32,
-        max_speed: f32,
+        limits: (f32, f32),
     ) -> Result<Self, ConfigError> {
+        let (max_speed, max_accel) = limits;
         config::positive("k_attract", gains.0)?;
         config::positive("k_repulse", gains.1)?;
         config::positive("influence_m", influence_m)?;
         config::positive("max_speed_mps", max_speed)?;
+        config::positive("max_accel_mps2", max_accel)?;
         let mut obs = heapless::Vec::new();
         for o in obstacles {
             config::positive("obstacles.radius_m", o.radius)?;
@@ -138,6 +142,7 @@ impl PotentialField {
             k_repulse: gains.1,
             influence_m,
             max_speed,
+            max_accel,
             p: start,
             v: SVector::zeros(),
         })
@@ -159,6 +164,11 @@ impl PotentialField {
         f
     }
 
+    /// The desired state where the path is now, before the next step (at rest at the start).
+    pub fn current(&self) -> Desired<2> {
+        Desired { p: self.p, v: self.v, a: SVector::zeros() }
+    }
+
     /// Advances the path by `dt_s` and returns the desired state at the new point.
     pub fn step(&mut self, dt_s: f32) -> Desired<2> {
         let mut v = self.descent(&self.p);
@@ -166,7 +176,14 @@ impl PotentialField {
         if speed > self.max_speed {
             v *= self.max_speed / speed;
         }
-        let a = if dt_s > 0.0 { (v - self.v) / dt_s } else { SVector::zeros() };
+        let mut dv = v - self.v;
+        let dv_max = self.max_accel * dt_s;
+        let dv_norm = dv.norm();
+        if dv_norm > dv_max {
+            dv *= dv_max / dv_norm;
+        }
+        let v = self.v + dv;
+        let a = if dt_s > 0.0 { dv / dt_s } else { SVector::zeros() };
         self.p += v * dt_s;
         self.v = v;
         Desired { p: self.p, v, a }

@@ -14,7 +14,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 /// Largest payload (postcard bytes + 4 CRC bytes) of any frame.
-pub const MAX_PAYLOAD: usize = 128;
+pub const MAX_PAYLOAD: usize = 1024;
 /// Largest encoded frame, COBS overhead and the `0x00` delimiter included.
 pub const MAX_FRAME: usize = corncobs::max_encoded_len(MAX_PAYLOAD);
 /// CRC-32/ISO-HDLC. The MCU uses the 1 KiB byte-wise table; hosts use slice-by-16 (16 KiB), which

@@ -50,13 +50,14 @@ fn potential_field_reaches_the_goal_around_obstacles() {
         Obstacle { center: Vector2::new(4.0, -0.3), radius: 0.4 },
     ];
     let goal = Vector2::new(6.0, 0.0);
-    let mut f = PotentialField::new(Vector2::new(0.0, 0.0), goal, &obstacles, (0.5, 0.05), 0.6, 0.4).unwrap();
+    let mut f = PotentialField::new(Vector2::new(0.0, 0.0), goal, &obstacles, (0.5, 0.05), 0.6, (0.4, 0.5)).unwrap();
     let dt = 1e-3;
     let mut min_clearance = f32::INFINITY;
     let mut reached = None;
     for k in 0..60_000 {
         let d = f.step(dt);
         assert!(d.v.norm() <= 0.4 + 1e-5, "speed cap");
+        assert!(d.a.norm() <= 0.5 + 1e-3, "acceleration cap: {}", d.a.norm());
         for o in &obstacles {
             min_clearance = min_clearance.min((d.p - o.center).norm() - o.radius);
         }

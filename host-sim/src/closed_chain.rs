@@ -1,181 +1,306 @@
-//! The planar closed chain of Scenario B2 (work in progress): two robots, each a holonomic base with
-//! a planar arm (six joints, from a DH table), rigidly grasping one planar rigid object (x, y, φ).
+//! The closed chain of Scenarios B2 and B3: two robots, each a holonomic base with an arm (N joints,
+//! from a DH table), rigidly grasping one rigid object, with the task in R coordinates (planar
+//! R = 3: x, y, yaw; spatial R = 6).
 //!
 //! Rigid grasps are enforced as constraints. At every evaluation the constrained dynamics are
 //! solved together for the joint and object accelerations and the two grasp wrenches:
 //!
 //! ```text
-//! M_i q̈_i − J_iᵀ F_i = τ_i − h_i          (3.5), F_i the wrench the object exerts on robot i
-//! M_o ẍ_o + Σ J_oiᵀ F_i = 0                (3.8), the object's origin at its centre of mass
-//! J_i q̈_i − J_oi ẍ_o = −J̇_i q̇_i + J̇_oi ẋ_o − 2αė − α²e   (grasp kept, with Baumgarte stabilisation)
+//! M_i q̈_i − J_iᵀ F_i = τ_i − h_i                       (3.5), F_i the wrench the object exerts on robot i
+//! M_o ẍ_o + Σ J_oiᵀ F_i = −(C_o ṗ_o + G_o)               (3.8), the object's origin at its centre of mass
+//! J_i q̈_i − J_oi ẍ_o = −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e   (grasp kept, with Baumgarte stabilisation)
 //! ```
+//!
+//! J̇_i q̇_i comes from the Newton–Euler forward pass (exact), J̇_oi ṗ_o = (ω × (ω × l_i); 0).
+//! The object's orientation is a rotation matrix, integrated through the exponential map.
 
-use nalgebra::{SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, SMatrix, SVector, Vector3};
 use tacit_controllers::chain::Chain;
-
-/// Task rows of the geometric Jacobian for planar motion: x, y and yaw.
-pub const PLANAR_ROWS: [usize; 3] = [0, 1, 5];
-const J: usize = 6;
-const UNKNOWNS: usize = 2 * J + 3 + 6;
+use tacit_controllers::transport::task_rows;
 
 /// One robot of the chain and where it holds the object.
 #[derive(Clone, Debug)]
-pub struct Holder {
-    pub chain: Chain<f64, J>,
-    /// The grasp point in the object's frame (m).
-    pub grasp: Vector2<f64>,
-    /// The end effector's yaw relative to the object's (rad).
-    pub grasp_yaw: f64,
+pub struct Holder<const N: usize> {
+    pub chain: Chain<f64, N>,
+    /// The grasp point l_i in the object's frame (m).
+    pub grasp: Vector3<f64>,
+    /// The end effector's orientation in the object's frame.
+    pub grasp_rot: Matrix3<f64>,
 }
 
 /// The whole closed chain.
 #[derive(Clone, Debug)]
-pub struct ClosedChain {
-    pub robots: [Holder; 2],
+pub struct ClosedChain<const R: usize, const N: usize> {
+    pub robots: [Holder<N>; 2],
     pub object_mass_kg: f64,
-    pub object_inertia_kgm2: f64,
+    /// Principal moments about the centre of mass, object axes.
+    pub object_inertia_kgm2: Vector3<f64>,
+    /// Gravity in world axes (also each chain's `gravity`).
+    pub gravity: Vector3<f64>,
     /// Baumgarte rate α (1/s).
     pub baumgarte_per_s: f64,
 }
 
-/// Joint and object state.
+/// Joint and object state. Object velocities outside the task rows stay zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ChainState {
-    pub q: [SVector<f64, J>; 2],
-    pub qd: [SVector<f64, J>; 2],
-    pub x: Vector3<f64>,
-    pub xd: Vector3<f64>,
+pub struct ChainState<const N: usize> {
+    pub q: [SVector<f64, N>; 2],
+    pub qd: [SVector<f64, N>; 2],
+    /// Object position (centre of mass) and orientation, world.
+    pub p: Vector3<f64>,
+    pub rot: Matrix3<f64>,
+    /// Object linear and angular velocity, world.
+    pub v: Vector3<f64>,
+    pub w: Vector3<f64>,
 }
 
 /// Accelerations and grasp wrenches at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Solved {
-    pub qdd: [SVector<f64, J>; 2],
-    pub xdd: Vector3<f64>,
-    /// The wrench (fx, fy, moment) the object exerts on each robot's end effector.
-    pub wrench: [Vector3<f64>; 2],
+pub struct Solved<const R: usize, const N: usize> {
+    pub qdd: [SVector<f64, N>; 2],
+    /// Object acceleration in task rows.
+    pub xdd: SVector<f64, R>,
+    /// The wrench the object exerts on each robot's end effector, task rows, world axes.
+    pub wrench: [SVector<f64, R>; 2],
 }
 
-fn wrap(a: f64) -> f64 {
-    crate::plant::wrap(a)
+fn select<const R: usize>(full: &SVector<f64, 6>) -> SVector<f64, R> {
+    let rows = task_rows::<R>();
+    SVector::from_fn(|k, _| full[rows[k]])
 }
 
-/// An end effector's planar pose (x, y, yaw).
-pub fn ee_pose(c: &Chain<f64, J>, q: &SVector<f64, J>) -> Vector3<f64> {
+/// Puts task-row values back into a 6-vector (zeros elsewhere).
+pub fn expand<const R: usize>(x: &SVector<f64, R>) -> SVector<f64, 6> {
+    let mut full = SVector::<f64, 6>::zeros();
+    for (k, &r) in task_rows::<R>().iter().enumerate() {
+        full[r] = x[k];
+    }
+    full
+}
+
+fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> SVector<f64, 6> {
+    SVector::<f64, 6>::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+/// The rotation vector of `m` (log map), robust at the identity, where rounding can push the
+/// trace past 3 (angles near π, where the axis is ill-posed, do not occur in these scenarios).
+pub fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
+    let c = ((m.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let angle = c.acos();
+    let axis2 = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
+    // angle / (2 sin angle) → 1/2 + angle²/12 near zero.
+    let k = if angle < 1e-4 { 0.5 + angle * angle / 12.0 } else { angle / (2.0 * angle.sin()) };
+    axis2 * k
+}
+
+fn task_jacobian<const R: usize, const N: usize>(full: &SMatrix<f64, 6, N>) -> SMatrix<f64, R, N> {
+    let rows = task_rows::<R>();
+    SMatrix::from_fn(|k, c| full[(rows[k], c)])
+}
+
+fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
+    let rows = task_rows::<R>();
+    let mut full = SMatrix::<f64, 6, 6>::identity();
+    full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-l.cross_matrix()));
+    SMatrix::from_fn(|a, b| full[(rows[a], rows[b])])
+}
+
+/// An end effector's pose as (position; rotation vector) in world axes.
+pub fn ee_pose<const N: usize>(c: &Chain<f64, N>, q: &SVector<f64, N>) -> (Vector3<f64>, Matrix3<f64>) {
     let t = c.forward(q);
-    Vector3::new(t[(0, 3)], t[(1, 3)], t[(1, 0)].atan2(t[(0, 0)]))
+    (t.fixed_view::<3, 1>(0, 3).into_owned(), t.fixed_view::<3, 3>(0, 0).into_owned())
 }
 
-fn task_jacobian(c: &Chain<f64, J>, q: &SVector<f64, J>) -> SMatrix<f64, 3, J> {
-    let full = c.jacobian(q);
-    let mut j = SMatrix::<f64, 3, J>::zeros();
-    for (k, &r) in PLANAR_ROWS.iter().enumerate() {
-        j.row_mut(k).copy_from(&full.row(r));
-    }
-    j
+/// The pose error (p − p_t; rotation vector of R R_tᵀ), task rows.
+pub fn pose_error<const R: usize>(
+    p: &Vector3<f64>,
+    r: &Matrix3<f64>,
+    pt: &Vector3<f64>,
+    rt: &Matrix3<f64>,
+) -> SVector<f64, R> {
+    select(&stack(&(p - pt), &rotation_vector(&(r * rt.transpose()))))
 }
 
-impl ClosedChain {
-    /// l_i in the world frame at object yaw φ.
-    fn lever(&self, i: usize, phi: f64) -> Vector2<f64> {
-        let (s, c) = phi.sin_cos();
-        let g = self.robots[i].grasp;
-        Vector2::new(c * g.x - s * g.y, s * g.x + c * g.y)
+impl<const R: usize, const N: usize> ClosedChain<R, N> {
+    /// l_i in world axes.
+    pub fn lever(&self, i: usize, s: &ChainState<N>) -> Vector3<f64> {
+        s.rot * self.robots[i].grasp
     }
 
-    /// J_oi of (3.3) at object yaw φ.
-    pub fn object_jacobian(&self, i: usize, phi: f64) -> SMatrix<f64, 3, 3> {
-        let l = self.lever(i, phi);
-        SMatrix::<f64, 3, 3>::new(1.0, 0.0, -l.y, 0.0, 1.0, l.x, 0.0, 0.0, 1.0)
+    /// Where robot i's end effector must be for the object at (p, R): (p + R l_i, R R_g).
+    pub fn grasp_pose(&self, i: usize, p: &Vector3<f64>, rot: &Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+        (p + rot * self.robots[i].grasp, rot * self.robots[i].grasp_rot)
     }
 
-    /// Where robot i's end effector must be for the object at `x`.
-    pub fn grasp_pose(&self, i: usize, x: &Vector3<f64>) -> Vector3<f64> {
-        let l = self.lever(i, x.z);
-        Vector3::new(x.x + l.x, x.y + l.y, wrap(x.z + self.robots[i].grasp_yaw))
+    /// The grasp error e_i, task rows.
+    pub fn grasp_error(&self, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
+        let (p, r) = ee_pose(&self.robots[i].chain, &s.q[i]);
+        let (pt, rt) = self.grasp_pose(i, &s.p, &s.rot);
+        pose_error(&p, &r, &pt, &rt)
     }
 
-    /// The grasp error e_i = pose_i(q_i) − grasp pose (yaw wrapped).
-    pub fn grasp_error(&self, s: &ChainState, i: usize) -> Vector3<f64> {
-        let d = ee_pose(&self.robots[i].chain, &s.q[i]) - self.grasp_pose(i, &s.x);
-        Vector3::new(d.x, d.y, wrap(d.z))
+    /// The object's pose in task coordinates: planar (x, y, yaw), spatial (p; rotation vector).
+    pub fn object_pose(&self, s: &ChainState<N>) -> SVector<f64, R> {
+        let orient =
+            if R == 3 { Vector3::new(0.0, 0.0, s.rot[(1, 0)].atan2(s.rot[(0, 0)])) } else { rotation_vector(&s.rot) };
+        select(&stack(&s.p, &orient))
+    }
+
+    /// The object's twist (v; ω), task rows.
+    pub fn object_twist(&self, s: &ChainState<N>) -> SVector<f64, R> {
+        select(&stack(&s.v, &s.w))
+    }
+
+    fn object_inertia_world(&self, rot: &Matrix3<f64>) -> Matrix3<f64> {
+        rot * Matrix3::from_diagonal(&self.object_inertia_kgm2) * rot.transpose()
     }
 
     /// Solves the constrained dynamics for joint torques `tau`.
-    pub fn solve(&self, s: &ChainState, tau: &[SVector<f64, J>; 2]) -> Option<Solved> {
-        let mut a = SMatrix::<f64, UNKNOWNS, UNKNOWNS>::zeros();
-        let mut b = SVector::<f64, UNKNOWNS>::zeros();
+    pub fn solve(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2]) -> Option<Solved<R, N>> {
+        let n = 2 * N + 3 * R;
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DVector::<f64>::zeros(n);
         let alpha = self.baumgarte_per_s;
-        let xo = 2 * J;
-        let mo = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(
-            self.object_mass_kg,
-            self.object_mass_kg,
-            self.object_inertia_kgm2,
-        ));
-        a.fixed_view_mut::<3, 3>(xo, xo).copy_from(&mo);
+        let xo = 2 * N;
+        let rows = task_rows::<R>();
+        let i_w = self.object_inertia_world(&s.rot);
+        let mut mo6 = SMatrix::<f64, 6, 6>::identity() * self.object_mass_kg;
+        mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_w);
+        let mo = SMatrix::<f64, R, R>::from_fn(|p, q| mo6[(rows[p], rows[q])]);
+        a.view_mut((xo, xo), (R, R)).copy_from(&mo);
+        let bias_o = select::<R>(&stack(&(-self.gravity * self.object_mass_kg), &s.w.cross(&(i_w * s.w))));
+        b.rows_mut(xo, R).copy_from(&(-bias_o));
+        let twist_o = self.object_twist(s);
         for (i, (holder, t)) in self.robots.iter().zip(tau).enumerate() {
             let c = &holder.chain;
             let (q, qd) = (&s.q[i], &s.qd[i]);
-            let m = c.mass_matrix(q);
-            let h = c.coriolis(q, qd) + c.gravity_torque(q);
-            let ji = task_jacobian(c, q);
-            let joi = self.object_jacobian(i, s.x.z);
-            let (r, f) = (i * J, xo + 3 + 3 * i);
-            a.fixed_view_mut::<J, J>(r, r).copy_from(&m);
-            a.fixed_view_mut::<J, 3>(r, f).copy_from(&(-ji.transpose()));
-            a.fixed_view_mut::<3, 3>(xo, f).copy_from(&joi.transpose());
-            a.fixed_view_mut::<3, J>(f, r).copy_from(&ji);
-            a.fixed_view_mut::<3, 3>(f, xo).copy_from(&(-joi));
-            b.fixed_rows_mut::<J>(r).copy_from(&(t - h));
-            // J̇_i q̇_i by a central difference of J along q̇; J̇_oi ẋ_o is the grasp's centripetal term.
-            let eps = 1e-6;
-            let jd_qd = (task_jacobian(c, &(q + qd * eps)) - task_jacobian(c, &(q - qd * eps))) / (2.0 * eps) * qd;
-            let l = self.lever(i, s.x.z);
-            let w2 = s.xd.z * s.xd.z;
-            let joid_xd = Vector3::new(-w2 * l.x, -w2 * l.y, 0.0);
+            let frames = c.frames(q);
+            let m = c.mass_matrix_at(&frames);
+            let (h, _) = c.newton_euler_at(&frames, qd, &SVector::zeros(), &c.gravity);
+            let (_, bias) = c.newton_euler_at(&frames, qd, &SVector::zeros(), &Vector3::zeros());
+            let ji = task_jacobian::<R, N>(&c.jacobian_at(&frames));
+            let l = self.lever(i, s);
+            let joi = object_jacobian::<R>(&l);
+            let (r, f) = (i * N, xo + R + R * i);
+            a.view_mut((r, r), (N, N)).copy_from(&m);
+            a.view_mut((r, f), (N, R)).copy_from(&(-ji.transpose()));
+            a.view_mut((xo, f), (R, R)).copy_from(&joi.transpose());
+            a.view_mut((f, r), (R, N)).copy_from(&ji);
+            a.view_mut((f, xo), (R, R)).copy_from(&(-joi));
+            b.rows_mut(r, N).copy_from(&(t - h));
+            let jd_qd = select::<R>(&bias);
+            let joid_xd = select::<R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
             let e = self.grasp_error(s, i);
-            let e_dot = ji * qd - joi * s.xd;
-            b.fixed_rows_mut::<3>(f).copy_from(&(-jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha)));
+            let e_dot = ji * qd - joi * twist_o;
+            b.rows_mut(f, R).copy_from(&(-jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha)));
         }
         let sol = a.lu().solve(&b)?;
-        let qdd = [sol.fixed_rows::<J>(0).into_owned(), sol.fixed_rows::<J>(J).into_owned()];
-        Some(Solved {
-            qdd,
-            xdd: sol.fixed_rows::<3>(xo).into_owned(),
-            wrench: [sol.fixed_rows::<3>(xo + 3).into_owned(), sol.fixed_rows::<3>(xo + 6).into_owned()],
-        })
+        if !sol.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let part = |at: usize| SVector::<f64, N>::from_fn(|k, _| sol[at + k]);
+        let task = |at: usize| SVector::<f64, R>::from_fn(|k, _| sol[at + k]);
+        Some(Solved { qdd: [part(0), part(N)], xdd: task(xo), wrench: [task(xo + R), task(xo + 2 * R)] })
     }
 
     /// Kinetic energy of robots and object.
-    pub fn kinetic_energy(&self, s: &ChainState) -> f64 {
-        let mut e = 0.5
-            * (self.object_mass_kg * (s.xd.x * s.xd.x + s.xd.y * s.xd.y) + self.object_inertia_kgm2 * s.xd.z * s.xd.z);
+    pub fn kinetic_energy(&self, s: &ChainState<N>) -> f64 {
+        let i_w = self.object_inertia_world(&s.rot);
+        let mut e = 0.5 * (self.object_mass_kg * s.v.norm_squared() + s.w.dot(&(i_w * s.w)));
         for (i, holder) in self.robots.iter().enumerate() {
             e += 0.5 * s.qd[i].dot(&(holder.chain.mass_matrix(&s.q[i]) * s.qd[i]));
         }
         e
     }
 
-    /// One RK4 step of `h` seconds under constant joint torques.
-    pub fn step(&self, s: &ChainState, tau: &[SVector<f64, J>; 2], h: f64) -> Option<ChainState> {
-        let deriv = |s: &ChainState| -> Option<ChainState> {
-            let d = self.solve(s, tau)?;
-            Some(ChainState { q: s.qd, qd: d.qdd, x: s.xd, xd: d.xdd })
+    /// Potential energy of robots and object in gravity.
+    pub fn potential_energy(&self, s: &ChainState<N>) -> f64 {
+        let mut e = -self.object_mass_kg * self.gravity.dot(&s.p);
+        for (i, holder) in self.robots.iter().enumerate() {
+            e += holder.chain.potential_energy(&s.q[i]);
+        }
+        e
+    }
+
+    /// One RK4 step of `h` seconds under constant joint torques. The orientation is carried as a
+    /// rotation vector δ relative to the step's start, R = exp(δ) R₀ with δ̇ = ω (exact for a fixed
+    /// rotation axis, second order otherwise).
+    pub fn step(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2], h: f64) -> Option<ChainState<N>> {
+        #[derive(Clone, Copy)]
+        struct Y<const N: usize> {
+            q: [SVector<f64, N>; 2],
+            qd: [SVector<f64, N>; 2],
+            p: Vector3<f64>,
+            delta: Vector3<f64>,
+            v: Vector3<f64>,
+            w: Vector3<f64>,
+        }
+        let r0 = s.rot;
+        let to_state = |y: &Y<N>| ChainState {
+            q: y.q,
+            qd: y.qd,
+            p: y.p,
+            rot: *Rotation3::new(y.delta).matrix() * r0,
+            v: y.v,
+            w: y.w,
         };
-        let add = |s: &ChainState, d: &ChainState, k: f64| ChainState {
-            q: [s.q[0] + d.q[0] * k, s.q[1] + d.q[1] * k],
-            qd: [s.qd[0] + d.qd[0] * k, s.qd[1] + d.qd[1] * k],
-            x: s.x + d.x * k,
-            xd: s.xd + d.xd * k,
+        let deriv = |y: &Y<N>| -> Option<Y<N>> {
+            let st = to_state(y);
+            let d = self.solve(&st, tau)?;
+            let acc = expand(&d.xdd);
+            Some(Y {
+                q: y.qd,
+                qd: d.qdd,
+                p: y.v,
+                delta: y.w,
+                v: Vector3::new(acc[0], acc[1], acc[2]),
+                w: Vector3::new(acc[3], acc[4], acc[5]),
+            })
         };
-        let k1 = deriv(s)?;
-        let k2 = deriv(&add(s, &k1, h / 2.0))?;
-        let k3 = deriv(&add(s, &k2, h / 2.0))?;
-        let k4 = deriv(&add(s, &k3, h))?;
-        let mut out = *s;
+        let add = |y: &Y<N>, d: &Y<N>, k: f64| Y {
+            q: [y.q[0] + d.q[0] * k, y.q[1] + d.q[1] * k],
+            qd: [y.qd[0] + d.qd[0] * k, y.qd[1] + d.qd[1] * k],
+            p: y.p + d.p * k,
+            delta: y.delta + d.delta * k,
+            v: y.v + d.v * k,
+            w: y.w + d.w * k,
+        };
+        let y0 = Y { q: s.q, qd: s.qd, p: s.p, delta: Vector3::zeros(), v: s.v, w: s.w };
+        let k1 = deriv(&y0)?;
+        let k2 = deriv(&add(&y0, &k1, h / 2.0))?;
+        let k3 = deriv(&add(&y0, &k2, h / 2.0))?;
+        let k4 = deriv(&add(&y0, &k3, h))?;
+        let mut out = y0;
         for (k, w) in [(&k1, 1.0), (&k2, 2.0), (&k3, 2.0), (&k4, 1.0)] {
             out = add(&out, k, h * w / 6.0);
         }
-        Some(out)
+        Some(to_state(&out))
     }
+}
+
+/// Solves a chain's joints for an end-effector pose by damped least squares from `guess`, in the
+/// task rows. `None` if it does not converge to 1e-10.
+pub fn place<const R: usize, const N: usize>(
+    c: &Chain<f64, N>,
+    target: &(Vector3<f64>, Matrix3<f64>),
+    guess: &SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    let mut q = *guess;
+    for _ in 0..500 {
+        let (p, r) = ee_pose(c, &q);
+        let e = pose_error::<R>(&p, &r, &target.0, &target.1);
+        if e.norm() < 1e-10 {
+            return Some(q);
+        }
+        let j = task_jacobian::<R, N>(&c.jacobian(&q));
+        let jjt = j * j.transpose() + SMatrix::<f64, R, R>::identity() * 1e-6;
+        q -= j.transpose() * jjt.try_inverse()? * e;
+    }
+    None
+}
+
+/// The homogeneous transform from its top three rows (row-major).
+pub fn base_transform(b: &[f32; 12]) -> Matrix4<f64> {
+    let v = |k: usize| b[k] as f64;
+    Matrix4::new(v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8), v(9), v(10), v(11), 0.0, 0.0, 0.0, 1.0)
 }

@@ -12,6 +12,7 @@ pub mod qemu;
 pub mod report;
 pub mod scenario;
 pub mod sim;
+pub mod transport;
 
 pub use scenario::{Scenario, ScenarioError};
 pub use sim::{LinkKind, Record, Simulation};
@@ -219,4 +220,99 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
         }
     }
     Ok(ManipRunOutput { metrics, wall_s, files })
+}
+
+/// What one B2/B3 run produced.
+#[derive(Debug)]
+pub struct ArmRunOutput {
+    pub metrics: transport::ArmMetrics,
+    /// Each claim of the scenario's `[claims]` table, kept or not.
+    pub claims: Vec<(String, bool)>,
+    pub wall_s: f64,
+    pub files: Vec<PathBuf>,
+}
+
+/// Runs a B2/B3 scenario, writing `trace.csv`, `summary.json` and plots, with a progress bar.
+pub fn run_arm_scenario<const R: usize, const N: usize>(
+    sc: &transport::ArmScenario<R, N>,
+    opts: &RunOptions,
+) -> Result<ArmRunOutput> {
+    let steps = sc.steps();
+    let mut files = Vec::new();
+    let mut trace = match &opts.out {
+        Some(dir) => Some(transport::ArmTrace::new::<R>(trace_file(dir, &mut files)?)?),
+        None => None,
+    };
+    let every = opts.trace_every.max(1);
+    let plot_every = (steps / 4000).max(1);
+    let mut points = Vec::new();
+    let mut write_err: Option<csv::Error> = None;
+    let bar = progress_bar(steps, &sc.name, opts.progress);
+    let start = Instant::now();
+    let metrics = transport::run(sc, opts.link, &opts.qemu, |r| {
+        if let Some(tw) = trace.as_mut() {
+            if r.tick % every == 0 || r.tick + 1 == steps {
+                if let Err(e) = tw.write(r) {
+                    write_err.get_or_insert(e);
+                }
+            }
+        }
+        if r.tick % plot_every == 0 || r.tick + 1 == steps {
+            points.push(plot::ArmPoint::from(r));
+        }
+        if r.tick % 256 == 0 {
+            bar.set_position(r.tick);
+        }
+    })?;
+    bar.finish_and_clear();
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(e) = write_err {
+        return Err(e).context("writing trace.csv");
+    }
+    if let Some(tw) = trace {
+        tw.finish().context("writing trace.csv")?;
+    }
+    let claims = transport::claims(sc, &metrics);
+    if let Some(dir) = &opts.out {
+        let summary = serde_json::json!({
+            "scenario": sc.name,
+            "description": sc.description,
+            "link": opts.link.name(),
+            "control_rate_hz": sc.sim.control_rate_hz,
+            "steps": metrics.steps,
+            "wall_s": wall_s,
+            "steps_per_s": metrics.steps as f64 / wall_s.max(1e-9),
+            "claims": claims.iter().map(|(c, ok)| serde_json::json!({"claim": c, "holds": ok})).collect::<Vec<_>>(),
+            "metrics": metrics,
+        });
+        let p = dir.join("summary.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
+            .with_context(|| format!("cannot write {}", p.display()))?;
+        files.push(p);
+        if opts.plots {
+            let obstacles: Vec<[f64; 3]> = sc
+                .leader
+                .path
+                .field
+                .as_ref()
+                .map(|f| f.obstacles.iter().map(|o| o.map(|v| v as f64)).collect())
+                .unwrap_or_default();
+            files.extend(plot::write_arm_plots(dir, &sc.name, transport::suffixes::<R>(), &points, &obstacles)?);
+        }
+    }
+    Ok(ArmRunOutput { metrics, claims, wall_s, files })
+}
+
+/// A progress bar over `steps` ticks, drawn on stderr when `show` (hidden otherwise).
+pub fn progress_bar(steps: u64, name: &str, show: bool) -> indicatif::ProgressBar {
+    let bar = if show { indicatif::ProgressBar::new(steps) } else { indicatif::ProgressBar::hidden() };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {human_pos}/{human_len} ticks, {elapsed} elapsed, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(name.to_string());
+    bar
 }

@@ -180,13 +180,13 @@ where
 impl<C, T> RobotLink<C> for Framed<C, T>
 where
     C: Controller,
-    C::Params: Serialize + Copy,
+    C::Params: Serialize + Clone,
     C::Sensors: Serialize + Copy,
     C::Command: DeserializeOwned,
     T: Read + Write,
 {
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
-        let reply = self.exchange(&ToRobot::Configure(*cfg))?;
+        let reply = self.exchange(&ToRobot::Configure(cfg.clone()))?;
         let st = reply.status();
         if st.mode == Mode::Ready && st.flags & flags::CONFIG_REJECTED == 0 {
             Ok(())

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tacit_sim::{default_scenario_dir, run_scenario, scenario_files, LinkKind, RunOptions, Scenario};
 
@@ -120,9 +120,106 @@ fn main() -> ExitCode {
     }
 }
 
+/// What `list` and `check` show of any scenario file.
+struct Loaded {
+    name: String,
+    description: String,
+    sim: tacit_sim::scenario::SimSection,
+    steps: u64,
+}
+
+/// Loads a scenario file of any kind.
+fn load_any(p: &Path) -> Result<Loaded, tacit_sim::ScenarioError> {
+    use tacit_sim::transport::{PlanarScenario, SpatialScenario, PLANAR_KIND, SPATIAL_KIND};
+    Ok(match tacit_sim::transport::file_kind(p).as_deref() {
+        Some(PLANAR_KIND) => {
+            let s = PlanarScenario::load(p)?;
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+        }
+        Some(SPATIAL_KIND) => {
+            let s = SpatialScenario::load(p)?;
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+        }
+        Some(tacit_sim::manip::KIND) => {
+            let s = tacit_sim::manip::ManipScenario::load(p)?;
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+        }
+        _ => {
+            let s = Scenario::load(p)?;
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+        }
+    })
+}
+
+/// `tacit run` of a B2/B3 scenario.
+fn run_arm<const R: usize, const N: usize>(
+    sc: &tacit_sim::transport::ArmScenario<R, N>,
+    link: LinkKind,
+    out: Option<PathBuf>,
+    trace_every: u64,
+    no_plots: bool,
+    mut qemu: tacit_sim::qemu::QemuOptions,
+) -> Result<()> {
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+    qemu.log_dir = Some(out.clone());
+    announce(&sc.name, sc.steps(), sc.sim.control_rate_hz, link);
+    let opts = RunOptions { link, out: Some(out), trace_every, plots: !no_plots, progress: true, qemu };
+    let r = tacit_sim::run_arm_scenario(sc, &opts)?;
+    let m = &r.metrics;
+    println!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
+    println!(
+        "  estimator funnel violations: {} (max |ξ| = {:.3}); max |e_track| = {:.4?}",
+        m.funnel_violations, m.max_abs_xi, m.max_abs_e_track
+    );
+    println!(
+        "  last quarter: max |e_est| = {:.4?}, max |e_track| = {:.4?}",
+        m.tail_max_abs_e_est, m.tail_max_abs_e_track
+    );
+    println!(
+        "  max grasp force {:.2} N, moment {:.2} N·m; grasp constraint error ≤ {:.2e}",
+        m.max_grasp_force_n, m.max_grasp_moment_nm, m.max_grasp_constraint_error
+    );
+    if let Some(c) = m.min_obstacle_clearance_m {
+        println!("  least obstacle clearance {c:.3} m");
+    }
+    for (claim, ok) in &r.claims {
+        println!("  [{}] {claim}", if *ok { "holds" } else { "FAILS" });
+    }
+    for p in &r.files {
+        println!("  wrote {}", p.display());
+    }
+    if r.claims.iter().any(|(_, ok)| !ok) {
+        bail!("{}: some claims do not hold", sc.name);
+    }
+    Ok(())
+}
+
 fn real_main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
+            let kind = tacit_sim::transport::file_kind(&scenario);
+            if kind.as_deref() == Some(tacit_sim::transport::PLANAR_KIND) {
+                let sc = tacit_sim::transport::PlanarScenario::load(&scenario)?;
+                return run_arm(
+                    &sc,
+                    link.kind(),
+                    out,
+                    trace_every,
+                    no_plots,
+                    qemu_options(qemu, icount_shift, images, Path::new("out")),
+                );
+            }
+            if kind.as_deref() == Some(tacit_sim::transport::SPATIAL_KIND) {
+                let sc = tacit_sim::transport::SpatialScenario::load(&scenario)?;
+                return run_arm(
+                    &sc,
+                    link.kind(),
+                    out,
+                    trace_every,
+                    no_plots,
+                    qemu_options(qemu, icount_shift, images, Path::new("out")),
+                );
+            }
             if tacit_sim::manip::is_manip_file(&scenario) {
                 let sc = tacit_sim::manip::ManipScenario::load(&scenario)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
@@ -183,11 +280,7 @@ fn real_main() -> Result<()> {
             for f in files {
                 let shown = f.canonicalize().unwrap_or(f.clone());
                 let shown = shown.strip_prefix(&cwd).map(|p| p.to_path_buf()).unwrap_or(shown);
-                let loaded = if tacit_sim::manip::is_manip_file(&f) {
-                    tacit_sim::manip::ManipScenario::load(&f).map(|s| (s.sim, s.description))
-                } else {
-                    Scenario::load(&f).map(|s| (s.sim, s.description))
-                };
+                let loaded = load_any(&f).map(|s| (s.sim, s.description));
                 match loaded {
                     Ok((sim, description)) => println!(
                         "{:<56} {:>7} Hz {:>5} s  {}",
@@ -239,11 +332,7 @@ fn real_main() -> Result<()> {
         Cmd::Check { scenarios } => {
             let mut bad = 0;
             for p in &scenarios {
-                let loaded = if tacit_sim::manip::is_manip_file(p) {
-                    tacit_sim::manip::ManipScenario::load(p).map(|s| (s.name.clone(), s.steps()))
-                } else {
-                    Scenario::load(p).map(|s| (s.name.clone(), s.steps()))
-                };
+                let loaded = load_any(p).map(|s| (s.name, s.steps));
                 match loaded {
                     Ok((name, steps)) => println!("{}: ok ({name}, {steps} ticks)", p.display()),
                     Err(e) => {

@@ -117,16 +117,7 @@ impl ManipScenario {
     }
 
     fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
-        let s = &self.sim;
-        if !(s.control_rate_hz.is_finite() && (1.0..=1.0e6).contains(&s.control_rate_hz)) {
-            return Err(invalid(origin, "sim.control_rate_hz", "must lie in [1, 1e6] Hz".into()));
-        }
-        if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
-            return Err(invalid(origin, "sim.duration_s", "must be > 0".into()));
-        }
-        if !(1..=1000).contains(&s.substeps) {
-            return Err(invalid(origin, "sim.substeps", "must lie in [1, 1000]".into()));
-        }
+        self.sim.validate(origin)?;
         let p = &self.plant;
         for (k, v) in [
             ("plant.leader_mass_kg", p.leader_mass_kg),
@@ -137,7 +128,7 @@ impl ManipScenario {
                 return Err(invalid(origin, k, format!("is {v}; it must be > 0")));
             }
         }
-        let rate = s.control_rate_hz as f32;
+        let rate = self.sim.control_rate_hz as f32;
         let mut l = ManipLeader::new();
         tacit_controllers::Controller::configure(&mut l, &Configure { control_rate_hz: rate, params: self.leader })
             .map_err(|e| invalid(origin, &format!("leader.{}", e.param), e.to_string()))?;

@@ -40,6 +40,27 @@ pub struct SimSection {
     pub substeps: u32,
 }
 
+impl SimSection {
+    /// Refuses a rate outside [1, 1e6] Hz, a non-positive duration, more than 2³² ticks, or
+    /// substeps outside [1, 1000], naming the key.
+    pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let bad = |key: &str, reason: String| Err(invalid(origin, key, reason));
+        if !(self.control_rate_hz.is_finite() && (1.0..=1.0e6).contains(&self.control_rate_hz)) {
+            return bad("sim.control_rate_hz", format!("is {}; it must lie in [1, 1e6] Hz", self.control_rate_hz));
+        }
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return bad("sim.duration_s", format!("is {}; it must be > 0", self.duration_s));
+        }
+        if (self.duration_s * self.control_rate_hz).round() > u32::MAX as f64 {
+            return bad("sim.duration_s", "gives more than 2^32 control ticks".into());
+        }
+        if !(1..=1000).contains(&self.substeps) {
+            return bad("sim.substeps", format!("is {}; it must lie in [1, 1000]", self.substeps));
+        }
+        Ok(())
+    }
+}
+
 /// `[plant]`: the true contact, unknown to the controllers.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -180,19 +201,7 @@ impl Scenario {
 
     fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
         let bad = |key: &str, reason: String| Err(invalid(origin, key, reason));
-        let s = &self.sim;
-        if !(s.control_rate_hz.is_finite() && (1.0..=1.0e6).contains(&s.control_rate_hz)) {
-            return bad("sim.control_rate_hz", format!("is {}; it must lie in [1, 1e6] Hz", s.control_rate_hz));
-        }
-        if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
-            return bad("sim.duration_s", format!("is {}; it must be > 0", s.duration_s));
-        }
-        if self.steps() > u32::MAX as u64 {
-            return bad("sim.duration_s", "gives more than 2^32 control ticks".into());
-        }
-        if !(1..=1000).contains(&s.substeps) {
-            return bad("sim.substeps", format!("is {}; it must lie in [1, 1000]", s.substeps));
-        }
+        self.sim.validate(origin)?;
         let p = &self.plant;
         for (key, v) in [
             ("plant.force_stiffness_n_per_m", p.force_stiffness_n_per_m),

@@ -1,0 +1,714 @@
+//! Scenario B in R task coordinates (planar R = 3: x, y, φ; spatial R = 6: x, y, z and a rotation
+//! vector): each robot is a holonomic base with an arm, from its own Denavit–Hartenberg table, and
+//! rigidly holds one object. It senses its joints and its wrist wrench, nothing else; it computes
+//! the object's pose and velocity from its own kinematics and its known grasp (3.1)–(3.3).
+//!
+//! The law, per robot, in the object's coordinates:
+//! - p̈_cmd from the impedance relation (3.14);
+//! - F_d from the load share c_i and the internal-force set point projected through the grasp
+//!   matrix (3.9), (3.12);
+//! - V from (3.11), with the designed target inertia M_t = ratio · M_o in place of M_o (the
+//!   sampled-data mitigation of [`crate::manip`]; ratio = 1 is the thesis's law);
+//! - U from (3.10), in the end effector's task space (Λ, μ, G from M(q), C(q, q̇)q̇, G(q));
+//! - τ = Jᵀ U + (I − Jᵀ J̄ᵀ)(τ_in + h) (3.6), with τ_in = −k∇V − d q̇ a posture potential that keeps
+//!   the arm joints near a rest posture away from their limits and from the stretched (singular)
+//!   arm, plus null-space damping.
+//!
+//! The follower runs the estimator (3.18) with the exact derivative of (3.19) per coordinate, or the
+//! labelled linear baseline. With r = 1/ratio, e_j = κ(p_o,j − p_df,j), κ = (2 + r)/(1 + r c_l).
+//!
+//! Orientation coordinates: planar tasks use the yaw φ (exact). Spatial tasks use the rotation
+//! vector of the object's orientation and treat it as Euclidean, with ω as its rate; this is exact
+//! for rotations about one fixed axis and good to second order for the small rotations B3 asks for.
+
+use crate::chain::{Chain, Joint, Link, MAX_JOINTS};
+use crate::config::{self, ConfigError, Reason};
+use crate::controller::{tick_time, Configure, Controller, Reply};
+use crate::manip::ppc_estimate;
+use crate::ppc::Performance;
+use crate::status::{flags, Mode, Status};
+use crate::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
+use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Rows of the geometric Jacobian a planar task uses: x, y and yaw.
+pub const PLANAR_ROWS: [usize; 3] = [0, 1, 5];
+
+/// The task rows for R coordinates: planar for R = 3, all six for R = 6.
+pub const fn task_rows<const R: usize>() -> [usize; R] {
+    let mut rows = [0; R];
+    let mut k = 0;
+    while k < R {
+        rows[k] = if R == 3 { PLANAR_ROWS[k] } else { k };
+        k += 1;
+    }
+    rows
+}
+
+/// What one arm's own sensors report: its joints and its wrist.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmSensors<const R: usize, const N: usize> {
+    /// Joint positions (m for prismatic, rad for revolute), from its encoders.
+    pub q: SVector<f32, N>,
+    /// Joint velocities.
+    pub qd: SVector<f32, N>,
+    /// The wrench the object exerts on its end effector, F_i of (3.5), in world axes (the robot
+    /// rotates its wrist reading with its own kinematics): (f; m) in the task rows.
+    pub wrench: SVector<f32, R>,
+}
+
+/// One arm's command: joint torques, with telemetry for the trace (its task force U_i and its own
+/// desired object pose; neither ever reaches the other robot) and the status word.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmCommand<const R: usize, const N: usize> {
+    /// τ_i (N or N·m per joint).
+    pub torque: SVector<f32, N>,
+    /// U_i of (3.10).
+    pub task_force: SVector<f32, R>,
+    /// p_dl, or the follower's estimate p_df.
+    pub desired: SVector<f32, R>,
+    pub status: Status,
+}
+
+impl<const R: usize, const N: usize> Reply for ArmCommand<R, N> {
+    fn status(&self) -> &Status {
+        &self.status
+    }
+    fn status_mut(&mut self) -> &mut Status {
+        &mut self.status
+    }
+    fn idle(mode: Mode, f: u16) -> Self {
+        ArmCommand {
+            torque: SVector::zeros(),
+            task_force: SVector::zeros(),
+            desired: SVector::zeros(),
+            status: Status { mode, flags: f, funnel_margin: 1.0, frame_errors: 0 },
+        }
+    }
+}
+
+/// One DH row with its link's inertial data (principal inertia in the link frame).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmLink {
+    pub joint: Joint,
+    /// [a, α, d, θ] (m, rad).
+    pub dh: [f32; 4],
+    pub mass_kg: f32,
+    /// Centre of mass in the link frame (m).
+    pub com_m: [f32; 3],
+    /// Principal moments about the centre of mass, link axes (kg·m²).
+    pub inertia_kgm2: [f32; 3],
+}
+
+/// The robot's own model, known off-line.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotModel {
+    /// Frame 0 in the world: the top three rows of the homogeneous transform, row-major.
+    pub base: [f32; 12],
+    /// The DH table, base joints first; exactly N rows.
+    pub links: heapless::Vec<ArmLink, MAX_JOINTS>,
+    /// Gravity in world axes (m/s²).
+    pub gravity_mps2: [f32; 3],
+}
+
+/// The object and both grasps (known off-line, Remark 3.3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectModel {
+    pub mass_kg: f32,
+    /// Principal moments about the centre of mass, object axes (kg·m²).
+    pub inertia_kgm2: [f32; 3],
+    /// This robot's grasp point in the object frame, l_i of (3.2) (m).
+    pub grasp_m: [f32; 3],
+    /// This robot's end-effector orientation in the object frame, roll-pitch-yaw (rad).
+    pub grasp_rpy_rad: [f32; 3],
+    /// The other robot's grasp point in the object frame (m), for the grasp matrix (3.9).
+    pub other_grasp_m: [f32; 3],
+}
+
+/// The impedance law's gains and the load distribution.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmImpedance<const R: usize> {
+    /// D of (3.14) (1/s).
+    pub damping_per_s: f32,
+    /// K of (3.14) (1/s²).
+    pub stiffness_per_s2: f32,
+    /// c_i of (3.12)–(3.13).
+    pub load_share: f32,
+    /// This robot's internal-wrench set point in object axes; the other robot's is its negative.
+    /// Projected through I − G^#G (3.9) before use, so only its internal part acts.
+    pub internal_wrench: SVector<f32, R>,
+    /// M_t/M_o (≥ 1 recommended once the robots' task inertia exceeds twice the object's; 1 is the thesis).
+    pub target_inertia_ratio: f32,
+}
+
+/// The null-space objective τ_in = −k∇V − d q̇, V = ½ Σ k_j (q_j − q_rest,j)² (3.6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Posture<const N: usize> {
+    /// q_rest.
+    pub rest: SVector<f32, N>,
+    /// k_j per joint (N·m/rad or N/m; 0 leaves a joint free).
+    pub stiffness: SVector<f32, N>,
+    /// d (N·m·s/rad).
+    pub damping: f32,
+}
+
+/// Sensor plausibility ranges: a reading outside is a fault, not clamped.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmRanges {
+    pub joint_position: f32,
+    pub joint_velocity: f32,
+    pub wrench: f32,
+}
+
+/// Everything both roles share.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmParams<const R: usize, const N: usize> {
+    pub robot: RobotModel,
+    pub object: ObjectModel,
+    pub impedance: ArmImpedance<R>,
+    pub posture: Posture<N>,
+    pub ranges: ArmRanges,
+}
+
+/// One rest-to-rest waypoint of the leader's path.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint<const R: usize> {
+    pub t_s: f32,
+    pub pose: SVector<f32, R>,
+}
+
+/// A potential field that steers x and y past circular obstacles (the other coordinates follow the waypoints).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldParams {
+    pub goal_m: [f32; 2],
+    /// (x, y, radius) per obstacle (m).
+    pub obstacles: heapless::Vec<[f32; 3], MAX_OBSTACLES>,
+    pub k_attract: f32,
+    pub k_repulse: f32,
+    pub influence_m: f32,
+    pub max_speed_mps: f32,
+    pub max_accel_mps2: f32,
+}
+
+/// The leader's on-board path: minimum-jerk waypoints, optionally with x, y from a potential field.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmPath<const R: usize> {
+    pub waypoints: heapless::Vec<Waypoint<R>, MAX_WAYPOINTS>,
+    pub field: Option<FieldParams>,
+}
+
+/// Leader parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmLeaderParams<const R: usize, const N: usize> {
+    pub arm: ArmParams<R, N>,
+    pub path: ArmPath<R>,
+}
+
+/// The follower's estimator of the leader's desired pose, per coordinate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ArmEstimator<const R: usize> {
+    /// Prescribed performance (3.18) with the exact derivative of (3.19); one decay rate for all.
+    Ppc { rho0: SVector<f32, R>, rho_inf: SVector<f32, R>, decay_per_s: f32, gain: SVector<f32, R> },
+    /// The **baseline** linear estimator p̈_df = K_v ė + K_p e (not the thesis's method).
+    Baseline { kp_per_s2: f32, kv_per_s: f32 },
+}
+
+/// Follower parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmFollowerParams<const R: usize, const N: usize> {
+    pub arm: ArmParams<R, N>,
+    pub estimator: ArmEstimator<R>,
+}
+
+/// The planar B2 robot: a holonomic base (3 joints) with a 3-link arm.
+pub type PlanarLeader = TransportLeader<3, 6>;
+pub type PlanarFollower = TransportFollower<3, 6>;
+/// The spatial B3 robot: a holonomic base with a 6-joint arm.
+pub type SpatialLeader = TransportLeader<6, 9>;
+pub type SpatialFollower = TransportFollower<6, 9>;
+
+fn rpy(r: [f32; 3]) -> Matrix3<f32> {
+    *nalgebra::Rotation3::from_euler_angles(r[0], r[1], r[2]).matrix()
+}
+
+/// The rotation vector of `m` (log map), through libm.
+pub fn rotation_vector(m: &Matrix3<f32>) -> Vector3<f32> {
+    let c = ((m.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let angle = libm::acosf(c);
+    let axis2 = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
+    // angle/(2 sin angle) → 1/2 + angle²/12 near zero; near π the axis is ill-posed (not reached in B3).
+    let k = if angle < 1e-2 { 0.5 + angle * angle / 12.0 } else { angle / (2.0 * libm::sinf(angle)) };
+    axis2 * k
+}
+
+fn select<const R: usize>(full: &SVector<f32, 6>) -> SVector<f32, R> {
+    let rows = task_rows::<R>();
+    SVector::from_fn(|k, _| full[rows[k]])
+}
+
+fn select_rows<const R: usize, const C: usize>(full: &SMatrix<f32, 6, C>) -> SMatrix<f32, R, C> {
+    let rows = task_rows::<R>();
+    SMatrix::from_fn(|k, c| full[(rows[k], c)])
+}
+
+fn select_square<const R: usize>(full: &SMatrix<f32, 6, 6>) -> SMatrix<f32, R, R> {
+    let rows = task_rows::<R>();
+    SMatrix::from_fn(|a, b| full[(rows[a], rows[b])])
+}
+
+fn stack(top: &Vector3<f32>, bottom: &Vector3<f32>) -> SVector<f32, 6> {
+    SVector::<f32, 6>::new(top.x, top.y, top.z, bottom.x, bottom.y, bottom.z)
+}
+
+/// The object's state as one robot sees it through its own kinematics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObjectView<const R: usize> {
+    /// p_o in task coordinates.
+    pub pose: SVector<f32, R>,
+    /// ṗ_o (linear velocity of the centre of mass; angular velocity), task rows.
+    pub twist: SVector<f32, R>,
+    /// R_o.
+    pub rotation: Matrix3<f32>,
+    /// ω in world axes.
+    pub omega: Vector3<f32>,
+}
+
+/// The model and parameters shared by both roles, set at `configure`.
+#[derive(Clone, Debug)]
+struct Arm<const R: usize, const N: usize> {
+    p: ArmParams<R, N>,
+    chain: Chain<f32, N>,
+    grasp_rot_t: Matrix3<f32>,
+    dt: f32,
+    kappa: f32,
+}
+
+fn invalid(param: &'static str, lo: f32, hi: f32) -> ConfigError {
+    ConfigError { param, reason: Reason::OutOfRange { lo, hi } }
+}
+
+impl<const R: usize, const N: usize> Arm<R, N> {
+    const SHAPE: () = assert!((R == 3 || R == 6) && N >= R && N <= MAX_JOINTS, "R is 3 or 6, R ≤ N ≤ 9");
+
+    fn new(rate: f32, p: &ArmParams<R, N>) -> Result<Self, ConfigError> {
+        let () = Self::SHAPE;
+        config::control_rate(rate)?;
+        let m = &p.robot;
+        if m.links.len() != N {
+            return Err(invalid("robot.links", N as f32, N as f32));
+        }
+        for v in m.base {
+            config::finite("robot.base", v)?;
+        }
+        for v in m.gravity_mps2 {
+            config::finite("robot.gravity_mps2", v)?;
+        }
+        let mut links = [Link::from_dh(Joint::Revolute, [0.0; 4], 0.0, Vector3::zeros(), Matrix3::zeros()); N];
+        for (dst, l) in links.iter_mut().zip(m.links.iter()) {
+            for v in l.dh.iter().chain(l.com_m.iter()) {
+                config::finite("robot.links.dh", *v)?;
+            }
+            config::positive("robot.links.mass_kg", l.mass_kg)?;
+            for v in l.inertia_kgm2 {
+                config::positive("robot.links.inertia_kgm2", v)?;
+            }
+            let i = Matrix3::from_diagonal(&Vector3::from(l.inertia_kgm2));
+            *dst = Link::from_dh(l.joint, l.dh, l.mass_kg, Vector3::from(l.com_m), i);
+        }
+        let b = &m.base;
+        let base =
+            Matrix4::new(b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], 0.0, 0.0, 0.0, 1.0);
+        let o = &p.object;
+        config::positive("object.mass_kg", o.mass_kg)?;
+        for v in o.inertia_kgm2 {
+            config::positive("object.inertia_kgm2", v)?;
+        }
+        for v in o.grasp_m.iter().chain(o.grasp_rpy_rad.iter()).chain(o.other_grasp_m.iter()) {
+            config::finite("object.grasp_m", *v)?;
+        }
+        let imp = &p.impedance;
+        config::positive("impedance.damping_per_s", imp.damping_per_s)?;
+        config::positive("impedance.stiffness_per_s2", imp.stiffness_per_s2)?;
+        config::positive("impedance.load_share", imp.load_share)?;
+        if imp.load_share >= 1.0 {
+            return Err(invalid("impedance.load_share", 0.0, 1.0));
+        }
+        for v in imp.internal_wrench.iter() {
+            config::finite("impedance.internal_wrench", *v)?;
+        }
+        config::in_range("impedance.target_inertia_ratio", imp.target_inertia_ratio, 0.1, 1000.0)?;
+        for (r, k) in p.posture.rest.iter().zip(p.posture.stiffness.iter()) {
+            config::finite("posture.rest", *r)?;
+            config::finite("posture.stiffness", *k)?;
+            if *k < 0.0 {
+                return Err(ConfigError { param: "posture.stiffness", reason: Reason::AtLeast("0") });
+            }
+        }
+        config::positive("posture.damping", p.posture.damping)?;
+        config::positive("ranges.joint_position", p.ranges.joint_position)?;
+        config::positive("ranges.joint_velocity", p.ranges.joint_velocity)?;
+        config::positive("ranges.wrench", p.ranges.wrench)?;
+        let r = 1.0 / imp.target_inertia_ratio;
+        let c_l = 1.0 - imp.load_share;
+        Ok(Arm {
+            p: p.clone(),
+            chain: Chain { base, links, gravity: Vector3::from(m.gravity_mps2) },
+            grasp_rot_t: rpy(o.grasp_rpy_rad).transpose(),
+            dt: 1.0 / rate,
+            kappa: (2.0 + r) / (1.0 + r * c_l),
+        })
+    }
+
+    fn sensors_ok(&self, s: &ArmSensors<R, N>) -> bool {
+        let rg = &self.p.ranges;
+        // |v| ≤ range is false for NaN and ±∞.
+        s.q.iter().all(|v| v.abs() <= rg.joint_position)
+            && s.qd.iter().all(|v| v.abs() <= rg.joint_velocity)
+            && s.wrench.iter().all(|v| v.abs() <= rg.wrench)
+    }
+
+    /// Object pose and velocity from this robot's kinematics: R_o = R_e R_gᵀ, p_o = p_e − R_o l_i (3.2),
+    /// v_o = v_e − ω × R_o l_i (3.3).
+    fn view(&self, frames: &[Matrix4<f32>; N], jac: &SMatrix<f32, 6, N>, qd: &SVector<f32, N>) -> ObjectView<R> {
+        let ee = &frames[N - 1];
+        let re: Matrix3<f32> = ee.fixed_view::<3, 3>(0, 0).into_owned();
+        let rotation = re * self.grasp_rot_t;
+        let lever = rotation * Vector3::from(self.p.object.grasp_m);
+        let p = ee.fixed_view::<3, 1>(0, 3).into_owned() - lever;
+        let twist_ee = jac * qd;
+        let omega = Vector3::new(twist_ee[3], twist_ee[4], twist_ee[5]);
+        let v = Vector3::new(twist_ee[0], twist_ee[1], twist_ee[2]) - omega.cross(&lever);
+        let orient = if R == 3 {
+            Vector3::new(0.0, 0.0, libm::atan2f(rotation[(1, 0)], rotation[(0, 0)]))
+        } else {
+            rotation_vector(&rotation)
+        };
+        ObjectView { pose: select(&stack(&p, &orient)), twist: select(&stack(&v, &omega)), rotation, omega }
+    }
+
+    /// The impedance law (3.10)–(3.14) and the torques (3.6) for the desired object trajectory `d`.
+    /// Returns (τ, U), or `None` at a singular configuration.
+    fn law(
+        &self,
+        s: &ArmSensors<R, N>,
+        frames: &[Matrix4<f32>; N],
+        jac_full: &SMatrix<f32, 6, N>,
+        o: &ObjectView<R>,
+        d: &Desired<R>,
+    ) -> Option<(SVector<f32, N>, SVector<f32, R>)> {
+        let (imp, obj) = (&self.p.impedance, &self.p.object);
+        // p̈_cmd = p̈_d − D(ṗ_o − ṗ_d) − K(p_o − p_d), thesis (3.14).
+        let a_cmd = d.a - (o.twist - d.v) * imp.damping_per_s - (o.pose - d.p) * imp.stiffness_per_s2;
+        // The object's model in task rows: M_o, C_o ṗ_o, G_o (3.8).
+        let i_world = o.rotation * Matrix3::from_diagonal(&Vector3::from(obj.inertia_kgm2)) * o.rotation.transpose();
+        let mut mo6 = SMatrix::<f32, 6, 6>::identity() * obj.mass_kg;
+        mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_world);
+        let m_o = select_square::<R>(&mo6);
+        let gravity = Vector3::from(self.p.robot.gravity_mps2);
+        let bias_o = select::<R>(&stack(&(-gravity * obj.mass_kg), &o.omega.cross(&(i_world * o.omega))));
+        // J_oi of (3.3) for this grasp and the other; J_oi⁻¹ is J_oi with the lever reversed.
+        let lever = o.rotation * Vector3::from(obj.grasp_m);
+        let other = o.rotation * Vector3::from(obj.other_grasp_m);
+        let j_oi = select_square::<R>(&crate::grasp::spatial_object_jacobian(&lever));
+        let j_oi_inv = select_square::<R>(&crate::grasp::spatial_object_jacobian(&(-lever)));
+        let j_oj = select_square::<R>(&crate::grasp::spatial_object_jacobian(&other));
+        // Internal wrench: own part of (I − G^#G)[F_set; −F_set], G = [J_oiᵀ J_ojᵀ] (3.9):
+        // F_int = F_set − J_oi (GGᵀ)⁻¹ (J_oiᵀ F_set − J_ojᵀ F_set), GGᵀ = J_oiᵀJ_oi + J_ojᵀJ_oj.
+        let rot_r = select_square::<R>(&{
+            let mut m = SMatrix::<f32, 6, 6>::zeros();
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&o.rotation);
+            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&o.rotation);
+            m
+        });
+        let f_set = rot_r * imp.internal_wrench;
+        let ggt_inv = (j_oi.transpose() * j_oi + j_oj.transpose() * j_oj).try_inverse()?;
+        let f_int = f_set - j_oi * (ggt_inv * (j_oi.transpose() * f_set - j_oj.transpose() * f_set));
+        // F_d = F_int − J_oi⁻ᵀ c_i (C_o ṗ_o + G_o + M_o p̈_cmd), thesis (3.12).
+        let f_d = f_int - j_oi_inv.transpose() * ((bias_o + m_o * a_cmd) * imp.load_share);
+        // V = p̈_cmd + M_t⁻¹ J_oiᵀ (F − F_d), thesis (3.11), with M_t = ratio·M_o.
+        let m_o_inv = m_o.try_inverse()?;
+        let v = a_cmd + m_o_inv * (j_oi.transpose() * (s.wrench - f_d)) / imp.target_inertia_ratio;
+        // The end effector's acceleration for object acceleration V: J_oi V + J̇_oi ṗ_o (3.4).
+        let lever_dot_dot = o.omega.cross(&o.omega.cross(&lever));
+        let a_ee = j_oi * v + select::<R>(&stack(&lever_dot_dot, &Vector3::zeros()));
+        // The robot in task space (3.5): Λ, J̄, h = C q̇ + G and the bias J̇ q̇.
+        let jac = select_rows::<R, N>(jac_full);
+        let m = self.chain.mass_matrix_at(frames);
+        let m_inv = m.cholesky()?.inverse();
+        let lambda = (jac * m_inv * jac.transpose()).try_inverse()?;
+        let jbar = m_inv * jac.transpose() * lambda;
+        let (h, bias_full) = self.chain.newton_euler_at(frames, &s.qd, &SVector::zeros(), &self.chain.gravity);
+        let jd_qd = select::<R>(&bias_full);
+        // U = −F + Λ(a_ee − J̇q̇) + J̄ᵀh: (3.10) in the end effector's coordinates.
+        let u = -s.wrench + lambda * (a_ee - jd_qd) + jbar.transpose() * h;
+        // τ_in = −k∇V − d q̇ (3.6), and τ = JᵀU + (I − JᵀJ̄ᵀ)(τ_in + h).
+        let post = &self.p.posture;
+        let tau_in = -(s.q - post.rest).component_mul(&post.stiffness) - s.qd * post.damping;
+        let null = SMatrix::<f32, N, N>::identity() - jac.transpose() * jbar.transpose();
+        let tau = jac.transpose() * u + null * (tau_in + h);
+        Some((tau, u))
+    }
+
+    /// Frames, Jacobian and object view for one reading.
+    fn kinematics(&self, s: &ArmSensors<R, N>) -> ([Matrix4<f32>; N], SMatrix<f32, 6, N>, ObjectView<R>) {
+        let frames = self.chain.frames(&s.q);
+        let jac = self.chain.jacobian_at(&frames);
+        let view = self.view(&frames, &jac, &s.qd);
+        (frames, jac, view)
+    }
+}
+
+fn finish<const R: usize, const N: usize>(
+    out: Option<(SVector<f32, N>, SVector<f32, R>)>,
+    desired: &SVector<f32, R>,
+    fl: u16,
+    margin: f32,
+) -> ArmCommand<R, N> {
+    match out {
+        Some((tau, u))
+            if tau.iter().all(|v| v.is_finite())
+                && u.iter().all(|v| v.is_finite())
+                && desired.iter().all(|v| v.is_finite()) =>
+        {
+            ArmCommand {
+                torque: tau,
+                task_force: u,
+                desired: *desired,
+                status: Status { mode: Mode::Running, flags: fl, funnel_margin: margin, frame_errors: 0 },
+            }
+        }
+        Some(_) => ArmCommand::idle(Mode::Fault, fl | flags::SENSOR_FAULT),
+        None => ArmCommand::idle(Mode::Fault, fl | flags::SINGULAR),
+    }
+}
+
+fn not_configured<const R: usize, const N: usize>() -> ArmCommand<R, N> {
+    ArmCommand::idle(Mode::Unconfigured, flags::NOT_CONFIGURED)
+}
+
+/// The leader's path at run time.
+#[derive(Clone, Debug)]
+struct PathState<const R: usize> {
+    waypoints: Waypoints<R>,
+    field: Option<PotentialField>,
+}
+
+impl<const R: usize> PathState<R> {
+    fn new(p: &ArmPath<R>) -> Result<Self, ConfigError> {
+        let mut pts: heapless::Vec<(SVector<f32, R>, f32), MAX_WAYPOINTS> = heapless::Vec::new();
+        for w in &p.waypoints {
+            // Cannot overflow: both hold MAX_WAYPOINTS.
+            pts.push((w.pose, w.t_s)).map_err(|_| invalid("path.waypoints", 2.0, MAX_WAYPOINTS as f32))?;
+        }
+        let waypoints = Waypoints::new(&pts)?;
+        let field = match &p.field {
+            None => None,
+            Some(f) => {
+                let start = p.waypoints.first().map(|w| Vector2::new(w.pose[0], w.pose[1])).unwrap_or(Vector2::zeros());
+                let mut obs: heapless::Vec<Obstacle, MAX_OBSTACLES> = heapless::Vec::new();
+                for o in &f.obstacles {
+                    obs.push(Obstacle { center: Vector2::new(o[0], o[1]), radius: o[2] })
+                        .map_err(|_| invalid("path.field.obstacles", 0.0, MAX_OBSTACLES as f32))?;
+                }
+                for v in f.goal_m {
+                    config::finite("path.field.goal_m", v)?;
+                }
+                Some(PotentialField::new(
+                    start,
+                    Vector2::from(f.goal_m),
+                    &obs,
+                    (f.k_attract, f.k_repulse),
+                    f.influence_m,
+                    (f.max_speed_mps, f.max_accel_mps2),
+                )?)
+            }
+        };
+        Ok(PathState { waypoints, field })
+    }
+
+    /// The desired pose at tick time `t` (the field advances one period per call).
+    fn next(&mut self, t: f32, dt: f32) -> Desired<R> {
+        let mut d = self.waypoints.at(t);
+        if let Some(f) = self.field.as_mut() {
+            // The field starts at the first waypoint; the first tick holds it.
+            let xy = if t > 0.0 { f.step(dt) } else { f.current() };
+            for k in 0..2 {
+                d.p[k] = xy.p[k];
+                d.v[k] = xy.v[k];
+                d.a[k] = xy.a[k];
+            }
+        }
+        d
+    }
+}
+
+/// The Scenario B leader in R coordinates: tracks its own on-board path.
+#[derive(Clone, Debug)]
+pub struct TransportLeader<const R: usize, const N: usize> {
+    active: Option<(Arm<R, N>, PathState<R>)>,
+    tick: u32,
+}
+
+impl<const R: usize, const N: usize> TransportLeader<R, N> {
+    pub const fn new() -> Self {
+        TransportLeader { active: None, tick: 0 }
+    }
+}
+
+impl<const R: usize, const N: usize> Default for TransportLeader<R, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
+    type Params = ArmLeaderParams<R, N>;
+    type Sensors = ArmSensors<R, N>;
+    type Command = ArmCommand<R, N>;
+
+    fn configure(&mut self, cfg: &Configure<Self::Params>) -> Result<(), ConfigError> {
+        let arm = Arm::new(cfg.control_rate_hz, &cfg.params.arm)?;
+        let path = PathState::new(&cfg.params.path)?;
+        self.active = Some((arm, path));
+        self.tick = 0;
+        Ok(())
+    }
+
+    fn step(&mut self, s: &ArmSensors<R, N>) -> ArmCommand<R, N> {
+        let Some((arm, path)) = self.active.as_mut() else { return not_configured() };
+        let t = tick_time(self.tick, arm.dt);
+        self.tick = self.tick.saturating_add(1);
+        // The path advances every tick, faulty reading or not: it is a function of time only.
+        let d = path.next(t, arm.dt);
+        if !arm.sensors_ok(s) {
+            return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
+        }
+        let (frames, jac, view) = arm.kinematics(s);
+        finish(arm.law(s, &frames, &jac, &view, &d), &d.p, 0, 1.0)
+    }
+}
+
+/// The Scenario B follower in R coordinates: estimates the leader's desired pose from its own motion.
+#[derive(Clone, Debug)]
+pub struct TransportFollower<const R: usize, const N: usize> {
+    active: Option<(Arm<R, N>, ArmEstimator<R>)>,
+    p_df: SVector<f32, R>,
+    v_df: SVector<f32, R>,
+    started: bool,
+    tick: u32,
+}
+
+impl<const R: usize, const N: usize> TransportFollower<R, N> {
+    pub const fn new() -> Self {
+        TransportFollower {
+            active: None,
+            p_df: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; R]; 1])),
+            v_df: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; R]; 1])),
+            started: false,
+            tick: 0,
+        }
+    }
+
+    /// κ of the configured follower (e = κ(p_o − p_df)), or `None` before `configure`.
+    pub fn kappa(&self) -> Option<f32> {
+        self.active.as_ref().map(|(a, _)| a.kappa)
+    }
+}
+
+impl<const R: usize, const N: usize> Default for TransportFollower<R, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
+    type Params = ArmFollowerParams<R, N>;
+    type Sensors = ArmSensors<R, N>;
+    type Command = ArmCommand<R, N>;
+
+    fn configure(&mut self, cfg: &Configure<Self::Params>) -> Result<(), ConfigError> {
+        let arm = Arm::new(cfg.control_rate_hz, &cfg.params.arm)?;
+        match cfg.params.estimator {
+            ArmEstimator::Ppc { rho0, rho_inf, decay_per_s, gain } => {
+                for k in 0..R {
+                    Performance { initial: rho0[k], steady: rho_inf[k], decay_per_s }.validate([
+                        "estimator.rho0",
+                        "estimator.rho_inf",
+                        "estimator.decay_per_s",
+                    ])?;
+                    config::positive("estimator.gain", gain[k])?;
+                }
+            }
+            ArmEstimator::Baseline { kp_per_s2, kv_per_s } => {
+                config::positive("estimator.kp_per_s2", kp_per_s2)?;
+                config::positive("estimator.kv_per_s", kv_per_s)?;
+            }
+        }
+        self.active = Some((arm, cfg.params.estimator));
+        self.p_df = SVector::zeros();
+        self.v_df = SVector::zeros();
+        self.started = false;
+        self.tick = 0;
+        Ok(())
+    }
+
+    fn step(&mut self, s: &ArmSensors<R, N>) -> ArmCommand<R, N> {
+        let Some((arm, est)) = self.active.as_ref() else { return not_configured() };
+        let t = tick_time(self.tick, arm.dt);
+        self.tick = self.tick.saturating_add(1);
+        if !arm.sensors_ok(s) {
+            return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
+        }
+        let (frames, jac, view) = arm.kinematics(s);
+        if !self.started {
+            // p_df(0) = p_o(0): the follower knows where the object starts (§3.3).
+            self.p_df = view.pose;
+            self.started = true;
+        }
+        let e = (view.pose - self.p_df) * arm.kappa;
+        let mut fl = 0;
+        let mut margin = 1.0f32;
+        let (v_df, a_df) = match *est {
+            ArmEstimator::Ppc { rho0, rho_inf, decay_per_s, gain } => {
+                let decay = libm::expf(-decay_per_s * t);
+                let mut v = SVector::<f32, R>::zeros();
+                let mut a = SVector::<f32, R>::zeros();
+                for k in 0..R {
+                    let rho = (rho0[k] - rho_inf[k]) * decay + rho_inf[k];
+                    let rho_dot = -decay_per_s * (rho0[k] - rho_inf[k]) * decay;
+                    let (vk, ak, xi, f) = ppc_estimate(gain[k], arm.kappa, e[k], view.twist[k], rho, rho_dot);
+                    v[k] = vk;
+                    a[k] = ak;
+                    fl |= f;
+                    margin = margin.min(1.0 - xi.abs());
+                }
+                (v, a)
+            }
+            ArmEstimator::Baseline { kp_per_s2, kv_per_s } => {
+                let e_dot = (view.twist - self.v_df) * arm.kappa;
+                (self.v_df, e_dot * kv_per_s + e * kp_per_s2)
+            }
+        };
+        let d = Desired { p: self.p_df, v: v_df, a: a_df };
+        let out = arm.law(s, &frames, &jac, &view, &d);
+        // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
+        match est {
+            ArmEstimator::Ppc { .. } => self.p_df += v_df * arm.dt,
+            ArmEstimator::Baseline { .. } => {
+                self.v_df += a_df * arm.dt;
+                self.p_df += self.v_df * arm.dt;
+            }
+        }
+        finish(out, &d.p, fl, margin)
+    }
+}
