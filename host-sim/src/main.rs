@@ -167,6 +167,9 @@ fn run_arm<const R: usize, const N: usize>(
     let r = tacit_sim::run_arm_scenario(sc, &opts)?;
     let m = &r.metrics;
     println!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
+    if let Some(t) = m.diverged_at_s {
+        println!("  DIVERGED at t = {t:.3} s");
+    }
     println!(
         "  estimator funnel violations: {} (max |ξ| = {:.3}); max |e_track| = {:.4?}",
         m.funnel_violations, m.max_abs_xi, m.max_abs_e_track

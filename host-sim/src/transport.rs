@@ -414,6 +414,7 @@ pub struct ArmSim<const R: usize, const N: usize> {
     wrench: [SVector<f64, R>; 2],
     tick: u64,
     record: Option<ArmRecord<R, N>>,
+    diverged_at: Option<f64>,
 }
 
 /// The firmware image names for a shape.
@@ -459,11 +460,21 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         let rate = sc.sim.control_rate_hz as f32;
         leader.configure(&Configure { control_rate_hz: rate, params: sc.leader.clone() })?;
         follower.configure(&Configure { control_rate_hz: rate, params: sc.follower.clone() })?;
-        // Before the first command nothing drives the joints: the wrists read the constraint
-        // wrench of the chain under zero torque.
-        let zero = [SVector::zeros(); 2];
-        let wrench = sc.plant.solve(&sc.initial, &zero).map(|s| s.wrench).unwrap_or([SVector::zeros(); 2]);
-        Ok(ArmSim { sc: sc.clone(), leader, follower, state: sc.initial, wrench, tick: 0, record: None })
+        // The run starts with the object held at rest: before t = 0 each robot held its share of the
+        // object's weight and its internal wrench (3.12) against gravity, τ_i = G_i − J_iᵀ F_d,i,
+        // and that is what the wrists read at the first sample.
+        let wrench =
+            sc.plant.solve(&sc.initial, &holding_torques(sc)).map(|s| s.wrench).unwrap_or([SVector::zeros(); 2]);
+        Ok(ArmSim {
+            sc: sc.clone(),
+            leader,
+            follower,
+            state: sc.initial,
+            wrench,
+            tick: 0,
+            record: None,
+            diverged_at: None,
+        })
     }
 
     pub fn steps(&self) -> u64 {
@@ -483,9 +494,14 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         }
     }
 
-    /// One tick; `None` at the end.
-    pub fn step(&mut self) -> Result<Option<&ArmRecord<R, N>>, anyhow::Error> {
-        if self.tick >= self.steps() {
+    /// When the closed chain blew up (its constrained dynamics had no finite solution), if it did.
+    pub fn diverged_at(&self) -> Option<f64> {
+        self.diverged_at
+    }
+
+    /// One tick; `None` at the end, or after the plant diverged (see [`Self::diverged_at`]).
+    pub fn step(&mut self) -> Result<Option<&ArmRecord<R, N>>, LinkError> {
+        if self.tick >= self.steps() || self.diverged_at.is_some() {
             return Ok(None);
         }
         let t = self.tick as f64 / self.sc.sim.control_rate_hz;
@@ -516,16 +532,18 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             rho: self.sc.rho(t),
         };
         let h = 1.0 / self.sc.sim.control_rate_hz / self.sc.sim.substeps as f64;
+        let mut next = Some(self.state);
         for _ in 0..self.sc.sim.substeps {
-            self.state = plant
-                .step(&self.state, &tau, h)
-                .ok_or_else(|| anyhow::anyhow!("the closed chain became singular at t = {t:.4} s"))?;
+            next = next.and_then(|s| plant.step(&s, &tau, h));
         }
         // What the wrists will read at the next sample: the wrench under the command just held.
-        self.wrench = plant
-            .solve(&self.state, &tau)
-            .map(|s| s.wrench)
-            .ok_or_else(|| anyhow::anyhow!("the closed chain became singular at t = {t:.4} s"))?;
+        match next.and_then(|s| plant.solve(&s, &tau).map(|d| (s, d.wrench))) {
+            Some((s, w)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
+                self.state = s;
+                self.wrench = w;
+            }
+            _ => self.diverged_at = Some(t),
+        }
         self.tick += 1;
         Ok(Some(self.record.insert(rec)))
     }
@@ -547,6 +565,8 @@ pub struct ArmMetrics {
     /// The least clearance between the grasp segment and any obstacle (m), if there are obstacles.
     pub min_obstacle_clearance_m: Option<f64>,
     pub max_grasp_constraint_error: f64,
+    /// The closed chain blew up here (no finite solution of its dynamics); the run stopped.
+    pub diverged_at_s: Option<f64>,
     /// Ticks on which either robot reported a fault.
     pub fault_ticks: u64,
     pub first_fault_s: Option<f64>,
@@ -603,6 +623,19 @@ pub fn load_share_targets<const R: usize, const N: usize>(
     let shares = [sc.leader.arm.impedance.load_share as f64, sc.follower.arm.impedance.load_share as f64];
     let inv_t = |j: &SMatrix<f64, R, R>| j.try_inverse().unwrap_or_else(SMatrix::zeros).transpose();
     ([f_int0 - inv_t(&j0) * load * shares[0], f_int1 - inv_t(&j1) * load * shares[1]], load)
+}
+
+/// The joint torques that hold the initial state at rest with each grasp carrying F_d,i of (3.12).
+pub fn holding_torques<const R: usize, const N: usize>(sc: &ArmScenario<R, N>) -> [SVector<f64, N>; 2] {
+    let s = &sc.initial;
+    let (want, _) = load_share_targets(sc, s, &SVector::zeros());
+    [0, 1].map(|i| {
+        let c = &sc.plant.robots[i].chain;
+        let full = c.jacobian(&s.q[i]);
+        let rows = tacit_controllers::transport::task_rows::<R>();
+        let j = SMatrix::<f64, R, N>::from_fn(|k, col| full[(rows[k], col)]);
+        c.gravity_torque(&s.q[i]) - j.transpose() * want[i]
+    })
 }
 
 /// Runs a B2/B3 scenario to the end, handing each record to `sink`.
@@ -685,6 +718,7 @@ pub fn run<const R: usize, const N: usize>(
         }
         prev = Some((state, r.accel));
     }
+    m.diverged_at_s = sim.diverged_at();
     Ok(m)
 }
 
@@ -699,6 +733,7 @@ pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMet
         (format!("grasp forces ≤ {} N", c.max_grasp_force_n), m.max_grasp_force_n <= c.max_grasp_force_n),
         (format!("grasp moments ≤ {} N·m", c.max_grasp_moment_nm), m.max_grasp_moment_nm <= c.max_grasp_moment_nm),
         ("no controller fault".into(), m.fault_ticks == 0),
+        ("the closed chain stays bounded to the end".into(), m.diverged_at_s.is_none() && m.steps == sc.steps()),
     ];
     if let Some(cl) = m.min_obstacle_clearance_m {
         out.push((format!("obstacle clearance ≥ {} m", c.min_obstacle_clearance_m), cl >= c.min_obstacle_clearance_m));
