@@ -279,7 +279,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
 }
 
 /// Solves a chain's joints for an end-effector pose by damped least squares from `guess`, in the
-/// task rows. `None` if it does not converge to 1e-10.
+/// task rows. `None` if it does not converge to 1e-12.
 pub fn place<const R: usize, const N: usize>(
     c: &Chain<f64, N>,
     target: &(Vector3<f64>, Matrix3<f64>),
@@ -289,7 +289,7 @@ pub fn place<const R: usize, const N: usize>(
     for _ in 0..500 {
         let (p, r) = ee_pose(c, &q);
         let e = pose_error::<R>(&p, &r, &target.0, &target.1);
-        if e.norm() < 1e-10 {
+        if e.norm() < 1e-12 {
             return Some(q);
         }
         let j = task_jacobian::<R, N>(&c.jacobian(&q));

@@ -25,6 +25,25 @@ pub const PLANAR_KIND: &str = "manipulator-planar";
 /// The `kind` of a spatial (B3) scenario file.
 pub const SPATIAL_KIND: &str = "manipulator-spatial";
 
+/// A fixed-length vector from a TOML array, refusing a wrong length with a message that says
+/// what the length must be.
+fn vector<'de, D, T, const K: usize>(d: D) -> Result<SVector<T, K>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: nalgebra::Scalar + Deserialize<'de>,
+{
+    let v: Vec<T> = Vec::deserialize(d)?;
+    if v.len() != K {
+        let what = match K {
+            3 => "one per planar task coordinate x, y, rz",
+            6 => "one per coordinate x, y, z, rx, ry, rz (or one per joint of a 6-joint robot)",
+            _ => "one per joint",
+        };
+        return Err(serde::de::Error::custom(format!("expected {K} values ({what}), got {}", v.len())));
+    }
+    Ok(SVector::from_iterator(v))
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RobotToml {
@@ -55,9 +74,12 @@ struct PlantToml {
 #[serde(deny_unknown_fields)]
 struct InitialToml<const R: usize, const N: usize> {
     /// Planar (x, y, yaw); spatial (x, y, z, rotation vector).
+    #[serde(deserialize_with = "vector")]
     object_pose: SVector<f64, R>,
     /// Starting guesses for the joints; the base joints are then solved to put each hand on its grasp.
+    #[serde(deserialize_with = "vector")]
     leader_posture: SVector<f64, N>,
+    #[serde(deserialize_with = "vector")]
     follower_posture: SVector<f64, N>,
 }
 
@@ -72,8 +94,16 @@ struct ImpedanceToml {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PathToml<const R: usize> {
-    waypoints: Vec<Waypoint<R>>,
+    waypoints: Vec<WaypointToml<R>>,
     field: Option<FieldToml>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaypointToml<const R: usize> {
+    t_s: f32,
+    #[serde(deserialize_with = "vector")]
+    pose: SVector<f32, R>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -94,7 +124,9 @@ struct FieldToml {
 struct LeaderToml<const R: usize, const N: usize> {
     load_share: f32,
     /// The leader's internal-wrench set point in object axes; the follower's is its negative.
+    #[serde(deserialize_with = "vector")]
     internal_wrench: SVector<f32, R>,
+    #[serde(deserialize_with = "vector")]
     posture_stiffness: SVector<f32, N>,
     null_damping: f32,
     path: PathToml<R>,
@@ -103,14 +135,26 @@ struct LeaderToml<const R: usize, const N: usize> {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 enum EstimatorToml<const R: usize> {
-    Ppc { rho0: SVector<f32, R>, rho_inf: SVector<f32, R>, decay_per_s: f32, gain: SVector<f32, R> },
-    Baseline { kp_per_s2: f32, kv_per_s: f32 },
+    Ppc {
+        #[serde(deserialize_with = "vector")]
+        rho0: SVector<f32, R>,
+        #[serde(deserialize_with = "vector")]
+        rho_inf: SVector<f32, R>,
+        decay_per_s: f32,
+        #[serde(deserialize_with = "vector")]
+        gain: SVector<f32, R>,
+    },
+    Baseline {
+        kp_per_s2: f32,
+        kv_per_s: f32,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FollowerToml<const R: usize, const N: usize> {
     load_share: f32,
+    #[serde(deserialize_with = "vector")]
     posture_stiffness: SVector<f32, N>,
     null_damping: f32,
     estimator: EstimatorToml<R>,
@@ -121,6 +165,7 @@ struct FollowerToml<const R: usize, const N: usize> {
 #[serde(deny_unknown_fields)]
 pub struct ClaimsToml<const R: usize> {
     /// Over the whole run, per coordinate: |p_o − p_dl| (m, rad).
+    #[serde(deserialize_with = "vector")]
     pub max_tracking_error: SVector<f64, R>,
     /// Every grasp force's magnitude (N).
     pub max_grasp_force_n: f64,
@@ -285,8 +330,10 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
                 max_accel_mps2: f.max_accel_mps2,
             }),
         };
+        let points: Vec<Waypoint<R>> =
+            lt.path.waypoints.iter().map(|w| Waypoint { t_s: w.t_s, pose: w.pose }).collect();
         let path = ArmPath {
-            waypoints: heapless::Vec::from_slice(&lt.path.waypoints)
+            waypoints: heapless::Vec::from_slice(&points)
                 .map_err(|_| invalid(origin, "leader.path.waypoints", "holds at most 8".into()))?,
             field,
         };
@@ -331,6 +378,19 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
                 "follower.load_share",
                 format!("c_l + c_f must be 1 (3.13); they are {cl} + {cf}"),
             ));
+        }
+        let range = self.leader.arm.ranges.joint_position as f64;
+        for (i, key) in ["initial.leader_posture", "initial.follower_posture"].iter().enumerate() {
+            if self.initial.q[i].abs().max() > range {
+                return Err(invalid(
+                    origin,
+                    key,
+                    format!(
+                        "puts a joint at {:.3} on its grasp, outside ranges.joint_position = {range}",
+                        self.initial.q[i].abs().max()
+                    ),
+                ));
+            }
         }
         let first = self.leader.path.waypoints.first().map(|w| w.pose.map(|v| v as f64));
         let pose0 = self.plant.object_pose(&self.initial);
@@ -710,9 +770,8 @@ pub fn run<const R: usize, const N: usize>(
             if let Some((ps, pa)) = &prev {
                 let (want, load) = load_share_targets(sc, ps, pa);
                 m.tail_max_load_n = m.tail_max_load_n.max(load.norm());
-                for i in 0..2 {
-                    m.tail_load_share_residual_n[i] =
-                        m.tail_load_share_residual_n[i].max((r.wrench[i] - want[i]).norm());
+                for ((worst, w), f) in m.tail_load_share_residual_n.iter_mut().zip(&want).zip(&r.wrench) {
+                    *worst = worst.max((f - w).norm());
                 }
             }
         }

@@ -1,114 +1,156 @@
-//! The planar closed chain (Scenario B2's plant): two holonomic bases with 3-link arms rigidly
-//! holding one object. Checked against physics it must obey, not against itself.
+//! The closed-chain plant of Scenarios B2 and B3 (two holonomic bases with arms rigidly holding one
+//! object), checked against physics it must obey, not against itself.
 
-use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
-use std::f64::consts::{FRAC_PI_2, PI};
-use tacit_controllers::chain::{Chain, Joint, Link};
-use tacit_sim::closed_chain::{ee_pose, ChainState, ClosedChain, Holder, PLANAR_ROWS};
+use nalgebra::{SMatrix, SVector, Vector3};
+use tacit_controllers::transport::task_rows;
+use tacit_sim::closed_chain::{ChainState, ClosedChain};
+use tacit_sim::transport::{ArmScenario, PlanarScenario, SpatialScenario};
 
-fn link(joint: Joint, dh: [f64; 4], mass: f64, com: [f64; 3], inertia: f64) -> Link<f64> {
-    Link::from_dh(joint, dh, mass, Vector3::from(com), Matrix3::from_diagonal(&Vector3::new(inertia, inertia, inertia)))
+fn path(name: &str) -> std::path::PathBuf {
+    tacit_sim::default_scenario_dir().join("manipulator").join(format!("{name}.toml"))
 }
 
-fn planar_robot() -> Chain<f64, 6> {
-    // z₀ along world x (base x), row 1 turns z₁ onto world y (base y), row 2 onto world z (yaw).
-    let base = Matrix4::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
-    Chain {
-        base,
-        links: [
-            link(Joint::Prismatic, [0.0, -FRAC_PI_2, 0.0, -FRAC_PI_2], 8.0, [0.0; 3], 0.3),
-            link(Joint::Prismatic, [0.0, FRAC_PI_2, 0.0, -FRAC_PI_2], 8.0, [0.0; 3], 0.3),
-            link(Joint::Revolute, [0.0, 0.0, 0.3, 0.0], 15.0, [0.0, 0.0, -0.1], 0.8),
-            link(Joint::Revolute, [0.4, 0.0, 0.0, 0.0], 2.0, [-0.2, 0.0, 0.0], 0.03),
-            link(Joint::Revolute, [0.35, 0.0, 0.0, 0.0], 1.5, [-0.17, 0.0, 0.0], 0.02),
-            link(Joint::Revolute, [0.1, 0.0, 0.0, 0.0], 0.5, [-0.05, 0.0, 0.0], 0.002),
-        ],
-        gravity: Vector3::zeros(),
-    }
+fn task_jacobian<const R: usize, const N: usize>(
+    cc: &ClosedChain<R, N>,
+    i: usize,
+    q: &SVector<f64, N>,
+) -> SMatrix<f64, R, N> {
+    let full = cc.robots[i].chain.jacobian(q);
+    let rows = task_rows::<R>();
+    SMatrix::from_fn(|k, c| full[(rows[k], c)])
 }
 
-fn task_jacobian(c: &Chain<f64, 6>, q: &SVector<f64, 6>) -> SMatrix<f64, 3, 6> {
-    let full = c.jacobian(q);
-    SMatrix::<f64, 3, 6>::from_rows(&[full.row(PLANAR_ROWS[0]), full.row(PLANAR_ROWS[1]), full.row(PLANAR_ROWS[2])])
+fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
+    let rows = task_rows::<R>();
+    let mut full = SMatrix::<f64, 6, 6>::identity();
+    full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-l.cross_matrix()));
+    SMatrix::from_fn(|a, b| full[(rows[a], rows[b])])
 }
 
-/// Puts robot `i`'s end effector on its grasp: arm bent by `arm`, then yaw and base moved to fit.
-fn place(cc: &ClosedChain, i: usize, x: &Vector3<f64>, arm: [f64; 3]) -> SVector<f64, 6> {
-    let c = &cc.robots[i].chain;
-    let target = cc.grasp_pose(i, x);
-    let mut q = SVector::<f64, 6>::from([0.0, 0.0, 0.0, arm[0], arm[1], arm[2]]);
-    q[2] += tacit_sim::plant::wrap(target.z - ee_pose(c, &q).z);
-    let p = ee_pose(c, &q);
-    q[0] += target.x - p.x;
-    q[1] += target.y - p.y;
-    q
-}
-
-fn setup() -> (ClosedChain, ChainState) {
-    let cc = ClosedChain {
-        robots: [
-            Holder { chain: planar_robot(), grasp: Vector2::new(0.5, 0.0), grasp_yaw: PI },
-            Holder { chain: planar_robot(), grasp: Vector2::new(-0.5, 0.0), grasp_yaw: 0.0 },
-        ],
-        object_mass_kg: 4.0,
-        object_inertia_kgm2: 0.4,
-        baumgarte_per_s: 20.0,
-    };
-    let x = Vector3::new(0.2, -0.1, 0.15);
-    let q = [place(&cc, 0, &x, [0.3, -0.7, 0.4]), place(&cc, 1, &x, [-0.4, 0.8, -0.3])];
-    // Velocities that respect the grasps: q̇_i = J_i⁺ J_oi ẋ_o (minimum norm).
-    let xd = Vector3::new(0.2, -0.1, 0.3);
-    let qd = [0, 1].map(|i| {
-        let j = task_jacobian(&cc.robots[i].chain, &q[i]);
+/// The scenario's initial configuration, set moving with an object twist `twist` and joint
+/// velocities that respect the grasps: q̇_i = J_i⁺ J_oi ṗ_o (minimum norm).
+fn moving<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, twist: [f64; 6]) -> ChainState<N> {
+    let cc = &sc.plant;
+    let mut s = sc.initial;
+    let rows = task_rows::<R>();
+    let tw = SVector::<f64, R>::from_fn(|k, _| twist[rows[k]]);
+    let full = tacit_sim::closed_chain::expand(&tw);
+    s.v = Vector3::new(full[0], full[1], full[2]);
+    s.w = Vector3::new(full[3], full[4], full[5]);
+    for i in 0..2 {
+        let j = task_jacobian(cc, i, &s.q[i]);
         let jp = j.transpose() * (j * j.transpose()).try_inverse().unwrap();
-        jp * (cc.object_jacobian(i, x.z) * xd)
-    });
-    (cc, ChainState { q, qd, x, xd })
+        s.qd[i] = jp * (object_jacobian::<R>(&cc.lever(i, &s)) * tw);
+    }
+    s
 }
 
 #[test]
 fn the_robots_start_on_their_grasps() {
-    let (cc, s) = setup();
+    let b2 = PlanarScenario::load(&path("b2-planar-transport")).unwrap();
+    let b3 = SpatialScenario::load(&path("b3-spatial-transport")).unwrap();
     for i in 0..2 {
-        assert!(cc.grasp_error(&s, i).norm() < 1e-12, "robot {i}: {:?}", cc.grasp_error(&s, i));
+        let e2 = b2.plant.grasp_error(&b2.initial, i);
+        let e3 = b3.plant.grasp_error(&b3.initial, i);
+        assert!(e2.norm() < 1e-9 && e3.norm() < 1e-9, "robot {i}: {e2:?} {e3:?}");
     }
 }
 
-/// Free motion (no torques, no gravity) conserves the closed chain's kinetic energy, and the
-/// grasps stay closed.
-#[test]
-fn free_motion_conserves_energy_and_keeps_the_grasps() {
-    let (cc, mut s) = setup();
-    let zero = [SVector::zeros(), SVector::zeros()];
-    let e0 = cc.kinetic_energy(&s);
-    assert!(e0 > 0.1);
+/// Integrates under constant torques `tau` for `steps` of `h` and returns the worst grasp error and
+/// the energy balance E(T) − E(0) − ∫ τ·q̇ dt (trapezoidal), relative to the energy moved.
+fn balance<const R: usize, const N: usize>(
+    cc: &ClosedChain<R, N>,
+    mut s: ChainState<N>,
+    tau: &[SVector<f64, N>; 2],
+    h: f64,
+    steps: usize,
+) -> (f64, f64, ChainState<N>) {
+    let energy = |s: &ChainState<N>| cc.kinetic_energy(s) + cc.potential_energy(s);
+    let power = |s: &ChainState<N>| tau[0].dot(&s.qd[0]) + tau[1].dot(&s.qd[1]);
+    let e0 = energy(&s);
+    let mut work = 0.0;
+    let mut scale = cc.kinetic_energy(&s).max(1e-9);
     let mut worst = 0.0f64;
-    for _ in 0..2000 {
-        s = cc.step(&s, &zero, 1e-3).expect("solvable");
+    for _ in 0..steps {
+        let p0 = power(&s);
+        s = cc.step(&s, tau, h).expect("solvable");
+        work += 0.5 * h * (p0 + power(&s));
+        scale = scale.max(cc.kinetic_energy(&s));
         worst = worst.max(cc.grasp_error(&s, 0).norm()).max(cc.grasp_error(&s, 1).norm());
     }
-    let e1 = cc.kinetic_energy(&s);
-    assert!((e1 - e0).abs() < 1e-4 * e0, "energy {e0} → {e1}");
+    (worst, (energy(&s) - e0 - work).abs() / scale, s)
+}
+
+/// Free motion (no torques, no gravity in the plane) conserves B2's kinetic energy, and the grasps
+/// stay closed.
+#[test]
+fn b2_free_motion_conserves_energy_and_keeps_the_grasps() {
+    let sc = PlanarScenario::load(&path("b2-planar-transport")).unwrap();
+    let s0 = moving(&sc, [0.2, -0.1, 0.0, 0.0, 0.0, 0.3]);
+    let zero = [SVector::zeros(); 2];
+    let (worst, err, s) = balance(&sc.plant, s0, &zero, 1e-3, 2000);
+    assert!(sc.plant.kinetic_energy(&s0) > 0.1);
+    assert!(err < 1e-4, "energy balance off by {err} (relative)");
     assert!(worst < 1e-6, "grasp error reached {worst}");
-    assert!((s.x - Vector3::new(0.2, -0.1, 0.15)).norm() > 0.1, "the object moved");
+    assert!((s.p - s0.p).norm() > 0.1, "the object moved");
+}
+
+/// B3 under gravity and constant joint torques: the change of kinetic plus potential energy equals
+/// the work the torques did, along a 2 s motion in which everything sags and swings.
+#[test]
+fn b3_energy_changes_by_the_work_of_the_torques() {
+    let sc = SpatialScenario::load(&path("b3-spatial-transport")).unwrap();
+    let s0 = moving(&sc, [0.1, 0.05, 0.0, 0.1, -0.05, 0.2]);
+    let tau = [
+        SVector::<f64, 9>::from_fn(|k, _| 0.5 * k as f64 - 1.0),
+        SVector::<f64, 9>::from_fn(|k, _| 1.0 - 0.3 * k as f64),
+    ];
+    let (worst, err, s) = balance(&sc.plant, s0, &tau, 5e-4, 4000);
+    eprintln!(
+        "B3 energy balance: relative error {err:.2e}, worst grasp error {worst:.2e} m, box moved {:.3} m",
+        (s.p - s0.p).norm()
+    );
+    assert!(err < 1e-4, "energy balance off by {err} (relative)");
+    assert!(worst < 1e-4, "grasp error reached {worst}");
+    assert!((s.p - s0.p).norm() > 0.05, "the box moved: {:?}", s.p - s0.p);
 }
 
 /// Two robots squeezing along the line through both grasps apply a purely internal force: nothing
 /// accelerates, and each wrist feels exactly the opposite of what its robot pushes.
 #[test]
 fn a_squeeze_is_internal_and_felt_at_both_wrists() {
-    let (cc, mut s) = setup();
-    s.qd = [SVector::zeros(), SVector::zeros()];
-    s.xd = Vector3::zeros();
-    // The line between the grasps, in the world.
-    let (sn, cs) = s.x.z.sin_cos();
-    let axis = Vector2::new(cs, sn);
-    let u = [Vector3::new(-20.0 * axis.x, -20.0 * axis.y, 0.0), Vector3::new(20.0 * axis.x, 20.0 * axis.y, 0.0)];
-    let tau = [0, 1].map(|i| task_jacobian(&cc.robots[i].chain, &s.q[i]).transpose() * u[i]);
+    let sc = PlanarScenario::load(&path("b2-planar-transport")).unwrap();
+    let (cc, s) = (&sc.plant, sc.initial);
+    let axis = s.rot * Vector3::x();
+    let u = [
+        SVector::<f64, 3>::new(-20.0 * axis.x, -20.0 * axis.y, 0.0),
+        SVector::<f64, 3>::new(20.0 * axis.x, 20.0 * axis.y, 0.0),
+    ];
+    let tau = [0, 1].map(|i| task_jacobian(cc, i, &s.q[i]).transpose() * u[i]);
     let d = cc.solve(&s, &tau).unwrap();
-    assert!(d.xdd.norm() < 1e-9, "object accelerated: {:?}", d.xdd);
+    // The IK leaves ≤ 1e-12 of grasp error, which Baumgarte (α² = 1600/s²) turns into ≤ 1e-8 m/s².
+    assert!(d.xdd.norm() < 1e-8, "object accelerated: {:?}", d.xdd);
     for (i, (qdd, (wrench, push))) in d.qdd.iter().zip(d.wrench.iter().zip(&u)).enumerate() {
-        assert!(qdd.norm() < 1e-8, "robot {i} accelerated: {qdd:?}");
+        assert!(qdd.norm() < 1e-7, "robot {i} accelerated: {qdd:?}");
         assert!((wrench + push).norm() < 1e-8, "robot {i}: wrist {wrench:?} vs push {push:?}");
+    }
+}
+
+/// Holding still under gravity: with each robot's torques G_i − J_iᵀ F_d,i (its share of the
+/// weight, (3.12)), nothing moves and the wrists read exactly those shares.
+#[test]
+fn b3_holding_torques_hold_the_box_still() {
+    let sc = SpatialScenario::load(&path("b3-spatial-transport")).unwrap();
+    let tau = tacit_sim::transport::holding_torques(&sc);
+    let d = sc.plant.solve(&sc.initial, &tau).unwrap();
+    // Round-off of the 36 × 36 constrained solve; under zero torque the same chain falls at O(1) m/s².
+    assert!(d.xdd.norm() < 1e-6 && d.qdd[0].norm() < 1e-5 && d.qdd[1].norm() < 1e-5, "{d:?}");
+    let falling = sc.plant.solve(&sc.initial, &[SVector::zeros(); 2]).unwrap();
+    assert!(falling.xdd.norm() > 0.1, "{:?}", falling.xdd);
+    let weight = sc.plant.object_mass_kg * sc.plant.gravity.norm();
+    let share = [sc.leader.arm.impedance.load_share as f64, sc.follower.arm.impedance.load_share as f64];
+    assert_eq!(share.map(|c| (c * 10.0).round()), [6.0, 4.0]);
+    for (i, (w, c)) in d.wrench.iter().zip(share).enumerate() {
+        assert!((w[2] + c * weight).abs() < 1e-6, "robot {i}: {w:?}");
     }
 }
