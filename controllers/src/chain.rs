@@ -8,6 +8,27 @@
 
 use nalgebra::{Matrix3, Matrix4, RealField, SMatrix, SVector, Vector3};
 
+/// The scalars a chain computes in: f32 on the robot, f64 in the simulator's plant and the tests.
+///
+/// Only the joint angle's sine and cosine differ: f32 uses [`crate::math::sincos`], because
+/// `libm::sinf`/`cosf` work in double precision, which the Cortex-M4F emulates in software.
+pub trait Scalar: RealField + Copy {
+    /// (sin x, cos x).
+    fn sin_cos_joint(self) -> (Self, Self);
+}
+
+impl Scalar for f32 {
+    fn sin_cos_joint(self) -> (f32, f32) {
+        crate::math::sincos(self)
+    }
+}
+
+impl Scalar for f64 {
+    fn sin_cos_joint(self) -> (f64, f64) {
+        (libm::sin(self), libm::cos(self))
+    }
+}
+
 /// The largest chain supported.
 pub const MAX_JOINTS: usize = 9;
 
@@ -22,7 +43,7 @@ pub enum Joint {
 /// One row of the (standard) DH table, T = Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α), with the link's
 /// inertial data in its own frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Link<T: RealField + Copy> {
+pub struct Link<T: Scalar> {
     pub joint: Joint,
     pub a: T,
     pub alpha: T,
@@ -35,14 +56,18 @@ pub struct Link<T: RealField + Copy> {
     pub com: Vector3<T>,
     /// Inertia about the centre of mass, in the link frame.
     pub inertia: Matrix3<T>,
+    /// sin α and cos α, computed once by [`Link::from_dh`].
+    pub sin_alpha: T,
+    pub cos_alpha: T,
 }
 
-impl<T: RealField + Copy> Link<T> {
+impl<T: Scalar> Link<T> {
     /// A link from its DH row `[a, α, d, θ]` and its inertial data (centre of mass and inertia about
     /// it, both in the link frame).
     pub fn from_dh(joint: Joint, dh: [T; 4], mass: T, com: Vector3<T>, inertia: Matrix3<T>) -> Self {
         let [a, alpha, d, theta] = dh;
-        Link { joint, a, alpha, d, theta, mass, com, inertia }
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        Link { joint, a, alpha, d, theta, mass, com, inertia, sin_alpha, cos_alpha }
     }
 }
 
@@ -50,50 +75,47 @@ impl<T: RealField + Copy> Link<T> {
 ///
 /// DH puts joint 1's axis on z₀, so a base that slides along world x needs `base` to turn z₀ onto x.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Chain<T: RealField + Copy, const N: usize> {
+pub struct Chain<T: Scalar, const N: usize> {
     pub base: Matrix4<T>,
     pub links: [Link<T>; N],
     pub gravity: Vector3<T>,
 }
 
-/// A link's homogeneous transform for joint value `q` (DH convention).
-fn dh<T: RealField + Copy>(l: &Link<T>, q: T) -> Matrix4<T> {
+/// T · A for homogeneous transforms whose last row is (0, 0, 0, 1): the rotation and translation
+/// parts only (36 multiplies where a 4 × 4 product takes 64).
+fn compose<T: Scalar>(t: &Matrix4<T>, r_a: &Matrix3<T>, p_a: &Vector3<T>) -> Matrix4<T> {
+    let r = rot(t);
+    let rr = r * r_a;
+    let p = r * p_a + pos(t);
+    let mut out = Matrix4::identity();
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&rr);
+    out.fixed_view_mut::<3, 1>(0, 3).copy_from(&p);
+    out
+}
+
+/// A link's transform for joint value `q` (DH convention, T = Rot_z(θ) Trans_z(d) Trans_x(a)
+/// Rot_x(α)), as rotation and translation.
+fn dh<T: Scalar>(l: &Link<T>, q: T) -> (Matrix3<T>, Vector3<T>) {
     let (theta, d) = match l.joint {
         Joint::Revolute => (l.theta + q, l.d),
         Joint::Prismatic => (l.theta, l.d + q),
     };
-    let (st, ct) = theta.sin_cos();
-    let (sa, ca) = l.alpha.sin_cos();
+    let (st, ct) = theta.sin_cos_joint();
+    let (sa, ca) = (l.sin_alpha, l.cos_alpha);
     let z = T::zero();
-    Matrix4::new(
-        ct,
-        -st * ca,
-        st * sa,
-        l.a * ct, //
-        st,
-        ct * ca,
-        -ct * sa,
-        l.a * st, //
-        z,
-        sa,
-        ca,
-        d, //
-        z,
-        z,
-        z,
-        T::one(),
-    )
+    let r = Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, z, sa, ca);
+    (r, Vector3::new(l.a * ct, l.a * st, d))
 }
 
-fn rot<T: RealField + Copy>(m: &Matrix4<T>) -> Matrix3<T> {
+fn rot<T: Scalar>(m: &Matrix4<T>) -> Matrix3<T> {
     m.fixed_view::<3, 3>(0, 0).into_owned()
 }
 
-fn pos<T: RealField + Copy>(m: &Matrix4<T>) -> Vector3<T> {
+fn pos<T: Scalar>(m: &Matrix4<T>) -> Vector3<T> {
     m.fixed_view::<3, 1>(0, 3).into_owned()
 }
 
-impl<T: RealField + Copy, const N: usize> Chain<T, N> {
+impl<T: Scalar, const N: usize> Chain<T, N> {
     const FITS: () = assert!(N >= 1 && N <= MAX_JOINTS, "a chain has 1 to 9 joints");
 
     /// T₀ᵢ for every link: the frame after joint i, in the base frame (3.1).
@@ -102,7 +124,8 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let mut out = [Matrix4::identity(); N];
         let mut t = self.base;
         for (i, l) in self.links.iter().enumerate() {
-            t *= dh(l, q[i]);
+            let (r, p) = dh(l, q[i]);
+            t = compose(&t, &r, &p);
             out[i] = t;
         }
         out
@@ -148,17 +171,47 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         self.mass_matrix_at(&self.frames(q))
     }
 
-    /// [`Self::mass_matrix`] from frames already computed by [`Self::frames`].
+    /// [`Self::mass_matrix`] from frames already computed by [`Self::frames`]. Link i's centre-of-mass
+    /// Jacobian has columns only for joints 0..=i, so only that block of the symmetric sum is formed.
     pub fn mass_matrix_at(&self, f: &[Matrix4<T>; N]) -> SMatrix<T, N, N> {
+        // Joint j moves about/along z of frame j−1, through its origin.
+        let mut axis = [Vector3::zeros(); N];
+        let mut origin = [Vector3::zeros(); N];
+        for j in 0..N {
+            let prev = if j == 0 { &self.base } else { &f[j - 1] };
+            axis[j] = rot(prev).column(2).into_owned();
+            origin[j] = pos(prev);
+        }
         let mut m = SMatrix::<T, N, N>::zeros();
+        let mut jv = [Vector3::zeros(); N];
+        let mut jw = [Vector3::zeros(); N];
         for (i, l) in self.links.iter().enumerate() {
             let r = rot(&f[i]);
             let c = pos(&f[i]) + r * l.com;
-            let j = self.point_jacobian(f, i, &c);
-            let jv = j.fixed_view::<3, N>(0, 0);
-            let jw = j.fixed_view::<3, N>(3, 0);
             let i_world = r * l.inertia * r.transpose();
-            m += jv.transpose() * jv * l.mass + jw.transpose() * i_world * jw;
+            for j in 0..=i {
+                match self.links[j].joint {
+                    Joint::Revolute => {
+                        jv[j] = axis[j].cross(&(c - origin[j]));
+                        jw[j] = axis[j];
+                    }
+                    Joint::Prismatic => {
+                        jv[j] = axis[j];
+                        jw[j] = Vector3::zeros();
+                    }
+                }
+            }
+            for a in 0..=i {
+                let iw_a = i_world * jw[a];
+                for b in a..=i {
+                    m[(a, b)] += jv[a].dot(&jv[b]) * l.mass + iw_a.dot(&jw[b]);
+                }
+            }
+        }
+        for a in 0..N {
+            for b in 0..a {
+                m[(a, b)] = m[(b, a)];
+            }
         }
         m
     }
@@ -281,7 +334,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
 /// Operational-space quantities of a chain for an `R`-coordinate task (rows of the geometric
 /// Jacobian picked by `rows`: e.g. x, y, yaw = [0, 1, 5] for planar tasks).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TaskSpace<T: RealField + Copy, const R: usize, const N: usize> {
+pub struct TaskSpace<T: Scalar, const R: usize, const N: usize> {
     /// J: the task Jacobian, ẋ = J q̇.
     pub jacobian: SMatrix<T, R, N>,
     /// Λ = (J M⁻¹ Jᵀ)⁻¹: the task-space inertia M_i of (3.5).
@@ -290,17 +343,16 @@ pub struct TaskSpace<T: RealField + Copy, const R: usize, const N: usize> {
     pub jbar: SMatrix<T, N, R>,
 }
 
-impl<T: RealField + Copy, const R: usize, const N: usize> TaskSpace<T, R, N> {
+impl<T: Scalar, const R: usize, const N: usize> TaskSpace<T, R, N> {
     /// τ = Jᵀ U + (I − Jᵀ J̄ᵀ) τ_in, thesis (3.6): the task force U and a secondary torque that
     /// produces no task acceleration.
     pub fn torques(&self, u: &SVector<T, R>, tau_in: &SVector<T, N>) -> SVector<T, N> {
-        let jt = self.jacobian.transpose();
-        let null = SMatrix::<T, N, N>::identity() - jt * self.jbar.transpose();
-        jt * u + null * tau_in
+        // Jᵀu + (I − JᵀJ̄ᵀ)τ_in = Jᵀ(u − J̄ᵀτ_in) + τ_in, without forming the N × N projector.
+        self.jacobian.transpose() * (u - self.jbar.transpose() * tau_in) + tau_in
     }
 }
 
-impl<T: RealField + Copy, const N: usize> Chain<T, N> {
+impl<T: Scalar, const N: usize> Chain<T, N> {
     /// The task-space model at `q`, or `None` at a singular configuration (J M⁻¹ Jᵀ not invertible).
     pub fn task_space<const R: usize>(&self, q: &SVector<T, N>, rows: [usize; R]) -> Option<TaskSpace<T, R, N>> {
         let full = self.jacobian(q);

@@ -2,7 +2,7 @@
 
 use crate::controller::{Controller, Reply as _};
 use crate::status::{flags, Mode};
-use crate::wire::{encode, DecodeStats, Decoder, Frame, FrameError, SeqPolicy, ToRobot};
+use crate::wire::{DecodeStats, Decoder, Encoder, Frame, FrameError, SeqPolicy, ToRobot};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -36,6 +36,7 @@ pub struct Reply {
 pub struct Endpoint<C: Controller> {
     ctrl: C,
     decoder: Decoder,
+    encoder: Encoder,
     last: C::Command,
     last_seq: u32,
     frame_errors: u16,
@@ -54,6 +55,7 @@ where
         Endpoint {
             ctrl,
             decoder: Decoder::new(SeqPolicy::Increasing),
+            encoder: Encoder::new(),
             last: <C::Command as crate::controller::Reply>::idle(Mode::Unconfigured, 0),
             last_seq: 0,
             frame_errors: 0,
@@ -128,7 +130,7 @@ where
         }
         cmd.status_mut().frame_errors = self.frame_errors;
         // A Command always fits MAX_FRAME; with a smaller buffer, answering nothing is the safe failure.
-        let len = encode(seq, &cmd, out).ok()?;
+        let len = self.encoder.encode(seq, &cmd, out).ok()?;
         Some(Reply { len, event })
     }
 }

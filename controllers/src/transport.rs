@@ -444,9 +444,10 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         // The robot in task space (3.5): Λ, J̄, h = C q̇ + G and the bias J̇ q̇.
         let jac = select_rows::<R, N>(jac_full);
         let m = self.chain.mass_matrix_at(frames);
-        let m_inv = m.cholesky()?.inverse();
-        let lambda = (jac * m_inv * jac.transpose()).try_inverse()?;
-        let jbar = m_inv * jac.transpose() * lambda;
+        // M⁻¹Jᵀ by a Cholesky solve (M is symmetric positive definite), without forming M⁻¹.
+        let m_inv_jt = m.cholesky()?.solve(&jac.transpose());
+        let lambda = (jac * m_inv_jt).try_inverse()?;
+        let jbar = m_inv_jt * lambda;
         let (h, bias_full) = self.chain.newton_euler_at(frames, &s.qd, &SVector::zeros(), &self.chain.gravity);
         let jd_qd = select::<R>(&bias_full);
         // U = −F + Λ(a_ee − J̇q̇) + J̄ᵀh: (3.10) in the end effector's coordinates.
@@ -454,8 +455,9 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         // τ_in = −k∇V − d q̇ (3.6), and τ = JᵀU + (I − JᵀJ̄ᵀ)(τ_in + h).
         let post = &self.p.posture;
         let tau_in = -(s.q - post.rest).component_mul(&post.stiffness) - s.qd * post.damping;
-        let null = SMatrix::<f32, N, N>::identity() - jac.transpose() * jbar.transpose();
-        let tau = jac.transpose() * u + null * (tau_in + h);
+        // (I − JᵀJ̄ᵀ)w = w − Jᵀ(J̄ᵀw), without forming the N × N projector.
+        let w = tau_in + h;
+        let tau = jac.transpose() * (u - jbar.transpose() * w) + w;
         Some((tau, u))
     }
 

@@ -13,7 +13,8 @@ use core::fmt;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-/// Largest payload (postcard bytes + 4 CRC bytes) of any frame.
+/// Largest payload (postcard bytes + 4 CRC bytes) of any frame: sized for the largest `Configure`,
+/// a 9-joint arm's DH table with its impedance, posture, path and estimator (about 850 bytes).
 pub const MAX_PAYLOAD: usize = 1024;
 /// Largest encoded frame, COBS overhead and the `0x00` delimiter included.
 pub const MAX_FRAME: usize = corncobs::max_encoded_len(MAX_PAYLOAD);
@@ -112,20 +113,47 @@ pub enum EncodeError {
 }
 
 /// Encodes `Frame { seq, msg }` into `out`, delimiter included; returns the byte count.
+///
+/// Clears a [`MAX_PAYLOAD`] scratch buffer per call; a loop that encodes every tick keeps an
+/// [`Encoder`] instead.
 pub fn encode<M: Serialize>(seq: u32, msg: &M, out: &mut [u8]) -> Result<usize, EncodeError> {
-    let mut payload = [0u8; MAX_PAYLOAD];
-    let body_len = postcard::to_slice(&Frame { seq, msg }, &mut payload[..MAX_PAYLOAD - CRC_LEN])
-        .map_err(|_| EncodeError::TooLarge)?
-        .len();
-    let crc = CRC.checksum(payload.get(..body_len).ok_or(EncodeError::TooLarge)?);
-    let total = body_len + CRC_LEN;
-    payload.get_mut(body_len..total).ok_or(EncodeError::TooLarge)?.copy_from_slice(&crc.to_le_bytes());
-    let src = payload.get(..total).ok_or(EncodeError::TooLarge)?;
-    // corncobs panics on a short output buffer: check its worst case first. It writes the delimiter.
-    if out.len() < corncobs::max_encoded_len(total) {
-        return Err(EncodeError::TooLarge);
+    Encoder::new().encode(seq, msg, out)
+}
+
+/// A frame encoder that owns its scratch buffer, so that encoding a small frame costs what the
+/// frame does and not a clear of [`MAX_PAYLOAD`] bytes.
+#[derive(Clone, Debug)]
+pub struct Encoder {
+    scratch: [u8; MAX_PAYLOAD],
+}
+
+impl Default for Encoder {
+    fn default() -> Self {
+        Self::new()
     }
-    Ok(corncobs::encode_buf(src, out))
+}
+
+impl Encoder {
+    pub const fn new() -> Self {
+        Encoder { scratch: [0; MAX_PAYLOAD] }
+    }
+
+    /// Encodes `Frame { seq, msg }` into `out`, delimiter included; returns the byte count.
+    pub fn encode<M: Serialize>(&mut self, seq: u32, msg: &M, out: &mut [u8]) -> Result<usize, EncodeError> {
+        let payload = &mut self.scratch;
+        let body_len = postcard::to_slice(&Frame { seq, msg }, &mut payload[..MAX_PAYLOAD - CRC_LEN])
+            .map_err(|_| EncodeError::TooLarge)?
+            .len();
+        let crc = CRC.checksum(payload.get(..body_len).ok_or(EncodeError::TooLarge)?);
+        let total = body_len + CRC_LEN;
+        payload.get_mut(body_len..total).ok_or(EncodeError::TooLarge)?.copy_from_slice(&crc.to_le_bytes());
+        let src = payload.get(..total).ok_or(EncodeError::TooLarge)?;
+        // corncobs panics on a short output buffer: check its worst case first. It writes the delimiter.
+        if out.len() < corncobs::max_encoded_len(total) {
+            return Err(EncodeError::TooLarge);
+        }
+        Ok(corncobs::encode_buf(src, out))
+    }
 }
 
 /// Whether the decoder requires strictly increasing sequence numbers.

@@ -143,15 +143,9 @@ fn f32_model_agrees_with_f64() {
     let c = robot(9.81);
     let c32 = Chain::<f32, N> {
         base: c.base.cast(),
-        links: c.links.map(|l| Link {
-            joint: l.joint,
-            a: l.a as f32,
-            alpha: l.alpha as f32,
-            d: l.d as f32,
-            theta: l.theta as f32,
-            mass: l.mass as f32,
-            com: l.com.cast(),
-            inertia: l.inertia.cast(),
+        links: c.links.map(|l| {
+            let dh = [l.a as f32, l.alpha as f32, l.d as f32, l.theta as f32];
+            Link::from_dh(l.joint, dh, l.mass as f32, l.com.cast(), l.inertia.cast())
         }),
         gravity: c.gravity.cast(),
     };

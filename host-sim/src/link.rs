@@ -7,7 +7,7 @@ use serde::Serialize;
 use std::convert::Infallible;
 use std::marker::PhantomData;
 use tacit_controllers::endpoint::Endpoint;
-use tacit_controllers::wire::{encode, Decoder, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
+use tacit_controllers::wire::{Decoder, Encoder, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
 use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
 
 /// How a link failed.
@@ -84,6 +84,8 @@ pub struct Framed<C, T> {
     robot: &'static str,
     seq: u32,
     decoder: Decoder,
+    encoder: Box<Encoder>,
+    out: Box<[u8; MAX_FRAME]>,
     rx: [u8; 256],
     rx_len: usize,
     rx_pos: usize,
@@ -101,6 +103,8 @@ impl<C, T> Framed<C, T> {
             robot,
             seq: 0,
             decoder: Decoder::new(SeqPolicy::Any),
+            encoder: Box::new(Encoder::new()),
+            out: Box::new([0; MAX_FRAME]),
             rx: [0; 256],
             rx_len: 0,
             rx_pos: 0,
@@ -141,9 +145,8 @@ where
 
     fn send_msg(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<(), LinkError> {
         let robot = self.robot;
-        let mut out = [0u8; MAX_FRAME];
-        let n = encode(self.seq, msg, &mut out).map_err(|_| LinkError::Encode { robot })?;
-        self.io.write_all(&out[..n]).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+        let n = self.encoder.encode(self.seq, msg, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })?;
+        self.io.write_all(&self.out[..n]).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
         self.io.flush().map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
         self.seq = self.seq.wrapping_add(1);
         Ok(())
@@ -209,6 +212,7 @@ where
 #[derive(Debug)]
 pub struct Loopback<C: Controller> {
     endpoint: Endpoint<C>,
+    scratch: Box<[u8; MAX_FRAME]>,
     replies: Vec<u8>,
     read_pos: usize,
 }
@@ -221,7 +225,12 @@ where
     C::Command: Serialize,
 {
     pub fn new(ctrl: C) -> Self {
-        Loopback { endpoint: Endpoint::new(ctrl), replies: Vec::with_capacity(2 * MAX_FRAME), read_pos: 0 }
+        Loopback {
+            endpoint: Endpoint::new(ctrl),
+            scratch: Box::new([0; MAX_FRAME]),
+            replies: Vec::with_capacity(2 * MAX_FRAME),
+            read_pos: 0,
+        }
     }
 
     /// The endpoint inside.
@@ -248,10 +257,10 @@ where
         }
         let mut rest = buf;
         while !rest.is_empty() {
-            let at = self.replies.len();
-            self.replies.resize(at + MAX_FRAME, 0);
-            let (used, reply) = self.endpoint.feed(rest, &mut self.replies[at..]);
-            self.replies.truncate(at + reply.map_or(0, |r| r.len));
+            let (used, reply) = self.endpoint.feed(rest, &mut self.scratch[..]);
+            if let Some(r) = reply {
+                self.replies.extend_from_slice(&self.scratch[..r.len]);
+            }
             rest = rest.get(used..).unwrap_or(&[]);
         }
         Ok(buf.len())

@@ -34,9 +34,14 @@ fn list_shows_every_shipped_scenario_on_one_line() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 11, "{text}");
-    for name in ["a1-follower-manoeuvres.toml", "a5-closed-loop-backward-pos-1khz.toml", "b1-sinusoid-1d-baseline.toml"]
-    {
+    assert_eq!(lines.len(), 13, "{text}");
+    for name in [
+        "a1-follower-manoeuvres.toml",
+        "a5-closed-loop-backward-pos-1khz.toml",
+        "b1-sinusoid-1d-baseline.toml",
+        "b2-planar-transport.toml",
+        "b3-spatial-transport.toml",
+    ] {
         assert_eq!(lines.iter().filter(|l| l.contains(name)).count(), 1, "{name} in {text}");
     }
     assert!(!text.contains("INVALID"), "{text}");

@@ -18,7 +18,7 @@ use tacit_tests::{first_difference, load};
 
 fn options(log_dir: Option<PathBuf>) -> QemuOptions {
     let o = QemuOptions { log_dir, ..Default::default() };
-    for img in ["leader", "follower", "manip-leader", "manip-follower"] {
+    for img in ["leader", "follower", "manip-leader", "manip-follower", "arm-leader", "arm-follower"] {
         assert!(
             o.images.join(img).is_file(),
             "firmware image {} missing: build it with `cargo xtask firmware`",
@@ -299,4 +299,39 @@ fn pil_b1_is_bit_exact_with_the_host() {
         }
     }
     assert_eq!(ticks, 5000);
+}
+
+/// Scenario B2 on the `arm-leader`/`arm-follower` images (each computing its own arm dynamics from
+/// the DH table in its Configure frame): every command bit-identical to `bytes`, tick by tick.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_b2_is_bit_exact_with_the_host() {
+    use tacit_sim::transport::{ArmRecord, ArmSim, PlanarScenario};
+    let p = tacit_sim::default_scenario_dir().join("manipulator/b2-planar-transport.toml");
+    let mut sc = PlanarScenario::load(&p).unwrap();
+    sc.sim.duration_s = 3.0;
+    let opts = options(None);
+    let mut on_chip = ArmSim::new_qemu(&sc, &opts).unwrap();
+    let mut on_host = ArmSim::new(&sc, tacit_sim::LinkKind::Bytes).unwrap();
+    let bits = |r: &ArmRecord<3, 6>| {
+        let mut v: Vec<u64> =
+            r.pose.iter().chain(r.wrench[0].iter()).chain(r.wrench[1].iter()).map(|x| x.to_bits()).collect();
+        for c in [&r.cmd_l, &r.cmd_f] {
+            v.extend(c.torque.iter().chain(c.task_force.iter()).chain(c.desired.iter()).map(|x| x.to_bits() as u64));
+            v.push(c.status.word() as u64);
+        }
+        v
+    };
+    let mut ticks = 0;
+    loop {
+        match (on_chip.step().unwrap().copied(), on_host.step().unwrap().copied()) {
+            (None, None) => break,
+            (Some(a), Some(b)) => {
+                assert!(bits(&a) == bits(&b), "tick {}: {a:?} vs {b:?}", a.tick);
+                ticks += 1;
+            }
+            _ => panic!("runs of different length"),
+        }
+    }
+    assert_eq!(ticks, 3000);
 }

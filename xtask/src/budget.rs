@@ -35,7 +35,7 @@ struct Spec {
     report: &'static [(&'static str, &'static str)],
 }
 
-const SPECS: [Spec; 4] = [
+const SPECS: [Spec; 5] = [
     Spec {
         scenario: "a1-follower-manoeuvres-1khz",
         rate_hz: None,
@@ -56,6 +56,14 @@ const SPECS: [Spec; 4] = [
         scenario: "b1-sinusoid-1d",
         rate_hz: None,
         report: &[("manip-follower", "B1 follower, PPC estimator"), ("manip-leader", "B1 leader (impedance)")],
+    },
+    Spec {
+        scenario: "b2-planar-transport",
+        rate_hz: None,
+        report: &[
+            ("arm-follower", "B2 follower, 6-joint arm, PPC estimator ×3"),
+            ("arm-leader", "B2 leader, 6-joint arm, waypoints"),
+        ],
     },
 ];
 
@@ -173,7 +181,7 @@ pub(crate) fn run() -> Result {
         } else {
             "—".to_string()
         };
-        let tick_limit = if role.starts_with("manip") { GOAL_TICK_B } else { GOAL_TICK };
+        let tick_limit = if role.starts_with("manip") || role.starts_with("arm") { GOAL_TICK_B } else { GOAL_TICK };
         let tick_goal = if f <= tick_limit { "met" } else { "**not met**" };
         let _ = writeln!(
             md,
