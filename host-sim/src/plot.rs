@@ -519,7 +519,14 @@ pub fn write_arm_plots(
                 next += 1.0;
             }
         }
-        legend(&mut chart)
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()?;
+        Ok(())
     })?);
     Ok(written)
 }
