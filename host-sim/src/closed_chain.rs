@@ -93,12 +93,14 @@ pub fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
     axis2 * k
 }
 
-fn task_jacobian<const R: usize, const N: usize>(full: &SMatrix<f64, 6, N>) -> SMatrix<f64, R, N> {
+/// The task rows of a 6 × N geometric Jacobian.
+pub fn task_jacobian<const R: usize, const N: usize>(full: &SMatrix<f64, 6, N>) -> SMatrix<f64, R, N> {
     let rows = task_rows::<R>();
     SMatrix::from_fn(|k, c| full[(rows[k], c)])
 }
 
-fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
+/// J_oi of (3.3) for the world-axes lever `l`, task rows and columns.
+pub fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
     let rows = task_rows::<R>();
     let mut full = SMatrix::<f64, 6, 6>::identity();
     full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-l.cross_matrix()));

@@ -201,25 +201,42 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
         tw.finish().context("writing trace.csv")?;
     }
     if let Some(dir) = &opts.out {
-        let summary = serde_json::json!({
-            "scenario": sc.name,
-            "description": sc.description,
-            "link": opts.link.name(),
-            "control_rate_hz": sc.sim.control_rate_hz,
-            "steps": metrics.steps,
-            "wall_s": wall_s,
-            "steps_per_s": metrics.steps as f64 / wall_s.max(1e-9),
-            "metrics": metrics,
-        });
-        let p = dir.join("summary.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
-            .with_context(|| format!("cannot write {}", p.display()))?;
-        files.push(p);
+        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+        files.push(write_summary(dir, &run, metrics.steps, serde_json::json!({ "metrics": metrics }))?);
         if opts.plots {
             files.extend(plot::write_manip_plots(dir, &sc.name, &points)?);
         }
     }
     Ok(ManipRunOutput { metrics, wall_s, files })
+}
+
+/// What every Scenario B `summary.json` starts with.
+struct RunFacts<'a> {
+    name: &'a str,
+    description: &'a str,
+    link: LinkKind,
+    sim: &'a scenario::SimSection,
+    wall_s: f64,
+}
+
+/// Writes `dir/summary.json`: the run's facts, then the fields of `extra` (an object).
+fn write_summary(dir: &Path, run: &RunFacts<'_>, steps: u64, extra: serde_json::Value) -> Result<PathBuf> {
+    let mut summary = serde_json::json!({
+        "scenario": run.name,
+        "description": run.description,
+        "link": run.link.name(),
+        "control_rate_hz": run.sim.control_rate_hz,
+        "steps": steps,
+        "wall_s": run.wall_s,
+        "steps_per_s": steps as f64 / run.wall_s.max(1e-9),
+    });
+    if let (Some(m), serde_json::Value::Object(e)) = (summary.as_object_mut(), extra) {
+        m.extend(e);
+    }
+    let p = dir.join("summary.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("cannot write {}", p.display()))?;
+    Ok(p)
 }
 
 /// What one B2/B3 run produced.
@@ -274,29 +291,12 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
     }
     let claims = transport::claims(sc, &metrics);
     if let Some(dir) = &opts.out {
-        let summary = serde_json::json!({
-            "scenario": sc.name,
-            "description": sc.description,
-            "link": opts.link.name(),
-            "control_rate_hz": sc.sim.control_rate_hz,
-            "steps": metrics.steps,
-            "wall_s": wall_s,
-            "steps_per_s": metrics.steps as f64 / wall_s.max(1e-9),
-            "claims": claims.iter().map(|(c, ok)| serde_json::json!({"claim": c, "holds": ok})).collect::<Vec<_>>(),
-            "metrics": metrics,
-        });
-        let p = dir.join("summary.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
-            .with_context(|| format!("cannot write {}", p.display()))?;
-        files.push(p);
+        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+        let claims_json: Vec<_> = claims.iter().map(|(c, ok)| serde_json::json!({"claim": c, "holds": ok})).collect();
+        let extra = serde_json::json!({ "claims": claims_json, "metrics": metrics });
+        files.push(write_summary(dir, &run, metrics.steps, extra)?);
         if opts.plots {
-            let obstacles: Vec<[f64; 3]> = sc
-                .leader
-                .path
-                .field
-                .as_ref()
-                .map(|f| f.obstacles.iter().map(|o| o.map(|v| v as f64)).collect())
-                .unwrap_or_default();
+            let obstacles = sc.obstacles();
             files.extend(plot::write_arm_plots(dir, &sc.name, transport::suffixes::<R>(), &points, &obstacles)?);
         }
     }

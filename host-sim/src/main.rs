@@ -200,28 +200,17 @@ fn run_arm<const R: usize, const N: usize>(
 fn real_main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
-            let kind = tacit_sim::transport::file_kind(&scenario);
-            if kind.as_deref() == Some(tacit_sim::transport::PLANAR_KIND) {
-                let sc = tacit_sim::transport::PlanarScenario::load(&scenario)?;
-                return run_arm(
-                    &sc,
-                    link.kind(),
-                    out,
-                    trace_every,
-                    no_plots,
-                    qemu_options(qemu, icount_shift, images, Path::new("out")),
-                );
-            }
-            if kind.as_deref() == Some(tacit_sim::transport::SPATIAL_KIND) {
-                let sc = tacit_sim::transport::SpatialScenario::load(&scenario)?;
-                return run_arm(
-                    &sc,
-                    link.kind(),
-                    out,
-                    trace_every,
-                    no_plots,
-                    qemu_options(qemu, icount_shift, images, Path::new("out")),
-                );
+            let qopts = || qemu_options(qemu.clone(), icount_shift, images.clone(), Path::new("out"));
+            match tacit_sim::transport::file_kind(&scenario).as_deref() {
+                Some(tacit_sim::transport::PLANAR_KIND) => {
+                    let sc = tacit_sim::transport::PlanarScenario::load(&scenario)?;
+                    return run_arm(&sc, link.kind(), out, trace_every, no_plots, qopts());
+                }
+                Some(tacit_sim::transport::SPATIAL_KIND) => {
+                    let sc = tacit_sim::transport::SpatialScenario::load(&scenario)?;
+                    return run_arm(&sc, link.kind(), out, trace_every, no_plots, qopts());
+                }
+                _ => {}
             }
             if tacit_sim::manip::is_manip_file(&scenario) {
                 let sc = tacit_sim::manip::ManipScenario::load(&scenario)?;

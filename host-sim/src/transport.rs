@@ -408,6 +408,12 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
         (self.sim.duration_s * self.sim.control_rate_hz).round() as u64
     }
 
+    /// The leader's obstacles as (x, y, radius), empty without a potential field.
+    pub fn obstacles(&self) -> Vec<[f64; 3]> {
+        let field = self.leader.path.field.as_ref();
+        field.map(|f| f.obstacles.iter().map(|o| o.map(|v| v as f64)).collect()).unwrap_or_default()
+    }
+
     /// κ: the follower's error is e = κ(p_o − p_df).
     pub fn kappa(&self) -> f64 {
         let i = &self.follower.arm.impedance;
@@ -662,11 +668,7 @@ pub fn load_share_targets<const R: usize, const N: usize>(
     let bias6 = SVector::<f64, 6>::new(g.x, g.y, g.z, gyro.x, gyro.y, gyro.z);
     let bias = SVector::<f64, R>::from_fn(|k, _| bias6[rows[k]]);
     let load = mo * accel + bias;
-    let jo = |l: &Vector3<f64>| {
-        let mut full = SMatrix::<f64, 6, 6>::identity();
-        full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-l.cross_matrix()));
-        SMatrix::<f64, R, R>::from_fn(|a, b| full[(rows[a], rows[b])])
-    };
+    let jo = crate::closed_chain::object_jacobian::<R>;
     let (l0, l1) = (pl.lever(0, state), pl.lever(1, state));
     let (j0, j1) = (jo(&l0), jo(&l1));
     let rot6 = {
@@ -691,9 +693,7 @@ pub fn holding_torques<const R: usize, const N: usize>(sc: &ArmScenario<R, N>) -
     let (want, _) = load_share_targets(sc, s, &SVector::zeros());
     [0, 1].map(|i| {
         let c = &sc.plant.robots[i].chain;
-        let full = c.jacobian(&s.q[i]);
-        let rows = tacit_controllers::transport::task_rows::<R>();
-        let j = SMatrix::<f64, R, N>::from_fn(|k, col| full[(rows[k], col)]);
+        let j = crate::closed_chain::task_jacobian::<R, N>(&c.jacobian(&s.q[i]));
         c.gravity_torque(&s.q[i]) - j.transpose() * want[i]
     })
 }
@@ -712,13 +712,7 @@ pub fn run<const R: usize, const N: usize>(
     let steps = sim.steps();
     let tail_from = steps - steps / 4;
     let kappa = sc.kappa();
-    let obstacles: Vec<[f64; 3]> = sc
-        .leader
-        .path
-        .field
-        .as_ref()
-        .map(|f| f.obstacles.iter().map(|o| o.map(|v| v as f64)).collect())
-        .unwrap_or_default();
+    let obstacles = sc.obstacles();
     let mut m = ArmMetrics {
         kappa,
         max_abs_e_track: vec![0.0; R],

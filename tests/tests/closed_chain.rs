@@ -15,16 +15,7 @@ fn task_jacobian<const R: usize, const N: usize>(
     i: usize,
     q: &SVector<f64, N>,
 ) -> SMatrix<f64, R, N> {
-    let full = cc.robots[i].chain.jacobian(q);
-    let rows = task_rows::<R>();
-    SMatrix::from_fn(|k, c| full[(rows[k], c)])
-}
-
-fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
-    let rows = task_rows::<R>();
-    let mut full = SMatrix::<f64, 6, 6>::identity();
-    full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-l.cross_matrix()));
-    SMatrix::from_fn(|a, b| full[(rows[a], rows[b])])
+    tacit_sim::closed_chain::task_jacobian(&cc.robots[i].chain.jacobian(q))
 }
 
 /// The scenario's initial configuration, set moving with an object twist `twist` and joint
@@ -40,7 +31,7 @@ fn moving<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, twist: [f64; 6
     for i in 0..2 {
         let j = task_jacobian(cc, i, &s.q[i]);
         let jp = j.transpose() * (j * j.transpose()).try_inverse().unwrap();
-        s.qd[i] = jp * (object_jacobian::<R>(&cc.lever(i, &s)) * tw);
+        s.qd[i] = jp * (tacit_sim::closed_chain::object_jacobian::<R>(&cc.lever(i, &s)) * tw);
     }
     s
 }

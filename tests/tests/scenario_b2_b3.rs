@@ -2,8 +2,8 @@
 //! sharing and internal force, the sampled-data force loop in many coordinates, the one rule, and
 //! link equivalence.
 
-use nalgebra::{SMatrix, SVector, Vector3};
-use tacit_controllers::transport::{task_rows, ArmSensors};
+use nalgebra::{SMatrix, SVector};
+use tacit_controllers::transport::ArmSensors;
 use tacit_sim::transport::{self, ArmMetrics, ArmRecord, ArmScenario, ArmSim, PlanarScenario, SpatialScenario};
 use tacit_sim::LinkKind;
 
@@ -88,13 +88,8 @@ fn b3_each_robot_carries_its_share_and_the_set_internal_force() {
     // The internal part: what is left of the leader's wrench once its share of the load is taken
     // out, F_l + J_ol⁻ᵀ c_l G_o (at rest the load is the weight), against the set squeeze projected
     // through I − G^#G (3.9).
-    let rows = task_rows::<6>();
     let rot = *nalgebra::Rotation3::new(last.pose.fixed_rows::<3>(3).into_owned()).matrix();
-    let jo = |l: &Vector3<f64>| {
-        let mut full = SMatrix::<f64, 6, 6>::identity();
-        full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-l.cross_matrix()));
-        SMatrix::<f64, 6, 6>::from_fn(|a, b| full[(rows[a], rows[b])])
-    };
+    let jo = tacit_sim::closed_chain::object_jacobian::<6>;
     let (j0, j1) = (jo(&(rot * sc.plant.robots[0].grasp)), jo(&(rot * sc.plant.robots[1].grasp)));
     let load = SVector::<f64, 6>::new(0.0, 0.0, weight, 0.0, 0.0, 0.0);
     let internal0 = last.wrench[0] + j0.try_inverse().unwrap().transpose() * load * cl;
