@@ -10,6 +10,9 @@ use serde::{Deserialize, Serialize};
 pub struct Configure<P> {
     /// The fixed control rate; one `step` is one period 1/rate.
     pub control_rate_hz: f32,
+    /// Ticks without a new sensor frame on which the last one is reused, before the robot brakes
+    /// to zero and reports `LinkLost` (see [`crate::endpoint::Endpoint`]).
+    pub hold_ticks: u16,
     pub params: P,
 }
 
@@ -18,7 +21,8 @@ pub struct Configure<P> {
 /// Time inside is an integer tick count: the k-th `step` after `configure` runs at t = k / rate.
 pub trait Controller {
     type Params;
-    type Sensors;
+    /// One sensor frame's payload (plain data: the endpoint holds the last one).
+    type Sensors: Copy + core::fmt::Debug;
     /// What it answers each tick, carrying a [`Status`].
     type Command: Reply;
     /// Validates and applies a configuration; resets the tick count. A refusal keeps the previous state.

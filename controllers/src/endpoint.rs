@@ -12,12 +12,14 @@ type Inbound<C> = ToRobot<<C as Controller>::Params, <C as Controller>::Sensors>
 /// What the endpoint did with a completed frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Event {
-    /// A `Configure` frame was applied (Ok) or refused (Err).
+    /// A `Configure` frame was applied (Ok) or refused (Err); it is answered at once.
     Configured(Result<(), crate::config::ConfigError>),
-    /// A `Sensors` frame was stepped.
-    Stepped,
-    /// A frame was rejected.
+    /// A `Sensors` frame was accepted; the next control tick steps on it.
+    Received,
+    /// A frame was rejected: counted, not answered (the next tick's reply reports it).
     Rejected(FrameError),
+    /// A `Tick` frame ran one control period, answered with the command.
+    Ticked(Tick),
 }
 
 /// A reply written to the caller's buffer: its length, and what caused it.
@@ -27,18 +29,107 @@ pub struct Reply {
     pub event: Event,
 }
 
-/// One robot's controller behind the frame codec.
+/// What one control tick did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tick {
+    /// Stepped on a sensor frame that arrived since the last tick.
+    Fresh,
+    /// No new frame: stepped on the last one again (the k-th time in a row, k ≤ `hold_ticks`).
+    Held(u16),
+    /// No new frame for more than `hold_ticks` ticks: zero command, `LinkLost`; the controller's
+    /// clock is paused until frames return.
+    LinkLost,
+    /// No configuration, or no sensor frame yet since it: the idle command.
+    Idle,
+}
+
+/// A tick's reply: its length in the caller's buffer, and what the tick did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TickReply {
+    pub len: usize,
+    pub tick: Tick,
+}
+
+/// The missing-frame policy of one robot, shared by the [`Endpoint`] and the simulator's in-process
+/// link so that both behave the same (see [`Endpoint`] for the rules).
+#[derive(Clone, Copy, Debug)]
+pub struct FramePolicy<S> {
+    held: Option<(u32, S)>,
+    fresh: bool,
+    missed: u16,
+    hold_ticks: u16,
+    configured: bool,
+}
+
+impl<S: Copy> Default for FramePolicy<S> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<S: Copy> FramePolicy<S> {
+    pub const fn new() -> Self {
+        FramePolicy { held: None, fresh: false, missed: 0, hold_ticks: 0, configured: false }
+    }
+
+    /// A configuration was accepted: forget any held frame.
+    pub fn configured(&mut self, hold_ticks: u16) {
+        *self = FramePolicy { hold_ticks, configured: true, ..FramePolicy::new() };
+    }
+
+    /// A sensor frame arrived (frame `seq`).
+    pub fn received(&mut self, seq: u32, s: S) {
+        self.held = Some((seq, s));
+        self.fresh = true;
+    }
+
+    /// Runs one control period of `ctrl`: the command, the `seq` of the frame it used, and what it did.
+    pub fn tick<C: Controller<Sensors = S>>(&mut self, ctrl: &mut C) -> (u32, C::Command, Tick) {
+        match self.held {
+            Some((seq, s)) if self.configured => {
+                if self.fresh {
+                    self.fresh = false;
+                    self.missed = 0;
+                    (seq, ctrl.step(&s), Tick::Fresh)
+                } else if self.missed < self.hold_ticks {
+                    self.missed += 1;
+                    let mut c = ctrl.step(&s);
+                    c.status_mut().flags |= flags::STALE;
+                    (seq, c, Tick::Held(self.missed))
+                } else {
+                    self.missed = self.missed.saturating_add(1);
+                    (seq, C::Command::idle(Mode::LinkLost, flags::LINK_LOST), Tick::LinkLost)
+                }
+            }
+            _ => {
+                let (mode, f) =
+                    if self.configured { (Mode::Ready, 0) } else { (Mode::Unconfigured, flags::NOT_CONFIGURED) };
+                (0, C::Command::idle(mode, f), Tick::Idle)
+            }
+        }
+    }
+}
+
+/// One robot's controller behind the frame codec, driven by its own control clock.
 ///
-/// Every completed frame gets exactly one reply: the command for a `Sensors` frame, a zero command
-/// with mode `Ready` (or flag `CONFIG_REJECTED`) for a `Configure` frame, and for a rejected frame the
-/// last command again with `FRAME_ERROR` set and the error counted in `frame_errors`.
+/// Frames arrive asynchronously through [`Endpoint::feed`]; the control loop runs on
+/// [`Endpoint::tick`], once per period: on a `Tick` frame in the simulator's lockstep (a timer
+/// interrupt would call it on a robot). The semantics, identical on host and firmware:
+///
+/// - a `Configure` frame is applied and answered at once (mode `Ready`, or `CONFIG_REJECTED`);
+/// - a `Sensors` frame is kept for the next tick; a tick steps on it and answers with the command;
+/// - a tick with no new frame steps on the last one again, for at most `hold_ticks` ticks in a row
+///   (flag `STALE`); after that it answers zero with mode `LinkLost` (flag `LINK_LOST`) and pauses
+///   the controller's clock, until a frame returns and the next tick steps on it;
+/// - a rejected frame (COBS, CRC, decode, order, size) is counted and not answered; the next reply
+///   carries `FRAME_ERROR` and the count in `frame_errors`.
 #[derive(Debug)]
 pub struct Endpoint<C: Controller> {
     ctrl: C,
     decoder: Decoder,
     encoder: Encoder,
     last: C::Command,
-    last_seq: u32,
+    policy: FramePolicy<C::Sensors>,
     frame_errors: u16,
     error_since_reply: bool,
 }
@@ -57,7 +148,7 @@ where
             decoder: Decoder::new(SeqPolicy::Increasing),
             encoder: Encoder::new(),
             last: <C::Command as crate::controller::Reply>::idle(Mode::Unconfigured, 0),
-            last_seq: 0,
+            policy: FramePolicy::new(),
             frame_errors: 0,
             error_since_reply: false,
         }
@@ -68,7 +159,7 @@ where
         &self.ctrl
     }
 
-    /// The last command answered (for a rejected frame: the one repeated).
+    /// The last command answered.
     pub fn last_command(&self) -> &C::Command {
         &self.last
     }
@@ -83,54 +174,67 @@ where
         self.decoder.stats()
     }
 
-    /// Feeds one received byte; when it completes a frame, writes the reply into `out` (at least
-    /// [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes) and returns it.
+    /// Feeds one received byte; see [`Self::feed`].
     pub fn push(&mut self, byte: u8, out: &mut [u8]) -> Option<Reply> {
         self.feed(&[byte], out).1
     }
 
     /// Feeds received bytes up to the first frame they complete; returns how many were consumed and,
-    /// if a frame completed, the reply written into `out` (at least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes). Call again
-    /// with the rest.
+    /// if a frame completed, what happened. A `Configure` frame's answer is written into `out` (at
+    /// least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes) and `len` is its length; otherwise `len` is
+    /// 0 and nothing is sent. Call again with the rest.
     pub fn feed(&mut self, bytes: &[u8], out: &mut [u8]) -> (usize, Option<Reply>) {
         let (used, frame) = self.decoder.feed::<ToRobot<C::Params, C::Sensors>>(bytes);
-        (used, frame.and_then(|f| self.answer(f, out)))
+        (used, frame.map(|f| self.accept(f, out)))
     }
 
-    fn answer(&mut self, frame: Result<Frame<Inbound<C>>, FrameError>, out: &mut [u8]) -> Option<Reply> {
-        let (seq, mut cmd, event) = match frame {
+    fn accept(&mut self, frame: Result<Frame<Inbound<C>>, FrameError>, out: &mut [u8]) -> Reply {
+        match frame {
             Ok(Frame { seq, msg: ToRobot::Configure(cfg) }) => {
                 let r = self.ctrl.configure(&cfg);
                 let cmd = match r {
-                    Ok(()) => C::Command::idle(Mode::Ready, 0),
+                    Ok(()) => {
+                        self.policy.configured(cfg.hold_ticks);
+                        C::Command::idle(Mode::Ready, 0)
+                    }
                     Err(_) => C::Command::idle(self.last.status().mode, flags::CONFIG_REJECTED),
                 };
                 self.last = cmd;
-                (seq, cmd, Event::Configured(r))
+                let len = self.answer(seq, cmd, out);
+                Reply { len, event: Event::Configured(r) }
             }
             Ok(Frame { seq, msg: ToRobot::Sensors(s) }) => {
-                let cmd = self.ctrl.step(&s);
-                self.last = cmd;
-                (seq, cmd, Event::Stepped)
+                self.policy.received(seq, s);
+                Reply { len: 0, event: Event::Received }
+            }
+            Ok(Frame { msg: ToRobot::Tick, .. }) => {
+                let t = self.tick(out);
+                Reply { len: t.len, event: Event::Ticked(t.tick) }
             }
             Err(e) => {
                 self.frame_errors = self.frame_errors.saturating_add(1);
                 self.error_since_reply = true;
-                (self.last_seq, self.last, Event::Rejected(e))
+                Reply { len: 0, event: Event::Rejected(e) }
             }
-        };
-        if !matches!(event, Event::Rejected(_)) {
-            self.last_seq = seq;
         }
+    }
+
+    /// One control tick: steps on the newest sensor frame, or applies the missing-frame policy, and
+    /// writes the reply into `out` (at least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes).
+    pub fn tick(&mut self, out: &mut [u8]) -> TickReply {
+        let (seq, cmd, tick) = self.policy.tick(&mut self.ctrl);
+        self.last = cmd;
+        TickReply { len: self.answer(seq, cmd, out), tick }
+    }
+
+    /// Encodes `cmd` with the frame-error report; returns its length (0 if `out` is too small,
+    /// the safe failure: nothing is sent).
+    fn answer(&mut self, seq: u32, mut cmd: C::Command, out: &mut [u8]) -> usize {
         if self.error_since_reply {
             cmd.status_mut().flags |= flags::FRAME_ERROR;
-        }
-        if !matches!(event, Event::Rejected(_)) {
             self.error_since_reply = false;
         }
         cmd.status_mut().frame_errors = self.frame_errors;
-        // A Command always fits MAX_FRAME; with a smaller buffer, answering nothing is the safe failure.
-        let len = self.encoder.encode(seq, &cmd, out).ok()?;
-        Some(Reply { len, event })
+        self.encoder.encode(seq, &cmd, out).unwrap_or(0)
     }
 }

@@ -18,6 +18,8 @@ pub enum Mode {
     Fault = 3,
     /// Configured, waiting for the first `Sensors` frame (the answer to a `Configure` frame).
     Ready = 4,
+    /// No sensor frame for more than `hold_ticks` ticks: commands are zero until frames return.
+    LinkLost = 5,
 }
 
 /// Fault and event flags, one bit each.
@@ -38,6 +40,10 @@ pub mod flags {
     pub const CONFIG_REJECTED: u16 = 1 << 6;
     /// Sensors arrived before any valid configuration.
     pub const NOT_CONFIGURED: u16 = 1 << 7;
+    /// This command was computed from a held (repeated) sensor frame: no new frame arrived this tick.
+    pub const STALE: u16 = 1 << 8;
+    /// No sensor frame for more than `hold_ticks` ticks: the command is zero (mode `LinkLost`).
+    pub const LINK_LOST: u16 = 1 << 9;
 }
 
 /// Mode, flags and funnel margin: the status word carried in every `Command` frame.

@@ -34,12 +34,19 @@ pub struct Frame<M> {
     pub msg: M,
 }
 
-/// What the simulator sends a robot: its configuration once, then one sensor frame per tick.
+/// What the simulator sends a robot: its configuration once, then per tick a sensor frame and a
+/// `Tick`.
+///
+/// `Tick` stands for the robot's own control timer in the simulator's lockstep: it carries no data,
+/// and the robot runs one control period on it (see [`crate::endpoint::Endpoint`]). The simulator
+/// sends it after a lone delimiter, so that a damaged sensor frame before it cannot swallow it, and
+/// never damages it: it is the clock, not traffic on the wire.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ToRobot<P, S> {
     Configure(Configure<P>),
     Sensors(S),
+    Tick,
 }
 
 /// Host → follower. The follower's sensor type has no field that could carry leader information.

@@ -17,7 +17,7 @@ use cortex_m_semihosting::{debug, hprintln};
 use embedded_hal::digital::OutputPin;
 use embedded_io::Write;
 use serde::de::DeserializeOwned;
-use tacit_controllers::endpoint::{Endpoint, Event};
+use tacit_controllers::endpoint::{Endpoint, Event, Tick};
 use tacit_controllers::wire::MAX_FRAME;
 use tacit_controllers::{ConfigError, Configure, Controller, Mode, Reply};
 
@@ -70,6 +70,7 @@ fn mode_name(m: Mode) -> &'static str {
         Mode::Stopped => "stopped",
         Mode::Fault => "fault",
         Mode::Ready => "ready",
+        Mode::LinkLost => "link lost",
     }
 }
 
@@ -109,6 +110,9 @@ where
     let mut out = [0u8; MAX_FRAME];
     let mut mode = Mode::Unconfigured;
     let mut ticks: u32 = 0;
+    // Endpoint work since the last tick: the sensor frame's decode, then the tick's decode, step and
+    // encode (the UART's byte I/O is outside it).
+    let mut tick = 0u32;
     loop {
         let b = uart.read_byte();
         if let Some(slot) = rx.get_mut(n) {
@@ -119,18 +123,18 @@ where
             continue;
         }
         // A delimiter (or a full buffer, which the decoder reports as an oversized frame).
-        // `tick` counts decode + step + encode: the endpoint's work, not the UART's byte I/O.
         let mut rest = rx.get(..n).unwrap_or(&[]);
         let mut event = None;
         let mut new_mode = mode;
-        let mut tick = 0u32;
         while !rest.is_empty() {
             let t0 = timing::now();
             let (used, reply) = ep.feed(rest, &mut out);
             tick = tick.wrapping_add(timing::elapsed(t0, timing::now()));
             rest = rest.get(used..).unwrap_or(&[]);
             if let Some(r) = reply {
-                let _ = uart.write_all(out.get(..r.len).unwrap_or(&[]));
+                if r.len > 0 {
+                    let _ = uart.write_all(out.get(..r.len).unwrap_or(&[]));
+                }
                 event = Some(r.event);
                 new_mode = ep.last_command().status().mode;
             }
@@ -143,16 +147,22 @@ where
             Some(Event::Configured(Ok(()))) => log!("configured; ready"),
             Some(Event::Configured(Err(e))) => log!("configuration refused: {}", e),
             Some(Event::Rejected(e)) => log!("frame rejected ({} so far): {}", ep.frame_errors(), e),
-            Some(Event::Stepped) => {
+            Some(Event::Ticked(t)) => {
                 ticks = ticks.wrapping_add(1);
-                if cfg!(feature = "bench") {
+                match t {
+                    Tick::Held(1) => log!("no sensor frame this tick: holding the last one"),
+                    Tick::LinkLost if new_mode != mode => log!("no sensor frame for too long: braking"),
+                    _ => {}
+                }
+                if cfg!(feature = "bench") && t == Tick::Fresh {
                     hprintln!("B {} {}", ep.controller().last_step, tick);
                     if ticks % 1000 == 0 {
                         hprintln!("S {} {}", stack::high_water(), stack::static_ram());
                     }
                 }
+                tick = 0;
             }
-            None => {}
+            Some(Event::Received) | None => {}
         }
         if new_mode != mode {
             log!("mode: {} -> {}", mode_name(mode), mode_name(new_mode));

@@ -15,7 +15,7 @@ fn scenario(name: &str) -> Scenario {
 fn controllers(c: &mut Criterion) {
     let a5 = scenario("a5-closed-loop-backward-pos");
     let mut f = Follower::new();
-    f.configure(&Configure { control_rate_hz: 20_000.0, params: a5.follower }).unwrap();
+    f.configure(&Configure { control_rate_hz: 20_000.0, hold_ticks: 20, params: a5.follower }).unwrap();
     let mut force = 10.05f32;
     c.bench_function("follower step", |b| {
         b.iter(|| {
@@ -27,7 +27,12 @@ fn controllers(c: &mut Criterion) {
     for name in ["a1-follower-manoeuvres", "a2-open-loop-forward", "a5-closed-loop-backward-pos"] {
         let sc = scenario(name);
         let mut l = Leader::new();
-        l.configure(&Configure { control_rate_hz: sc.sim.control_rate_hz as f32, params: sc.leader }).unwrap();
+        l.configure(&Configure {
+            control_rate_hz: sc.sim.control_rate_hz as f32,
+            hold_ticks: sc.sim.hold_ticks,
+            params: sc.leader,
+        })
+        .unwrap();
         let mut x = 3.0f32;
         c.bench_function(&format!("leader step ({})", sc.leader_law()), |b| {
             b.iter(|| {

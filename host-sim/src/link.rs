@@ -6,7 +6,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::convert::Infallible;
 use std::marker::PhantomData;
-use tacit_controllers::endpoint::Endpoint;
+use tacit_controllers::endpoint::{Endpoint, FramePolicy};
 use tacit_controllers::wire::{Decoder, Encoder, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
 use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
 
@@ -30,55 +30,59 @@ pub enum LinkError {
 }
 
 /// One robot's controller as the simulator sees it.
+///
+/// Each tick the simulator `send`s a sensor frame (unless a fault drops it) and then `receive`s:
+/// that runs the robot's control period (its timer, in lockstep) and returns its command. The
+/// robot applies [`FramePolicy`]: a tick without a new frame reuses the last for `hold_ticks`, then
+/// answers zero with `LinkLost`.
 pub trait RobotLink<C: Controller> {
     /// Sends the off-line configuration; fails if the controller refuses it.
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError>;
     /// Sends one sensor frame.
     fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError>;
-    /// Waits for the command answering the last frame sent.
+    /// Runs the robot's control tick and returns its command.
     fn receive(&mut self) -> Result<C::Command, LinkError>;
-    /// Sends one sensor frame and waits for the command.
+    /// Sends one sensor frame, then runs the tick.
     fn step(&mut self, sensors: &C::Sensors) -> Result<C::Command, LinkError> {
         self.send(sensors)?;
         self.receive()
     }
 }
 
-/// `inproc`: direct calls into the controller.
+/// `inproc`: direct calls into the controller, with the same missing-frame policy as the endpoint.
 #[derive(Debug)]
 pub struct InProc<C: Controller> {
     ctrl: C,
     robot: &'static str,
-    pending: Option<C::Command>,
+    policy: FramePolicy<C::Sensors>,
+    seq: u32,
 }
 
 impl<C: Controller> InProc<C> {
     pub fn new(ctrl: C, robot: &'static str) -> Self {
-        InProc { ctrl, robot, pending: None }
+        InProc { ctrl, robot, policy: FramePolicy::new(), seq: 0 }
     }
 }
 
 impl<C: Controller> RobotLink<C> for InProc<C> {
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
-        self.ctrl.configure(cfg).map_err(|e| LinkError::ConfigRejected { robot: self.robot, detail: e.to_string() })
+        self.ctrl.configure(cfg).map_err(|e| LinkError::ConfigRejected { robot: self.robot, detail: e.to_string() })?;
+        self.policy.configured(cfg.hold_ticks);
+        Ok(())
     }
 
     fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError> {
-        self.pending = Some(self.ctrl.step(sensors));
+        self.seq = self.seq.wrapping_add(1);
+        self.policy.received(self.seq, *sensors);
         Ok(())
     }
 
     fn receive(&mut self) -> Result<C::Command, LinkError> {
-        self.pending.take().ok_or(LinkError::Closed { robot: self.robot })
-    }
-
-    fn step(&mut self, sensors: &C::Sensors) -> Result<C::Command, LinkError> {
-        Ok(self.ctrl.step(sensors))
+        Ok(self.policy.tick(&mut self.ctrl).1)
     }
 }
 
 /// Frames over any byte stream: encodes each message, decodes each reply, checks its sequence number.
-#[derive(Debug)]
 pub struct Framed<C, T> {
     io: T,
     robot: &'static str,
@@ -86,11 +90,22 @@ pub struct Framed<C, T> {
     decoder: Decoder,
     encoder: Box<Encoder>,
     out: Box<[u8; MAX_FRAME]>,
+    wire: Option<Wire>,
+    damaged: Vec<u8>,
     rx: [u8; 256],
     rx_len: usize,
     rx_pos: usize,
     tap: Option<Tap>,
     _c: PhantomData<fn() -> C>,
+}
+
+/// A faulty wire: alters a sensor frame's encoded bytes (flips bits, inserts garbage) in place.
+pub type Wire = Box<dyn FnMut(&mut Vec<u8>)>;
+
+impl<C, T: std::fmt::Debug> std::fmt::Debug for Framed<C, T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Framed").field("robot", &self.robot).field("seq", &self.seq).field("io", &self.io).finish()
+    }
 }
 
 /// A shared record of every reply frame's bytes, as received (tests compare links with it).
@@ -105,6 +120,8 @@ impl<C, T> Framed<C, T> {
             decoder: Decoder::new(SeqPolicy::Any),
             encoder: Box::new(Encoder::new()),
             out: Box::new([0; MAX_FRAME]),
+            wire: None,
+            damaged: Vec::new(),
             rx: [0; 256],
             rx_len: 0,
             rx_pos: 0,
@@ -139,19 +156,37 @@ where
     T: Read + Write,
 {
     fn exchange(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<C::Command, LinkError> {
-        self.send_msg(msg)?;
+        self.send_msg(msg, false)?;
         self.recv()
     }
 
-    fn send_msg(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<(), LinkError> {
+    /// Encodes and writes one frame; `damage` may alter its bytes on the way (a faulty wire).
+    fn send_msg(&mut self, msg: &ToRobot<C::Params, C::Sensors>, damage: bool) -> Result<(), LinkError> {
         let robot = self.robot;
         let n = self.encoder.encode(self.seq, msg, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })?;
-        self.io.write_all(&self.out[..n]).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
-        self.io.flush().map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+        let io_err = |e: T::Error| LinkError::Io { robot, detail: format!("{e:?}") };
+        match self.wire.as_mut().filter(|_| damage) {
+            Some(w) => {
+                self.damaged.clear();
+                self.damaged.extend_from_slice(&self.out[..n]);
+                w(&mut self.damaged);
+                self.io.write_all(&self.damaged).map_err(io_err)?;
+            }
+            None => self.io.write_all(&self.out[..n]).map_err(io_err)?,
+        }
+        self.io.flush().map_err(io_err)?;
         self.seq = self.seq.wrapping_add(1);
         Ok(())
     }
 
+    /// Damages every sensor frame's bytes with `wire` before they are written (fault injection).
+    pub fn with_wire(mut self, wire: Wire) -> Self {
+        self.wire = Some(wire);
+        self
+    }
+
+    /// Reads the one reply the last `Configure` or `Tick` produced. Its `seq` echoes the frame the
+    /// robot used (an earlier one when it held a frame), never one not yet sent.
     fn recv(&mut self) -> Result<C::Command, LinkError> {
         let robot = self.robot;
         let sent = self.seq.wrapping_sub(1);
@@ -173,7 +208,7 @@ where
             match frame {
                 None => continue,
                 Some(Err(err)) => return Err(LinkError::Frame { robot, err }),
-                Some(Ok(f)) if f.seq != sent => return Err(LinkError::WrongSeq { robot, sent, got: f.seq }),
+                Some(Ok(f)) if f.seq > sent => return Err(LinkError::WrongSeq { robot, sent, got: f.seq }),
                 Some(Ok(f)) => return Ok(f.msg),
             }
         }
@@ -199,10 +234,15 @@ where
     }
 
     fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError> {
-        self.send_msg(&ToRobot::Sensors(*sensors))
+        self.send_msg(&ToRobot::Sensors(*sensors), true)
     }
 
     fn receive(&mut self) -> Result<C::Command, LinkError> {
+        // A lone delimiter first: whatever a damaged frame left unterminated ends here, and the
+        // tick itself always arrives whole.
+        let robot = self.robot;
+        self.io.write_all(&[0]).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
+        self.send_msg(&ToRobot::Tick, false)?;
         self.recv()
     }
 }

@@ -130,11 +130,17 @@ impl ManipScenario {
         }
         let rate = self.sim.control_rate_hz as f32;
         let mut l = ManipLeader::new();
-        tacit_controllers::Controller::configure(&mut l, &Configure { control_rate_hz: rate, params: self.leader })
-            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), e.to_string()))?;
+        tacit_controllers::Controller::configure(
+            &mut l,
+            &Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.leader },
+        )
+        .map_err(|e| invalid(origin, &format!("leader.{}", e.param), e.to_string()))?;
         let mut f = ManipFollower::new();
-        tacit_controllers::Controller::configure(&mut f, &Configure { control_rate_hz: rate, params: self.follower })
-            .map_err(|e| invalid(origin, &format!("follower.{}", e.param), e.to_string()))?;
+        tacit_controllers::Controller::configure(
+            &mut f,
+            &Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.follower },
+        )
+        .map_err(|e| invalid(origin, &format!("follower.{}", e.param), e.to_string()))?;
         let (li, fi) = (&self.leader.impedance, &self.follower.impedance);
         if ((li.load_share + fi.load_share) - 1.0).abs() > 1e-6 {
             return Err(invalid(
@@ -261,8 +267,8 @@ impl ManipSim {
         mut follower: Box<dyn RobotLink<ManipFollower>>,
     ) -> Result<Self, LinkError> {
         let rate = sc.sim.control_rate_hz as f32;
-        leader.configure(&Configure { control_rate_hz: rate, params: sc.leader })?;
-        follower.configure(&Configure { control_rate_hz: rate, params: sc.follower })?;
+        leader.configure(&Configure { control_rate_hz: rate, hold_ticks: sc.sim.hold_ticks, params: sc.leader })?;
+        follower.configure(&Configure { control_rate_hz: rate, hold_ticks: sc.sim.hold_ticks, params: sc.follower })?;
         Ok(ManipSim {
             sc: sc.clone(),
             leader,

@@ -38,6 +38,14 @@ pub struct SimSection {
     pub duration_s: f64,
     /// RK4 substeps per control period.
     pub substeps: u32,
+    /// Ticks a robot reuses its last sensor frame when none arrives, before it brakes to zero and
+    /// reports `LinkLost` (sent in each `Configure` frame).
+    #[serde(default = "default_hold_ticks")]
+    pub hold_ticks: u16,
+}
+
+fn default_hold_ticks() -> u16 {
+    20
 }
 
 impl SimSection {

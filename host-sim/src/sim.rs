@@ -144,8 +144,8 @@ impl Simulation {
         mut follower: Box<dyn RobotLink<Follower>>,
     ) -> Result<Simulation, LinkError> {
         let rate = sc.sim.control_rate_hz as f32;
-        leader.configure(&Configure { control_rate_hz: rate, params: sc.leader })?;
-        follower.configure(&Configure { control_rate_hz: rate, params: sc.follower })?;
+        leader.configure(&Configure { control_rate_hz: rate, hold_ticks: sc.sim.hold_ticks, params: sc.leader })?;
+        follower.configure(&Configure { control_rate_hz: rate, hold_ticks: sc.sim.hold_ticks, params: sc.follower })?;
         let contact = Contact::from(&sc.plant);
         Ok(Simulation {
             contact,

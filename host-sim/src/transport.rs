@@ -366,11 +366,15 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
     fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
         let rate = self.sim.control_rate_hz as f32;
         let mut l = TransportLeader::<R, N>::new();
-        l.configure(&Configure { control_rate_hz: rate, params: self.leader.clone() })
+        l.configure(&Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.leader.clone() })
             .map_err(|e| invalid(origin, &format!("leader.{}", e.param), e.to_string()))?;
         let mut f = TransportFollower::<R, N>::new();
-        f.configure(&Configure { control_rate_hz: rate, params: self.follower.clone() })
-            .map_err(|e| invalid(origin, &format!("follower.{}", e.param), e.to_string()))?;
+        f.configure(&Configure {
+            control_rate_hz: rate,
+            hold_ticks: self.sim.hold_ticks,
+            params: self.follower.clone(),
+        })
+        .map_err(|e| invalid(origin, &format!("follower.{}", e.param), e.to_string()))?;
         let (cl, cf) = (self.leader.arm.impedance.load_share, self.follower.arm.impedance.load_share);
         if ((cl + cf) - 1.0).abs() > 1e-6 {
             return Err(invalid(
@@ -524,8 +528,16 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         mut follower: FollowerLink<R, N>,
     ) -> Result<Self, LinkError> {
         let rate = sc.sim.control_rate_hz as f32;
-        leader.configure(&Configure { control_rate_hz: rate, params: sc.leader.clone() })?;
-        follower.configure(&Configure { control_rate_hz: rate, params: sc.follower.clone() })?;
+        leader.configure(&Configure {
+            control_rate_hz: rate,
+            hold_ticks: sc.sim.hold_ticks,
+            params: sc.leader.clone(),
+        })?;
+        follower.configure(&Configure {
+            control_rate_hz: rate,
+            hold_ticks: sc.sim.hold_ticks,
+            params: sc.follower.clone(),
+        })?;
         // The run starts with the object held at rest: before t = 0 each robot held its share of the
         // object's weight and its internal wrench (3.12) against gravity, τ_i = G_i − J_iᵀ F_d,i,
         // and that is what the wrists read at the first sample.

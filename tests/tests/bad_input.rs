@@ -8,7 +8,7 @@ use tacit_tests::{load, scenario_path, MOBILE};
 fn configured_follower() -> Follower {
     let sc = load("a1-follower-manoeuvres");
     let mut f = Follower::new();
-    f.configure(&Configure { control_rate_hz: 5000.0, params: sc.follower }).unwrap();
+    f.configure(&Configure { control_rate_hz: 5000.0, hold_ticks: sc.sim.hold_ticks, params: sc.follower }).unwrap();
     f
 }
 
@@ -18,7 +18,12 @@ fn configured_leaders() -> Vec<Leader> {
         .map(|n| {
             let sc = load(n);
             let mut l = Leader::new();
-            l.configure(&Configure { control_rate_hz: sc.sim.control_rate_hz as f32, params: sc.leader }).unwrap();
+            l.configure(&Configure {
+                control_rate_hz: sc.sim.control_rate_hz as f32,
+                hold_ticks: sc.sim.hold_ticks,
+                params: sc.leader,
+            })
+            .unwrap();
             l
         })
         .collect()

@@ -50,9 +50,11 @@ fn command() -> impl Strategy<Value = Command> {
 fn leader_msg() -> impl Strategy<Value = ToLeader> {
     prop_oneof![
         leader_sensors().prop_map(ToLeader::Sensors),
+        Just(ToLeader::Tick),
         (any_f32(), any_f32(), any_f32(), any_f32(), any_f32(), any_f32()).prop_map(|(r, k, a, b, c, d)| {
             ToLeader::Configure(Configure {
                 control_rate_hz: r,
+                hold_ticks: 20,
                 params: LeaderParams::ClosedLoop(ClosedLoopParams {
                     k_per_s: k,
                     eigenvalues_per_s: [a, b, c],
@@ -66,6 +68,7 @@ fn leader_msg() -> impl Strategy<Value = ToLeader> {
         (any_f32(), any_f32(), 0u8..=4).prop_map(|(s, a, n)| {
             ToLeader::Configure(Configure {
                 control_rate_hz: s,
+                hold_ticks: n as u16,
                 params: LeaderParams::Scripted(ScriptedParams {
                     speed_mps: s,
                     turns: [Turn { start_s: a, duration_s: s, angle_rad: a }; 4],
@@ -80,8 +83,10 @@ fn leader_msg() -> impl Strategy<Value = ToLeader> {
 fn follower_msg() -> impl Strategy<Value = ToFollower> {
     prop_oneof![
         follower_sensors().prop_map(ToFollower::Sensors),
+        Just(ToFollower::Tick),
         (any_f32(), any_f32(), any_f32()).prop_map(|(a, b, c)| ToFollower::Configure(Configure {
             control_rate_hz: a,
+            hold_ticks: 7,
             params: FollowerParams {
                 force_desired_n: a,
                 force_max_n: b,

@@ -81,8 +81,10 @@ fn enc<M: serde::Serialize>(seq: u32, m: &M) -> Vec<u8> {
     b[..n].to_vec()
 }
 
-/// A scripted exchange with bad input in it: a refused and an accepted configuration, steps, a NaN
-/// sensor, a CRC error, garbage, a truncated frame, a replayed sequence number, then good frames.
+/// A scripted exchange with bad input in it, each sensor frame followed by a tick (a lone
+/// delimiter, then a `Tick` frame): a refused and an accepted configuration (hold_ticks = 3), three
+/// steps, then a CRC error, garbage, a truncated frame and a replayed sequence number, each with its
+/// tick (held, held, held, then LinkLost), a NaN sensor, good frames again, and two bare ticks.
 fn script<P: serde::Serialize + Copy, S: serde::Serialize + Copy>(
     bad_cfg: Configure<P>,
     cfg: Configure<P>,
@@ -95,31 +97,47 @@ where
     use tacit_controllers::wire::ToRobot;
     let mut s = Vec::new();
     let mut seq = 0;
-    let mut frame = |m: ToRobot<P, S>, s: &mut Vec<u8>| {
-        s.extend(enc(seq, &m));
-        seq += 1;
+    let frame = |m: ToRobot<P, S>, s: &mut Vec<u8>, seq: &mut u32| {
+        s.extend(enc(*seq, &m));
+        *seq += 1;
     };
-    frame(ToRobot::Configure(bad_cfg), &mut s);
-    frame(ToRobot::Configure(cfg), &mut s);
+    let tick = |s: &mut Vec<u8>, seq: &mut u32| {
+        s.push(0);
+        s.extend(enc(*seq, &ToRobot::<P, S>::Tick));
+        *seq += 1;
+    };
+    frame(ToRobot::Configure(bad_cfg), &mut s, &mut seq);
+    frame(ToRobot::Configure(cfg), &mut s, &mut seq);
     for x in &sensors[..3] {
-        frame(ToRobot::Sensors(*x), &mut s);
+        frame(ToRobot::Sensors(*x), &mut s, &mut seq);
+        tick(&mut s, &mut seq);
     }
-    frame(ToRobot::Sensors(nan), &mut s);
     // A CRC error: one payload byte changed.
     let mut bad = enc(100, &ToRobot::<P, S>::Sensors(sensors[3]));
     bad[3] ^= 0x40;
     s.extend(&bad);
-    // Garbage with delimiters in it.
+    seq = 101;
+    tick(&mut s, &mut seq);
+    // Garbage with delimiters in it (two rejected frames).
     s.extend([0x13, 0x37, 0xff, 0x00, 0x42, 0x00]);
+    tick(&mut s, &mut seq);
     // A truncated frame.
-    let t = enc(101, &ToRobot::<P, S>::Sensors(sensors[3]));
+    let t = enc(150, &ToRobot::<P, S>::Sensors(sensors[3]));
     s.extend(&t[..t.len() / 2]);
     s.push(0);
-    // A replayed sequence number (seq 2 again), then good frames again.
+    tick(&mut s, &mut seq);
+    // A replayed sequence number (seq 2 again): the fourth tick without a frame, past hold_ticks.
     s.extend(enc(2, &ToRobot::<P, S>::Sensors(sensors[3])));
-    for (seq, x) in (200..).zip(&sensors[3..]) {
-        s.extend(enc(seq, &ToRobot::<P, S>::Sensors(*x)));
+    tick(&mut s, &mut seq);
+    frame(ToRobot::Sensors(nan), &mut s, &mut seq);
+    tick(&mut s, &mut seq);
+    seq = 200;
+    for x in &sensors[3..] {
+        frame(ToRobot::Sensors(*x), &mut s, &mut seq);
+        tick(&mut s, &mut seq);
     }
+    tick(&mut s, &mut seq);
+    tick(&mut s, &mut seq);
     s
 }
 
@@ -195,23 +213,35 @@ fn golden(robot: &str, actual: &str) -> String {
 }
 
 fn check_bad_input_replies(robot: &str, replies: &[Command]) {
-    // 2 configures + 3 steps + NaN + CRC + 2 garbage + truncated + replay + good frames.
-    let errors: Vec<u16> = replies.iter().map(|c| c.status.frame_errors).collect();
-    assert_eq!(replies[0].status.flags & flags::CONFIG_REJECTED, flags::CONFIG_REJECTED, "{robot}: {replies:?}");
-    assert_eq!(replies[1].status.mode, Mode::Ready, "{robot}");
-    assert_eq!(replies[2].status.mode, Mode::Running, "{robot}");
-    assert_eq!(replies[5].status.mode, Mode::Fault, "{robot}: NaN sensor");
-    assert!(replies[5].status.flags & flags::SENSOR_FAULT != 0 && replies[5].u_mps == 0.0);
-    // CRC error, two garbage frames, truncated, replay: five rejected frames, counted 1..=5.
-    assert_eq!(&errors[6..11], &[1, 2, 3, 4, 5], "{robot}: frame error counts {errors:?}");
-    for c in &replies[6..11] {
-        assert!(c.status.flags & flags::FRAME_ERROR != 0, "{robot}: {c:?}");
+    let st = |k: usize| replies[k].status;
+    let has = |k: usize, f: u16| st(k).flags & f == f;
+    // Two configures: refused, then accepted; three fresh steps.
+    assert!(has(0, flags::CONFIG_REJECTED), "{robot}: {replies:?}");
+    assert_eq!(st(1).mode, Mode::Ready, "{robot}");
+    for k in 2..5 {
+        assert!(st(k).mode == Mode::Running && st(k).flags == 0, "{robot}: tick {k}: {:?}", st(k));
     }
-    // Resynchronised: good commands again, the count kept, the flag reported once more then cleared.
-    let after = &replies[11..];
-    assert!(after.len() >= 2);
-    assert!(after.iter().all(|c| c.status.mode == Mode::Running && c.status.frame_errors == 5), "{robot}: {after:?}");
-    assert!(after[0].status.flags & flags::FRAME_ERROR != 0 && after[1].status.flags & flags::FRAME_ERROR == 0);
+    // CRC error, two garbage frames, a truncated frame, a replay: five rejected frames, counted, none
+    // answered; each tick without a new frame holds the last one (STALE) for hold_ticks = 3 ticks,
+    // then brakes: zero command, LinkLost.
+    let errors: Vec<u16> = replies.iter().map(|c| c.status.frame_errors).collect();
+    assert_eq!(&errors[5..9], &[1, 3, 4, 5], "{robot}: frame error counts {errors:?}");
+    for k in 5..8 {
+        assert!(st(k).mode == Mode::Running && has(k, flags::STALE | flags::FRAME_ERROR), "{robot}: {:?}", st(k));
+    }
+    assert_eq!(st(8).mode, Mode::LinkLost, "{robot}: {:?}", st(8));
+    assert!(has(8, flags::LINK_LOST | flags::FRAME_ERROR) && replies[8].u_mps == 0.0 && replies[8].r_radps == 0.0);
+    // A NaN reading: a fault with zero command (frames are back, so no longer LinkLost).
+    assert_eq!(st(9).mode, Mode::Fault, "{robot}: NaN sensor");
+    assert!(has(9, flags::SENSOR_FAULT) && !has(9, flags::FRAME_ERROR) && replies[9].u_mps == 0.0);
+    // Resynchronised: good commands again, the count kept; then two bare ticks hold the last frame.
+    let n = replies.len();
+    for k in 10..n - 2 {
+        assert!(st(k).mode == Mode::Running && st(k).flags == 0 && st(k).frame_errors == 5, "{robot}: {:?}", st(k));
+    }
+    for k in n - 2..n {
+        assert!(st(k).mode == Mode::Running && has(k, flags::STALE), "{robot}: {:?}", st(k));
+    }
 }
 
 /// Sends the scripted exchange to `robot`'s image: its replies must equal the host endpoint's byte for
@@ -242,7 +272,7 @@ fn golden_and_bad_bytes<C>(
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn follower_golden_log_and_bad_bytes() {
     let sc = load("a1-follower-manoeuvres-1khz");
-    let cfg = Configure { control_rate_hz: 1000.0, params: sc.follower };
+    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.follower };
     let mut bad = cfg;
     bad.params.k_f_mps = 0.0;
     let sensors: Vec<FollowerSensors> = (0..6)
@@ -256,7 +286,7 @@ fn follower_golden_log_and_bad_bytes() {
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn leader_golden_log_and_bad_bytes() {
     let sc = load("a5-closed-loop-backward-pos-1khz");
-    let cfg = Configure { control_rate_hz: 1000.0, params: sc.leader };
+    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.leader };
     let mut bad = cfg;
     if let tacit_controllers::LeaderParams::ClosedLoop(p) = &mut bad.params {
         p.k_per_s = 0.0;
