@@ -4,6 +4,7 @@
 //! hold → plant integration → trace and report.
 
 pub mod closed_chain;
+pub mod faults;
 pub mod link;
 pub mod manip;
 pub mod plant;
@@ -135,7 +136,8 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     if let Some(tw) = trace {
         tw.finish().context("writing trace.csv")?;
     }
-    let summary = report::Summary::new(sc, opts.link.name(), wall_s, metrics);
+    let mut summary = report::Summary::new(sc, opts.link.name(), wall_s, metrics);
+    summary.fault_counts = sim.fault_counts();
     if let Some(dir) = &opts.out {
         let p = dir.join("summary.json");
         std::fs::write(&p, serde_json::to_string_pretty(&summary)?)

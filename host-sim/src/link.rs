@@ -27,6 +27,8 @@ pub enum LinkError {
     Qemu { robot: &'static str, detail: String },
     #[error("{robot}: the controller refused its configuration: {detail}")]
     ConfigRejected { robot: &'static str, detail: String },
+    #[error("{robot}: {detail}")]
+    Unsupported { robot: &'static str, detail: String },
 }
 
 /// One robot's controller as the simulator sees it.

@@ -71,6 +71,10 @@ pub struct FlagTicks {
     pub saturated: u64,
     pub singular: u64,
     pub frame_error: u64,
+    /// Commands computed from a held sensor frame (none arrived that tick).
+    pub stale: u64,
+    /// Zero commands after more than `hold_ticks` ticks without a sensor frame.
+    pub link_lost: u64,
 }
 
 impl FlagTicks {
@@ -86,6 +90,8 @@ impl FlagTicks {
         bump(flags::SATURATED, &mut self.saturated);
         bump(flags::SINGULAR, &mut self.singular);
         bump(flags::FRAME_ERROR, &mut self.frame_error);
+        bump(flags::STALE, &mut self.stale);
+        bump(flags::LINK_LOST, &mut self.link_lost);
     }
 }
 
@@ -176,6 +182,9 @@ pub struct Summary {
     #[serde(rename = "final")]
     pub final_state: FinalState,
     pub metrics: Metrics,
+    /// The scenario's `[faults]`, and what they did to the leader's and the follower's links.
+    pub faults: Option<crate::faults::Faults>,
+    pub fault_counts: [crate::faults::FaultCounts; 2],
 }
 
 impl Summary {
@@ -195,6 +204,8 @@ impl Summary {
             max_abs_phi_l: m.max_abs_phi_l_rad,
             final_state: m.final_state.clone(),
             metrics: m,
+            faults: sc.faults.clone(),
+            fault_counts: Default::default(),
         }
     }
 }

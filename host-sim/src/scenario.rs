@@ -122,6 +122,7 @@ struct ScenarioToml {
     initial: InitialSection,
     follower: FollowerParams,
     leader: LeaderToml,
+    faults: Option<crate::faults::Faults>,
 }
 
 /// A validated scenario.
@@ -134,6 +135,8 @@ pub struct Scenario {
     pub initial: InitialSection,
     pub follower: FollowerParams,
     pub leader: LeaderParams,
+    /// `[faults]`: what the sensors and links do to the clean signals (none if absent).
+    pub faults: Option<crate::faults::Faults>,
 }
 
 impl Scenario {
@@ -180,8 +183,15 @@ impl Scenario {
             initial: raw.initial,
             follower: raw.follower,
             leader,
+            faults: raw.faults,
         };
         sc.validate(origin)?;
+        if let Some(f) = &sc.faults {
+            f.validate::<tacit_controllers::LeaderSensors, tacit_controllers::FollowerSensors>(
+                origin,
+                sc.sim.control_rate_hz,
+            )?;
+        }
         Ok(sc)
     }
 

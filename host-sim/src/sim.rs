@@ -4,7 +4,7 @@
 //! (3) waits for each command, (4) holds the commands over the period (zero-order hold) while
 //! integrating the plant in f64.
 
-use crate::link::{bytes, InProc, LinkError, RobotLink};
+use crate::link::{LinkError, RobotLink};
 use crate::plant::{wrap, Contact, Derived, Inputs, Integrator, State};
 use crate::scenario::Scenario;
 use tacit_controllers::{Command, Configure, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors};
@@ -112,29 +112,39 @@ pub struct Simulation {
     rate_hz: f64,
     dt: f64,
     record: Option<Record>,
+    fault_counts: [crate::faults::Counts; 2],
 }
 
 impl Simulation {
     /// A simulation of `sc` over the given link kind, both controllers configured.
     pub fn new(sc: &Scenario, link: LinkKind) -> Result<Simulation, LinkError> {
-        let (l, f): (Box<dyn RobotLink<Leader>>, Box<dyn RobotLink<Follower>>) = match link {
-            LinkKind::InProc => {
-                (Box::new(InProc::new(Leader::new(), "leader")), Box::new(InProc::new(Follower::new(), "follower")))
-            }
-            LinkKind::Bytes => (Box::new(bytes(Leader::new(), "leader")), Box::new(bytes(Follower::new(), "follower"))),
-            LinkKind::Qemu => return Simulation::new_qemu(sc, &crate::qemu::QemuOptions::default()),
-        };
-        Simulation::with_links(sc, l, f)
+        Simulation::with_kind(sc, link, &crate::qemu::QemuOptions::default())
     }
 
     /// A simulation of `sc` against the firmware images in QEMU, both configured over their UARTs.
     pub fn new_qemu(sc: &Scenario, opts: &crate::qemu::QemuOptions) -> Result<Simulation, LinkError> {
-        // Check both images before booting either, so a missing one fails fast.
-        crate::qemu::image_path(opts, "leader")?;
-        crate::qemu::image_path(opts, "follower")?;
-        let l = crate::qemu::link::<Leader>(opts, "leader")?;
-        let f = crate::qemu::link::<Follower>(opts, "follower")?;
-        Simulation::with_links(sc, Box::new(l), Box::new(f))
+        Simulation::with_kind(sc, LinkKind::Qemu, opts)
+    }
+
+    fn with_kind(sc: &Scenario, link: LinkKind, opts: &crate::qemu::QemuOptions) -> Result<Simulation, LinkError> {
+        if link == LinkKind::Qemu {
+            // Check both images before booting either, so a missing one fails fast.
+            crate::qemu::image_path(opts, "leader")?;
+            crate::qemu::image_path(opts, "follower")?;
+        }
+        let counts = [crate::faults::Counts::default(), crate::faults::Counts::default()];
+        let f = sc.faults.as_ref();
+        let rate = sc.sim.control_rate_hz;
+        let l = crate::faults::make_link(link, Leader::new(), "leader", "leader", f, rate, opts, &counts[0])?;
+        let fl = crate::faults::make_link(link, Follower::new(), "follower", "follower", f, rate, opts, &counts[1])?;
+        let mut sim = Simulation::with_links(sc, l, fl)?;
+        sim.fault_counts = counts;
+        Ok(sim)
+    }
+
+    /// What the faults did so far, leader then follower.
+    pub fn fault_counts(&self) -> [crate::faults::FaultCounts; 2] {
+        [*self.fault_counts[0].borrow(), *self.fault_counts[1].borrow()]
     }
 
     /// A simulation of `sc` over the given links, both controllers configured.
@@ -159,6 +169,7 @@ impl Simulation {
             rate_hz: sc.sim.control_rate_hz,
             dt: 1.0 / sc.sim.control_rate_hz,
             record: None,
+            fault_counts: Default::default(),
         })
     }
 

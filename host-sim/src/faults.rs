@@ -1,0 +1,528 @@
+//! Fault injection: what real sensors and links do to clean signals, configured under `[faults]` in
+//! a scenario file and seeded, so that every faulty run is reproducible bit for bit.
+//!
+//! Per robot (`[faults.leader]`, `[faults.follower]`):
+//! - per sensor channel (`[[faults.follower.sensor]]`, `channel = "force_n"`): white or band-limited
+//!   noise, bias and drift, an ADC's quantisation and clipping, and a stuck interval;
+//! - on its link: sensor frames delayed by N ticks, dropped with a probability and in bursts, in
+//!   silent intervals, and their bytes damaged (bit flips, inserted garbage: byte links only);
+//!   command frames delayed or dropped on the way back (the actuator then keeps the last command).
+//!
+//! The robot's answer to a missing frame is its own (see `tacit_controllers::endpoint`).
+
+use crate::link::{LinkError, RobotLink, Wire};
+use crate::scenario::{invalid, ScenarioError};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::collections::VecDeque;
+use std::rc::Rc;
+use tacit_controllers::{Configure, Controller};
+
+/// `[faults]`.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    /// Seeds every random draw (each robot and each fault gets its own stream).
+    pub seed: u64,
+    #[serde(default)]
+    pub leader: RobotFaults,
+    #[serde(default)]
+    pub follower: RobotFaults,
+}
+
+/// The faults of one robot's sensors and link.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotFaults {
+    pub sensor: Vec<SensorFault>,
+    /// Sensor frames reach the robot this many ticks late.
+    pub latency_ticks: u32,
+    /// Commands reach the actuators this many ticks late.
+    pub command_latency_ticks: u32,
+    /// Probability that a sensor frame starts a drop.
+    pub drop_probability: f64,
+    /// Consecutive sensor frames lost per drop (bursts).
+    pub drop_burst_ticks: u32,
+    /// Probability that a command frame is lost (the actuators keep the previous command).
+    pub command_drop_probability: f64,
+    /// Intervals [from, until) in seconds in which no sensor frame reaches the robot.
+    pub silent_s: Vec<[f64; 2]>,
+    /// Probability that a byte of a sensor frame gets one bit flipped (byte links only).
+    pub bit_flip_per_byte: f64,
+    /// Probability that garbage (1–8 random bytes, zeros included) is inserted into a sensor frame.
+    pub garbage_per_frame: f64,
+}
+
+impl Default for RobotFaults {
+    fn default() -> Self {
+        RobotFaults {
+            sensor: Vec::new(),
+            latency_ticks: 0,
+            command_latency_ticks: 0,
+            drop_probability: 0.0,
+            drop_burst_ticks: 1,
+            command_drop_probability: 0.0,
+            silent_s: Vec::new(),
+            bit_flip_per_byte: 0.0,
+            garbage_per_frame: 0.0,
+        }
+    }
+}
+
+/// The faults of one sensor channel, applied in this order: bias + drift·t + noise, then the ADC,
+/// then a stuck interval (which freezes the reported value).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFault {
+    /// A field of the robot's sensor frame, e.g. `force_n`, `phi_l_rad`, `q3`, `wrench_x`.
+    pub channel: String,
+    /// Standard deviation of the noise (channel units).
+    #[serde(default)]
+    pub noise_sigma: f64,
+    /// Band-limited noise: first-order low-pass of white noise with this cutoff (Hz), same σ.
+    /// Absent: white noise, independent every tick.
+    pub noise_bandwidth_hz: Option<f64>,
+    #[serde(default)]
+    pub bias: f64,
+    /// Bias growth (channel units per second).
+    #[serde(default)]
+    pub drift_per_s: f64,
+    /// An ADC of this many bits over `adc_range`: clipped to the range, rounded to its steps.
+    pub adc_bits: Option<u32>,
+    pub adc_range: Option<[f64; 2]>,
+    /// The value freezes at this time (s)...
+    pub stuck_from_s: Option<f64>,
+    /// ...until this one (absent: to the end).
+    pub stuck_until_s: Option<f64>,
+}
+
+/// Named f32 channels of a sensor frame, for per-channel faults.
+pub trait Channels: Copy {
+    fn names() -> Vec<String>;
+    fn get(&self, i: usize) -> f32;
+    fn set(&mut self, i: usize, v: f32);
+}
+
+macro_rules! channels {
+    ($t:ty: $($f:ident),+) => {
+        impl Channels for $t {
+            fn names() -> Vec<String> {
+                vec![$(stringify!($f).to_string()),+]
+            }
+            fn get(&self, i: usize) -> f32 {
+                [$(self.$f),+].get(i).copied().unwrap_or(f32::NAN)
+            }
+            fn set(&mut self, i: usize, v: f32) {
+                let mut k = 0;
+                $(
+                    if k == i {
+                        self.$f = v;
+                    }
+                    k += 1;
+                )+
+                let _ = k;
+            }
+        }
+    };
+}
+
+channels!(tacit_controllers::FollowerSensors: force_n, torque_nm, odom_x_m, odom_y_m, odom_theta_rad);
+channels!(tacit_controllers::LeaderSensors: x_m, y_m, theta_rad, phi_l_rad);
+channels!(tacit_controllers::manip::ManipSensors: position_m, velocity_mps, force_n);
+
+impl<const R: usize, const N: usize> Channels for tacit_controllers::transport::ArmSensors<R, N> {
+    fn names() -> Vec<String> {
+        let suffix = if R == 3 { &["x", "y", "rz"][..] } else { &["x", "y", "z", "rx", "ry", "rz"][..] };
+        (1..=N)
+            .map(|j| format!("q{j}"))
+            .chain((1..=N).map(|j| format!("qd{j}")))
+            .chain(suffix.iter().map(|s| format!("wrench_{s}")))
+            .collect()
+    }
+    fn get(&self, i: usize) -> f32 {
+        if i < N {
+            self.q[i]
+        } else if i < 2 * N {
+            self.qd[i - N]
+        } else {
+            self.wrench.get(i - 2 * N).copied().unwrap_or(f32::NAN)
+        }
+    }
+    fn set(&mut self, i: usize, v: f32) {
+        if i < N {
+            self.q[i] = v;
+        } else if i < 2 * N {
+            self.qd[i - N] = v;
+        } else if let Some(w) = self.wrench.get_mut(i - 2 * N) {
+            *w = v;
+        }
+    }
+}
+
+fn probability(origin: &str, key: &str, p: f64) -> Result<(), ScenarioError> {
+    if (0.0..=1.0).contains(&p) {
+        Ok(())
+    } else {
+        Err(invalid(origin, key, format!("is {p}; a probability lies in [0, 1]")))
+    }
+}
+
+impl Faults {
+    /// Refuses impossible fault parameters, naming the key; `rate_hz` is the control rate.
+    pub fn validate<L: Channels, F: Channels>(&self, origin: &str, rate_hz: f64) -> Result<(), ScenarioError> {
+        self.leader.validate::<L>(origin, "faults.leader", rate_hz)?;
+        self.follower.validate::<F>(origin, "faults.follower", rate_hz)
+    }
+
+    /// Whether any robot's link damages bytes (which needs a byte link).
+    pub fn damages_bytes(&self) -> bool {
+        [&self.leader, &self.follower].iter().any(|f| f.bit_flip_per_byte > 0.0 || f.garbage_per_frame > 0.0)
+    }
+}
+
+impl RobotFaults {
+    fn validate<S: Channels>(&self, origin: &str, at: &str, rate_hz: f64) -> Result<(), ScenarioError> {
+        let names = S::names();
+        for (k, s) in self.sensor.iter().enumerate() {
+            let key = |f: &str| format!("{at}.sensor[{k}].{f}");
+            if !names.contains(&s.channel) {
+                return Err(invalid(
+                    origin,
+                    &key("channel"),
+                    format!("`{}` is not one of {}", s.channel, names.join(", ")),
+                ));
+            }
+            for (f, v) in [("noise_sigma", s.noise_sigma), ("bias", s.bias), ("drift_per_s", s.drift_per_s)] {
+                if !v.is_finite() || (f == "noise_sigma" && v < 0.0) {
+                    return Err(invalid(origin, &key(f), format!("is {v}; it must be finite (and σ ≥ 0)")));
+                }
+            }
+            if let Some(b) = s.noise_bandwidth_hz {
+                if !(b > 0.0 && b < rate_hz / 2.0) {
+                    return Err(invalid(
+                        origin,
+                        &key("noise_bandwidth_hz"),
+                        format!("is {b}; it must lie in (0, {}) Hz, below Nyquist", rate_hz / 2.0),
+                    ));
+                }
+            }
+            match (s.adc_bits, s.adc_range) {
+                (None, None) => {}
+                (Some(b), Some([lo, hi])) => {
+                    if !(1..=24).contains(&b) {
+                        return Err(invalid(origin, &key("adc_bits"), format!("is {b}; it must lie in [1, 24]")));
+                    }
+                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                        return Err(invalid(origin, &key("adc_range"), format!("is [{lo}, {hi}]; it needs lo < hi")));
+                    }
+                }
+                _ => return Err(invalid(origin, &key("adc_bits"), "and adc_range come together".into())),
+            }
+            if let (Some(a), Some(b)) = (s.stuck_from_s, s.stuck_until_s) {
+                if b <= a {
+                    return Err(invalid(origin, &key("stuck_until_s"), "must be after stuck_from_s".into()));
+                }
+            }
+        }
+        probability(origin, &format!("{at}.drop_probability"), self.drop_probability)?;
+        probability(origin, &format!("{at}.command_drop_probability"), self.command_drop_probability)?;
+        probability(origin, &format!("{at}.bit_flip_per_byte"), self.bit_flip_per_byte)?;
+        probability(origin, &format!("{at}.garbage_per_frame"), self.garbage_per_frame)?;
+        if self.drop_burst_ticks == 0 {
+            return Err(invalid(origin, &format!("{at}.drop_burst_ticks"), "must be ≥ 1".into()));
+        }
+        for (k, [a, b]) in self.silent_s.iter().enumerate() {
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return Err(invalid(
+                    origin,
+                    &format!("{at}.silent_s[{k}]"),
+                    format!("is [{a}, {b}]; it needs from < until"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether this robot has any fault at all.
+    pub fn is_clean(&self) -> bool {
+        *self == RobotFaults::default()
+    }
+}
+
+/// What the faults did to one robot's link, counted.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct FaultCounts {
+    pub sensor_frames_dropped: u64,
+    pub sensor_frames_silenced: u64,
+    pub sensor_frames_damaged: u64,
+    pub commands_dropped: u64,
+}
+
+/// Shared counters (the link and its wire both count).
+pub type Counts = Rc<RefCell<FaultCounts>>;
+
+/// A stream seeded from the scenario's seed, the robot and a purpose.
+fn stream(seed: u64, robot: u64, purpose: u64) -> Pcg64 {
+    Pcg64::seed_from_u64(seed ^ robot.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ purpose.wrapping_mul(0xBF58_476D_1CE4_E5B9))
+}
+
+/// A faulty wire for a byte link: bit flips and inserted garbage, counting damaged frames.
+pub fn wire(f: &RobotFaults, seed: u64, robot: u64, counts: Counts) -> Option<Wire> {
+    if f.bit_flip_per_byte <= 0.0 && f.garbage_per_frame <= 0.0 {
+        return None;
+    }
+    let (flip, garbage) = (f.bit_flip_per_byte, f.garbage_per_frame);
+    let mut rng = stream(seed, robot, 3);
+    Some(Box::new(move |bytes: &mut Vec<u8>| {
+        let mut damaged = false;
+        for b in bytes.iter_mut() {
+            if rng.random::<f64>() < flip {
+                *b ^= 1 << rng.random_range(0..8);
+                damaged = true;
+            }
+        }
+        if rng.random::<f64>() < garbage {
+            let at = rng.random_range(0..=bytes.len());
+            let n = rng.random_range(1..=8);
+            let junk: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+            bytes.splice(at..at, junk);
+            damaged = true;
+        }
+        if damaged {
+            counts.borrow_mut().sensor_frames_damaged += 1;
+        }
+    }))
+}
+
+/// Per-channel state of a sensor fault.
+#[derive(Clone, Debug)]
+struct ChannelState {
+    index: usize,
+    fault: SensorFault,
+    colored: f64,
+    frozen: Option<f32>,
+}
+
+/// A robot link with faults between the simulator and the robot.
+pub struct FaultyLink<C: Controller> {
+    inner: Box<dyn RobotLink<C>>,
+    f: RobotFaults,
+    channels: Vec<ChannelState>,
+    noise: Pcg64,
+    drops: Pcg64,
+    dt: f64,
+    tick: u64,
+    sensors: VecDeque<C::Sensors>,
+    commands: VecDeque<C::Command>,
+    last_command: Option<C::Command>,
+    burst_left: u32,
+    counts: Counts,
+}
+
+impl<C: Controller> FaultyLink<C>
+where
+    C::Sensors: Channels,
+{
+    /// Wraps `inner` with `f`, seeded from `seed` and `robot` (0 leader, 1 follower).
+    pub fn new(
+        inner: Box<dyn RobotLink<C>>,
+        f: &RobotFaults,
+        seed: u64,
+        robot: u64,
+        rate_hz: f64,
+        counts: Counts,
+    ) -> Self {
+        let names = C::Sensors::names();
+        let channels = f
+            .sensor
+            .iter()
+            .filter_map(|s| {
+                let index = names.iter().position(|n| *n == s.channel)?;
+                Some(ChannelState { index, fault: s.clone(), colored: 0.0, frozen: None })
+            })
+            .collect();
+        FaultyLink {
+            inner,
+            f: f.clone(),
+            channels,
+            noise: stream(seed, robot, 1),
+            drops: stream(seed, robot, 2),
+            dt: 1.0 / rate_hz,
+            tick: 0,
+            sensors: VecDeque::new(),
+            commands: VecDeque::new(),
+            last_command: None,
+            burst_left: 0,
+            counts,
+        }
+    }
+
+    fn corrupt(&mut self, clean: &C::Sensors, t: f64) -> C::Sensors {
+        let mut s = *clean;
+        for ch in &mut self.channels {
+            let f = &ch.fault;
+            let white: f64 = StandardNormal.sample(&mut self.noise);
+            let noise = match f.noise_bandwidth_hz {
+                None => f.noise_sigma * white,
+                Some(bw) => {
+                    // y_k = a y_{k−1} + √(1 − a²) σ w_k: stationary σ, cutoff bw.
+                    let a = (-std::f64::consts::TAU * bw * self.dt).exp();
+                    ch.colored = a * ch.colored + (1.0 - a * a).sqrt() * f.noise_sigma * white;
+                    ch.colored
+                }
+            };
+            let mut v = s.get(ch.index) as f64 + f.bias + f.drift_per_s * t + noise;
+            if let (Some(bits), Some([lo, hi])) = (f.adc_bits, f.adc_range) {
+                let step = (hi - lo) / ((1u64 << bits) - 1) as f64;
+                v = lo + ((v.clamp(lo, hi) - lo) / step).round() * step;
+            }
+            let stuck = f.stuck_from_s.is_some_and(|a| t >= a) && f.stuck_until_s.is_none_or(|b| t < b);
+            let out = if stuck { *ch.frozen.get_or_insert(v as f32) } else { v as f32 };
+            if !stuck {
+                ch.frozen = None;
+            }
+            s.set(ch.index, out);
+        }
+        s
+    }
+}
+
+impl<C: Controller> RobotLink<C> for FaultyLink<C>
+where
+    C::Sensors: Channels,
+{
+    fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
+        self.inner.configure(cfg)
+    }
+
+    fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError> {
+        let t = self.tick as f64 * self.dt;
+        self.tick += 1;
+        let s = self.corrupt(sensors, t);
+        self.sensors.push_back(s);
+        if self.sensors.len() <= self.f.latency_ticks as usize {
+            // Nothing has come through the delay line yet.
+            return Ok(());
+        }
+        let Some(s) = self.sensors.pop_front() else { return Ok(()) };
+        if self.f.silent_s.iter().any(|[a, b]| t >= *a && t < *b) {
+            self.counts.borrow_mut().sensor_frames_silenced += 1;
+            return Ok(());
+        }
+        if self.burst_left == 0 && self.f.drop_probability > 0.0 && self.drops.random::<f64>() < self.f.drop_probability
+        {
+            self.burst_left = self.f.drop_burst_ticks;
+        }
+        if self.burst_left > 0 {
+            self.burst_left -= 1;
+            self.counts.borrow_mut().sensor_frames_dropped += 1;
+            return Ok(());
+        }
+        self.inner.send(&s)
+    }
+
+    fn receive(&mut self) -> Result<C::Command, LinkError> {
+        let c = self.inner.receive()?;
+        self.commands.push_back(c);
+        let arrived =
+            if self.commands.len() > self.f.command_latency_ticks as usize { self.commands.pop_front() } else { None };
+        let lost =
+            self.f.command_drop_probability > 0.0 && self.drops.random::<f64>() < self.f.command_drop_probability;
+        match arrived {
+            Some(c) if !lost => {
+                self.last_command = Some(c);
+                Ok(c)
+            }
+            _ => {
+                if arrived.is_some() {
+                    self.counts.borrow_mut().commands_dropped += 1;
+                }
+                // The actuators keep the last command they received (zero before the first).
+                Ok(self.last_command.unwrap_or_else(|| {
+                    <C::Command as tacit_controllers::Reply>::idle(tacit_controllers::Mode::Ready, 0)
+                }))
+            }
+        }
+    }
+}
+
+/// `inner` with robot `robot`'s faults (0 leader, 1 follower), if it has any.
+pub fn wrap<C: Controller + 'static>(
+    inner: Box<dyn RobotLink<C>>,
+    faults: Option<&Faults>,
+    robot: u64,
+    rate_hz: f64,
+    counts: &Counts,
+) -> Box<dyn RobotLink<C>>
+where
+    C::Sensors: Channels,
+{
+    match faults {
+        Some(f) => {
+            let rf = if robot == 0 { &f.leader } else { &f.follower };
+            if rf.is_clean() {
+                inner
+            } else {
+                Box::new(FaultyLink::new(inner, rf, f.seed, robot, rate_hz, counts.clone()))
+            }
+        }
+        None => inner,
+    }
+}
+
+/// One robot's link of `kind` with its faults: `bytes` and `qemu` get the faulty wire, any link the
+/// faulty delivery. Byte damage on `inproc` is refused (there are no bytes to damage).
+#[allow(clippy::too_many_arguments)]
+pub fn make_link<C>(
+    kind: crate::sim::LinkKind,
+    ctrl: C,
+    robot: &'static str,
+    image: &'static str,
+    faults: Option<&Faults>,
+    rate_hz: f64,
+    qemu: &crate::qemu::QemuOptions,
+    counts: &Counts,
+) -> Result<Box<dyn RobotLink<C>>, LinkError>
+where
+    C: Controller + 'static,
+    C::Params: Serialize + serde::de::DeserializeOwned + Clone,
+    C::Sensors: Serialize + serde::de::DeserializeOwned + Channels,
+    C::Command: Serialize + serde::de::DeserializeOwned,
+{
+    use crate::sim::LinkKind;
+    let index = if robot == "leader" { 0 } else { 1 };
+    let rf = faults.map(|f| if index == 0 { &f.leader } else { &f.follower });
+    let seed = faults.map_or(0, |f| f.seed);
+    let w = rf.and_then(|f| wire(f, seed, index, counts.clone()));
+    let inner: Box<dyn RobotLink<C>> = match kind {
+        LinkKind::InProc => {
+            if w.is_some() {
+                return Err(LinkError::Unsupported {
+                    robot,
+                    detail:
+                        "byte damage (bit_flip_per_byte, garbage_per_frame) needs a byte link: --link bytes or qemu"
+                            .into(),
+                });
+            }
+            Box::new(crate::link::InProc::new(ctrl, robot))
+        }
+        LinkKind::Bytes => {
+            let l = crate::link::bytes(ctrl, robot);
+            Box::new(match w {
+                Some(w) => l.with_wire(w),
+                None => l,
+            })
+        }
+        LinkKind::Qemu => {
+            let l = crate::qemu::link::<C>(qemu, image)?;
+            Box::new(match w {
+                Some(w) => l.with_wire(w),
+                None => l,
+            })
+        }
+    };
+    Ok(wrap(inner, faults, index, rate_hz, counts))
+}
