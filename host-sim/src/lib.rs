@@ -11,6 +11,7 @@ pub mod plant;
 pub mod plot;
 pub mod qemu;
 pub mod report;
+pub mod robustness;
 pub mod scenario;
 pub mod sim;
 pub mod transport;

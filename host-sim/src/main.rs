@@ -58,6 +58,17 @@ enum Cmd {
         #[arg(long)]
         dir: Option<PathBuf>,
     },
+    /// Sweep fault intensity (noise σ, latency, drop probability, corruption) on a Scenario A or B1
+    /// file and report the largest at which each claim still holds (parallel, fixed seed).
+    Robustness {
+        scenario: PathBuf,
+        /// Seed of every fault draw.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory [default: out/robustness/<scenario name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run a scenario at several control rates and report where the follower's funnel holds.
     RateStudy {
         scenario: PathBuf,
@@ -283,6 +294,29 @@ fn real_main() -> Result<()> {
                     ),
                     Err(e) => println!("{:<56} INVALID: {e}", shown.display()),
                 }
+            }
+            Ok(())
+        }
+        Cmd::Robustness { scenario, seed, out } => {
+            let subject = tacit_sim::robustness::Subject::load(&scenario)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out/robustness").join(subject.name()));
+            let total: u64 = tacit_sim::robustness::Axis::ALL.iter().map(|a| a.grid().len() as u64).sum();
+            let bar = tacit_sim::progress_bar(total, &format!("{} robustness", subject.name()), true);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg} [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            let points = tacit_sim::robustness::study(&subject, seed, || bar.inc(1));
+            bar.finish_and_clear();
+            for p in points.iter().filter(|p| p.error.is_some()) {
+                eprintln!("warning: {:?} = {}: {}", p.axis, p.value, p.error.as_deref().unwrap_or(""));
+            }
+            println!("{}", tacit_sim::robustness::table(&subject, &points));
+            for f in tacit_sim::robustness::write(&out, &subject, &points)? {
+                println!("wrote {}", f.display());
             }
             Ok(())
         }

@@ -5,7 +5,7 @@
 //! grasp forces (no spring stands in for the grasp). The wrist sensors report the grasp force as a
 //! real sensor would: at the sample instant, under the command held over the last period.
 
-use crate::link::{bytes, InProc, LinkError, RobotLink};
+use crate::link::{LinkError, RobotLink};
 use crate::sim::LinkKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -71,6 +71,7 @@ struct ManipToml {
     initial: ManipInitial,
     leader: LeaderToml,
     follower: FollowerToml,
+    faults: Option<crate::faults::Faults>,
 }
 
 /// A validated one-coordinate manipulator scenario.
@@ -83,6 +84,8 @@ pub struct ManipScenario {
     pub initial: ManipInitial,
     pub leader: ManipLeaderParams,
     pub follower: ManipFollowerParams,
+    /// `[faults]` (none if absent).
+    pub faults: Option<crate::faults::Faults>,
 }
 
 /// The `kind` every manipulator scenario file declares.
@@ -111,8 +114,12 @@ impl ManipScenario {
             initial: raw.initial,
             leader: ManipLeaderParams { impedance: raw.leader.impedance, trajectory: raw.leader.trajectory },
             follower: ManipFollowerParams { impedance: raw.follower.impedance, estimator },
+            faults: raw.faults,
         };
         sc.validate(origin)?;
+        if let Some(f) = &sc.faults {
+            f.validate::<ManipSensors, ManipSensors>(origin, sc.sim.control_rate_hz)?;
+        }
         Ok(sc)
     }
 
@@ -235,30 +242,46 @@ pub struct ManipSim {
     f_f: f64,
     tick: u64,
     record: Option<ManipRecord>,
+    fault_counts: [crate::faults::Counts; 2],
 }
 
 impl ManipSim {
     pub fn new(sc: &ManipScenario, link: LinkKind) -> Result<Self, LinkError> {
-        let (l, f): (Box<dyn RobotLink<ManipLeader>>, Box<dyn RobotLink<ManipFollower>>) = match link {
-            LinkKind::InProc => (
-                Box::new(InProc::new(ManipLeader::new(), "leader")),
-                Box::new(InProc::new(ManipFollower::new(), "follower")),
-            ),
-            LinkKind::Bytes => {
-                (Box::new(bytes(ManipLeader::new(), "leader")), Box::new(bytes(ManipFollower::new(), "follower")))
-            }
-            LinkKind::Qemu => return Self::new_qemu(sc, &crate::qemu::QemuOptions::default()),
-        };
-        Self::with_links(sc, l, f)
+        Self::with_kind(sc, link, &crate::qemu::QemuOptions::default())
     }
 
     /// Against the `manip-leader` and `manip-follower` firmware images in QEMU.
     pub fn new_qemu(sc: &ManipScenario, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
-        crate::qemu::image_path(opts, "manip-leader")?;
-        crate::qemu::image_path(opts, "manip-follower")?;
-        let l = crate::qemu::link::<ManipLeader>(opts, "manip-leader")?;
-        let f = crate::qemu::link::<ManipFollower>(opts, "manip-follower")?;
-        Self::with_links(sc, Box::new(l), Box::new(f))
+        Self::with_kind(sc, LinkKind::Qemu, opts)
+    }
+
+    fn with_kind(sc: &ManipScenario, link: LinkKind, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
+        if link == LinkKind::Qemu {
+            crate::qemu::image_path(opts, "manip-leader")?;
+            crate::qemu::image_path(opts, "manip-follower")?;
+        }
+        let counts = [crate::faults::Counts::default(), crate::faults::Counts::default()];
+        let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
+        let l =
+            crate::faults::make_link(link, ManipLeader::new(), "leader", "manip-leader", f, rate, opts, &counts[0])?;
+        let fl = crate::faults::make_link(
+            link,
+            ManipFollower::new(),
+            "follower",
+            "manip-follower",
+            f,
+            rate,
+            opts,
+            &counts[1],
+        )?;
+        let mut sim = Self::with_links(sc, l, fl)?;
+        sim.fault_counts = counts;
+        Ok(sim)
+    }
+
+    /// What the faults did so far, leader then follower.
+    pub fn fault_counts(&self) -> [crate::faults::FaultCounts; 2] {
+        [*self.fault_counts[0].borrow(), *self.fault_counts[1].borrow()]
     }
 
     pub fn with_links(
@@ -281,6 +304,7 @@ impl ManipSim {
             f_f: 0.0,
             tick: 0,
             record: None,
+            fault_counts: Default::default(),
         })
     }
 
@@ -368,6 +392,8 @@ pub struct ManipMetrics {
     pub first_fault_s: Option<f64>,
     pub final_rho_m: Option<f64>,
     pub kappa: f64,
+    /// What the scenario's faults did, leader then follower.
+    pub fault_counts: [crate::faults::FaultCounts; 2],
 }
 
 /// Runs a manipulator scenario to the end (or to divergence), handing each record to `sink`.
@@ -417,6 +443,7 @@ pub fn run_with(
             m.tail_max_abs_e_track_m = m.tail_max_abs_e_track_m.max((r.p_o - r.p_dl()).abs());
         }
     }
+    m.fault_counts = sim.fault_counts();
     Ok(m)
 }
 

@@ -530,3 +530,61 @@ pub fn write_arm_plots(
     })?);
     Ok(written)
 }
+
+/// `robustness.png`: per swept fault, which claims hold (green) or fail (red) at each intensity.
+pub fn write_robustness(
+    dir: &Path,
+    title: &str,
+    claims: &[&str],
+    points: &[crate::robustness::Point],
+) -> Result<PathBuf> {
+    use crate::robustness::Axis;
+    ensure_font()?;
+    png(dir, "robustness.png", (1200, 720), |root| {
+        let root = root.titled(&format!("{title}: which claims hold under each fault"), (FONT, 22))?;
+        for (area, axis) in root.split_evenly((2, 2)).iter().zip(Axis::ALL) {
+            let row: Vec<&crate::robustness::Point> = points.iter().filter(|p| p.axis == axis).collect();
+            let n = row.len().max(1);
+            let mut chart = ChartBuilder::on(area)
+                .caption(axis.name(), (FONT, 17))
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(140)
+                .build_cartesian_2d(0f64..n as f64, 0f64..claims.len() as f64)?;
+            let labels: Vec<String> = row.iter().map(|p| format!("{}", p.value)).collect();
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(n * 2 + 1)
+                .x_label_formatter(&|x| {
+                    let i = (*x - 0.5).round();
+                    if (x - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
+                        labels.get(i as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .y_labels(claims.len() * 2 + 1)
+                .y_label_formatter(&|y| {
+                    let i = (*y - 0.5).round();
+                    if (y - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
+                        claims.get(i as usize).map(|c| c.to_string()).unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .label_style((FONT, 12))
+                .draw()?;
+            for (i, p) in row.iter().enumerate() {
+                for (k, (_, ok)) in p.claims.iter().enumerate() {
+                    let color = if *ok { RGBColor(90, 170, 90) } else { RGBColor(210, 80, 70) };
+                    chart.draw_series(std::iter::once(Rectangle::new(
+                        [(i as f64 + 0.04, k as f64 + 0.06), (i as f64 + 0.96, k as f64 + 0.94)],
+                        color.filled(),
+                    )))?;
+                }
+            }
+        }
+        Ok(())
+    })
+}

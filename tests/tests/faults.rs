@@ -295,3 +295,28 @@ fn faulty_runs_are_reproducible() {
     let (rd, _) = records(&a, LinkKind::InProc);
     assert!(bits(&ra) != bits(&rd));
 }
+
+/// `tacit robustness`'s study: reproducible, every claim holds on the clean point, and the heaviest
+/// point of every axis but drops breaks at least one claim on A5-1khz (so the sweep reaches a limit).
+#[test]
+fn robustness_study_is_reproducible_and_finds_limits() {
+    use tacit_sim::robustness::{limits, study, Axis, Subject};
+    let a5 = Subject::load(&scenario_path("a5-closed-loop-backward-pos-1khz")).unwrap();
+    let p1 = study(&a5, 1, || {});
+    let p2 = study(&a5, 1, || {});
+    let flat = |p: &[tacit_sim::robustness::Point]| format!("{p:?}");
+    assert_eq!(flat(&p1), flat(&p2), "same seed, same study");
+    for axis in Axis::ALL {
+        let row: Vec<_> = p1.iter().filter(|p| p.axis == axis).collect();
+        assert_eq!(row.len(), axis.grid().len());
+        assert!(row[0].value == 0.0 && row[0].claims.iter().all(|c| c.1), "{axis:?}: clean run fails {:?}", row[0]);
+        assert!(row.iter().all(|p| p.error.is_none()), "{row:?}");
+        assert!(row.last().unwrap().claims.iter().any(|c| !c.1), "{axis:?}: nothing breaks at the top of the grid");
+    }
+    // The funnel is the most fragile claim: one tick of latency already breaks it at 1 kHz.
+    let l = limits(&p1, &a5.claim_names());
+    assert_eq!(l[1].1[0], (Some(0.0), false), "{l:?}");
+    let b1 = Subject::load(&tacit_sim::default_scenario_dir().join("manipulator/b1-sinusoid-1d.toml")).unwrap();
+    let pb = study(&b1, 1, || {});
+    assert!(pb.iter().filter(|p| p.value == 0.0).all(|p| p.claims.iter().all(|c| c.1)), "{pb:?}");
+}

@@ -365,3 +365,44 @@ fn pil_b2_is_bit_exact_with_the_host() {
     }
     assert_eq!(ticks, 3000);
 }
+
+/// Corrupted UART bytes at 10⁻³ per byte on both robots' sensor frames, A5-1khz in full over QEMU:
+/// the firmware rejects every damaged frame (none gets through: each is counted, and the run equals
+/// the host's `bytes` run under the same faults bit for bit), and the claims hold at the end.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn corrupted_uart_bytes_are_rejected_and_the_claims_hold() {
+    let p = tacit_tests::scenario_path("a5-closed-loop-backward-pos-1khz");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let faults =
+        "[faults]\nseed = 5\n[faults.leader]\nbit_flip_per_byte = 1e-3\n[faults.follower]\nbit_flip_per_byte = 1e-3\n";
+    let sc = Scenario::parse(&format!("{text}\n{faults}"), "a5+faults").unwrap();
+    let run = |link| {
+        let opts = tacit_sim::RunOptions {
+            link,
+            out: None,
+            trace_every: 1,
+            plots: false,
+            progress: false,
+            qemu: options(None),
+        };
+        tacit_sim::run_scenario(&sc, &opts).unwrap().summary
+    };
+    let chip = run(tacit_sim::LinkKind::Qemu);
+    let host = run(tacit_sim::LinkKind::Bytes);
+    let m = &chip.metrics;
+    for (i, robot) in ["leader", "follower"].iter().enumerate() {
+        let damaged = chip.fault_counts[i].sensor_frames_damaged;
+        assert!(damaged > 100, "{robot}: only {damaged} damaged frames");
+        assert_eq!(chip.fault_counts[i], host.fault_counts[i]);
+        // Every damaged frame is rejected (once, or twice if a flip made a delimiter inside it): its
+        // tick reports FRAME_ERROR and runs on the held frame; no clean frame is ever rejected.
+        let ticks = if i == 0 { &m.leader_flag_ticks } else { &m.follower_flag_ticks };
+        assert_eq!(ticks.frame_error, damaged, "{robot}: ticks reporting a rejection");
+        assert_eq!(ticks.stale, damaged, "{robot}: ticks on a held frame");
+    }
+    assert_eq!(format!("{:?}", chip.final_state), format!("{:?}", host.final_state), "QEMU and bytes differ");
+    assert_eq!(m.funnel_violations_after_first, 0);
+    let f = &m.final_state;
+    assert!(f.theta_rad.abs() < 0.05 && f.phi_l_rad.abs() < 0.05 && m.max_abs_phi_l_rad < std::f64::consts::FRAC_PI_2);
+}

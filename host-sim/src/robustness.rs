@@ -1,0 +1,283 @@
+//! `tacit robustness`: how much of each fault a scenario survives.
+//!
+//! One axis at a time (the others clean), it sweeps a fault's intensity over a fixed grid, runs every
+//! point in parallel with a fixed seed, and reports for each claim the largest intensity at which it
+//! still holds (with every smaller intensity holding too):
+//! - **noise**: white noise of σ on the force sensors (Scenario A: the follower's force in N and its
+//!   torque in N·m, same σ; B1: both wrists, N);
+//! - **latency**: both robots' sensor frames delayed by N ticks;
+//! - **drops**: each sensor frame of both robots lost with probability p (single-frame drops);
+//! - **corruption**: each byte of both robots' sensor frames bit-flipped with probability p, over `bytes`.
+
+use crate::faults::{Faults, RobotFaults, SensorFault};
+use crate::manip::ManipScenario;
+use crate::{LinkKind, RunOptions, Scenario};
+use anyhow::{bail, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+
+/// A swept fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Axis {
+    Noise,
+    Latency,
+    Drops,
+    Corruption,
+}
+
+impl Axis {
+    pub const ALL: [Axis; 4] = [Axis::Noise, Axis::Latency, Axis::Drops, Axis::Corruption];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::Noise => "noise σ",
+            Axis::Latency => "latency (ticks)",
+            Axis::Drops => "drop probability",
+            Axis::Corruption => "corruption (per byte)",
+        }
+    }
+
+    /// The grid, clean first.
+    pub fn grid(self) -> &'static [f64] {
+        match self {
+            Axis::Noise => &[0.0, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0],
+            Axis::Latency => &[0.0, 1.0, 2.0, 3.0, 5.0, 8.0, 13.0, 20.0],
+            Axis::Drops => &[0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9],
+            Axis::Corruption => &[0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1],
+        }
+    }
+}
+
+fn noise(channel: &str, sigma: f64) -> SensorFault {
+    SensorFault {
+        channel: channel.into(),
+        noise_sigma: sigma,
+        noise_bandwidth_hz: None,
+        bias: 0.0,
+        drift_per_s: 0.0,
+        adc_bits: None,
+        adc_range: None,
+        stuck_from_s: None,
+        stuck_until_s: None,
+    }
+}
+
+/// Both robots' faults for one grid point; `channels` are (leader, follower) force channels.
+fn faults(axis: Axis, v: f64, seed: u64, channels: (&[&str], &[&str])) -> Faults {
+    let robot = |chans: &[&str]| {
+        let mut f = RobotFaults::default();
+        match axis {
+            Axis::Noise => f.sensor = chans.iter().map(|c| noise(c, v)).collect(),
+            Axis::Latency => f.latency_ticks = v as u32,
+            Axis::Drops => f.drop_probability = v,
+            Axis::Corruption => f.bit_flip_per_byte = v,
+        }
+        f
+    };
+    Faults { seed, leader: robot(channels.0), follower: robot(channels.1) }
+}
+
+/// One grid point's outcome.
+#[derive(Clone, Debug, Serialize)]
+pub struct Point {
+    pub axis: Axis,
+    pub value: f64,
+    /// (claim, holds) in the family's order.
+    pub claims: Vec<(String, bool)>,
+    /// The run stopped with an error (e.g. a link that could not be built); the claims then fail.
+    pub error: Option<String>,
+}
+
+/// A scenario the study can sweep.
+#[derive(Clone, Debug)]
+pub enum Subject {
+    A(Scenario),
+    B1(ManipScenario),
+}
+
+impl Subject {
+    pub fn load(path: &Path) -> Result<Subject> {
+        if crate::manip::is_manip_file(path) {
+            Ok(Subject::B1(ManipScenario::load(path)?))
+        } else if crate::transport::file_kind(path).is_some_and(|k| k.starts_with("manipulator")) {
+            bail!("{}: `tacit robustness` sweeps Scenario A and B1 files", path.display())
+        } else {
+            Ok(Subject::A(Scenario::load(path)?))
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        match self {
+            Subject::A(s) => &s.name,
+            Subject::B1(s) => &s.name,
+        }
+    }
+
+    /// The claims this family reports, in order.
+    pub fn claim_names(&self) -> Vec<&'static str> {
+        match self {
+            Subject::A(_) => vec!["funnel kept", "φ_l bounded", "converged"],
+            Subject::B1(_) => vec!["estimation within ρ", "bounded", "tracking converged"],
+        }
+    }
+
+    /// Runs one grid point.
+    pub fn run(&self, axis: Axis, v: f64, seed: u64) -> Point {
+        let link = if axis == Axis::Corruption { LinkKind::Bytes } else { LinkKind::InProc };
+        let result = match self {
+            Subject::A(sc) => {
+                let mut sc = sc.clone();
+                sc.faults = Some(faults(axis, v, seed, (&[], &["force_n", "torque_nm"])));
+                run_a(&sc, link)
+            }
+            Subject::B1(sc) => {
+                let mut sc = sc.clone();
+                sc.faults = Some(faults(axis, v, seed, (&["force_n"], &["force_n"])));
+                run_b1(&sc, link)
+            }
+        };
+        let names = self.claim_names();
+        match result {
+            Ok(holds) => {
+                Point { axis, value: v, claims: names.iter().map(|n| n.to_string()).zip(holds).collect(), error: None }
+            }
+            Err(e) => Point {
+                axis,
+                value: v,
+                claims: names.iter().map(|n| (n.to_string(), false)).collect(),
+                error: Some(format!("{e:#}")),
+            },
+        }
+    }
+}
+
+fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
+    let opts = RunOptions { link, out: None, trace_every: 1, plots: false, progress: false, qemu: Default::default() };
+    let m = crate::run_scenario(sc, &opts)?.summary.metrics;
+    let f = &m.final_state;
+    let converged = match sc.leader {
+        tacit_controllers::LeaderParams::ClosedLoop(p) => {
+            let tol = p.stop_bound_m as f64 + sc.follower.rho_f_inf_n as f64 / sc.plant.force_stiffness_n_per_m + 1e-3;
+            f.z1_m.abs() <= tol && f.theta_rad.abs() < 0.05 && f.phi_l_rad.abs() < 0.05
+        }
+        _ => f.leader_distance_m < 0.1,
+    };
+    Ok(vec![
+        m.funnel_violations_after_first == 0,
+        m.max_abs_phi_l_rad < std::f64::consts::FRAC_PI_2,
+        converged && m.contact_failure_ticks == 0,
+    ])
+}
+
+fn run_b1(sc: &ManipScenario, link: LinkKind) -> Result<Vec<bool>> {
+    let m = crate::manip::run(sc, link, |_| {})?;
+    let rho_inf = match sc.follower.estimator {
+        tacit_controllers::manip::Estimator::Ppc { rho_inf_m, .. } => rho_inf_m as f64,
+        tacit_controllers::manip::Estimator::Baseline { .. } => f64::INFINITY,
+    };
+    let c_f = sc.follower.impedance.load_share as f64;
+    let bounded = m.diverged_at_s.is_none() && m.fault_ticks == 0;
+    // (3.17)/(3.27): |e_track| → ((c_f + 1)/3)ρ_∞; allow twice that.
+    let tracking = bounded && m.tail_max_abs_e_track_m <= 2.0 * (c_f + 1.0) / 3.0 * rho_inf;
+    Ok(vec![m.funnel_violations == 0 && bounded, bounded, tracking])
+}
+
+/// Runs the whole study in parallel; `tick` is called after each point.
+pub fn study(subject: &Subject, seed: u64, tick: impl Fn() + Sync) -> Vec<Point> {
+    let jobs: Vec<(Axis, f64)> = Axis::ALL.iter().flat_map(|&a| a.grid().iter().map(move |&v| (a, v))).collect();
+    let mut points: Vec<Point> = jobs
+        .par_iter()
+        .map(|&(a, v)| {
+            let p = subject.run(a, v, seed);
+            tick();
+            p
+        })
+        .collect();
+    points.sort_by(|x, y| {
+        (x.axis as u8, x.value).partial_cmp(&(y.axis as u8, y.value)).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    points
+}
+
+/// One claim's limit on one axis: the largest grid value up to which it holds at every point (None
+/// if it fails even clean), and whether it held over the whole grid.
+pub type Limit = (Option<f64>, bool);
+
+/// Per axis, each claim's [`Limit`].
+pub fn limits(points: &[Point], claims: &[&str]) -> Vec<(Axis, Vec<Limit>)> {
+    Axis::ALL
+        .iter()
+        .map(|&axis| {
+            let row: Vec<&Point> = points.iter().filter(|p| p.axis == axis).collect();
+            let per_claim = (0..claims.len())
+                .map(|k| {
+                    let mut last = None;
+                    for p in &row {
+                        if p.claims.get(k).is_some_and(|c| c.1) {
+                            last = Some(p.value);
+                        } else {
+                            return (last, false);
+                        }
+                    }
+                    (last, true)
+                })
+                .collect();
+            (axis, per_claim)
+        })
+        .collect()
+}
+
+fn show(axis: Axis, v: f64) -> String {
+    match axis {
+        Axis::Latency => format!("{v:.0}"),
+        Axis::Corruption if v > 0.0 => format!("{v:.0e}"),
+        _ => format!("{v}"),
+    }
+}
+
+/// The markdown table: the largest intensity at which each claim still holds.
+pub fn table(subject: &Subject, points: &[Point]) -> String {
+    let claims = subject.claim_names();
+    let mut md = format!("| {} | ", subject.name());
+    md += &claims.join(" | ");
+    md += " |\n|---|";
+    md += &"---:|".repeat(claims.len());
+    md += "\n";
+    for (axis, per) in limits(points, &claims) {
+        md += &format!("| {} |", axis.name());
+        for (last, all) in per {
+            let cell = match (last, all) {
+                (_, true) => format!("≥ {} (whole grid)", show(axis, *axis.grid().last().unwrap_or(&0.0))),
+                (Some(v), false) => show(axis, v),
+                (None, false) => "fails clean".to_string(),
+            };
+            md += &format!(" {cell} |");
+        }
+        md += "\n";
+    }
+    md
+}
+
+/// Writes `robustness.csv`, `robustness.md` and `robustness.png` into `dir`.
+pub fn write(dir: &Path, subject: &Subject, points: &[Point]) -> Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let claims = subject.claim_names();
+    let csv_path = dir.join("robustness.csv");
+    let mut w = csv::Writer::from_path(&csv_path)?;
+    let mut header = vec!["axis".to_string(), "value".to_string()];
+    header.extend(claims.iter().map(|c| c.to_string()));
+    header.push("error".into());
+    w.write_record(&header)?;
+    for p in points {
+        let mut row = vec![format!("{:?}", p.axis), p.value.to_string()];
+        row.extend(p.claims.iter().map(|c| c.1.to_string()));
+        row.push(p.error.clone().unwrap_or_default());
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    let md_path = dir.join("robustness.md");
+    std::fs::write(&md_path, table(subject, points))?;
+    let png = crate::plot::write_robustness(dir, subject.name(), &claims, points)?;
+    Ok(vec![csv_path, md_path, png])
+}
