@@ -207,6 +207,10 @@ impl Controller for Follower {
             return Command::zero(Mode::Fault, flags::SENSOR_FAULT);
         }
         let law = follower_law(&a.p, s.force_n, s.torque_nm, rho_f, rho_tau);
+        if !(law.u_mps.is_finite() && law.r_radps.is_finite()) {
+            // Extreme gains can overflow f32: such a command must never reach a motor.
+            return Command::zero(Mode::Fault, law.flags | flags::NON_FINITE);
+        }
         Command {
             u_mps: law.u_mps,
             r_radps: law.r_radps,

@@ -298,7 +298,8 @@ impl Controller for Leader {
                 r_radps: r,
                 status: Status { mode: Mode::Running, flags: 0, funnel_margin: 1.0, frame_errors: 0 },
             },
-            Out::Run(..) | Out::Singular => Command::zero(Mode::Fault, flags::SINGULAR),
+            Out::Run(..) => Command::zero(Mode::Fault, flags::NON_FINITE),
+            Out::Singular => Command::zero(Mode::Fault, flags::SINGULAR),
             Out::Stop => Command::zero(Mode::Stopped, 0),
         }
     }

@@ -177,7 +177,7 @@ fn command(u: f32, desired: f32, flags: u16, margin: f32) -> ManipCommand {
         desired_m: if ok { desired } else { 0.0 },
         status: crate::status::Status {
             mode: if ok { Mode::Running } else { Mode::Fault },
-            flags: if ok { flags } else { flags | flags::SENSOR_FAULT },
+            flags: if ok { flags } else { flags | flags::NON_FINITE },
             funnel_margin: margin,
             frame_errors: 0,
         },

@@ -44,6 +44,9 @@ pub mod flags {
     pub const STALE: u16 = 1 << 8;
     /// No sensor frame for more than `hold_ticks` ticks: the command is zero (mode `LinkLost`).
     pub const LINK_LOST: u16 = 1 << 9;
+    /// The law produced a non-finite value (from extreme but valid parameters or readings): commands
+    /// are zero, mode `Fault`.
+    pub const NON_FINITE: u16 = 1 << 10;
 }
 
 /// Mode, flags and funnel margin: the status word carried in every `Command` frame.

@@ -489,7 +489,7 @@ fn finish<const R: usize, const N: usize>(
                 status: Status { mode: Mode::Running, flags: fl, funnel_margin: margin, frame_errors: 0 },
             }
         }
-        Some(_) => ArmCommand::idle(Mode::Fault, fl | flags::SENSOR_FAULT),
+        Some(_) => ArmCommand::idle(Mode::Fault, fl | flags::NON_FINITE),
         None => ArmCommand::idle(Mode::Fault, fl | flags::SINGULAR),
     }
 }

@@ -124,6 +124,54 @@ proptest! {
     }
 }
 
+/// Found by `cargo xtask fuzz`: valid but extreme gains (k_f = 3.4·10³⁸) overflowed the follower's
+/// command to +∞. Such a command now faults to zero with `NON_FINITE` instead of reaching a motor.
+#[test]
+fn extreme_gains_give_a_zero_command_not_infinity() {
+    let sc = load("a1-follower-manoeuvres");
+    let mut p = sc.follower;
+    p.k_f_mps = 3.4e38;
+    let mut f = Follower::new();
+    f.configure(&Configure { control_rate_hz: 5000.0, hold_ticks: 20, params: p }).unwrap();
+    // Far outside the force funnel: the transform saturates and k_f times it overflows.
+    let c = f.step(&FollowerSensors { force_n: 200.0, ..Default::default() });
+    assert_eq!((c.u_mps, c.r_radps, c.status.mode), (0.0, 0.0, Mode::Fault), "{c:?}");
+    assert!(c.status.flags & flags::NON_FINITE != 0, "{c:?}");
+}
+
+proptest! {
+    /// B1 and B2 controllers, configured from the shipped files, over arbitrary f32 readings: never
+    /// a NaN or infinite command.
+    #[test]
+    fn scenario_b_commands_are_always_finite(v in proptest::collection::vec(any::<f32>(), 15)) {
+        use tacit_controllers::manip::{ManipFollower, ManipLeader, ManipSensors};
+        use tacit_controllers::transport::{ArmSensors, PlanarFollower, PlanarLeader};
+        let dir = tacit_sim::default_scenario_dir().join("manipulator");
+        let b1 = tacit_sim::manip::ManipScenario::load(&dir.join("b1-sinusoid-1d.toml")).unwrap();
+        let mut ml = ManipLeader::new();
+        ml.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: b1.leader }).unwrap();
+        let mut mf = ManipFollower::new();
+        mf.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: b1.follower }).unwrap();
+        let s = ManipSensors { position_m: v[0], velocity_mps: v[1], force_n: v[2] };
+        for c in [ml.step(&s), mf.step(&s)] {
+            prop_assert!(c.force_n.is_finite() && c.desired_m.is_finite(), "{:?}", c);
+        }
+        let b2 = tacit_sim::transport::PlanarScenario::load(&dir.join("b2-planar-transport.toml")).unwrap();
+        let mut pl = PlanarLeader::new();
+        pl.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: b2.leader.clone() }).unwrap();
+        let mut pf = PlanarFollower::new();
+        pf.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: b2.follower.clone() }).unwrap();
+        let s = ArmSensors::<3, 6> {
+            q: nalgebra::SVector::from_fn(|k, _| v[k]),
+            qd: nalgebra::SVector::from_fn(|k, _| v[6 + k]),
+            wrench: nalgebra::SVector::from_fn(|k, _| v[12 + k]),
+        };
+        for c in [pl.step(&s), pf.step(&s)] {
+            prop_assert!(c.torque.iter().chain(c.task_force.iter()).chain(c.desired.iter()).all(|x| x.is_finite()), "{:?}", c);
+        }
+    }
+}
+
 /// The follower's sensor frame has no field that could carry the leader's information: this
 /// destructuring stops compiling if one is ever added.
 #[test]

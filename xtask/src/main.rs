@@ -8,6 +8,7 @@
 //! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots).
 
 mod budget;
+mod fuzz;
 mod size;
 
 use std::env;
@@ -29,6 +30,7 @@ fn main() {
         Some("size") => size::check(args.iter().any(|a| a == "--update")),
         Some("budget") => budget::run(),
         Some("setup") => setup(),
+        Some("fuzz") => fuzz::fuzz(&args[1..]),
         _ => {
             eprintln!("usage: cargo xtask <ci|thumb|firmware|size|budget|setup>");
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
@@ -37,6 +39,7 @@ fn main() {
             eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
             eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
             eprintln!("  setup     install the Debian cross toolchain pieces, QEMU and a font (needs root)");
+            eprintln!("  fuzz      the fuzz targets: --runs N (default 200000) or --seconds S, --seed K (default 1)");
             exit(2);
         }
     };
@@ -86,7 +89,9 @@ fn ci() -> Result {
     // The QEMU tests are #[ignore]d for a plain `cargo test` (they need the images and QEMU); here
     // both exist, so they run.
     test.args(["test", "--workspace", "--release", "--", "--include-ignored"]);
-    run("cargo test --workspace --release -- --include-ignored", test)
+    run("cargo test --workspace --release -- --include-ignored", test)?;
+    // A short fixed-seed fuzz pass over the frame codec, the endpoints and every controller.
+    fuzz::fuzz(&["--runs".into(), "100000".into(), "--seed".into(), "1".into()])
 }
 
 fn has_rustup_target() -> bool {
