@@ -32,6 +32,16 @@ impl EnableLine {
     }
 }
 
+/// Drops the line from an exception handler (the watchdog's), whoever owns the `EnableLine`.
+pub fn force_low() {
+    // SAFETY: clearing bit 0 of the FPGA I/O LED register; a read-modify-write that the owner's next
+    // update overwrites, which is what the watchdog wants (the next tick decides again).
+    unsafe {
+        let v = read_volatile(FPGAIO_LED as *const u32);
+        write_volatile(FPGAIO_LED as *mut u32, v & !1);
+    }
+}
+
 impl ErrorType for EnableLine {
     type Error = Infallible;
 }

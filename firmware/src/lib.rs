@@ -10,6 +10,7 @@ pub mod actuator;
 pub mod stack;
 pub mod timing;
 pub mod uart;
+pub mod watchdog;
 
 use core::panic::PanicInfo;
 use cortex_m_rt::{exception, ExceptionFrame};
@@ -144,10 +145,20 @@ where
         // Everything below is outside the measured window.
         let _ = if new_mode == Mode::Running { enable.set_high() } else { enable.set_low() };
         match event {
-            Some(Event::Configured(Ok(()))) => log!("configured; ready"),
+            Some(Event::Configured(Ok(()))) => {
+                log!("configured; ready");
+                // Under `bench` QEMU runs with -icount, whose idle time warps forward: no watchdog.
+                if !cfg!(feature = "bench") {
+                    watchdog::start();
+                }
+            }
             Some(Event::Configured(Err(e))) => log!("configuration refused: {}", e),
             Some(Event::Rejected(e)) => log!("frame rejected ({} so far): {}", ep.frame_errors(), e),
             Some(Event::Ticked(t)) => {
+                watchdog::kick();
+                if watchdog::take_fired() > 0 {
+                    log!("watchdog: no control tick for {} ms; outputs were off until this one", watchdog::TIMEOUT_MS);
+                }
                 ticks = ticks.wrapping_add(1);
                 match t {
                     Tick::Held(1) => log!("no sensor frame this tick: holding the last one"),

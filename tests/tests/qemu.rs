@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use tacit_controllers::endpoint::Endpoint;
 use tacit_controllers::wire::{encode, Decoder, SeqPolicy, MAX_FRAME};
 use tacit_controllers::{
-    flags, Command, Configure, Controller, Follower, FollowerSensors, Leader, LeaderSensors, Mode,
+    flags, Command, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors, Mode,
 };
 use tacit_sim::link::{bytes, Tap};
 use tacit_sim::qemu::{self, QemuOptions};
@@ -195,6 +195,8 @@ fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, Str
     }
     drop(t);
     let _ = std::fs::remove_dir_all(&dir);
+    // Watchdog lines depend on host timing (a stall of the emulator itself), not on the bytes.
+    let log = log.lines().filter(|l| !l.starts_with("watchdog:")).map(|l| format!("{l}\n")).collect();
     (got, log)
 }
 
@@ -405,4 +407,58 @@ fn corrupted_uart_bytes_are_rejected_and_the_claims_hold() {
     assert_eq!(m.funnel_violations_after_first, 0);
     let f = &m.final_state;
     assert!(f.theta_rad.abs() < 0.05 && f.phi_l_rad.abs() < 0.05 && m.max_abs_phi_l_rad < std::f64::consts::FRAC_PI_2);
+}
+
+/// The firmware's watchdog: with no control tick for 100 ms (the link gone silent), its NMI drops
+/// the actuator-enable line; the next tick reports it and runs again.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn watchdog_stops_outputs_when_ticks_stop() {
+    use tacit_controllers::wire::ToRobot;
+    let sc = load("a1-follower-manoeuvres-1khz");
+    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: sc.follower };
+    let s = FollowerSensors { force_n: 40.0, torque_nm: 1.0, ..Default::default() };
+    let mut before = enc(0, &ToRobot::<_, FollowerSensors>::Configure(cfg));
+    let mut seq = 1;
+    for _ in 0..3 {
+        before.extend(enc(seq, &ToRobot::<FollowerParams, _>::Sensors(s)));
+        before.push(0);
+        before.extend(enc(seq + 1, &ToRobot::<FollowerParams, FollowerSensors>::Tick));
+        seq += 2;
+    }
+    let dir = std::env::temp_dir().join(format!("tacit-watchdog-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = options(Some(dir.clone()));
+    let mut t = qemu::spawn(&opts, "follower").unwrap();
+    let st = t.stream();
+    let mut read_replies = |st: &mut std::net::TcpStream, n: usize| {
+        let mut got = Vec::new();
+        let mut buf = [0u8; 256];
+        while got.iter().filter(|&&b| b == 0).count() < n {
+            let k = st.read(&mut buf).expect("a reply");
+            assert!(k > 0, "UART closed");
+            got.extend_from_slice(&buf[..k]);
+        }
+        decode_all(&got)
+    };
+    st.write_all(&before).unwrap();
+    let r = read_replies(st, 4);
+    assert_eq!(r[3].status.mode, Mode::Running, "{r:?}");
+    // Silence: no tick for 400 ms of real time (QEMU runs in real time here).
+    std::thread::sleep(Duration::from_millis(400));
+    let mut after = vec![0];
+    after.extend(enc(seq, &ToRobot::<FollowerParams, FollowerSensors>::Tick));
+    st.write_all(&after).unwrap();
+    let r = read_replies(st, 1);
+    assert!(r[0].status.flags & flags::STALE != 0, "the tick after the silence held the last frame: {r:?}");
+    let log_path = dir.join("follower.log");
+    let start = Instant::now();
+    let mut log = String::new();
+    while start.elapsed() < Duration::from_secs(10) && !log.contains("watchdog:") {
+        std::thread::sleep(Duration::from_millis(25));
+        log = std::fs::read_to_string(&log_path).unwrap_or_default();
+    }
+    drop(t);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(log.contains("watchdog: no control tick for 100 ms; outputs were off until this one"), "{log}");
 }

@@ -1,0 +1,58 @@
+//! The CMSDK APB watchdog (Arm DDI 0479) of the mps2-an386: 0x4000_8000, clocked at 25 MHz, its
+//! interrupt on the NMI.
+//!
+//! The control loop kicks it on every tick. If no tick comes for [`TIMEOUT_MS`] (a stalled loop, or
+//! a link gone silent so that no tick arrives at all), the NMI handler drops the actuator-enable
+//! line, so the motors are never left driven. The next tick that runs the law raises it again.
+
+use core::ptr::write_volatile;
+use core::sync::atomic::{AtomicU32, Ordering};
+
+const BASE: usize = 0x4000_8000;
+const LOAD: usize = 0x000;
+const CTRL: usize = 0x008;
+const INTCLR: usize = 0x00C;
+const LOCK: usize = 0xC00;
+const UNLOCK: u32 = 0x1ACC_E551;
+/// How long the loop may go without a tick.
+pub const TIMEOUT_MS: u32 = 100;
+const COUNTS: u32 = 25_000 * TIMEOUT_MS;
+
+static FIRED: AtomicU32 = AtomicU32::new(0);
+
+fn write(offset: usize, v: u32) {
+    // SAFETY: a register of the watchdog block, which only this module touches.
+    unsafe { write_volatile((BASE + offset) as *mut u32, v) }
+}
+
+/// Starts the countdown, interrupt enabled, no reset.
+pub fn start() {
+    write(LOCK, UNLOCK);
+    write(LOAD, COUNTS);
+    write(CTRL, 1);
+    write(LOCK, 0);
+}
+
+/// Reloads the countdown (clearing its interrupt): one tick ran.
+pub fn kick() {
+    write(LOCK, UNLOCK);
+    write(INTCLR, 1);
+    write(LOCK, 0);
+}
+
+/// How often it fired since the last call.
+pub fn take_fired() -> u32 {
+    FIRED.swap(0, Ordering::Relaxed)
+}
+
+/// The watchdog's interrupt: outputs off, countdown reloaded, counted.
+///
+/// # Safety
+/// Called by the hardware only; it touches nothing the interrupted code holds a reference to (the
+/// LED register by a volatile read-modify-write, an atomic counter, the watchdog's own registers).
+#[cortex_m_rt::exception]
+unsafe fn NonMaskableInt() {
+    crate::actuator::force_low();
+    kick();
+    FIRED.fetch_add(1, Ordering::Relaxed);
+}
