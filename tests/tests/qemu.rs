@@ -431,7 +431,7 @@ fn watchdog_stops_outputs_when_ticks_stop() {
     let opts = options(Some(dir.clone()));
     let mut t = qemu::spawn(&opts, "follower").unwrap();
     let st = t.stream();
-    let mut read_replies = |st: &mut std::net::TcpStream, n: usize| {
+    let read_replies = |st: &mut std::net::TcpStream, n: usize| {
         let mut got = Vec::new();
         let mut buf = [0u8; 256];
         while got.iter().filter(|&&b| b == 0).count() < n {
