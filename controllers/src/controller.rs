@@ -29,6 +29,9 @@ pub trait Controller {
     fn configure(&mut self, cfg: &Configure<Self::Params>) -> Result<(), ConfigError>;
     /// One control tick. Never panics, never returns a NaN or infinite command.
     fn step(&mut self, sensors: &Self::Sensors) -> Self::Command;
+    /// Frames returned after `LinkLost`; called before the next `step`. A controller whose state
+    /// went stale over the outage restarts it here (the default keeps everything).
+    fn resume(&mut self) {}
 }
 
 /// A command frame's payload: any value with a status word, and a zero (safe) value.

@@ -89,6 +89,9 @@ impl<S: Copy> FramePolicy<S> {
             Some((seq, s)) if self.configured => {
                 if self.fresh {
                     self.fresh = false;
+                    if self.missed > self.hold_ticks {
+                        ctrl.resume();
+                    }
                     self.missed = 0;
                     (seq, ctrl.step(&s), Tick::Fresh)
                 } else if self.missed < self.hold_ticks {

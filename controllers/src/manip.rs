@@ -316,6 +316,16 @@ impl Controller for ManipFollower {
         Ok(())
     }
 
+    /// After an outage the estimate is stale and the funnel has moved on: start both again from
+    /// the object's position, as at t = 0 (Assumption 3.1 holds again with e = 0).
+    fn resume(&mut self) {
+        if let Some(st) = self.active.as_mut() {
+            st.started = false;
+            st.v_df = 0.0;
+        }
+        self.tick = 0;
+    }
+
     fn step(&mut self, s: &ManipSensors) -> ManipCommand {
         let Some(st) = self.active.as_mut() else { return fault(flags::NOT_CONFIGURED) };
         let t = tick_time(self.tick, st.dt);

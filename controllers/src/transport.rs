@@ -664,6 +664,14 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
         Ok(())
     }
 
+    /// After an outage the estimate is stale and the funnel has moved on: start both again from
+    /// the object's pose, as at t = 0 (Assumption 3.1 holds again with e = 0).
+    fn resume(&mut self) {
+        self.started = false;
+        self.tick = 0;
+        self.v_df = SVector::zeros();
+    }
+
     fn step(&mut self, s: &ArmSensors<R, N>) -> ArmCommand<R, N> {
         let Some((arm, est)) = self.active.as_ref() else { return not_configured() };
         let t = tick_time(self.tick, arm.dt);

@@ -56,6 +56,10 @@ impl<C: Controller> Controller for Timed<C> {
         self.inner.configure(cfg)
     }
 
+    fn resume(&mut self) {
+        self.inner.resume();
+    }
+
     fn step(&mut self, s: &C::Sensors) -> C::Command {
         let t0 = timing::now();
         let c = self.inner.step(s);
@@ -147,12 +151,17 @@ where
         match event {
             Some(Event::Configured(Ok(()))) => {
                 log!("configured; ready");
+                // The configuration's own work is not a control tick's.
+                tick = 0;
                 // Under `bench` QEMU runs with -icount, whose idle time warps forward: no watchdog.
                 if !cfg!(feature = "bench") {
                     watchdog::start();
                 }
             }
-            Some(Event::Configured(Err(e))) => log!("configuration refused: {}", e),
+            Some(Event::Configured(Err(e))) => {
+                log!("configuration refused: {}", e);
+                tick = 0;
+            }
             Some(Event::Rejected(e)) => log!("frame rejected ({} so far): {}", ep.frame_errors(), e),
             Some(Event::Ticked(t)) => {
                 watchdog::kick();

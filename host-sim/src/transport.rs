@@ -7,7 +7,7 @@
 //! command held over the last period.
 
 use crate::closed_chain::{base_transform, place, ChainState, ClosedChain, Holder};
-use crate::link::{bytes, InProc, LinkError, RobotLink};
+use crate::link::{LinkError, RobotLink};
 use crate::scenario::{invalid, parse_toml, ScenarioError, SimSection};
 use crate::sim::LinkKind;
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
@@ -192,6 +192,7 @@ struct ArmToml<const R: usize, const N: usize> {
     leader: LeaderToml<R, N>,
     follower: FollowerToml<R, N>,
     claims: ClaimsToml<R>,
+    faults: Option<crate::faults::Faults>,
 }
 
 /// A validated B2/B3 scenario: the plant and both robots' configurations.
@@ -205,6 +206,8 @@ pub struct ArmScenario<const R: usize, const N: usize> {
     pub leader: ArmLeaderParams<R, N>,
     pub follower: ArmFollowerParams<R, N>,
     pub claims: ClaimsToml<R>,
+    /// `[faults]` (none if absent).
+    pub faults: Option<crate::faults::Faults>,
 }
 
 /// B2.
@@ -358,7 +361,11 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
                 estimator,
             },
             claims: raw.claims,
+            faults: raw.faults,
         };
+        if let Some(f) = &sc.faults {
+            f.validate::<ArmSensors<R, N>, ArmSensors<R, N>>(origin, sc.sim.control_rate_hz)?;
+        }
         sc.validate(origin)?;
         Ok(sc)
     }
@@ -498,28 +505,25 @@ pub fn image_names<const R: usize>() -> (&'static str, &'static str) {
 
 impl<const R: usize, const N: usize> ArmSim<R, N> {
     pub fn new(sc: &ArmScenario<R, N>, link: LinkKind) -> Result<Self, LinkError> {
-        let (l, f): (LeaderLink<R, N>, FollowerLink<R, N>) = match link {
-            LinkKind::InProc => (
-                Box::new(InProc::new(TransportLeader::new(), "leader")),
-                Box::new(InProc::new(TransportFollower::new(), "follower")),
-            ),
-            LinkKind::Bytes => (
-                Box::new(bytes(TransportLeader::new(), "leader")),
-                Box::new(bytes(TransportFollower::new(), "follower")),
-            ),
-            LinkKind::Qemu => return Self::new_qemu(sc, &crate::qemu::QemuOptions::default()),
-        };
-        Self::with_links(sc, l, f)
+        Self::with_kind(sc, link, &crate::qemu::QemuOptions::default())
     }
 
     /// Against the arm firmware images in QEMU.
     pub fn new_qemu(sc: &ArmScenario<R, N>, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
+        Self::with_kind(sc, LinkKind::Qemu, opts)
+    }
+
+    fn with_kind(sc: &ArmScenario<R, N>, link: LinkKind, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
         let (li, fi) = image_names::<R>();
-        crate::qemu::image_path(opts, li)?;
-        crate::qemu::image_path(opts, fi)?;
-        let l = crate::qemu::link::<TransportLeader<R, N>>(opts, li)?;
-        let f = crate::qemu::link::<TransportFollower<R, N>>(opts, fi)?;
-        Self::with_links(sc, Box::new(l), Box::new(f))
+        if link == LinkKind::Qemu {
+            crate::qemu::image_path(opts, li)?;
+            crate::qemu::image_path(opts, fi)?;
+        }
+        let counts = [crate::faults::Counts::default(), crate::faults::Counts::default()];
+        let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
+        let l = crate::faults::make_link(link, TransportLeader::new(), "leader", li, f, rate, opts, &counts[0])?;
+        let fl = crate::faults::make_link(link, TransportFollower::new(), "follower", fi, f, rate, opts, &counts[1])?;
+        Self::with_links(sc, l, fl)
     }
 
     pub fn with_links(

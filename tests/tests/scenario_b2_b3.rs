@@ -202,3 +202,22 @@ fn bad_b2_parameters_are_refused_by_name() {
     let err = PlanarScenario::parse(&short, "test.toml").expect_err("a 2-vector for 3 coordinates").to_string();
     assert!(err.contains("internal_wrench") && err.contains("expected 3 values"), "{err}");
 }
+
+/// The follower's link silent for 0.2 s in B2 (past hold_ticks): it answers zero torque with
+/// `LinkLost`, and when frames return it restarts its estimate from the bar's pose (`resume`): the
+/// run stays bounded and ends converged. Without the restart the stale estimate, far outside its
+/// funnel, saturated and blew the closed chain up at the moment the link came back.
+#[test]
+fn b2_follower_link_loss_recovers() {
+    let text = std::fs::read_to_string(path("b2-planar-transport")).unwrap();
+    let faults = "[faults]\nseed = 2\n[faults.follower]\nsilent_s = [[3.0, 3.2]]\n";
+    let sc = PlanarScenario::parse(&format!("{text}\n{faults}"), "b2+faults").unwrap();
+    let (m, recs) = run(&sc, LinkKind::InProc);
+    assert!(m.diverged_at_s.is_none() && m.steps == sc.steps(), "{m:#?}");
+    let lost: Vec<_> = recs.iter().filter(|r| r.cmd_f.status.mode == tacit_controllers::Mode::LinkLost).collect();
+    // 200 silent ticks, the first hold_ticks of them on the held frame.
+    assert_eq!(lost.len(), 200 - sc.sim.hold_ticks as usize);
+    assert!(lost.iter().all(|r| r.cmd_f.torque.iter().all(|t| *t == 0.0)));
+    assert!(m.tail_max_abs_e_track.iter().all(|e| *e < 0.005), "{:?}", m.tail_max_abs_e_track);
+    assert!(m.tail_max_abs_e_est.iter().all(|e| *e < 0.005), "{:?}", m.tail_max_abs_e_est);
+}
