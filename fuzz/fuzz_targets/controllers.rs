@@ -1,4 +1,5 @@
-//! Arbitrary configurations and sensor readings into every controller.
+//! Arbitrary configurations and sensor readings into every controller (Scenario A's, B1's, and B2's
+//! planar arm with its gains, shares, estimator and path from the input).
 //!
 //! The input is read as f32s (and a few selector bytes): a `Configure` built from them must be
 //! accepted or refused without panicking, and once accepted every `step` over arbitrary readings
@@ -6,9 +7,15 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
+use nalgebra::SVector;
+use tacit_controllers::chain::Joint;
 use tacit_controllers::manip::{
     Estimator, ImpedanceParams, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams, ManipSensors,
     SinusoidParams,
+};
+use tacit_controllers::transport::{
+    ArmCommand, ArmEstimator, ArmFollowerParams, ArmImpedance, ArmLeaderParams, ArmLink, ArmParams, ArmPath, ArmRanges,
+    ArmSensors, ObjectModel, PlanarFollower, PlanarLeader, Posture, RobotModel, Waypoint,
 };
 use tacit_controllers::{
     ClosedLoopParams, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderParams,
@@ -55,11 +62,99 @@ fn impedance(i: &mut Input) -> ImpedanceParams {
     }
 }
 
+/// B2's planar robot (a holonomic base and a 3-link arm), with gains and shares from the input.
+fn planar_arm(i: &mut Input) -> ArmParams<3, 6> {
+    let h = core::f32::consts::FRAC_PI_2;
+    let link = |joint, dh: [f32; 4], mass_kg, com_m, inertia: f32| ArmLink {
+        joint,
+        dh,
+        mass_kg,
+        com_m,
+        inertia_kgm2: [inertia; 3],
+    };
+    let links = [
+        link(Joint::Prismatic, [0.0, -h, 0.0, -h], 8.0, [0.0; 3], 0.3),
+        link(Joint::Prismatic, [0.0, h, 0.0, -h], 8.0, [0.0; 3], 0.3),
+        link(Joint::Revolute, [0.0, 0.0, 0.3, 0.0], 15.0, [0.0, 0.0, -0.1], 0.8),
+        link(Joint::Revolute, [0.4, 0.0, 0.0, 0.0], 2.0, [-0.2, 0.0, 0.0], 0.03),
+        link(Joint::Revolute, [0.35, 0.0, 0.0, 0.0], 1.5, [-0.17, 0.0, 0.0], 0.02),
+        link(Joint::Revolute, [0.1, 0.0, 0.0, 0.0], 0.5, [-0.05, 0.0, 0.0], 0.002),
+    ];
+    ArmParams {
+        robot: RobotModel {
+            base: [0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+            links: heapless::Vec::from_slice(&links).unwrap_or_default(),
+            gravity_mps2: [0.0; 3],
+        },
+        object: ObjectModel {
+            mass_kg: 4.0,
+            inertia_kgm2: [0.01, 0.48, 0.48],
+            grasp_m: [0.5, 0.0, 0.0],
+            grasp_rpy_rad: [0.0, 0.0, core::f32::consts::PI],
+            other_grasp_m: [-0.5, 0.0, 0.0],
+        },
+        impedance: ArmImpedance {
+            damping_per_s: i.f32(),
+            stiffness_per_s2: i.f32(),
+            load_share: i.f32(),
+            internal_wrench: SVector::from([i.f32(), i.f32(), i.f32()]),
+            target_inertia_ratio: i.f32(),
+        },
+        posture: Posture { rest: SVector::from([i.f32(); 6]), stiffness: SVector::from([5.0; 6]), damping: 10.0 },
+        ranges: ArmRanges { joint_position: 20.0, joint_velocity: 10.0, wrench: 2000.0 },
+    }
+}
+
 fuzz_target!(|data: &[u8]| {
     let mut i = Input { data, at: 0 };
     let rate = i.f32();
     let hold_ticks = 20;
-    match i.byte() % 6 {
+    match i.byte() % 8 {
+        k @ 6..=7 => {
+            let arm = planar_arm(&mut i);
+            let mut sensors = |i: &mut Input| ArmSensors::<3, 6> {
+                q: SVector::from([i.f32(), i.f32(), i.f32(), i.f32(), i.f32(), i.f32()]),
+                qd: SVector::from([i.f32(), i.f32(), i.f32(), i.f32(), i.f32(), i.f32()]),
+                wrench: SVector::from([i.f32(), i.f32(), i.f32()]),
+            };
+            let ok = |c: &ArmCommand<3, 6>| {
+                finite(c, c.torque.as_slice());
+                finite(c, c.task_force.as_slice());
+                finite(c, c.desired.as_slice());
+            };
+            if k == 6 {
+                let w = |t_s, pose: [f32; 3]| Waypoint { t_s, pose: SVector::from(pose) };
+                let path = ArmPath {
+                    waypoints: heapless::Vec::from_slice(&[w(0.0, [0.0; 3]), w(i.f32(), [i.f32(), i.f32(), i.f32()])])
+                        .unwrap_or_default(),
+                    field: None,
+                };
+                let mut c = PlanarLeader::new();
+                if c.configure(&Configure { control_rate_hz: rate, hold_ticks, params: ArmLeaderParams { arm, path } })
+                    .is_ok()
+                {
+                    while i.more() {
+                        let s = sensors(&mut i);
+                        ok(&c.step(&s));
+                    }
+                }
+            } else {
+                let estimator = ArmEstimator::Ppc {
+                    rho0: SVector::from([i.f32(); 3]),
+                    rho_inf: SVector::from([i.f32(); 3]),
+                    decay_per_s: i.f32(),
+                    gain: SVector::from([i.f32(); 3]),
+                };
+                let mut c = PlanarFollower::new();
+                let params = ArmFollowerParams { arm, estimator };
+                if c.configure(&Configure { control_rate_hz: rate, hold_ticks, params }).is_ok() {
+                    while i.more() {
+                        let s = sensors(&mut i);
+                        ok(&c.step(&s));
+                    }
+                }
+            }
+        }
         0 => {
             let p = FollowerParams {
                 force_desired_n: i.f32(),

@@ -61,11 +61,13 @@ enum Cmd {
     /// Sweep fault intensity (noise σ, latency, drop probability, corruption) on a Scenario A or B1
     /// file and report the largest at which each claim still holds (parallel, fixed seed).
     Robustness {
-        scenario: PathBuf,
+        /// One or more Scenario A or B1 files; each gets its own table.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
         /// Seed of every fault draw.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Output directory [default: out/robustness/<scenario name>].
+        /// Output directory [default: out/robustness]; each scenario writes into <dir>/<name>/.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -297,26 +299,28 @@ fn real_main() -> Result<()> {
             }
             Ok(())
         }
-        Cmd::Robustness { scenario, seed, out } => {
-            let subject = tacit_sim::robustness::Subject::load(&scenario)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("out/robustness").join(subject.name()));
-            let total: u64 = tacit_sim::robustness::Axis::ALL.iter().map(|a| a.grid().len() as u64).sum();
-            let bar = tacit_sim::progress_bar(total, &format!("{} robustness", subject.name()), true);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{msg} [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> "),
-            );
-            let points = tacit_sim::robustness::study(&subject, seed, || bar.inc(1));
-            bar.finish_and_clear();
-            for p in points.iter().filter(|p| p.error.is_some()) {
-                eprintln!("warning: {:?} = {}: {}", p.axis, p.value, p.error.as_deref().unwrap_or(""));
-            }
-            println!("{}", tacit_sim::robustness::table(&subject, &points));
-            for f in tacit_sim::robustness::write(&out, &subject, &points)? {
-                println!("wrote {}", f.display());
+        Cmd::Robustness { scenarios, seed, out } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("out/robustness"));
+            for scenario in scenarios {
+                let subject = tacit_sim::robustness::Subject::load(&scenario)?;
+                let total: u64 = tacit_sim::robustness::Axis::ALL.iter().map(|a| a.grid().len() as u64).sum();
+                let bar = tacit_sim::progress_bar(total, &format!("{} robustness", subject.name()), true);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{msg} [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+                );
+                let points = tacit_sim::robustness::study(&subject, seed, || bar.inc(1));
+                bar.finish_and_clear();
+                for p in points.iter().filter(|p| p.error.is_some()) {
+                    eprintln!("warning: {:?} = {}: {}", p.axis, p.value, p.error.as_deref().unwrap_or(""));
+                }
+                println!("{}", tacit_sim::robustness::table(&subject, &points));
+                for f in tacit_sim::robustness::write(&out.join(subject.name()), &subject, &points)? {
+                    println!("wrote {}", f.display());
+                }
             }
             Ok(())
         }
