@@ -1,13 +1,36 @@
 //! The robot side of a link: bytes in, controller step, bytes out. Firmware runs exactly this.
 
+use crate::controller::Configure;
 use crate::controller::{Controller, Reply as _};
 use crate::status::{flags, Mode};
-use crate::wire::{DecodeStats, Decoder, Encoder, Frame, FrameError, SeqPolicy, ToRobot};
+use crate::wire::{DecodeStats, Decoder, Encoder, FrameError, SeqPolicy, ToRobot};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-/// What a controller's robot receives.
-type Inbound<C> = ToRobot<<C as Controller>::Params, <C as Controller>::Sensors>;
+/// A received message, once parsed (a `Configure` is applied while parsing).
+enum Inbound<S> {
+    Configured(Result<(), crate::config::ConfigError>),
+    Sensors(S),
+    Tick,
+}
+
+/// Deserializes exactly `bytes` (no trailing bytes).
+fn exact<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, FrameError> {
+    let (v, rest): (T, &[u8]) = postcard::take_from_bytes(bytes).map_err(|_| FrameError::Decode)?;
+    if rest.is_empty() {
+        Ok(v)
+    } else {
+        Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 })
+    }
+}
+
+// The variant tags `feed` parses by hand: postcard writes an enum's variant index as a varint
+// before its payload, and `ToRobot`'s variants are, in order, Configure, Sensors, Tick.
+const _: () = {
+    let _ = |m: ToRobot<(), ()>| match m {
+        ToRobot::Configure(_) | ToRobot::Sensors(()) | ToRobot::Tick => (),
+    };
+};
 
 /// What the endpoint did with a completed frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -187,30 +210,46 @@ where
     /// least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes) and `len` is its length; otherwise `len` is
     /// 0 and nothing is sent. Call again with the rest.
     pub fn feed(&mut self, bytes: &[u8], out: &mut [u8]) -> (usize, Option<Reply>) {
-        let (used, frame) = self.decoder.feed::<ToRobot<C::Params, C::Sensors>>(bytes);
+        // The message is parsed variant by variant, straight from the frame buffer, and a
+        // `Configure` is applied right there: a `Sensors` or `Tick` frame never materialises the
+        // (large) `ToRobot` enum whose size is set by the parameters.
+        let (ctrl, policy) = (&mut self.ctrl, &mut self.policy);
+        let (used, frame) = self.decoder.feed_with(bytes, |msg| {
+            let (tag, rest): (u32, &[u8]) = postcard::take_from_bytes(msg).map_err(|_| FrameError::Decode)?;
+            match tag {
+                0 => {
+                    let cfg: Configure<C::Params> = exact(rest)?;
+                    let r = ctrl.configure(&cfg);
+                    if r.is_ok() {
+                        policy.configured(cfg.hold_ticks);
+                    }
+                    Ok(Inbound::Configured(r))
+                }
+                1 => Ok(Inbound::Sensors(exact(rest)?)),
+                2 if rest.is_empty() => Ok(Inbound::Tick),
+                2 => Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 }),
+                _ => Err(FrameError::Decode),
+            }
+        });
         (used, frame.map(|f| self.accept(f, out)))
     }
 
-    fn accept(&mut self, frame: Result<Frame<Inbound<C>>, FrameError>, out: &mut [u8]) -> Reply {
+    fn accept(&mut self, frame: Result<(u32, Inbound<C::Sensors>), FrameError>, out: &mut [u8]) -> Reply {
         match frame {
-            Ok(Frame { seq, msg: ToRobot::Configure(cfg) }) => {
-                let r = self.ctrl.configure(&cfg);
+            Ok((seq, Inbound::Configured(r))) => {
                 let cmd = match r {
-                    Ok(()) => {
-                        self.policy.configured(cfg.hold_ticks);
-                        C::Command::idle(Mode::Ready, 0)
-                    }
+                    Ok(()) => C::Command::idle(Mode::Ready, 0),
                     Err(_) => C::Command::idle(self.last.status().mode, flags::CONFIG_REJECTED),
                 };
                 self.last = cmd;
                 let len = self.answer(seq, cmd, out);
                 Reply { len, event: Event::Configured(r) }
             }
-            Ok(Frame { seq, msg: ToRobot::Sensors(s) }) => {
+            Ok((seq, Inbound::Sensors(s))) => {
                 self.policy.received(seq, s);
                 Reply { len: 0, event: Event::Received }
             }
-            Ok(Frame { msg: ToRobot::Tick, .. }) => {
+            Ok((_, Inbound::Tick)) => {
                 let t = self.tick(out);
                 Reply { len: t.len, event: Event::Ticked(t.tick) }
             }

@@ -163,6 +163,10 @@ impl Encoder {
     }
 }
 
+/// What [`Decoder::feed_with`] yields for a completed frame: its `seq` and parsed message, or why
+/// it was rejected.
+pub type Parsed<T> = Result<(u32, T), FrameError>;
+
 /// Whether the decoder requires strictly increasing sequence numbers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SeqPolicy {
@@ -233,6 +237,26 @@ impl Decoder {
     /// if a delimiter closed a non-empty frame, the frame or why it was rejected. Call again with the
     /// rest of the slice to continue.
     pub fn feed<M: DeserializeOwned>(&mut self, bytes: &[u8]) -> (usize, Option<Result<Frame<M>, FrameError>>) {
+        let (used, r) = self.feed_with(bytes, |msg| {
+            let (m, rest): (M, &[u8]) = postcard::take_from_bytes(msg).map_err(|_| FrameError::Decode)?;
+            if rest.is_empty() {
+                Ok(m)
+            } else {
+                Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 })
+            }
+        });
+        (used, r.map(|r| r.map(|(seq, msg)| Frame { seq, msg })))
+    }
+
+    /// [`Self::feed`], with the message (the frame's body after its `seq`, CRC already checked) handed
+    /// to `parse` rather than deserialized into a value here. The sequence policy is checked before
+    /// `parse` runs and recorded only if it succeeds; the counters are kept as for `feed`. A caller
+    /// whose message type is large uses this to act on it without moving it around.
+    pub fn feed_with<T>(
+        &mut self,
+        bytes: &[u8],
+        parse: impl FnOnce(&[u8]) -> Result<T, FrameError>,
+    ) -> (usize, Option<Parsed<T>>) {
         let Some(end) = bytes.iter().position(|&b| b == 0) else {
             self.append(bytes);
             return (bytes.len(), None);
@@ -244,7 +268,7 @@ impl Decoder {
             self.stats.empty = self.stats.empty.saturating_add(1);
             None
         } else {
-            Some(self.decode_buffer())
+            Some(self.decode_buffer(parse))
         };
         self.buf.clear();
         self.overflow = false;
@@ -266,7 +290,7 @@ impl Decoder {
         }
     }
 
-    fn decode_buffer<M: DeserializeOwned>(&mut self) -> Result<Frame<M>, FrameError> {
+    fn decode_buffer<T>(&mut self, parse: impl FnOnce(&[u8]) -> Result<T, FrameError>) -> Result<(u32, T), FrameError> {
         let len = corncobs::decode_in_place(&mut self.buf).map_err(|_| FrameError::Cobs)?;
         let data = self.buf.get(..len).ok_or(FrameError::Cobs)?;
         if len <= CRC_LEN {
@@ -280,19 +304,22 @@ impl Decoder {
         if expected != found {
             return Err(FrameError::Crc { expected, found });
         }
-        let (frame, rest): (Frame<M>, &[u8]) = postcard::take_from_bytes(body).map_err(|_| FrameError::Decode)?;
-        if !rest.is_empty() {
-            return Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 });
-        }
+        // `Frame { seq, msg }` is postcard's varint seq followed by the message.
+        let (seq, msg): (u32, &[u8]) = postcard::take_from_bytes(body).map_err(|_| FrameError::Decode)?;
         if self.policy == SeqPolicy::Increasing {
             if let Some(last) = self.last_seq {
-                if frame.seq <= last {
-                    return Err(FrameError::OutOfOrder { last, got: frame.seq });
+                if seq <= last {
+                    return Err(FrameError::OutOfOrder { last, got: seq });
                 }
-                self.stats.seq_gaps = self.stats.seq_gaps.saturating_add(frame.seq - last - 1);
             }
-            self.last_seq = Some(frame.seq);
         }
-        Ok(frame)
+        let value = parse(msg)?;
+        if self.policy == SeqPolicy::Increasing {
+            if let Some(last) = self.last_seq {
+                self.stats.seq_gaps = self.stats.seq_gaps.saturating_add(seq - last - 1);
+            }
+            self.last_seq = Some(seq);
+        }
+        Ok((seq, value))
     }
 }

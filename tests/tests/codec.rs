@@ -245,3 +245,15 @@ fn oversized_and_out_of_order_frames_are_typed_errors() {
     assert!(ok.is_empty());
     assert!(matches!(err[0], FrameError::Decode | FrameError::TrailingBytes { .. }), "{err:?}");
 }
+
+/// The endpoint parses `ToRobot`'s variant tag by hand: 0 Configure, 1 Sensors, 2 Tick, right after
+/// the frame's varint `seq`, as postcard encodes them.
+#[test]
+fn torobot_variant_tags_are_what_the_endpoint_parses() {
+    use tacit_controllers::wire::ToRobot;
+    let cfg = tacit_controllers::Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: 7u8 };
+    for (msg, tag) in [(ToRobot::Configure(cfg), 0u8), (ToRobot::Sensors(9u8), 1), (ToRobot::<u8, u8>::Tick, 2)] {
+        let body = postcard::to_allocvec(&tacit_controllers::wire::Frame { seq: 5, msg }).unwrap();
+        assert_eq!((body[0], body[1]), (5, tag), "{body:?}");
+    }
+}
