@@ -99,6 +99,23 @@ pub struct SensorFault {
     pub stuck_until_s: Option<f64>,
 }
 
+impl SensorFault {
+    /// No fault yet on `channel`: set the fields wanted.
+    pub fn on(channel: &str) -> Self {
+        SensorFault {
+            channel: channel.into(),
+            noise_sigma: 0.0,
+            noise_bandwidth_hz: None,
+            bias: 0.0,
+            drift_per_s: 0.0,
+            adc_bits: None,
+            adc_range: None,
+            stuck_from_s: None,
+            stuck_until_s: None,
+        }
+    }
+}
+
 /// Named f32 channels of a sensor frame, for per-channel faults.
 pub trait Channels: Copy {
     fn names() -> Vec<String>;

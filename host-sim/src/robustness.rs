@@ -50,17 +50,7 @@ impl Axis {
 }
 
 fn noise(channel: &str, sigma: f64) -> SensorFault {
-    SensorFault {
-        channel: channel.into(),
-        noise_sigma: sigma,
-        noise_bandwidth_hz: None,
-        bias: 0.0,
-        drift_per_s: 0.0,
-        adc_bits: None,
-        adc_range: None,
-        stuck_from_s: None,
-        stuck_until_s: None,
-    }
+    SensorFault { noise_sigma: sigma, ..SensorFault::on(channel) }
 }
 
 /// Both robots' faults for one grid point; `channels` are (leader, follower) force channels.

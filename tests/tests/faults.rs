@@ -57,17 +57,7 @@ fn force(f: SensorFault) -> RobotFaults {
 }
 
 fn sensor(channel: &str) -> SensorFault {
-    SensorFault {
-        channel: channel.into(),
-        noise_sigma: 0.0,
-        noise_bandwidth_hz: None,
-        bias: 0.0,
-        drift_per_s: 0.0,
-        adc_bits: None,
-        adc_range: None,
-        stuck_from_s: None,
-        stuck_until_s: None,
-    }
+    SensorFault::on(channel)
 }
 
 fn forces(got: &[Option<FollowerSensors>]) -> Vec<f64> {
