@@ -21,7 +21,7 @@
 //! vector of the object's orientation and treat it as Euclidean, with ω as its rate; this is exact
 //! for rotations about one fixed axis and good to second order for the small rotations B3 asks for.
 
-use crate::chain::{Chain, Joint, Link, MAX_JOINTS};
+use crate::chain::{Chain, Joint, Link, Scalar, MAX_JOINTS};
 use crate::config::{self, ConfigError, Reason};
 use crate::controller::{tick_time, Configure, Controller, Reply};
 use crate::manip::ppc_estimate;
@@ -251,23 +251,27 @@ pub fn rotation_vector(m: &Matrix3<f32>) -> Vector3<f32> {
     axis2 * k
 }
 
-fn select<const R: usize>(full: &SVector<f32, 6>) -> SVector<f32, R> {
+/// The task rows of a 6-vector (v; ω).
+pub fn select<T: Scalar, const R: usize>(full: &SVector<T, 6>) -> SVector<T, R> {
     let rows = task_rows::<R>();
     SVector::from_fn(|k, _| full[rows[k]])
 }
 
-fn select_rows<const R: usize, const C: usize>(full: &SMatrix<f32, 6, C>) -> SMatrix<f32, R, C> {
+/// The task rows of a 6 × C matrix (a geometric Jacobian).
+pub fn select_rows<T: Scalar, const R: usize, const C: usize>(full: &SMatrix<T, 6, C>) -> SMatrix<T, R, C> {
     let rows = task_rows::<R>();
     SMatrix::from_fn(|k, c| full[(rows[k], c)])
 }
 
-fn select_square<const R: usize>(full: &SMatrix<f32, 6, 6>) -> SMatrix<f32, R, R> {
+/// The task rows and columns of a 6 × 6 matrix.
+pub fn select_square<T: Scalar, const R: usize>(full: &SMatrix<T, 6, 6>) -> SMatrix<T, R, R> {
     let rows = task_rows::<R>();
     SMatrix::from_fn(|a, b| full[(rows[a], rows[b])])
 }
 
-fn stack(top: &Vector3<f32>, bottom: &Vector3<f32>) -> SVector<f32, 6> {
-    SVector::<f32, 6>::new(top.x, top.y, top.z, bottom.x, bottom.y, bottom.z)
+/// (top; bottom).
+pub fn stack<T: Scalar>(top: &Vector3<T>, bottom: &Vector3<T>) -> SVector<T, 6> {
+    SVector::<T, 6>::new(top.x, top.y, top.z, bottom.x, bottom.y, bottom.z)
 }
 
 /// The object's state as one robot sees it through its own kinematics.
@@ -413,18 +417,18 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let i_world = o.rotation * Matrix3::from_diagonal(&Vector3::from(obj.inertia_kgm2)) * o.rotation.transpose();
         let mut mo6 = SMatrix::<f32, 6, 6>::identity() * obj.mass_kg;
         mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_world);
-        let m_o = select_square::<R>(&mo6);
+        let m_o = select_square::<f32, R>(&mo6);
         let gravity = Vector3::from(self.p.robot.gravity_mps2);
-        let bias_o = select::<R>(&stack(&(-gravity * obj.mass_kg), &o.omega.cross(&(i_world * o.omega))));
+        let bias_o = select::<f32, R>(&stack(&(-gravity * obj.mass_kg), &o.omega.cross(&(i_world * o.omega))));
         // J_oi of (3.3) for this grasp and the other; J_oi⁻¹ is J_oi with the lever reversed.
         let lever = o.rotation * Vector3::from(obj.grasp_m);
         let other = o.rotation * Vector3::from(obj.other_grasp_m);
-        let j_oi = select_square::<R>(&crate::grasp::spatial_object_jacobian(&lever));
-        let j_oi_inv = select_square::<R>(&crate::grasp::spatial_object_jacobian(&(-lever)));
-        let j_oj = select_square::<R>(&crate::grasp::spatial_object_jacobian(&other));
+        let j_oi = select_square::<f32, R>(&crate::grasp::spatial_object_jacobian(&lever));
+        let j_oi_inv = select_square::<f32, R>(&crate::grasp::spatial_object_jacobian(&(-lever)));
+        let j_oj = select_square::<f32, R>(&crate::grasp::spatial_object_jacobian(&other));
         // Internal wrench: own part of (I − G^#G)[F_set; −F_set], G = [J_oiᵀ J_ojᵀ] (3.9):
         // F_int = F_set − J_oi (GGᵀ)⁻¹ (J_oiᵀ F_set − J_ojᵀ F_set), GGᵀ = J_oiᵀJ_oi + J_ojᵀJ_oj.
-        let rot_r = select_square::<R>(&{
+        let rot_r = select_square::<f32, R>(&{
             let mut m = SMatrix::<f32, 6, 6>::zeros();
             m.fixed_view_mut::<3, 3>(0, 0).copy_from(&o.rotation);
             m.fixed_view_mut::<3, 3>(3, 3).copy_from(&o.rotation);
@@ -440,16 +444,16 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let v = a_cmd + m_o_inv * (j_oi.transpose() * (s.wrench - f_d)) / imp.target_inertia_ratio;
         // The end effector's acceleration for object acceleration V: J_oi V + J̇_oi ṗ_o (3.4).
         let lever_dot_dot = o.omega.cross(&o.omega.cross(&lever));
-        let a_ee = j_oi * v + select::<R>(&stack(&lever_dot_dot, &Vector3::zeros()));
+        let a_ee = j_oi * v + select::<f32, R>(&stack(&lever_dot_dot, &Vector3::zeros()));
         // The robot in task space (3.5): Λ, J̄, h = C q̇ + G and the bias J̇ q̇.
-        let jac = select_rows::<R, N>(jac_full);
+        let jac = select_rows::<f32, R, N>(jac_full);
         let m = self.chain.mass_matrix_at(frames);
         // M⁻¹Jᵀ by a Cholesky solve (M is symmetric positive definite), without forming M⁻¹.
         let m_inv_jt = m.cholesky()?.solve(&jac.transpose());
         let lambda = (jac * m_inv_jt).try_inverse()?;
         let jbar = m_inv_jt * lambda;
         let (h, bias_full) = self.chain.newton_euler_at(frames, &s.qd, &SVector::zeros(), &self.chain.gravity);
-        let jd_qd = select::<R>(&bias_full);
+        let jd_qd = select::<f32, R>(&bias_full);
         // U = −F + Λ(a_ee − J̇q̇) + J̄ᵀh: (3.10) in the end effector's coordinates.
         let u = -s.wrench + lambda * (a_ee - jd_qd) + jbar.transpose() * h;
         // τ_in = −k∇V − d q̇ (3.6), and τ = JᵀU + (I − JᵀJ̄ᵀ)(τ_in + h).

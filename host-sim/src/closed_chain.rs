@@ -16,7 +16,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, SMatrix, SVector, Vector3};
 use tacit_controllers::chain::Chain;
-use tacit_controllers::transport::task_rows;
+use tacit_controllers::transport::{select, select_rows, select_square, stack, task_rows};
 
 /// One robot of the chain and where it holds the object.
 #[derive(Clone, Debug)]
@@ -64,11 +64,6 @@ pub struct Solved<const R: usize, const N: usize> {
     pub wrench: [SVector<f64, R>; 2],
 }
 
-fn select<const R: usize>(full: &SVector<f64, 6>) -> SVector<f64, R> {
-    let rows = task_rows::<R>();
-    SVector::from_fn(|k, _| full[rows[k]])
-}
-
 /// Puts task-row values back into a 6-vector (zeros elsewhere).
 pub fn expand<const R: usize>(x: &SVector<f64, R>) -> SVector<f64, 6> {
     let mut full = SVector::<f64, 6>::zeros();
@@ -76,10 +71,6 @@ pub fn expand<const R: usize>(x: &SVector<f64, R>) -> SVector<f64, 6> {
         full[r] = x[k];
     }
     full
-}
-
-fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> SVector<f64, 6> {
-    SVector::<f64, 6>::new(a.x, a.y, a.z, b.x, b.y, b.z)
 }
 
 /// The rotation vector of `m` (log map), robust at the identity, where rounding can push the
@@ -95,16 +86,12 @@ pub fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
 
 /// The task rows of a 6 × N geometric Jacobian.
 pub fn task_jacobian<const R: usize, const N: usize>(full: &SMatrix<f64, 6, N>) -> SMatrix<f64, R, N> {
-    let rows = task_rows::<R>();
-    SMatrix::from_fn(|k, c| full[(rows[k], c)])
+    select_rows(full)
 }
 
 /// J_oi of (3.3) for the world-axes lever `l`, task rows and columns.
 pub fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
-    let rows = task_rows::<R>();
-    let mut full = SMatrix::<f64, 6, 6>::identity();
-    full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-l.cross_matrix()));
-    SMatrix::from_fn(|a, b| full[(rows[a], rows[b])])
+    select_square(&tacit_controllers::grasp::spatial_object_jacobian(l))
 }
 
 /// An end effector's pose as (position; rotation vector) in world axes.
@@ -136,7 +123,13 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
 
     /// The grasp error e_i, task rows.
     pub fn grasp_error(&self, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
-        let (p, r) = ee_pose(&self.robots[i].chain, &s.q[i]);
+        self.grasp_error_at(&self.robots[i].chain.forward(&s.q[i]), s, i)
+    }
+
+    /// [`Self::grasp_error`] from robot i's end-effector frame, already computed.
+    fn grasp_error_at(&self, ee: &Matrix4<f64>, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
+        let p = ee.fixed_view::<3, 1>(0, 3).into_owned();
+        let r = ee.fixed_view::<3, 3>(0, 0).into_owned();
         let (pt, rt) = self.grasp_pose(i, &s.p, &s.rot);
         pose_error(&p, &r, &pt, &rt)
     }
@@ -164,13 +157,12 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
         let mut b = DVector::<f64>::zeros(n);
         let alpha = self.baumgarte_per_s;
         let xo = 2 * N;
-        let rows = task_rows::<R>();
         let i_w = self.object_inertia_world(&s.rot);
         let mut mo6 = SMatrix::<f64, 6, 6>::identity() * self.object_mass_kg;
         mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_w);
-        let mo = SMatrix::<f64, R, R>::from_fn(|p, q| mo6[(rows[p], rows[q])]);
+        let mo: SMatrix<f64, R, R> = select_square(&mo6);
         a.view_mut((xo, xo), (R, R)).copy_from(&mo);
-        let bias_o = select::<R>(&stack(&(-self.gravity * self.object_mass_kg), &s.w.cross(&(i_w * s.w))));
+        let bias_o = select::<f64, R>(&stack(&(-self.gravity * self.object_mass_kg), &s.w.cross(&(i_w * s.w))));
         b.rows_mut(xo, R).copy_from(&(-bias_o));
         let twist_o = self.object_twist(s);
         for (i, (holder, t)) in self.robots.iter().zip(tau).enumerate() {
@@ -178,8 +170,8 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             let (q, qd) = (&s.q[i], &s.qd[i]);
             let frames = c.frames(q);
             let m = c.mass_matrix_at(&frames);
-            let (h, _) = c.newton_euler_at(&frames, qd, &SVector::zeros(), &c.gravity);
-            let (_, bias) = c.newton_euler_at(&frames, qd, &SVector::zeros(), &Vector3::zeros());
+            // One pass gives h = C q̇ + G and, with q̈ = 0, the bias J̇ q̇ (gravity taken back out).
+            let (h, bias) = c.newton_euler_at(&frames, qd, &SVector::zeros(), &c.gravity);
             let ji = task_jacobian::<R, N>(&c.jacobian_at(&frames));
             let l = self.lever(i, s);
             let joi = object_jacobian::<R>(&l);
@@ -190,9 +182,9 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             a.view_mut((f, r), (R, N)).copy_from(&ji);
             a.view_mut((f, xo), (R, R)).copy_from(&(-joi));
             b.rows_mut(r, N).copy_from(&(t - h));
-            let jd_qd = select::<R>(&bias);
-            let joid_xd = select::<R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
-            let e = self.grasp_error(s, i);
+            let jd_qd = select::<f64, R>(&bias);
+            let joid_xd = select::<f64, R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
+            let e = self.grasp_error_at(&frames[N - 1], s, i);
             let e_dot = ji * qd - joi * twist_o;
             b.rows_mut(f, R).copy_from(&(-jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha)));
         }
@@ -228,6 +220,18 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     /// rotation vector δ relative to the step's start, R = exp(δ) R₀ with δ̇ = ω (exact for a fixed
     /// rotation axis, second order otherwise).
     pub fn step(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2], h: f64) -> Option<ChainState<N>> {
+        self.step_from(s, tau, h, &self.solve(s, tau)?)
+    }
+
+    /// [`Self::step`] with the solution at its start already at hand (its accelerations are k₁), so
+    /// a caller that needed it anyway does not solve the same system twice.
+    pub fn step_from(
+        &self,
+        s: &ChainState<N>,
+        tau: &[SVector<f64, N>; 2],
+        h: f64,
+        start: &Solved<R, N>,
+    ) -> Option<ChainState<N>> {
         #[derive(Clone, Copy)]
         struct Y<const N: usize> {
             q: [SVector<f64, N>; 2],
@@ -246,19 +250,18 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             v: y.v,
             w: y.w,
         };
-        let deriv = |y: &Y<N>| -> Option<Y<N>> {
-            let st = to_state(y);
-            let d = self.solve(&st, tau)?;
+        let rate = |y: &Y<N>, d: &Solved<R, N>| -> Y<N> {
             let acc = expand(&d.xdd);
-            Some(Y {
+            Y {
                 q: y.qd,
                 qd: d.qdd,
                 p: y.v,
                 delta: y.w,
                 v: Vector3::new(acc[0], acc[1], acc[2]),
                 w: Vector3::new(acc[3], acc[4], acc[5]),
-            })
+            }
         };
+        let deriv = |y: &Y<N>| -> Option<Y<N>> { Some(rate(y, &self.solve(&to_state(y), tau)?)) };
         let add = |y: &Y<N>, d: &Y<N>, k: f64| Y {
             q: [y.q[0] + d.q[0] * k, y.q[1] + d.q[1] * k],
             qd: [y.qd[0] + d.qd[0] * k, y.qd[1] + d.qd[1] * k],
@@ -268,7 +271,8 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             w: y.w + d.w * k,
         };
         let y0 = Y { q: s.q, qd: s.qd, p: s.p, delta: Vector3::zeros(), v: s.v, w: s.w };
-        let k1 = deriv(&y0)?;
+        // At the start δ = 0, so to_state(y0) is `s` exactly: k₁ is `start`'s.
+        let k1 = rate(&y0, start);
         let k2 = deriv(&add(&y0, &k1, h / 2.0))?;
         let k3 = deriv(&add(&y0, &k2, h / 2.0))?;
         let k4 = deriv(&add(&y0, &k3, h))?;

@@ -319,6 +319,8 @@ pub fn wire(f: &RobotFaults, seed: u64, robot: u64, counts: Counts) -> Option<Wi
 struct ChannelState {
     index: usize,
     fault: SensorFault,
+    /// e^(−2π·bandwidth·dt) of band-limited noise, computed once.
+    pole: Option<f64>,
     colored: f64,
     frozen: Option<f32>,
 }
@@ -358,7 +360,8 @@ where
             .iter()
             .filter_map(|s| {
                 let index = names.iter().position(|n| *n == s.channel)?;
-                Some(ChannelState { index, fault: s.clone(), colored: 0.0, frozen: None })
+                let pole = s.noise_bandwidth_hz.map(|bw| (-std::f64::consts::TAU * bw * (1.0 / rate_hz)).exp());
+                Some(ChannelState { index, fault: s.clone(), pole, colored: 0.0, frozen: None })
             })
             .collect();
         FaultyLink {
@@ -381,14 +384,18 @@ where
         let mut s = *clean;
         for ch in &mut self.channels {
             let f = &ch.fault;
-            let white: f64 = StandardNormal.sample(&mut self.noise);
-            let noise = match f.noise_bandwidth_hz {
-                None => f.noise_sigma * white,
-                Some(bw) => {
-                    // y_k = a y_{k−1} + √(1 − a²) σ w_k: stationary σ, cutoff bw.
-                    let a = (-std::f64::consts::TAU * bw * self.dt).exp();
-                    ch.colored = a * ch.colored + (1.0 - a * a).sqrt() * f.noise_sigma * white;
-                    ch.colored
+            // A channel without noise draws nothing from the noise stream.
+            let noise = if f.noise_sigma == 0.0 {
+                0.0
+            } else {
+                let white: f64 = StandardNormal.sample(&mut self.noise);
+                match ch.pole {
+                    None => f.noise_sigma * white,
+                    Some(a) => {
+                        // y_k = a y_{k−1} + √(1 − a²) σ w_k: stationary σ, cutoff at the bandwidth.
+                        ch.colored = a * ch.colored + (1.0 - a * a).sqrt() * f.noise_sigma * white;
+                        ch.colored
+                    }
                 }
             };
             let mut v = s.get(ch.index) as f64 + f.bias + f.drift_per_s * t + noise;

@@ -243,8 +243,14 @@ where
         // A lone delimiter first: whatever a damaged frame left unterminated ends here, and the
         // tick itself always arrives whole.
         let robot = self.robot;
-        self.io.write_all(&[0]).map_err(|e| LinkError::Io { robot, detail: format!("{e:?}") })?;
-        self.send_msg(&ToRobot::Tick, false)?;
+        self.out[0] = 0;
+        let n = self.encoder.encode(self.seq, &ToRobot::<C::Params, C::Sensors>::Tick, &mut self.out[1..]);
+        let n = n.map_err(|_| LinkError::Encode { robot })?;
+        let io_err = |e: T::Error| LinkError::Io { robot, detail: format!("{e:?}") };
+        // One write: on a socket the delimiter and the tick travel together.
+        self.io.write_all(&self.out[..n + 1]).map_err(io_err)?;
+        self.io.flush().map_err(io_err)?;
+        self.seq = self.seq.wrapping_add(1);
         self.recv()
     }
 }

@@ -593,7 +593,8 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         let cf = self.follower.receive()?;
         let tau = [cl.torque.map(|v| v as f64), cf.torque.map(|v| v as f64)];
         let plant = &self.sc.plant;
-        let accel = plant.solve(&self.state, &tau).map(|s| s.xdd).unwrap_or_else(|| SVector::repeat(f64::NAN));
+        let start = plant.solve(&self.state, &tau);
+        let accel = start.map(|s| s.xdd).unwrap_or_else(|| SVector::repeat(f64::NAN));
         let lever = |i: usize| self.state.p + plant.lever(i, &self.state);
         let (g0, g1) = (lever(0), lever(1));
         let rec = ArmRecord {
@@ -614,8 +615,9 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             rho: self.sc.rho(t),
         };
         let h = 1.0 / self.sc.sim.control_rate_hz / self.sc.sim.substeps as f64;
-        let mut next = Some(self.state);
-        for _ in 0..self.sc.sim.substeps {
+        // The first substep reuses the solution at the sample, already solved for `accel`.
+        let mut next = start.and_then(|d| plant.step_from(&self.state, &tau, h, &d));
+        for _ in 1..self.sc.sim.substeps {
             next = next.and_then(|s| plant.step(&s, &tau, h));
         }
         // What the wrists will read at the next sample: the wrench under the command just held.
@@ -673,16 +675,15 @@ pub fn load_share_targets<const R: usize, const N: usize>(
     state: &ChainState<N>,
     accel: &SVector<f64, R>,
 ) -> ([SVector<f64, R>; 2], SVector<f64, R>) {
-    let rows = tacit_controllers::transport::task_rows::<R>();
     let pl = &sc.plant;
     let i_w = state.rot * Matrix3::from_diagonal(&pl.object_inertia_kgm2) * state.rot.transpose();
     let mut mo6 = SMatrix::<f64, 6, 6>::identity() * pl.object_mass_kg;
     mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_w);
-    let mo = SMatrix::<f64, R, R>::from_fn(|a, b| mo6[(rows[a], rows[b])]);
+    let mo: SMatrix<f64, R, R> = tacit_controllers::transport::select_square(&mo6);
     let g = -pl.gravity * pl.object_mass_kg;
     let gyro = state.w.cross(&(i_w * state.w));
     let bias6 = SVector::<f64, 6>::new(g.x, g.y, g.z, gyro.x, gyro.y, gyro.z);
-    let bias = SVector::<f64, R>::from_fn(|k, _| bias6[rows[k]]);
+    let bias: SVector<f64, R> = tacit_controllers::transport::select(&bias6);
     let load = mo * accel + bias;
     let jo = crate::closed_chain::object_jacobian::<R>;
     let (l0, l1) = (pl.lever(0, state), pl.lever(1, state));
@@ -691,7 +692,7 @@ pub fn load_share_targets<const R: usize, const N: usize>(
         let mut m = SMatrix::<f64, 6, 6>::zeros();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&state.rot);
         m.fixed_view_mut::<3, 3>(3, 3).copy_from(&state.rot);
-        SMatrix::<f64, R, R>::from_fn(|a, b| m[(rows[a], rows[b])])
+        tacit_controllers::transport::select_square::<f64, R>(&m)
     };
     let f_set = rot6 * sc.leader.arm.impedance.internal_wrench.map(|v| v as f64);
     let ggt_inv = (j0.transpose() * j0 + j1.transpose() * j1).try_inverse().unwrap_or_else(SMatrix::zeros);
