@@ -2,6 +2,7 @@
 
 use crate::config::ConfigError;
 use crate::status::{Mode, Status};
+use crate::wire::{Role, Task};
 use serde::{Deserialize, Serialize};
 
 /// The off-line configuration sent once, before start, in a `Configure` frame.
@@ -20,6 +21,13 @@ pub struct Configure<P> {
 ///
 /// Time inside is an integer tick count: the k-th `step` after `configure` runs at t = k / rate.
 pub trait Controller {
+    /// Which robot this controller drives (reported in [`crate::wire::Identity`]).
+    const ROLE: Role;
+    /// The task shape of its messages.
+    const TASK: Task;
+    /// FNV-1a of its message schema text, `docs/protocol-schema/<role>-<task>.txt`
+    /// (`tests/tests/protocol.rs` derives the text from the types and checks this value).
+    const SCHEMA: u32;
     type Params;
     /// One sensor frame's payload (plain data: the endpoint holds the last one).
     type Sensors: Copy + core::fmt::Debug;

@@ -3,7 +3,10 @@
 use crate::controller::Configure;
 use crate::controller::{Controller, Reply as _};
 use crate::status::{flags, Mode};
-use crate::wire::{exact, DecodeStats, Decoder, Encoder, FrameError, SeqPolicy};
+use crate::wire::{
+    exact, tag, DecodeStats, Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, MAX_PAYLOAD,
+    PROTOCOL_VERSION,
+};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -12,11 +15,12 @@ enum Inbound<S> {
     Configured(Result<(), crate::config::ConfigError>),
     Sensors(S),
     Tick,
+    Hello,
 }
 
 // `feed` parses `ToRobot`'s variant tags by hand: postcard writes an enum's variant index as a
-// varint before its payload, and the variants are, in order, Configure (0), Sensors (1), Tick (2).
-// `controllers/tests/wire_tags.rs` checks that order against postcard's own encoding.
+// varint before its payload, and the variants are, in order, Configure (0), Sensors (1), Tick (2),
+// Hello (3). `controllers/tests/wire_tags.rs` checks that order against postcard's own encoding.
 
 /// What the endpoint did with a completed frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,17 +29,27 @@ pub enum Event {
     Configured(Result<(), crate::config::ConfigError>),
     /// A `Sensors` frame was accepted; the next control tick steps on it.
     Received,
-    /// A frame was rejected: counted, not answered (the next tick's reply reports it).
+    /// A frame was rejected: counted, and answered with [`FromRobot::Rejected`] (the next
+    /// command's status word reports it too).
     Rejected(FrameError),
     /// A `Tick` frame ran one control period, answered with the command.
     Ticked(Tick),
+    /// A `Hello` frame, answered with the image's [`Identity`].
+    Identified,
 }
 
-/// A reply written to the caller's buffer: its length, and what caused it.
+/// A reply written to the caller's buffer: its length, what caused it, and what the actuator-enable
+/// line must do.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reply {
+    /// Bytes of the reply frame in the caller's buffer (0: nothing to send).
     pub len: usize,
     pub event: Event,
+    /// The actuator-enable policy: `Some(true)` only after a tick that ran the law (mode
+    /// `Running`), `Some(false)` after a tick that did not or an accepted `Configure` (mode
+    /// `Ready`), `None` (leave the line as it is) for everything else, a refused `Configure`
+    /// included. Nothing but a tick that ran the law may raise the line.
+    pub enable: Option<bool>,
 }
 
 /// What one control tick did.
@@ -133,8 +147,10 @@ impl<S: Copy> FramePolicy<S> {
 /// - a tick with no new frame steps on the last one again, for at most `hold_ticks` ticks in a row
 ///   (flag `STALE`); after that it answers zero with mode `LinkLost` (flag `LINK_LOST`) and pauses
 ///   the controller's clock, until a frame returns and the next tick steps on it;
-/// - a rejected frame (COBS, CRC, decode, order, size) is counted and not answered; the next reply
-///   carries `FRAME_ERROR` and the count in `frame_errors`.
+/// - a `Hello` frame is answered at once with the image's [`Identity`];
+/// - a rejected frame (COBS, CRC, decode, order, size) is counted and answered with
+///   [`FromRobot::Rejected`]; the next command also carries `FRAME_ERROR` and the count in
+///   `frame_errors`. A lone delimiter (an empty frame) is not a frame and is not answered.
 #[derive(Debug)]
 pub struct Endpoint<C: Controller> {
     ctrl: C,
@@ -157,7 +173,7 @@ where
     pub fn new(ctrl: C) -> Self {
         Endpoint {
             ctrl,
-            decoder: Decoder::new(SeqPolicy::Increasing),
+            decoder: Decoder::new(SeqPolicy::Session),
             encoder: Encoder::new(),
             last: <C::Command as crate::controller::Reply>::idle(Mode::Unconfigured, 0),
             policy: FramePolicy::new(),
@@ -191,10 +207,21 @@ where
         self.feed(&[byte], out).1
     }
 
+    /// The identity this image reports to `Hello`.
+    pub fn identity(&self) -> Identity {
+        Identity {
+            protocol: PROTOCOL_VERSION,
+            role: C::ROLE,
+            task: C::TASK,
+            schema: C::SCHEMA,
+            max_payload: MAX_PAYLOAD as u16,
+        }
+    }
+
     /// Feeds received bytes up to the first frame they complete; returns how many were consumed and,
-    /// if a frame completed, what happened. A `Configure` frame's answer is written into `out` (at
-    /// least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes) and `len` is its length; otherwise `len` is
-    /// 0 and nothing is sent. Call again with the rest.
+    /// if a frame completed, what happened. The answer (to a `Configure`, `Tick`, `Hello` or a
+    /// rejected frame) is written into `out` (at least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes)
+    /// and `len` is its length; a `Sensors` frame is not answered (`len` 0). Call again with the rest.
     pub fn feed(&mut self, bytes: &[u8], out: &mut [u8]) -> (usize, Option<Reply>) {
         // The message is parsed variant by variant, straight from the frame buffer, and a
         // `Configure` is applied right there: a `Sensors` or `Tick` frame never materialises the
@@ -202,8 +229,9 @@ where
         let (ctrl, policy) = (&mut self.ctrl, &mut self.policy);
         let (used, frame) = self.decoder.feed_with(bytes, |msg| {
             let (tag, rest): (u32, &[u8]) = postcard::take_from_bytes(msg).map_err(|_| FrameError::Decode)?;
+            let tag = u8::try_from(tag).map_err(|_| FrameError::Decode)?;
             match tag {
-                0 => {
+                tag::CONFIGURE => {
                     let cfg: Configure<C::Params> = exact(rest)?;
                     let r = ctrl.configure(&cfg);
                     if r.is_ok() {
@@ -211,9 +239,12 @@ where
                     }
                     Ok(Inbound::Configured(r))
                 }
-                1 => Ok(Inbound::Sensors(exact(rest)?)),
-                2 if rest.is_empty() => Ok(Inbound::Tick),
-                2 => Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 }),
+                tag::SENSORS => Ok(Inbound::Sensors(exact(rest)?)),
+                tag::TICK | tag::HELLO if !rest.is_empty() => {
+                    Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 })
+                }
+                tag::TICK => Ok(Inbound::Tick),
+                tag::HELLO => Ok(Inbound::Hello),
                 _ => Err(FrameError::Decode),
             }
         });
@@ -227,22 +258,35 @@ where
                     Ok(()) => C::Command::idle(Mode::Ready, 0),
                     Err(_) => C::Command::idle(self.last.status().mode, flags::CONFIG_REJECTED),
                 };
+                let enable = if r.is_ok() { Some(false) } else { None };
                 self.last = cmd;
                 let len = self.answer(seq, cmd, out);
-                Reply { len, event: Event::Configured(r) }
+                Reply { len, event: Event::Configured(r), enable }
             }
             Ok((seq, Inbound::Sensors(s))) => {
                 self.policy.received(seq, s);
-                Reply { len: 0, event: Event::Received }
+                Reply { len: 0, event: Event::Received, enable: None }
             }
             Ok((_, Inbound::Tick)) => {
                 let t = self.tick(out);
-                Reply { len: t.len, event: Event::Ticked(t.tick) }
+                let running = self.last.status().mode == Mode::Running;
+                Reply { len: t.len, event: Event::Ticked(t.tick), enable: Some(running) }
+            }
+            Ok((seq, Inbound::Hello)) => {
+                let len = self.encoder.encode(seq, &FromRobot::<C::Command>::Identity(self.identity()), out);
+                Reply { len: len.unwrap_or(0), event: Event::Identified, enable: None }
             }
             Err(e) => {
                 self.frame_errors = self.frame_errors.saturating_add(1);
                 self.error_since_reply = true;
-                Reply { len: 0, event: Event::Rejected(e) }
+                let seq = self.decoder.completed_seq();
+                let last_seq = match e {
+                    FrameError::OutOfOrder { last, .. } => Some(last),
+                    _ => None,
+                };
+                let rej = Rejection { error: e.kind() as u8, seq, last_seq, frame_errors: self.frame_errors };
+                let len = self.encoder.encode(seq.unwrap_or(0), &FromRobot::<C::Command>::Rejected(rej), out);
+                Reply { len: len.unwrap_or(0), event: Event::Rejected(e), enable: None }
             }
         }
     }
@@ -263,6 +307,6 @@ where
             self.error_since_reply = false;
         }
         cmd.status_mut().frame_errors = self.frame_errors;
-        self.encoder.encode(seq, &cmd, out).unwrap_or(0)
+        self.encoder.encode(seq, &FromRobot::Command(cmd), out).unwrap_or(0)
     }
 }

@@ -172,6 +172,9 @@ impl Follower {
 
 impl Controller for Follower {
     type Params = FollowerParams;
+    const ROLE: crate::wire::Role = crate::wire::Role::Follower;
+    const TASK: crate::wire::Task = crate::wire::Task::Mobile;
+    const SCHEMA: u32 = crate::wire::schema::MOBILE_FOLLOWER;
     type Sensors = FollowerSensors;
     type Command = Command;
 

@@ -424,6 +424,9 @@ impl Leader {
 
 impl Controller for Leader {
     type Params = LeaderParams;
+    const ROLE: crate::wire::Role = crate::wire::Role::Leader;
+    const TASK: crate::wire::Task = crate::wire::Task::Mobile;
+    const SCHEMA: u32 = crate::wire::schema::MOBILE_LEADER;
     type Sensors = LeaderSensors;
     type Command = Command;
 

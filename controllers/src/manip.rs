@@ -325,6 +325,9 @@ impl ManipLeader {
 
 impl Controller for ManipLeader {
     type Params = ManipLeaderParams;
+    const ROLE: crate::wire::Role = crate::wire::Role::Leader;
+    const TASK: crate::wire::Task = crate::wire::Task::Coordinate;
+    const SCHEMA: u32 = crate::wire::schema::COORDINATE_LEADER;
     type Sensors = ManipSensors;
     type Command = ManipCommand;
 
@@ -433,6 +436,9 @@ pub fn ppc_estimate(gain: f32, kappa: f32, e: f32, v_o: f32, rho: f32, rho_dot: 
 
 impl Controller for ManipFollower {
     type Params = ManipFollowerParams;
+    const ROLE: crate::wire::Role = crate::wire::Role::Follower;
+    const TASK: crate::wire::Task = crate::wire::Task::Coordinate;
+    const SCHEMA: u32 = crate::wire::schema::COORDINATE_FOLLOWER;
     type Sensors = ManipSensors;
     type Command = ManipCommand;
 

@@ -579,6 +579,9 @@ impl<const R: usize, const N: usize> Default for TransportLeader<R, N> {
 
 impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
     type Params = ArmLeaderParams<R, N>;
+    const ROLE: crate::wire::Role = crate::wire::Role::Leader;
+    const TASK: crate::wire::Task = crate::wire::schema::arm_task(R);
+    const SCHEMA: u32 = crate::wire::schema::arm(crate::wire::Role::Leader, R, N);
     type Sensors = ArmSensors<R, N>;
     type Command = ArmCommand<R, N>;
 
@@ -639,6 +642,9 @@ impl<const R: usize, const N: usize> Default for TransportFollower<R, N> {
 
 impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
     type Params = ArmFollowerParams<R, N>;
+    const ROLE: crate::wire::Role = crate::wire::Role::Follower;
+    const TASK: crate::wire::Task = crate::wire::schema::arm_task(R);
+    const SCHEMA: u32 = crate::wire::schema::arm(crate::wire::Role::Follower, R, N);
     type Sensors = ArmSensors<R, N>;
     type Command = ArmCommand<R, N>;
 

@@ -4,6 +4,9 @@
 //! (CRC-32/ISO-HDLC) covers the postcard bytes. The decoder takes one byte at a time into a fixed
 //! buffer, so it needs no allocation, resynchronises at the next `0x00` after garbage, and returns a
 //! typed [`FrameError`] for each way a frame can be wrong.
+//!
+//! `docs/protocol.md` is the public description of every byte, with the session rules; the test
+//! vectors in `docs/protocol-vectors.txt` are checked against this code.
 
 use crate::controller::Configure;
 use crate::follower::{FollowerParams, FollowerSensors};
@@ -26,6 +29,10 @@ const CRC: crc::Crc<u32, crc::Table<1>> = crc::Crc::<u32, crc::Table<1>>::new(&c
 const CRC: crc::Crc<u32, crc::Table<16>> = crc::Crc::<u32, crc::Table<16>>::new(&crc::CRC_32_ISO_HDLC);
 const CRC_LEN: usize = 4;
 
+/// The protocol version an image reports in its [`Identity`]. Version 2 added `Hello`/`Identity`,
+/// the `Rejected` reply, the tagged reply enum and serial-number sequence arithmetic.
+pub const PROTOCOL_VERSION: u16 = 2;
+
 /// One frame: a sequence number and a message.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -41,12 +48,105 @@ pub struct Frame<M> {
 /// and the robot runs one control period on it (see [`crate::endpoint::Endpoint`]). The simulator
 /// sends it after a lone delimiter, so that a damaged sensor frame before it cannot swallow it, and
 /// never damages it: it is the clock, not traffic on the wire.
+///
+/// `Hello` asks the image what it is: it is answered at once with [`FromRobot::Identity`], whatever
+/// the image's role, so a host can check that it speaks to the right one before it configures it.
+/// `Hello` and `Configure` start a session: they are accepted whatever their sequence number, and
+/// the frames after them must follow it (see [`SeqPolicy::Session`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ToRobot<P, S> {
+    /// Tag 0: the off-line configuration.
     Configure(Configure<P>),
+    /// Tag 1: one sensor frame.
     Sensors(S),
+    /// Tag 2: run one control period (the lockstep clock).
     Tick,
+    /// Tag 3: ask the image's identity.
+    Hello,
+}
+
+/// The variant tags of [`ToRobot`], as postcard writes them (a one-byte varint).
+pub mod tag {
+    /// [`super::ToRobot::Configure`].
+    pub const CONFIGURE: u8 = 0;
+    /// [`super::ToRobot::Sensors`].
+    pub const SENSORS: u8 = 1;
+    /// [`super::ToRobot::Tick`].
+    pub const TICK: u8 = 2;
+    /// [`super::ToRobot::Hello`].
+    pub const HELLO: u8 = 3;
+}
+
+/// Which robot an image controls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Role {
+    /// Tag 0: the robot that knows the goal.
+    Leader,
+    /// Tag 1: the robot that feels its way.
+    Follower,
+}
+
+/// The task shape an image's messages are for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Task {
+    /// Tag 0: Scenario A, unicycles carrying a bar.
+    Mobile,
+    /// Tag 1: Scenario B in one coordinate (B1, B4, B5).
+    Coordinate,
+    /// Tag 2: Scenario B planar, 3-DOF task, 6-joint robots (B2).
+    Planar,
+    /// Tag 3: Scenario B spatial, 6-DOF task, 9-joint robots (B3).
+    Spatial,
+}
+
+/// What an image is: the answer to `Hello`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Identity {
+    /// [`PROTOCOL_VERSION`].
+    pub protocol: u16,
+    pub role: Role,
+    pub task: Task,
+    /// FNV-1a (32-bit) of the image's message schema text (`docs/protocol-schema/`): two sides agree
+    /// on every byte layout exactly when their hashes agree.
+    pub schema: u32,
+    /// The largest frame payload it accepts ([`MAX_PAYLOAD`]).
+    pub max_payload: u16,
+}
+
+/// Why a frame was rejected: the answer to a frame that could not be used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Rejection {
+    /// [`FrameError::kind`] of the error.
+    pub error: u8,
+    /// The rejected frame's sequence number, when its CRC checked (errors `Decode`, `TrailingBytes`,
+    /// `OutOfOrder`); `None` when it could not be read.
+    pub seq: Option<u32>,
+    /// For `OutOfOrder`: the last sequence number the robot accepted.
+    pub last_seq: Option<u32>,
+    /// Rejected frames since boot (saturating), as in the status word.
+    pub frame_errors: u16,
+}
+
+/// Robot → host: a command, an identity, or a rejection.
+///
+/// The frame's `seq` says which frame a reply answers: for a `Command`, the sensor frame the tick
+/// stepped on (0 before the first; an earlier one while a frame is held), for an `Identity` the
+/// `Hello`, for a `Configure`'s answer the `Configure`, for a `Rejected` the rejected frame when its
+/// sequence number could be read (else 0).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum FromRobot<C> {
+    /// Tag 0: the answer to a `Configure` or a `Tick`.
+    Command(C),
+    /// Tag 1: the answer to a `Hello`.
+    Identity(Identity),
+    /// Tag 2: the answer to a frame that was rejected.
+    Rejected(Rejection),
 }
 
 /// Deserializes exactly `bytes`: a message followed by anything is refused with `TrailingBytes`.
@@ -63,8 +163,65 @@ pub(crate) fn exact<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, FrameError> 
 pub type ToFollower = ToRobot<FollowerParams, FollowerSensors>;
 /// Host → leader.
 pub type ToLeader = ToRobot<LeaderParams, LeaderSensors>;
-/// Robot → host: always a [`Command`], whose `seq` echoes the frame it answers.
-pub type FromRobot = Command;
+/// Robot → host for Scenario A's robots.
+pub type FromMobile = FromRobot<Command>;
+
+/// The schema hashes of the shipped controllers: FNV-1a of the schema texts in
+/// `docs/protocol-schema/`, which `tests/tests/protocol.rs` derives from the message types (a change
+/// of any field, type or order changes the text, and the test names the new hash).
+pub mod schema {
+    use super::{Role, Task};
+    /// Scenario A leader.
+    pub const MOBILE_LEADER: u32 = 0x44E4_F8C1;
+    /// Scenario A follower.
+    pub const MOBILE_FOLLOWER: u32 = 0x7951_E2B5;
+    /// Scenario B, one coordinate, leader.
+    pub const COORDINATE_LEADER: u32 = 0x91B0_0B6E;
+    /// Scenario B, one coordinate, follower.
+    pub const COORDINATE_FOLLOWER: u32 = 0xDF68_DE17;
+    /// Scenario B2 (3-DOF task, 6 joints) leader.
+    pub const PLANAR_LEADER: u32 = 0x7227_84DF;
+    /// Scenario B2 follower.
+    pub const PLANAR_FOLLOWER: u32 = 0xDB60_02C0;
+    /// Scenario B3 (6-DOF task, 9 joints) leader.
+    pub const SPATIAL_LEADER: u32 = 0x5567_BDBC;
+    /// Scenario B3 follower.
+    pub const SPATIAL_FOLLOWER: u32 = 0xE462_F204;
+
+    /// The task shape of an arm controller with an `r`-coordinate task.
+    pub const fn arm_task(r: usize) -> Task {
+        if r == 6 {
+            Task::Spatial
+        } else {
+            Task::Planar
+        }
+    }
+
+    /// The schema hash of an arm controller with an `r`-coordinate task and `n` joints; 0 for a
+    /// shape no image ships (the hash is defined for B2's 3 × 6 and B3's 6 × 9).
+    pub const fn arm(role: Role, r: usize, n: usize) -> u32 {
+        match (role, r, n) {
+            (Role::Leader, 3, 6) => PLANAR_LEADER,
+            (Role::Follower, 3, 6) => PLANAR_FOLLOWER,
+            (Role::Leader, 6, 9) => SPATIAL_LEADER,
+            (Role::Follower, 6, 9) => SPATIAL_FOLLOWER,
+            _ => 0,
+        }
+    }
+}
+
+/// FNV-1a, 32 bits (offset basis 0x811C9DC5, prime 0x01000193), over `bytes`; `const`, so that a
+/// schema hash costs the firmware nothing at run time.
+pub const fn fnv1a32(bytes: &[u8]) -> u32 {
+    let mut h: u32 = 0x811C_9DC5;
+    let mut i = 0;
+    while i < bytes.len() {
+        h ^= bytes[i] as u32;
+        h = h.wrapping_mul(0x0100_0193);
+        i += 1;
+    }
+    h
+}
 
 /// Every way an incoming frame can be wrong.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,7 +239,8 @@ pub enum FrameError {
     Decode,
     /// The message decoded with bytes left over.
     TrailingBytes { extra: u8 },
-    /// The sequence number did not increase.
+    /// The sequence number does not follow the last accepted one (serial-number arithmetic: it is
+    /// equal to it, or up to 2³¹ behind it).
     OutOfOrder { last: u32, got: u32 },
 }
 
@@ -101,6 +259,56 @@ impl FrameError {
     }
     /// How many kinds there are.
     pub const KINDS: usize = 7;
+
+    /// The name of error kind `kind` (as in a [`Rejection`]), `"unknown"` past the last.
+    pub const fn kind_name(kind: u8) -> &'static str {
+        match kind {
+            0 => "oversized",
+            1 => "COBS",
+            2 => "too short",
+            3 => "CRC",
+            4 => "decode",
+            5 => "trailing bytes",
+            6 => "out of order",
+            _ => "unknown",
+        }
+    }
+}
+
+impl Role {
+    /// `"leader"` or `"follower"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Role::Leader => "leader",
+            Role::Follower => "follower",
+        }
+    }
+}
+
+impl Task {
+    /// A short name: `"mobile"` (Scenario A), `"coordinate"` (B1/B4/B5), `"planar"` (B2), `"spatial"` (B3).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Task::Mobile => "mobile",
+            Task::Coordinate => "coordinate",
+            Task::Planar => "planar",
+            Task::Spatial => "spatial",
+        }
+    }
+}
+
+impl fmt::Display for Identity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} {} (protocol {}, schema {:#010x}, max payload {} B)",
+            self.task.name(),
+            self.role.name(),
+            self.protocol,
+            self.schema,
+            self.max_payload
+        )
+    }
 }
 
 impl fmt::Display for FrameError {
@@ -177,13 +385,24 @@ impl Encoder {
 /// it was rejected.
 pub type Parsed<T> = Result<(u32, T), FrameError>;
 
-/// Whether the decoder requires strictly increasing sequence numbers.
+/// Whether the decoder checks sequence numbers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SeqPolicy {
-    /// Robot side: each accepted frame must carry a larger `seq` than the last (the first is free).
-    Increasing,
+    /// Robot side, for [`ToRobot`] frames: the first frame after boot, and every `Configure` or
+    /// `Hello` frame, is accepted whatever its `seq` and starts the sequence there; every other frame
+    /// must follow the last accepted one in serial-number arithmetic (RFC 1982): `seq − last`,
+    /// wrapping, in 1..2³¹. So `0xFFFF_FFFF` is followed by `0`, and a host that restarts from 0
+    /// begins with a `Hello` or `Configure`.
+    Session,
     /// Host side: replies echo the frame they answer; the link checks them.
     Any,
+}
+
+/// Whether `seq` follows `last` in serial-number arithmetic (RFC 1982, 32 bits): it is 1 to 2³¹ − 1
+/// ahead, wrapping.
+pub const fn follows(seq: u32, last: u32) -> bool {
+    let d = seq.wrapping_sub(last);
+    d != 0 && d < 0x8000_0000
 }
 
 /// Counters of what a decoder has seen.
@@ -213,6 +432,8 @@ pub struct Decoder {
     overflow: bool,
     policy: SeqPolicy,
     last_seq: Option<u32>,
+    /// The `seq` of the frame being decoded, once its CRC checked (for the rejection's answer).
+    last_body_seq: Option<u32>,
     stats: DecodeStats,
 }
 
@@ -224,6 +445,7 @@ impl Decoder {
             overflow: false,
             policy,
             last_seq: None,
+            last_body_seq: None,
             stats: DecodeStats { frames: 0, errors: [0; FrameError::KINDS], seq_gaps: 0, empty: 0 },
         }
     }
@@ -233,9 +455,9 @@ impl Decoder {
         &self.stats
     }
 
-    /// Forgets the last sequence number (e.g. after a new `Configure`).
-    pub fn reset_sequence(&mut self) {
-        self.last_seq = None;
+    /// The last accepted sequence number, if any.
+    pub fn last_seq(&self) -> Option<u32> {
+        self.last_seq
     }
 
     /// Feeds one byte. Returns `Some` when a delimiter closes a non-empty frame.
@@ -265,6 +487,7 @@ impl Decoder {
             return (bytes.len(), None);
         };
         self.append(bytes.get(..end).unwrap_or(&[]));
+        self.last_body_seq = None;
         let result = if self.overflow {
             Some(Err(FrameError::Oversized))
         } else if self.buf.is_empty() {
@@ -285,6 +508,12 @@ impl Decoder {
             None => {}
         }
         (end + 1, result)
+    }
+
+    /// The sequence number of the frame the last `feed` completed, if its CRC checked (also for a
+    /// frame rejected after that: `Decode`, `TrailingBytes`, `OutOfOrder`).
+    pub fn completed_seq(&self) -> Option<u32> {
+        self.last_body_seq
     }
 
     fn append(&mut self, bytes: &[u8]) {
@@ -309,17 +538,21 @@ impl Decoder {
         }
         // `Frame { seq, msg }` is postcard's varint seq followed by the message.
         let (seq, msg): (u32, &[u8]) = postcard::take_from_bytes(body).map_err(|_| FrameError::Decode)?;
-        if self.policy == SeqPolicy::Increasing {
+        self.last_body_seq = Some(seq);
+        // `ToRobot`'s tag is the first byte of the message (a one-byte varint for tags < 128).
+        let starts_session = matches!(msg.first(), Some(&tag::CONFIGURE) | Some(&tag::HELLO));
+        let checked = self.policy == SeqPolicy::Session && !starts_session;
+        if checked {
             if let Some(last) = self.last_seq {
-                if seq <= last {
+                if !follows(seq, last) {
                     return Err(FrameError::OutOfOrder { last, got: seq });
                 }
             }
         }
         let value = parse(msg)?;
-        if self.policy == SeqPolicy::Increasing {
-            if let Some(last) = self.last_seq {
-                self.stats.seq_gaps = self.stats.seq_gaps.saturating_add(seq - last - 1);
+        if self.policy == SeqPolicy::Session {
+            if let (true, Some(last)) = (checked, self.last_seq) {
+                self.stats.seq_gaps = self.stats.seq_gaps.saturating_add(seq.wrapping_sub(last) - 1);
             }
             self.last_seq = Some(seq);
         }

@@ -10,9 +10,10 @@ fn tag(m: &ToRobot<(), ()>) -> Vec<u8> {
 }
 
 #[test]
-fn to_robot_tags_are_configure_0_sensors_1_tick_2() {
+fn to_robot_tags_are_configure_0_sensors_1_tick_2_hello_3() {
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: () };
     assert_eq!(tag(&ToRobot::Configure(cfg))[0], 0);
     assert_eq!(tag(&ToRobot::Sensors(())), [1]);
     assert_eq!(tag(&ToRobot::Tick), [2]);
+    assert_eq!(tag(&ToRobot::Hello), [3]);
 }

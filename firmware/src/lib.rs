@@ -48,6 +48,9 @@ pub struct Timed<C> {
 }
 
 impl<C: Controller> Controller for Timed<C> {
+    const ROLE: tacit_controllers::wire::Role = C::ROLE;
+    const TASK: tacit_controllers::wire::Task = C::TASK;
+    const SCHEMA: u32 = C::SCHEMA;
     type Params = C::Params;
     type Sensors = C::Sensors;
     type Command = C::Command;
@@ -82,9 +85,11 @@ fn mode_name(m: Mode) -> &'static str {
 /// The lockstep loop: wait for a frame, answer it, forever.
 ///
 /// Bytes are gathered up to each `0x00` delimiter (or a full buffer) and handed to the endpoint,
-/// which answers every completed frame with exactly one `Command` frame: the configuration's
-/// acknowledgement, the step's command, or, for a rejected frame, the last command again with the
-/// error counted in the status word. Nothing here can panic on bad input.
+/// which answers every completed frame except a sensor frame with exactly one reply: the
+/// configuration's acknowledgement, the tick's command, the image's identity for a `Hello`, or a
+/// `Rejected` reply for a rejected frame (counted in the status word too). The actuator-enable line
+/// follows the endpoint's policy ([`tacit_controllers::endpoint::Reply::enable`]): only a tick that
+/// ran the law raises it. Nothing here can panic on bad input.
 pub fn run<C>(role: &'static str, ctrl: C) -> !
 where
     C: Controller,
@@ -131,10 +136,10 @@ where
         let mut rest = rx.get(..n).unwrap_or(&[]);
         let mut event = None;
         let mut new_mode = mode;
-        // A Configure or a Tick ran: only these change the mode and drive the enable line. A sensor
-        // frame, a rejected frame or a lone delimiter leaves the line as it is, so once the watchdog
-        // has dropped it, the next tick that runs the law is what raises it again.
-        let mut ran = false;
+        // What the enable line must do: only a tick that ran the law raises it; a refused Configure,
+        // a sensor frame, a Hello, a rejected frame or a lone delimiter leaves it as it is, so once
+        // the watchdog has dropped it, the next tick that runs the law is what raises it again.
+        let mut enable_to = None;
         while !rest.is_empty() {
             let t0 = timing::now();
             let (used, reply) = ep.feed(rest, &mut out);
@@ -145,8 +150,10 @@ where
                     let _ = uart.write_all(out.get(..r.len).unwrap_or(&[]));
                 }
                 if matches!(r.event, Event::Configured(_) | Event::Ticked(_)) {
-                    ran = true;
                     new_mode = ep.last_command().status().mode;
+                }
+                if r.enable.is_some() {
+                    enable_to = r.enable;
                 }
                 event = Some(r.event);
             }
@@ -155,8 +162,14 @@ where
 
         // Everything below is outside the measured window.
         let line_was_high = actuator::is_high();
-        if ran {
-            let _ = if new_mode == Mode::Running { enable.set_high() } else { enable.set_low() };
+        match enable_to {
+            Some(true) => {
+                let _ = enable.set_high();
+            }
+            Some(false) => {
+                let _ = enable.set_low();
+            }
+            None => {}
         }
         match event {
             Some(Event::Configured(Ok(()))) => {
@@ -171,6 +184,10 @@ where
             Some(Event::Configured(Err(e))) => {
                 log!("configuration refused: {}", e);
                 tick = 0;
+            }
+            Some(Event::Identified) => {
+                let id = ep.identity();
+                log!("hello: protocol {}, schema {:#010x}", id.protocol, id.schema);
             }
             Some(Event::Rejected(e)) => log!("frame rejected ({} so far): {}", ep.frame_errors(), e),
             Some(Event::Ticked(t)) => {

@@ -7,7 +7,10 @@ use serde::Serialize;
 use std::convert::Infallible;
 use std::marker::PhantomData;
 use tacit_controllers::endpoint::{Endpoint, FramePolicy};
-use tacit_controllers::wire::{Decoder, Encoder, FrameError, SeqPolicy, ToRobot, MAX_FRAME};
+use tacit_controllers::wire::{
+    Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, ToRobot, MAX_FRAME, MAX_PAYLOAD,
+    PROTOCOL_VERSION,
+};
 use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
 
 /// How a link failed.
@@ -29,6 +32,24 @@ pub enum LinkError {
     ConfigRejected { robot: &'static str, detail: String },
     #[error("{robot}: {detail}")]
     Unsupported { robot: &'static str, detail: String },
+    #[error("{robot}: wrong image: this link drives a {expected}, but the image answered Hello as a {found}")]
+    WrongImage { robot: &'static str, expected: String, found: Identity },
+    #[error("{robot}: the robot rejected frame {seq} ({what}): {}{}", FrameError::kind_name(rejection.error),
+        rejection.last_seq.map_or(String::new(), |l| format!(" (its last accepted frame is {l})")))]
+    Rejected { robot: &'static str, seq: u32, what: &'static str, rejection: Rejection },
+    #[error("{robot}: unexpected reply to frame {seq}: {got}")]
+    Unexpected { robot: &'static str, seq: u32, got: String },
+}
+
+/// The identity a host expects of `C`'s image.
+pub fn expected_identity<C: Controller>() -> Identity {
+    Identity {
+        protocol: PROTOCOL_VERSION,
+        role: C::ROLE,
+        task: C::TASK,
+        schema: C::SCHEMA,
+        max_payload: MAX_PAYLOAD as u16,
+    }
 }
 
 /// One robot's controller as the simulator sees it.
@@ -98,6 +119,8 @@ pub struct Framed<C, T> {
     rx_len: usize,
     rx_pos: usize,
     tap: Option<Tap>,
+    rejections: u32,
+    identity: Option<Identity>,
     _c: PhantomData<fn() -> C>,
 }
 
@@ -128,6 +151,8 @@ impl<C, T> Framed<C, T> {
             rx_len: 0,
             rx_pos: 0,
             tap: None,
+            rejections: 0,
+            identity: None,
             _c: PhantomData,
         }
     }
@@ -147,6 +172,22 @@ impl<C, T> Framed<C, T> {
     pub fn transport(&self) -> &T {
         &self.io
     }
+
+    /// `Rejected` replies to sensor frames (or to frames whose number could not be read): the robot's
+    /// count of damaged traffic, as the host saw it.
+    pub fn rejections(&self) -> u32 {
+        self.rejections
+    }
+
+    /// The identity the image gave at `configure`, once it has.
+    pub fn identity(&self) -> Option<Identity> {
+        self.identity
+    }
+
+    /// Starts the sequence at `seq` (a host that restarts mid-count; tests use it).
+    pub fn set_seq(&mut self, seq: u32) {
+        self.seq = seq;
+    }
 }
 
 impl<C, T> Framed<C, T>
@@ -157,9 +198,39 @@ where
     C::Command: DeserializeOwned,
     T: Read + Write,
 {
-    fn exchange(&mut self, msg: &ToRobot<C::Params, C::Sensors>) -> Result<C::Command, LinkError> {
+    fn exchange(&mut self, msg: &ToRobot<C::Params, C::Sensors>, what: &'static str) -> Result<C::Command, LinkError> {
         self.send_msg(msg, false)?;
-        self.recv()
+        self.recv_command(what)
+    }
+
+    /// Asks the image what it is (`Hello`) and checks that it is `C`'s: same protocol version, role,
+    /// task shape and schema hash. Fails at once, naming both sides, when it is not.
+    pub fn hello(&mut self) -> Result<Identity, LinkError> {
+        let robot = self.robot;
+        self.send_msg(&ToRobot::Hello, false)?;
+        let sent = self.seq.wrapping_sub(1);
+        let found = match self.recv()? {
+            FromRobot::Identity(id) => id,
+            FromRobot::Rejected(r) => {
+                return Err(LinkError::Rejected { robot, seq: sent, what: "Hello", rejection: r })
+            }
+            FromRobot::Command(c) => {
+                return Err(LinkError::Unexpected {
+                    robot,
+                    seq: sent,
+                    got: format!(
+                        "a command ({:?}) where an identity was due: an image older than protocol 2?",
+                        c.status()
+                    ),
+                })
+            }
+        };
+        self.identity = Some(found);
+        let expected = expected_identity::<C>();
+        if found != expected {
+            return Err(LinkError::WrongImage { robot, expected: expected.to_string(), found });
+        }
+        Ok(found)
     }
 
     /// Encodes and writes one frame; `damage` may alter its bytes on the way (a faulty wire).
@@ -187,9 +258,30 @@ where
         self
     }
 
-    /// Reads the one reply the last `Configure` or `Tick` produced. Its `seq` echoes the frame the
-    /// robot used (an earlier one when it held a frame), never one not yet sent.
-    fn recv(&mut self) -> Result<C::Command, LinkError> {
+    /// Reads replies until the command that the last `Configure` or `Tick` produced. Its `seq` echoes
+    /// the frame the robot used (an earlier one when it held a frame), never one not yet sent.
+    /// `Rejected` replies to earlier frames (damaged sensor frames) are counted and skipped; one that
+    /// rejects the frame just sent fails the link at once, so a lockstep host never waits for an
+    /// answer that cannot come.
+    fn recv_command(&mut self, what: &'static str) -> Result<C::Command, LinkError> {
+        let robot = self.robot;
+        let sent = self.seq.wrapping_sub(1);
+        loop {
+            match self.recv()? {
+                FromRobot::Command(c) => return Ok(c),
+                FromRobot::Rejected(r) if r.seq == Some(sent) => {
+                    return Err(LinkError::Rejected { robot, seq: sent, what, rejection: r })
+                }
+                FromRobot::Rejected(_) => self.rejections = self.rejections.saturating_add(1),
+                FromRobot::Identity(id) => {
+                    return Err(LinkError::Unexpected { robot, seq: sent, got: format!("an identity ({id})") })
+                }
+            }
+        }
+    }
+
+    /// Reads one reply frame; a `Command` must not answer a frame not yet sent.
+    fn recv(&mut self) -> Result<FromRobot<C::Command>, LinkError> {
         let robot = self.robot;
         let sent = self.seq.wrapping_sub(1);
         loop {
@@ -202,7 +294,7 @@ where
                 }
             }
             let chunk = &self.rx[self.rx_pos..self.rx_len];
-            let (used, frame) = self.decoder.feed::<C::Command>(chunk);
+            let (used, frame) = self.decoder.feed::<FromRobot<C::Command>>(chunk);
             if let Some(t) = &self.tap {
                 t.borrow_mut().extend_from_slice(&chunk[..used]);
             }
@@ -210,7 +302,9 @@ where
             match frame {
                 None => continue,
                 Some(Err(err)) => return Err(LinkError::Frame { robot, err }),
-                Some(Ok(f)) if f.seq > sent => return Err(LinkError::WrongSeq { robot, sent, got: f.seq }),
+                Some(Ok(f)) if matches!(f.msg, FromRobot::Command(_)) && !replies_to(f.seq, sent) => {
+                    return Err(LinkError::WrongSeq { robot, sent, got: f.seq })
+                }
                 Some(Ok(f)) => return Ok(f.msg),
             }
         }
@@ -226,7 +320,8 @@ where
     T: Read + Write,
 {
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
-        let reply = self.exchange(&ToRobot::Configure(cfg.clone()))?;
+        self.hello()?;
+        let reply = self.exchange(&ToRobot::Configure(cfg.clone()), "Configure")?;
         let st = reply.status();
         if st.mode == Mode::Ready && st.flags & flags::CONFIG_REJECTED == 0 {
             Ok(())
@@ -251,8 +346,14 @@ where
         self.io.write_all(&self.out[..n + 1]).map_err(io_err)?;
         self.io.flush().map_err(io_err)?;
         self.seq = self.seq.wrapping_add(1);
-        self.recv()
+        self.recv_command("Tick")
     }
+}
+
+/// Whether a command with frame number `got` may answer the frames up to `sent`: it is `sent` or
+/// before it (serial-number arithmetic, so a count that wrapped past 0xFFFF_FFFF still compares).
+fn replies_to(got: u32, sent: u32) -> bool {
+    sent.wrapping_sub(got) < 0x8000_0000
 }
 
 /// An in-memory byte stream to a robot [`Endpoint`]: every byte written goes through the same

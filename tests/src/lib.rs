@@ -1,5 +1,7 @@
 //! Helpers shared by the integration tests in `tests/tests/`.
 
+pub mod schema;
+
 use std::path::PathBuf;
 use tacit_sim::report::Metrics;
 use tacit_sim::team::TeamRecord;

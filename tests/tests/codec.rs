@@ -162,7 +162,7 @@ proptest! {
     /// Arbitrary bytes never panic and never yield a frame (none was sent).
     #[test]
     fn garbage_yields_nothing(bytes in proptest::collection::vec(any::<u8>(), 0..2000)) {
-        let mut d = Decoder::new(SeqPolicy::Increasing);
+        let mut d = Decoder::new(SeqPolicy::Session);
         let (ok, _) = feed::<ToFollower>(&mut d, &bytes);
         prop_assert!(ok.is_empty());
         let (ok, _) = feed::<Command>(&mut Decoder::new(SeqPolicy::Any), &bytes);
@@ -184,7 +184,7 @@ proptest! {
             stream.extend(enc(i as u32, m));
             sent.push(Frame { seq: i as u32, msg: *m });
         }
-        let (ok, _) = feed::<ToFollower>(&mut Decoder::new(SeqPolicy::Increasing), &stream);
+        let (ok, _) = feed::<ToFollower>(&mut Decoder::new(SeqPolicy::Session), &stream);
         // The leading delimiter isolates each frame from the junk before it: all arrive.
         prop_assert_eq!(ok.len(), sent.len());
         for (a, b) in ok.iter().zip(&sent) {
@@ -224,7 +224,7 @@ proptest! {
 
 #[test]
 fn oversized_and_out_of_order_frames_are_typed_errors() {
-    let mut d = Decoder::new(SeqPolicy::Increasing);
+    let mut d = Decoder::new(SeqPolicy::Session);
     let long = vec![0x55u8; MAX_FRAME + 10];
     let (ok, err) = feed::<ToFollower>(&mut d, &[long.as_slice(), &[0]].concat());
     assert!(ok.is_empty());

@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tacit_controllers::endpoint::Endpoint;
-use tacit_controllers::wire::{encode, Decoder, SeqPolicy, MAX_FRAME};
+use tacit_controllers::wire::{encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
 use tacit_controllers::{
     flags, Command, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors, Mode,
 };
@@ -206,9 +206,17 @@ fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, Str
     (got, log)
 }
 
+/// The commands among the replies (`Rejected` answers to bad frames are left out).
 fn decode_all(bytes: &[u8]) -> Vec<Command> {
     let mut d = Decoder::new(SeqPolicy::Any);
-    bytes.iter().filter_map(|&b| d.push::<Command>(b)).map(|r| r.expect("a valid reply frame").msg).collect()
+    bytes
+        .iter()
+        .filter_map(|&b| d.push::<FromRobot<Command>>(b))
+        .filter_map(|r| match r.expect("a valid reply frame").msg {
+            FromRobot::Command(c) => Some(c),
+            _ => None,
+        })
+        .collect()
 }
 
 /// The checked-in expected log; `TACIT_BLESS=1` rewrites it from `actual` (then review the diff).
