@@ -173,22 +173,32 @@ pub fn manip(sc: &crate::manip::ManipScenario, m: &crate::manip::ManipMetrics) -
     let (Some(ri), Some(track)) = (ppc_rho_inf(&sc.follower), b1_track_bound(&sc.follower)) else {
         return vec![bounded];
     };
+    // A run that stopped early (diverged) never reached the samples after it: a claim over them is
+    // not evaluated, and so does not hold.
+    let stopped = m.diverged_at_s.map(|t| format!("not evaluated: the run stopped at t = {t:.3} s"));
+    let tail = |text: String, holds: bool, value: f64| match &stopped {
+        Some(why) => claim(text, false, why.clone()),
+        None => claim(text, holds && m.tail_samples > 0, format!("{value:.5} m")),
+    };
     vec![
         bounded,
         claim(
             "|e| < ρ at every sample (Theorem 3.1)",
-            m.funnel_violations == 0,
-            format!("{} violations, max |ξ| = {:.3}", m.funnel_violations, m.max_abs_xi),
+            m.funnel_violations == 0 && stopped.is_none(),
+            match (&stopped, m.funnel_violations) {
+                (Some(why), 0) => why.clone(),
+                _ => format!("{} violations, max |ξ| = {:.3}", m.funnel_violations, m.max_abs_xi),
+            },
         ),
-        claim(
+        tail(
             format!("|p_dl − p_df| settles within ρ_∞ = {ri} m (+5%), last quarter"),
             m.tail_max_abs_e_est_m < 1.05 * ri,
-            format!("{:.5} m", m.tail_max_abs_e_est_m),
+            m.tail_max_abs_e_est_m,
         ),
-        claim(
+        tail(
             format!("|p_o − p_dl| settles within ((c_f+1)/3)ρ_∞ = {track:.5} m (+10%), last quarter (Corollary 3.2)"),
             m.tail_max_abs_e_track_m < 1.1 * track,
-            format!("{:.5} m", m.tail_max_abs_e_track_m),
+            m.tail_max_abs_e_track_m,
         ),
     ]
 }

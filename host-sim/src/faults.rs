@@ -11,7 +11,7 @@
 //! The robot's answer to a missing frame is its own (see `tacit_controllers::endpoint`).
 
 use crate::link::{LinkError, RobotLink, Wire};
-use crate::scenario::{invalid, ScenarioError};
+use crate::scenario::{invalid, num, ScenarioError};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
@@ -183,8 +183,25 @@ fn probability(origin: &str, key: &str, p: f64) -> Result<(), ScenarioError> {
     if (0.0..=1.0).contains(&p) {
         Ok(())
     } else {
-        Err(invalid(origin, key, format!("is {p}; a probability lies in [0, 1]")))
+        Err(invalid(origin, key, format!("is {}; a probability lies in [0, 1]", num(p))))
     }
+}
+
+/// Refuses a fault's start time outside the run, [0, duration_s): before 0 it names no instant of
+/// the run, and from duration_s on the fault would never act.
+fn start_time(origin: &str, key: &str, t: f64, duration_s: f64) -> Result<(), ScenarioError> {
+    if t.is_finite() && (0.0..duration_s).contains(&t) {
+        return Ok(());
+    }
+    Err(invalid(
+        origin,
+        key,
+        format!(
+            "starts at {} s; a fault starts within the run, in [0, {}) s (sim.duration_s)",
+            num(t),
+            num(duration_s)
+        ),
+    ))
 }
 
 impl Faults {
@@ -192,6 +209,47 @@ impl Faults {
     pub fn validate<L: Channels, F: Channels>(&self, origin: &str, rate_hz: f64) -> Result<(), ScenarioError> {
         self.leader.validate::<L>(origin, "faults.leader", rate_hz)?;
         self.follower.validate::<F>(origin, "faults.follower", rate_hz)
+    }
+
+    /// Refuses a stuck interval or a silent interval that starts outside the run, [0, duration_s)
+    /// (one that ends after the run is silent or stuck to the end).
+    pub fn validate_times(&self, origin: &str, duration_s: f64) -> Result<(), ScenarioError> {
+        for (at, f) in [("faults.leader", &self.leader), ("faults.follower", &self.follower)] {
+            for (k, s) in f.sensor.iter().enumerate() {
+                if let Some(t) = s.stuck_from_s {
+                    start_time(origin, &format!("{at}.sensor[{k}].stuck_from_s"), t, duration_s)?;
+                }
+            }
+            for (k, [a, _]) in f.silent_s.iter().enumerate() {
+                start_time(origin, &format!("{at}.silent_s[{k}]"), *a, duration_s)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses byte damage on a link without bytes (`inproc`, the default), naming the first key
+    /// that asks for it: the one refusal that depends on the link, shared by `tacit check` and
+    /// `tacit run`.
+    pub fn check_link(&self, origin: &str, link: crate::sim::LinkKind) -> Result<(), ScenarioError> {
+        if link != crate::sim::LinkKind::InProc {
+            return Ok(());
+        }
+        for (at, f) in [("faults.leader", &self.leader), ("faults.follower", &self.follower)] {
+            for (key, v) in [("bit_flip_per_byte", f.bit_flip_per_byte), ("garbage_per_frame", f.garbage_per_frame)] {
+                if v > 0.0 {
+                    return Err(invalid(
+                        origin,
+                        &format!("{at}.{key}"),
+                        format!(
+                            "is {}, but byte damage needs a byte link and the link is inproc (the default); \
+                             run with --link bytes or --link qemu",
+                            num(v)
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Whether any robot's link damages bytes (which needs a byte link).
@@ -214,7 +272,7 @@ impl RobotFaults {
             }
             for (f, v) in [("noise_sigma", s.noise_sigma), ("bias", s.bias), ("drift_per_s", s.drift_per_s)] {
                 if !v.is_finite() || (f == "noise_sigma" && v < 0.0) {
-                    return Err(invalid(origin, &key(f), format!("is {v}; it must be finite (and σ ≥ 0)")));
+                    return Err(invalid(origin, &key(f), format!("is {}; it must be finite (and σ ≥ 0)", num(v))));
                 }
             }
             if let Some(b) = s.noise_bandwidth_hz {
@@ -222,7 +280,7 @@ impl RobotFaults {
                     return Err(invalid(
                         origin,
                         &key("noise_bandwidth_hz"),
-                        format!("is {b}; it must lie in (0, {}) Hz, below Nyquist", rate_hz / 2.0),
+                        format!("is {}; it must lie in (0, {}) Hz, below Nyquist", num(b), rate_hz / 2.0),
                     ));
                 }
             }
@@ -233,10 +291,26 @@ impl RobotFaults {
                         return Err(invalid(origin, &key("adc_bits"), format!("is {b}; it must lie in [1, 24]")));
                     }
                     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                        return Err(invalid(origin, &key("adc_range"), format!("is [{lo}, {hi}]; it needs lo < hi")));
+                        return Err(invalid(
+                            origin,
+                            &key("adc_range"),
+                            format!("is [{}, {}]; it needs lo < hi", num(lo), num(hi)),
+                        ));
                     }
                 }
                 _ => return Err(invalid(origin, &key("adc_bits"), "and adc_range come together".into())),
+            }
+            for (f, v) in [("stuck_from_s", s.stuck_from_s), ("stuck_until_s", s.stuck_until_s)] {
+                if let Some(v) = v.filter(|v| !v.is_finite()) {
+                    return Err(invalid(origin, &key(f), format!("is {v}; a time must be finite")));
+                }
+            }
+            if s.stuck_until_s.is_some() && s.stuck_from_s.is_none() {
+                return Err(invalid(
+                    origin,
+                    &key("stuck_until_s"),
+                    "needs stuck_from_s, where the value freezes".into(),
+                ));
             }
             if let (Some(a), Some(b)) = (s.stuck_from_s, s.stuck_until_s) {
                 if b <= a {
@@ -256,7 +330,7 @@ impl RobotFaults {
                 return Err(invalid(
                     origin,
                     &format!("{at}.silent_s[{k}]"),
-                    format!("is [{a}, {b}]; it needs from < until"),
+                    format!("is [{}, {}]; it needs finite from < until", num(*a), num(*b)),
                 ));
             }
         }

@@ -144,18 +144,24 @@ fn limits(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     if log {
         return (lo / 1.3, hi * 1.3);
     }
+    // Beyond the plottable range the limits stay as they are, and `draw_panel` refuses them.
+    if lo.abs().max(hi.abs()) > crate::plot::AXIS_LIMIT {
+        return (lo, hi);
+    }
     let pad = ((hi - lo) * 0.05).max(1e-9 + 1e-6 * hi.abs().max(lo.abs()));
     (lo - pad, hi + pad)
 }
 
 /// The axis limits of a panel in drawing units (log10 on a log axis).
-fn panel_limits(p: &Panel, w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
+fn panel_limits(p: &Panel, w: f64, h: f64) -> Result<((f64, f64), (f64, f64))> {
     let xs = p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0));
     let xs = xs.chain(p.shapes.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
     let ys = p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1));
     let ys = ys.chain(p.shapes.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
-    let mut x = p.x_range.unwrap_or_else(|| limits(xs, p.log_x));
-    let mut y = p.y_range.unwrap_or_else(|| limits(ys, p.log_y));
+    // Every axis through `plot::axis`: finite, within the plottable range, with a span the tick
+    // search can step through.
+    let mut x = crate::plot::axis_pair(p.x_range.unwrap_or_else(|| limits(xs, p.log_x)))?;
+    let mut y = crate::plot::axis_pair(p.y_range.unwrap_or_else(|| limits(ys, p.log_y)))?;
     if p.equal_aspect {
         // Metres per pixel the same on both axes (the plot area is roughly w × h).
         let scale = ((x.1 - x.0) / w).max((y.1 - y.0) / h);
@@ -164,7 +170,7 @@ fn panel_limits(p: &Panel, w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
         y = (cy - 0.5 * scale * h, cy + 0.5 * scale * h);
     }
     let lg = |r: (f64, f64), log: bool| if log { (r.0.log10(), r.1.log10()) } else { r };
-    (lg(x, p.log_x), lg(y, p.log_y))
+    Ok((crate::plot::window_pair(lg(x, p.log_x))?, crate::plot::window_pair(lg(y, p.log_y))?))
 }
 
 /// A tick label with no more digits than it needs.
@@ -189,7 +195,8 @@ where
     DB::ErrorType: 'static,
 {
     let (w, h) = area.dim_in_pixel();
-    let (xr, yr) = panel_limits(p, w.saturating_sub(90).max(1) as f64, h.saturating_sub(80).max(1) as f64);
+    let (xr, yr) = panel_limits(p, w.saturating_sub(90).max(1) as f64, h.saturating_sub(80).max(1) as f64)
+        .with_context(|| format!("panel `{}`", p.title))?;
     let (lx, ly) = (p.log_x, p.log_y);
     let tx = move |v: f64| if lx { v.log10() } else { v };
     let ty = move |v: f64| if ly { v.log10() } else { v };
@@ -310,7 +317,7 @@ mod tests {
     fn equal_aspect_gives_equal_scales() {
         let mut p = Panel::new("", "x", "y").with(Series::new("a", Style::Line, vec![(0.0, 0.0), (10.0, 1.0)]));
         p.equal_aspect = true;
-        let ((x0, x1), (y0, y1)) = panel_limits(&p, 800.0, 400.0);
+        let ((x0, x1), (y0, y1)) = panel_limits(&p, 800.0, 400.0).unwrap();
         assert!(((x1 - x0) / 800.0 - (y1 - y0) / 400.0).abs() < 1e-12);
         assert!(x0 <= 0.0 && x1 >= 10.0 && y0 <= 0.0 && y1 >= 1.0);
     }

@@ -11,6 +11,7 @@ pub mod figure;
 pub mod gallery;
 pub mod link;
 pub mod manip;
+pub mod outdir;
 pub mod plant;
 pub mod plot;
 pub mod qemu;
@@ -77,44 +78,69 @@ pub struct RunOutput {
 }
 
 /// Creates `dir/trace.csv` (and `dir`), noting it in `files`.
-fn trace_file(dir: &Path, files: &mut Vec<PathBuf>) -> Result<std::io::BufWriter<std::fs::File>> {
+fn trace_file(dir: &Path, files: &mut Vec<PathBuf>) -> Result<std::io::BufWriter<Stopping>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let p = dir.join("trace.csv");
-    let f = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
+    let file = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
     files.push(p);
-    Ok(std::io::BufWriter::with_capacity(1 << 20, f))
+    Ok(std::io::BufWriter::with_capacity(1 << 20, Stopping { file, failed: false }))
 }
 
-/// A run's `trace.csv` as it is written: every `every`-th tick and the last one; the first write
-/// error is kept and reported at the end, so a full disk does not stop the run halfway.
+/// A file that, after its first failed write, refuses every later one at once, without a system
+/// call: the buffers above it would otherwise try their contents again at every flush and on drop.
+struct Stopping {
+    file: std::fs::File,
+    failed: bool,
+}
+
+impl std::io::Write for Stopping {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.failed {
+            return Err(std::io::Error::other("an earlier write to this file failed"));
+        }
+        self.file.write(buf).inspect_err(|_| self.failed = true)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if self.failed {
+            return Err(std::io::Error::other("an earlier write to this file failed"));
+        }
+        self.file.flush().inspect_err(|_| self.failed = true)
+    }
+}
+
+/// A run's `trace.csv` as it is written: every `every`-th tick and the last one. The first write
+/// error (a full disk) ends the run: [`Sampled::offer`] returns it, saying where the run stopped.
 struct Sampled<T> {
     writer: Option<T>,
     every: u64,
     steps: u64,
-    err: Option<csv::Error>,
 }
 
 impl<T> Sampled<T> {
     fn new(writer: Option<T>, every: u64, steps: u64) -> Self {
-        Sampled { writer, every: every.max(1), steps, err: None }
+        Sampled { writer, every: every.max(1), steps }
     }
 
-    /// Hands the writer to `write` when `tick` is one to keep.
-    fn offer(&mut self, tick: u64, write: impl FnOnce(&mut T) -> csv::Result<()>) {
+    /// Hands the writer to `write` when `tick` (at time `t`) is one to keep; on a write error the
+    /// writer is dropped (it writes nothing more) and the error is returned.
+    fn offer(&mut self, tick: u64, t: f64, write: impl FnOnce(&mut T) -> csv::Result<()>) -> Result<()> {
         if let Some(w) = self.writer.as_mut() {
             if tick % self.every == 0 || tick + 1 == self.steps {
                 if let Err(e) = write(w) {
-                    self.err.get_or_insert(e);
+                    self.writer = None;
+                    anyhow::bail!(
+                        "writing trace.csv: {e}; the run stopped at tick {tick} of {} (t = {t} s)",
+                        self.steps
+                    );
                 }
             }
         }
+        Ok(())
     }
 
-    /// The first write error, if any; else the writer flushed by `flush`.
+    /// Flushes the writer with `flush`.
     fn finish(self, flush: impl FnOnce(T) -> std::io::Result<()>) -> Result<()> {
-        if let Some(e) = self.err {
-            return Err(e).context("writing trace.csv");
-        }
         if let Some(w) = self.writer {
             flush(w).context("writing trace.csv")?;
         }
@@ -122,17 +148,68 @@ impl<T> Sampled<T> {
     }
 }
 
+/// Runs `body` with the folder it writes into: none without `opts.out`; else the partial folder of
+/// the claimed output folder (see [`outdir`]), whose files `body` lists in its second argument. On
+/// success they move into the output folder (the paths returned); on an error they are removed and
+/// the folder says `FAILED`.
+fn in_out_dir<T>(
+    opts: &RunOptions,
+    body: impl FnOnce(Option<&Path>, &mut Vec<PathBuf>) -> Result<T>,
+) -> Result<(T, Vec<PathBuf>)> {
+    let mut files = Vec::new();
+    let Some(dir) = &opts.out else {
+        return Ok((body(None, &mut files)?, files));
+    };
+    let out = outdir::OutDir::claim(dir)?;
+    match body(Some(out.path()), &mut files) {
+        Ok(t) => Ok((t, out.commit(&files)?)),
+        Err(e) => {
+            out.fail(&e);
+            Err(e)
+        }
+    }
+}
+
+/// The figures' files into `files`, or, when they cannot be drawn (values beyond what a figure can
+/// show), a warning on stderr and the reason, for summary.json. The figures drawn before the failing
+/// one are kept.
+fn figures(files: &mut Vec<PathBuf>, dir: &Path, drawn: Result<Vec<PathBuf>>) -> Option<String> {
+    match drawn {
+        Ok(f) => {
+            files.extend(f);
+            None
+        }
+        Err(e) => {
+            let why = format!("{e:#}");
+            eprintln!("warning: figures not drawn: {why}");
+            if let Ok(rd) = std::fs::read_dir(dir) {
+                files.extend(rd.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "png")));
+            }
+            Some(why)
+        }
+    }
+}
+
 /// Runs a scenario to the end, writing what `opts` asks for.
 pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
+    let (summary, files) = in_out_dir(opts, |dir, files| run_mobile(sc, opts, dir, files))?;
+    Ok(RunOutput { summary, files })
+}
+
+fn run_mobile(
+    sc: &Scenario,
+    opts: &RunOptions,
+    dir: Option<&Path>,
+    files: &mut Vec<PathBuf>,
+) -> Result<report::Summary> {
     let mut sim = match opts.link {
         LinkKind::Qemu => Simulation::new_qemu(sc, &opts.qemu)?,
         other => Simulation::new(sc, other)?,
     };
     let steps = sim.steps();
     let mut metrics = report::Metrics::new(sc);
-    let mut files = Vec::new();
-    let writer = match &opts.out {
-        Some(dir) => Some(report::TraceWriter::new(trace_file(dir, &mut files)?)?),
+    let writer = match dir {
+        Some(dir) => Some(report::TraceWriter::new(trace_file(dir, files)?)?),
         None => None,
     };
     let mut trace = Sampled::new(writer, opts.trace_every, steps);
@@ -152,8 +229,8 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let mut shown = false;
     while let Some(r) = sim.step()? {
         metrics.add(r);
-        trace.offer(r.tick, |w| w.write(r));
-        if opts.plots && opts.out.is_some() {
+        trace.offer(r.tick, r.t, |w| w.write(r))?;
+        if opts.plots && dir.is_some() {
             plot.add(r, r.tick + 1 == steps);
         }
         if r.tick % 8192 == 0 {
@@ -172,16 +249,16 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     trace.finish(|w| w.finish())?;
     let mut summary = report::Summary::new(sc, opts.link.name(), wall_s, metrics);
     summary.fault_counts = sim.fault_counts();
-    if let Some(dir) = &opts.out {
+    if let Some(dir) = dir {
+        if opts.plots {
+            summary.figures_not_drawn = figures(files, dir, plot::write_plots(dir, &sc.name, &plot.points));
+        }
         let p = dir.join("summary.json");
         std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
             .with_context(|| format!("cannot write {}", p.display()))?;
         files.push(p);
-        if opts.plots {
-            files.extend(plot::write_plots(dir, &sc.name, &plot.points)?);
-        }
     }
-    Ok(RunOutput { summary, files })
+    Ok(summary)
 }
 
 /// What one manipulator run produced.
@@ -190,6 +267,8 @@ pub struct ManipRunOutput {
     pub metrics: manip::ManipMetrics,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
+    /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
+    pub failures: Vec<String>,
 }
 
 /// Decimated plot samples of a one-coordinate manipulator run (in memory, nothing written).
@@ -204,29 +283,51 @@ pub fn manip_points(sc: &manip::ManipScenario, link: LinkKind) -> Result<Vec<plo
     Ok(points)
 }
 
+/// Why a run that stops at divergence failed: it diverged (nothing after is evaluated), and if it
+/// never reached its last quarter, the last-quarter errors are not evaluated.
+fn stop_failures(diverged_at_s: Option<f64>, tail_samples: u64, steps: u64, rate_hz: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(t) = diverged_at_s {
+        out.push(format!(
+            "the run diverged at t = {t:.3} s and stopped there; no claim over the rest of the run is evaluated"
+        ));
+    }
+    if tail_samples == 0 {
+        let from = (steps - steps / 4) as f64 / rate_hz;
+        out.push(format!(
+            "the last quarter of the run (from t = {from:.3} s) was never reached: its errors are not evaluated"
+        ));
+    }
+    out
+}
+
 /// Runs a one-coordinate manipulator scenario, writing `trace.csv`, `summary.json` and plots.
 pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
-    let steps = sc.steps();
-    let mut files = Vec::new();
-    let writer = match &opts.out {
-        Some(dir) => Some(manip::ManipTrace::new(trace_file(dir, &mut files)?)?),
-        None => None,
-    };
-    let mut trace = Sampled::new(writer, opts.trace_every, steps);
-    let plot_every = (steps / 4000).max(1);
-    let mut points = Vec::new();
-    let start = Instant::now();
-    let metrics = manip::run_with(sc, opts.link, &opts.qemu, |r| {
-        trace.offer(r.tick, |w| w.write(r));
-        if r.tick % plot_every == 0 {
-            points.push(plot::ManipPoint::from(r));
-        }
+    let ((metrics, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+        let steps = sc.steps();
+        let writer = match dir {
+            Some(dir) => Some(manip::ManipTrace::new(trace_file(dir, files)?)?),
+            None => None,
+        };
+        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let plot_every = (steps / 4000).max(1);
+        let mut points = Vec::new();
+        let start = Instant::now();
+        let metrics = manip::run_checked(sc, opts.link, &opts.qemu, |r| {
+            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            if r.tick % plot_every == 0 {
+                points.push(plot::ManipPoint::from(r));
+            }
+            Ok(())
+        })?;
+        let wall_s = start.elapsed().as_secs_f64();
+        trace.finish(|w| w.finish())?;
+        let failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+        write_1d_outputs(opts, dir, &run, metrics.steps, &metrics, &failures, &points, files)?;
+        Ok((metrics, wall_s, failures))
     })?;
-    let wall_s = start.elapsed().as_secs_f64();
-    trace.finish(|w| w.finish())?;
-    let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-    write_1d_outputs(opts, &run, metrics.steps, &metrics, &points, &mut files)?;
-    Ok(ManipRunOutput { metrics, wall_s, files })
+    Ok(ManipRunOutput { metrics, wall_s, files, failures })
 }
 
 /// What one N-robot manipulator run produced.
@@ -235,55 +336,64 @@ pub struct TeamRunOutput {
     pub metrics: team::TeamMetrics,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
+    /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
+    pub failures: Vec<String>,
 }
 
 /// Runs an N-robot one-coordinate scenario, writing `trace.csv`, `summary.json` and plots (the
 /// plots show the first follower).
 pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<TeamRunOutput> {
-    let steps = sc.steps();
-    let mut files = Vec::new();
-    let writer = match &opts.out {
-        Some(dir) => Some(team::TeamTrace::new(trace_file(dir, &mut files)?, sc)?),
-        None => None,
-    };
-    let mut trace = Sampled::new(writer, opts.trace_every, steps);
-    let plot_every = (steps / 4000).max(1);
-    let mut points = Vec::new();
-    let start = Instant::now();
-    let metrics = team::run(sc, opts.link, &opts.qemu, |r| {
-        trace.offer(r.tick, |w| w.write(r));
-        if r.tick % plot_every == 0 {
-            points.push(plot::ManipPoint {
-                t: r.t,
-                e_est: r.p_dl() - r.p_df(0),
-                e_track: r.p_o - r.p_dl(),
-                rho: r.rho.unwrap_or(f64::NAN),
-                f_l: r.forces[0],
-                f_f: r.forces[1],
-            });
-        }
+    let ((metrics, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+        let steps = sc.steps();
+        let writer = match dir {
+            Some(dir) => Some(team::TeamTrace::new(trace_file(dir, files)?, sc)?),
+            None => None,
+        };
+        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let plot_every = (steps / 4000).max(1);
+        let mut points = Vec::new();
+        let start = Instant::now();
+        let metrics = team::run_checked(sc, opts.link, &opts.qemu, |r| {
+            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            if r.tick % plot_every == 0 {
+                points.push(plot::ManipPoint {
+                    t: r.t,
+                    e_est: r.p_dl() - r.p_df(0),
+                    e_track: r.p_o - r.p_dl(),
+                    rho: r.rho.unwrap_or(f64::NAN),
+                    f_l: r.forces[0],
+                    f_f: r.forces[1],
+                });
+            }
+            Ok(())
+        })?;
+        let wall_s = start.elapsed().as_secs_f64();
+        trace.finish(|w| w.finish())?;
+        let failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+        write_1d_outputs(opts, dir, &run, metrics.steps, &metrics, &failures, &points, files)?;
+        Ok((metrics, wall_s, failures))
     })?;
-    let wall_s = start.elapsed().as_secs_f64();
-    trace.finish(|w| w.finish())?;
-    let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-    write_1d_outputs(opts, &run, metrics.steps, &metrics, &points, &mut files)?;
-    Ok(TeamRunOutput { metrics, wall_s, files })
+    Ok(TeamRunOutput { metrics, wall_s, files, failures })
 }
 
-/// A one-coordinate run's `summary.json` and plots, into `opts.out` (nothing without it).
+/// A one-coordinate run's plots and `summary.json`, into `dir` (nothing without it).
+#[allow(clippy::too_many_arguments)]
 fn write_1d_outputs(
     opts: &RunOptions,
+    dir: Option<&Path>,
     run: &RunFacts<'_>,
     steps: u64,
     metrics: &impl serde::Serialize,
+    failures: &[String],
     points: &[plot::ManipPoint],
     files: &mut Vec<PathBuf>,
 ) -> Result<()> {
-    if let Some(dir) = &opts.out {
-        files.push(write_summary(dir, run, steps, serde_json::json!({ "metrics": metrics }))?);
-        if opts.plots {
-            files.extend(plot::write_manip_plots(dir, run.name, points)?);
-        }
+    if let Some(dir) = dir {
+        let not_drawn =
+            if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, points)) } else { None };
+        let extra = serde_json::json!({ "metrics": metrics, "figures_not_drawn": not_drawn });
+        files.push(write_summary(dir, run, steps, failures, extra)?);
     }
     Ok(())
 }
@@ -297,8 +407,37 @@ struct RunFacts<'a> {
     wall_s: f64,
 }
 
-/// Writes `dir/summary.json`: the run's facts, then the fields of `extra` (an object).
-fn write_summary(dir: &Path, run: &RunFacts<'_>, steps: u64, extra: serde_json::Value) -> Result<PathBuf> {
+/// Writes null for every `tail_*` value of an object whose `tail_samples` is 0, and of the objects
+/// inside it: a run that never reached its last quarter measured nothing there (0 would read as a
+/// perfect result).
+fn null_unreached_tails(v: &mut serde_json::Value, unreached: bool) {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => {
+            let unreached = unreached || m.get("tail_samples").and_then(Value::as_u64) == Some(0);
+            for (k, x) in m.iter_mut() {
+                if unreached && k.starts_with("tail_") && k != "tail_samples" {
+                    *x = Value::Null;
+                } else {
+                    null_unreached_tails(x, unreached);
+                }
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(|x| null_unreached_tails(x, unreached)),
+        _ => {}
+    }
+}
+
+/// Writes `dir/summary.json`: the run's facts, its `status` (`"ok"`, or `"failed"` with the
+/// `failures`), then the fields of `extra` (an object; last-quarter numbers a run never reached are
+/// null, see [`null_unreached_tails`]).
+fn write_summary(
+    dir: &Path,
+    run: &RunFacts<'_>,
+    steps: u64,
+    failures: &[String],
+    mut extra: serde_json::Value,
+) -> Result<PathBuf> {
     let mut summary = serde_json::json!({
         "scenario": run.name,
         "description": run.description,
@@ -307,9 +446,12 @@ fn write_summary(dir: &Path, run: &RunFacts<'_>, steps: u64, extra: serde_json::
         "steps": steps,
         "wall_s": run.wall_s,
         "steps_per_s": steps as f64 / run.wall_s.max(1e-9),
+        "status": if failures.is_empty() { "ok" } else { "failed" },
+        "failures": failures,
     });
+    null_unreached_tails(&mut extra, false);
     if let (Some(m), serde_json::Value::Object(e)) = (summary.as_object_mut(), extra) {
-        m.extend(e);
+        m.extend(e.into_iter().filter(|(k, v)| !(k == "figures_not_drawn" && v.is_null())));
     }
     let p = dir.join("summary.json");
     std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
@@ -321,10 +463,12 @@ fn write_summary(dir: &Path, run: &RunFacts<'_>, steps: u64, extra: serde_json::
 #[derive(Debug)]
 pub struct ArmRunOutput {
     pub metrics: transport::ArmMetrics,
-    /// Each claim of the scenario's `[claims]` table, kept or not.
-    pub claims: Vec<(String, bool)>,
+    /// Each claim of the scenario's `[claims]` table, judged on this run.
+    pub claims: Vec<(String, transport::Verdict)>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
+    /// Why the run failed (a claim failed or was not evaluated, the run stopped early); empty if not.
+    pub failures: Vec<String>,
 }
 
 /// Runs a B2/B3 scenario, writing `trace.csv`, `summary.json` and plots, with a progress bar.
@@ -332,41 +476,55 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
     sc: &transport::ArmScenario<R, N>,
     opts: &RunOptions,
 ) -> Result<ArmRunOutput> {
-    let steps = sc.steps();
-    let mut files = Vec::new();
-    let writer = match &opts.out {
-        Some(dir) => Some(transport::ArmTrace::new::<R>(trace_file(dir, &mut files)?)?),
-        None => None,
-    };
-    let mut trace = Sampled::new(writer, opts.trace_every, steps);
-    let plot_every = (steps / 4000).max(1);
-    let mut points = Vec::new();
-    let bar = progress_bar(steps, &sc.name, opts.progress);
-    let start = Instant::now();
-    let metrics = transport::run(sc, opts.link, &opts.qemu, |r| {
-        trace.offer(r.tick, |w| w.write(r));
-        if r.tick % plot_every == 0 || r.tick + 1 == steps {
-            points.push(plot::ArmPoint::from(r));
+    let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+        let steps = sc.steps();
+        let writer = match dir {
+            Some(dir) => Some(transport::ArmTrace::new::<R>(trace_file(dir, files)?)?),
+            None => None,
+        };
+        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let plot_every = (steps / 4000).max(1);
+        let mut points = Vec::new();
+        let bar = progress_bar(steps, &sc.name, opts.progress);
+        let start = Instant::now();
+        let metrics = transport::run_checked(sc, opts.link, &opts.qemu, |r| {
+            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            if r.tick % plot_every == 0 || r.tick + 1 == steps {
+                points.push(plot::ArmPoint::from(r));
+            }
+            if r.tick % 256 == 0 {
+                bar.set_position(r.tick);
+            }
+            Ok(())
+        })?;
+        bar.finish_and_clear();
+        let wall_s = start.elapsed().as_secs_f64();
+        trace.finish(|w| w.finish())?;
+        let claims = transport::judge(sc, &metrics);
+        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        failures.extend(
+            claims.iter().filter(|(_, v)| *v != transport::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
+        );
+        if let Some(dir) = dir {
+            let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+            let not_drawn = if opts.plots {
+                let obstacles = sc.obstacles();
+                let drawn = plot::write_arm_plots(dir, &sc.name, transport::suffixes::<R>(), &points, &obstacles);
+                figures(files, dir, drawn)
+            } else {
+                None
+            };
+            let claims_json: Vec<_> = claims
+                .iter()
+                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == transport::Verdict::Holds, "verdict": v}))
+                .collect();
+            let extra =
+                serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
+            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
         }
-        if r.tick % 256 == 0 {
-            bar.set_position(r.tick);
-        }
+        Ok((metrics, claims, wall_s, failures))
     })?;
-    bar.finish_and_clear();
-    let wall_s = start.elapsed().as_secs_f64();
-    trace.finish(|w| w.finish())?;
-    let claims = transport::claims(sc, &metrics);
-    if let Some(dir) = &opts.out {
-        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-        let claims_json: Vec<_> = claims.iter().map(|(c, ok)| serde_json::json!({"claim": c, "holds": ok})).collect();
-        let extra = serde_json::json!({ "claims": claims_json, "metrics": metrics });
-        files.push(write_summary(dir, &run, metrics.steps, extra)?);
-        if opts.plots {
-            let obstacles = sc.obstacles();
-            files.extend(plot::write_arm_plots(dir, &sc.name, transport::suffixes::<R>(), &points, &obstacles)?);
-        }
-    }
-    Ok(ArmRunOutput { metrics, claims, wall_s, files })
+    Ok(ArmRunOutput { metrics, claims, wall_s, files, failures })
 }
 
 /// A progress bar over `steps` ticks, drawn on stderr when `show` (hidden otherwise).

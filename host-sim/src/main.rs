@@ -1,10 +1,41 @@
 //! `tacit`: run and list the simulated scenarios.
 
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tacit_sim::{default_scenario_dir, run_scenario, scenario_files, LinkKind, RunOptions, Scenario};
+
+/// Stdout went away (`tacit list | head -2`): the command ends quietly, as Unix tools do.
+#[derive(Debug)]
+struct StdoutClosed;
+
+impl std::fmt::Display for StdoutClosed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("stdout was closed")
+    }
+}
+
+impl std::error::Error for StdoutClosed {}
+
+/// Writes one line to stdout; a closed pipe becomes [`StdoutClosed`] (which `main` ends on quietly)
+/// instead of the panic of `println!`.
+fn emit(args: std::fmt::Arguments<'_>) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_fmt(args).and_then(|()| out.write_all(b"\n")) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow!(e).context("cannot write to stdout")),
+    }
+}
+
+/// `println!` through [`emit`]: returns from the enclosing function when stdout has gone.
+macro_rules! out {
+    ($($t:tt)*) => {
+        emit(format_args!($($t)*))?
+    };
+}
 
 #[derive(Parser)]
 #[command(name = "tacit", version, about = "Two robots carry one object and never exchange a message: simulate it")]
@@ -86,8 +117,14 @@ enum Cmd {
         #[arg(long, default_value = "comparison.png")]
         out: PathBuf,
     },
-    /// Validate scenario files without running them.
-    Check { scenarios: Vec<PathBuf> },
+    /// Validate scenario files without running them: everything `tacit run` refuses before a run
+    /// on the same link.
+    Check {
+        scenarios: Vec<PathBuf>,
+        /// The link the files are meant for (byte damage in `[faults]` needs bytes or qemu).
+        #[arg(long, value_enum, default_value = "inproc")]
+        link: Link,
+    },
     /// Run the shipped scenarios and the studies, regenerate the thesis's figures, judge every claim,
     /// and write one self-contained HTML page (index.html) with the PNG/SVG figures beside it.
     Report {
@@ -156,13 +193,13 @@ fn finish_sweep(
     files.extend(tacit_sim::figure::render(&fig, dir)?);
     let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
     let held = rows.iter().filter(|r| r.outcome.as_ref().is_ok_and(|o| o.claims_hold)).count();
-    println!(
+    out!(
         "{} points: claims hold at {held}, fail at {}, {failed} could not run",
         rows.len(),
         rows.len() - held - failed
     );
     for f in files {
-        println!("wrote {}", f.display());
+        out!("wrote {}", f.display());
     }
     Ok(())
 }
@@ -229,18 +266,49 @@ impl RunArgs {
 }
 
 /// The files a run wrote, one line each.
-fn print_files(files: &[PathBuf]) {
+fn print_files(files: &[PathBuf]) -> Result<()> {
     for p in files {
-        println!("  wrote {}", p.display());
+        out!("  wrote {}", p.display());
     }
+    Ok(())
+}
+
+/// Refuses a `[faults]` table the link cannot carry out (byte damage on inproc), with the loader's
+/// kind of message: `tacit check` and `tacit run` give the same one.
+fn check_faults(
+    faults: Option<&tacit_sim::faults::Faults>,
+    path: &Path,
+    link: LinkKind,
+) -> Result<(), tacit_sim::ScenarioError> {
+    match faults {
+        Some(f) => f.check_link(&path.display().to_string(), link),
+        None => Ok(()),
+    }
+}
+
+/// Ends a run that failed (it stopped early, a claim did not hold or was not evaluated): each
+/// reason on stdout, then a non-zero exit.
+fn fail_if(name: &str, failures: &[String]) -> Result<()> {
+    if failures.is_empty() {
+        return Ok(());
+    }
+    for f in failures {
+        out!("  FAILED: {f}");
+    }
+    bail!(
+        "{name}: the run failed ({} reason{}; summary.json says \"status\": \"failed\")",
+        failures.len(),
+        if failures.len() == 1 { "" } else { "s" }
+    );
 }
 
 fn main() -> ExitCode {
     match real_main() {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.chain().any(|c| c.is::<StdoutClosed>()) => ExitCode::SUCCESS,
         Err(_) if tacit_sim::qemu::interrupted() => {
             eprintln!("\ninterrupted: QEMU processes stopped");
-            ExitCode::from(130)
+            ExitCode::from(tacit_sim::qemu::interrupt_exit_code())
         }
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -255,6 +323,7 @@ struct Loaded {
     description: String,
     sim: tacit_sim::scenario::SimSection,
     steps: u64,
+    faults: Option<tacit_sim::faults::Faults>,
 }
 
 /// Loads a scenario file of any kind.
@@ -263,23 +332,23 @@ fn load_any(p: &Path) -> Result<Loaded, tacit_sim::ScenarioError> {
     Ok(match tacit_sim::transport::file_kind(p).as_deref() {
         Some(PLANAR_KIND) => {
             let s = PlanarScenario::load(p)?;
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
         Some(SPATIAL_KIND) => {
             let s = SpatialScenario::load(p)?;
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
         Some(tacit_sim::manip::KIND) => {
             let s = tacit_sim::manip::ManipScenario::load(p)?;
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
         Some(tacit_sim::team::KIND) => {
             let s = tacit_sim::team::TeamScenario::load(p)?;
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
         _ => {
             let s = Scenario::load(p)?;
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim }
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
     })
 }
@@ -289,50 +358,56 @@ fn run_team(sc: &tacit_sim::team::TeamScenario, args: RunArgs) -> Result<()> {
     let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, false);
     let r = tacit_sim::run_team_scenario(sc, &opts)?;
     let m = &r.metrics;
-    println!("{}: {} robots, {} ticks in {:.2} s", sc.name, m.robots, m.steps, r.wall_s);
+    let reached = m.tail_samples > 0;
+    out!("{}: {} robots, {} ticks in {:.2} s", sc.name, m.robots, m.steps, r.wall_s);
     if let Some(t) = m.diverged_at_s {
-        println!("  DIVERGED at t = {t:.3} s");
+        out!("  DIVERGED at t = {t:.3} s");
     }
     if m.fault_ticks > 0 {
-        println!("  fault ticks: {} (first at {:.3} s)", m.fault_ticks, m.first_fault_s.unwrap_or(f64::NAN));
+        out!("  fault ticks: {} (first at {:.3} s)", m.fault_ticks, m.first_fault_s.unwrap_or(f64::NAN));
     }
     let bound = m.track_bound_m.map_or("-".to_string(), |b| format!("{b:.4} m"));
-    println!(
-        "  κ = {:.4}, w_l = {:.4}; last quarter: max |p_o − p_dl| = {:.4} m (bound (1 − w_l)ρ_∞ = {bound})",
-        m.kappa, m.leader_weight, m.tail_max_abs_e_track_m
+    let tail = |text: String| if reached { text } else { "not evaluated (never reached)".to_string() };
+    out!(
+        "  κ = {:.4}, w_l = {:.4}; last quarter: {} (bound (1 − w_l)ρ_∞ = {bound})",
+        m.kappa,
+        m.leader_weight,
+        tail(format!("max |p_o − p_dl| = {:.4} m", m.tail_max_abs_e_track_m))
     );
-    println!(
-        "  leader: load-share residual {:.4} N; max follower disagreement |p_df,j − p_df,1| = {:.2e} m",
-        m.leader_tail_max_abs_load_residual_n, m.max_follower_disagreement_m
+    out!(
+        "  leader: load-share residual {}; max follower disagreement |p_df,j − p_df,1| = {:.2e} m",
+        tail(format!("{:.4} N", m.leader_tail_max_abs_load_residual_n)),
+        m.max_follower_disagreement_m
     );
     for (k, f) in m.followers.iter().enumerate() {
-        println!(
-            "  follower {}: funnel violations {} ({} after the first sample, max |ξ| = {:.3}); last quarter: max |e_est| = {:.4} m, max |p_o − p_df| = {:.4} m, load-share residual {:.4} N",
+        out!(
+            "  follower {}: funnel violations {} ({} after the first sample, max |ξ| = {:.3}); last quarter: {}",
             k + 1,
             f.funnel_violations,
             f.funnel_violations_after_first,
             f.max_abs_xi,
-            f.tail_max_abs_e_est_m,
-            f.tail_max_abs_e_track_m,
-            f.tail_max_abs_load_residual_n
+            tail(format!(
+                "max |e_est| = {:.4} m, max |p_o − p_df| = {:.4} m, load-share residual {:.4} N",
+                f.tail_max_abs_e_est_m, f.tail_max_abs_e_track_m, f.tail_max_abs_load_residual_n
+            ))
         );
     }
     let ms = &m.mass;
     if sc.leader.mass_adaptation.is_some() {
-        println!(
-            "  object mass: M̂_o {:.4} -> {:.4} kg (true {:.4} kg); last quarter max |M̂_o − M_o| = {:.4} kg; within 1% from {}; projection active on {} ticks",
+        out!(
+            "  object mass: M̂_o {:.4} -> {:.4} kg (true {:.4} kg); last quarter {}; within 1% from {}; projection active on {} ticks",
             ms.initial_kg,
             ms.final_kg,
             ms.true_kg,
-            ms.tail_max_abs_error_kg,
+            tail(format!("max |M̂_o − M_o| = {:.4} kg", ms.tail_max_abs_error_kg)),
             ms.within_1pct_from_s.map_or("never".to_string(), |t| format!("t = {t:.2} s")),
             ms.projection_ticks
         );
     } else {
-        println!("  object mass: M̂_o = {:.4} kg fixed (true {:.4} kg)", ms.initial_kg, ms.true_kg);
+        out!("  object mass: M̂_o = {:.4} kg fixed (true {:.4} kg)", ms.initial_kg, ms.true_kg);
     }
-    print_files(&r.files);
-    Ok(())
+    print_files(&r.files)?;
+    fail_if(&sc.name, &r.failures)
 }
 
 /// `tacit run` of a B2/B3 scenario.
@@ -340,83 +415,111 @@ fn run_arm<const R: usize, const N: usize>(sc: &tacit_sim::transport::ArmScenari
     let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, true);
     let r = tacit_sim::run_arm_scenario(sc, &opts)?;
     let m = &r.metrics;
-    println!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
+    out!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
     if let Some(t) = m.diverged_at_s {
-        println!("  DIVERGED at t = {t:.3} s");
+        out!("  DIVERGED at t = {t:.3} s");
     }
-    println!(
+    out!(
         "  estimator funnel violations: {} (max |ξ| = {:.3}); max |e_track| = {:.4?}",
-        m.funnel_violations, m.max_abs_xi, m.max_abs_e_track
+        m.funnel_violations,
+        m.max_abs_xi,
+        m.max_abs_e_track
     );
-    println!(
-        "  last quarter: max |e_est| = {:.4?}, max |e_track| = {:.4?}",
-        m.tail_max_abs_e_est, m.tail_max_abs_e_track
-    );
-    println!(
+    if m.tail_samples > 0 {
+        out!(
+            "  last quarter: max |e_est| = {:.4?}, max |e_track| = {:.4?}",
+            m.tail_max_abs_e_est,
+            m.tail_max_abs_e_track
+        );
+    } else {
+        out!("  last quarter: not evaluated (never reached)");
+    }
+    out!(
         "  max grasp force {:.2} N, moment {:.2} N·m; grasp constraint error ≤ {:.2e}",
-        m.max_grasp_force_n, m.max_grasp_moment_nm, m.max_grasp_constraint_error
+        m.max_grasp_force_n,
+        m.max_grasp_moment_nm,
+        m.max_grasp_constraint_error
     );
     if let Some(c) = m.min_obstacle_clearance_m {
-        println!("  least obstacle clearance {c:.3} m");
+        out!("  least obstacle clearance {c:.3} m");
     }
-    for (claim, ok) in &r.claims {
-        println!("  [{}] {claim}", if *ok { "holds" } else { "FAILS" });
+    for (claim, verdict) in &r.claims {
+        out!("  [{}] {claim}", verdict.name());
     }
-    print_files(&r.files);
-    if r.claims.iter().any(|(_, ok)| !ok) {
-        bail!("{}: some claims do not hold", sc.name);
-    }
-    Ok(())
+    print_files(&r.files)?;
+    fail_if(&sc.name, &r.failures)
 }
 
 fn real_main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
             let args = RunArgs { link: link.kind(), out, trace_every, no_plots, images, qemu, icount_shift };
+            let kind = args.link;
             match tacit_sim::transport::file_kind(&scenario).as_deref() {
                 Some(tacit_sim::transport::PLANAR_KIND) => {
-                    return run_arm(&tacit_sim::transport::PlanarScenario::load(&scenario)?, args);
+                    let sc = tacit_sim::transport::PlanarScenario::load(&scenario)?;
+                    check_faults(sc.faults.as_ref(), &scenario, kind)?;
+                    return run_arm(&sc, args);
                 }
                 Some(tacit_sim::transport::SPATIAL_KIND) => {
-                    return run_arm(&tacit_sim::transport::SpatialScenario::load(&scenario)?, args);
+                    let sc = tacit_sim::transport::SpatialScenario::load(&scenario)?;
+                    check_faults(sc.faults.as_ref(), &scenario, kind)?;
+                    return run_arm(&sc, args);
                 }
                 Some(tacit_sim::team::KIND) => return run_team(&tacit_sim::team::TeamScenario::load(&scenario)?, args),
                 _ => {}
             }
             if tacit_sim::manip::is_manip_file(&scenario) {
                 let sc = tacit_sim::manip::ManipScenario::load(&scenario)?;
+                check_faults(sc.faults.as_ref(), &scenario, kind)?;
                 let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, false);
                 let r = tacit_sim::run_manip_scenario(&sc, &opts)?;
                 let m = &r.metrics;
-                println!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
+                out!("{}: {} ticks in {:.2} s", sc.name, m.steps, r.wall_s);
                 if let Some(t) = m.diverged_at_s {
-                    println!("  DIVERGED at t = {t:.3} s");
+                    out!("  DIVERGED at t = {t:.3} s");
                 }
-                println!(
-                    "  estimator funnel violations: {} (max |ξ| = {:.3}); last quarter: max |e_est| = {:.4} m, max |e_track| = {:.4} m",
-                    m.funnel_violations, m.max_abs_xi, m.tail_max_abs_e_est_m, m.tail_max_abs_e_track_m
+                let tail = if m.tail_samples > 0 {
+                    format!(
+                        "max |e_est| = {:.4} m, max |e_track| = {:.4} m",
+                        m.tail_max_abs_e_est_m, m.tail_max_abs_e_track_m
+                    )
+                } else {
+                    "not evaluated (never reached)".to_string()
+                };
+                out!(
+                    "  estimator funnel violations: {} (max |ξ| = {:.3}); last quarter: {tail}",
+                    m.funnel_violations,
+                    m.max_abs_xi
                 );
-                print_files(&r.files);
-                return Ok(());
+                print_files(&r.files)?;
+                return fail_if(&sc.name, &r.failures);
             }
             let sc = Scenario::load(&scenario)?;
+            check_faults(sc.faults.as_ref(), &scenario, kind)?;
             let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, true);
             let r = run_scenario(&sc, &opts)?;
             let s = &r.summary;
             let m = &s.metrics;
-            println!("{}: {} ticks in {:.2} s ({:.0} ticks/s)", s.scenario, s.steps, s.wall_s, s.steps_per_s);
-            println!(
+            out!("{}: {} ticks in {:.2} s ({:.0} ticks/s)", s.scenario, s.steps, s.wall_s, s.steps_per_s);
+            out!(
                 "  funnel violations: {} ({} after the first sample), min margin {:.3}",
-                s.funnel_violations, s.funnel_violations_after_first, m.min_funnel_margin
+                s.funnel_violations,
+                s.funnel_violations_after_first,
+                m.min_funnel_margin
             );
-            println!("  max |φ_l| = {:.3} rad, max |φ_f| = {:.3} rad", s.max_abs_phi_l, m.max_abs_phi_f_rad);
+            out!("  max |φ_l| = {:.3} rad, max |φ_f| = {:.3} rad", s.max_abs_phi_l, m.max_abs_phi_f_rad);
             let f = &m.final_state;
-            println!(
+            out!(
                 "  final: leader at ({:.3}, {:.3}) m, θ = {:.4} rad, φ_l = {:.4} rad, L − L_d = {:.4} m",
-                f.x_l_m, f.y_l_m, f.theta_rad, f.phi_l_rad, f.length_error_m
+                f.x_l_m,
+                f.y_l_m,
+                f.theta_rad,
+                f.phi_l_rad,
+                f.length_error_m
             );
             if let Some(t) = &m.tracking {
-                println!(
+                out!(
                     "  tracking: position error {:.4} m at t = 0, max {:.4} m; last half: max {:.4} m, rms {:.4} m, \
                      max |heading error| {:.4} rad; final {:.4} m",
                     t.initial_position_error_m,
@@ -428,9 +531,9 @@ fn real_main() -> Result<()> {
                 );
             }
             if m.contact_failure_ticks > 0 {
-                println!("  CONTACT FAILURE: compressed past its maximum on {} ticks", m.contact_failure_ticks);
+                out!("  CONTACT FAILURE: compressed past its maximum on {} ticks", m.contact_failure_ticks);
             }
-            print_files(&r.files);
+            print_files(&r.files)?;
             Ok(())
         }
         Cmd::List { dir } => {
@@ -445,14 +548,14 @@ fn real_main() -> Result<()> {
                 let shown = shown.strip_prefix(&cwd).map(|p| p.to_path_buf()).unwrap_or(shown);
                 let loaded = load_any(&f).map(|s| (s.sim, s.description));
                 match loaded {
-                    Ok((sim, description)) => println!(
+                    Ok((sim, description)) => out!(
                         "{:<56} {:>7} Hz {:>5} s  {}",
                         shown.display(),
                         sim.control_rate_hz,
                         sim.duration_s,
                         description
                     ),
-                    Err(e) => println!("{:<56} INVALID: {e}", shown.display()),
+                    Err(e) => out!("{:<56} INVALID: {e}", shown.display()),
                 }
             }
             Ok(())
@@ -475,20 +578,20 @@ fn real_main() -> Result<()> {
                 for p in points.iter().filter(|p| p.error.is_some()) {
                     eprintln!("warning: {:?} = {}: {}", p.axis, p.value, p.error.as_deref().unwrap_or(""));
                 }
-                println!("{}", tacit_sim::robustness::table(&subject, &points));
+                out!("{}", tacit_sim::robustness::table(&subject, &points));
                 for f in tacit_sim::robustness::write(&out.join(subject.name()), &subject, &points)? {
-                    println!("wrote {}", f.display());
+                    out!("wrote {}", f.display());
                 }
             }
             Ok(())
         }
         Cmd::RateStudy { scenario, rates_hz } => {
             let sc = Scenario::load(&scenario)?;
-            println!("{}: funnel violations after the first sample, by control rate", sc.name);
-            println!("{:>10} {:>10} {:>12} {:>10} {:>12}", "rate_hz", "ticks", "violations", "first_s", "min_margin");
+            out!("{}: funnel violations after the first sample, by control rate", sc.name);
+            out!("{:>10} {:>10} {:>12} {:>10} {:>12}", "rate_hz", "ticks", "violations", "first_s", "min_margin");
             for rate in rates_hz {
                 let m = tacit_sim::sweep::mobile_metrics(&sc.with_control_rate(rate)?)?;
-                println!(
+                out!(
                     "{:>10} {:>10} {:>12} {:>10} {:>12.4}",
                     rate,
                     m.steps,
@@ -505,7 +608,7 @@ fn real_main() -> Result<()> {
             let pa = tacit_sim::manip_points(&a, LinkKind::InProc)?;
             let pb = tacit_sim::manip_points(&b, LinkKind::InProc)?;
             tacit_sim::plot::write_comparison(&out, (&a.name, &pa), (&b.name, &pb))?;
-            println!("wrote {}", out.display());
+            out!("wrote {}", out.display());
             Ok(())
         }
         Cmd::Report { out, quick } => {
@@ -517,7 +620,7 @@ fn real_main() -> Result<()> {
             let files = tacit_sim::book::write(&report, &out, start.elapsed().as_secs_f64())?;
             bar.finish_and_clear();
             let failed: Vec<_> = report.claims.iter().filter(|c| !c.holds).collect();
-            println!(
+            out!(
                 "{} figures, {} of {} claims hold, in {:.0} s",
                 report.figures().count(),
                 report.claims.len() - failed.len(),
@@ -525,10 +628,10 @@ fn real_main() -> Result<()> {
                 start.elapsed().as_secs_f64()
             );
             for c in &failed {
-                println!("  FAILS: {}: {} ({})", c.scenario, c.claim, c.measured);
+                out!("  FAILS: {}: {} ({})", c.scenario, c.claim, c.measured);
             }
             for f in files {
-                println!("wrote {}", f.display());
+                out!("wrote {}", f.display());
             }
             if !failed.is_empty() {
                 bail!("{} claims do not hold", failed.len());
@@ -550,9 +653,9 @@ fn real_main() -> Result<()> {
             }
             if shard.count > 1 {
                 for f in sweep::write(&dir, &spec, shard, &rows)? {
-                    println!("wrote {}", f.display());
+                    out!("wrote {}", f.display());
                 }
-                println!("shard {shard}: {n} of {} points; join the shards with `tacit sweep-merge`", spec.total());
+                out!("shard {shard}: {n} of {} points; join the shards with `tacit sweep-merge`", spec.total());
                 return Ok(());
             }
             finish_sweep(&dir, &spec, &rows, metric)
@@ -563,14 +666,17 @@ fn real_main() -> Result<()> {
                 out.unwrap_or_else(|| shards[0].parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from(".")));
             finish_sweep(&dir, &spec, &rows, metric)
         }
-        Cmd::Check { scenarios } => {
+        Cmd::Check { scenarios, link } => {
             let mut bad = 0;
             for p in &scenarios {
-                let loaded = load_any(p).map(|s| (s.name, s.steps));
+                let loaded = load_any(p).and_then(|s| {
+                    check_faults(s.faults.as_ref(), p, link.kind())?;
+                    Ok((s.name, s.steps))
+                });
                 match loaded {
-                    Ok((name, steps)) => println!("{}: ok ({name}, {steps} ticks)", p.display()),
+                    Ok((name, steps)) => out!("{}: ok ({name}, {steps} ticks)", p.display()),
                     Err(e) => {
-                        println!("{e}");
+                        out!("{e}");
                         bad += 1;
                     }
                 }

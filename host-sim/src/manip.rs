@@ -142,9 +142,7 @@ pub const KIND: &str = "manipulator-1d";
 
 impl ManipScenario {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
-        Self::parse(&text, &p)
+        Self::parse(&crate::scenario::read_text(path)?, &path.display().to_string())
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
@@ -165,6 +163,7 @@ impl ManipScenario {
         sc.validate(origin)?;
         if let Some(f) = &sc.faults {
             f.validate::<ManipSensors, ManipSensors>(origin, sc.sim.control_rate_hz)?;
+            f.validate_times(origin, sc.sim.duration_s)?;
         }
         Ok(sc)
     }
@@ -178,9 +177,22 @@ impl ManipScenario {
             ("plant.object_mass_kg", p.object_mass_kg),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(origin, k, format!("is {v}; it must be > 0")));
+                return Err(invalid(origin, k, format!("is {}; it must be > 0", crate::scenario::num(v))));
             }
         }
+        plausible_1d(
+            origin,
+            p.gravity_mps2,
+            &[p.leader_grasp_offset_m, p.follower_grasp_offset_m],
+            &self.initial,
+            |k| {
+                if k == 0 {
+                    "plant.leader_grasp_offset_m".into()
+                } else {
+                    "plant.follower_grasp_offset_m".into()
+                }
+            },
+        )?;
         let rate = self.sim.control_rate_hz as f32;
         let mut l = ManipLeader::new();
         tacit_controllers::Controller::configure(
@@ -242,13 +254,31 @@ impl ManipScenario {
     }
 }
 
+/// The range a one-coordinate run stays in before it counts as diverged (|p_o| < 1 km).
+pub const POSITION_LIMIT_M: f64 = 1e3;
+
+/// Refuses a one-coordinate scenario's gravity, grasp offsets and initial state outside plausible
+/// ranges (by key): a start at or past [`POSITION_LIMIT_M`] would count as diverged at once.
+pub(crate) fn plausible_1d(
+    origin: &str,
+    gravity_mps2: f64,
+    offsets: &[f64],
+    initial: &ManipInitial,
+    offset_key: impl Fn(usize) -> String,
+) -> Result<(), ScenarioError> {
+    use crate::scenario::in_range;
+    in_range(origin, "plant.gravity_mps2", gravity_mps2, -100.0, 100.0, "m/s²")?;
+    for (k, l) in offsets.iter().enumerate() {
+        in_range(origin, &offset_key(k), *l, -100.0, 100.0, "m")?;
+    }
+    let lim = 0.1 * POSITION_LIMIT_M;
+    in_range(origin, "initial.object_position_m", initial.object_position_m, -lim, lim, "m")?;
+    in_range(origin, "initial.object_velocity_mps", initial.object_velocity_mps, -100.0, 100.0, "m/s")
+}
+
 /// True for a file that declares `kind = "manipulator-1d"`.
 pub fn is_manip_file(path: &Path) -> bool {
-    std::fs::read_to_string(path)
-        .ok()
-        .and_then(|t| t.parse::<toml::Table>().ok())
-        .and_then(|t| t.get("kind").and_then(|k| k.as_str().map(|s| s == KIND)))
-        .unwrap_or(false)
+    crate::transport::file_kind(path).is_some_and(|k| k == KIND)
 }
 
 /// One tick of a manipulator run.
@@ -354,6 +384,9 @@ pub struct ManipMetrics {
     /// Samples where |e| ≥ ρ (PPC estimator only), e = κ(p_o − p_df).
     pub funnel_violations: u64,
     pub max_abs_xi: f64,
+    /// Samples in the last quarter of the run (0 when the run stopped before it: then the `tail_*`
+    /// numbers measure nothing, and summary.json writes them as null).
+    pub tail_samples: u64,
     /// Over the last quarter of the run.
     pub tail_max_abs_e_est_m: f64,
     pub tail_max_abs_e_track_m: f64,
@@ -381,6 +414,19 @@ pub fn run_with(
     qemu: &crate::qemu::QemuOptions,
     mut sink: impl FnMut(&ManipRecord),
 ) -> anyhow::Result<ManipMetrics> {
+    run_checked(sc, link, qemu, |r| {
+        sink(r);
+        Ok(())
+    })
+}
+
+/// [`run_with`], stopping at the first error of `sink` (a failed trace write) and returning it.
+pub fn run_checked(
+    sc: &ManipScenario,
+    link: LinkKind,
+    qemu: &crate::qemu::QemuOptions,
+    mut sink: impl FnMut(&ManipRecord) -> anyhow::Result<()>,
+) -> anyhow::Result<ManipMetrics> {
     let mut sim = match link {
         LinkKind::Qemu => ManipSim::new_qemu(sc, qemu)?,
         other => ManipSim::new(sc, other)?,
@@ -391,8 +437,8 @@ pub fn run_with(
     let mut m = ManipMetrics { kappa, ..Default::default() };
     while let Some(r) = sim.step()? {
         m.steps += 1;
-        sink(r);
-        if !(r.p_o.is_finite() && r.p_o.abs() < 1e3 && r.f_l.abs() < 1e6) {
+        sink(r)?;
+        if !(r.p_o.is_finite() && r.p_o.abs() < POSITION_LIMIT_M && r.f_l.abs() < 1e6) {
             m.diverged_at_s = Some(r.t);
             break;
         }
@@ -412,6 +458,7 @@ pub fn run_with(
             m.first_fault_s.get_or_insert(r.t);
         }
         if r.tick >= tail_from {
+            m.tail_samples += 1;
             m.tail_max_abs_e_est_m = m.tail_max_abs_e_est_m.max((r.p_dl() - r.p_df()).abs());
             m.tail_max_abs_e_track_m = m.tail_max_abs_e_track_m.max((r.p_o - r.p_dl()).abs());
         }

@@ -1,7 +1,7 @@
 //! PNG plots of a run: trajectories, force/torque errors against their funnels, φ_l, inputs.
 
 use crate::sim::Record;
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -133,20 +133,56 @@ impl Timed for PlotPoint {
     }
 }
 
-fn range<T>(points: &[T], fs: &[&dyn Fn(&T) -> f64]) -> (f64, f64) {
-    let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
-    for p in points {
-        for f in fs {
-            let v = f(p);
-            if v.is_finite() {
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-        }
+/// The largest magnitude an axis shows. Past it the plotting library's tick search can spin for ever
+/// (it steps from one bound to the other in increments f64 can no longer add), and a figure reaching
+/// 10¹⁵ means the run diverged anyway.
+pub const AXIS_LIMIT: f64 = 1e15;
+
+/// Axis limits the plotting library can always divide into ticks. A bound that is not finite, or
+/// beyond ±[`AXIS_LIMIT`], is refused with an error that says so (not a plot that never returns);
+/// a span too small for f64 to step through (zero included) is widened, around its centre, to 10⁻⁹
+/// of the magnitude (at least 10⁻⁹). Only the window drawn changes, never the data.
+pub fn axis(lo: f64, hi: f64) -> Result<(f64, f64)> {
+    axis_within(lo, hi, AXIS_LIMIT)
+}
+
+/// [`axis`] for a window drawn around data that passed it (an equal-scale plot widens one axis).
+fn window(lo: f64, hi: f64) -> Result<(f64, f64)> {
+    axis_within(lo, hi, 10.0 * AXIS_LIMIT)
+}
+
+fn axis_within(lo: f64, hi: f64, limit: f64) -> Result<(f64, f64)> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        bail!("an axis from {lo} to {hi} cannot be drawn (not finite)");
     }
-    if !lo.is_finite() {
+    let (lo, hi) = (lo.min(hi), lo.max(hi));
+    let peak = if hi.abs() >= lo.abs() { hi } else { lo };
+    if peak.abs() > limit {
+        bail!("values reach {peak:e}, beyond the ±{AXIS_LIMIT:e} a figure can show");
+    }
+    let min_span = (peak.abs() * 1e-9).max(1e-9);
+    if hi - lo < min_span {
+        let c = 0.5 * (lo + hi);
+        return Ok((c - 0.5 * min_span, c + 0.5 * min_span));
+    }
+    Ok((lo, hi))
+}
+
+/// The least and greatest finite value of `values`, `None` if there is none.
+fn finite_bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values
+        .filter(|v| v.is_finite())
+        .fold(None, |b, v| Some(b.map_or((v, v), |(lo, hi): (f64, f64)| (lo.min(v), hi.max(v)))))
+}
+
+/// The finite range of the series over `points`, padded by 5% ((−1, 1) when there is nothing finite;
+/// unpadded beyond ±[`AXIS_LIMIT`], which [`axis`] then refuses).
+fn range<T>(points: &[T], fs: &[&dyn Fn(&T) -> f64]) -> (f64, f64) {
+    let Some((lo, hi)) = finite_bounds(points.iter().flat_map(|p| fs.iter().map(move |f| f(p)))) else {
         return (-1.0, 1.0);
+    };
+    if lo.abs().max(hi.abs()) > AXIS_LIMIT {
+        return (lo, hi);
     }
     let pad = ((hi - lo) * 0.05).max(1e-6);
     (lo - pad, hi + pad)
@@ -160,9 +196,10 @@ fn time_panel<T: Timed>(
     series: Vec<Series<'_, T>>,
 ) -> Result<()> {
     let fs: Vec<&dyn Fn(&T) -> f64> = series.iter().map(|s| s.2.as_ref()).collect();
-    let (lo, hi) = range(points, &fs);
+    let (lo, hi) = axis_of(range(points, &fs))?;
     let t_end = points.last().map_or(1.0, |p| p.t().max(1e-9));
     let t_start = points.first().map_or(0.0, |p| p.t());
+    let (t_start, t_end) = axis(t_start, t_end)?;
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 20))
         .margin(10)
@@ -200,14 +237,34 @@ fn legend<'a>(chart: &mut Chart<'a, 'a>) -> Result<()> {
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
-/// Draws one PNG of `size` pixels into `dir/name` and returns its path.
+fn axis_of(r: (f64, f64)) -> Result<(f64, f64)> {
+    axis(r.0, r.1)
+}
+
+/// [`axis`] of a pair (for `figure`).
+pub(crate) fn axis_pair(r: (f64, f64)) -> Result<(f64, f64)> {
+    axis(r.0, r.1)
+}
+
+/// [`window`] of a pair (for `figure`).
+pub(crate) fn window_pair(r: (f64, f64)) -> Result<(f64, f64)> {
+    window(r.0, r.1)
+}
+
+/// Draws one PNG of `size` pixels into `dir/name` and returns its path; on an error nothing of it
+/// is left (the backend would save what it had drawn).
 fn png(dir: &Path, name: &str, size: (u32, u32), draw: impl FnOnce(&Area<'_>) -> Result<()>) -> Result<PathBuf> {
     let path = dir.join(name);
-    {
+    let drawn = (|| -> Result<()> {
         let root = BitMapBackend::new(&path, size).into_drawing_area();
         root.fill(&WHITE)?;
-        draw(&root).with_context(|| name.to_string())?;
-        root.present().with_context(|| name.to_string())?;
+        draw(&root)?;
+        root.present()?;
+        Ok(())
+    })();
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&path);
+        return Err(e).with_context(|| name.to_string());
     }
     Ok(path)
 }
@@ -220,17 +277,19 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
     written.push(png(dir, "trajectories.png", (900, 700), |root| {
         let x_d = |p: &PlotPoint| p.reference.map_or(p.x_f, |r| r.0);
         let y_d = |p: &PlotPoint| p.reference.map_or(p.y_f, |r| r.1);
-        let (xlo, xhi) = range(points, &[&|p: &PlotPoint| p.x_l, &|p: &PlotPoint| p.x_f, &x_d]);
-        let (ylo, yhi) = range(points, &[&|p: &PlotPoint| p.y_l, &|p: &PlotPoint| p.y_f, &y_d]);
+        let (xlo, xhi) = axis_of(range(points, &[&|p: &PlotPoint| p.x_l, &|p: &PlotPoint| p.x_f, &x_d]))?;
+        let (ylo, yhi) = axis_of(range(points, &[&|p: &PlotPoint| p.y_l, &|p: &PlotPoint| p.y_f, &y_d]))?;
         // Equal scales on both axes, so the bar keeps its length on the page.
         let span = (xhi - xlo).max((yhi - ylo) * 9.0 / 7.0);
         let (cx, cy) = (0.5 * (xlo + xhi), 0.5 * (ylo + yhi));
+        let (x0, x1) = window(cx - span / 2.0, cx + span / 2.0)?;
+        let (y0, y1) = window(cy - span * 7.0 / 18.0, cy + span * 7.0 / 18.0)?;
         let mut chart = ChartBuilder::on(root)
             .caption(format!("{title}: trajectories"), (FONT, 20))
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(50)
-            .build_cartesian_2d(cx - span / 2.0..cx + span / 2.0, cy - span * 7.0 / 18.0..cy + span * 7.0 / 18.0)?;
+            .build_cartesian_2d(x0..x1, y0..y1)?;
         chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").label_style((FONT, 13)).draw()?;
         let n = points.len().max(1);
         for i in (0..n).step_by((n / 12).max(1)) {
@@ -506,18 +565,19 @@ pub fn write_arm_plots(
             xs.extend([o[0] - o[2], o[0] + o[2]]);
             ys.extend([o[1] - o[2], o[1] + o[2]]);
         }
-        let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (x0, x1, y0, y1) = (lo(&xs), hi(&xs), lo(&ys), hi(&ys));
+        let (x0, x1) = axis_of(finite_bounds(xs.into_iter()).unwrap_or((-1.0, 1.0)))?;
+        let (y0, y1) = axis_of(finite_bounds(ys.into_iter()).unwrap_or((-1.0, 1.0)))?;
         // Equal scales on both axes: pad the narrower range.
         let span = ((x1 - x0) / 1.43).max(y1 - y0).max(0.1) * 1.1;
         let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+        let (px0, px1) = window(cx - span * 0.715, cx + span * 0.715)?;
+        let (py0, py1) = window(cy - span / 2.0, cy + span / 2.0)?;
         let mut chart = ChartBuilder::on(root)
             .caption(format!("{title}: paths in the plane (bar drawn every 1 s)"), (FONT, 20))
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(60)
-            .build_cartesian_2d(cx - span * 0.715..cx + span * 0.715, cy - span / 2.0..cy + span / 2.0)?;
+            .build_cartesian_2d(px0..px1, py0..py1)?;
         chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").label_style((FONT, 13)).draw()?;
         for o in obstacles {
             let ring = (0..=64).map(|k| {

@@ -6,7 +6,10 @@ use serde::Serialize;
 use std::io::Write;
 use tacit_controllers::{flags, LeaderParams, Mode, TrackingParams};
 
-/// The true state at the end of a run.
+/// The true state at the last sample of a run: tick steps − 1, at t_s = (steps − 1)/rate, as the
+/// controllers were sampled there, before the last integration step. (The plant then ran one more
+/// period under the last command; that end state, at t = duration_s, is in no output.) It is the
+/// last row of trace.csv.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct FinalState {
     pub t_s: f64,
@@ -269,7 +272,15 @@ pub struct Summary {
     pub funnel_violations: u64,
     pub funnel_violations_after_first: u64,
     pub max_abs_phi_l: f64,
-    /// The true state at the last sample.
+    /// `"ok"`; a Scenario A run has no claim that can fail it (those of `tacit report` are judged
+    /// there). Scenario B summaries say `"failed"` with `failures`.
+    pub status: &'static str,
+    pub failures: Vec<String>,
+    /// Why the figures could not be drawn (values beyond what a figure can show), if they could not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub figures_not_drawn: Option<String>,
+    /// The true state at the last sample (t = (steps − 1)/rate), before the last integration step;
+    /// see [`FinalState`].
     #[serde(rename = "final")]
     pub final_state: FinalState,
     pub metrics: Metrics,
@@ -293,6 +304,9 @@ impl Summary {
             funnel_violations: m.funnel_violations,
             funnel_violations_after_first: m.funnel_violations_after_first,
             max_abs_phi_l: m.max_abs_phi_l_rad,
+            status: "ok",
+            failures: Vec::new(),
+            figures_not_drawn: None,
             final_state: m.final_state.clone(),
             metrics: m,
             faults: sc.faults.clone(),

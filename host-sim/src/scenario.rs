@@ -3,7 +3,9 @@
 //! [`Scenario::load`] parses and validates; an invalid file is refused before the run with a
 //! [`ScenarioError`] that names the offending key and says why.
 
+use serde::de::{DeserializeOwned, IgnoredAny, MapAccess, Visitor};
 use serde::Deserialize;
+use std::io::Read;
 use std::path::Path;
 use tacit_controllers::{
     ClosedLoopParams, FollowerParams, LeaderParams, OpenLoopParams, ScriptedParams, TrackingParams, Turn,
@@ -12,8 +14,12 @@ use tacit_controllers::{
 /// A refused scenario: the key and the reason.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    #[error("cannot read {path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    /// The file could not be read (the OS error is part of the message, not a separate cause, so
+    /// that it is printed once).
+    #[error("cannot read {path}: {err}")]
+    Io { path: String, err: std::io::Error },
+    #[error("{path}: larger than {} MiB; a scenario file is a few kilobytes of TOML", MAX_SCENARIO_BYTES >> 20)]
+    TooLarge { path: String },
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
     #[error("{path}: `{key}` {reason}")]
@@ -28,6 +34,44 @@ impl ScenarioError {
             _ => None,
         }
     }
+}
+
+/// The largest scenario file a loader reads (1 MiB); the shipped ones are a few kilobytes.
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// Reads a scenario file as text, refusing one larger than [`MAX_SCENARIO_BYTES`] (`/dev/zero`, a
+/// trace given by mistake) before it fills memory.
+pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    let p = path.display().to_string();
+    let io = |err| ScenarioError::Io { path: p.clone(), err };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path).map_err(io)?.take(MAX_SCENARIO_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::TooLarge { path: p });
+    }
+    String::from_utf8(bytes).map_err(|e| ScenarioError::Parse {
+        path: p.clone(),
+        message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+    })
+}
+
+/// A number for a message: plain when it is of an everyday size, else in exponent form, so that
+/// 1e-320 does not print as hundreds of digits.
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Refuses `v` at `key` unless it is finite and lies in [lo, hi] (`unit` after the numbers).
+pub(crate) fn in_range(origin: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ScenarioError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        return Ok(());
+    }
+    let u = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+    Err(invalid(origin, key, format!("is {}{u}; it must lie in [{}, {}]{u}", num(v), num(lo), num(hi))))
 }
 
 /// `[sim]`: how the simulator runs.
@@ -51,15 +95,26 @@ fn default_hold_ticks() -> u16 {
 }
 
 impl SimSection {
-    /// Refuses a rate outside [1, 1e6] Hz, a non-positive duration, more than 2³² ticks, or
-    /// substeps outside [1, 1000], naming the key.
+    /// Refuses a rate outside [1, 1e6] Hz, a duration shorter than one control period (a run with
+    /// no tick), more than 2³² ticks, or substeps outside [1, 1000], naming the key.
     pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
         let bad = |key: &str, reason: String| Err(invalid(origin, key, reason));
         if !(self.control_rate_hz.is_finite() && (1.0..=1.0e6).contains(&self.control_rate_hz)) {
             return bad("sim.control_rate_hz", format!("is {}; it must lie in [1, 1e6] Hz", self.control_rate_hz));
         }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return bad("sim.duration_s", format!("is {}; it must be > 0", self.duration_s));
+            return bad("sim.duration_s", format!("is {}; it must be > 0", num(self.duration_s)));
+        }
+        if self.duration_s * self.control_rate_hz < 1.0 {
+            return bad(
+                "sim.duration_s",
+                format!(
+                    "is {} s, shorter than one control period (1/{} Hz = {} s): the run would have no tick",
+                    num(self.duration_s),
+                    self.control_rate_hz,
+                    num(1.0 / self.control_rate_hz)
+                ),
+            );
         }
         if (self.duration_s * self.control_rate_hz).round() > u32::MAX as f64 {
             return bad("sim.duration_s", "gives more than 2^32 control ticks".into());
@@ -97,7 +152,7 @@ pub struct InitialSection {
     pub torque_nm: f64,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 struct ScriptedToml {
     speed_mps: f32,
@@ -106,26 +161,141 @@ struct ScriptedToml {
     turns: Vec<Turn>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "law", rename_all = "kebab-case")]
-enum LeaderToml {
-    OpenLoop(OpenLoopParams),
-    ClosedLoop(ClosedLoopParams),
-    Scripted(ScriptedToml),
-    Tracking(TrackingParams),
+/// The laws `[leader] law = "…"` names.
+const LAWS: [&str; 4] = ["open-loop", "closed-loop", "scripted", "tracking"];
+
+/// `[leader]` read as the law `P`: every key but `law` goes straight to `P`'s own deserializer, so
+/// that toml's error for a mistyped value points at its key. (An internally tagged enum would buffer
+/// the table first and lose every position but the table header's.)
+struct Law<P>(P);
+
+impl<'de, P: Deserialize<'de>> Deserialize<'de> for Law<P> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct TableVisitor<P>(std::marker::PhantomData<P>);
+        impl<'de, P: Deserialize<'de>> Visitor<'de> for TableVisitor<P> {
+            type Value = Law<P>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("the [leader] table")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Law<P>, A::Error> {
+                P::deserialize(serde::de::value::MapAccessDeserializer::new(WithoutLaw(map))).map(Law)
+            }
+        }
+        d.deserialize_map(TableVisitor(std::marker::PhantomData))
+    }
 }
 
+/// A table's entries without its `law` key; each value is read by the inner map, with its position.
+struct WithoutLaw<A>(A);
+
+impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithoutLaw<A> {
+    type Error = A::Error;
+
+    fn next_key_seed<K: serde::de::DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, A::Error> {
+        while let Some(key) = self.0.next_key::<String>()? {
+            if key == "law" {
+                self.0.next_value::<IgnoredAny>()?;
+                continue;
+            }
+            return seed.deserialize(serde::de::value::StringDeserializer::<A::Error>::new(key)).map(Some);
+        }
+        Ok(None)
+    }
+
+    fn next_value_seed<V: serde::de::DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, A::Error> {
+        self.0.next_value_seed(seed)
+    }
+}
+
+/// A Scenario A file, with `[leader]` as `L`: first a plain table (to read the law), then the law's
+/// parameters.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ScenarioToml {
+struct ScenarioToml<L> {
     name: String,
     description: String,
     sim: SimSection,
     plant: PlantSection,
     initial: InitialSection,
     follower: FollowerParams,
-    leader: LeaderToml,
+    leader: L,
     faults: Option<crate::faults::Faults>,
+}
+
+/// The leader's parameters of the law that `[leader] law` names, each key's error at its key.
+fn parse_leader(text: &str, origin: &str, table: &toml::Table) -> Result<LeaderParams, ScenarioError> {
+    fn typed<P: DeserializeOwned + serde::Serialize>(text: &str, origin: &str) -> Result<P, ScenarioError> {
+        Ok(parse_toml::<ScenarioToml<Law<P>>>(text, origin)?.leader.0)
+    }
+    // toml reads a fixed-size array from the first elements of a longer one and drops the rest:
+    // refuse an array whose length differs from what the law took, by key.
+    fn same_lengths<P: serde::Serialize>(origin: &str, table: &toml::Table, p: &P) -> Result<(), ScenarioError> {
+        let Ok(toml::Value::Table(used)) = toml::Value::try_from(p) else { return Ok(()) };
+        for (k, v) in table {
+            if let (toml::Value::Array(given), Some(toml::Value::Array(took))) = (v, used.get(k)) {
+                if given.len() != took.len() {
+                    return Err(invalid(
+                        origin,
+                        &format!("leader.{k}"),
+                        format!("has {} values; it takes {}", given.len(), took.len()),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+    fn checked<P: DeserializeOwned + serde::Serialize>(
+        text: &str,
+        origin: &str,
+        table: &toml::Table,
+    ) -> Result<P, ScenarioError> {
+        let p = typed::<P>(text, origin)?;
+        same_lengths(origin, table, &p)?;
+        Ok(p)
+    }
+    let law = match table.get("law") {
+        Some(toml::Value::String(s)) => s.as_str(),
+        Some(v) => {
+            return Err(invalid(
+                origin,
+                "leader.law",
+                format!("is a {}; it must be one of {}", v.type_str(), LAWS.join(", ")),
+            ))
+        }
+        None => {
+            return Err(invalid(origin, "leader.law", format!("is missing; it must be one of {}", LAWS.join(", "))))
+        }
+    };
+    Ok(match law {
+        "open-loop" => LeaderParams::OpenLoop(checked::<OpenLoopParams>(text, origin, table)?),
+        "closed-loop" => LeaderParams::ClosedLoop(checked::<ClosedLoopParams>(text, origin, table)?),
+        "tracking" => LeaderParams::Tracking(checked::<TrackingParams>(text, origin, table)?),
+        "scripted" => {
+            let s: ScriptedToml = checked(text, origin, table)?;
+            if s.turns.len() > tacit_controllers::leader::MAX_TURNS {
+                return Err(invalid(
+                    origin,
+                    "leader.turns",
+                    format!(
+                        "has {} entries; at most {} are supported",
+                        s.turns.len(),
+                        tacit_controllers::leader::MAX_TURNS
+                    ),
+                ));
+            }
+            let mut turns = [Turn::default(); tacit_controllers::leader::MAX_TURNS];
+            turns[..s.turns.len()].copy_from_slice(&s.turns);
+            LeaderParams::Scripted(ScriptedParams {
+                speed_mps: s.speed_mps,
+                turns,
+                turn_count: s.turns.len() as u8,
+                position_range_m: s.position_range_m,
+            })
+        }
+        other => {
+            return Err(invalid(origin, "leader.law", format!("is `{other}`; it must be one of {}", LAWS.join(", "))))
+        }
+    })
 }
 
 /// A validated scenario.
@@ -145,40 +315,13 @@ pub struct Scenario {
 impl Scenario {
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
-        Scenario::parse(&text, &p)
+        Scenario::parse(&read_text(path)?, &path.display().to_string())
     }
 
     /// Parses and validates scenario text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let raw: ScenarioToml = parse_toml(text, origin)?;
-        let leader = match raw.leader {
-            LeaderToml::OpenLoop(p) => LeaderParams::OpenLoop(p),
-            LeaderToml::ClosedLoop(p) => LeaderParams::ClosedLoop(p),
-            LeaderToml::Tracking(p) => LeaderParams::Tracking(p),
-            LeaderToml::Scripted(s) => {
-                if s.turns.len() > tacit_controllers::leader::MAX_TURNS {
-                    return Err(invalid(
-                        origin,
-                        "leader.turns",
-                        format!(
-                            "has {} entries; at most {} are supported",
-                            s.turns.len(),
-                            tacit_controllers::leader::MAX_TURNS
-                        ),
-                    ));
-                }
-                let mut turns = [Turn::default(); tacit_controllers::leader::MAX_TURNS];
-                turns[..s.turns.len()].copy_from_slice(&s.turns);
-                LeaderParams::Scripted(ScriptedParams {
-                    speed_mps: s.speed_mps,
-                    turns,
-                    turn_count: s.turns.len() as u8,
-                    position_range_m: s.position_range_m,
-                })
-            }
-        };
+        let raw: ScenarioToml<toml::Table> = parse_toml(text, origin)?;
+        let leader = parse_leader(text, origin, &raw.leader)?;
         let sc = Scenario {
             name: raw.name,
             description: raw.description,
@@ -195,6 +338,7 @@ impl Scenario {
                 origin,
                 sc.sim.control_rate_hz,
             )?;
+            f.validate_times(origin, sc.sim.duration_s)?;
         }
         Ok(sc)
     }
@@ -225,47 +369,49 @@ impl Scenario {
     fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
         let bad = |key: &str, reason: String| Err(invalid(origin, key, reason));
         self.sim.validate(origin)?;
+        // Physically plausible sizes: two mobile robots and a bar, not a planet. Beyond them the run
+        // means nothing and its numbers stop fitting the f32 frames (and the plots).
         let p = &self.plant;
-        for (key, v) in [
-            ("plant.force_stiffness_n_per_m", p.force_stiffness_n_per_m),
-            ("plant.torque_stiffness_nm", p.torque_stiffness_nm),
-            ("plant.natural_length_m", p.natural_length_m),
-            ("plant.max_compression_m", p.max_compression_m),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(key, format!("is {v}; it must be > 0"));
-            }
+        in_range(origin, "plant.force_stiffness_n_per_m", p.force_stiffness_n_per_m, 1e-3, 1e9, "N/m")?;
+        in_range(origin, "plant.torque_stiffness_nm", p.torque_stiffness_nm, 1e-3, 1e9, "N·m")?;
+        in_range(origin, "plant.natural_length_m", p.natural_length_m, 1e-3, 100.0, "m")?;
+        if !(p.max_compression_m.is_finite() && p.max_compression_m > 0.0) {
+            return bad("plant.max_compression_m", format!("is {}; it must be > 0", num(p.max_compression_m)));
         }
         if p.max_compression_m >= p.natural_length_m {
             return bad("plant.max_compression_m", "must be below `plant.natural_length_m`".into());
         }
         let i = &self.initial;
-        for (key, v) in [
-            ("initial.x_l_m", i.x_l_m),
-            ("initial.y_l_m", i.y_l_m),
-            ("initial.phi_l_rad", i.phi_l_rad),
-            ("initial.theta_rad", i.theta_rad),
-            ("initial.force_n", i.force_n),
-            ("initial.torque_nm", i.torque_nm),
-        ] {
+        for (key, v) in
+            [("initial.phi_l_rad", i.phi_l_rad), ("initial.force_n", i.force_n), ("initial.torque_nm", i.torque_nm)]
+        {
             if !v.is_finite() {
                 return bad(key, format!("is {v}; it must be finite"));
             }
         }
+        // 10 km: where an f32 position still resolves a millimetre.
+        in_range(origin, "initial.x_l_m", i.x_l_m, -1e4, 1e4, "m")?;
+        in_range(origin, "initial.y_l_m", i.y_l_m, -1e4, 1e4, "m")?;
+        in_range(origin, "initial.theta_rad", i.theta_rad, -std::f64::consts::PI, std::f64::consts::PI, "rad")?;
         let f_max = p.force_stiffness_n_per_m * p.max_compression_m;
         if !(i.force_n > 0.0 && i.force_n < f_max) {
             return bad(
                 "initial.force_n",
                 format!(
-                    "is {} N; the contact gives forces in (0, {f_max}) N (compression only, below maximum compression)",
-                    i.force_n
+                    "is {} N; the contact gives forces in (0, {}) N (compression only, below maximum compression)",
+                    num(i.force_n),
+                    num(f_max)
                 ),
             );
         }
         if i.torque_nm.abs() >= p.torque_stiffness_nm {
             return bad(
                 "initial.torque_nm",
-                format!("is {} N·m; |T| = K_T·|sin φ_f| < {} N·m for |φ_f| < π/2", i.torque_nm, p.torque_stiffness_nm),
+                format!(
+                    "is {} N·m; |T| = K_T·|sin φ_f| < {} N·m for |φ_f| < π/2",
+                    num(i.torque_nm),
+                    num(p.torque_stiffness_nm)
+                ),
             );
         }
         if i.phi_l_rad.abs() >= std::f64::consts::FRAC_PI_2 {
@@ -280,7 +426,8 @@ impl Scenario {
             return bad(
                 "follower.rho_f0_n",
                 format!(
-                    "Assumption 2.1 violated: need 0 < F(0) − F_d < ρ_f(0), but F(0) − F_d = {e0} N and ρ_f(0) = {} N",
+                    "Assumption 2.1 violated: need 0 < F(0) − F_d < ρ_f(0), but F(0) − F_d = {} N and ρ_f(0) = {} N",
+                    num(e0),
                     fp.rho_f0_n
                 ),
             );
@@ -298,13 +445,13 @@ impl Scenario {
         if fp.torque_max_nm as f64 >= p.torque_stiffness_nm {
             return bad(
                 "follower.torque_max_nm",
-                format!("(2.22) requires T̄ < |T(±π/2)| = {} N·m", p.torque_stiffness_nm),
+                format!("(2.22) requires T̄ < |T(±π/2)| = {} N·m", num(p.torque_stiffness_nm)),
             );
         }
         if fp.force_max_n as f64 > f_max + 1e-9 {
             return bad(
                 "follower.force_max_n",
-                format!("(2.7) requires F̄ ≤ the force at maximum compression, {f_max} N"),
+                format!("(2.7) requires F̄ ≤ the force at maximum compression, {} N", num(f_max)),
             );
         }
 

@@ -22,6 +22,10 @@ pub struct Param {
     pub values: Vec<f64>,
 }
 
+/// The most points a study holds, all grids multiplied: refused above it before anything is
+/// allocated or run (every point is validated, then run, and gets a row).
+pub const MAX_POINTS: usize = 100_000;
+
 /// The grammar of `--param`, for error messages.
 pub const PARAM_SYNTAX: &str = "KEY=a..b:n (n values from a to b), KEY=a..b:n:log (geometric), or KEY=v1,v2,…";
 
@@ -60,6 +64,9 @@ impl std::str::FromStr for Param {
             if n == 0 {
                 return Err(format!("`{s}`: the count must be at least 1"));
             }
+            if n > MAX_POINTS {
+                return Err(format!("`{s}`: {n} points; a sweep holds at most 100,000 points in all"));
+            }
             if log && (a <= 0.0 || b <= 0.0) {
                 return Err(format!("`{s}`: a geometric grid needs a > 0 and b > 0"));
             }
@@ -74,6 +81,9 @@ impl std::str::FromStr for Param {
                 })
                 .collect()
         } else {
+            if spec.split(',').count() > MAX_POINTS {
+                return Err(format!("`{s}`: more than 100,000 values; a sweep holds at most 100,000 points in all"));
+            }
             spec.split(',').map(num).collect::<Result<Vec<f64>, String>>()?
         };
         Ok(Param { key: key.to_string(), values })
@@ -128,7 +138,7 @@ pub struct Spec {
 
 impl Spec {
     pub fn new(scenario: &Path, params: Vec<Param>, seed: u64) -> Result<Spec> {
-        let text = std::fs::read_to_string(scenario).with_context(|| format!("cannot read {}", scenario.display()))?;
+        let text = crate::scenario::read_text(scenario)?;
         Spec::from_text(&scenario.display().to_string(), text, params, seed)
     }
 
@@ -141,6 +151,15 @@ impl Spec {
             if params[..i].iter().any(|q| q.key == p.key) {
                 bail!("--param {} is given twice", p.key);
             }
+        }
+        let total =
+            params.iter().try_fold(1usize, |acc, p| acc.checked_mul(p.values.len()).filter(|t| *t <= MAX_POINTS));
+        if total.is_none() {
+            let sizes: Vec<String> = params.iter().map(|p| p.values.len().to_string()).collect();
+            bail!(
+                "the grid has {} points; a sweep holds at most 100,000 points in all (split the study, e.g. by a coarser grid)",
+                sizes.join(" × ")
+            );
         }
         let spec = Spec { scenario: scenario.to_string(), text, params, seed };
         let table: toml::Table = spec.text.parse().map_err(|e| anyhow!("{}: not valid TOML: {e}", spec.scenario))?;
@@ -298,6 +317,15 @@ impl Kind {
     }
 }
 
+/// A last-quarter metric, or NaN when the run has no sample there.
+fn tail(samples: u64, v: f64) -> f64 {
+    if samples > 0 {
+        v
+    } else {
+        f64::NAN
+    }
+}
+
 fn flag(b: bool) -> f64 {
     if b {
         1.0
@@ -347,8 +375,9 @@ pub fn evaluate(text: &str, origin: &str) -> Result<Outcome> {
                 metrics: vec![
                     m.funnel_violations as f64,
                     m.max_abs_xi,
-                    m.tail_max_abs_e_est_m,
-                    m.tail_max_abs_e_track_m,
+                    // NaN when the run stopped before the last quarter: nothing was measured there.
+                    tail(m.tail_samples, m.tail_max_abs_e_est_m),
+                    tail(m.tail_samples, m.tail_max_abs_e_track_m),
                     m.max_abs_grasp_force_n,
                     flag(m.diverged_at_s.is_some()),
                 ],
@@ -379,7 +408,7 @@ fn arm_outcome<const R: usize, const N: usize>(sc: &crate::transport::ArmScenari
         metrics: vec![
             m.funnel_violations as f64,
             m.max_abs_xi,
-            m.tail_max_abs_e_track.iter().copied().fold(0.0, f64::max),
+            tail(m.tail_samples, m.tail_max_abs_e_track.iter().copied().fold(0.0, f64::max)),
             m.max_grasp_force_n,
             m.min_obstacle_clearance_m.unwrap_or(f64::NAN),
             flag(m.diverged_at_s.is_some()),

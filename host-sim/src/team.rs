@@ -98,9 +98,7 @@ pub struct TeamScenario {
 
 impl TeamScenario {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
-        Self::parse(&text, &p)
+        Self::parse(&crate::scenario::read_text(path)?, &path.display().to_string())
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
@@ -165,6 +163,9 @@ impl TeamScenario {
         if !p.gravity_mps2.is_finite() {
             return Err(invalid(origin, "plant.gravity_mps2", "must be finite".into()));
         }
+        crate::manip::plausible_1d(origin, p.gravity_mps2, &p.grasp_offset_m, &self.initial, |k| {
+            format!("plant.grasp_offset_m[{k}]")
+        })?;
         self.configure_all(origin, |k| format!("follower[{k}]"))?;
         let li = &self.leader.impedance;
         let key = |k: usize, field: &str| format!("follower[{k}].impedance.{field}");
@@ -596,6 +597,9 @@ pub struct TeamMetrics {
     pub leader_weight: f64,
     /// (1 − w_l)ρ_∞ of (N.8), PPC only.
     pub track_bound_m: Option<f64>,
+    /// Samples in the last quarter of the run (0 when the run stopped before it: then every `tail_*`
+    /// number here and in `followers` and `mass` measures nothing, and summary.json writes it as null).
+    pub tail_samples: u64,
     /// Over the last quarter: max |p_o − p_dl|.
     pub tail_max_abs_e_track_m: f64,
     /// Over the last quarter: the leader's load-share residual (N).
@@ -618,6 +622,19 @@ pub fn run(
     link: LinkKind,
     qemu: &crate::qemu::QemuOptions,
     mut sink: impl FnMut(&TeamRecord),
+) -> anyhow::Result<TeamMetrics> {
+    run_checked(sc, link, qemu, |r| {
+        sink(r);
+        Ok(())
+    })
+}
+
+/// [`run`], stopping at the first error of `sink` (a failed trace write) and returning it.
+pub fn run_checked(
+    sc: &TeamScenario,
+    link: LinkKind,
+    qemu: &crate::qemu::QemuOptions,
+    mut sink: impl FnMut(&TeamRecord) -> anyhow::Result<()>,
 ) -> anyhow::Result<TeamMetrics> {
     let mut sim = match link {
         LinkKind::Qemu => TeamSim::new_qemu(sc, qemu)?,
@@ -647,12 +664,16 @@ pub fn run(
     let mut mass_ok_since: Option<f64> = None;
     while let Some(r) = sim.step()? {
         m.steps += 1;
-        sink(r);
-        if !(r.p_o.is_finite() && r.p_o.abs() < 1e3 && r.forces.iter().all(|f| f.abs() < 1e6)) {
+        sink(r)?;
+        if !(r.p_o.is_finite()
+            && r.p_o.abs() < crate::manip::POSITION_LIMIT_M
+            && r.forces.iter().all(|f| f.abs() < 1e6))
+        {
             m.diverged_at_s = Some(r.t);
             break;
         }
         let tail = r.tick >= tail_from;
+        m.tail_samples += u64::from(tail);
         for (k, fm) in m.followers.iter_mut().enumerate() {
             if let Some(rho) = r.rho {
                 let xi = kappa * (r.p_o - r.p_df(k)) / rho;

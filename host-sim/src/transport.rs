@@ -240,9 +240,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
     pub const KIND: &'static str = if R == 3 { PLANAR_KIND } else { SPATIAL_KIND };
 
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: p.clone(), source })?;
-        Self::parse(&text, &p)
+        Self::parse(&crate::scenario::read_text(path)?, &path.display().to_string())
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
@@ -365,6 +363,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
         };
         if let Some(f) = &sc.faults {
             f.validate::<ArmSensors<R, N>, ArmSensors<R, N>>(origin, sc.sim.control_rate_hz)?;
+            f.validate_times(origin, sc.sim.duration_s)?;
         }
         sc.validate(origin)?;
         Ok(sc)
@@ -443,9 +442,9 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
     }
 }
 
-/// The `kind` a scenario file declares, if it parses as TOML.
+/// The `kind` a scenario file declares, if it is readable (within the size cap) and parses as TOML.
 pub fn file_kind(path: &Path) -> Option<String> {
-    let t = std::fs::read_to_string(path).ok()?.parse::<toml::Table>().ok()?;
+    let t = crate::scenario::read_text(path).ok()?.parse::<toml::Table>().ok()?;
     t.get("kind").and_then(|k| k.as_str().map(str::to_string))
 }
 
@@ -518,6 +517,14 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
     fn with_kind(sc: &ArmScenario<R, N>, link: LinkKind, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
         let (li, fi) = image_names::<R>();
         if link == LinkKind::Qemu {
+            if R != 3 {
+                return Err(LinkError::Unsupported {
+                    robot: "leader",
+                    detail: "B3 (spatial, 9 joints) has no firmware image: the arm images (arm-leader, \
+                             arm-follower) run B2's planar arm only. Run B3 with --link inproc or --link bytes"
+                        .into(),
+                });
+            }
             crate::qemu::image_path(opts, li)?;
             crate::qemu::image_path(opts, fi)?;
         }
@@ -650,6 +657,9 @@ pub struct ArmMetrics {
     /// Samples where some |e_j| ≥ ρ_j (PPC estimator only), e = κ(p_o − p_df).
     pub funnel_violations: u64,
     pub max_abs_xi: f64,
+    /// Samples in the last quarter of the run (0 when the run stopped before it: then the `tail_*`
+    /// numbers measure nothing, and summary.json writes them as null).
+    pub tail_samples: u64,
     /// Per coordinate, over the whole run and over the last quarter.
     pub max_abs_e_track: Vec<f64>,
     pub tail_max_abs_e_track: Vec<f64>,
@@ -734,6 +744,19 @@ pub fn run<const R: usize, const N: usize>(
     qemu: &crate::qemu::QemuOptions,
     mut sink: impl FnMut(&ArmRecord<R, N>),
 ) -> anyhow::Result<ArmMetrics> {
+    run_checked(sc, link, qemu, |r| {
+        sink(r);
+        Ok(())
+    })
+}
+
+/// [`run`], stopping at the first error of `sink` (a failed trace write) and returning it.
+pub fn run_checked<const R: usize, const N: usize>(
+    sc: &ArmScenario<R, N>,
+    link: LinkKind,
+    qemu: &crate::qemu::QemuOptions,
+    mut sink: impl FnMut(&ArmRecord<R, N>) -> anyhow::Result<()>,
+) -> anyhow::Result<ArmMetrics> {
     let mut sim = match link {
         LinkKind::Qemu => ArmSim::new_qemu(sc, qemu)?,
         other => ArmSim::new(sc, other)?,
@@ -755,7 +778,7 @@ pub fn run<const R: usize, const N: usize>(
         let state = *sim.state();
         let Some(r) = sim.step()? else { break };
         m.steps += 1;
-        sink(r);
+        sink(r)?;
         let fl = r.p_dl();
         let e_track = r.pose - fl;
         let e_est = fl - r.p_df();
@@ -786,6 +809,7 @@ pub fn run<const R: usize, const N: usize>(
             m.first_fault_s.get_or_insert(r.t);
         }
         if r.tick >= tail_from {
+            m.tail_samples += 1;
             for k in 0..R {
                 m.tail_max_abs_e_track[k] = m.tail_max_abs_e_track[k].max(e_track[k].abs());
                 m.tail_max_abs_e_est[k] = m.tail_max_abs_e_est[k].max(e_est[k].abs());
@@ -805,26 +829,73 @@ pub fn run<const R: usize, const N: usize>(
     Ok(m)
 }
 
-/// The claims of the scenario's `[claims]` table, each with whether this run kept it.
-pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, bool)> {
+/// A claim judged on one run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    Holds,
+    Fails,
+    /// The claim is over samples the run never reached (it stopped early), and what it did reach
+    /// does not break it: neither held nor failed.
+    #[serde(rename = "not evaluated")]
+    NotEvaluated,
+}
+
+impl Verdict {
+    /// A claim over every sample of the run: broken by any sample that breaks it, kept only if the
+    /// run reached its end.
+    pub fn every_sample(kept_so_far: bool, reached_end: bool) -> Verdict {
+        match (kept_so_far, reached_end) {
+            (false, _) => Verdict::Fails,
+            (true, true) => Verdict::Holds,
+            (true, false) => Verdict::NotEvaluated,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Fails => "FAILS",
+            Verdict::NotEvaluated => "not evaluated",
+        }
+    }
+}
+
+/// The claims of the scenario's `[claims]` table, each judged on this run. Every claim is over the
+/// whole run, so a run that stopped early (diverged) holds none of them: each is failed by what the
+/// run reached, or not evaluated.
+pub fn judge<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, Verdict)> {
     let c = &sc.claims;
+    let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
+    let every = |kept: bool| Verdict::every_sample(kept, end);
     let mut out = vec![
         (
             format!("tracking |p_o − p_dl| within {:?} at every sample", c.max_tracking_error.as_slice()),
-            m.max_abs_e_track.iter().zip(c.max_tracking_error.iter()).all(|(v, b)| v <= b),
+            every(m.max_abs_e_track.iter().zip(c.max_tracking_error.iter()).all(|(v, b)| v <= b)),
         ),
-        (format!("grasp forces ≤ {} N", c.max_grasp_force_n), m.max_grasp_force_n <= c.max_grasp_force_n),
-        (format!("grasp moments ≤ {} N·m", c.max_grasp_moment_nm), m.max_grasp_moment_nm <= c.max_grasp_moment_nm),
-        ("no controller fault".into(), m.fault_ticks == 0),
-        ("the closed chain stays bounded to the end".into(), m.diverged_at_s.is_none() && m.steps == sc.steps()),
+        (format!("grasp forces ≤ {} N", c.max_grasp_force_n), every(m.max_grasp_force_n <= c.max_grasp_force_n)),
+        (
+            format!("grasp moments ≤ {} N·m", c.max_grasp_moment_nm),
+            every(m.max_grasp_moment_nm <= c.max_grasp_moment_nm),
+        ),
+        ("no controller fault".into(), every(m.fault_ticks == 0)),
+        ("the closed chain stays bounded to the end".into(), if end { Verdict::Holds } else { Verdict::Fails }),
     ];
     if let Some(cl) = m.min_obstacle_clearance_m {
-        out.push((format!("obstacle clearance ≥ {} m", c.min_obstacle_clearance_m), cl >= c.min_obstacle_clearance_m));
+        out.push((
+            format!("obstacle clearance ≥ {} m", c.min_obstacle_clearance_m),
+            every(cl >= c.min_obstacle_clearance_m),
+        ));
     }
     if matches!(sc.follower.estimator, ArmEstimator::Ppc { .. }) {
-        out.push(("estimation error inside ρ at every sample".into(), m.funnel_violations == 0));
+        out.push(("estimation error inside ρ at every sample".into(), every(m.funnel_violations == 0)));
     }
     out
+}
+
+/// The claims of [`judge`], each with whether this run kept it (a claim not evaluated is not kept).
+pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, bool)> {
+    judge(sc, m).into_iter().map(|(c, v)| (c, v == Verdict::Holds)).collect()
 }
 
 /// The coordinate suffixes of the trace columns.

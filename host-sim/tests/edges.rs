@@ -108,7 +108,8 @@ fn a_failed_run_leaves_no_stale_outputs_beside_it() {
         for f in figures.iter().chain(&["summary.json", "trace.csv"]) {
             assert!(!out.join(f).exists(), "{}: {f} is left beside the failed run ({err})", sc.display());
         }
-        let marker = std::fs::read_to_string(out.join("FAILED")).unwrap_or_else(|e| panic!("{}: FAILED: {e}", sc.display()));
+        let marker =
+            std::fs::read_to_string(out.join("FAILED")).unwrap_or_else(|e| panic!("{}: FAILED: {e}", sc.display()));
         assert!(marker.contains("File too large"), "{}: FAILED says {marker}", sc.display());
         // The next good run clears the marker.
         let o = tacit().arg("run").arg(&sc).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
@@ -159,7 +160,7 @@ fn a_killed_run_leaves_no_summary_of_an_earlier_run() {
     assert!(out.join("summary.json").is_file());
     let left: Vec<_> = std::fs::read_dir(&out).unwrap().flatten().map(|e| e.file_name()).collect();
     assert!(
-        left.iter().all(|n| !n.to_string_lossy().starts_with(".tacit")),
+        left.iter().all(|n| n != ".tacit.lock" && !n.to_string_lossy().starts_with(".tacit-partial-")),
         "the killed run's lock or partial outputs are still there: {left:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -235,7 +236,10 @@ fn a_write_error_stops_the_run_at_once() {
         &[("control_rate_hz = 20000.0", "control_rate_hz = 200000.0"), ("duration_s = 40.0", "duration_s = 4.0")],
     );
     let out = dir.join("out");
-    let o = tacit_with_file_limit(200, &["run".as_ref(), sc.as_os_str(), "--no-plots".as_ref(), "--out".as_ref(), out.as_os_str()]);
+    let o = tacit_with_file_limit(
+        200,
+        &["run".as_ref(), sc.as_os_str(), "--no-plots".as_ref(), "--out".as_ref(), out.as_os_str()],
+    );
     assert!(!o.status.success());
     let err = stderr(&o);
     assert!(err.contains("trace.csv") && err.contains("File too large"), "{err}");
@@ -277,9 +281,10 @@ fn oversized_sweep_grids_are_refused_with_the_limit() {
 #[test]
 fn a_run_shorter_than_one_period_is_refused() {
     let dir = temp_dir("zero");
-    for (file, from) in
-        [("mobile/a1-follower-manoeuvres.toml", "duration_s = 25.0"), ("manipulator/b1-sinusoid-1d.toml", "duration_s = 60.0")]
-    {
+    for (file, from) in [
+        ("mobile/a1-follower-manoeuvres.toml", "duration_s = 25.0"),
+        ("manipulator/b1-sinusoid-1d.toml", "duration_s = 60.0"),
+    ] {
         let sc = edited(&dir, file, &[(from, "duration_s = 0.0001")]);
         let o = tacit().arg("check").arg(&sc).output().unwrap();
         assert!(!o.status.success(), "{file}: a zero-tick run passed check: {}", stdout(&o));
@@ -294,7 +299,11 @@ fn a_run_shorter_than_one_period_is_refused() {
 #[test]
 fn claims_over_a_window_the_run_never_reached_are_not_evaluated() {
     let dir = temp_dir("vacuous");
-    let sc = edited(&dir, "manipulator/b3-spatial-transport.toml", &[("target_inertia_ratio = 3.0", "target_inertia_ratio = 1.0")]);
+    let sc = edited(
+        &dir,
+        "manipulator/b3-spatial-transport.toml",
+        &[("target_inertia_ratio = 3.0", "target_inertia_ratio = 1.0")],
+    );
     let out = dir.join("b3");
     let o = tacit().arg("run").arg(&sc).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
     let text = stdout(&o);
@@ -399,7 +408,13 @@ fn check_refuses_what_run_refuses_on_the_default_link() {
     assert!(!check.status.success(), "check accepted it: {check_text}");
     assert!(check_text.contains(reason), "run says `{reason}`, check says {check_text}");
     // On a byte link the same file runs.
-    let o = tacit().arg("run").arg(&sc).args(["--link", "bytes", "--no-plots", "--out"]).arg(dir.join("out")).output().unwrap();
+    let o = tacit()
+        .arg("run")
+        .arg(&sc)
+        .args(["--link", "bytes", "--no-plots", "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -67,7 +67,10 @@ fn absurd_fault_and_stiffness_values_are_refused_by_key() {
         ),
         (faulty("[faults.follower]\nsilent_s = [[-1e308, 1e308]]"), "faults.follower.silent_s[0]"),
         (faulty("[faults.leader]\nsilent_s = [[-1.0, 2.0]]"), "faults.leader.silent_s[0]"),
-        (with("a5-closed-loop-backward-pos-1khz", "force_stiffness_n_per_m", "1e-320"), "plant.force_stiffness_n_per_m"),
+        (
+            with("a5-closed-loop-backward-pos-1khz", "force_stiffness_n_per_m", "1e-320"),
+            "plant.force_stiffness_n_per_m",
+        ),
         (with("a5-closed-loop-backward-pos-1khz", "torque_stiffness_nm", "1e-320"), "plant.torque_stiffness_nm"),
     ] {
         let e = refused(&text, want_key);
@@ -102,8 +105,13 @@ fn errors_inside_the_leader_table_name_the_key() {
     ] {
         let e = refused(&with(name, key, value), &format!("{name}: {key} = {value}"));
         let msg = e.to_string();
-        // toml's message quotes the offending line; inside `[leader]` it quoted the table header.
-        assert!(msg.contains(&format!("{key} = {value}")), "{name}: {key} = {value}: `{msg}` does not point at the key");
+        // toml's message quotes the offending line (inside `[leader]` it quoted the table header),
+        // or the refusal names the key.
+        let named = e.key() == Some(format!("leader.{key}").as_str());
+        assert!(
+            named || msg.contains(&format!("{key} = {value}")),
+            "{name}: {key} = {value}: `{msg}` does not point at the key"
+        );
     }
     // The law's tag itself, and keys of another law, are still refused by name.
     let e = refused(&with("a5-closed-loop-backward-pos", "law", "\"teleport\""), "law = teleport");
@@ -154,9 +162,37 @@ fn plots_never_hang_on_finite_data() {
     let dir = std::env::temp_dir().join(format!("tacit-edges-plots-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cases: Vec<(&str, Vec<tacit_sim::plot::PlotPoint>)> = vec![
-        ("constant 1e308", (0..10).map(|k| { let mut p = point(1e308, 1e308, 1e308); p.t = k as f64; p }).collect()),
-        ("spanning ±1e308", (0..10).map(|k| { let s = if k % 2 == 0 { 1.0 } else { -1.0 }; let mut p = point(s * 1e308, -s * 1e308, s * 1.7e308); p.t = k as f64; p }).collect()),
-        ("tiny span at 1e15", (0..10).map(|k| { let mut p = point(1e15 + k as f64 * 0.125, 0.0, 1e15 + k as f64 * 0.125); p.t = k as f64; p }).collect()),
+        (
+            "constant 1e308",
+            (0..10)
+                .map(|k| {
+                    let mut p = point(1e308, 1e308, 1e308);
+                    p.t = k as f64;
+                    p
+                })
+                .collect(),
+        ),
+        (
+            "spanning ±1e308",
+            (0..10)
+                .map(|k| {
+                    let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+                    let mut p = point(s * 1e308, -s * 1e308, s * 1.7e308);
+                    p.t = k as f64;
+                    p
+                })
+                .collect(),
+        ),
+        (
+            "tiny span at 1e15",
+            (0..10)
+                .map(|k| {
+                    let mut p = point(1e15 + k as f64 * 0.125, 0.0, 1e15 + k as f64 * 0.125);
+                    p.t = k as f64;
+                    p
+                })
+                .collect(),
+        ),
         ("one sample", vec![point(3.0, 4.0, 0.5)]),
         ("all zero, t constant", (0..10).map(|_| point(0.0, 0.0, 0.0)).collect()),
     ];
@@ -178,12 +214,8 @@ fn plots_never_hang_on_finite_data() {
         ("tiny span at 1e300", vec![(0.0, 1e300), (1.0, 1e300 * (1.0 + f64::EPSILON))]),
     ] {
         let d = dir.clone();
-        let fig = Figure::new(
-            "edge",
-            None,
-            what,
-            vec![Panel::new(what, "x", "y").with(Series::new("s", Style::Line, pts))],
-        );
+        let fig =
+            Figure::new("edge", None, what, vec![Panel::new(what, "x", "y").with(Series::new("s", Style::Line, pts))]);
         let r = within(Duration::from_secs(60), what, move || {
             tacit_sim::figure::render(&fig, &d).map(|_| ()).map_err(|e| format!("{e:#}"))
         });
