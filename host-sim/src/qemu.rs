@@ -2,8 +2,19 @@
 //! its UART0 connected to the simulator through a TCP chardev on 127.0.0.1. Semihosting stays free
 //! for the firmware's log. The simulator runs the same lockstep tick as over the other links.
 //!
-//! QEMU processes are killed on every exit path: when the link is dropped (success or error), and
-//! on Ctrl-C through a handler that kills every process still registered.
+//! No QEMU outlives the simulator:
+//! - a QEMU is killed when its link is dropped (on success and on every error path);
+//! - SIGINT, SIGTERM and SIGHUP are caught (from the first QEMU started on): the handler kills every
+//!   QEMU still registered, prints `interrupted: QEMU processes stopped` and exits with 128 + the
+//!   signal's number (130, 143, 129);
+//! - on Linux each QEMU gets a parent-death signal (`PR_SET_PDEATHSIG`, SIGKILL), so it dies with
+//!   the simulator even when that is killed with SIGKILL. The kernel sends it when the *thread*
+//!   that started QEMU ends, so a link must be used on (or within the life of) the thread that made it;
+//! - each QEMU runs in its own process group, so a terminal's Ctrl-C reaches the simulator only,
+//!   which then stops the emulators itself (instead of racing them to exit).
+//!
+//! When a QEMU exits or its UART closes, the link's error says so, with QEMU's exit status and what
+//! it printed on stderr (its reason). A QEMU that fails to start leaves no empty log behind.
 
 use crate::link::{Framed, LinkError};
 use embedded_io_adapters::std::FromStd;
@@ -11,7 +22,9 @@ use std::io::Read as _;
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::{Mutex, Once};
+use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::{Arc, Mutex, Once};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// Where the images and QEMU are, and how to run them.
@@ -53,33 +66,159 @@ pub fn default_image_dir() -> PathBuf {
     }
 }
 
-static CHILDREN: Mutex<Vec<u32>> = Mutex::new(Vec::new());
+/// The QEMUs running now, by pid (0: a free slot). The signal handler reads it, so it is a fixed
+/// array of atomics rather than a locked `Vec`: a handler must not take a lock.
+static CHILDREN: [AtomicI32; 64] = [const { AtomicI32::new(0) }; 64];
 static HANDLER: Once = Once::new();
-static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// The signal caught (0: none).
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
 
-/// True once Ctrl-C has been caught. Killing QEMU makes the run's link fail, so the main thread may
-/// reach its error path before the handler exits: it checks this to exit as interrupted (130) too.
+/// True once SIGINT, SIGTERM or SIGHUP has been caught. Killing QEMU makes the run's link fail, so
+/// the main thread may reach its error path before the handler exits: it checks this to exit as
+/// interrupted too, with [`interrupt_exit_code`].
 pub fn interrupted() -> bool {
-    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+    SIGNAL.load(Ordering::SeqCst) != 0
 }
 
-fn kill_pid(pid: u32) {
-    let _ = Command::new("kill").arg("-KILL").arg(pid.to_string()).stderr(Stdio::null()).status();
+/// The exit code for the signal caught: 128 + its number (SIGINT 130, SIGTERM 143, SIGHUP 129);
+/// 130 if none was.
+pub fn interrupt_exit_code() -> u8 {
+    match SIGNAL.load(Ordering::SeqCst) {
+        s @ 1..=127 => 128 + s as u8,
+        _ => 130,
+    }
 }
 
-/// Installs (once) a Ctrl-C handler that kills every QEMU still running, then exits with 130.
+fn register(pid: u32) {
+    let Ok(pid) = i32::try_from(pid) else { return };
+    // With every slot taken the QEMU still dies with us through its parent-death signal.
+    let _ = CHILDREN.iter().find(|slot| slot.compare_exchange(0, pid, Ordering::SeqCst, Ordering::SeqCst).is_ok());
+}
+
+fn unregister(pid: u32) {
+    let Ok(pid) = i32::try_from(pid) else { return };
+    for slot in &CHILDREN {
+        let _ = slot.compare_exchange(pid, 0, Ordering::SeqCst, Ordering::SeqCst);
+    }
+}
+
+/// SIGINT, SIGTERM, SIGHUP: kill every registered QEMU, say so, exit 128 + the signal's number.
+/// Only async-signal-safe calls (atomics, kill, write, _exit).
+extern "C" fn on_signal(sig: libc::c_int) {
+    SIGNAL.store(sig, Ordering::SeqCst);
+    for slot in &CHILDREN {
+        let pid = slot.load(Ordering::SeqCst);
+        if pid > 0 {
+            // SAFETY: kill(2) is async-signal-safe; `pid` is a QEMU we started and have not reaped
+            // (a QemuProcess unregisters its pid before it waits for it).
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+        }
+    }
+    let msg = b"\ninterrupted: QEMU processes stopped\n";
+    // SAFETY: write(2) and _exit(2) are async-signal-safe; `msg` is a valid buffer of that length.
+    unsafe {
+        libc::write(libc::STDERR_FILENO, msg.as_ptr().cast(), msg.len());
+        libc::_exit(128 + sig);
+    }
+}
+
+/// Installs (once) the handler for SIGINT, SIGTERM and SIGHUP.
 fn install_interrupt_handler() {
     HANDLER.call_once(|| {
-        let _ = ctrlc::set_handler(|| {
-            INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
-            let pids = CHILDREN.lock().map(|v| v.clone()).unwrap_or_default();
-            for pid in pids {
-                kill_pid(pid);
+        for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+            // SAFETY: a zeroed sigaction is a valid value (empty mask, no flags) to fill in;
+            // `on_signal` has the signature of a plain handler and only makes async-signal-safe
+            // calls. A signal whose disposition is SIG_IGN (nohup) is left ignored.
+            unsafe {
+                let mut old: libc::sigaction = std::mem::zeroed();
+                if libc::sigaction(sig, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN {
+                    continue;
+                }
+                let mut sa: libc::sigaction = std::mem::zeroed();
+                sa.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+                libc::sigemptyset(&mut sa.sa_mask);
+                libc::sigaction(sig, &sa, std::ptr::null_mut());
             }
-            eprintln!("\ninterrupted: QEMU processes stopped");
-            std::process::exit(130);
-        });
+        }
     });
+}
+
+/// Makes `cmd`'s process die with this one and keeps it out of the terminal's signals.
+fn tie_to_parent(cmd: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    // Its own process group: a terminal's Ctrl-C reaches tacit only, which stops QEMU itself.
+    cmd.process_group(0);
+    #[cfg(target_os = "linux")]
+    {
+        let parent = std::process::id() as libc::pid_t;
+        // SAFETY: the closure runs in the forked child before exec and only makes async-signal-safe
+        // calls (prctl, getppid), allocating nothing.
+        unsafe {
+            cmd.pre_exec(move || {
+                // SIGKILL when the thread that forked us ends (with its process, on SIGKILL too).
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong, 0, 0, 0) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                // The parent may have died before the prctl: then nobody would send the signal.
+                if libc::getppid() != parent {
+                    return Err(std::io::Error::other("the simulator exited while QEMU was starting"));
+                }
+                Ok(())
+            });
+        }
+    }
+}
+
+/// What QEMU printed on stderr, collected by a thread (so a chatty QEMU never blocks on a full pipe).
+#[derive(Debug)]
+struct Stderr {
+    text: Arc<Mutex<Vec<u8>>>,
+    reader: Option<JoinHandle<()>>,
+}
+
+/// At most this much of QEMU's stderr is kept (the end of it, where its reason is).
+const STDERR_KEPT: usize = 16 * 1024;
+
+impl Stderr {
+    fn collect(child: &mut Child) -> Stderr {
+        let text = Arc::new(Mutex::new(Vec::new()));
+        let reader = child.stderr.take().and_then(|mut pipe| {
+            let sink = Arc::clone(&text);
+            std::thread::Builder::new()
+                .name("qemu-stderr".into())
+                .spawn(move || {
+                    let mut buf = [0u8; 4096];
+                    while let Ok(n @ 1..) = pipe.read(&mut buf) {
+                        if let Ok(mut t) = sink.lock() {
+                            t.extend_from_slice(&buf[..n]);
+                            if t.len() > STDERR_KEPT {
+                                let cut = t.len() - STDERR_KEPT;
+                                t.drain(..cut);
+                            }
+                        }
+                    }
+                })
+                .ok()
+        });
+        Stderr { text, reader }
+    }
+
+    /// The text so far; once QEMU has exited, waits (briefly) for the rest of it.
+    fn text(&mut self, exited: bool) -> String {
+        if exited {
+            if let Some(r) = self.reader.take() {
+                let start = Instant::now();
+                while !r.is_finished() && start.elapsed() < Duration::from_secs(1) {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                if r.is_finished() {
+                    let _ = r.join();
+                }
+            }
+        }
+        let t = self.text.lock().map(|t| String::from_utf8_lossy(&t).into_owned()).unwrap_or_default();
+        t.trim().to_string()
+    }
 }
 
 /// One running QEMU, killed when dropped.
@@ -87,15 +226,69 @@ fn install_interrupt_handler() {
 pub struct QemuProcess {
     child: Child,
     robot: &'static str,
+    stderr: Stderr,
+    /// Its semihosting log, if it has one.
+    log: Option<PathBuf>,
+}
+
+impl QemuProcess {
+    /// Why the link failed, as far as QEMU can tell: its exit status (waiting up to `grace` for it
+    /// to exit: the UART closes just before the process ends) and its stderr.
+    fn reason(&mut self, grace: Duration) -> String {
+        let start = Instant::now();
+        let status = loop {
+            match self.child.try_wait() {
+                Ok(Some(s)) => break Some(s),
+                Ok(None) if start.elapsed() < grace => std::thread::sleep(Duration::from_millis(5)),
+                _ => break None,
+            }
+        };
+        let said = self.stderr.text(status.is_some());
+        let said = if said.is_empty() { String::new() } else { format!("; its stderr: {said}") };
+        match status {
+            Some(s) => format!("QEMU exited ({s}){said}"),
+            None => format!("QEMU is still running{said}"),
+        }
+    }
 }
 
 impl Drop for QemuProcess {
     fn drop(&mut self) {
+        // Unregistered first, so the signal handler never kills a pid that has been reaped (and
+        // perhaps reused); the parent-death signal still covers the moments in between.
+        unregister(self.child.id());
         let _ = self.child.kill();
         let _ = self.child.wait();
-        if let Ok(mut v) = CHILDREN.lock() {
-            v.retain(|&p| p != self.child.id());
-        }
+        // The firmware's first act is its banner: an empty log means it never ran (QEMU refused
+        // its options, or was stopped before it booted), and it is not left behind.
+        discard_empty_log(self.log.as_deref());
+    }
+}
+
+/// An I/O error on a robot's UART, with QEMU's side of the story. Its `Debug` is its message, as the
+/// link prints errors with `{:?}`.
+pub struct QemuIoError {
+    kind: embedded_io::ErrorKind,
+    message: String,
+}
+
+impl std::fmt::Debug for QemuIoError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::fmt::Display for QemuIoError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for QemuIoError {}
+
+impl embedded_io::Error for QemuIoError {
+    fn kind(&self) -> embedded_io::ErrorKind {
+        self.kind
     }
 }
 
@@ -103,6 +296,7 @@ impl Drop for QemuProcess {
 pub struct QemuTransport {
     io: FromStd<TcpStream>,
     process: QemuProcess,
+    timeout: Duration,
 }
 
 impl std::fmt::Debug for QemuTransport {
@@ -121,24 +315,48 @@ impl QemuTransport {
     pub fn robot(&self) -> &'static str {
         self.process.robot
     }
+
+    /// `what` went wrong on the UART; adds what QEMU says.
+    fn failure(&mut self, kind: embedded_io::ErrorKind, what: String) -> QemuIoError {
+        let grace = if kind == embedded_io::ErrorKind::TimedOut { Duration::ZERO } else { Duration::from_secs(2) };
+        QemuIoError { kind, message: format!("{what}; {}", self.process.reason(grace)) }
+    }
+
+    fn io_failure(&mut self, e: std::io::Error) -> QemuIoError {
+        match e.kind() {
+            std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut => {
+                let what = format!("no reply within {:?}", self.timeout);
+                self.failure(embedded_io::ErrorKind::TimedOut, what)
+            }
+            _ => {
+                let kind = embedded_io::Error::kind(&e);
+                self.failure(kind, format!("UART I/O failed: {e}"))
+            }
+        }
+    }
 }
 
 impl embedded_io::ErrorType for QemuTransport {
-    type Error = std::io::Error;
+    type Error = QemuIoError;
 }
 
 impl embedded_io::Read for QemuTransport {
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, std::io::Error> {
-        self.io.read(buf)
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, QemuIoError> {
+        match self.io.read(buf) {
+            // End of stream: QEMU closed the UART, so it is exiting; say why.
+            Ok(0) if !buf.is_empty() => Err(self.failure(embedded_io::ErrorKind::BrokenPipe, "the UART closed".into())),
+            Ok(n) => Ok(n),
+            Err(e) => Err(self.io_failure(e)),
+        }
     }
 }
 
 impl embedded_io::Write for QemuTransport {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, std::io::Error> {
-        self.io.write(buf)
+    fn write(&mut self, buf: &[u8]) -> Result<usize, QemuIoError> {
+        self.io.write(buf).map_err(|e| self.io_failure(e))
     }
-    fn flush(&mut self) -> Result<(), std::io::Error> {
-        self.io.flush()
+    fn flush(&mut self) -> Result<(), QemuIoError> {
+        self.io.flush().map_err(|e| self.io_failure(e))
     }
 }
 
@@ -159,8 +377,32 @@ pub fn image_path(opts: &QemuOptions, robot: &'static str) -> Result<PathBuf, Li
     }
 }
 
-/// Boots `robot`'s image in QEMU and connects to its UART.
+/// Removes the log `spawn` created for a QEMU that never got going, if nothing was written to it.
+fn discard_empty_log(log: Option<&Path>) {
+    if let Some(p) = log {
+        if std::fs::metadata(p).is_ok_and(|m| m.len() == 0) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// Boots `robot`'s image in QEMU and connects to its UART. On failure it leaves no empty log (nor a
+/// log directory it made and left empty) behind.
 pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, LinkError> {
+    let made_dir = opts.log_dir.as_ref().filter(|d| !d.exists());
+    let mut log = None;
+    let r = start(opts, robot, &mut log);
+    if r.is_err() {
+        discard_empty_log(log.as_deref());
+        if let Some(d) = made_dir {
+            // Only an empty directory is removed.
+            let _ = std::fs::remove_dir(d);
+        }
+    }
+    r
+}
+
+fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> Result<QemuTransport, LinkError> {
     let image = image_path(opts, robot)?;
     let err = |detail: String| LinkError::Qemu { robot, detail };
     install_interrupt_handler();
@@ -178,18 +420,20 @@ pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, L
     if let Some(n) = opts.icount_shift {
         cmd.arg("-icount").arg(format!("shift={n},align=off,sleep=off"));
     }
+    tie_to_parent(&mut cmd);
     match &opts.log_dir {
         Some(dir) => {
             std::fs::create_dir_all(dir).map_err(|e| err(format!("cannot create {}: {e}", dir.display())))?;
             let p = dir.join(format!("{}.log", opts.log_name.as_deref().unwrap_or(robot)));
             let f = std::fs::File::create(&p).map_err(|e| err(format!("cannot create {}: {e}", p.display())))?;
+            *log = Some(p);
             cmd.stdout(f);
         }
         None => {
             cmd.stdout(Stdio::null());
         }
     }
-    let child = cmd.spawn().map_err(|e| {
+    let mut child = cmd.spawn().map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
             err(format!(
                 "`{}` not found; install QEMU for Arm (Debian: `apt-get install qemu-system-arm`, or `cargo xtask setup`)",
@@ -199,25 +443,21 @@ pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, L
             err(format!("cannot start {}: {e}", opts.qemu.display()))
         }
     })?;
-    if let Ok(mut v) = CHILDREN.lock() {
-        v.push(child.id());
-    }
-    let mut process = QemuProcess { child, robot };
+    register(child.id());
+    let stderr = Stderr::collect(&mut child);
+    let mut process = QemuProcess { child, robot, stderr, log: log.clone() };
     listener.set_nonblocking(true).map_err(|e| err(e.to_string()))?;
     let start = Instant::now();
     let stream = loop {
         match listener.accept() {
             Ok((s, _)) => break s,
             Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                if let Ok(Some(status)) = process.child.try_wait() {
-                    let mut msg = String::new();
-                    if let Some(mut se) = process.child.stderr.take() {
-                        let _ = se.read_to_string(&mut msg);
-                    }
-                    return Err(err(format!("QEMU exited ({status}) before connecting: {}", msg.trim())));
+                if let Ok(Some(_)) = process.child.try_wait() {
+                    return Err(err(format!("{} before connecting", process.reason(Duration::ZERO))));
                 }
                 if start.elapsed() > opts.timeout {
-                    return Err(err(format!("QEMU did not connect within {:?}", opts.timeout)));
+                    let why = process.reason(Duration::ZERO);
+                    return Err(err(format!("QEMU did not connect within {:?} ({why})", opts.timeout)));
                 }
                 std::thread::sleep(Duration::from_millis(2));
             }
@@ -227,7 +467,7 @@ pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, L
     stream.set_nonblocking(false).map_err(|e| err(e.to_string()))?;
     stream.set_nodelay(true).map_err(|e| err(e.to_string()))?;
     stream.set_read_timeout(Some(opts.timeout)).map_err(|e| err(e.to_string()))?;
-    Ok(QemuTransport { io: FromStd::new(stream), process })
+    Ok(QemuTransport { io: FromStd::new(stream), process, timeout: opts.timeout })
 }
 
 /// A `qemu` link to `robot`'s firmware.
