@@ -58,7 +58,7 @@ fn pil_matches_bytes(sc: &Scenario) {
     for (robot, chip, host) in [("leader", &ql, &bl), ("follower", &qf, &bf)] {
         let (chip, host) = (chip.borrow(), host.borrow());
         let frames = chip.iter().filter(|&&b| b == 0).count() as u64;
-        assert_eq!(frames, sc.steps() + 1, "{robot}: one reply per tick plus the Configure acknowledgement");
+        assert_eq!(frames, sc.steps() + 2, "{robot}: one reply per tick, the Identity and the Configure acknowledgement");
         assert!(*chip == *host, "{robot}: command bytes from the firmware differ from the host's");
     }
 }
@@ -535,4 +535,89 @@ fn watchdog_stops_outputs_when_ticks_stop() {
         "{log}"
     );
     assert!(!log.contains("came back on"), "{log}");
+}
+
+/// A refused `Configure` never raises the actuator-enable line: after the watchdog dropped it, refused
+/// configurations every 20 ms (each answered with `CONFIG_REJECTED`) leave it off until a tick runs
+/// the law. On the old loop they raised it again with no control tick at all.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn a_refused_configure_never_raises_the_enable_line() {
+    use tacit_controllers::wire::ToRobot;
+    type Msg = ToRobot<FollowerParams, FollowerSensors>;
+    let sc = load("a1-follower-manoeuvres-1khz");
+    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: sc.follower };
+    let s = FollowerSensors { force_n: 40.0, torque_nm: 1.0, ..Default::default() };
+    let mut before = enc(0, &Msg::Configure(cfg));
+    let mut seq = 1;
+    for _ in 0..3 {
+        before.extend(enc(seq, &Msg::Sensors(s)));
+        before.push(0);
+        before.extend(enc(seq + 1, &Msg::Tick));
+        seq += 2;
+    }
+    let dir = std::env::temp_dir().join(format!("tacit-refused-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut t = qemu::spawn(&options(Some(dir.clone())), "follower").unwrap();
+    let st = t.stream();
+    let read_replies = |st: &mut std::net::TcpStream, n: usize| {
+        let mut got = Vec::new();
+        let mut buf = [0u8; 256];
+        while got.iter().filter(|&&b| b == 0).count() < n {
+            let k = st.read(&mut buf).expect("a reply");
+            assert!(k > 0, "UART closed");
+            got.extend_from_slice(&buf[..k]);
+        }
+        decode_all(&got)
+    };
+    st.write_all(&before).unwrap();
+    let r = read_replies(st, 4);
+    assert_eq!(r[3].status.mode, Mode::Running, "{r:?}");
+    // Silence long enough for the watchdog to drop the line, then refused configurations only.
+    std::thread::sleep(Duration::from_millis(300));
+    let mut refused = cfg;
+    refused.control_rate_hz = f32::NAN;
+    for _ in 0..15 {
+        st.write_all(&enc(seq, &Msg::Configure(refused))).unwrap();
+        seq += 1;
+        let r = read_replies(st, 1);
+        assert!(r[0].status.flags & flags::CONFIG_REJECTED != 0, "{r:?}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut tick = vec![0];
+    tick.extend(enc(seq, &Msg::Tick));
+    st.write_all(&tick).unwrap();
+    let r = read_replies(st, 1);
+    assert_eq!(r[0].status.mode, Mode::Running, "the configuration before the refused ones runs on: {r:?}");
+    let log_path = dir.join("follower.log");
+    let start = Instant::now();
+    let mut log = String::new();
+    while start.elapsed() < Duration::from_secs(10) && !log.contains("watchdog:") {
+        std::thread::sleep(Duration::from_millis(25));
+        log = std::fs::read_to_string(&log_path).unwrap_or_default();
+    }
+    drop(t);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(log.contains("watchdog: no control tick for 100 ms; outputs were off until this one"), "{log}");
+    assert!(!log.contains("came back on"), "a refused Configure raised the line: {log}");
+}
+
+/// `Hello` to each shipped image is answered with its identity; a host that drives an image as the
+/// other role fails at once, naming both sides (it used to fail after 20 s with "WouldBlock").
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn images_identify_themselves_and_the_wrong_role_fails_at_once() {
+    use tacit_sim::link::RobotLink;
+    for image in ["leader", "follower"] {
+        let mut link = qemu::link::<Follower>(&options(None), image).unwrap();
+        let r = link.hello();
+        let id = link.identity().expect("an identity");
+        assert_eq!(id.protocol, tacit_controllers::wire::PROTOCOL_VERSION);
+        assert_eq!(id.role.name(), image, "{id}");
+        assert_eq!(r.is_ok(), image == "follower", "{r:?}");
+    }
+    let mut link = qemu::link::<Leader>(&options(None), "follower").unwrap();
+    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("a5-closed-loop-backward-pos-1khz").leader };
+    let err = link.configure(&cfg).expect_err("a follower image is not a leader").to_string();
+    assert!(err.contains("drives a mobile leader") && err.contains("as a mobile follower"), "{err}");
 }
