@@ -58,7 +58,11 @@ fn pil_matches_bytes(sc: &Scenario) {
     for (robot, chip, host) in [("leader", &ql, &bl), ("follower", &qf, &bf)] {
         let (chip, host) = (chip.borrow(), host.borrow());
         let frames = chip.iter().filter(|&&b| b == 0).count() as u64;
-        assert_eq!(frames, sc.steps() + 2, "{robot}: one reply per tick, the Identity and the Configure acknowledgement");
+        assert_eq!(
+            frames,
+            sc.steps() + 2,
+            "{robot}: one reply per tick, the Identity and the Configure acknowledgement"
+        );
         assert!(*chip == *host, "{robot}: command bytes from the firmware differ from the host's");
     }
 }
@@ -617,7 +621,8 @@ fn images_identify_themselves_and_the_wrong_role_fails_at_once() {
         assert_eq!(r.is_ok(), image == "follower", "{r:?}");
     }
     let mut link = qemu::link::<Leader>(&options(None), "follower").unwrap();
-    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("a5-closed-loop-backward-pos-1khz").leader };
+    let cfg =
+        Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("a5-closed-loop-backward-pos-1khz").leader };
     let err = link.configure(&cfg).expect_err("a follower image is not a leader").to_string();
     assert!(err.contains("drives a mobile leader") && err.contains("as a mobile follower"), "{err}");
 }
