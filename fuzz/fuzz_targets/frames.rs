@@ -2,12 +2,12 @@
 //!
 //! Invariants: nothing panics; a frame the decoder accepts re-encodes to a frame that decodes to
 //! the same message (so nothing is accepted that an encoder could not have sent); every reply the
-//! endpoint writes is a valid frame whose command is finite.
+//! endpoint writes is a valid frame: a finite command, an identity or a rejection.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use tacit_controllers::endpoint::Endpoint;
-use tacit_controllers::wire::{encode, Decoder, SeqPolicy, ToFollower, ToLeader, MAX_FRAME};
+use tacit_controllers::wire::{encode, Decoder, FromMobile, FromRobot, SeqPolicy, ToFollower, ToLeader, MAX_FRAME};
 use tacit_controllers::{Command, Follower, Leader};
 
 fn reencodes<M: serde::Serialize + serde::de::DeserializeOwned + PartialEq + core::fmt::Debug>(data: &[u8]) {
@@ -46,9 +46,10 @@ where
         if let Some(r) = r {
             if r.len > 0 {
                 let mut d = Decoder::new(SeqPolicy::Any);
-                let (_, f) = d.feed::<Command>(&out[..r.len]);
-                let c = f.expect("a whole reply").expect("a valid reply").msg;
-                assert!(c.u_mps.is_finite() && c.r_radps.is_finite(), "{c:?}");
+                let (_, f) = d.feed::<FromMobile>(&out[..r.len]);
+                if let FromRobot::Command(c) = f.expect("a whole reply").expect("a valid reply").msg {
+                    assert!(c.u_mps.is_finite() && c.r_radps.is_finite(), "{c:?}");
+                }
             }
         }
     }
