@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tacit_sim::{default_scenario_dir, run_scenario, scenario_files, LinkKind, RunOptions, Scenario};
 
+mod replay;
+
 /// Stdout went away (`tacit list | head -2`): the command ends quietly, as Unix tools do.
 #[derive(Debug)]
 struct StdoutClosed;
@@ -156,6 +158,16 @@ enum Cmd {
         /// Output directory [default: out/sweep/<scenario file stem>].
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Feed a recorded host byte stream to one image's in-process endpoint and write its replies.
+    Replay {
+        /// Whose endpoint: the firmware image's name.
+        #[arg(long, value_enum)]
+        image: replay::Image,
+        /// The bytes a host sent.
+        sent: PathBuf,
+        /// Where the endpoint's replies go.
+        replies: PathBuf,
     },
     /// Join the shards of one `tacit sweep` (their CSV files) into sweep.csv and sweep.png.
     SweepMerge {
@@ -659,6 +671,10 @@ fn real_main() -> Result<()> {
                 return Ok(());
             }
             finish_sweep(&dir, &spec, &rows, metric)
+        }
+        Cmd::Replay { image, sent, replies } => {
+            out!("{}", replay::run(image, &sent, &replies)?);
+            Ok(())
         }
         Cmd::SweepMerge { shards, metric, out } => {
             let (spec, rows) = tacit_sim::sweep::merge(&shards)?;

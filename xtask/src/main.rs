@@ -1,11 +1,12 @@
 //! `cargo xtask <task>`: the project's tasks, in plain Rust so they run wherever cargo does.
 //!
-//! - `ci`: the whole suite: fmt, clippy, the thumbv7em builds, size snapshots, all tests (QEMU included).
+//! - `ci`: the whole suite: fmt, clippy, the thumbv7em builds, size snapshots, all tests (QEMU included),
+//!   and the Python client's tests (clients/python).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
 //! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
 //! - `budget`: instruction counts per step under QEMU `-icount`, into `firmware/BUDGET.md` and the README.
-//! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots).
+//! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots, pip).
 
 mod budget;
 mod fuzz;
@@ -20,6 +21,7 @@ const DEB_TOOLCHAIN: &str = "deb-web";
 const DEB_PACKAGES: [&str; 4] = ["rustc-web", "cargo-web", "rust-web-src", "lld"];
 const FONT_PACKAGE: &str = "fonts-dejavu-core";
 const QEMU_PACKAGE: &str = "qemu-system-arm";
+const PIP_PACKAGE: &str = "python3-pip";
 
 fn main() {
     let args: Vec<String> = env::args().skip(1).collect();
@@ -90,12 +92,36 @@ fn ci() -> Result {
     // both exist, so they run.
     test.args(["test", "--workspace", "--release", "--", "--include-ignored"]);
     run("cargo test --workspace --release -- --include-ignored", test)?;
+    // The second host, clients/python (written from docs/protocol.md alone): the test vectors, and the
+    // follower image in QEMU checked byte for byte against `tacit replay`, which needs the binary.
+    let mut build = cargo();
+    build.args(["build", "--release", "-p", "tacit-sim"]);
+    run("cargo build --release -p tacit-sim", build)?;
+    python_client()?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();
     report.args(["run", "--release", "-p", "tacit-sim", "--", "report", "--quick", "--out", "target/report-ci"]);
     run("tacit report --quick", report)?;
     // A short fixed-seed fuzz pass over the frame codec, the endpoints and every controller.
     fuzz::fuzz(&["--runs".into(), "100000".into(), "--seed".into(), "1".into()])
+}
+
+/// `python3 -m pytest clients/python -q`, after installing pytest. Any non-zero exit fails, so
+/// pytest's 5 (no tests collected) does too.
+fn python_client() -> Result {
+    let pip = |extra: &[&str]| {
+        let mut c = Command::new("python3");
+        c.current_dir(root()).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(extra);
+        c.arg("pytest");
+        c
+    };
+    if run("python3 -m pip install pytest", pip(&[])).is_err() {
+        // A Debian python3 refuses to install next to its own packages (PEP 668) without this.
+        run("python3 -m pip install --break-system-packages pytest", pip(&["--break-system-packages"]))?;
+    }
+    let mut pytest = Command::new("python3");
+    pytest.current_dir(root()).args(["-m", "pytest", "clients/python", "-q"]);
+    run("python3 -m pytest clients/python -q", pytest)
 }
 
 fn has_rustup_target() -> bool {
@@ -131,6 +157,10 @@ fn font_present() -> bool {
     any_ttf(Path::new("/usr/share/fonts"), 3)
 }
 
+fn python_has_pip() -> bool {
+    Command::new("python3").args(["-m", "pip", "--version"]).output().is_ok_and(|o| o.status.success())
+}
+
 fn on_path(bin: &str) -> bool {
     env::var_os("PATH").is_some_and(|p| env::split_paths(&p).any(|d| d.join(bin).is_file()))
 }
@@ -152,6 +182,9 @@ fn setup() -> Result {
     }
     if !on_path("qemu-system-arm") {
         missing.push(QEMU_PACKAGE);
+    }
+    if !python_has_pip() {
+        missing.push(PIP_PACKAGE);
     }
     if !missing.is_empty() {
         if !is_root() || !Path::new("/usr/bin/apt-get").exists() {

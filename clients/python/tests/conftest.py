@@ -1,0 +1,50 @@
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+REPO = HERE.parents[2]
+DOCS = REPO / "docs"
+VECTORS = DOCS / "protocol-vectors.txt"
+SCHEMAS = DOCS / "protocol-schema"
+# $TACIT_FIRMWARE_DIR as tacit itself reads it; $TACIT_BIN for another build of the CLI.
+IMAGES = Path(os.environ.get("TACIT_FIRMWARE_DIR") or REPO / "firmware/target/thumbv7em-none-eabihf/release")
+TACIT = Path(os.environ.get("TACIT_BIN") or REPO / "target/release/tacit")
+
+# Which firmware image (file name, and `tacit replay --image` value) speaks which section's protocol.
+# protocol.md names images by (task, role) only; these are the names under firmware/src/bin.
+IMAGE_OF_SECTION = {
+    "mobile-follower": "follower",
+    "mobile-leader": "leader",
+    "coordinate-follower": "manip-follower",
+    "coordinate-leader": "manip-leader",
+    "planar-follower": "arm-follower",
+    "planar-leader": "arm-leader",
+    "spatial-follower": "spatial-follower",
+    "spatial-leader": "spatial-leader",
+}
+
+
+def need_tacit():
+    if not TACIT.is_file():
+        pytest.skip(f"{TACIT} is missing: build it with `cargo build --release -p tacit-sim`")
+    return TACIT
+
+
+def need_qemu():
+    q = shutil.which("qemu-system-arm")
+    if q is None:
+        pytest.skip("qemu-system-arm is not on PATH (Debian: apt-get install qemu-system-arm)")
+    return q
+
+
+def need_image(name: str) -> Path:
+    p = IMAGES / name
+    if not p.is_file():
+        pytest.skip(f"firmware image {p} is missing: build the images with `cargo xtask firmware`")
+    return p

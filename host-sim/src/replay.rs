@@ -1,0 +1,81 @@
+//! `tacit replay --image <image> <sent.bin> <replies.bin>`: feeds a recorded host byte stream to the
+//! robot-side endpoint of one image, in process (the code the firmware and `--link bytes` run), and
+//! writes every byte it answers. A second host (clients/python) records what it sent to a firmware
+//! image in QEMU and what came back; replaying the first file here must give the second, byte for byte.
+
+use anyhow::{Context, Result};
+use clap::ValueEnum;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::path::Path;
+use tacit_controllers::endpoint::Endpoint;
+use tacit_controllers::manip::{ManipFollower, ManipLeader};
+use tacit_controllers::transport::{PlanarFollower, PlanarLeader, SpatialFollower, SpatialLeader};
+use tacit_controllers::wire::MAX_FRAME;
+use tacit_controllers::{Controller, Follower, Leader};
+
+/// The controller behind the endpoint, named as the firmware images are (and `spatial-*`, which has
+/// no image but the same endpoint).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Image {
+    /// Scenario A follower (`follower` image).
+    Follower,
+    /// Scenario A leader (`leader` image).
+    Leader,
+    /// Scenario B, one coordinate, follower (`manip-follower` image).
+    ManipFollower,
+    /// Scenario B, one coordinate, leader (`manip-leader` image).
+    ManipLeader,
+    /// Scenario B2, planar arm follower (`arm-follower` image).
+    ArmFollower,
+    /// Scenario B2, planar arm leader (`arm-leader` image).
+    ArmLeader,
+    /// Scenario B3, spatial arm follower (in process only).
+    SpatialFollower,
+    /// Scenario B3, spatial arm leader (in process only).
+    SpatialLeader,
+}
+
+/// Every reply `ctrl`'s endpoint gives to `input`, fed in one piece.
+pub fn replies<C>(ctrl: C, input: &[u8]) -> Vec<u8>
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+    C::Command: Serialize,
+{
+    let mut endpoint = Endpoint::new(ctrl);
+    let mut scratch = vec![0u8; MAX_FRAME];
+    let mut out = Vec::new();
+    let mut rest = input;
+    while !rest.is_empty() {
+        let (used, reply) = endpoint.feed(rest, &mut scratch);
+        if let Some(r) = reply {
+            out.extend_from_slice(&scratch[..r.len]);
+        }
+        rest = rest.get(used..).unwrap_or(&[]);
+    }
+    out
+}
+
+/// The replies of `image`'s endpoint to `input`.
+pub fn replay(image: Image, input: &[u8]) -> Vec<u8> {
+    match image {
+        Image::Follower => replies(Follower::new(), input),
+        Image::Leader => replies(Leader::new(), input),
+        Image::ManipFollower => replies(ManipFollower::new(), input),
+        Image::ManipLeader => replies(ManipLeader::new(), input),
+        Image::ArmFollower => replies(PlanarFollower::new(), input),
+        Image::ArmLeader => replies(PlanarLeader::new(), input),
+        Image::SpatialFollower => replies(SpatialFollower::new(), input),
+        Image::SpatialLeader => replies(SpatialLeader::new(), input),
+    }
+}
+
+/// `tacit replay`: reads `sent`, writes the endpoint's replies to `out`, and says how many bytes.
+pub fn run(image: Image, sent: &Path, out: &Path) -> Result<String> {
+    let input = std::fs::read(sent).with_context(|| format!("cannot read {}", sent.display()))?;
+    let replies = replay(image, &input);
+    std::fs::write(out, &replies).with_context(|| format!("cannot write {}", out.display()))?;
+    Ok(format!("{}: {} bytes in, {} bytes of replies -> {}", sent.display(), input.len(), replies.len(), out.display()))
+}
