@@ -55,6 +55,8 @@ struct Subject<C: Controller> {
     bad: Configure<C::Params>,
     sensors: Vec<C::Sensors>,
     nan: C::Sensors,
+    /// Lines for what the samples cannot show: every variant of enums inside lists, list capacities.
+    extra: Vec<String>,
 }
 
 fn name<C: Controller>() -> String {
@@ -125,6 +127,9 @@ where
                 .collect::<Vec<_>>()
                 .join(" | ")
         ));
+        for l in &self.extra {
+            push(l.clone());
+        }
         lines.join("\n") + "\n"
     }
 
@@ -157,7 +162,12 @@ where
         long.push(0);
         v.raw(&format!("oversized ({} bytes of 0x01, then 0x00)", MAX_FRAME + 1), &long);
         v.raw("lone-delimiter (not a frame: no answer)", &[0x00]);
-        v.send("tick (FRAME_ERROR, frame_errors 7, still held)", 12, &To::<C>::Tick);
+        v.send("tick (FRAME_ERROR, frame_errors 8, still held)", 12, &To::<C>::Tick);
+        v.send("tick-without-sensors (held)", 13, &To::<C>::Tick);
+        v.send("tick-without-sensors (held: the third, hold_ticks = 3)", 14, &To::<C>::Tick);
+        v.send("tick-without-sensors (LinkLost: zero command, seq of the held frame)", 15, &To::<C>::Tick);
+        v.send("sensors (frames return)", 16, &To::<C>::Sensors(s[2]));
+        v.send("tick (steps on it: Running again)", 17, &To::<C>::Tick);
         // Serial-number arithmetic: up to 2³¹ − 1 ahead follows (a gap); 2³¹ ahead counts as behind.
         v.send("sensors (2^31 ahead of 12: not after it, rejected)", 0x8000_000C, &To::<C>::Sensors(s[2]));
         v.send("sensors (2^31 - 12 ahead: a gap, accepted)", 0x8000_0000, &To::<C>::Sensors(s[2]));
@@ -306,7 +316,7 @@ fn mobile_follower() -> Subject<Follower> {
         .map(|i| FollowerSensors { force_n: 40.0 - i as f32, torque_nm: 8.0 - 0.5 * i as f32, ..Default::default() })
         .collect::<Vec<_>>();
     let nan = FollowerSensors { force_n: f32::NAN, ..sensors[0] };
-    Subject { ctrl: Follower::new, cfgs: vec![cfg], bad, sensors, nan }
+    Subject { ctrl: Follower::new, cfgs: vec![cfg], bad, sensors, nan, extra: vec![] }
 }
 
 fn mobile_leader() -> Subject<Leader> {
@@ -327,7 +337,7 @@ fn mobile_leader() -> Subject<Leader> {
         .map(|i| LeaderSensors { x_m: 4.0 - 0.01 * i as f32, y_m: 1.0, theta_rad: 0.3, phi_l_rad: 0.001 * i as f32 })
         .collect::<Vec<_>>();
     let nan = LeaderSensors { theta_rad: f32::INFINITY, ..sensors[0] };
-    Subject { ctrl: Leader::new, cfgs, bad, sensors, nan }
+    Subject { ctrl: Leader::new, cfgs, bad, sensors, nan, extra: vec![] }
 }
 
 fn coordinate_sensors() -> (Vec<manip::ManipSensors>, manip::ManipSensors) {
@@ -346,7 +356,7 @@ fn coordinate_leader() -> Subject<ManipLeader> {
     let mut bad = b1;
     bad.params.impedance.damping_per_s = -1.0;
     let (sensors, nan) = coordinate_sensors();
-    Subject { ctrl: ManipLeader::new, cfgs: vec![adaptive, b1], bad, sensors, nan }
+    Subject { ctrl: ManipLeader::new, cfgs: vec![adaptive, b1], bad, sensors, nan, extra: vec![] }
 }
 
 fn coordinate_follower() -> Subject<ManipFollower> {
@@ -360,7 +370,7 @@ fn coordinate_follower() -> Subject<ManipFollower> {
     let mut bad = ppc;
     bad.params.impedance.damping_per_s = -1.0;
     let (sensors, nan) = coordinate_sensors();
-    Subject { ctrl: ManipFollower::new, cfgs: vec![ppc, baseline, taylor], bad, sensors, nan }
+    Subject { ctrl: ManipFollower::new, cfgs: vec![ppc, baseline, taylor], bad, sensors, nan, extra: vec![] }
 }
 
 fn arm_sensors<const R: usize, const N: usize>() -> (Vec<transport::ArmSensors<R, N>>, transport::ArmSensors<R, N>) {
@@ -376,6 +386,19 @@ fn arm_sensors<const R: usize, const N: usize>() -> (Vec<transport::ArmSensors<R
     (s, nan)
 }
 
+/// The arm images' lists hold one shape per element; their variants and capacities are listed here.
+fn arm_extra() -> Vec<String> {
+    use tacit_controllers::chain::{Joint, MAX_JOINTS};
+    use tacit_controllers::trajectory::{MAX_OBSTACLES, MAX_WAYPOINTS};
+    vec![
+        format!("Joint = {}", [Joint::Revolute, Joint::Prismatic].map(|j| shape(&j)).join(" | ")),
+        format!(
+            "capacity: RobotModel.links <= {MAX_JOINTS}, ArmPath.waypoints <= {MAX_WAYPOINTS}, \
+             FieldParams.obstacles <= {MAX_OBSTACLES}"
+        ),
+    ]
+}
+
 type ArmSc<const R: usize, const N: usize> = tacit_sim::transport::ArmScenario<R, N>;
 
 fn arm_leader<const R: usize, const N: usize>(
@@ -386,8 +409,19 @@ fn arm_leader<const R: usize, const N: usize>(
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.leader.clone() };
     let mut bad = cfg.clone();
     bad.params.arm.ranges.wrench = -1.0;
+    // A potential field for the schema, when the shipped file has none (B2).
+    let mut with_field = cfg.clone();
+    with_field.params.path.field.get_or_insert(transport::FieldParams {
+        goal_m: [1.0, 0.5],
+        obstacles: heapless::Vec::from_slice(&[[0.5, 0.2, 0.1]]).unwrap(),
+        k_attract: 1.0,
+        k_repulse: 0.1,
+        influence_m: 0.3,
+        max_speed_mps: 0.2,
+        max_accel_mps2: 0.5,
+    });
     let (sensors, nan) = arm_sensors::<R, N>();
-    Subject { ctrl, cfgs: vec![cfg], bad, sensors, nan }
+    Subject { ctrl, cfgs: vec![cfg, with_field], bad, sensors, nan, extra: arm_extra() }
 }
 
 fn arm_follower<const R: usize, const N: usize>(
@@ -401,7 +435,7 @@ fn arm_follower<const R: usize, const N: usize>(
     let mut bad = cfg.clone();
     bad.params.arm.ranges.wrench = -1.0;
     let (sensors, nan) = arm_sensors::<R, N>();
-    Subject { ctrl, cfgs: vec![cfg, baseline], bad, sensors, nan }
+    Subject { ctrl, cfgs: vec![cfg, baseline], bad, sensors, nan, extra: arm_extra() }
 }
 
 /// Checks one image's schema text and hash, and returns its vectors.
@@ -431,7 +465,10 @@ fn schema_hashes_and_test_vectors_match_the_code() {
         "# tacit protocol test vectors, generated from the code by tests/tests/protocol.rs (docs/protocol.md).\n\
          # Each `send` block is bytes a host writes (hex, delimiter included) and what they mean; each\n\
          # `reply` block that follows is the robot's answer, in order (`reply none`: no answer).\n\
-         # Sessions run in order within a section, each against one freshly booted image.\n",
+         # Each section is one continuous exchange with one freshly booted image, in order (its second\n\
+         # Hello is a host restart, not a reboot). `means` is Rust's debug notation: f32 values as the\n\
+         # shortest decimal that round-trips, nalgebra vectors as [[a, b, c]] (one column), enum\n\
+         # variants by their Rust names (the schema files give their tags).\n",
     );
     vectors += &check(mobile_follower(), &mut failures);
     vectors += &check(mobile_leader(), &mut failures);
@@ -598,3 +635,18 @@ fn only_a_tick_that_ran_the_law_raises_the_enable_line() {
 }
 
 type ToFollowerMsg = ToRobot<FollowerParams, FollowerSensors>;
+
+/// The varint rules of docs/protocol.md §2, on the decoder: a u16 above 65535 and a u32 varint of
+/// more than 5 bytes are refused; a non-minimal encoding (`80 00` for 0) is accepted.
+#[test]
+fn varints_decode_as_documented() {
+    let de16 = |b: &[u8]| postcard::from_bytes::<u16>(b).ok();
+    let de32 = |b: &[u8]| postcard::from_bytes::<u32>(b).ok();
+    assert_eq!(de32(&[0x80, 0x01]), Some(128));
+    assert_eq!(de32(&[0xff, 0xff, 0xff, 0xff, 0x0f]), Some(u32::MAX));
+    assert_eq!(de32(&[0xff, 0xff, 0xff, 0xff, 0x1f]), None, "above u32::MAX");
+    assert_eq!(de32(&[0x80, 0x80, 0x80, 0x80, 0x80, 0x00]), None, "six bytes");
+    assert_eq!(de16(&[0xff, 0xff, 0x03]), Some(u16::MAX));
+    assert_eq!(de16(&[0x80, 0x80, 0x04]), None, "65536 as a u16");
+    assert_eq!(de32(&[0x80, 0x00]), Some(0), "non-minimal");
+}

@@ -192,6 +192,7 @@ class Schema:
     enums: dict = field(default_factory=dict)  # enum name -> {tag: Variant}; includes ToRobot, FromRobot
     flags: dict = field(default_factory=dict)  # name -> bit
     frame_errors: dict = field(default_factory=dict)  # tag -> kind name
+    capacities: dict = field(default_factory=dict)  # "Struct.field" -> most elements
     header: list = field(default_factory=list)
 
     @property
@@ -227,6 +228,11 @@ class Schema:
                 for alt in line[len("FrameError = ") :].split(" | "):
                     name, tag = alt.rsplit("#", 1)
                     s.frame_errors[int(tag)] = name
+            elif line.startswith("capacity: "):
+                # Bounded lists: "Struct.field <= N, ..." (docs/protocol.md §2).
+                for item in line[len("capacity: ") :].split(", "):
+                    field, cap = item.split(" <= ")
+                    s.capacities[field] = int(cap)
             elif " = " in line:
                 name, alts = line.split(" = ", 1)
                 for alt in alts.split(" | "):
