@@ -139,8 +139,9 @@ pub enum Integration {
     #[default]
     Euler,
     /// p_df ← p_df + Δt ṗ_df + ½Δt² p̈_df, consistent with the p̈_df fed forward in (3.14): the Euler
-    /// step leaves a per-period mismatch whose effect on the tracking error grows with N
-    /// (`docs/n-followers.md` §5).
+    /// step leaves a per-period mismatch whose effect on the tracking error grows like κ(κ − 1)
+    /// (`docs/n-followers.md` §5). The sum is compensated (the f32 rounding of each increment is
+    /// carried to the next), since κ² amplifies that rounding too (§5); a team of N ≥ 3 must use it.
     Taylor2,
 }
 
@@ -395,6 +396,9 @@ struct FollowerState {
     /// κ = (N + r)/(1 + r c_l) (N.5): e = κ(p_o − p_df).
     kappa: f32,
     p_df: f32,
+    /// Taylor2 only: what the f32 sum p_df has not absorbed of its increments (compensated
+    /// summation), so the estimate is p_df + p_df_lo.
+    p_df_lo: f32,
     v_df: f32,
     started: bool,
 }
@@ -476,6 +480,7 @@ impl Controller for ManipFollower {
             dt: 1.0 / cfg.control_rate_hz,
             kappa: error_factor(team.robots as f32, r, team.leader_load_share),
             p_df: 0.0,
+            p_df_lo: 0.0,
             v_df: 0.0,
             started: false,
         });
@@ -505,9 +510,13 @@ impl Controller for ManipFollower {
         if !st.started {
             // p_df(0) = p_o(0): the follower knows where the object starts (§3.3).
             st.p_df = po;
+            st.p_df_lo = 0.0;
             st.started = true;
         }
-        let e = st.kappa * (po - st.p_df);
+        let e = match st.p.estimator {
+            Estimator::Ppc { integration: Integration::Taylor2, .. } => st.kappa * ((po - st.p_df) - st.p_df_lo),
+            _ => st.kappa * (po - st.p_df),
+        };
         let (v_df, a_df, margin, fl) = match st.p.estimator {
             Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps, .. } => {
                 let decay = libm::expf(-decay_per_s * t);
@@ -527,7 +536,12 @@ impl Controller for ManipFollower {
         match st.p.estimator {
             Estimator::Ppc { integration: Integration::Euler, .. } => st.p_df += st.dt * v_df,
             Estimator::Ppc { integration: Integration::Taylor2, .. } => {
-                st.p_df += st.dt * v_df + 0.5 * st.dt * st.dt * a_df;
+                // Kahan: the increment (≈ 3·10⁻⁴ m) loses its low bits against p_df (≈ 0.5 m) every
+                // period, a drift that κ² turns into centimetres at N ≈ 14 (docs/n-followers.md §5).
+                let y = st.dt * v_df + 0.5 * st.dt * st.dt * a_df + st.p_df_lo;
+                let s = st.p_df + y;
+                st.p_df_lo = y - (s - st.p_df);
+                st.p_df = s;
             }
             Estimator::Baseline { .. } => {
                 st.v_df += st.dt * a_df;

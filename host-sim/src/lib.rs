@@ -334,6 +334,8 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
 #[derive(Debug)]
 pub struct TeamRunOutput {
     pub metrics: team::TeamMetrics,
+    /// Every claim of the team kind ([`team::judge`]), judged on this run.
+    pub claims: Vec<(String, transport::Verdict)>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
@@ -343,7 +345,7 @@ pub struct TeamRunOutput {
 /// Runs an N-robot one-coordinate scenario, writing `trace.csv`, `summary.json` and plots (the
 /// plots show the first follower).
 pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<TeamRunOutput> {
-    let ((metrics, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+    let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
         let writer = match dir {
             Some(dir) => Some(team::TeamTrace::new(trace_file(dir, files)?, sc)?),
@@ -369,12 +371,26 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         })?;
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
-        let failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        let claims = team::judge(sc, &metrics);
+        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        failures.extend(
+            claims.iter().filter(|(_, v)| *v != transport::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
+        );
         let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-        write_1d_outputs(opts, dir, &run, metrics.steps, &metrics, &failures, &points, files)?;
-        Ok((metrics, wall_s, failures))
+        if let Some(dir) = dir {
+            let not_drawn =
+                if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
+            let claims_json: Vec<_> = claims
+                .iter()
+                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == transport::Verdict::Holds, "verdict": v}))
+                .collect();
+            let extra =
+                serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
+            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
+        }
+        Ok((metrics, claims, wall_s, failures))
     })?;
-    Ok(TeamRunOutput { metrics, wall_s, files, failures })
+    Ok(TeamRunOutput { metrics, claims, wall_s, files, failures })
 }
 
 /// A one-coordinate run's plots and `summary.json`, into `dir` (nothing without it).

@@ -418,6 +418,9 @@ fn run_team(sc: &tacit_sim::team::TeamScenario, args: RunArgs) -> Result<()> {
     } else {
         out!("  object mass: M̂_o = {:.4} kg fixed (true {:.4} kg)", ms.initial_kg, ms.true_kg);
     }
+    for (claim, verdict) in &r.claims {
+        out!("  [{}] {claim}", verdict.name());
+    }
     print_files(&r.files)?;
     fail_if(&sc.name, &r.failures)
 }

@@ -14,8 +14,8 @@ use crate::sim::LinkKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tacit_controllers::manip::{
-    error_factor, Estimator, ImpedanceParams, ManipCommand, ManipFollower, ManipFollowerParams, ManipLeader,
-    ManipLeaderParams, TeamParams,
+    error_factor, Estimator, ImpedanceParams, Integration, ManipCommand, ManipFollower, ManipFollowerParams,
+    ManipLeader, ManipLeaderParams, TeamParams,
 };
 use tacit_controllers::{flags, Configure, Mode, Reply};
 
@@ -199,6 +199,15 @@ impl TeamScenario {
                         .into(),
                 ));
             }
+        }
+        if n >= 3 && matches!(f0.estimator, Estimator::Ppc { integration: Integration::Euler, .. }) {
+            return Err(invalid(
+                origin,
+                "follower[0].estimator.integration",
+                "is \"euler\": with N ≥ 3 robots the Euler step's mismatch with the fed-forward p̈_df grows like \
+                 κ(κ − 1) and breaks the tracking bound (N.8) (docs/n-followers.md §5); use \"taylor2\""
+                    .into(),
+            ));
         }
         if (share - 1.0).abs() > 1e-6 {
             return Err(invalid(
@@ -732,6 +741,100 @@ pub fn run_checked(
     }
     m.mass.within_1pct_from_s = mass_ok_since;
     Ok(m)
+}
+
+/// Every claim the team kind makes (docs/n-followers.md, docs/adaptive-mass.md), judged on one run:
+/// bounded to the end with no fault; with PPC estimators, every follower's funnel (Theorem 3.1 with κ
+/// of (N.5)), the estimate within ρ_∞ (+5%) (N.7) and the tracking bound (1 − w_l)ρ_∞ (N.8) over the
+/// last quarter (ρ there taken at the quarter's start, ρ_∞ for a long run); with N ≥ 3 the followers' agreement (§4); along gravity with the true mass, each
+/// robot's load share; with the leader's adaptation, M̂_o within 1% of M_o. A claim over samples the
+/// run never reached is not evaluated.
+pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::transport::Verdict)> {
+    use crate::transport::Verdict;
+    let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
+    let every = |kept: bool| Verdict::every_sample(kept, end);
+    let tail = |holds: bool| match (end && m.tail_samples > 0, holds) {
+        (false, _) => Verdict::NotEvaluated,
+        (true, true) => Verdict::Holds,
+        (true, false) => Verdict::Fails,
+    };
+    let mut out = vec![
+        ("the closed chain stays bounded to the end".to_string(), if end { Verdict::Holds } else { Verdict::Fails }),
+        ("no controller fault".to_string(), every(m.fault_ticks == 0)),
+    ];
+    let nf = sc.followers.len();
+    if let (Some(rho_tail), Some(_)) = (sc.rho(0, tail_start_s(sc)), m.track_bound_m) {
+        // ρ is decreasing, so ρ at the last quarter's first sample bounds |e| over all of it (Theorem
+        // 3.1); for a run of tens of seconds it is ρ_∞ to many digits.
+        let bound = (1.0 - sc.leader_weight()) * rho_tail;
+        let violations: u64 = m.followers.iter().map(|f| f.funnel_violations).sum();
+        let max_xi = m.followers.iter().map(|f| f.max_abs_xi).fold(0.0, f64::max);
+        let e_est = m.followers.iter().map(|f| f.tail_max_abs_e_est_m).fold(0.0, f64::max);
+        out.push((
+            format!(
+                "every follower keeps |e| < ρ at every sample, e = κ(p_o − p_df), κ = {:.4} (Theorem 3.1, (N.5)): \
+                 {violations} violations, max |ξ| = {max_xi:.3}",
+                m.kappa
+            ),
+            every(violations == 0),
+        ));
+        out.push((
+            format!("|p_dl − p_df| settles within ρ = {rho_tail:.4} m (+5%) over the last quarter (N.7): {e_est:.4} m"),
+            tail(e_est < 1.05 * rho_tail),
+        ));
+        out.push((
+            format!(
+                "|p_o − p_dl| settles within (1 − w_l)ρ = {bound:.4} m over the last quarter (N.8): {:.4} m",
+                m.tail_max_abs_e_track_m
+            ),
+            tail(m.tail_max_abs_e_track_m < bound),
+        ));
+    }
+    if nf >= 2 {
+        out.push((
+            format!(
+                "the followers hold one estimate, |p_df,j − p_df,k| < 10⁻⁶ m at every sample (§4): {:.1e} m",
+                m.max_follower_disagreement_m
+            ),
+            every(m.max_follower_disagreement_m < 1e-6),
+        ));
+    }
+    let p = &sc.plant;
+    let true_mass = std::iter::once(&sc.leader.impedance)
+        .chain(sc.followers.iter().map(|f| &f.impedance))
+        .all(|i| i.object_mass_kg as f64 == p.object_mass_kg);
+    let weight = p.object_mass_kg * p.gravity_mps2.abs();
+    if sc.leader.mass_adaptation.is_none() && true_mass && weight > 0.0 {
+        let worst = m
+            .followers
+            .iter()
+            .map(|f| f.tail_max_abs_load_residual_n)
+            .fold(m.leader_tail_max_abs_load_residual_n, f64::max);
+        out.push((
+            format!(
+                "each robot carries its share c_i of the load, residual < 1% of the weight {weight:.3} N over the \
+                 last quarter (3.12): {worst:.4} N"
+            ),
+            tail(worst < 0.01 * weight),
+        ));
+    }
+    if sc.leader.mass_adaptation.is_some() {
+        let ms = &m.mass;
+        out.push((
+            format!(
+                "M̂_o settles within 1% of M_o = {} kg over the last quarter (docs/adaptive-mass.md): max |M̂_o − M_o| = {:.4} kg",
+                ms.true_kg, ms.tail_max_abs_error_kg
+            ),
+            tail(ms.tail_max_abs_error_kg < 0.01 * ms.true_kg),
+        ));
+    }
+    out
+}
+
+/// The time of the last quarter's first sample.
+fn tail_start_s(sc: &TeamScenario) -> f64 {
+    let steps = sc.steps();
+    (steps - steps / 4) as f64 / sc.sim.control_rate_hz
 }
 
 /// The `trace.csv` header of an N-robot run with `followers` followers.

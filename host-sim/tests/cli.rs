@@ -213,11 +213,9 @@ fn team_run_prints_per_follower_and_mass_metrics_and_writes_the_n_robot_trace() 
             &["2 robots", "follower 1:", "object mass: M̂_o 0.7000 ->", "projection active on"][..],
         ),
     ] {
-        let text = std::fs::read_to_string(scenarios().join("../manipulator").join(file)).unwrap();
-        let text = text.replace("duration_s = 60.0", "duration_s = 2.0");
-        let sc = dir.join(file);
-        std::fs::write(&sc, text).unwrap();
-        let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).output().unwrap();
+        // The full 60 s: the last-quarter claims are over the settled funnel (a team run takes < 1 s).
+        let sc = scenarios().join("../manipulator").join(file);
+        let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).arg("--trace-every").arg("30").output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let stdout = String::from_utf8(o.stdout).unwrap();
         for n in needles {
@@ -228,14 +226,67 @@ fn team_run_prints_per_follower_and_mass_metrics_and_writes_the_n_robot_trace() 
         for key in ["kappa", "track_bound_m", "followers", "mass", "max_follower_disagreement_m"] {
             assert!(summary["metrics"].get(key).is_some(), "{file}: summary.json lacks metrics.{key}");
         }
+        assert_eq!(summary["status"], "ok", "{file}");
+        let claims = summary["claims"].as_array().unwrap();
+        assert!(claims.len() >= 5 && claims.iter().all(|c| c["holds"] == true), "{file}: {claims:?}");
+        assert!(!stdout.contains("[FAILS]") && stdout.contains("[holds] |p_o − p_dl| settles within"), "{stdout}");
         let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
-        assert_eq!(trace.lines().count(), 2001);
+        assert_eq!(trace.lines().count(), 2002);
     }
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     assert_eq!(
         trace.lines().next().unwrap(),
         "t,p_o,v_o,p_dl,e_track,m_hat,p_df1,e_est1,rho1,F_l,F_f1,U_l,U_f1,status_l,status_f1"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A team file whose claims fail: B5 with its `[leader.mass_adaptation]` table deleted, so every
+/// robot lifts the 1 kg object believing it weighs 0.7 kg. The run itself is fine (bounded, funnels
+/// kept), but the tracking bound (N.8), which assumes the true mass, fails by tens of centimetres:
+/// `tacit run` prints `[FAILS]`, writes the verdicts and `"failed"` in summary.json and exits non-zero.
+#[test]
+fn team_run_exits_non_zero_when_a_claim_fails() {
+    let dir = temp_dir("team-fails");
+    let text = std::fs::read_to_string(scenarios().join("../manipulator/b5-unknown-mass-1d.toml")).unwrap();
+    let cut = "[leader.mass_adaptation]\ngain = 0.02\nmin_kg = 0.25\nmax_kg = 4.0\n";
+    assert!(text.contains(cut));
+    let sc = dir.join("b5-no-adaptation.toml");
+    std::fs::write(&sc, text.replace(cut, "")).unwrap();
+    let out = dir.join("out");
+    let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).arg("--no-plots").output().unwrap();
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(!o.status.success(), "a failed claim must fail the run:\n{stdout}");
+    assert!(stdout.contains("object mass: M̂_o = 0.7000 kg fixed"), "{stdout}");
+    assert!(stdout.contains("[FAILS] |p_o − p_dl| settles within (1 − w_l)ρ"), "{stdout}");
+    assert!(stdout.contains("[holds] every follower keeps |e| < ρ"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    let claims = summary["claims"].as_array().unwrap();
+    let track = claims.iter().find(|c| c["claim"].as_str().unwrap().contains("(N.8)")).unwrap();
+    assert_eq!(track["holds"], false);
+    assert_eq!(track["verdict"], "fails");
+    let tail = summary["metrics"]["tail_max_abs_e_track_m"].as_f64().unwrap();
+    assert!(tail > 0.05, "the wrong mass costs centimetres: {tail} m");
+    let failures = summary["failures"].as_array().unwrap();
+    assert!(failures.iter().any(|f| f.as_str().unwrap().contains("(N.8)")), "{failures:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A team with N ≥ 3 on the Euler step is refused by key before it runs (docs/n-followers.md §5).
+#[test]
+fn team_file_with_euler_and_three_robots_is_refused() {
+    let dir = temp_dir("team-euler");
+    let text = std::fs::read_to_string(scenarios().join("../manipulator/b4-three-robots-1d.toml")).unwrap();
+    assert!(text.contains("integration = \"taylor2\""));
+    let sc = dir.join("b4-euler.toml");
+    std::fs::write(&sc, text.replace("integration = \"taylor2\"", "integration = \"euler\"")).unwrap();
+    let o = tacit().arg("run").arg(&sc).arg("--out").arg(dir.join("out")).output().unwrap();
+    assert!(!o.status.success());
+    let stderr = String::from_utf8(o.stderr).unwrap();
+    assert!(stderr.contains("`follower[0].estimator.integration`") && stderr.contains("taylor2"), "{stderr}");
+    assert!(!dir.join("out").join("summary.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -198,30 +198,82 @@ fn b4_every_follower_keeps_its_funnel_and_settles_near_rho_inf() {
     assert!(m.max_follower_disagreement_m < 1e-6, "followers disagree by {} m", m.max_follower_disagreement_m);
 }
 
-/// (N.8): over the last quarter |p_o − p_dl| stays within (1 − w_l)ρ_∞ (0.0065 m for B4). With the
-/// estimate advanced consistently with its feed-forward (Taylor2), it is at the continuous-time value
-/// (1 − w_l)·|ξ|·ρ_∞ with |ξ| ≈ 0.3, under a third of the bound.
+/// Sets every follower's integration step.
+fn with_integration(mut sc: TeamScenario, step: Integration) -> TeamScenario {
+    for f in &mut sc.followers {
+        if let Estimator::Ppc { integration, .. } = &mut f.estimator {
+            *integration = step;
+        }
+    }
+    sc
+}
+
+/// B4's bodies and estimator with `robots` robots, the leader's share `c_l` and equal follower
+/// shares (the teams of issue 17, as `tools/n_followers/make_team.py` writes them).
+fn team_of(robots: usize, c_l: f32, step: Integration) -> TeamScenario {
+    let b4 = load_team("b4-three-robots-1d");
+    let nf = robots - 1;
+    let mut sc = b4.clone();
+    sc.leader.impedance.load_share = c_l;
+    let c_f = (1.0 - c_l) / nf as f32;
+    sc.followers = (0..nf)
+        .map(|k| {
+            let mut f = b4.followers[0];
+            f.impedance.load_share = c_f;
+            f.impedance.grasp_offset_m = -0.5 + 0.75 * k as f32 / (nf.max(2) - 1) as f32;
+            f.team.robots = robots as u8;
+            f.team.leader_load_share = c_l;
+            f
+        })
+        .collect();
+    sc.plant.robot_mass_kg = vec![1.5; robots];
+    sc.plant.grasp_offset_m =
+        std::iter::once(0.5).chain(sc.followers.iter().map(|f| f.impedance.grasp_offset_m as f64)).collect();
+    with_integration(sc, step)
+}
+
+/// (N.8): over the last quarter |p_o − p_dl| stays within (1 − w_l)ρ_∞ (0.0065 m for B4). B4 advances
+/// its estimate with Taylor2 (docs/n-followers.md §5), so it is at the continuous-time value
+/// (1 − w_l)·|ξ|·ρ_∞ with |ξ| ≈ 0.3, under a third of the bound. The old Euler step (which the
+/// loader now refuses for N ≥ 3) is three times that: the mismatch (N.9) costs κ(κ − 1)·… (N.10).
 #[test]
 fn b4_tracking_error_settles_within_the_derived_bound() {
     let sc = load_team("b4-three-robots-1d");
+    assert!(matches!(sc.followers[0].estimator, Estimator::Ppc { integration: Integration::Taylor2, .. }));
     let bound = sc.track_bound().unwrap();
     assert!((sc.leader_weight() - 0.35).abs() < 1e-6 && (bound - 0.65 * rho_inf(&sc)).abs() < 1e-9);
     let m = run(&sc);
-    assert!(
-        m.tail_max_abs_e_track_m < bound,
-        "tail |p_o − p_dl| = {} vs (1 − w_l)ρ_∞ = {bound}",
-        m.tail_max_abs_e_track_m
-    );
-    let mut t2 = sc.clone();
-    for f in &mut t2.followers {
-        if let Estimator::Ppc { integration, .. } = &mut f.estimator {
-            *integration = Integration::Taylor2;
-        }
-    }
-    let m2 = run(&t2);
-    assert_eq!(m2.followers.iter().map(|f| f.funnel_violations).sum::<u64>(), 0);
-    assert!(m2.tail_max_abs_e_track_m < bound / 3.0, "Taylor2: tail |p_o − p_dl| = {}", m2.tail_max_abs_e_track_m);
-    assert!(m2.tail_max_abs_e_track_m < 0.5 * m.tail_max_abs_e_track_m);
+    assert_eq!(m.followers.iter().map(|f| f.funnel_violations).sum::<u64>(), 0);
+    assert!(m.tail_max_abs_e_track_m < bound / 3.0, "tail |p_o − p_dl| = {} vs {bound}", m.tail_max_abs_e_track_m);
+    let euler = run(&with_integration(sc, Integration::Euler));
+    assert!(euler.tail_max_abs_e_track_m > 2.5 * m.tail_max_abs_e_track_m, "Euler: {}", euler.tail_max_abs_e_track_m);
+}
+
+/// Issue 17: with the Euler step the bound fails once κ grows (N = 11, c_l = 0.2: κ = 10, measured
+/// 13× the bound, with no funnel violation: the object follows the followers' shrunken estimate);
+/// with the changed law (Taylor2, compensated sum) the largest team the loader accepts (16
+/// followers) at the smallest leader share tried keeps it under a third, and its followers agree.
+#[test]
+fn the_bound_holds_for_the_largest_team_and_failed_with_the_euler_step() {
+    let old = team_of(11, 0.2, Integration::Euler);
+    let m = run(&old);
+    let bound = old.track_bound().unwrap();
+    assert!((old.kappa() - 10.0).abs() < 1e-5);
+    assert_eq!(m.followers.iter().map(|f| f.funnel_violations).sum::<u64>(), 0);
+    assert!(m.tail_max_abs_e_track_m > 10.0 * bound, "Euler, N = 11: {} vs {bound}", m.tail_max_abs_e_track_m);
+    let fixed = run(&team_of(11, 0.2, Integration::Taylor2));
+    assert!(fixed.tail_max_abs_e_track_m < bound / 3.0, "Taylor2, N = 11: {}", fixed.tail_max_abs_e_track_m);
+
+    let sc = team_of(team::MAX_FOLLOWERS + 1, 0.2, Integration::Taylor2);
+    assert_eq!(sc.robots(), 17);
+    let m = run(&sc);
+    let bound = sc.track_bound().unwrap();
+    assert!(m.diverged_at_s.is_none() && m.fault_ticks == 0);
+    assert_eq!(m.followers.iter().map(|f| f.funnel_violations).sum::<u64>(), 0);
+    assert!(m.tail_max_abs_e_track_m < bound / 3.0, "N = 17: {} vs {bound}", m.tail_max_abs_e_track_m);
+    assert!(m.max_follower_disagreement_m < 1e-6, "{}", m.max_follower_disagreement_m);
+    let claims = team::judge(&sc, &m);
+    assert!(claims.iter().all(|(_, v)| *v == tacit_sim::transport::Verdict::Holds), "{claims:?}");
 }
 
 /// (N.3)–(N.4): the object settles at Σ w_i p_di with w_i = (1 + r c_i)/(N + r). Over the last quarter
