@@ -141,5 +141,6 @@ if __name__ == "__main__":
         e, x, b = run_sampled(a.robots, a.leader_share, a.law, 1 / a.rate, a.duration, single=a.f32)
     else:
         e, x, b = run_continuous(a.robots, a.leader_share, 0.1 / a.rate, a.duration)
-    print(f"N = {a.robots}, c_l = {a.leader_share:g}, {a.plant}, {a.law}{', f32' if a.f32 else ''}: tail max |p_o - p_dl| = {e:.4f} m, "
+    law = a.law + (", f32" if a.f32 else "") if a.plant == "sampled" else "ideal loop (N.3), RK4"
+    print(f"N = {a.robots}, c_l = {a.leader_share:g}, {a.plant}, {law}: tail max |p_o - p_dl| = {e:.4f} m, "
           f"max |xi| = {x:.3f}, bound (1 - w_l) rho_inf = {b:.4f} m, ratio {e / b:.2f}")
