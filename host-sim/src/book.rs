@@ -347,6 +347,47 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
             },
         ],
     ));
+    // The study of issue 17: B4's bodies and estimator over N × c_l, every team claim judged per cell.
+    let cells: Vec<(usize, f32)> =
+        [2, 3, 5, 9, 13, 17].iter().flat_map(|&n| [0.2f32, 0.5, 0.8].map(move |c| (n, c))).collect();
+    let study: Vec<(usize, f32, crate::team::TeamScenario, crate::team::TeamMetrics)> = cells
+        .par_iter()
+        .map(|&(n, c)| {
+            let sc = b4.sc.with_equal_followers(n, c);
+            let m = crate::team::run(&sc, crate::sim::LinkKind::InProc, &Default::default(), |_| {})?;
+            Ok((n, c, sc, m))
+        })
+        .collect::<Result<_>>()?;
+    claims.extend(rows(
+        &b4.sc.name,
+        "N × c_l study",
+        study
+            .iter()
+            .map(|(n, c, sc, m)| {
+                let judged = crate::team::judge(sc, m);
+                let failed: Vec<&str> = judged
+                    .iter()
+                    .filter(|(_, v)| *v != crate::transport::Verdict::Holds)
+                    .map(|(t, _)| t.as_str())
+                    .collect();
+                let bound = m.track_bound_m.unwrap_or(f64::NAN);
+                Claim {
+                    text: format!(
+                        "N = {n}, c_l = {c}, equal follower shares (κ = {:.3}): all {} team claims hold, (N.8) among them",
+                        m.kappa,
+                        judged.len()
+                    ),
+                    holds: failed.is_empty(),
+                    measured: format!(
+                        "|p_o − p_dl| ≤ {:.4} m against {bound:.4} m ({:.2}×){}",
+                        m.tail_max_abs_e_track_m,
+                        m.tail_max_abs_e_track_m / bound,
+                        if failed.is_empty() { String::new() } else { format!("; failed: {}", failed.join("; ")) }
+                    ),
+                }
+            })
+            .collect(),
+    ));
     for ((adapt, m_hat, _, _), r) in variants.iter().zip(&b5_runs) {
         let m = &r.metrics;
         let c = if *adapt {

@@ -297,6 +297,32 @@ impl TeamScenario {
         self
     }
 
+    /// This team's leader and its first follower's estimator and impedance, made into a team of
+    /// `robots` robots with the leader's share `c_l` and N − 1 equal follower shares, every robot of
+    /// the first follower's inertia, grasps spread over [−0.5, 0.25] m (the teams of issue 17).
+    pub fn with_equal_followers(&self, robots: usize, c_l: f32) -> TeamScenario {
+        let nf = robots.clamp(2, MAX_FOLLOWERS + 1) - 1;
+        let mut sc = self.clone();
+        sc.leader.impedance.load_share = c_l;
+        let c_f = (1.0 - c_l) / nf as f32;
+        sc.followers = (0..nf)
+            .map(|k| {
+                let mut f = self.followers[0];
+                f.impedance.load_share = c_f;
+                f.impedance.grasp_offset_m = -0.5 + 0.75 * k as f32 / (nf.max(2) - 1) as f32;
+                f.team = TeamParams { robots: (nf + 1) as u8, leader_load_share: c_l };
+                f
+            })
+            .collect();
+        let m_f = self.plant.robot_mass_kg.get(1).copied().unwrap_or(self.plant.robot_mass_kg[0]);
+        sc.plant.robot_mass_kg = std::iter::once(self.plant.robot_mass_kg[0]).chain(vec![m_f; nf]).collect();
+        sc.plant.grasp_offset_m = std::iter::once(self.plant.grasp_offset_m[0])
+            .chain(sc.followers.iter().map(|f| f.impedance.grasp_offset_m as f64))
+            .collect();
+        sc.name = format!("{}-n{}-cl{c_l}", self.name, nf + 1);
+        sc
+    }
+
     /// ρ(t) of follower `k`'s PPC estimator, or `None` for the baseline.
     pub fn rho(&self, k: usize, t: f64) -> Option<f64> {
         rho_of(&self.followers[k].estimator, t)

@@ -287,6 +287,12 @@ fn the_n_robot_and_adaptive_mass_figures_hold_their_bounds() {
     assert!((bound - 0.65 * 0.01).abs() < 1e-9, "(1 − w_l)ρ_∞ = {bound}");
     let end = track.points.last().unwrap().0;
     assert!(track.max_abs_after(0.75 * end) < bound);
+    // Issue 17's study: B4's bodies over N ∈ {2, 3, 5, 9, 13, 17} × c_l ∈ {0.2, 0.5, 0.8}, each cell
+    // judged on every team claim, (N.8) among them.
+    let study: Vec<_> = r.claims.iter().filter(|c| c.figure == "N × c_l study").collect();
+    assert_eq!(study.len(), 18, "{study:#?}");
+    assert!(study.iter().all(|c| c.holds && c.claim.contains("(N.8)")), "{study:#?}");
+    assert!(study.iter().any(|c| c.claim.starts_with("N = 17, c_l = 0.2")));
     let mass = r.figures().find(|f| f.slug == "adaptive-mass").expect("the adaptive-mass figure");
     let m = &mass.panels[0];
     for s in m.series.iter().filter(|s| s.label.contains("adaptive")) {
