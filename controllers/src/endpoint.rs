@@ -136,6 +136,17 @@ impl<S: Copy> FramePolicy<S> {
     }
 }
 
+/// The identity an image running `C` reports to `Hello`, and the one a host expects of it.
+pub fn identity_of<C: Controller>() -> Identity {
+    Identity {
+        protocol: PROTOCOL_VERSION,
+        role: C::ROLE,
+        task: C::TASK,
+        schema: C::SCHEMA,
+        max_payload: MAX_PAYLOAD as u16,
+    }
+}
+
 /// One robot's controller behind the frame codec, driven by its own control clock.
 ///
 /// Frames arrive asynchronously through [`Endpoint::feed`]; the control loop runs on
@@ -209,13 +220,7 @@ where
 
     /// The identity this image reports to `Hello`.
     pub fn identity(&self) -> Identity {
-        Identity {
-            protocol: PROTOCOL_VERSION,
-            role: C::ROLE,
-            task: C::TASK,
-            schema: C::SCHEMA,
-            max_payload: MAX_PAYLOAD as u16,
-        }
+        identity_of::<C>()
     }
 
     /// Feeds received bytes up to the first frame they complete; returns how many were consumed and,

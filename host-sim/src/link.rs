@@ -8,8 +8,7 @@ use std::convert::Infallible;
 use std::marker::PhantomData;
 use tacit_controllers::endpoint::{Endpoint, FramePolicy};
 use tacit_controllers::wire::{
-    Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, ToRobot, MAX_FRAME, MAX_PAYLOAD,
-    PROTOCOL_VERSION,
+    Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, ToRobot, MAX_FRAME,
 };
 use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
 
@@ -42,15 +41,7 @@ pub enum LinkError {
 }
 
 /// The identity a host expects of `C`'s image.
-pub fn expected_identity<C: Controller>() -> Identity {
-    Identity {
-        protocol: PROTOCOL_VERSION,
-        role: C::ROLE,
-        task: C::TASK,
-        schema: C::SCHEMA,
-        max_payload: MAX_PAYLOAD as u16,
-    }
-}
+pub use tacit_controllers::endpoint::identity_of as expected_identity;
 
 /// One robot's controller as the simulator sees it.
 ///

@@ -210,6 +210,18 @@ fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, Str
     (got, log)
 }
 
+/// Reads `n` reply frames from the UART and returns the commands among them.
+fn read_replies(st: &mut std::net::TcpStream, n: usize) -> Vec<Command> {
+    let mut got = Vec::new();
+    let mut buf = [0u8; 256];
+    while got.iter().filter(|&&b| b == 0).count() < n {
+        let k = st.read(&mut buf).expect("a reply");
+        assert!(k > 0, "UART closed");
+        got.extend_from_slice(&buf[..k]);
+    }
+    decode_all(&got)
+}
+
 /// The commands among the replies (`Rejected` answers to bad frames are left out).
 fn decode_all(bytes: &[u8]) -> Vec<Command> {
     let mut d = Decoder::new(SeqPolicy::Any);
@@ -494,16 +506,6 @@ fn watchdog_stops_outputs_when_ticks_stop() {
     let opts = options(Some(dir.clone()));
     let mut t = qemu::spawn(&opts, "follower").unwrap();
     let st = t.stream();
-    let read_replies = |st: &mut std::net::TcpStream, n: usize| {
-        let mut got = Vec::new();
-        let mut buf = [0u8; 256];
-        while got.iter().filter(|&&b| b == 0).count() < n {
-            let k = st.read(&mut buf).expect("a reply");
-            assert!(k > 0, "UART closed");
-            got.extend_from_slice(&buf[..k]);
-        }
-        decode_all(&got)
-    };
     st.write_all(&before).unwrap();
     let r = read_replies(st, 4);
     assert_eq!(r[3].status.mode, Mode::Running, "{r:?}");
@@ -564,16 +566,6 @@ fn a_refused_configure_never_raises_the_enable_line() {
     let _ = std::fs::remove_dir_all(&dir);
     let mut t = qemu::spawn(&options(Some(dir.clone())), "follower").unwrap();
     let st = t.stream();
-    let read_replies = |st: &mut std::net::TcpStream, n: usize| {
-        let mut got = Vec::new();
-        let mut buf = [0u8; 256];
-        while got.iter().filter(|&&b| b == 0).count() < n {
-            let k = st.read(&mut buf).expect("a reply");
-            assert!(k > 0, "UART closed");
-            got.extend_from_slice(&buf[..k]);
-        }
-        decode_all(&got)
-    };
     st.write_all(&before).unwrap();
     let r = read_replies(st, 4);
     assert_eq!(r[3].status.mode, Mode::Running, "{r:?}");
