@@ -1,6 +1,7 @@
 //! `tacit report`: run the shipped scenarios and the studies, regenerate the thesis's figures, judge
 //! every claim, and write one self-contained HTML page with the PNG and SVG figures beside it.
 
+use crate::beyond;
 use crate::claims::Claim;
 use crate::figure::{self, Figure};
 use crate::gallery::{self, ArmRun, ManipRun, MobileRun};
@@ -115,7 +116,7 @@ const SPATIAL_FILE: &str = "manipulator/b3-spatial-transport.toml";
 
 /// The thesis-scenario runs [`build`] makes before the studies.
 pub const THESIS_RUNS: u64 =
-    (MOBILE_FILES.len() + MOBILE_1KHZ.len() + TRACKING_FILES.len() + MANIP_FILES.len() + 2 + 5) as u64;
+    (MOBILE_FILES.len() + MOBILE_1KHZ.len() + TRACKING_FILES.len() + MANIP_FILES.len() + 2 + 5) as u64 + beyond::RUNS;
 
 /// Runs everything and builds the figures and the claims table; `tick` is called after each run.
 pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
@@ -284,17 +285,32 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
         ),
     ];
 
-    let mut beyond =
+    let mut tracking_figs =
         vec![gallery::tracking_paths(&a8), gallery::tracking_paths(&a9), gallery::tracking_errors(&[&a8, &a9])];
-    beyond.extend(gallery::mobile_frames(&a9, 3));
+    tracking_figs.extend(gallery::mobile_frames(&a9, 3));
+    // The tracking leader swept over its reference and its start (issue 17), each cell judged.
+    let (a8_text, _) = read(TRACKING_FILES[0])?;
+    let (a9_text, _) = read(TRACKING_FILES[1])?;
+    let tracking = beyond::tracking_study(&[("A8", &a8_text), ("A9", &a9_text)], tick)?;
+    for file in ["A8", "A9"] {
+        tracking_figs.push(beyond::tracking_figure(&tracking, file));
+        let name = if file == "A8" { &a8.sc.name } else { &a9.sc.name };
+        claims.extend(rows(
+            name,
+            "tracking study",
+            tracking.iter().filter(|c| c.file == file).map(beyond::TrackingCell::claim).collect(),
+        ));
+    }
     sections.push(section(
         "Beyond the thesis: trajectory tracking in Scenario A",
         "The closed-loop leader follows a path, not only a point: a sinusoid of 0.5 m amplitude and 6 m \
          wavelength, generated on board, tracked with the linear time-varying chained-form law of De Luca, Oriolo and \
          Samson (Feedback control of a nonholonomic car-like robot, in Robot Motion Planning and Control, \
          LNCIS 229, Springer 1998), on the same chained form (2.59) as the point stabiliser. A9 runs it in \
-         reverse, where the open loop jack-knifes. The follower is unchanged and keeps its funnels.",
-        beyond,
+         reverse, where the open loop jack-knifes. The follower is unchanged and keeps its funnels. The study \
+         varies the reference's amplitude, wavelength and speed and the start, one at a time, and judges every \
+         claim in every cell (rows \"tracking study\"); the README states the ranges.",
+        tracking_figs,
     ));
 
     // N robots and the unknown mass (one coordinate).
@@ -347,44 +363,61 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
             },
         ],
     ));
-    // The study of issue 17: B4's bodies and estimator over N × c_l, every team claim judged per cell.
-    let cells: Vec<(usize, f32)> =
-        [2, 3, 5, 9, 13, 17].iter().flat_map(|&n| [0.2f32, 0.5, 0.8].map(move |c| (n, c))).collect();
-    let study: Vec<(usize, f32, crate::team::TeamScenario, crate::team::TeamMetrics)> = cells
-        .par_iter()
-        .map(|&(n, c)| {
-            let sc = b4.sc.with_equal_followers(n, c);
-            let m = crate::team::run(&sc, crate::sim::LinkKind::InProc, &Default::default(), |_| {})?;
-            Ok((n, c, sc, m))
-        })
-        .collect::<Result<_>>()?;
+    // The studies of issue 17: B4's bodies and estimator over N × c_l, and B5's adaptive mass over
+    // M̂_o(0) × c_l, every team claim judged per cell.
+    let teams = beyond::TEAM_SIZES
+        .iter()
+        .flat_map(|&n| beyond::LEADER_SHARES.map(|c| b4.sc.with_equal_followers(n, c)))
+        .collect();
+    let study = beyond::team_study(teams, tick)?;
     claims.extend(rows(
         &b4.sc.name,
         "N × c_l study",
         study
             .iter()
-            .map(|(n, c, sc, m)| {
-                let judged = crate::team::judge(sc, m);
-                let failed: Vec<&str> = judged
-                    .iter()
-                    .filter(|(_, v)| *v != crate::transport::Verdict::Holds)
-                    .map(|(t, _)| t.as_str())
-                    .collect();
+            .map(|cell| {
+                let (sc, m) = (&cell.sc, &cell.metrics);
                 let bound = m.track_bound_m.unwrap_or(f64::NAN);
-                Claim {
-                    text: format!(
-                        "N = {n}, c_l = {c}, equal follower shares (κ = {:.3}): all {} team claims hold, (N.8) among them",
+                beyond::team_claim(
+                    cell,
+                    format!(
+                        "N = {}, c_l = {}, equal follower shares (κ = {:.3}): all {} team claims hold, (N.8) among them",
+                        sc.robots(),
+                        sc.leader.impedance.load_share,
                         m.kappa,
-                        judged.len()
+                        cell.judged.len()
                     ),
-                    holds: failed.is_empty(),
-                    measured: format!(
-                        "|p_o − p_dl| ≤ {:.4} m against {bound:.4} m ({:.2}×){}",
+                    format!(
+                        "|p_o − p_dl| ≤ {:.4} m against {bound:.4} m ({:.2}×)",
                         m.tail_max_abs_e_track_m,
-                        m.tail_max_abs_e_track_m / bound,
-                        if failed.is_empty() { String::new() } else { format!("; failed: {}", failed.join("; ")) }
+                        m.tail_max_abs_e_track_m / bound
                     ),
-                }
+                )
+            })
+            .collect(),
+    ));
+    let b5_teams = beyond::mass_teams(&b5);
+    let mass_study = beyond::team_study(b5_teams.iter().map(|(_, _, sc)| sc.clone()).collect(), tick)?;
+    claims.extend(rows(
+        &b5.name,
+        "M̂_o(0) × c_l study",
+        b5_teams
+            .iter()
+            .zip(&mass_study)
+            .map(|((ratio, c_l, _), cell)| {
+                let m = &cell.metrics;
+                let bound = m.track_bound_m.unwrap_or(f64::NAN);
+                beyond::team_claim(
+                    cell,
+                    format!(
+                        "M̂_o(0) = {ratio} M_o, c_l = {c_l}: all {} team claims hold, M̂_o within 1% of M_o and (N.8) among them",
+                        cell.judged.len()
+                    ),
+                    format!(
+                        "M̂_o ends at {:.4} kg (true {m_o} kg), last quarter within {:.4} kg; |p_o − p_dl| ≤ {:.4} m against {bound:.4} m",
+                        m.mass.final_kg, m.mass.tail_max_abs_error_kg, m.tail_max_abs_e_track_m
+                    ),
+                )
             })
             .collect(),
     ));

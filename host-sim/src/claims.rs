@@ -7,8 +7,9 @@ use std::f64::consts::FRAC_PI_2;
 use tacit_controllers::LeaderParams;
 
 /// One claim, judged on one run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Claim {
+    #[serde(rename = "claim")]
     pub text: String,
     pub holds: bool,
     /// What was measured, in words and figures.
@@ -191,7 +192,7 @@ pub fn manip(sc: &crate::manip::ManipScenario, m: &crate::manip::ManipMetrics) -
             },
         ),
         tail(
-            format!("|p_dl − p_df| settles within ρ_∞ = {ri} m (+5%), last quarter"),
+            format!("|p_dl − p_df| settles within ρ_∞ = {ri:.4} m (+5%), last quarter"),
             m.tail_max_abs_e_est_m < 1.05 * ri,
             m.tail_max_abs_e_est_m,
         ),
@@ -201,4 +202,9 @@ pub fn manip(sc: &crate::manip::ManipScenario, m: &crate::manip::ManipMetrics) -
             m.tail_max_abs_e_track_m,
         ),
     ]
+}
+
+/// The failures of `tacit run` for these claims: one line per claim that does not hold.
+pub fn failures(claims: &[Claim]) -> Vec<String> {
+    claims.iter().filter(|c| !c.holds).map(|c| format!("{} ({})", c.text, c.measured)).collect()
 }

@@ -249,8 +249,12 @@ where
         };
         if !s.label.is_empty() {
             labelled = true;
-            anno.label(s.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            let anno = anno.label(s.label.as_str());
+            match s.style {
+                // The key drawn as the series is: a marker for markers, a line for lines.
+                Style::Markers => anno.legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled())),
+                _ => anno.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))),
+            };
         }
     }
     if labelled {

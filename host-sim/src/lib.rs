@@ -3,6 +3,7 @@
 //! The data flows one way: sensor models → frame bytes → controller → command bytes → zero-order
 //! hold → plant integration → trace and report.
 
+pub mod beyond;
 pub mod book;
 pub mod claims;
 pub mod closed_chain;
@@ -247,8 +248,12 @@ fn run_mobile(
     }
     bar.finish_and_clear();
     trace.finish(|w| w.finish())?;
+    let claims = claims::all(sc, &metrics);
     let mut summary = report::Summary::new(sc, opts.link.name(), wall_s, metrics);
     summary.fault_counts = sim.fault_counts();
+    summary.failures = claims::failures(&claims);
+    summary.status = if summary.failures.is_empty() { "ok" } else { "failed" };
+    summary.claims = claims;
     if let Some(dir) = dir {
         if opts.plots {
             summary.figures_not_drawn = figures(files, dir, plot::write_plots(dir, &sc.name, &plot.points));
@@ -265,6 +270,8 @@ fn run_mobile(
 #[derive(Debug)]
 pub struct ManipRunOutput {
     pub metrics: manip::ManipMetrics,
+    /// Every claim of the one-coordinate kind ([`claims::manip`]), judged on this run.
+    pub claims: Vec<claims::Claim>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
@@ -303,7 +310,7 @@ fn stop_failures(diverged_at_s: Option<f64>, tail_samples: u64, steps: u64, rate
 
 /// Runs a one-coordinate manipulator scenario, writing `trace.csv`, `summary.json` and plots.
 pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
-    let ((metrics, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+    let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
         let writer = match dir {
             Some(dir) => Some(manip::ManipTrace::new(trace_file(dir, files)?)?),
@@ -322,12 +329,19 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
         })?;
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
-        let failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        let claims = claims::manip(sc, &metrics);
+        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        failures.extend(claims::failures(&claims));
         let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-        write_1d_outputs(opts, dir, &run, metrics.steps, &metrics, &failures, &points, files)?;
-        Ok((metrics, wall_s, failures))
+        if let Some(dir) = dir {
+            let not_drawn =
+                if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
+            let extra = serde_json::json!({ "claims": claims, "metrics": metrics, "figures_not_drawn": not_drawn });
+            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
+        }
+        Ok((metrics, claims, wall_s, failures))
     })?;
-    Ok(ManipRunOutput { metrics, wall_s, files, failures })
+    Ok(ManipRunOutput { metrics, claims, wall_s, files, failures })
 }
 
 /// What one N-robot manipulator run produced.
@@ -391,27 +405,6 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         Ok((metrics, claims, wall_s, failures))
     })?;
     Ok(TeamRunOutput { metrics, claims, wall_s, files, failures })
-}
-
-/// A one-coordinate run's plots and `summary.json`, into `dir` (nothing without it).
-#[allow(clippy::too_many_arguments)]
-fn write_1d_outputs(
-    opts: &RunOptions,
-    dir: Option<&Path>,
-    run: &RunFacts<'_>,
-    steps: u64,
-    metrics: &impl serde::Serialize,
-    failures: &[String],
-    points: &[plot::ManipPoint],
-    files: &mut Vec<PathBuf>,
-) -> Result<()> {
-    if let Some(dir) = dir {
-        let not_drawn =
-            if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, points)) } else { None };
-        let extra = serde_json::json!({ "metrics": metrics, "figures_not_drawn": not_drawn });
-        files.push(write_summary(dir, run, steps, failures, extra)?);
-    }
-    Ok(())
 }
 
 /// What every Scenario B `summary.json` starts with.

@@ -300,6 +300,14 @@ fn check_faults(
 
 /// Ends a run that failed (it stopped early, a claim did not hold or was not evaluated): each
 /// reason on stdout, then a non-zero exit.
+/// Each claim judged on a Scenario A or B1 run, `[holds]` or `[FAILS]`, with what was measured.
+fn print_claims(claims: &[tacit_sim::claims::Claim]) -> Result<()> {
+    for c in claims {
+        out!("  [{}] {}: {}", if c.holds { "holds" } else { "FAILS" }, c.text, c.measured);
+    }
+    Ok(())
+}
+
 fn fail_if(name: &str, failures: &[String]) -> Result<()> {
     if failures.is_empty() {
         return Ok(());
@@ -507,6 +515,7 @@ fn real_main() -> Result<()> {
                     m.funnel_violations,
                     m.max_abs_xi
                 );
+                print_claims(&r.claims)?;
                 print_files(&r.files)?;
                 return fail_if(&sc.name, &r.failures);
             }
@@ -548,8 +557,9 @@ fn real_main() -> Result<()> {
             if m.contact_failure_ticks > 0 {
                 out!("  CONTACT FAILURE: compressed past its maximum on {} ticks", m.contact_failure_ticks);
             }
+            print_claims(&s.claims)?;
             print_files(&r.files)?;
-            Ok(())
+            fail_if(&s.scenario, &s.failures)
         }
         Cmd::List { dir } => {
             let dir = dir.unwrap_or_else(default_scenario_dir);

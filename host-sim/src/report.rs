@@ -272,10 +272,11 @@ pub struct Summary {
     pub funnel_violations: u64,
     pub funnel_violations_after_first: u64,
     pub max_abs_phi_l: f64,
-    /// `"ok"`; a Scenario A run has no claim that can fail it (those of `tacit report` are judged
-    /// there). Scenario B summaries say `"failed"` with `failures`.
+    /// `"ok"`, or `"failed"` when a claim of [`crate::claims::all`] does not hold, with `failures`.
     pub status: &'static str,
     pub failures: Vec<String>,
+    /// Every claim of the run's kind and leader law, judged on it.
+    pub claims: Vec<crate::claims::Claim>,
     /// Why the figures could not be drawn (values beyond what a figure can show), if they could not.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub figures_not_drawn: Option<String>,
@@ -306,6 +307,7 @@ impl Summary {
             max_abs_phi_l: m.max_abs_phi_l_rad,
             status: "ok",
             failures: Vec::new(),
+            claims: Vec::new(),
             figures_not_drawn: None,
             final_state: m.final_state.clone(),
             metrics: m,

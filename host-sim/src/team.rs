@@ -297,6 +297,20 @@ impl TeamScenario {
         self
     }
 
+    /// The same robots with the leader's share `c_l` and the rest split equally among the followers
+    /// (their grasps and bodies unchanged).
+    pub fn with_leader_share(&self, c_l: f32) -> TeamScenario {
+        let mut sc = self.clone();
+        sc.leader.impedance.load_share = c_l;
+        let c_f = (1.0 - c_l) / sc.followers.len().max(1) as f32;
+        let robots = sc.robots() as u8;
+        for f in &mut sc.followers {
+            f.impedance.load_share = c_f;
+            f.team = TeamParams { robots, leader_load_share: c_l };
+        }
+        sc
+    }
+
     /// This team's leader and its first follower's estimator and impedance, made into a team of
     /// `robots` robots with the leader's share `c_l` and N − 1 equal follower shares, every robot of
     /// the first follower's inertia, grasps spread over [−0.5, 0.25] m (the teams of issue 17).

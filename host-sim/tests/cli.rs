@@ -58,7 +58,12 @@ fn run_writes_trace_summary_and_plots() {
     let out_dir = dir.join("out");
     for link in ["inproc", "bytes"] {
         let o = tacit().args(["run"]).arg(&sc).args(["--link", link, "--out"]).arg(&out_dir).output().unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // 2 s is too short for the follower to align (2.23): that claim fails, the run says so and
+        // exits non-zero, and everything is still written.
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(!o.status.success() && stdout.contains("[FAILS] the follower aligns"), "{stdout}");
+        assert!(stdout.contains("[holds] 0 < F − F_d < ρ_f"), "{stdout}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("the run failed (2 reasons"), "{stdout}");
         let trace = std::fs::read_to_string(out_dir.join("trace.csv")).unwrap();
         let mut lines = trace.lines();
         assert_eq!(
@@ -89,6 +94,8 @@ fn run_writes_trace_summary_and_plots() {
         assert_eq!(summary["link"], link);
         assert_eq!(summary["steps"], 10_000);
         assert_eq!(summary["funnel_violations"], 0);
+        assert_eq!(summary["status"], "failed");
+        assert_eq!(summary["claims"].as_array().unwrap().len(), 3, "A1's scripted leader: the follower's three");
         assert!(summary["final"]["x_l_m"].as_f64().unwrap() > 2.0);
         for png in ["trajectories.png", "funnels.png", "phi_l.png", "inputs.png"] {
             let bytes = std::fs::read(out_dir.join(png)).unwrap();
@@ -274,6 +281,75 @@ fn team_run_exits_non_zero_when_a_claim_fails() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Scenario A: A8 at 1.2 m/s, past the speed at which the study finds the follower's funnel breaks,
+/// is judged on every claim of its kind: `[FAILS]` on the funnel, a non-zero exit, and the claims
+/// in `summary.json`.
+#[test]
+fn mobile_run_exits_non_zero_when_a_claim_fails() {
+    let dir = temp_dir("mobile-fails");
+    let text = std::fs::read_to_string(scenarios().join("a8-closed-loop-tracking.toml")).unwrap();
+    assert!(text.contains("speed_x_mps = 0.2\n"));
+    let sc = dir.join("a8-fast.toml");
+    std::fs::write(&sc, text.replace("speed_x_mps = 0.2\n", "speed_x_mps = 1.2\n")).unwrap();
+    let out = dir.join("out");
+    let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).arg("--no-plots").output().unwrap();
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(!o.status.success(), "a failed claim must fail the run:\n{stdout}");
+    assert!(stdout.contains("[FAILS] 0 < F − F_d < ρ_f and |T| < ρ_τ at every sample after the first"), "{stdout}");
+    assert!(stdout.contains("[holds] |φ_l| < π/2 throughout"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    let claims = summary["claims"].as_array().unwrap();
+    assert_eq!(claims.len(), 5, "{claims:?}");
+    let funnel = claims.iter().find(|c| c["claim"].as_str().unwrap().contains("Theorem 2.1")).unwrap();
+    assert_eq!(funnel["holds"], false);
+    assert!(funnel["measured"].as_str().unwrap().contains("violations"));
+    assert!(summary["failures"].as_array().unwrap().iter().any(|f| f.as_str().unwrap().contains("Theorem 2.1")));
+    // The shipped file itself holds every claim and exits 0.
+    let ok = tacit()
+        .arg("run")
+        .arg(scenarios().join("a8-closed-loop-tracking.toml"))
+        .arg("--out")
+        .arg(dir.join("ok"))
+        .arg("--no-plots")
+        .output()
+        .unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stdout));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("ok").join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "ok");
+    assert!(summary["claims"].as_array().unwrap().iter().all(|c| c["holds"] == true));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// B1: a funnel too narrow for its gain (ρ_∞ = 0.002 m, k = 1 m/s, the cell where study 3 finds it
+/// broken) fails Theorem 3.1's claim, and the run exits non-zero.
+#[test]
+fn manip_run_exits_non_zero_when_a_claim_fails() {
+    let dir = temp_dir("manip-fails");
+    let text = std::fs::read_to_string(scenarios().join("../manipulator/b1-sinusoid-1d.toml")).unwrap();
+    let mut t: toml::Table = text.parse().unwrap();
+    let est = t["follower"]["estimator"].as_table().unwrap().clone();
+    let mut est = est;
+    est.insert("rho_inf_m".into(), toml::Value::Float(0.002));
+    est.insert("gain_mps".into(), toml::Value::Float(1.0));
+    t["follower"].as_table_mut().unwrap().insert("estimator".into(), toml::Value::Table(est));
+    let sc = dir.join("b1-narrow.toml");
+    std::fs::write(&sc, toml::to_string(&t).unwrap()).unwrap();
+    let out = dir.join("out");
+    let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).arg("--no-plots").output().unwrap();
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(!o.status.success(), "a failed claim must fail the run:\n{stdout}");
+    assert!(stdout.contains("[FAILS] |e| < ρ at every sample (Theorem 3.1)"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    let claims = summary["claims"].as_array().unwrap();
+    assert!(claims.iter().any(|c| c["claim"].as_str().unwrap().contains("Theorem 3.1") && c["holds"] == false));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A team with N ≥ 3 on the Euler step is refused by key before it runs (docs/n-followers.md §5).
 #[test]
 fn team_file_with_euler_and_three_robots_is_refused() {
@@ -299,7 +375,11 @@ fn manipulator_run_writes_the_one_coordinate_trace() {
     std::fs::write(&sc, text).unwrap();
     let out = dir.join("out");
     let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 2 s is too short for the last-quarter claims (the estimate still converging): they fail, the
+    // run exits non-zero, and everything is still written.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(!o.status.success() && stdout.contains("[FAILS] |p_dl − p_df| settles within ρ_∞ = 0.0100 m"), "{stdout}");
+    assert!(stdout.contains("[holds] |e| < ρ at every sample (Theorem 3.1)"), "{stdout}");
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let mut lines = trace.lines();
     assert_eq!(lines.next().unwrap(), "t,p_o,v_o,p_dl,p_df,e_track,e_est,rho,F_l,F_f,U_l,U_f,status_l,status_f");

@@ -1,7 +1,7 @@
 //! The `tacit` binary at the edges (issue 11): failed and concurrent runs, write errors, runs that
 //! stop early, oversized and missing files, broken pipes, and what `check` refuses.
 
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -35,6 +35,12 @@ fn edited(dir: &Path, shipped: &str, edits: &[(&str, &str)]) -> PathBuf {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The run went to its end and wrote its outputs: it succeeded, or only its claims failed (a short
+/// run has not converged yet), which exits 1 saying that summary.json records the failure.
+fn completed(o: &Output) -> bool {
+    o.status.success() || (o.status.code() == Some(1) && stderr(o).contains("summary.json says \"status\": \"failed\""))
 }
 
 fn stdout(o: &Output) -> String {
@@ -97,7 +103,7 @@ fn a_failed_run_leaves_no_stale_outputs_beside_it() {
         let out = dir.join("out");
         let _ = std::fs::remove_dir_all(&out);
         let o = tacit().arg("run").arg(&sc).arg("--out").arg(&out).output().unwrap();
-        assert!(o.status.success(), "{}: {}", sc.display(), stderr(&o));
+        assert!(completed(&o), "{}: {}", sc.display(), stderr(&o));
         for f in figures.iter().chain(&["summary.json", "trace.csv"]) {
             assert!(out.join(f).is_file(), "{}: the first run wrote no {f}", sc.display());
         }
@@ -113,7 +119,7 @@ fn a_failed_run_leaves_no_stale_outputs_beside_it() {
         assert!(marker.contains("File too large"), "{}: FAILED says {marker}", sc.display());
         // The next good run clears the marker.
         let o = tacit().arg("run").arg(&sc).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
-        assert!(o.status.success(), "{}: {}", sc.display(), stderr(&o));
+        assert!(completed(&o), "{}: {}", sc.display(), stderr(&o));
         assert!(!out.join("FAILED").exists() && out.join("summary.json").is_file(), "{}", sc.display());
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -127,7 +133,7 @@ fn a_killed_run_leaves_no_summary_of_an_earlier_run() {
     let out = dir.join("out");
     let short = edited(&dir, "mobile/a1-follower-manoeuvres.toml", &[("duration_s = 25.0", "duration_s = 1.0")]);
     let o = tacit().arg("run").arg(&short).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(completed(&o), "{}", stderr(&o));
     assert!(out.join("summary.json").is_file());
     // 4 s of A5 at 200 kHz: long enough to kill it halfway.
     let long = edited(
@@ -156,7 +162,7 @@ fn a_killed_run_leaves_no_summary_of_an_earlier_run() {
     assert!(!out.join("summary.json").exists(), "the killed run's folder holds a summary.json");
     // The lock it left behind is stale (its process is gone): the next run takes the folder.
     let o = tacit().arg("run").arg(&short).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(completed(&o), "{}", stderr(&o));
     assert!(out.join("summary.json").is_file());
     let left: Vec<_> = std::fs::read_dir(&out).unwrap().flatten().map(|e| e.file_name()).collect();
     assert!(
@@ -194,8 +200,10 @@ fn a_second_run_into_a_busy_folder_is_refused() {
     std::thread::sleep(Duration::from_millis(200));
     assert!(first.try_wait().unwrap().is_none(), "the long run ended before the second started");
     let second = tacit().arg("run").arg(&short).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
-    let first = wait_at_most(first, Duration::from_secs(300), "the first run");
-    assert!(first.status.success(), "the first run failed: {}", stderr(&first));
+    let mut first = wait_at_most(first, Duration::from_secs(300), "the first run");
+    // Its stderr was taken to read the first line: hand the rest back to the output.
+    first_err.read_to_end(&mut first.stderr).unwrap();
+    assert!(completed(&first), "the first run failed: {}", stderr(&first));
     assert!(!second.status.success(), "the second run into a busy folder succeeded: {}", stdout(&second));
     let err = stderr(&second);
     assert!(err.contains(&out.display().to_string()) && err.contains("in use"), "{err}");
@@ -220,7 +228,7 @@ fn a_stale_lock_is_taken_over() {
     std::fs::write(out.join(".tacit.lock"), format!("{pid}\n")).unwrap();
     let short = edited(&dir, "mobile/a1-follower-manoeuvres.toml", &[("duration_s = 25.0", "duration_s = 1.0")]);
     let o = tacit().arg("run").arg(&short).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(completed(&o), "{}", stderr(&o));
     assert!(out.join("summary.json").is_file() && !out.join(".tacit.lock").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -415,7 +423,7 @@ fn check_refuses_what_run_refuses_on_the_default_link() {
         .arg(dir.join("out"))
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(completed(&o), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -427,7 +435,7 @@ fn the_final_block_is_the_last_sample() {
     let sc = edited(&dir, "mobile/a1-follower-manoeuvres.toml", &[("duration_s = 25.0", "duration_s = 0.5")]);
     let out = dir.join("out");
     let o = tacit().arg("run").arg(&sc).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(completed(&o), "{}", stderr(&o));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();

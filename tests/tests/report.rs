@@ -293,6 +293,13 @@ fn the_n_robot_and_adaptive_mass_figures_hold_their_bounds() {
     assert_eq!(study.len(), 18, "{study:#?}");
     assert!(study.iter().all(|c| c.holds && c.claim.contains("(N.8)")), "{study:#?}");
     assert!(study.iter().any(|c| c.claim.starts_with("N = 17, c_l = 0.2")));
+    // And the adaptive mass over M̂_o(0) ∈ {0.5, 0.75, 1.25, 1.5} M_o × c_l ∈ {0.2, 0.5, 0.8}.
+    let study: Vec<_> = r.claims.iter().filter(|c| c.figure == "M̂_o(0) × c_l study").collect();
+    assert_eq!(study.len(), 12, "{study:#?}");
+    assert!(study.iter().all(|c| c.holds && c.claim.contains("M̂_o within 1%")), "{study:#?}");
+    for start in ["M̂_o(0) = 0.5 M_o, c_l = 0.2", "M̂_o(0) = 1.5 M_o, c_l = 0.8"] {
+        assert!(study.iter().any(|c| c.claim.starts_with(start)), "no cell {start}");
+    }
     let mass = r.figures().find(|f| f.slug == "adaptive-mass").expect("the adaptive-mass figure");
     let m = &mass.panels[0];
     for s in m.series.iter().filter(|s| s.label.contains("adaptive")) {
@@ -309,5 +316,44 @@ fn the_n_robot_and_adaptive_mass_figures_hold_their_bounds() {
         } else {
             assert!(tail > 10.0 * b, "{}: {tail}", s.label);
         }
+    }
+}
+
+#[test]
+fn the_tracking_study_judges_every_cell_and_the_readme_states_its_ranges() {
+    use tacit_sim::beyond::{tracking_range, tracking_ranges_table, TRACKING_PARAMS};
+    let r = report();
+    let rows: Vec<_> = r.claims.iter().filter(|c| c.figure == "tracking study").collect();
+    let cells: usize = TRACKING_PARAMS.iter().map(|p| p.values.len()).sum();
+    assert_eq!(rows.len(), 2 * cells);
+    // Every row holds: inside its stated range every claim of the run holds, outside a claim fails.
+    assert!(rows.iter().all(|c| c.holds), "{:#?}", rows.iter().filter(|c| !c.holds).collect::<Vec<_>>());
+    for (file, scenario) in [("A8", "a8-closed-loop-tracking"), ("A9", "a9-closed-loop-tracking-backward")] {
+        for p in TRACKING_PARAMS {
+            let (lo, hi) = tracking_range(file, p.key).expect("a stated range");
+            let mine: Vec<_> = rows
+                .iter()
+                .filter(|c| c.scenario == scenario && c.claim.starts_with(&format!("{} = ", p.name)))
+                .collect();
+            assert_eq!(mine.len(), p.values.len(), "{file} {}", p.key);
+            let inside = mine.iter().filter(|c| c.claim.contains("inside the stated range")).count();
+            let expect = p.values.iter().filter(|&&v| v >= lo && v <= hi).count();
+            assert_eq!(inside, expect, "{file} {}", p.key);
+            // The range contains the shipped point and ends where a grid value fails.
+            assert!(expect >= 2, "{file} {}: a range of one cell", p.key);
+            for c in mine.iter().filter(|c| c.claim.contains("outside")) {
+                assert!(c.measured.contains("fails:"), "{file}: {} holds outside the range", c.claim);
+            }
+        }
+    }
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    assert!(
+        readme.contains(&tracking_ranges_table()),
+        "README's tracking-range table differs from:\n{}",
+        tracking_ranges_table()
+    );
+    for slug in ["study-tracking-a8", "study-tracking-a9"] {
+        let f = r.figures().find(|f| f.slug == slug).unwrap_or_else(|| panic!("no figure {slug}"));
+        assert_eq!(f.panels.len(), TRACKING_PARAMS.len());
     }
 }
