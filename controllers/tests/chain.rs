@@ -2,7 +2,7 @@
 //! differences, and energy conservation along a simulated free motion.
 
 use nalgebra::{Matrix3, SVector, Vector3};
-use tacit_controllers::chain::{Chain, Joint, Link};
+use tacit_controllers::manip::chain::{Chain, Joint, Link};
 
 const N: usize = 6;
 

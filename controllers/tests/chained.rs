@@ -1,7 +1,7 @@
-//! Unit checks of `tacit_controllers::chained`.
+//! Unit checks of `tacit_controllers::mobile::chained`.
 
-use tacit_controllers::chained::*;
 use tacit_controllers::config::Reason;
+use tacit_controllers::mobile::chained::*;
 #[test]
 fn spec_table_values() {
     let g3 = design3(0.2, [-0.5, -0.5]).unwrap();

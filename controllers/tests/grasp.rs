@@ -1,7 +1,7 @@
 //! The grasp matrix and the internal-force projector (3.9).
 
 use nalgebra::{SVector, Vector2, Vector3};
-use tacit_controllers::grasp::*;
+use tacit_controllers::manip::grasp::*;
 
 #[test]
 fn object_jacobian_maps_object_twist_to_grasp_velocity() {

@@ -3,9 +3,9 @@
 //! bad parameters by name.
 
 use nalgebra::{Matrix3, Vector2, Vector4};
-use tacit_controllers::chained::{design_tracking, TrackingGains};
 use tacit_controllers::config::Reason;
-use tacit_controllers::leader::CarChart;
+use tacit_controllers::mobile::chained::{design_tracking, TrackingGains};
+use tacit_controllers::mobile::leader::CarChart;
 use tacit_controllers::*;
 
 fn params() -> TrackingParams {

@@ -1,7 +1,7 @@
 //! The leader's trajectory generators.
 
 use nalgebra::{SVector, Vector2, Vector3};
-use tacit_controllers::trajectory::{Obstacle, PotentialField, Waypoints};
+use tacit_controllers::manip::trajectory::{Obstacle, PotentialField, Waypoints};
 
 #[test]
 fn waypoints_pass_through_each_point_at_its_time_smoothly() {

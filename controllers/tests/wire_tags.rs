@@ -1,7 +1,7 @@
 //! The endpoint parses `ToRobot`'s variant tags by hand (to decode a sensor frame without moving the
 //! parameter-sized enum): the tags it expects must be the ones postcard writes.
 
-use tacit_controllers::wire::ToRobot;
+use tacit_controllers::protocol::wire::ToRobot;
 use tacit_controllers::Configure;
 
 fn tag(m: &ToRobot<(), ()>) -> Vec<u8> {

@@ -18,8 +18,8 @@ use cortex_m_semihosting::{debug, hprintln};
 use embedded_hal::digital::OutputPin;
 use embedded_io::Write;
 use serde::de::DeserializeOwned;
-use tacit_controllers::endpoint::{Endpoint, Event, Tick};
-use tacit_controllers::wire::MAX_FRAME;
+use tacit_controllers::protocol::endpoint::{Endpoint, Event, Tick};
+use tacit_controllers::protocol::wire::MAX_FRAME;
 use tacit_controllers::{ConfigError, Configure, Controller, Mode, Reply};
 
 #[cfg(feature = "defmt")]
@@ -48,8 +48,8 @@ pub struct Timed<C> {
 }
 
 impl<C: Controller> Controller for Timed<C> {
-    const ROLE: tacit_controllers::wire::Role = C::ROLE;
-    const TASK: tacit_controllers::wire::Task = C::TASK;
+    const ROLE: tacit_controllers::protocol::identity::Role = C::ROLE;
+    const TASK: tacit_controllers::protocol::identity::Task = C::TASK;
     const SCHEMA: u32 = C::SCHEMA;
     type Params = C::Params;
     type Sensors = C::Sensors;
@@ -88,7 +88,7 @@ fn mode_name(m: Mode) -> &'static str {
 /// which answers every completed frame except a sensor frame with exactly one reply: the
 /// configuration's acknowledgement, the tick's command, the image's identity for a `Hello`, or a
 /// `Rejected` reply for a rejected frame (counted in the status word too). The actuator-enable line
-/// follows the endpoint's policy ([`tacit_controllers::endpoint::Reply::enable`]): only a tick that
+/// follows the endpoint's policy ([`tacit_controllers::protocol::endpoint::Reply::enable`]): only a tick that
 /// ran the law raises it. Nothing here can panic on bad input.
 pub fn run<C>(role: &'static str, ctrl: C) -> !
 where

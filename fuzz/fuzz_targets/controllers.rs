@@ -9,14 +9,14 @@
 
 use libfuzzer_sys::fuzz_target;
 use nalgebra::SVector;
-use tacit_controllers::chain::Joint;
-use tacit_controllers::manip::{
-    Estimator, ImpedanceParams, Integration, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams,
-    ManipSensors, MassAdaptation, SinusoidParams, TeamParams,
-};
-use tacit_controllers::transport::{
+use tacit_controllers::manip::arms::{
     ArmCommand, ArmEstimator, ArmFollowerParams, ArmImpedance, ArmLeaderParams, ArmLink, ArmParams, ArmPath, ArmRanges,
     ArmSensors, ObjectModel, PlanarFollower, PlanarLeader, Posture, RobotModel, Waypoint,
+};
+use tacit_controllers::manip::chain::Joint;
+use tacit_controllers::manip::one_d::{
+    Estimator, ImpedanceParams, Integration, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams,
+    ManipSensors, MassAdaptation, SinusoidParams, TeamParams,
 };
 use tacit_controllers::{
     ClosedLoopParams, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderParams,

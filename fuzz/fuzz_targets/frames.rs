@@ -6,8 +6,9 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use tacit_controllers::endpoint::Endpoint;
-use tacit_controllers::wire::{encode, Decoder, FromMobile, FromRobot, SeqPolicy, ToFollower, ToLeader, MAX_FRAME};
+use tacit_controllers::mobile::{FromMobile, ToFollower, ToLeader};
+use tacit_controllers::protocol::endpoint::Endpoint;
+use tacit_controllers::protocol::wire::{encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
 use tacit_controllers::{Command, Follower, Leader};
 
 fn reencodes<M: serde::Serialize + serde::de::DeserializeOwned + PartialEq + core::fmt::Debug>(data: &[u8]) {

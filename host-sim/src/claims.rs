@@ -147,16 +147,16 @@ pub fn all(sc: &Scenario, m: &Metrics) -> Vec<Claim> {
 }
 
 /// ρ_∞ of a PPC follower's estimator; `None` for the baseline.
-pub fn ppc_rho_inf(f: &tacit_controllers::manip::ManipFollowerParams) -> Option<f64> {
+pub fn ppc_rho_inf(f: &tacit_controllers::manip::one_d::ManipFollowerParams) -> Option<f64> {
     match f.estimator {
-        tacit_controllers::manip::Estimator::Ppc { rho_inf_m, .. } => Some(rho_inf_m as f64),
-        tacit_controllers::manip::Estimator::Baseline { .. } => None,
+        tacit_controllers::manip::one_d::Estimator::Ppc { rho_inf_m, .. } => Some(rho_inf_m as f64),
+        tacit_controllers::manip::one_d::Estimator::Baseline { .. } => None,
     }
 }
 
 /// B1's tracking bound ((c_f + 1)/3)ρ_∞ of (3.17)/(3.27), where |p_o − p_dl| settles (Corollary 3.2);
 /// `None` for the baseline.
-pub fn b1_track_bound(f: &tacit_controllers::manip::ManipFollowerParams) -> Option<f64> {
+pub fn b1_track_bound(f: &tacit_controllers::manip::one_d::ManipFollowerParams) -> Option<f64> {
     Some((f.impedance.load_share as f64 + 1.0) / 3.0 * ppc_rho_inf(f)?)
 }
 

@@ -15,8 +15,8 @@
 //! The object's orientation is a rotation matrix, integrated through the exponential map.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, SMatrix, SVector, Vector3};
-use tacit_controllers::chain::Chain;
-use tacit_controllers::transport::{select, select_rows, select_square, stack, task_rows};
+use tacit_controllers::manip::arms::{select, select_rows, select_square, stack, task_rows};
+use tacit_controllers::manip::chain::Chain;
 
 /// One robot of the chain and where it holds the object.
 #[derive(Clone, Debug)]
@@ -91,7 +91,7 @@ pub fn task_jacobian<const R: usize, const N: usize>(full: &SMatrix<f64, 6, N>) 
 
 /// J_oi of (3.3) for the world-axes lever `l`, task rows and columns.
 pub fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
-    select_square(&tacit_controllers::grasp::spatial_object_jacobian(l))
+    select_square(&tacit_controllers::manip::grasp::spatial_object_jacobian(l))
 }
 
 /// An end effector's pose as (position; rotation vector) in world axes.

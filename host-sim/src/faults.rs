@@ -8,7 +8,7 @@
 //!   silent intervals, and their bytes damaged (bit flips, inserted garbage: byte links only);
 //!   command frames delayed or dropped on the way back (the actuator then keeps the last command).
 //!
-//! The robot's answer to a missing frame is its own (see `tacit_controllers::endpoint`).
+//! The robot's answer to a missing frame is its own (see `tacit_controllers::protocol::endpoint`).
 
 use crate::link::{LinkError, RobotLink, Wire};
 use crate::scenario::{invalid, num, ScenarioError};
@@ -148,9 +148,9 @@ macro_rules! channels {
 
 channels!(tacit_controllers::FollowerSensors: force_n, torque_nm, odom_x_m, odom_y_m, odom_theta_rad);
 channels!(tacit_controllers::LeaderSensors: x_m, y_m, theta_rad, phi_l_rad);
-channels!(tacit_controllers::manip::ManipSensors: position_m, velocity_mps, force_n);
+channels!(tacit_controllers::manip::one_d::ManipSensors: position_m, velocity_mps, force_n);
 
-impl<const R: usize, const N: usize> Channels for tacit_controllers::transport::ArmSensors<R, N> {
+impl<const R: usize, const N: usize> Channels for tacit_controllers::manip::arms::ArmSensors<R, N> {
     fn names() -> Vec<String> {
         let suffix = if R == 3 { &["x", "y", "rz"][..] } else { &["x", "y", "z", "rx", "ry", "rz"][..] };
         (1..=N)

@@ -6,8 +6,8 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::convert::Infallible;
 use std::marker::PhantomData;
-use tacit_controllers::endpoint::{Endpoint, FramePolicy};
-use tacit_controllers::wire::{
+use tacit_controllers::protocol::endpoint::{Endpoint, FramePolicy};
+use tacit_controllers::protocol::wire::{
     Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, ToRobot, MAX_FRAME,
 };
 use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
@@ -41,7 +41,7 @@ pub enum LinkError {
 }
 
 /// The identity a host expects of `C`'s image.
-pub use tacit_controllers::endpoint::identity_of as expected_identity;
+pub use tacit_controllers::protocol::endpoint::identity_of as expected_identity;
 
 /// One robot's controller as the simulator sees it.
 ///

@@ -9,7 +9,7 @@ use crate::link::{LinkError, RobotLink};
 use crate::sim::LinkKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use tacit_controllers::manip::{
+use tacit_controllers::manip::one_d::{
     Estimator, ImpedanceParams, Integration, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams,
     ManipSensors, MassAdaptation, SinusoidParams, TeamParams,
 };
@@ -236,7 +236,7 @@ impl ManipScenario {
         (self.sim.duration_s * self.sim.control_rate_hz).round() as u64
     }
 
-    /// κ = (2 + r)/(1 + r c_l): the follower's error is e = κ(p_o − p_df) (see `tacit_controllers::manip`).
+    /// κ = (2 + r)/(1 + r c_l): the follower's error is e = κ(p_o − p_df) (see `tacit_controllers::manip::one_d`).
     pub fn kappa(&self) -> f64 {
         let i = &self.follower.impedance;
         let r = i.object_mass_kg as f64 / i.target_inertia_kg as f64;
@@ -293,8 +293,8 @@ pub struct ManipRecord {
     /// Grasp forces at the sample (under the previous command), as the wrists measured them.
     pub f_l: f64,
     pub f_f: f64,
-    pub cmd_l: tacit_controllers::manip::ManipCommand,
-    pub cmd_f: tacit_controllers::manip::ManipCommand,
+    pub cmd_l: tacit_controllers::manip::one_d::ManipCommand,
+    pub cmd_f: tacit_controllers::manip::one_d::ManipCommand,
     pub rho: Option<f64>,
 }
 

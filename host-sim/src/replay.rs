@@ -8,10 +8,10 @@ use clap::ValueEnum;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::path::Path;
-use tacit_controllers::endpoint::Endpoint;
-use tacit_controllers::manip::{ManipFollower, ManipLeader};
-use tacit_controllers::transport::{PlanarFollower, PlanarLeader, SpatialFollower, SpatialLeader};
-use tacit_controllers::wire::MAX_FRAME;
+use tacit_controllers::manip::arms::{PlanarFollower, PlanarLeader, SpatialFollower, SpatialLeader};
+use tacit_controllers::manip::one_d::{ManipFollower, ManipLeader};
+use tacit_controllers::protocol::endpoint::Endpoint;
+use tacit_controllers::protocol::wire::MAX_FRAME;
 use tacit_controllers::{Controller, Follower, Leader};
 
 /// The controller behind the endpoint, named as the firmware images are (and `spatial-*`, which has

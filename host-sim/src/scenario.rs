@@ -272,18 +272,18 @@ fn parse_leader(text: &str, origin: &str, table: &toml::Table) -> Result<LeaderP
         "tracking" => LeaderParams::Tracking(checked::<TrackingParams>(text, origin, table)?),
         "scripted" => {
             let s: ScriptedToml = checked(text, origin, table)?;
-            if s.turns.len() > tacit_controllers::leader::MAX_TURNS {
+            if s.turns.len() > tacit_controllers::mobile::leader::MAX_TURNS {
                 return Err(invalid(
                     origin,
                     "leader.turns",
                     format!(
                         "has {} entries; at most {} are supported",
                         s.turns.len(),
-                        tacit_controllers::leader::MAX_TURNS
+                        tacit_controllers::mobile::leader::MAX_TURNS
                     ),
                 ));
             }
-            let mut turns = [Turn::default(); tacit_controllers::leader::MAX_TURNS];
+            let mut turns = [Turn::default(); tacit_controllers::mobile::leader::MAX_TURNS];
             turns[..s.turns.len()].copy_from_slice(&s.turns);
             LeaderParams::Scripted(ScriptedParams {
                 speed_mps: s.speed_mps,

@@ -13,7 +13,7 @@ use crate::scenario::{invalid, ScenarioError, SimSection};
 use crate::sim::LinkKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use tacit_controllers::manip::{
+use tacit_controllers::manip::one_d::{
     error_factor, Estimator, ImpedanceParams, Integration, ManipCommand, ManipFollower, ManipFollowerParams,
     ManipLeader, ManipLeaderParams, TeamParams,
 };
@@ -565,7 +565,7 @@ impl TeamSim {
         }
         let t = self.tick as f64 / self.sc.sim.control_rate_hz;
         let offsets = &self.sc.plant.grasp_offset_m;
-        let sensors = |i: usize| tacit_controllers::manip::ManipSensors {
+        let sensors = |i: usize| tacit_controllers::manip::one_d::ManipSensors {
             position_m: (self.p + offsets[i]) as f32,
             velocity_mps: self.v as f32,
             force_n: self.forces[i] as f32,

@@ -13,11 +13,11 @@ use crate::sim::LinkKind;
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use tacit_controllers::chain::{Chain, Link};
-use tacit_controllers::transport::{
+use tacit_controllers::manip::arms::{
     ArmCommand, ArmEstimator, ArmFollowerParams, ArmImpedance, ArmLeaderParams, ArmLink, ArmParams, ArmPath, ArmRanges,
     ArmSensors, FieldParams, ObjectModel, Posture, RobotModel, TransportFollower, TransportLeader, Waypoint,
 };
+use tacit_controllers::manip::chain::{Chain, Link};
 use tacit_controllers::{Configure, Controller, Mode, Reply};
 
 /// The `kind` of a planar (B2) scenario file.
@@ -701,11 +701,11 @@ pub fn load_share_targets<const R: usize, const N: usize>(
     let i_w = state.rot * Matrix3::from_diagonal(&pl.object_inertia_kgm2) * state.rot.transpose();
     let mut mo6 = SMatrix::<f64, 6, 6>::identity() * pl.object_mass_kg;
     mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_w);
-    let mo: SMatrix<f64, R, R> = tacit_controllers::transport::select_square(&mo6);
+    let mo: SMatrix<f64, R, R> = tacit_controllers::manip::arms::select_square(&mo6);
     let g = -pl.gravity * pl.object_mass_kg;
     let gyro = state.w.cross(&(i_w * state.w));
     let bias6 = SVector::<f64, 6>::new(g.x, g.y, g.z, gyro.x, gyro.y, gyro.z);
-    let bias: SVector<f64, R> = tacit_controllers::transport::select(&bias6);
+    let bias: SVector<f64, R> = tacit_controllers::manip::arms::select(&bias6);
     let load = mo * accel + bias;
     let jo = crate::closed_chain::object_jacobian::<R>;
     let (l0, l1) = (pl.lever(0, state), pl.lever(1, state));
@@ -714,7 +714,7 @@ pub fn load_share_targets<const R: usize, const N: usize>(
         let mut m = SMatrix::<f64, 6, 6>::zeros();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&state.rot);
         m.fixed_view_mut::<3, 3>(3, 3).copy_from(&state.rot);
-        tacit_controllers::transport::select_square::<f64, R>(&m)
+        tacit_controllers::manip::arms::select_square::<f64, R>(&m)
     };
     let f_set = rot6 * sc.leader.arm.impedance.internal_wrench.map(|v| v as f64);
     let ggt_inv = (j0.transpose() * j0 + j1.transpose() * j1).try_inverse().unwrap_or_else(SMatrix::zeros);

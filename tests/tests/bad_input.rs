@@ -144,8 +144,8 @@ proptest! {
     /// a NaN or infinite command.
     #[test]
     fn scenario_b_commands_are_always_finite(v in proptest::collection::vec(any::<f32>(), 15)) {
-        use tacit_controllers::manip::{ManipFollower, ManipLeader, ManipSensors};
-        use tacit_controllers::transport::{ArmSensors, PlanarFollower, PlanarLeader};
+        use tacit_controllers::manip::one_d::{ManipFollower, ManipLeader, ManipSensors};
+        use tacit_controllers::manip::arms::{ArmSensors, PlanarFollower, PlanarLeader};
         let dir = tacit_sim::default_scenario_dir().join("manipulator");
         let b1 = tacit_sim::manip::ManipScenario::load(&dir.join("b1-sinusoid-1d.toml")).unwrap();
         let mut ml = ManipLeader::new();

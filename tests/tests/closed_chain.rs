@@ -2,7 +2,7 @@
 //! object), checked against physics it must obey, not against itself.
 
 use nalgebra::{SMatrix, SVector, Vector3};
-use tacit_controllers::transport::task_rows;
+use tacit_controllers::manip::arms::task_rows;
 use tacit_sim::closed_chain::{ChainState, ClosedChain};
 use tacit_sim::transport::{ArmScenario, PlanarScenario, SpatialScenario};
 

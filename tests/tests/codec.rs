@@ -1,7 +1,8 @@
 //! Frame codec robustness: round trips, garbage, bit flips, truncation.
 
 use proptest::prelude::*;
-use tacit_controllers::wire::{encode, Decoder, Frame, FrameError, SeqPolicy, ToFollower, ToLeader, MAX_FRAME};
+use tacit_controllers::mobile::{ToFollower, ToLeader};
+use tacit_controllers::protocol::wire::{encode, Decoder, Frame, FrameError, SeqPolicy, MAX_FRAME};
 use tacit_controllers::*;
 
 fn any_f32() -> impl Strategy<Value = f32> {
@@ -250,10 +251,10 @@ fn oversized_and_out_of_order_frames_are_typed_errors() {
 /// the frame's varint `seq`, as postcard encodes them.
 #[test]
 fn torobot_variant_tags_are_what_the_endpoint_parses() {
-    use tacit_controllers::wire::ToRobot;
+    use tacit_controllers::protocol::wire::ToRobot;
     let cfg = tacit_controllers::Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: 7u8 };
     for (msg, tag) in [(ToRobot::Configure(cfg), 0u8), (ToRobot::Sensors(9u8), 1), (ToRobot::<u8, u8>::Tick, 2)] {
-        let body = postcard::to_allocvec(&tacit_controllers::wire::Frame { seq: 5, msg }).unwrap();
+        let body = postcard::to_allocvec(&tacit_controllers::protocol::wire::Frame { seq: 5, msg }).unwrap();
         assert_eq!((body[0], body[1]), (5, tag), "{body:?}");
     }
 }

@@ -1,7 +1,7 @@
 //! The designed gains place the eigenvalues of Λ (2.46) where asked.
 
 use nalgebra::{Matrix2, Matrix3};
-use tacit_controllers::chained::{design3, design4};
+use tacit_controllers::mobile::chained::{design3, design4};
 
 /// Coefficients (c₂, c₁, c₀) of det(sI − A) = s³ + c₂s² + c₁s + c₀.
 fn charpoly3(a: &Matrix3<f64>) -> [f64; 3] {

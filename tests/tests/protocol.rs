@@ -10,10 +10,12 @@ use serde::Serialize;
 use std::fmt::Debug;
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use tacit_controllers::endpoint::{Endpoint, Event};
-use tacit_controllers::manip::{Estimator, Integration, ManipFollower, ManipLeader};
-use tacit_controllers::transport::{ArmEstimator, PlanarFollower, PlanarLeader, SpatialFollower, SpatialLeader};
-use tacit_controllers::wire::{
+use tacit_controllers::manip::arms::{ArmEstimator, PlanarFollower, PlanarLeader, SpatialFollower, SpatialLeader};
+use tacit_controllers::manip::one_d::{Estimator, Integration, ManipFollower, ManipLeader};
+use tacit_controllers::manip::{arms, one_d};
+use tacit_controllers::protocol::endpoint::{Endpoint, Event};
+use tacit_controllers::protocol::wire;
+use tacit_controllers::protocol::wire::{
     encode, fnv1a32, Decoder, FrameError, FromRobot, SeqPolicy, ToRobot, MAX_FRAME, MAX_PAYLOAD, PROTOCOL_VERSION,
 };
 use tacit_controllers::*;
@@ -340,11 +342,11 @@ fn mobile_leader() -> Subject<Leader> {
     Subject { ctrl: Leader::new, cfgs, bad, sensors, nan, extra: vec![] }
 }
 
-fn coordinate_sensors() -> (Vec<manip::ManipSensors>, manip::ManipSensors) {
+fn coordinate_sensors() -> (Vec<one_d::ManipSensors>, one_d::ManipSensors) {
     let s = (0..5)
-        .map(|i| manip::ManipSensors { position_m: 0.01 * i as f32, velocity_mps: 0.1, force_n: 2.0 + i as f32 })
+        .map(|i| one_d::ManipSensors { position_m: 0.01 * i as f32, velocity_mps: 0.1, force_n: 2.0 + i as f32 })
         .collect::<Vec<_>>();
-    let nan = manip::ManipSensors { force_n: f32::NAN, ..s[0] };
+    let nan = one_d::ManipSensors { force_n: f32::NAN, ..s[0] };
     (s, nan)
 }
 
@@ -373,9 +375,9 @@ fn coordinate_follower() -> Subject<ManipFollower> {
     Subject { ctrl: ManipFollower::new, cfgs: vec![ppc, baseline, taylor], bad, sensors, nan, extra: vec![] }
 }
 
-fn arm_sensors<const R: usize, const N: usize>() -> (Vec<transport::ArmSensors<R, N>>, transport::ArmSensors<R, N>) {
+fn arm_sensors<const R: usize, const N: usize>() -> (Vec<arms::ArmSensors<R, N>>, arms::ArmSensors<R, N>) {
     let s = (0..5)
-        .map(|i| transport::ArmSensors::<R, N> {
+        .map(|i| arms::ArmSensors::<R, N> {
             q: nalgebra::SVector::from_fn(|k, _| 0.1 * k as f32 + 0.001 * i as f32),
             qd: nalgebra::SVector::zeros(),
             wrench: nalgebra::SVector::from_fn(|k, _| k as f32 - 1.0),
@@ -388,8 +390,8 @@ fn arm_sensors<const R: usize, const N: usize>() -> (Vec<transport::ArmSensors<R
 
 /// The arm images' lists hold one shape per element; their variants and capacities are listed here.
 fn arm_extra() -> Vec<String> {
-    use tacit_controllers::chain::{Joint, MAX_JOINTS};
-    use tacit_controllers::trajectory::{MAX_OBSTACLES, MAX_WAYPOINTS};
+    use tacit_controllers::manip::chain::{Joint, MAX_JOINTS};
+    use tacit_controllers::manip::trajectory::{MAX_OBSTACLES, MAX_WAYPOINTS};
     vec![
         format!("Joint = {}", [Joint::Revolute, Joint::Prismatic].map(|j| shape(&j)).join(" | ")),
         format!(
@@ -403,15 +405,15 @@ type ArmSc<const R: usize, const N: usize> = tacit_sim::transport::ArmScenario<R
 
 fn arm_leader<const R: usize, const N: usize>(
     file: &str,
-    ctrl: fn() -> transport::TransportLeader<R, N>,
-) -> Subject<transport::TransportLeader<R, N>> {
+    ctrl: fn() -> arms::TransportLeader<R, N>,
+) -> Subject<arms::TransportLeader<R, N>> {
     let sc = ArmSc::<R, N>::load(&manip(file)).unwrap_or_else(|e| panic!("{e}"));
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.leader.clone() };
     let mut bad = cfg.clone();
     bad.params.arm.ranges.wrench = -1.0;
     // A potential field for the schema, when the shipped file has none (B2).
     let mut with_field = cfg.clone();
-    with_field.params.path.field.get_or_insert(transport::FieldParams {
+    with_field.params.path.field.get_or_insert(arms::FieldParams {
         goal_m: [1.0, 0.5],
         obstacles: heapless::Vec::from_slice(&[[0.5, 0.2, 0.1]]).unwrap(),
         k_attract: 1.0,
@@ -426,8 +428,8 @@ fn arm_leader<const R: usize, const N: usize>(
 
 fn arm_follower<const R: usize, const N: usize>(
     file: &str,
-    ctrl: fn() -> transport::TransportFollower<R, N>,
-) -> Subject<transport::TransportFollower<R, N>> {
+    ctrl: fn() -> arms::TransportFollower<R, N>,
+) -> Subject<arms::TransportFollower<R, N>> {
     let sc = ArmSc::<R, N>::load(&manip(file)).unwrap_or_else(|e| panic!("{e}"));
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.follower.clone() };
     let mut baseline = cfg.clone();
@@ -480,7 +482,7 @@ fn schema_hashes_and_test_vectors_match_the_code() {
     vectors += &check(arm_follower::<6, 9>("b3-spatial-transport", SpatialFollower::new), &mut failures);
     assert!(
         failures.is_empty(),
-        "schema hashes out of date (set them in controllers/src/wire.rs):\n{}",
+        "schema hashes out of date (set them in controllers/src/protocol/identity.rs):\n{}",
         failures.join("\n")
     );
     checked_in(docs().join("protocol-vectors.txt"), &vectors);

@@ -6,8 +6,8 @@
 use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use tacit_controllers::endpoint::Endpoint;
-use tacit_controllers::wire::{encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
+use tacit_controllers::protocol::endpoint::Endpoint;
+use tacit_controllers::protocol::wire::{encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
 use tacit_controllers::{
     flags, Command, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors, Mode,
 };
@@ -102,9 +102,9 @@ fn script<P: serde::Serialize + Copy, S: serde::Serialize + Copy>(
     nan: S,
 ) -> Vec<u8>
 where
-    tacit_controllers::wire::ToRobot<P, S>: serde::Serialize,
+    tacit_controllers::protocol::wire::ToRobot<P, S>: serde::Serialize,
 {
-    use tacit_controllers::wire::ToRobot;
+    use tacit_controllers::protocol::wire::ToRobot;
     let mut s = Vec::new();
     let mut seq = 0;
     let frame = |m: ToRobot<P, S>, s: &mut Vec<u8>, seq: &mut u32| {
@@ -489,7 +489,7 @@ fn corrupted_uart_bytes_are_rejected_and_the_claims_hold() {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn watchdog_stops_outputs_when_ticks_stop() {
-    use tacit_controllers::wire::ToRobot;
+    use tacit_controllers::protocol::wire::ToRobot;
     let sc = load("a1-follower-manoeuvres-1khz");
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: sc.follower };
     let s = FollowerSensors { force_n: 40.0, torque_nm: 1.0, ..Default::default() };
@@ -549,7 +549,7 @@ fn watchdog_stops_outputs_when_ticks_stop() {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn a_refused_configure_never_raises_the_enable_line() {
-    use tacit_controllers::wire::ToRobot;
+    use tacit_controllers::protocol::wire::ToRobot;
     type Msg = ToRobot<FollowerParams, FollowerSensors>;
     let sc = load("a1-follower-manoeuvres-1khz");
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: sc.follower };
@@ -608,7 +608,7 @@ fn images_identify_themselves_and_the_wrong_role_fails_at_once() {
         let mut link = qemu::link::<Follower>(&options(None), image).unwrap();
         let r = link.hello();
         let id = link.identity().expect("an identity");
-        assert_eq!(id.protocol, tacit_controllers::wire::PROTOCOL_VERSION);
+        assert_eq!(id.protocol, tacit_controllers::protocol::wire::PROTOCOL_VERSION);
         assert_eq!(id.role.name(), image, "{id}");
         assert_eq!(r.is_ok(), image == "follower", "{r:?}");
     }

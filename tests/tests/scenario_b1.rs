@@ -1,7 +1,7 @@
 //! Scenario B in one coordinate (thesis §3.3): the estimator's claims, the baseline, the sampled-data
 //! force loop, load sharing, and link equivalence.
 
-use tacit_controllers::manip::Estimator;
+use tacit_controllers::manip::one_d::Estimator;
 use tacit_sim::manip::{self, ManipRecord, ManipScenario, ManipSim};
 use tacit_sim::LinkKind;
 
@@ -147,7 +147,7 @@ fn b1_links_are_bit_identical() {
         let mut a = ManipSim::new(&sc, LinkKind::InProc).unwrap();
         let mut b = ManipSim::new(&sc, LinkKind::Bytes).unwrap();
         let bits = |r: &ManipRecord| {
-            let c = |c: &tacit_controllers::manip::ManipCommand| {
+            let c = |c: &tacit_controllers::manip::one_d::ManipCommand| {
                 (c.force_n.to_bits(), c.desired_m.to_bits(), c.status.word(), c.status.funnel_margin.to_bits())
             };
             (r.p_o.to_bits(), r.v_o.to_bits(), r.f_l.to_bits(), r.f_f.to_bits(), c(&r.cmd_l), c(&r.cmd_f))
@@ -164,6 +164,6 @@ fn b1_links_are_bit_identical() {
 /// The follower's sensor frame holds its own position, velocity and wrist force, and nothing else.
 #[test]
 fn manipulator_frames_hold_only_own_sensors() {
-    let tacit_controllers::manip::ManipSensors { position_m, velocity_mps, force_n } = Default::default();
+    let tacit_controllers::manip::one_d::ManipSensors { position_m, velocity_mps, force_n } = Default::default();
     assert_eq!([position_m, velocity_mps, force_n], [0.0; 3]);
 }

@@ -3,7 +3,7 @@
 //! link equivalence.
 
 use nalgebra::{SMatrix, SVector};
-use tacit_controllers::transport::ArmSensors;
+use tacit_controllers::manip::arms::ArmSensors;
 use tacit_sim::transport::{self, ArmMetrics, ArmRecord, ArmScenario, ArmSim, PlanarScenario, SpatialScenario};
 use tacit_sim::LinkKind;
 

@@ -1,7 +1,7 @@
 //! Scenario B beyond the thesis, in one coordinate: N robots (`docs/n-followers.md`) and an unknown
 //! object mass with the leader's adaptive law (`docs/adaptive-mass.md`).
 
-use tacit_controllers::manip::{adapt_mass, Estimator, Integration, ManipCommand, MassAdaptation};
+use tacit_controllers::manip::one_d::{adapt_mass, Estimator, Integration, ManipCommand, MassAdaptation};
 use tacit_sim::manip::{ManipRecord, ManipScenario, ManipSim};
 use tacit_sim::team::{self, TeamMetrics, TeamRecord, TeamScenario, TeamSim};
 use tacit_sim::LinkKind;
@@ -68,7 +68,7 @@ fn fingerprint(mut next: impl FnMut() -> Option<([f64; 5], [ManipCommand; 2])>) 
 
 /// A B1 file written as a team file with one `[[follower]]` (the N-robot loader and plant).
 fn b1_as_team_toml(sc: &ManipScenario) -> String {
-    let imp = |i: &tacit_controllers::manip::ImpedanceParams| {
+    let imp = |i: &tacit_controllers::manip::one_d::ImpedanceParams| {
         format!(
             "robot_mass_kg = {:?}\nobject_mass_kg = {:?}\ngravity_mps2 = {:?}\nload_share = {:?}\ninternal_force_n = {:?}\n\
              damping_per_s = {:?}\nstiffness_per_s2 = {:?}\ntarget_inertia_kg = {:?}\ngrasp_offset_m = {:?}\n\

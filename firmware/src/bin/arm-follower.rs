@@ -4,7 +4,7 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use tacit_controllers::transport::PlanarFollower;
+use tacit_controllers::manip::arms::PlanarFollower;
 
 #[entry]
 fn main() -> ! {

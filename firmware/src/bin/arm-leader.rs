@@ -5,7 +5,7 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use tacit_controllers::transport::PlanarLeader;
+use tacit_controllers::manip::arms::PlanarLeader;
 
 #[entry]
 fn main() -> ! {

@@ -3,7 +3,7 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use tacit_controllers::manip::ManipFollower;
+use tacit_controllers::manip::one_d::ManipFollower;
 
 #[entry]
 fn main() -> ! {

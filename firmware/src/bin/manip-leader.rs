@@ -3,7 +3,7 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use tacit_controllers::manip::ManipLeader;
+use tacit_controllers::manip::one_d::ManipLeader;
 
 #[entry]
 fn main() -> ! {

@@ -8,7 +8,7 @@
 //! - F_d from the load share c_i and the internal-force set point projected through the grasp
 //!   matrix (3.9), (3.12);
 //! - V from (3.11), with the designed target inertia M_t = ratio · M_o in place of M_o (the
-//!   sampled-data mitigation of [`crate::manip`]; ratio = 1 is the thesis's law);
+//!   sampled-data mitigation of [`crate::manip::one_d`]; ratio = 1 is the thesis's law);
 //! - U from (3.10), in the end effector's task space (Λ, μ, G from M(q), C(q, q̇)q̇, G(q));
 //! - τ = Jᵀ U + (I − Jᵀ J̄ᵀ)(τ_in + h) (3.6), with τ_in = −k∇V − d q̇ a posture potential that keeps
 //!   the arm joints near a rest posture away from their limits and from the stretched (singular)
@@ -21,13 +21,13 @@
 //! vector of the object's orientation and treat it as Euclidean, with ω as its rate; this is exact
 //! for rotations about one fixed axis and good to second order for the small rotations B3 asks for.
 
-use crate::chain::{Chain, Joint, Link, Scalar, MAX_JOINTS};
 use crate::config::{self, ConfigError, Reason};
-use crate::controller::{tick_time, Configure, Controller, Reply};
-use crate::manip::ppc_estimate;
+use crate::manip::chain::{Chain, Joint, Link, Scalar, MAX_JOINTS};
+use crate::manip::one_d::ppc_estimate;
+use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
 use crate::ppc::Performance;
-use crate::status::{flags, Mode, Status};
-use crate::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
+use crate::protocol::controller::{tick_time, Configure, Controller, Reply};
+use crate::protocol::status::{flags, Mode, Status};
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -423,9 +423,9 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         // J_oi of (3.3) for this grasp and the other; J_oi⁻¹ is J_oi with the lever reversed.
         let lever = o.rotation * Vector3::from(obj.grasp_m);
         let other = o.rotation * Vector3::from(obj.other_grasp_m);
-        let j_oi = select_square::<f32, R>(&crate::grasp::spatial_object_jacobian(&lever));
-        let j_oi_inv = select_square::<f32, R>(&crate::grasp::spatial_object_jacobian(&(-lever)));
-        let j_oj = select_square::<f32, R>(&crate::grasp::spatial_object_jacobian(&other));
+        let j_oi = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&lever));
+        let j_oi_inv = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&(-lever)));
+        let j_oj = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&other));
         // Internal wrench: own part of (I − G^#G)[F_set; −F_set], G = [J_oiᵀ J_ojᵀ] (3.9):
         // F_int = F_set − J_oi (GGᵀ)⁻¹ (J_oiᵀ F_set − J_ojᵀ F_set), GGᵀ = J_oiᵀJ_oi + J_ojᵀJ_oj.
         let rot_r = select_square::<f32, R>(&{
@@ -579,9 +579,9 @@ impl<const R: usize, const N: usize> Default for TransportLeader<R, N> {
 
 impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
     type Params = ArmLeaderParams<R, N>;
-    const ROLE: crate::wire::Role = crate::wire::Role::Leader;
-    const TASK: crate::wire::Task = crate::wire::schema::arm_task(R);
-    const SCHEMA: u32 = crate::wire::schema::arm(crate::wire::Role::Leader, R, N);
+    const ROLE: crate::protocol::identity::Role = crate::protocol::identity::Role::Leader;
+    const TASK: crate::protocol::identity::Task = crate::protocol::identity::schema::arm_task(R);
+    const SCHEMA: u32 = crate::protocol::identity::schema::arm(crate::protocol::identity::Role::Leader, R, N);
     type Sensors = ArmSensors<R, N>;
     type Command = ArmCommand<R, N>;
 
@@ -642,9 +642,9 @@ impl<const R: usize, const N: usize> Default for TransportFollower<R, N> {
 
 impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
     type Params = ArmFollowerParams<R, N>;
-    const ROLE: crate::wire::Role = crate::wire::Role::Follower;
-    const TASK: crate::wire::Task = crate::wire::schema::arm_task(R);
-    const SCHEMA: u32 = crate::wire::schema::arm(crate::wire::Role::Follower, R, N);
+    const ROLE: crate::protocol::identity::Role = crate::protocol::identity::Role::Follower;
+    const TASK: crate::protocol::identity::Task = crate::protocol::identity::schema::arm_task(R);
+    const SCHEMA: u32 = crate::protocol::identity::schema::arm(crate::protocol::identity::Role::Follower, R, N);
     type Sensors = ArmSensors<R, N>;
     type Command = ArmCommand<R, N>;
 

@@ -8,13 +8,12 @@
 //! `docs/protocol.md` is the public description of every byte, with the session rules; the test
 //! vectors in `docs/protocol-vectors.txt` are checked against this code.
 
-use crate::controller::Configure;
-use crate::follower::{FollowerParams, FollowerSensors};
-use crate::leader::{LeaderParams, LeaderSensors};
-use crate::status::Command;
+use crate::protocol::controller::Configure;
 use core::fmt;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+
+pub use super::identity::{fnv1a32, schema, Identity, Role, Task};
 
 /// Largest payload (postcard bytes + 4 CRC bytes) of any frame: sized for the largest `Configure`,
 /// a 9-joint arm's DH table with its impedance, posture, path and estimator (about 850 bytes).
@@ -45,7 +44,7 @@ pub struct Frame<M> {
 /// `Tick`.
 ///
 /// `Tick` stands for the robot's own control timer in the simulator's lockstep: it carries no data,
-/// and the robot runs one control period on it (see [`crate::endpoint::Endpoint`]). The simulator
+/// and the robot runs one control period on it (see [`crate::protocol::endpoint::Endpoint`]). The simulator
 /// sends it after a lone delimiter, so that a damaged sensor frame before it cannot swallow it, and
 /// never damages it: it is the clock, not traffic on the wire.
 ///
@@ -76,45 +75,6 @@ pub mod tag {
     pub const TICK: u8 = 2;
     /// [`super::ToRobot::Hello`].
     pub const HELLO: u8 = 3;
-}
-
-/// Which robot an image controls.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Role {
-    /// Tag 0: the robot that knows the goal.
-    Leader,
-    /// Tag 1: the robot that feels its way.
-    Follower,
-}
-
-/// The task shape an image's messages are for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Task {
-    /// Tag 0: Scenario A, unicycles carrying a bar.
-    Mobile,
-    /// Tag 1: Scenario B in one coordinate (B1, B4, B5).
-    Coordinate,
-    /// Tag 2: Scenario B planar, 3-DOF task, 6-joint robots (B2).
-    Planar,
-    /// Tag 3: Scenario B spatial, 6-DOF task, 9-joint robots (B3).
-    Spatial,
-}
-
-/// What an image is: the answer to `Hello`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct Identity {
-    /// [`PROTOCOL_VERSION`].
-    pub protocol: u16,
-    pub role: Role,
-    pub task: Task,
-    /// FNV-1a (32-bit) of the image's message schema text (`docs/protocol-schema/`): two sides agree
-    /// on every byte layout exactly when their hashes agree.
-    pub schema: u32,
-    /// The largest frame payload it accepts ([`MAX_PAYLOAD`]).
-    pub max_payload: u16,
 }
 
 /// Why a frame was rejected: the answer to a frame that could not be used.
@@ -157,70 +117,6 @@ pub(crate) fn exact<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, FrameError> 
     } else {
         Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 })
     }
-}
-
-/// Host → follower. The follower's sensor type has no field that could carry leader information.
-pub type ToFollower = ToRobot<FollowerParams, FollowerSensors>;
-/// Host → leader.
-pub type ToLeader = ToRobot<LeaderParams, LeaderSensors>;
-/// Robot → host for Scenario A's robots.
-pub type FromMobile = FromRobot<Command>;
-
-/// The schema hashes of the shipped controllers: FNV-1a of the schema texts in
-/// `docs/protocol-schema/`, which `tests/tests/protocol.rs` derives from the message types (a change
-/// of any field, type or order changes the text, and the test names the new hash).
-pub mod schema {
-    use super::{Role, Task};
-    /// Scenario A leader.
-    pub const MOBILE_LEADER: u32 = 0x44E4_F8C1;
-    /// Scenario A follower.
-    pub const MOBILE_FOLLOWER: u32 = 0x7951_E2B5;
-    /// Scenario B, one coordinate, leader.
-    pub const COORDINATE_LEADER: u32 = 0x91B0_0B6E;
-    /// Scenario B, one coordinate, follower.
-    pub const COORDINATE_FOLLOWER: u32 = 0xDF68_DE17;
-    /// Scenario B2 (3-DOF task, 6 joints) leader.
-    pub const PLANAR_LEADER: u32 = 0x6216_4BEA;
-    /// Scenario B2 follower.
-    pub const PLANAR_FOLLOWER: u32 = 0x93E3_DD97;
-    /// Scenario B3 (6-DOF task, 9 joints) leader.
-    pub const SPATIAL_LEADER: u32 = 0x284D_0F1B;
-    /// Scenario B3 follower.
-    pub const SPATIAL_FOLLOWER: u32 = 0xA4EF_0523;
-
-    /// The task shape of an arm controller with an `r`-coordinate task.
-    pub const fn arm_task(r: usize) -> Task {
-        if r == 6 {
-            Task::Spatial
-        } else {
-            Task::Planar
-        }
-    }
-
-    /// The schema hash of an arm controller with an `r`-coordinate task and `n` joints; 0 for a
-    /// shape no image ships (the hash is defined for B2's 3 × 6 and B3's 6 × 9).
-    pub const fn arm(role: Role, r: usize, n: usize) -> u32 {
-        match (role, r, n) {
-            (Role::Leader, 3, 6) => PLANAR_LEADER,
-            (Role::Follower, 3, 6) => PLANAR_FOLLOWER,
-            (Role::Leader, 6, 9) => SPATIAL_LEADER,
-            (Role::Follower, 6, 9) => SPATIAL_FOLLOWER,
-            _ => 0,
-        }
-    }
-}
-
-/// FNV-1a, 32 bits (offset basis 0x811C9DC5, prime 0x01000193), over `bytes`; `const`, so that a
-/// schema hash costs the firmware nothing at run time.
-pub const fn fnv1a32(bytes: &[u8]) -> u32 {
-    let mut h: u32 = 0x811C_9DC5;
-    let mut i = 0;
-    while i < bytes.len() {
-        h ^= bytes[i] as u32;
-        h = h.wrapping_mul(0x0100_0193);
-        i += 1;
-    }
-    h
 }
 
 /// Every way an incoming frame can be wrong.

@@ -8,7 +8,7 @@ pub fn planar_object_jacobian(l: &Vector2<f32>) -> Matrix3<f32> {
 }
 
 /// J_oi of (3.3) for spatial motion: [[I, −[l]×], [0, I]].
-pub fn spatial_object_jacobian<T: crate::chain::Scalar>(l: &Vector3<T>) -> Matrix6<T> {
+pub fn spatial_object_jacobian<T: crate::manip::chain::Scalar>(l: &Vector3<T>) -> Matrix6<T> {
     let mut j = Matrix6::identity();
     let skew = l.cross_matrix();
     j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew));

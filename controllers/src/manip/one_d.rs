@@ -19,10 +19,10 @@
 //! depends on the team size and the leader's share only ([`TeamParams`]). For N = 2 it is the factor above.
 
 use crate::config::{self, ConfigError, Reason};
-use crate::controller::{tick_time, Configure, Controller};
 use crate::math::sincos;
 use crate::ppc::{transform, Performance};
-use crate::status::{flags, Mode};
+use crate::protocol::controller::{tick_time, Configure, Controller};
+use crate::protocol::status::{flags, Mode};
 use core::f32::consts::TAU;
 use serde::{Deserialize, Serialize};
 
@@ -50,7 +50,7 @@ pub struct ManipCommand {
     /// The object mass this robot compensates with (kg): its configured `object_mass_kg`, or, at a
     /// leader with [`MassAdaptation`], the current estimate M̂_o of (A.3) in `docs/adaptive-mass.md`.
     pub object_mass_kg: f32,
-    pub status: crate::status::Status,
+    pub status: crate::protocol::status::Status,
 }
 
 /// The impedance law's parameters, set off-line (Remark 3.3). Keys of `[leader]`/`[follower]`.
@@ -293,7 +293,7 @@ fn command(u: f32, desired: f32, mass: f32, flags: u16, margin: f32) -> ManipCom
         force_n: if ok { u } else { 0.0 },
         desired_m: if ok { desired } else { 0.0 },
         object_mass_kg: mass,
-        status: crate::status::Status {
+        status: crate::protocol::status::Status {
             mode: if ok { Mode::Running } else { Mode::Fault },
             flags: if ok { flags } else { flags | flags::NON_FINITE },
             funnel_margin: margin,
@@ -303,7 +303,7 @@ fn command(u: f32, desired: f32, mass: f32, flags: u16, margin: f32) -> ManipCom
 }
 
 fn fault(f: u16) -> ManipCommand {
-    use crate::controller::Reply;
+    use crate::protocol::controller::Reply;
     ManipCommand::idle(if f == flags::NOT_CONFIGURED { Mode::Unconfigured } else { Mode::Fault }, f)
 }
 
@@ -326,9 +326,9 @@ impl ManipLeader {
 
 impl Controller for ManipLeader {
     type Params = ManipLeaderParams;
-    const ROLE: crate::wire::Role = crate::wire::Role::Leader;
-    const TASK: crate::wire::Task = crate::wire::Task::Coordinate;
-    const SCHEMA: u32 = crate::wire::schema::COORDINATE_LEADER;
+    const ROLE: crate::protocol::identity::Role = crate::protocol::identity::Role::Leader;
+    const TASK: crate::protocol::identity::Task = crate::protocol::identity::Task::Coordinate;
+    const SCHEMA: u32 = crate::protocol::identity::schema::COORDINATE_LEADER;
     type Sensors = ManipSensors;
     type Command = ManipCommand;
 
@@ -440,9 +440,9 @@ pub fn ppc_estimate(gain: f32, kappa: f32, e: f32, v_o: f32, rho: f32, rho_dot: 
 
 impl Controller for ManipFollower {
     type Params = ManipFollowerParams;
-    const ROLE: crate::wire::Role = crate::wire::Role::Follower;
-    const TASK: crate::wire::Task = crate::wire::Task::Coordinate;
-    const SCHEMA: u32 = crate::wire::schema::COORDINATE_FOLLOWER;
+    const ROLE: crate::protocol::identity::Role = crate::protocol::identity::Role::Follower;
+    const TASK: crate::protocol::identity::Task = crate::protocol::identity::Task::Coordinate;
+    const SCHEMA: u32 = crate::protocol::identity::schema::COORDINATE_FOLLOWER;
     type Sensors = ManipSensors;
     type Command = ManipCommand;
 
@@ -552,15 +552,15 @@ impl Controller for ManipFollower {
     }
 }
 
-impl crate::controller::Reply for ManipCommand {
-    fn status(&self) -> &crate::status::Status {
+impl crate::protocol::controller::Reply for ManipCommand {
+    fn status(&self) -> &crate::protocol::status::Status {
         &self.status
     }
-    fn status_mut(&mut self) -> &mut crate::status::Status {
+    fn status_mut(&mut self) -> &mut crate::protocol::status::Status {
         &mut self.status
     }
     fn idle(mode: Mode, f: u16) -> Self {
-        let c = crate::status::Command::zero(mode, f);
+        let c = crate::protocol::status::Command::zero(mode, f);
         ManipCommand { force_n: 0.0, desired_m: 0.0, object_mass_kg: 0.0, status: c.status }
     }
 }

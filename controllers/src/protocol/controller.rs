@@ -1,8 +1,8 @@
 //! The shape every controller shares: configure once, then one `step` per control tick.
 
 use crate::config::ConfigError;
-use crate::status::{Mode, Status};
-use crate::wire::{Role, Task};
+use crate::protocol::status::{Command, Mode, Status};
+use crate::protocol::identity::{Role, Task};
 use serde::{Deserialize, Serialize};
 
 /// The off-line configuration sent once, before start, in a `Configure` frame.
@@ -12,7 +12,7 @@ pub struct Configure<P> {
     /// The fixed control rate; one `step` is one period 1/rate.
     pub control_rate_hz: f32,
     /// Ticks without a new sensor frame on which the last one is reused, before the robot brakes
-    /// to zero and reports `LinkLost` (see [`crate::endpoint::Endpoint`]).
+    /// to zero and reports `LinkLost` (see [`crate::protocol::endpoint::Endpoint`]).
     pub hold_ticks: u16,
     pub params: P,
 }
@@ -21,7 +21,7 @@ pub struct Configure<P> {
 ///
 /// Time inside is an integer tick count: the k-th `step` after `configure` runs at t = k / rate.
 pub trait Controller {
-    /// Which robot this controller drives (reported in [`crate::wire::Identity`]).
+    /// Which robot this controller drives (reported in [`crate::protocol::identity::Identity`]).
     const ROLE: Role;
     /// The task shape of its messages.
     const TASK: Task;
@@ -55,4 +55,16 @@ pub trait Reply: Copy + core::fmt::Debug {
 /// Elapsed time in seconds at `tick` for a period `dt_s`; exact for tick < 2²⁴.
 pub(crate) fn tick_time(tick: u32, dt_s: f32) -> f32 {
     tick as f32 * dt_s
+}
+
+impl Reply for Command {
+    fn status(&self) -> &Status {
+        &self.status
+    }
+    fn status_mut(&mut self) -> &mut Status {
+        &mut self.status
+    }
+    fn idle(mode: Mode, flags: u16) -> Self {
+        Command::zero(mode, flags)
+    }
 }

@@ -5,11 +5,11 @@
 //! tracking of an on-board reference (De Luca–Oriolo–Samson's chained-form law through the same
 //! (2.59)–(2.66)), and a scripted manoeuvre (A1).
 
-use crate::chained::{design3, design4, design_tracking, Gains3, Gains4, TrackingGains};
 use crate::config::{self, ConfigError, Reason};
-use crate::controller::{tick_time, Configure, Controller};
 use crate::math::{sincos, wrap_angle};
-use crate::status::{flags, Command, Mode, Status};
+use crate::mobile::chained::{design3, design4, design_tracking, Gains3, Gains4, TrackingGains};
+use crate::protocol::controller::{tick_time, Configure, Controller};
+use crate::protocol::status::{flags, Command, Mode, Status};
 use core::f32::consts::{PI, TAU};
 use nalgebra::{Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -424,9 +424,9 @@ impl Leader {
 
 impl Controller for Leader {
     type Params = LeaderParams;
-    const ROLE: crate::wire::Role = crate::wire::Role::Leader;
-    const TASK: crate::wire::Task = crate::wire::Task::Mobile;
-    const SCHEMA: u32 = crate::wire::schema::MOBILE_LEADER;
+    const ROLE: crate::protocol::identity::Role = crate::protocol::identity::Role::Leader;
+    const TASK: crate::protocol::identity::Task = crate::protocol::identity::Task::Mobile;
+    const SCHEMA: u32 = crate::protocol::identity::schema::MOBILE_LEADER;
     type Sensors = LeaderSensors;
     type Command = Command;
 

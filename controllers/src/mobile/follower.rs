@@ -3,9 +3,9 @@
 //! It feels the bar force F and torque T at its compliant joint. It never sees the leader.
 
 use crate::config::{self, ConfigError, Reason};
-use crate::controller::{Configure, Controller};
 use crate::ppc::{transform, Performance, PerformanceClock, ANCHOR_TICKS};
-use crate::status::{flags, Command, Mode, Status};
+use crate::protocol::controller::{Configure, Controller};
+use crate::protocol::status::{flags, Command, Mode, Status};
 use serde::{Deserialize, Serialize};
 
 /// What the follower's own sensors report: the contact's force and torque, and its own odometry.
@@ -172,9 +172,9 @@ impl Follower {
 
 impl Controller for Follower {
     type Params = FollowerParams;
-    const ROLE: crate::wire::Role = crate::wire::Role::Follower;
-    const TASK: crate::wire::Task = crate::wire::Task::Mobile;
-    const SCHEMA: u32 = crate::wire::schema::MOBILE_FOLLOWER;
+    const ROLE: crate::protocol::identity::Role = crate::protocol::identity::Role::Follower;
+    const TASK: crate::protocol::identity::Task = crate::protocol::identity::Task::Mobile;
+    const SCHEMA: u32 = crate::protocol::identity::schema::MOBILE_FOLLOWER;
     type Sensors = FollowerSensors;
     type Command = Command;
 

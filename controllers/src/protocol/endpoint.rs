@@ -1,9 +1,9 @@
 //! The robot side of a link: bytes in, controller step, bytes out. Firmware runs exactly this.
 
-use crate::controller::Configure;
-use crate::controller::{Controller, Reply as _};
-use crate::status::{flags, Mode};
-use crate::wire::{
+use crate::protocol::controller::Configure;
+use crate::protocol::controller::{Controller, Reply as _};
+use crate::protocol::status::{flags, Mode};
+use crate::protocol::wire::{
     exact, tag, DecodeStats, Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, MAX_PAYLOAD,
     PROTOCOL_VERSION,
 };
@@ -186,7 +186,7 @@ where
             ctrl,
             decoder: Decoder::new(SeqPolicy::Session),
             encoder: Encoder::new(),
-            last: <C::Command as crate::controller::Reply>::idle(Mode::Unconfigured, 0),
+            last: <C::Command as crate::protocol::controller::Reply>::idle(Mode::Unconfigured, 0),
             policy: FramePolicy::new(),
             frame_errors: 0,
             error_since_reply: false,
@@ -225,7 +225,7 @@ where
 
     /// Feeds received bytes up to the first frame they complete; returns how many were consumed and,
     /// if a frame completed, what happened. The answer (to a `Configure`, `Tick`, `Hello` or a
-    /// rejected frame) is written into `out` (at least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes)
+    /// rejected frame) is written into `out` (at least [`MAX_FRAME`](crate::protocol::wire::MAX_FRAME) bytes)
     /// and `len` is its length; a `Sensors` frame is not answered (`len` 0). Call again with the rest.
     pub fn feed(&mut self, bytes: &[u8], out: &mut [u8]) -> (usize, Option<Reply>) {
         // The message is parsed variant by variant, straight from the frame buffer, and a
@@ -297,7 +297,7 @@ where
     }
 
     /// One control tick: steps on the newest sensor frame, or applies the missing-frame policy, and
-    /// writes the reply into `out` (at least [`MAX_FRAME`](crate::wire::MAX_FRAME) bytes).
+    /// writes the reply into `out` (at least [`MAX_FRAME`](crate::protocol::wire::MAX_FRAME) bytes).
     pub fn tick(&mut self, out: &mut [u8]) -> TickReply {
         let (seq, cmd, tick) = self.policy.tick(&mut self.ctrl);
         self.last = cmd;

@@ -90,15 +90,3 @@ impl Command {
         Command { u_mps: 0.0, r_radps: 0.0, status: Status { mode, flags, funnel_margin: 1.0, frame_errors: 0 } }
     }
 }
-
-impl crate::controller::Reply for Command {
-    fn status(&self) -> &Status {
-        &self.status
-    }
-    fn status_mut(&mut self) -> &mut Status {
-        &mut self.status
-    }
-    fn idle(mode: Mode, flags: u16) -> Self {
-        Command::zero(mode, flags)
-    }
-}
