@@ -1,8 +1,8 @@
 //! The shape every controller shares: configure once, then one `step` per control tick.
 
 use crate::config::ConfigError;
-use crate::protocol::status::{Command, Mode, Status};
 use crate::protocol::identity::{Role, Task};
+use crate::protocol::status::{Command, Mode, Status};
 use serde::{Deserialize, Serialize};
 
 /// The off-line configuration sent once, before start, in a `Configure` frame.
