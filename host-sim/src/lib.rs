@@ -1,32 +1,36 @@
 //! tacit-sim: the software-in-the-loop simulator for the tacit controllers.
 //!
 //! The data flows one way: sensor models → frame bytes → controller → command bytes → zero-order
-//! hold → plant integration → trace and report.
+//! hold → plant integration → trace and report. The modules, bottom up (each uses only those
+//! before it):
+//! - [`input`]: what every scenario loader shares (the typed refusal, the `[sim]` table);
+//! - [`link`]: the links between a plant and its controllers (in-process, bytes, QEMU), the fault
+//!   injection on them, and the replay of a recorded byte stream;
+//! - the scenario families, each with its loader, plant and lockstep runner: [`mobile`] (Scenario A),
+//!   [`manip_1d`] (Scenario B in one coordinate: B1 and the N-robot team), [`arms`] (B2, B3);
+//! - [`output`]: metrics, the trace, claims, plots and figures, the output folder;
+//! - [`report`]: `tacit report` (the thesis figures, the gallery, the studies);
+//! - [`commands`]: `tacit sweep` and `tacit robustness`; `tacit run` is [`run_scenario`] and its
+//!   siblings here.
 
-pub mod beyond;
-pub mod book;
-pub mod claims;
-pub mod closed_chain;
-pub mod faults;
-pub mod figure;
-pub mod gallery;
+pub mod arms;
+pub mod commands;
+pub mod input;
 pub mod link;
-pub mod manip;
-pub mod outdir;
-pub mod plant;
-pub mod plot;
-pub mod qemu;
+pub mod manip_1d;
+pub mod mobile;
+pub mod output;
 pub mod report;
-pub mod robustness;
-pub mod scenario;
-pub mod sim;
-pub mod studies;
-pub mod sweep;
-pub mod team;
-pub mod transport;
 
-pub use scenario::{Scenario, ScenarioError};
-pub use sim::{LinkKind, Record, Simulation};
+pub use input::ScenarioError;
+pub use link::LinkKind;
+pub use mobile::scenario::Scenario;
+pub use mobile::sim::{Record, Simulation};
+
+use link::qemu;
+use manip_1d::{pair, team};
+use mobile::claims;
+use output::{metrics, outdir, plot};
 
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -74,7 +78,7 @@ pub struct RunOptions {
 /// What one run produced.
 #[derive(Debug)]
 pub struct RunOutput {
-    pub summary: report::Summary,
+    pub summary: metrics::Summary,
     pub files: Vec<PathBuf>,
 }
 
@@ -202,20 +206,20 @@ fn run_mobile(
     opts: &RunOptions,
     dir: Option<&Path>,
     files: &mut Vec<PathBuf>,
-) -> Result<report::Summary> {
+) -> Result<metrics::Summary> {
     let mut sim = match opts.link {
         LinkKind::Qemu => Simulation::new_qemu(sc, &opts.qemu)?,
         other => Simulation::new(sc, other)?,
     };
     let steps = sim.steps();
-    let mut metrics = report::Metrics::new(sc);
+    let mut metrics = metrics::Metrics::new(sc);
     let writer = match dir {
-        Some(dir) => Some(report::TraceWriter::new(trace_file(dir, files)?)?),
+        Some(dir) => Some(metrics::TraceWriter::new(trace_file(dir, files)?)?),
         None => None,
     };
     let mut trace = Sampled::new(writer, opts.trace_every, steps);
     let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64)
-        .with_reference(report::TrackingReference::of(sc));
+        .with_reference(metrics::TrackingReference::of(sc));
     let bar = indicatif::ProgressBar::hidden();
     bar.set_length(steps);
     bar.set_style(
@@ -249,9 +253,9 @@ fn run_mobile(
     bar.finish_and_clear();
     trace.finish(|w| w.finish())?;
     let claims = claims::all(sc, &metrics);
-    let mut summary = report::Summary::new(sc, opts.link.name(), wall_s, metrics);
+    let mut summary = metrics::Summary::new(sc, opts.link.name(), wall_s, metrics);
     summary.fault_counts = sim.fault_counts();
-    summary.failures = claims::failures(&claims);
+    summary.failures = crate::output::claim::failures(&claims);
     summary.status = if summary.failures.is_empty() { "ok" } else { "failed" };
     summary.claims = claims;
     if let Some(dir) = dir {
@@ -269,9 +273,9 @@ fn run_mobile(
 /// What one manipulator run produced.
 #[derive(Debug)]
 pub struct ManipRunOutput {
-    pub metrics: manip::ManipMetrics,
-    /// Every claim of the one-coordinate kind ([`claims::manip`]), judged on this run.
-    pub claims: Vec<claims::Claim>,
+    pub metrics: pair::ManipMetrics,
+    /// Every claim of the one-coordinate kind ([`crate::manip_1d::claims::manip`]), judged on this run.
+    pub claims: Vec<crate::output::claim::Claim>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
@@ -279,10 +283,10 @@ pub struct ManipRunOutput {
 }
 
 /// Decimated plot samples of a one-coordinate manipulator run (in memory, nothing written).
-pub fn manip_points(sc: &manip::ManipScenario, link: LinkKind) -> Result<Vec<plot::ManipPoint>> {
+pub fn manip_points(sc: &pair::ManipScenario, link: LinkKind) -> Result<Vec<plot::ManipPoint>> {
     let every = (sc.steps() / 4000).max(1);
     let mut points = Vec::new();
-    manip::run(sc, link, |r| {
+    pair::run(sc, link, |r| {
         if r.tick % every == 0 {
             points.push(plot::ManipPoint::from(r));
         }
@@ -309,18 +313,18 @@ fn stop_failures(diverged_at_s: Option<f64>, tail_samples: u64, steps: u64, rate
 }
 
 /// Runs a one-coordinate manipulator scenario, writing `trace.csv`, `summary.json` and plots.
-pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
+pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
         let writer = match dir {
-            Some(dir) => Some(manip::ManipTrace::new(trace_file(dir, files)?)?),
+            Some(dir) => Some(pair::ManipTrace::new(trace_file(dir, files)?)?),
             None => None,
         };
         let mut trace = Sampled::new(writer, opts.trace_every, steps);
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
-        let metrics = manip::run_checked(sc, opts.link, &opts.qemu, |r| {
+        let metrics = pair::run_checked(sc, opts.link, &opts.qemu, |r| {
             trace.offer(r.tick, r.t, |w| w.write(r))?;
             if r.tick % plot_every == 0 {
                 points.push(plot::ManipPoint::from(r));
@@ -329,9 +333,9 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
         })?;
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
-        let claims = claims::manip(sc, &metrics);
+        let claims = crate::manip_1d::claims::manip(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
-        failures.extend(claims::failures(&claims));
+        failures.extend(crate::output::claim::failures(&claims));
         let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
         if let Some(dir) = dir {
             let not_drawn =
@@ -349,7 +353,7 @@ pub fn run_manip_scenario(sc: &manip::ManipScenario, opts: &RunOptions) -> Resul
 pub struct TeamRunOutput {
     pub metrics: team::TeamMetrics,
     /// Every claim of the team kind ([`team::judge`]), judged on this run.
-    pub claims: Vec<(String, transport::Verdict)>,
+    pub claims: Vec<(String, arms::Verdict)>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
@@ -388,7 +392,7 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         let claims = team::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(
-            claims.iter().filter(|(_, v)| *v != transport::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
+            claims.iter().filter(|(_, v)| *v != arms::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
         );
         let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
         if let Some(dir) = dir {
@@ -396,7 +400,7 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
                 if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
             let claims_json: Vec<_> = claims
                 .iter()
-                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == transport::Verdict::Holds, "verdict": v}))
+                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == arms::Verdict::Holds, "verdict": v}))
                 .collect();
             let extra =
                 serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
@@ -412,7 +416,7 @@ struct RunFacts<'a> {
     name: &'a str,
     description: &'a str,
     link: LinkKind,
-    sim: &'a scenario::SimSection,
+    sim: &'a input::SimSection,
     wall_s: f64,
 }
 
@@ -471,9 +475,9 @@ fn write_summary(
 /// What one B2/B3 run produced.
 #[derive(Debug)]
 pub struct ArmRunOutput {
-    pub metrics: transport::ArmMetrics,
+    pub metrics: arms::ArmMetrics,
     /// Each claim of the scenario's `[claims]` table, judged on this run.
-    pub claims: Vec<(String, transport::Verdict)>,
+    pub claims: Vec<(String, arms::Verdict)>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (a claim failed or was not evaluated, the run stopped early); empty if not.
@@ -482,13 +486,13 @@ pub struct ArmRunOutput {
 
 /// Runs a B2/B3 scenario, writing `trace.csv`, `summary.json` and plots, with a progress bar.
 pub fn run_arm_scenario<const R: usize, const N: usize>(
-    sc: &transport::ArmScenario<R, N>,
+    sc: &arms::ArmScenario<R, N>,
     opts: &RunOptions,
 ) -> Result<ArmRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
         let writer = match dir {
-            Some(dir) => Some(transport::ArmTrace::new::<R>(trace_file(dir, files)?)?),
+            Some(dir) => Some(arms::ArmTrace::new::<R>(trace_file(dir, files)?)?),
             None => None,
         };
         let mut trace = Sampled::new(writer, opts.trace_every, steps);
@@ -496,7 +500,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let mut points = Vec::new();
         let bar = progress_bar(steps, &sc.name, opts.progress);
         let start = Instant::now();
-        let metrics = transport::run_checked(sc, opts.link, &opts.qemu, |r| {
+        let metrics = arms::run_checked(sc, opts.link, &opts.qemu, |r| {
             trace.offer(r.tick, r.t, |w| w.write(r))?;
             if r.tick % plot_every == 0 || r.tick + 1 == steps {
                 points.push(plot::ArmPoint::from(r));
@@ -509,23 +513,23 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         bar.finish_and_clear();
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
-        let claims = transport::judge(sc, &metrics);
+        let claims = arms::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(
-            claims.iter().filter(|(_, v)| *v != transport::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
+            claims.iter().filter(|(_, v)| *v != arms::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
         );
         if let Some(dir) = dir {
             let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
             let not_drawn = if opts.plots {
                 let obstacles = sc.obstacles();
-                let drawn = plot::write_arm_plots(dir, &sc.name, transport::suffixes::<R>(), &points, &obstacles);
+                let drawn = plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &obstacles);
                 figures(files, dir, drawn)
             } else {
                 None
             };
             let claims_json: Vec<_> = claims
                 .iter()
-                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == transport::Verdict::Holds, "verdict": v}))
+                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == arms::Verdict::Holds, "verdict": v}))
                 .collect();
             let extra =
                 serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tacit_sim::{default_scenario_dir, run_scenario, scenario_files, LinkKind, RunOptions, Scenario};
 
-mod replay;
+use tacit_sim::link::replay;
 
 /// Stdout went away (`tacit list | head -2`): the command ends quietly, as Unix tools do.
 #[derive(Debug)]
@@ -145,13 +145,13 @@ enum Cmd {
         scenario: PathBuf,
         /// KEY=a..b:n (n values from a to b), KEY=a..b:n:log (geometric), or KEY=v1,v2,… (repeatable).
         #[arg(long = "param", required = true, value_parser = parse_param)]
-        params: Vec<tacit_sim::sweep::Param>,
+        params: Vec<tacit_sim::commands::sweep::Param>,
         /// Seed of every fault draw ([faults] seed), fixed so that a study is reproducible.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Run only shard i of N (1 ≤ i ≤ N): the points whose index is i − 1 modulo N.
         #[arg(long, value_parser = parse_shard)]
-        shard: Option<tacit_sim::sweep::Shard>,
+        shard: Option<tacit_sim::commands::sweep::Shard>,
         /// The metric to plot against the first parameter [default: the scenario kind's first].
         #[arg(long)]
         metric: Option<String>,
@@ -182,27 +182,27 @@ enum Cmd {
     },
 }
 
-fn parse_param(s: &str) -> Result<tacit_sim::sweep::Param, String> {
+fn parse_param(s: &str) -> Result<tacit_sim::commands::sweep::Param, String> {
     s.parse()
 }
 
-fn parse_shard(s: &str) -> Result<tacit_sim::sweep::Shard, String> {
+fn parse_shard(s: &str) -> Result<tacit_sim::commands::sweep::Shard, String> {
     s.parse()
 }
 
 /// Writes the merged or unsharded study's CSV and plot, and prints where.
 fn finish_sweep(
     dir: &Path,
-    spec: &tacit_sim::sweep::Spec,
-    rows: &[tacit_sim::sweep::Row],
+    spec: &tacit_sim::commands::sweep::Spec,
+    rows: &[tacit_sim::commands::sweep::Row],
     metric: Option<String>,
 ) -> Result<()> {
-    use tacit_sim::sweep;
+    use tacit_sim::commands::sweep;
     let kind = sweep::Kind::of_text(&spec.text);
     let metric = metric.unwrap_or_else(|| kind.metrics()[0].to_string());
     let mut files = sweep::write(dir, spec, sweep::Shard::ALL, rows)?;
     let fig = sweep::figure(spec, rows, &metric)?;
-    files.extend(tacit_sim::figure::render(&fig, dir)?);
+    files.extend(tacit_sim::output::figure::render(&fig, dir)?);
     let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
     let held = rows.iter().filter(|r| r.outcome.as_ref().is_ok_and(|o| o.claims_hold)).count();
     out!(
@@ -257,7 +257,7 @@ impl RunArgs {
     fn options(self, name: &str, steps: u64, rate_hz: f64, progress: bool) -> RunOptions {
         let out = self.out.unwrap_or_else(|| PathBuf::from("out").join(name));
         announce(name, steps, rate_hz, self.link);
-        let mut qemu = tacit_sim::qemu::QemuOptions {
+        let mut qemu = tacit_sim::link::qemu::QemuOptions {
             qemu: self.qemu,
             icount_shift: self.icount_shift,
             log_dir: Some(out.clone()),
@@ -288,7 +288,7 @@ fn print_files(files: &[PathBuf]) -> Result<()> {
 /// Refuses a `[faults]` table the link cannot carry out (byte damage on inproc), with the loader's
 /// kind of message: `tacit check` and `tacit run` give the same one.
 fn check_faults(
-    faults: Option<&tacit_sim::faults::Faults>,
+    faults: Option<&tacit_sim::link::faults::Faults>,
     path: &Path,
     link: LinkKind,
 ) -> Result<(), tacit_sim::ScenarioError> {
@@ -301,7 +301,7 @@ fn check_faults(
 /// Ends a run that failed (it stopped early, a claim did not hold or was not evaluated): each
 /// reason on stdout, then a non-zero exit.
 /// Each claim judged on a Scenario A or B1 run, `[holds]` or `[FAILS]`, with what was measured.
-fn print_claims(claims: &[tacit_sim::claims::Claim]) -> Result<()> {
+fn print_claims(claims: &[tacit_sim::output::claim::Claim]) -> Result<()> {
     for c in claims {
         out!("  [{}] {}: {}", if c.holds { "holds" } else { "FAILS" }, c.text, c.measured);
     }
@@ -326,9 +326,9 @@ fn main() -> ExitCode {
     match real_main() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.chain().any(|c| c.is::<StdoutClosed>()) => ExitCode::SUCCESS,
-        Err(_) if tacit_sim::qemu::interrupted() => {
+        Err(_) if tacit_sim::link::qemu::interrupted() => {
             eprintln!("\ninterrupted: QEMU processes stopped");
-            ExitCode::from(tacit_sim::qemu::interrupt_exit_code())
+            ExitCode::from(tacit_sim::link::qemu::interrupt_exit_code())
         }
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -341,15 +341,15 @@ fn main() -> ExitCode {
 struct Loaded {
     name: String,
     description: String,
-    sim: tacit_sim::scenario::SimSection,
+    sim: tacit_sim::input::SimSection,
     steps: u64,
-    faults: Option<tacit_sim::faults::Faults>,
+    faults: Option<tacit_sim::link::faults::Faults>,
 }
 
 /// Loads a scenario file of any kind.
 fn load_any(p: &Path) -> Result<Loaded, tacit_sim::ScenarioError> {
-    use tacit_sim::transport::{PlanarScenario, SpatialScenario, PLANAR_KIND, SPATIAL_KIND};
-    Ok(match tacit_sim::transport::file_kind(p).as_deref() {
+    use tacit_sim::arms::{PlanarScenario, SpatialScenario, PLANAR_KIND, SPATIAL_KIND};
+    Ok(match tacit_sim::arms::file_kind(p).as_deref() {
         Some(PLANAR_KIND) => {
             let s = PlanarScenario::load(p)?;
             Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
@@ -358,12 +358,12 @@ fn load_any(p: &Path) -> Result<Loaded, tacit_sim::ScenarioError> {
             let s = SpatialScenario::load(p)?;
             Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
-        Some(tacit_sim::manip::KIND) => {
-            let s = tacit_sim::manip::ManipScenario::load(p)?;
+        Some(tacit_sim::manip_1d::pair::KIND) => {
+            let s = tacit_sim::manip_1d::pair::ManipScenario::load(p)?;
             Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
-        Some(tacit_sim::team::KIND) => {
-            let s = tacit_sim::team::TeamScenario::load(p)?;
+        Some(tacit_sim::manip_1d::team::KIND) => {
+            let s = tacit_sim::manip_1d::team::TeamScenario::load(p)?;
             Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
         _ => {
@@ -374,7 +374,7 @@ fn load_any(p: &Path) -> Result<Loaded, tacit_sim::ScenarioError> {
 }
 
 /// `tacit run` of an N-robot one-coordinate scenario: the team's figures, then each follower's.
-fn run_team(sc: &tacit_sim::team::TeamScenario, args: RunArgs) -> Result<()> {
+fn run_team(sc: &tacit_sim::manip_1d::team::TeamScenario, args: RunArgs) -> Result<()> {
     let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, false);
     let r = tacit_sim::run_team_scenario(sc, &opts)?;
     let m = &r.metrics;
@@ -434,7 +434,7 @@ fn run_team(sc: &tacit_sim::team::TeamScenario, args: RunArgs) -> Result<()> {
 }
 
 /// `tacit run` of a B2/B3 scenario.
-fn run_arm<const R: usize, const N: usize>(sc: &tacit_sim::transport::ArmScenario<R, N>, args: RunArgs) -> Result<()> {
+fn run_arm<const R: usize, const N: usize>(sc: &tacit_sim::arms::ArmScenario<R, N>, args: RunArgs) -> Result<()> {
     let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, true);
     let r = tacit_sim::run_arm_scenario(sc, &opts)?;
     let m = &r.metrics;
@@ -478,22 +478,24 @@ fn real_main() -> Result<()> {
         Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
             let args = RunArgs { link: link.kind(), out, trace_every, no_plots, images, qemu, icount_shift };
             let kind = args.link;
-            match tacit_sim::transport::file_kind(&scenario).as_deref() {
-                Some(tacit_sim::transport::PLANAR_KIND) => {
-                    let sc = tacit_sim::transport::PlanarScenario::load(&scenario)?;
+            match tacit_sim::arms::file_kind(&scenario).as_deref() {
+                Some(tacit_sim::arms::PLANAR_KIND) => {
+                    let sc = tacit_sim::arms::PlanarScenario::load(&scenario)?;
                     check_faults(sc.faults.as_ref(), &scenario, kind)?;
                     return run_arm(&sc, args);
                 }
-                Some(tacit_sim::transport::SPATIAL_KIND) => {
-                    let sc = tacit_sim::transport::SpatialScenario::load(&scenario)?;
+                Some(tacit_sim::arms::SPATIAL_KIND) => {
+                    let sc = tacit_sim::arms::SpatialScenario::load(&scenario)?;
                     check_faults(sc.faults.as_ref(), &scenario, kind)?;
                     return run_arm(&sc, args);
                 }
-                Some(tacit_sim::team::KIND) => return run_team(&tacit_sim::team::TeamScenario::load(&scenario)?, args),
+                Some(tacit_sim::manip_1d::team::KIND) => {
+                    return run_team(&tacit_sim::manip_1d::team::TeamScenario::load(&scenario)?, args)
+                }
                 _ => {}
             }
-            if tacit_sim::manip::is_manip_file(&scenario) {
-                let sc = tacit_sim::manip::ManipScenario::load(&scenario)?;
+            if tacit_sim::manip_1d::pair::is_manip_file(&scenario) {
+                let sc = tacit_sim::manip_1d::pair::ManipScenario::load(&scenario)?;
                 check_faults(sc.faults.as_ref(), &scenario, kind)?;
                 let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, false);
                 let r = tacit_sim::run_manip_scenario(&sc, &opts)?;
@@ -588,8 +590,8 @@ fn real_main() -> Result<()> {
         Cmd::Robustness { scenarios, seed, out } => {
             let out = out.unwrap_or_else(|| PathBuf::from("out/robustness"));
             for scenario in scenarios {
-                let subject = tacit_sim::robustness::Subject::load(&scenario)?;
-                let total: u64 = tacit_sim::robustness::Axis::ALL.iter().map(|a| a.grid().len() as u64).sum();
+                let subject = tacit_sim::commands::robustness::Subject::load(&scenario)?;
+                let total: u64 = tacit_sim::commands::robustness::Axis::ALL.iter().map(|a| a.grid().len() as u64).sum();
                 let bar = tacit_sim::progress_bar(total, &format!("{} robustness", subject.name()), true);
                 bar.set_style(
                     indicatif::ProgressStyle::with_template(
@@ -598,13 +600,13 @@ fn real_main() -> Result<()> {
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
                     .progress_chars("=> "),
                 );
-                let points = tacit_sim::robustness::study(&subject, seed, || bar.inc(1));
+                let points = tacit_sim::commands::robustness::study(&subject, seed, || bar.inc(1));
                 bar.finish_and_clear();
                 for p in points.iter().filter(|p| p.error.is_some()) {
                     eprintln!("warning: {:?} = {}: {}", p.axis, p.value, p.error.as_deref().unwrap_or(""));
                 }
-                out!("{}", tacit_sim::robustness::table(&subject, &points));
-                for f in tacit_sim::robustness::write(&out.join(subject.name()), &subject, &points)? {
+                out!("{}", tacit_sim::commands::robustness::table(&subject, &points));
+                for f in tacit_sim::commands::robustness::write(&out.join(subject.name()), &subject, &points)? {
                     out!("wrote {}", f.display());
                 }
             }
@@ -615,7 +617,7 @@ fn real_main() -> Result<()> {
             out!("{}: funnel violations after the first sample, by control rate", sc.name);
             out!("{:>10} {:>10} {:>12} {:>10} {:>12}", "rate_hz", "ticks", "violations", "first_s", "min_margin");
             for rate in rates_hz {
-                let m = tacit_sim::sweep::mobile_metrics(&sc.with_control_rate(rate)?)?;
+                let m = tacit_sim::commands::sweep::mobile_metrics(&sc.with_control_rate(rate)?)?;
                 out!(
                     "{:>10} {:>10} {:>12} {:>10} {:>12.4}",
                     rate,
@@ -628,21 +630,25 @@ fn real_main() -> Result<()> {
             Ok(())
         }
         Cmd::Compare { first, second, out } => {
-            let a = tacit_sim::manip::ManipScenario::load(&first)?;
-            let b = tacit_sim::manip::ManipScenario::load(&second)?;
+            let a = tacit_sim::manip_1d::pair::ManipScenario::load(&first)?;
+            let b = tacit_sim::manip_1d::pair::ManipScenario::load(&second)?;
             let pa = tacit_sim::manip_points(&a, LinkKind::InProc)?;
             let pb = tacit_sim::manip_points(&b, LinkKind::InProc)?;
-            tacit_sim::plot::write_comparison(&out, (&a.name, &pa), (&b.name, &pb))?;
+            tacit_sim::output::plot::write_comparison(&out, (&a.name, &pa), (&b.name, &pb))?;
             out!("wrote {}", out.display());
             Ok(())
         }
         Cmd::Report { out, quick } => {
-            let grids = if quick { tacit_sim::studies::Grids::quick() } else { tacit_sim::studies::Grids::full() };
-            let bar = study_bar(tacit_sim::book::THESIS_RUNS + grids.runs(), "report");
+            let grids = if quick {
+                tacit_sim::report::studies::Grids::quick()
+            } else {
+                tacit_sim::report::studies::Grids::full()
+            };
+            let bar = study_bar(tacit_sim::report::THESIS_RUNS + grids.runs(), "report");
             let start = std::time::Instant::now();
-            let report = tacit_sim::book::build(&grids, &|| bar.inc(1))?;
+            let report = tacit_sim::report::build(&grids, &|| bar.inc(1))?;
             bar.set_message("report: drawing");
-            let files = tacit_sim::book::write(&report, &out, start.elapsed().as_secs_f64())?;
+            let files = tacit_sim::report::write(&report, &out, start.elapsed().as_secs_f64())?;
             bar.finish_and_clear();
             let failed: Vec<_> = report.claims.iter().filter(|c| !c.holds).collect();
             out!(
@@ -664,7 +670,7 @@ fn real_main() -> Result<()> {
             Ok(())
         }
         Cmd::Sweep { scenario, params, seed, shard, metric, out } => {
-            use tacit_sim::sweep;
+            use tacit_sim::commands::sweep;
             let spec = sweep::Spec::new(&scenario, params, seed)?;
             let shard = shard.unwrap_or(sweep::Shard::ALL);
             let stem = scenario.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -690,7 +696,7 @@ fn real_main() -> Result<()> {
             Ok(())
         }
         Cmd::SweepMerge { shards, metric, out } => {
-            let (spec, rows) = tacit_sim::sweep::merge(&shards)?;
+            let (spec, rows) = tacit_sim::commands::sweep::merge(&shards)?;
             let dir =
                 out.unwrap_or_else(|| shards[0].parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from(".")));
             finish_sweep(&dir, &spec, &rows, metric)

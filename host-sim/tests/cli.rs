@@ -167,7 +167,7 @@ fn qemu_link_without_images_or_emulator_says_how_to_get_them() {
 fn ctrl_c_stops_every_qemu() {
     let dir = temp_dir("ctrl-c");
     // A private copy of the images, so that only this test's QEMUs match the search below.
-    let src = tacit_sim::qemu::default_image_dir();
+    let src = tacit_sim::link::qemu::default_image_dir();
     let imgs = dir.join("images");
     std::fs::create_dir_all(&imgs).unwrap();
     for i in ["leader", "follower"] {

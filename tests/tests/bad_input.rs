@@ -147,7 +147,7 @@ proptest! {
         use tacit_controllers::manip::one_d::{ManipFollower, ManipLeader, ManipSensors};
         use tacit_controllers::manip::arms::{ArmSensors, PlanarFollower, PlanarLeader};
         let dir = tacit_sim::default_scenario_dir().join("manipulator");
-        let b1 = tacit_sim::manip::ManipScenario::load(&dir.join("b1-sinusoid-1d.toml")).unwrap();
+        let b1 = tacit_sim::manip_1d::pair::ManipScenario::load(&dir.join("b1-sinusoid-1d.toml")).unwrap();
         let mut ml = ManipLeader::new();
         ml.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: b1.leader }).unwrap();
         let mut mf = ManipFollower::new();
@@ -156,7 +156,7 @@ proptest! {
         for c in [ml.step(&s), mf.step(&s)] {
             prop_assert!(c.force_n.is_finite() && c.desired_m.is_finite(), "{:?}", c);
         }
-        let b2 = tacit_sim::transport::PlanarScenario::load(&dir.join("b2-planar-transport.toml")).unwrap();
+        let b2 = tacit_sim::arms::PlanarScenario::load(&dir.join("b2-planar-transport.toml")).unwrap();
         let mut pl = PlanarLeader::new();
         pl.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: b2.leader.clone() }).unwrap();
         let mut pf = PlanarFollower::new();

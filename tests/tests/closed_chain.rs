@@ -3,8 +3,8 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 use tacit_controllers::manip::arms::task_rows;
-use tacit_sim::closed_chain::{ChainState, ClosedChain};
-use tacit_sim::transport::{ArmScenario, PlanarScenario, SpatialScenario};
+use tacit_sim::arms::closed_chain::{ChainState, ClosedChain};
+use tacit_sim::arms::{ArmScenario, PlanarScenario, SpatialScenario};
 
 fn path(name: &str) -> std::path::PathBuf {
     tacit_sim::default_scenario_dir().join("manipulator").join(format!("{name}.toml"))
@@ -15,7 +15,7 @@ fn task_jacobian<const R: usize, const N: usize>(
     i: usize,
     q: &SVector<f64, N>,
 ) -> SMatrix<f64, R, N> {
-    tacit_sim::closed_chain::task_jacobian(&cc.robots[i].chain.jacobian(q))
+    tacit_sim::arms::closed_chain::task_jacobian(&cc.robots[i].chain.jacobian(q))
 }
 
 /// The scenario's initial configuration, set moving with an object twist `twist` and joint
@@ -25,13 +25,13 @@ fn moving<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, twist: [f64; 6
     let mut s = sc.initial;
     let rows = task_rows::<R>();
     let tw = SVector::<f64, R>::from_fn(|k, _| twist[rows[k]]);
-    let full = tacit_sim::closed_chain::expand(&tw);
+    let full = tacit_sim::arms::closed_chain::expand(&tw);
     s.v = Vector3::new(full[0], full[1], full[2]);
     s.w = Vector3::new(full[3], full[4], full[5]);
     for i in 0..2 {
         let j = task_jacobian(cc, i, &s.q[i]);
         let jp = j.transpose() * (j * j.transpose()).try_inverse().unwrap();
-        s.qd[i] = jp * (tacit_sim::closed_chain::object_jacobian::<R>(&cc.lever(i, &s)) * tw);
+        s.qd[i] = jp * (tacit_sim::arms::closed_chain::object_jacobian::<R>(&cc.lever(i, &s)) * tw);
     }
     s
 }
@@ -132,7 +132,7 @@ fn a_squeeze_is_internal_and_felt_at_both_wrists() {
 #[test]
 fn b3_holding_torques_hold_the_box_still() {
     let sc = SpatialScenario::load(&path("b3-spatial-transport")).unwrap();
-    let tau = tacit_sim::transport::holding_torques(&sc);
+    let tau = tacit_sim::arms::holding_torques(&sc);
     let d = sc.plant.solve(&sc.initial, &tau).unwrap();
     // Round-off of the 36 × 36 constrained solve; under zero torque the same chain falls at O(1) m/s².
     assert!(d.xdd.norm() < 1e-6 && d.qdd[0].norm() < 1e-5 && d.qdd[1].norm() < 1e-5, "{d:?}");

@@ -2,7 +2,7 @@
 //! `[leader]` that must name their key, and plots that must not hang on any finite data.
 
 use std::time::Duration;
-use tacit_sim::manip::ManipScenario;
+use tacit_sim::manip_1d::pair::ManipScenario;
 use tacit_sim::Scenario;
 use tacit_tests::scenario_path;
 
@@ -135,8 +135,8 @@ fn within<T: Send + 'static>(limit: Duration, what: &str, f: impl FnOnce() -> T 
     rx.recv_timeout(limit).unwrap_or_else(|_| panic!("{what}: still drawing after {limit:?}"))
 }
 
-fn point(x: f64, y: f64, e: f64) -> tacit_sim::plot::PlotPoint {
-    tacit_sim::plot::PlotPoint {
+fn point(x: f64, y: f64, e: f64) -> tacit_sim::output::plot::PlotPoint {
+    tacit_sim::output::plot::PlotPoint {
         t: 0.0,
         x_l: x,
         y_l: y,
@@ -161,7 +161,7 @@ fn point(x: f64, y: f64, e: f64) -> tacit_sim::plot::PlotPoint {
 fn plots_never_hang_on_finite_data() {
     let dir = std::env::temp_dir().join(format!("tacit-edges-plots-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let cases: Vec<(&str, Vec<tacit_sim::plot::PlotPoint>)> = vec![
+    let cases: Vec<(&str, Vec<tacit_sim::output::plot::PlotPoint>)> = vec![
         (
             "constant 1e308",
             (0..10)
@@ -199,14 +199,14 @@ fn plots_never_hang_on_finite_data() {
     for (what, points) in cases {
         let d = dir.clone();
         let r = within(Duration::from_secs(60), what, move || {
-            tacit_sim::plot::write_plots(&d, "edge", &points).map_err(|e| format!("{e:#}"))
+            tacit_sim::output::plot::write_plots(&d, "edge", &points).map_err(|e| format!("{e:#}"))
         });
         if let Err(e) = r {
             assert!(e.contains(".png"), "{what}: the error does not name the figure: {e}");
         }
     }
     // The report's and the sweep's figures.
-    use tacit_sim::figure::{Figure, Panel, Series, Style};
+    use tacit_sim::output::figure::{Figure, Panel, Series, Style};
     for (what, pts) in [
         ("spanning ±1e308", vec![(0.0, -1e308), (1.0, 1e308)]),
         ("x spanning ±1.7e308", vec![(-1.7e308, 0.0), (1.7e308, 1.0)]),
@@ -217,7 +217,7 @@ fn plots_never_hang_on_finite_data() {
         let fig =
             Figure::new("edge", None, what, vec![Panel::new(what, "x", "y").with(Series::new("s", Style::Line, pts))]);
         let r = within(Duration::from_secs(60), what, move || {
-            tacit_sim::figure::render(&fig, &d).map(|_| ()).map_err(|e| format!("{e:#}"))
+            tacit_sim::output::figure::render(&fig, &d).map(|_| ()).map_err(|e| format!("{e:#}"))
         });
         if let Err(e) = r {
             assert!(e.contains("edge"), "{what}: the error does not name the figure: {e}");

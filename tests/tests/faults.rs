@@ -5,7 +5,7 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 use tacit_controllers::{flags, Configure, Controller, Follower, FollowerSensors, Mode};
-use tacit_sim::faults::{Counts, Faults, FaultyLink, RobotFaults, SensorFault};
+use tacit_sim::link::faults::{Counts, Faults, FaultyLink, RobotFaults, SensorFault};
 use tacit_sim::link::{LinkError, RobotLink};
 use tacit_sim::{LinkKind, Record, Scenario, Simulation};
 use tacit_tests::{load, scenario_path};
@@ -36,7 +36,7 @@ impl RobotLink<Follower> for Capture {
 
 /// Feeds `n` ticks of a constant clean frame through `f`; returns what reached the robot each tick
 /// (None: nothing), the commands the actuators got, and the counts.
-fn through(f: RobotFaults, n: usize) -> (Vec<Option<FollowerSensors>>, Vec<f32>, tacit_sim::faults::FaultCounts) {
+fn through(f: RobotFaults, n: usize) -> (Vec<Option<FollowerSensors>>, Vec<f32>, tacit_sim::link::faults::FaultCounts) {
     let got = Rc::new(RefCell::new(Vec::new()));
     let counts = Counts::default();
     let inner = Box::new(Capture { got: got.clone(), pending: None, ticks: 0 });
@@ -146,7 +146,7 @@ fn with_faults(name: &str, faults: &str) -> Scenario {
     Scenario::parse(&format!("{text}\n{faults}"), name).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn records(sc: &Scenario, link: LinkKind) -> (Vec<Record>, [tacit_sim::faults::FaultCounts; 2]) {
+fn records(sc: &Scenario, link: LinkKind) -> (Vec<Record>, [tacit_sim::link::faults::FaultCounts; 2]) {
     let mut sim = Simulation::new(sc, link).unwrap();
     let mut out = Vec::new();
     while let Some(r) = sim.step().unwrap() {
@@ -290,11 +290,11 @@ fn faulty_runs_are_reproducible() {
 /// point of every axis but drops breaks at least one claim on A5-1khz (so the sweep reaches a limit).
 #[test]
 fn robustness_study_is_reproducible_and_finds_limits() {
-    use tacit_sim::robustness::{limits, study, Axis, Subject};
+    use tacit_sim::commands::robustness::{limits, study, Axis, Subject};
     let a5 = Subject::load(&scenario_path("a5-closed-loop-backward-pos-1khz")).unwrap();
     let p1 = study(&a5, 1, || {});
     let p2 = study(&a5, 1, || {});
-    let flat = |p: &[tacit_sim::robustness::Point]| format!("{p:?}");
+    let flat = |p: &[tacit_sim::commands::robustness::Point]| format!("{p:?}");
     assert_eq!(flat(&p1), flat(&p2), "same seed, same study");
     for axis in Axis::ALL {
         let row: Vec<_> = p1.iter().filter(|p| p.axis == axis).collect();

@@ -351,9 +351,10 @@ fn coordinate_sensors() -> (Vec<one_d::ManipSensors>, one_d::ManipSensors) {
 }
 
 fn coordinate_leader() -> Subject<ManipLeader> {
-    let load = |n: &str| tacit_sim::manip::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
+    let load = |n: &str| tacit_sim::manip_1d::pair::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
     let b1 = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("b1-sinusoid-1d").leader };
-    let b5 = tacit_sim::team::TeamScenario::load(&manip("b5-unknown-mass-1d")).unwrap_or_else(|e| panic!("{e}"));
+    let b5 =
+        tacit_sim::manip_1d::team::TeamScenario::load(&manip("b5-unknown-mass-1d")).unwrap_or_else(|e| panic!("{e}"));
     let adaptive = Configure { params: b5.leader, ..b1 };
     let mut bad = b1;
     bad.params.impedance.damping_per_s = -1.0;
@@ -362,7 +363,7 @@ fn coordinate_leader() -> Subject<ManipLeader> {
 }
 
 fn coordinate_follower() -> Subject<ManipFollower> {
-    let load = |n: &str| tacit_sim::manip::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
+    let load = |n: &str| tacit_sim::manip_1d::pair::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
     let ppc = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("b1-sinusoid-1d").follower };
     let baseline = Configure { params: load("b1-sinusoid-1d-baseline").follower, ..ppc };
     let mut taylor = ppc;
@@ -401,7 +402,7 @@ fn arm_extra() -> Vec<String> {
     ]
 }
 
-type ArmSc<const R: usize, const N: usize> = tacit_sim::transport::ArmScenario<R, N>;
+type ArmSc<const R: usize, const N: usize> = tacit_sim::arms::ArmScenario<R, N>;
 
 fn arm_leader<const R: usize, const N: usize>(
     file: &str,

@@ -11,8 +11,8 @@ use tacit_controllers::protocol::wire::{encode, Decoder, FromRobot, SeqPolicy, M
 use tacit_controllers::{
     flags, Command, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors, Mode,
 };
+use tacit_sim::link::qemu::{self, QemuOptions};
 use tacit_sim::link::{bytes, Tap};
-use tacit_sim::qemu::{self, QemuOptions};
 use tacit_sim::{Scenario, Simulation};
 use tacit_tests::{first_difference, load};
 
@@ -334,7 +334,7 @@ fn leader_golden_log_and_bad_bytes() {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_b1_is_bit_exact_with_the_host() {
-    use tacit_sim::manip::{ManipScenario, ManipSim};
+    use tacit_sim::manip_1d::pair::{ManipScenario, ManipSim};
     let p = tacit_sim::default_scenario_dir().join("manipulator/b1-sinusoid-1d.toml");
     let mut sc = ManipScenario::load(&p).unwrap();
     sc.sim.duration_s = 5.0;
@@ -346,7 +346,7 @@ fn pil_b1_is_bit_exact_with_the_host() {
         match (on_chip.step().unwrap().copied(), on_host.step().unwrap().copied()) {
             (None, None) => break,
             (Some(a), Some(b)) => {
-                let bits = |r: &tacit_sim::manip::ManipRecord| {
+                let bits = |r: &tacit_sim::manip_1d::pair::ManipRecord| {
                     (r.p_o.to_bits(), r.f_l.to_bits(), r.f_f.to_bits(), r.cmd_l, r.cmd_f)
                 };
                 assert!(
@@ -369,7 +369,7 @@ fn pil_b1_is_bit_exact_with_the_host() {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_team_b4_b5_are_bit_exact_with_the_host() {
-    use tacit_sim::team::{TeamScenario, TeamSim};
+    use tacit_sim::manip_1d::team::{TeamScenario, TeamSim};
     use tacit_tests::team_record_bits;
     for name in ["b4-three-robots-1d", "b5-unknown-mass-1d"] {
         let p = tacit_sim::default_scenario_dir().join(format!("manipulator/{name}.toml"));
@@ -412,7 +412,7 @@ fn pil_team_b4_b5_are_bit_exact_with_the_host() {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_b2_is_bit_exact_with_the_host() {
-    use tacit_sim::transport::{ArmRecord, ArmSim, PlanarScenario};
+    use tacit_sim::arms::{ArmRecord, ArmSim, PlanarScenario};
     let p = tacit_sim::default_scenario_dir().join("manipulator/b2-planar-transport.toml");
     let mut sc = PlanarScenario::load(&p).unwrap();
     sc.sim.duration_s = 3.0;

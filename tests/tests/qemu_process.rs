@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use tacit_sim::qemu::{self, QemuOptions};
+use tacit_sim::link::qemu::{self, QemuOptions};
 
 /// How long a process may take to die: generous, for a loaded machine.
 const DEATH_WAIT: Duration = Duration::from_secs(10);
@@ -327,7 +327,7 @@ fn an_emulator_that_exits_at_once_leaves_no_log() {
 /// it runs on, instead of advising a build that cannot produce one.
 #[test]
 fn b3_over_qemu_says_there_is_no_image() {
-    use tacit_sim::transport::{ArmSim, SpatialScenario};
+    use tacit_sim::arms::{ArmSim, SpatialScenario};
     let p = tacit_sim::default_scenario_dir().join("manipulator/b3-spatial-transport.toml");
     let sc = SpatialScenario::load(&p).unwrap();
     let e = ArmSim::new_qemu(&sc, &QemuOptions::default()).err().expect("B3 ran over QEMU").to_string();

@@ -3,13 +3,13 @@
 
 use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
-use tacit_sim::book::{self, Report};
-use tacit_sim::figure::{Figure, Series};
-use tacit_sim::studies::Grids;
+use tacit_sim::output::figure::{Figure, Series};
+use tacit_sim::report::studies::Grids;
+use tacit_sim::report::{self, Report};
 
 fn report() -> &'static Report {
     static R: OnceLock<Report> = OnceLock::new();
-    R.get_or_init(|| book::build(&Grids::quick(), &|| {}).unwrap_or_else(|e| panic!("{e:#}")))
+    R.get_or_init(|| report::build(&Grids::quick(), &|| {}).unwrap_or_else(|e| panic!("{e:#}")))
 }
 
 fn fig(n: &str) -> &'static Figure {
@@ -235,7 +235,7 @@ fn every_claim_of_the_report_holds_and_the_page_is_written() {
     assert!(failed.is_empty(), "{failed:#?}");
     assert!(r.claims.len() > 40);
     let dir = std::env::temp_dir().join(format!("tacit-report-test-{}", std::process::id()));
-    let files = book::write(r, &dir, 1.0).unwrap();
+    let files = report::write(r, &dir, 1.0).unwrap();
     let html = std::fs::read_to_string(&files[0]).unwrap();
     for f in r.figures() {
         assert!(html.contains(&format!("id=\"{}\"", f.slug)), "{} missing from the page", f.slug);
@@ -321,7 +321,7 @@ fn the_n_robot_and_adaptive_mass_figures_hold_their_bounds() {
 
 #[test]
 fn the_tracking_study_judges_every_cell_and_the_readme_states_its_ranges() {
-    use tacit_sim::beyond::{tracking_range, tracking_ranges_table, TRACKING_PARAMS};
+    use tacit_sim::report::beyond::{tracking_range, tracking_ranges_table, TRACKING_PARAMS};
     let r = report();
     let rows: Vec<_> = r.claims.iter().filter(|c| c.figure == "tracking study").collect();
     let cells: usize = TRACKING_PARAMS.iter().map(|p| p.values.len()).sum();

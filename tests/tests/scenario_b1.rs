@@ -2,7 +2,7 @@
 //! force loop, load sharing, and link equivalence.
 
 use tacit_controllers::manip::one_d::Estimator;
-use tacit_sim::manip::{self, ManipRecord, ManipScenario, ManipSim};
+use tacit_sim::manip_1d::pair::{self, ManipRecord, ManipScenario, ManipSim};
 use tacit_sim::LinkKind;
 
 fn load(name: &str) -> ManipScenario {
@@ -10,9 +10,9 @@ fn load(name: &str) -> ManipScenario {
     ManipScenario::load(&p).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn run(sc: &ManipScenario) -> (manip::ManipMetrics, Vec<ManipRecord>) {
+fn run(sc: &ManipScenario) -> (pair::ManipMetrics, Vec<ManipRecord>) {
     let mut recs = Vec::new();
-    let m = manip::run(sc, LinkKind::InProc, |r| recs.push(*r)).unwrap();
+    let m = pair::run(sc, LinkKind::InProc, |r| recs.push(*r)).unwrap();
     (m, recs)
 }
 
@@ -127,7 +127,7 @@ fn load_sharing_follows_the_coefficients() {
     let (m, recs) = run(&sc);
     assert!(m.diverged_at_s.is_none());
     assert_eq!(m.funnel_violations, 0);
-    let (res_l, res_f) = manip::load_share_residuals(&sc, &recs);
+    let (res_l, res_f) = pair::load_share_residuals(&sc, &recs);
     let weight = sc.plant.object_mass_kg * 9.81;
     assert!(
         res_l < 0.01 * weight && res_f < 0.01 * weight,

@@ -4,7 +4,7 @@
 
 use nalgebra::{SMatrix, SVector};
 use tacit_controllers::manip::arms::ArmSensors;
-use tacit_sim::transport::{self, ArmMetrics, ArmRecord, ArmScenario, ArmSim, PlanarScenario, SpatialScenario};
+use tacit_sim::arms::{self, ArmMetrics, ArmRecord, ArmScenario, ArmSim, PlanarScenario, SpatialScenario};
 use tacit_sim::LinkKind;
 
 fn path(name: &str) -> std::path::PathBuf {
@@ -21,12 +21,12 @@ fn b3() -> SpatialScenario {
 
 fn run<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, link: LinkKind) -> (ArmMetrics, Vec<ArmRecord<R, N>>) {
     let mut recs = Vec::new();
-    let m = transport::run(sc, link, &Default::default(), |r| recs.push(*r)).unwrap_or_else(|e| panic!("{e:#}"));
+    let m = arms::run(sc, link, &Default::default(), |r| recs.push(*r)).unwrap_or_else(|e| panic!("{e:#}"));
     (m, recs)
 }
 
 fn assert_claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) {
-    for (claim, ok) in transport::claims(sc, m) {
+    for (claim, ok) in arms::claims(sc, m) {
         assert!(ok, "{}: `{claim}` does not hold: {m:#?}", sc.name);
     }
 }
@@ -89,7 +89,7 @@ fn b3_each_robot_carries_its_share_and_the_set_internal_force() {
     // out, F_l + J_ol⁻ᵀ c_l G_o (at rest the load is the weight), against the set squeeze projected
     // through I − G^#G (3.9).
     let rot = *nalgebra::Rotation3::new(last.pose.fixed_rows::<3>(3).into_owned()).matrix();
-    let jo = tacit_sim::closed_chain::object_jacobian::<6>;
+    let jo = tacit_sim::arms::closed_chain::object_jacobian::<6>;
     let (j0, j1) = (jo(&(rot * sc.plant.robots[0].grasp)), jo(&(rot * sc.plant.robots[1].grasp)));
     let load = SVector::<f64, 6>::new(0.0, 0.0, weight, 0.0, 0.0, 0.0);
     let internal0 = last.wrench[0] + j0.try_inverse().unwrap().transpose() * load * cl;

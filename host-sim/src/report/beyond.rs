@@ -2,11 +2,12 @@
 //! scenario kind makes (issue 17): the tracking leader (A8/A9) over its reference and its start, the
 //! N-robot team over N × c_l, and the adaptive object mass over M̂_o(0) × c_l.
 
-use crate::claims::{self, Claim};
-use crate::figure::{Figure, Panel, Series, Style};
-use crate::sweep;
-use crate::team::{self, TeamMetrics, TeamScenario};
-use crate::transport::Verdict;
+use crate::arms::Verdict;
+use crate::commands::sweep;
+use crate::manip_1d::team::{self, TeamMetrics, TeamScenario};
+use crate::mobile::claims;
+use crate::output::claim::Claim;
+use crate::output::figure::{Figure, Panel, Series, Style};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 
@@ -266,7 +267,7 @@ pub fn team_study(teams: Vec<TeamScenario>, tick: impl Fn() + Sync) -> Result<Ve
     teams
         .into_par_iter()
         .map(|sc| {
-            let metrics = team::run(&sc, crate::sim::LinkKind::InProc, &Default::default(), |_| {})
+            let metrics = team::run(&sc, crate::link::LinkKind::InProc, &Default::default(), |_| {})
                 .with_context(|| format!("the study's team {}", sc.name))?;
             tick();
             let judged = team::judge(&sc, &metrics);

@@ -1,6 +1,6 @@
 //! PNG plots of a run: trajectories, force/torque errors against their funnels, φ_l, inputs.
 
-use crate::sim::Record;
+use crate::mobile::sim::Record;
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -33,7 +33,7 @@ pub struct PlotPoint {
 pub struct PlotData {
     every: u64,
     f_d: f64,
-    reference: Option<crate::report::TrackingReference>,
+    reference: Option<crate::output::metrics::TrackingReference>,
     pub points: Vec<PlotPoint>,
 }
 
@@ -48,7 +48,7 @@ impl PlotData {
     }
 
     /// Also samples this tracking reference, drawn with the trajectories.
-    pub fn with_reference(mut self, reference: Option<crate::report::TrackingReference>) -> Self {
+    pub fn with_reference(mut self, reference: Option<crate::output::metrics::TrackingReference>) -> Self {
         self.reference = reference;
         self
     }
@@ -253,7 +253,12 @@ pub(crate) fn window_pair(r: (f64, f64)) -> Result<(f64, f64)> {
 
 /// Draws one PNG of `size` pixels into `dir/name` and returns its path; on an error nothing of it
 /// is left (the backend would save what it had drawn).
-fn png(dir: &Path, name: &str, size: (u32, u32), draw: impl FnOnce(&Area<'_>) -> Result<()>) -> Result<PathBuf> {
+pub(crate) fn png(
+    dir: &Path,
+    name: &str,
+    size: (u32, u32),
+    draw: impl FnOnce(&Area<'_>) -> Result<()>,
+) -> Result<PathBuf> {
     let path = dir.join(name);
     let drawn = (|| -> Result<()> {
         let root = BitMapBackend::new(&path, size).into_drawing_area();
@@ -387,8 +392,8 @@ pub struct ManipPoint {
     pub f_f: f64,
 }
 
-impl From<&crate::manip::ManipRecord> for ManipPoint {
-    fn from(r: &crate::manip::ManipRecord) -> Self {
+impl From<&crate::manip_1d::pair::ManipRecord> for ManipPoint {
+    fn from(r: &crate::manip_1d::pair::ManipRecord) -> Self {
         ManipPoint {
             t: r.t,
             e_est: r.p_dl() - r.p_df(),
@@ -487,8 +492,8 @@ pub struct ArmPoint {
     pub grasps: [[f64; 2]; 2],
 }
 
-impl<const R: usize, const N: usize> From<&crate::transport::ArmRecord<R, N>> for ArmPoint {
-    fn from(r: &crate::transport::ArmRecord<R, N>) -> Self {
+impl<const R: usize, const N: usize> From<&crate::arms::ArmRecord<R, N>> for ArmPoint {
+    fn from(r: &crate::arms::ArmRecord<R, N>) -> Self {
         let (dl, df) = (r.p_dl(), r.p_df());
         let rho = r.rho.map_or(vec![f64::NAN; R], |v| v.iter().copied().collect());
         let force = |w: &nalgebra::SVector<f64, R>| if R == 3 { w.rows(0, 2).norm() } else { w.rows(0, 3).norm() };
@@ -612,62 +617,4 @@ pub fn write_arm_plots(
         Ok(())
     })?);
     Ok(written)
-}
-
-/// `robustness.png`: per swept fault, which claims hold (green) or fail (red) at each intensity.
-pub fn write_robustness(
-    dir: &Path,
-    title: &str,
-    claims: &[&str],
-    points: &[crate::robustness::Point],
-) -> Result<PathBuf> {
-    use crate::robustness::Axis;
-    ensure_font()?;
-    png(dir, "robustness.png", (1200, 720), |root| {
-        let root = root.titled(&format!("{title}: which claims hold under each fault"), (FONT, 22))?;
-        for (area, axis) in root.split_evenly((2, 2)).iter().zip(Axis::ALL) {
-            let row: Vec<&crate::robustness::Point> = points.iter().filter(|p| p.axis == axis).collect();
-            let n = row.len().max(1);
-            let mut chart = ChartBuilder::on(area)
-                .caption(axis.name(), (FONT, 17))
-                .margin(8)
-                .x_label_area_size(30)
-                .y_label_area_size(140)
-                .build_cartesian_2d(0f64..n as f64, 0f64..claims.len() as f64)?;
-            let labels: Vec<String> = row.iter().map(|p| format!("{}", p.value)).collect();
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_labels(n * 2 + 1)
-                .x_label_formatter(&|x| {
-                    let i = (*x - 0.5).round();
-                    if (x - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
-                        labels.get(i as usize).cloned().unwrap_or_default()
-                    } else {
-                        String::new()
-                    }
-                })
-                .y_labels(claims.len() * 2 + 1)
-                .y_label_formatter(&|y| {
-                    let i = (*y - 0.5).round();
-                    if (y - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
-                        claims.get(i as usize).map(|c| c.to_string()).unwrap_or_default()
-                    } else {
-                        String::new()
-                    }
-                })
-                .label_style((FONT, 12))
-                .draw()?;
-            for (i, p) in row.iter().enumerate() {
-                for (k, (_, ok)) in p.claims.iter().enumerate() {
-                    let color = if *ok { RGBColor(90, 170, 90) } else { RGBColor(210, 80, 70) };
-                    chart.draw_series(std::iter::once(Rectangle::new(
-                        [(i as f64 + 0.04, k as f64 + 0.06), (i as f64 + 0.96, k as f64 + 0.94)],
-                        color.filled(),
-                    )))?;
-                }
-            }
-        }
-        Ok(())
-    })
 }

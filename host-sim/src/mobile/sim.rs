@@ -4,31 +4,11 @@
 //! (3) waits for each command, (4) holds the commands over the period (zero-order hold) while
 //! integrating the plant in f64.
 
+use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
-use crate::plant::{wrap, Contact, Derived, Inputs, Integrator, State};
-use crate::scenario::Scenario;
+use crate::mobile::plant::{wrap, Contact, Derived, Inputs, Integrator, State};
+use crate::mobile::scenario::Scenario;
 use tacit_controllers::{Command, Configure, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors};
-
-/// Which link carries the frames.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LinkKind {
-    /// Direct calls.
-    InProc,
-    /// Every frame encoded and decoded, both ways.
-    Bytes,
-    /// Each robot's firmware image in QEMU, over an emulated UART (see [`crate::qemu`]).
-    Qemu,
-}
-
-impl LinkKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            LinkKind::InProc => "inproc",
-            LinkKind::Bytes => "bytes",
-            LinkKind::Qemu => "qemu",
-        }
-    }
-}
 
 /// The leader's sensor model: its own pose and its own free-joint encoder. Nothing of the follower's.
 pub fn leader_sensors(s: &State, d: &Derived) -> LeaderSensors {
@@ -112,38 +92,43 @@ pub struct Simulation {
     rate_hz: f64,
     dt: f64,
     record: Option<Record>,
-    fault_counts: [crate::faults::Counts; 2],
+    fault_counts: [crate::link::faults::Counts; 2],
 }
 
 impl Simulation {
     /// A simulation of `sc` over the given link kind, both controllers configured.
     pub fn new(sc: &Scenario, link: LinkKind) -> Result<Simulation, LinkError> {
-        Simulation::with_kind(sc, link, &crate::qemu::QemuOptions::default())
+        Simulation::with_kind(sc, link, &crate::link::qemu::QemuOptions::default())
     }
 
     /// A simulation of `sc` against the firmware images in QEMU, both configured over their UARTs.
-    pub fn new_qemu(sc: &Scenario, opts: &crate::qemu::QemuOptions) -> Result<Simulation, LinkError> {
+    pub fn new_qemu(sc: &Scenario, opts: &crate::link::qemu::QemuOptions) -> Result<Simulation, LinkError> {
         Simulation::with_kind(sc, LinkKind::Qemu, opts)
     }
 
-    fn with_kind(sc: &Scenario, link: LinkKind, opts: &crate::qemu::QemuOptions) -> Result<Simulation, LinkError> {
+    fn with_kind(
+        sc: &Scenario,
+        link: LinkKind,
+        opts: &crate::link::qemu::QemuOptions,
+    ) -> Result<Simulation, LinkError> {
         if link == LinkKind::Qemu {
             // Check both images before booting either, so a missing one fails fast.
-            crate::qemu::image_path(opts, "leader")?;
-            crate::qemu::image_path(opts, "follower")?;
+            crate::link::qemu::image_path(opts, "leader")?;
+            crate::link::qemu::image_path(opts, "follower")?;
         }
-        let counts = [crate::faults::Counts::default(), crate::faults::Counts::default()];
+        let counts = [crate::link::faults::Counts::default(), crate::link::faults::Counts::default()];
         let f = sc.faults.as_ref();
         let rate = sc.sim.control_rate_hz;
-        let l = crate::faults::make_link(link, Leader::new(), "leader", "leader", f, rate, opts, &counts[0])?;
-        let fl = crate::faults::make_link(link, Follower::new(), "follower", "follower", f, rate, opts, &counts[1])?;
+        let l = crate::link::faults::make_link(link, Leader::new(), "leader", "leader", f, rate, opts, &counts[0])?;
+        let fl =
+            crate::link::faults::make_link(link, Follower::new(), "follower", "follower", f, rate, opts, &counts[1])?;
         let mut sim = Simulation::with_links(sc, l, fl)?;
         sim.fault_counts = counts;
         Ok(sim)
     }
 
     /// What the faults did so far, leader then follower.
-    pub fn fault_counts(&self) -> [crate::faults::FaultCounts; 2] {
+    pub fn fault_counts(&self) -> [crate::link::faults::FaultCounts; 2] {
         [*self.fault_counts[0].borrow(), *self.fault_counts[1].borrow()]
     }
 

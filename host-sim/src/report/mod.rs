@@ -1,16 +1,19 @@
 //! `tacit report`: run the shipped scenarios and the studies, regenerate the thesis's figures, judge
 //! every claim, and write one self-contained HTML page with the PNG and SVG figures beside it.
 
-use crate::beyond;
-use crate::claims::Claim;
-use crate::figure::{self, Figure};
-use crate::gallery::{self, ArmRun, ManipRun, MobileRun};
-use crate::studies::{self, Grids};
+pub mod beyond;
+pub mod gallery;
+pub mod studies;
+
+use crate::output::claim::Claim;
+use crate::output::figure::{self, Figure};
 use anyhow::{anyhow, Context, Result};
 use base64::Engine;
+use gallery::{ArmRun, ManipRun, MobileRun};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use studies::Grids;
 
 /// One row of the claims table.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -87,7 +90,7 @@ fn mobile(rel: &str) -> Result<MobileRun> {
 
 fn manip(rel: &str) -> Result<ManipRun> {
     let (text, origin) = read(rel)?;
-    gallery::run_manip(&crate::manip::ManipScenario::parse(&text, &origin)?)
+    gallery::run_manip(&crate::manip_1d::pair::ManipScenario::parse(&text, &origin)?)
 }
 
 /// The runs behind the thesis's figures.
@@ -130,10 +133,10 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
                 Job::Mobile(Box::new(mobile(rel)?))
             } else if rel == PLANAR_FILE {
                 let (t, o) = read(rel)?;
-                Job::Arm(Box::new(gallery::run_arm(&crate::transport::PlanarScenario::parse(&t, &o)?)?))
+                Job::Arm(Box::new(gallery::run_arm(&crate::arms::PlanarScenario::parse(&t, &o)?)?))
             } else if rel == SPATIAL_FILE {
                 let (t, o) = read(rel)?;
-                Job::Arm(Box::new(gallery::run_arm(&crate::transport::SpatialScenario::parse(&t, &o)?)?))
+                Job::Arm(Box::new(gallery::run_arm(&crate::arms::SpatialScenario::parse(&t, &o)?)?))
             } else {
                 Job::Manip(Box::new(manip(rel)?))
             };
@@ -170,7 +173,7 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
         (&a8, "tracking"),
         (&a9, "tracking"),
     ] {
-        claims.extend(rows(&r.sc.name, figs, crate::claims::all(&r.sc, &r.metrics)));
+        claims.extend(rows(&r.sc.name, figs, crate::mobile::claims::all(&r.sc, &r.metrics)));
     }
     let backward_fixed = a3.metrics.max_abs_phi_l_rad > std::f64::consts::FRAC_PI_2
         && a5.metrics.max_abs_phi_l_rad < std::f64::consts::FRAC_PI_2;
@@ -186,7 +189,7 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
             ),
         }],
     ));
-    claims.extend(rows(&b1.sc.name, "3.3", crate::claims::manip(&b1.sc, &b1.metrics)));
+    claims.extend(rows(&b1.sc.name, "3.3", crate::manip_1d::claims::manip(&b1.sc, &b1.metrics)));
     let ratio = b1_base.metrics.tail_max_abs_e_est_m / b1.metrics.tail_max_abs_e_est_m.max(1e-12);
     claims.extend(rows(
         "B1 vs baseline",
@@ -314,9 +317,9 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
     ));
 
     // N robots and the unknown mass (one coordinate).
-    let team = |rel: &str| -> Result<crate::team::TeamScenario> {
+    let team = |rel: &str| -> Result<crate::manip_1d::team::TeamScenario> {
         let (t, o) = read(rel)?;
-        Ok(crate::team::TeamScenario::parse(&t, &o)?)
+        Ok(crate::manip_1d::team::TeamScenario::parse(&t, &o)?)
     };
     let b4 = gallery::run_team(&team("manipulator/b4-three-robots-1d.toml")?, "B4")?;
     tick();
@@ -336,8 +339,8 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
     for _ in &b5_runs {
         tick();
     }
-    let b1_bound =
-        1.1 * crate::claims::b1_track_bound(&b5.followers[0]).ok_or(anyhow!("B5 must run the PPC estimator"))?;
+    let b1_bound = 1.1
+        * crate::manip_1d::claims::b1_track_bound(&b5.followers[0]).ok_or(anyhow!("B5 must run the PPC estimator"))?;
     let bm = &b4.metrics;
     let b4_bound = b4.sc.track_bound().unwrap_or(0.0);
     let b4_violations: u64 = bm.followers.iter().map(|f| f.funnel_violations).sum();

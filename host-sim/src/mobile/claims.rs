@@ -1,24 +1,11 @@
 //! The thesis's Scenario A claims, judged on a run's [`Metrics`]: one place that the report, the
 //! parameter sweep and the region-of-attraction study share.
 
-use crate::report::Metrics;
-use crate::scenario::Scenario;
+use crate::mobile::scenario::Scenario;
+use crate::output::claim::{claim, Claim};
+use crate::output::metrics::Metrics;
 use std::f64::consts::FRAC_PI_2;
 use tacit_controllers::LeaderParams;
-
-/// One claim, judged on one run.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Claim {
-    #[serde(rename = "claim")]
-    pub text: String,
-    pub holds: bool,
-    /// What was measured, in words and figures.
-    pub measured: String,
-}
-
-fn claim(text: impl Into<String>, holds: bool, measured: impl Into<String>) -> Claim {
-    Claim { text: text.into(), holds, measured: measured.into() }
-}
 
 /// The leader starts facing away from the goal (the origin), so it has to reverse.
 pub fn backward(sc: &Scenario) -> bool {
@@ -144,67 +131,4 @@ pub fn all(sc: &Scenario, m: &Metrics) -> Vec<Claim> {
     let mut v = follower(sc, m);
     v.extend(leader(sc, m));
     v
-}
-
-/// ρ_∞ of a PPC follower's estimator; `None` for the baseline.
-pub fn ppc_rho_inf(f: &tacit_controllers::manip::one_d::ManipFollowerParams) -> Option<f64> {
-    match f.estimator {
-        tacit_controllers::manip::one_d::Estimator::Ppc { rho_inf_m, .. } => Some(rho_inf_m as f64),
-        tacit_controllers::manip::one_d::Estimator::Baseline { .. } => None,
-    }
-}
-
-/// B1's tracking bound ((c_f + 1)/3)ρ_∞ of (3.17)/(3.27), where |p_o − p_dl| settles (Corollary 3.2);
-/// `None` for the baseline.
-pub fn b1_track_bound(f: &tacit_controllers::manip::one_d::ManipFollowerParams) -> Option<f64> {
-    Some((f.impedance.load_share as f64 + 1.0) / 3.0 * ppc_rho_inf(f)?)
-}
-
-/// Theorem 3.1 and Corollary 3.2 on a one-coordinate Scenario B run (PPC estimator); a baseline run
-/// only has to stay bounded.
-pub fn manip(sc: &crate::manip::ManipScenario, m: &crate::manip::ManipMetrics) -> Vec<Claim> {
-    let bounded = claim(
-        "the run stays bounded (no divergence, no fault)",
-        m.diverged_at_s.is_none() && m.fault_ticks == 0,
-        match m.diverged_at_s {
-            Some(t) => format!("diverged at t = {t:.3} s"),
-            None => format!("{} fault ticks", m.fault_ticks),
-        },
-    );
-    let (Some(ri), Some(track)) = (ppc_rho_inf(&sc.follower), b1_track_bound(&sc.follower)) else {
-        return vec![bounded];
-    };
-    // A run that stopped early (diverged) never reached the samples after it: a claim over them is
-    // not evaluated, and so does not hold.
-    let stopped = m.diverged_at_s.map(|t| format!("not evaluated: the run stopped at t = {t:.3} s"));
-    let tail = |text: String, holds: bool, value: f64| match &stopped {
-        Some(why) => claim(text, false, why.clone()),
-        None => claim(text, holds && m.tail_samples > 0, format!("{value:.5} m")),
-    };
-    vec![
-        bounded,
-        claim(
-            "|e| < ρ at every sample (Theorem 3.1)",
-            m.funnel_violations == 0 && stopped.is_none(),
-            match (&stopped, m.funnel_violations) {
-                (Some(why), 0) => why.clone(),
-                _ => format!("{} violations, max |ξ| = {:.3}", m.funnel_violations, m.max_abs_xi),
-            },
-        ),
-        tail(
-            format!("|p_dl − p_df| settles within ρ_∞ = {ri:.4} m (+5%), last quarter"),
-            m.tail_max_abs_e_est_m < 1.05 * ri,
-            m.tail_max_abs_e_est_m,
-        ),
-        tail(
-            format!("|p_o − p_dl| settles within ((c_f+1)/3)ρ_∞ = {track:.5} m (+10%), last quarter (Corollary 3.2)"),
-            m.tail_max_abs_e_track_m < 1.1 * track,
-            m.tail_max_abs_e_track_m,
-        ),
-    ]
-}
-
-/// The failures of `tacit run` for these claims: one line per claim that does not hold.
-pub fn failures(claims: &[Claim]) -> Vec<String> {
-    claims.iter().filter(|c| !c.holds).map(|c| format!("{} ({})", c.text, c.measured)).collect()
 }

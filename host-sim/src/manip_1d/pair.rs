@@ -5,8 +5,8 @@
 //! grasp forces (no spring stands in for the grasp). The wrist sensors report the grasp force as a
 //! real sensor would: at the sample instant, under the command held over the last period.
 
+use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
-use crate::sim::LinkKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tacit_controllers::manip::one_d::{
@@ -15,7 +15,7 @@ use tacit_controllers::manip::one_d::{
 };
 use tacit_controllers::{Configure, Reply};
 
-use crate::scenario::{invalid, ScenarioError, SimSection};
+use crate::input::{invalid, ScenarioError, SimSection};
 
 /// `[plant]` of a manipulator scenario.
 #[derive(Clone, Debug, Deserialize)]
@@ -120,7 +120,7 @@ struct ManipToml {
     initial: ManipInitial,
     leader: LeaderToml,
     follower: FollowerToml,
-    faults: Option<crate::faults::Faults>,
+    faults: Option<crate::link::faults::Faults>,
 }
 
 /// A validated one-coordinate manipulator scenario.
@@ -134,7 +134,7 @@ pub struct ManipScenario {
     pub leader: ManipLeaderParams,
     pub follower: ManipFollowerParams,
     /// `[faults]` (none if absent).
-    pub faults: Option<crate::faults::Faults>,
+    pub faults: Option<crate::link::faults::Faults>,
 }
 
 /// The `kind` every manipulator scenario file declares.
@@ -142,11 +142,11 @@ pub const KIND: &str = "manipulator-1d";
 
 impl ManipScenario {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        Self::parse(&crate::scenario::read_text(path)?, &path.display().to_string())
+        Self::parse(&crate::input::read_text(path)?, &path.display().to_string())
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let raw: ManipToml = crate::scenario::parse_toml(text, origin)?;
+        let raw: ManipToml = crate::input::parse_toml(text, origin)?;
         let fi = raw.follower.impedance;
         // Two robots: c_l = 1 − c_f (3.13), which makes κ of (N.5) the two-robot factor.
         let team = TeamParams { robots: 2, leader_load_share: 1.0 - fi.load_share };
@@ -177,7 +177,7 @@ impl ManipScenario {
             ("plant.object_mass_kg", p.object_mass_kg),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(origin, k, format!("is {}; it must be > 0", crate::scenario::num(v))));
+                return Err(invalid(origin, k, format!("is {}; it must be > 0", crate::input::num(v))));
             }
         }
         plausible_1d(
@@ -199,7 +199,7 @@ impl ManipScenario {
             &mut l,
             &Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.leader },
         )
-        .map_err(|e| invalid(origin, &crate::team::leader_key(e.param, "follower"), e.to_string()))?;
+        .map_err(|e| invalid(origin, &crate::manip_1d::team::leader_key(e.param, "follower"), e.to_string()))?;
         let mut f = ManipFollower::new();
         tacit_controllers::Controller::configure(
             &mut f,
@@ -245,12 +245,12 @@ impl ManipScenario {
 
     /// ρ(t) of the PPC estimator, or `None` for the baseline.
     pub fn rho(&self, t: f64) -> Option<f64> {
-        crate::team::rho_of(&self.follower.estimator, t)
+        crate::manip_1d::team::rho_of(&self.follower.estimator, t)
     }
 
     /// The same two robots as a team scenario (the N-robot path; `docs/n-followers.md`).
-    pub fn team(&self) -> crate::team::TeamScenario {
-        crate::team::TeamScenario::from(self)
+    pub fn team(&self) -> crate::manip_1d::team::TeamScenario {
+        crate::manip_1d::team::TeamScenario::from(self)
     }
 }
 
@@ -266,7 +266,7 @@ pub(crate) fn plausible_1d(
     initial: &ManipInitial,
     offset_key: impl Fn(usize) -> String,
 ) -> Result<(), ScenarioError> {
-    use crate::scenario::in_range;
+    use crate::input::in_range;
     in_range(origin, "plant.gravity_mps2", gravity_mps2, -100.0, 100.0, "m/s²")?;
     for (k, l) in offsets.iter().enumerate() {
         in_range(origin, &offset_key(k), *l, -100.0, 100.0, "m")?;
@@ -278,7 +278,7 @@ pub(crate) fn plausible_1d(
 
 /// True for a file that declares `kind = "manipulator-1d"`.
 pub fn is_manip_file(path: &Path) -> bool {
-    crate::transport::file_kind(path).is_some_and(|k| k == KIND)
+    crate::arms::file_kind(path).is_some_and(|k| k == KIND)
 }
 
 /// One tick of a manipulator run.
@@ -307,28 +307,28 @@ impl ManipRecord {
     }
 }
 
-/// The closed chain, the clock and the two links: [`crate::team::TeamSim`] with one follower.
+/// The closed chain, the clock and the two links: [`crate::manip_1d::team::TeamSim`] with one follower.
 pub struct ManipSim {
-    inner: crate::team::TeamSim,
+    inner: crate::manip_1d::team::TeamSim,
     record: Option<ManipRecord>,
 }
 
 impl ManipSim {
     pub fn new(sc: &ManipScenario, link: LinkKind) -> Result<Self, LinkError> {
-        Ok(Self::wrap(crate::team::TeamSim::new(&sc.team(), link)?))
+        Ok(Self::wrap(crate::manip_1d::team::TeamSim::new(&sc.team(), link)?))
     }
 
     /// Against the `manip-leader` and `manip-follower` firmware images in QEMU.
-    pub fn new_qemu(sc: &ManipScenario, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
-        Ok(Self::wrap(crate::team::TeamSim::new_qemu(&sc.team(), opts)?))
+    pub fn new_qemu(sc: &ManipScenario, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
+        Ok(Self::wrap(crate::manip_1d::team::TeamSim::new_qemu(&sc.team(), opts)?))
     }
 
-    fn wrap(inner: crate::team::TeamSim) -> Self {
+    fn wrap(inner: crate::manip_1d::team::TeamSim) -> Self {
         ManipSim { inner, record: None }
     }
 
     /// What the faults did so far, leader then follower.
-    pub fn fault_counts(&self) -> [crate::faults::FaultCounts; 2] {
+    pub fn fault_counts(&self) -> [crate::link::faults::FaultCounts; 2] {
         let c = self.inner.fault_counts();
         [c.first().copied().unwrap_or_default(), c.get(1).copied().unwrap_or_default()]
     }
@@ -338,7 +338,7 @@ impl ManipSim {
         leader: Box<dyn RobotLink<ManipLeader>>,
         follower: Box<dyn RobotLink<ManipFollower>>,
     ) -> Result<Self, LinkError> {
-        Ok(Self::wrap(crate::team::TeamSim::with_links(&sc.team(), leader, vec![follower])?))
+        Ok(Self::wrap(crate::manip_1d::team::TeamSim::with_links(&sc.team(), leader, vec![follower])?))
     }
 
     pub fn steps(&self) -> u64 {
@@ -399,19 +399,19 @@ pub struct ManipMetrics {
     pub final_rho_m: Option<f64>,
     pub kappa: f64,
     /// What the scenario's faults did, leader then follower.
-    pub fault_counts: [crate::faults::FaultCounts; 2],
+    pub fault_counts: [crate::link::faults::FaultCounts; 2],
 }
 
 /// Runs a manipulator scenario to the end (or to divergence), handing each record to `sink`.
 pub fn run(sc: &ManipScenario, link: LinkKind, sink: impl FnMut(&ManipRecord)) -> anyhow::Result<ManipMetrics> {
-    run_with(sc, link, &crate::qemu::QemuOptions::default(), sink)
+    run_with(sc, link, &crate::link::qemu::QemuOptions::default(), sink)
 }
 
 /// [`run`], with QEMU options for `LinkKind::Qemu`.
 pub fn run_with(
     sc: &ManipScenario,
     link: LinkKind,
-    qemu: &crate::qemu::QemuOptions,
+    qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&ManipRecord),
 ) -> anyhow::Result<ManipMetrics> {
     run_checked(sc, link, qemu, |r| {
@@ -424,7 +424,7 @@ pub fn run_with(
 pub fn run_checked(
     sc: &ManipScenario,
     link: LinkKind,
-    qemu: &crate::qemu::QemuOptions,
+    qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&ManipRecord) -> anyhow::Result<()>,
 ) -> anyhow::Result<ManipMetrics> {
     let mut sim = match link {

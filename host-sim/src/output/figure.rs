@@ -145,7 +145,7 @@ fn limits(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         return (lo / 1.3, hi * 1.3);
     }
     // Beyond the plottable range the limits stay as they are, and `draw_panel` refuses them.
-    if lo.abs().max(hi.abs()) > crate::plot::AXIS_LIMIT {
+    if lo.abs().max(hi.abs()) > crate::output::plot::AXIS_LIMIT {
         return (lo, hi);
     }
     let pad = ((hi - lo) * 0.05).max(1e-9 + 1e-6 * hi.abs().max(lo.abs()));
@@ -160,8 +160,8 @@ fn panel_limits(p: &Panel, w: f64, h: f64) -> Result<((f64, f64), (f64, f64))> {
     let ys = ys.chain(p.shapes.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
     // Every axis through `plot::axis`: finite, within the plottable range, with a span the tick
     // search can step through.
-    let mut x = crate::plot::axis_pair(p.x_range.unwrap_or_else(|| limits(xs, p.log_x)))?;
-    let mut y = crate::plot::axis_pair(p.y_range.unwrap_or_else(|| limits(ys, p.log_y)))?;
+    let mut x = crate::output::plot::axis_pair(p.x_range.unwrap_or_else(|| limits(xs, p.log_x)))?;
+    let mut y = crate::output::plot::axis_pair(p.y_range.unwrap_or_else(|| limits(ys, p.log_y)))?;
     if p.equal_aspect {
         // Metres per pixel the same on both axes (the plot area is roughly w × h).
         let scale = ((x.1 - x.0) / w).max((y.1 - y.0) / h);
@@ -170,7 +170,7 @@ fn panel_limits(p: &Panel, w: f64, h: f64) -> Result<((f64, f64), (f64, f64))> {
         y = (cy - 0.5 * scale * h, cy + 0.5 * scale * h);
     }
     let lg = |r: (f64, f64), log: bool| if log { (r.0.log10(), r.1.log10()) } else { r };
-    Ok((crate::plot::window_pair(lg(x, p.log_x))?, crate::plot::window_pair(lg(y, p.log_y))?))
+    Ok((crate::output::plot::window_pair(lg(x, p.log_x))?, crate::output::plot::window_pair(lg(y, p.log_y))?))
 }
 
 /// A tick label with no more digits than it needs.
@@ -201,7 +201,7 @@ where
     let tx = move |v: f64| if lx { v.log10() } else { v };
     let ty = move |v: f64| if ly { v.log10() } else { v };
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (crate::plot::FONT, 18))
+        .caption(&p.title, (crate::output::plot::FONT, 18))
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(65)
@@ -214,7 +214,7 @@ where
         .y_desc(p.y_label.as_str())
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
-        .label_style((crate::plot::FONT, 13))
+        .label_style((crate::output::plot::FONT, 13))
         .draw()?;
     for s in &p.shapes {
         let c = PALETTE[s.color % PALETTE.len()];
@@ -263,7 +263,7 @@ where
             .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .label_font((crate::plot::FONT, 13))
+            .label_font((crate::output::plot::FONT, 13))
             .draw()?;
     }
     Ok(())
@@ -284,7 +284,7 @@ where
 
 /// Draws `fig` to `dir/<slug>.png` and `dir/<slug>.svg`.
 pub fn render(fig: &Figure, dir: &Path) -> Result<[PathBuf; 2]> {
-    crate::plot::ensure_font()?;
+    crate::output::plot::ensure_font()?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let png = dir.join(format!("{}.png", fig.slug));
     let svg = dir.join(format!("{}.svg", fig.slug));

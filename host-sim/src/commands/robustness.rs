@@ -9,13 +9,14 @@
 //! - **drops**: each sensor frame of both robots lost with probability p (single-frame drops);
 //! - **corruption**: each byte of both robots' sensor frames bit-flipped with probability p, over `bytes`.
 
-use crate::faults::{Faults, RobotFaults, SensorFault};
-use crate::manip::ManipScenario;
+use crate::link::faults::{Faults, RobotFaults, SensorFault};
+use crate::manip_1d::pair::ManipScenario;
 use crate::{LinkKind, RunOptions, Scenario};
 use anyhow::{bail, Result};
+use plotters::prelude::Color;
 use rayon::prelude::*;
 use serde::Serialize;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A swept fault.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -88,9 +89,9 @@ pub enum Subject {
 
 impl Subject {
     pub fn load(path: &Path) -> Result<Subject> {
-        if crate::manip::is_manip_file(path) {
+        if crate::manip_1d::pair::is_manip_file(path) {
             Ok(Subject::B1(ManipScenario::load(path)?))
-        } else if crate::transport::file_kind(path).is_some_and(|k| k.starts_with("manipulator")) {
+        } else if crate::arms::file_kind(path).is_some_and(|k| k.starts_with("manipulator")) {
             bail!("{}: `tacit robustness` sweeps Scenario A and B1 files", path.display())
         } else {
             Ok(Subject::A(Scenario::load(path)?))
@@ -148,7 +149,7 @@ fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
     let f = &m.final_state;
     let converged = match sc.leader {
         tacit_controllers::LeaderParams::ClosedLoop(p) => {
-            let tol = crate::claims::z1_tolerance(sc, p.stop_bound_m);
+            let tol = crate::mobile::claims::z1_tolerance(sc, p.stop_bound_m);
             f.z1_m.abs() <= tol && f.theta_rad.abs() < 0.05 && f.phi_l_rad.abs() < 0.05
         }
         tacit_controllers::LeaderParams::Tracking(_) => m.tracking.as_ref().is_some_and(|t| t.settled()),
@@ -162,8 +163,8 @@ fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
 }
 
 fn run_b1(sc: &ManipScenario, link: LinkKind) -> Result<Vec<bool>> {
-    let m = crate::manip::run(sc, link, |_| {})?;
-    let bound = crate::claims::b1_track_bound(&sc.follower).unwrap_or(f64::INFINITY);
+    let m = crate::manip_1d::pair::run(sc, link, |_| {})?;
+    let bound = crate::manip_1d::claims::b1_track_bound(&sc.follower).unwrap_or(f64::INFINITY);
     let bounded = m.diverged_at_s.is_none() && m.fault_ticks == 0;
     // (3.17)/(3.27): |e_track| → ((c_f + 1)/3)ρ_∞; allow twice that (the baseline has no bound).
     let tracking = bounded && m.tail_max_abs_e_track_m <= 2.0 * bound;
@@ -265,6 +266,63 @@ pub fn write(dir: &Path, subject: &Subject, points: &[Point]) -> Result<Vec<std:
     w.flush()?;
     let md_path = dir.join("robustness.md");
     std::fs::write(&md_path, table(subject, points))?;
-    let png = crate::plot::write_robustness(dir, subject.name(), &claims, points)?;
+    let png = write_figure(dir, subject.name(), &claims, points)?;
     Ok(vec![csv_path, md_path, png])
+}
+
+/// `robustness.png`: per swept fault, which claims hold (green) or fail (red) at each intensity.
+pub fn write_figure(dir: &Path, title: &str, claims: &[&str], points: &[Point]) -> Result<PathBuf> {
+    crate::output::plot::ensure_font()?;
+    crate::output::plot::png(dir, "robustness.png", (1200, 720), |root| {
+        let root =
+            root.titled(&format!("{title}: which claims hold under each fault"), (crate::output::plot::FONT, 22))?;
+        for (area, axis) in root.split_evenly((2, 2)).iter().zip(Axis::ALL) {
+            let row: Vec<&Point> = points.iter().filter(|p| p.axis == axis).collect();
+            let n = row.len().max(1);
+            let mut chart = plotters::prelude::ChartBuilder::on(area)
+                .caption(axis.name(), (crate::output::plot::FONT, 17))
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(140)
+                .build_cartesian_2d(0f64..n as f64, 0f64..claims.len() as f64)?;
+            let labels: Vec<String> = row.iter().map(|p| format!("{}", p.value)).collect();
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(n * 2 + 1)
+                .x_label_formatter(&|x| {
+                    let i = (*x - 0.5).round();
+                    if (x - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
+                        labels.get(i as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .y_labels(claims.len() * 2 + 1)
+                .y_label_formatter(&|y| {
+                    let i = (*y - 0.5).round();
+                    if (y - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
+                        claims.get(i as usize).map(|c| c.to_string()).unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .label_style((crate::output::plot::FONT, 12))
+                .draw()?;
+            for (i, p) in row.iter().enumerate() {
+                for (k, (_, ok)) in p.claims.iter().enumerate() {
+                    let color = if *ok {
+                        plotters::prelude::RGBColor(90, 170, 90)
+                    } else {
+                        plotters::prelude::RGBColor(210, 80, 70)
+                    };
+                    chart.draw_series(std::iter::once(plotters::prelude::Rectangle::new(
+                        [(i as f64 + 0.04, k as f64 + 0.06), (i as f64 + 0.96, k as f64 + 0.94)],
+                        color.filled(),
+                    )))?;
+                }
+            }
+        }
+        Ok(())
+    })
 }

@@ -4,9 +4,9 @@
 //! Each builder takes a run and returns the figure with the thesis's axes and quantities; the report
 //! renders them, and the tests check the numbers behind them.
 
-use crate::figure::{decimate, Figure, Panel, Series, Shape, Style};
-use crate::manip::{ManipMetrics, ManipRecord, ManipScenario};
-use crate::report::Metrics;
+use crate::manip_1d::pair::{ManipMetrics, ManipRecord, ManipScenario};
+use crate::output::figure::{decimate, Figure, Panel, Series, Shape, Style};
+use crate::output::metrics::Metrics;
 use crate::{LinkKind, Record, Scenario, Simulation};
 use anyhow::Result;
 use std::f64::consts::FRAC_PI_2;
@@ -52,7 +52,7 @@ pub struct ManipRun {
 
 pub fn run_manip(sc: &ManipScenario) -> Result<ManipRun> {
     let mut all = Vec::with_capacity(sc.steps() as usize);
-    let metrics = crate::manip::run(sc, LinkKind::InProc, |r| all.push(*r))?;
+    let metrics = crate::manip_1d::pair::run(sc, LinkKind::InProc, |r| all.push(*r))?;
     Ok(ManipRun { sc: sc.clone(), records: decimate(&all, POINTS), metrics })
 }
 
@@ -122,7 +122,7 @@ pub fn leader_state(run: &MobileRun, number: &'static str) -> Figure {
     let p = Panel::new(&format!("{}: leader state", run.sc.name), TIME, "m, rad")
         .with(t_series("x_l", Style::Line, rs, |r| r.state.x_l))
         .with(t_series("y_l", Style::Line, rs, |r| r.state.y_l))
-        .with(t_series("θ_l", Style::Line, rs, |r| crate::plant::wrap(r.state.theta_l)));
+        .with(t_series("θ_l", Style::Line, rs, |r| crate::mobile::plant::wrap(r.state.theta_l)));
     Figure::new(&format!("fig-{number}"), Some(number), "Typical convergence of the leader's state.", vec![p])
 }
 
@@ -333,16 +333,16 @@ pub struct ArmRun {
     pub name: String,
     pub frames: Vec<ArmFrame>,
     pub obstacles: Vec<[f64; 3]>,
-    pub metrics: crate::transport::ArmMetrics,
+    pub metrics: crate::arms::ArmMetrics,
     pub claims: Vec<(String, bool)>,
 }
 
 /// Runs a B2/B3 scenario in-process, keeping about [`POINTS`] drawable samples.
-pub fn run_arm<const R: usize, const N: usize>(sc: &crate::transport::ArmScenario<R, N>) -> Result<ArmRun> {
+pub fn run_arm<const R: usize, const N: usize>(sc: &crate::arms::ArmScenario<R, N>) -> Result<ArmRun> {
     let every = (sc.steps() / POINTS as u64).max(1);
     let mut frames = Vec::new();
     let chains = [sc.plant.robots[0].chain, sc.plant.robots[1].chain];
-    let mut sim = crate::transport::ArmSim::new(sc, LinkKind::InProc)?;
+    let mut sim = crate::arms::ArmSim::new(sc, LinkKind::InProc)?;
     // The metrics come from the library's own run; this pass only keeps the drawable samples.
     while let Some(r) = sim.step()? {
         if r.tick % every == 0 {
@@ -355,8 +355,8 @@ pub fn run_arm<const R: usize, const N: usize>(sc: &crate::transport::ArmScenari
             frames.push(ArmFrame { t, grasps, arms, object });
         }
     }
-    let metrics = crate::transport::run(sc, LinkKind::InProc, &Default::default(), |_| {})?;
-    let claims = crate::transport::claims(sc, &metrics);
+    let metrics = crate::arms::run(sc, LinkKind::InProc, &Default::default(), |_| {})?;
+    let claims = crate::arms::claims(sc, &metrics);
     Ok(ArmRun { name: sc.name.clone(), frames, obstacles: sc.obstacles(), metrics, claims })
 }
 
@@ -437,7 +437,7 @@ pub fn tracking_paths(run: &MobileRun) -> Figure {
     let mut f = paths(run, "", "");
     f.thesis = None;
     f.slug = format!("tracking-{}", run.sc.name);
-    let reference = crate::report::TrackingReference::of(&run.sc);
+    let reference = crate::output::metrics::TrackingReference::of(&run.sc);
     if let Some(rf) = reference {
         let pts = run.records.iter().map(|r| rf.at(r.tick)).map(|(x, y, _)| (x, y)).collect();
         f.panels[0].series.insert(0, Series::new("reference (rear point)", Style::Reference, pts));
@@ -457,12 +457,12 @@ pub fn tracking_errors(runs: &[&MobileRun]) -> Figure {
     let mut pos = Panel::new("position error |p_f − p_d|", TIME, "m");
     let mut head = Panel::new("heading error θ − θ_d", TIME, "rad");
     for run in runs {
-        let Some(rf) = crate::report::TrackingReference::of(&run.sc) else { continue };
+        let Some(rf) = crate::output::metrics::TrackingReference::of(&run.sc) else { continue };
         let (mut p, mut h) = (Vec::new(), Vec::new());
         for r in &run.records {
             let (x, y, th) = rf.at(r.tick);
             p.push((r.t, (r.state.x_f - x).hypot(r.state.y_f - y)));
-            h.push((r.t, crate::plant::wrap(r.derived.theta - th)));
+            h.push((r.t, crate::mobile::plant::wrap(r.derived.theta - th)));
         }
         pos.series.push(Series::new(&run.sc.name, Style::Line, p));
         head.series.push(Series::new(&run.sc.name, Style::Line, h));
@@ -482,15 +482,15 @@ pub fn tracking_errors(runs: &[&MobileRun]) -> Figure {
 #[derive(Clone, Debug)]
 pub struct TeamRun {
     pub label: String,
-    pub sc: crate::team::TeamScenario,
-    pub records: Vec<crate::team::TeamRecord>,
-    pub metrics: crate::team::TeamMetrics,
+    pub sc: crate::manip_1d::team::TeamScenario,
+    pub records: Vec<crate::manip_1d::team::TeamRecord>,
+    pub metrics: crate::manip_1d::team::TeamMetrics,
 }
 
-pub fn run_team(sc: &crate::team::TeamScenario, label: &str) -> Result<TeamRun> {
+pub fn run_team(sc: &crate::manip_1d::team::TeamScenario, label: &str) -> Result<TeamRun> {
     let every = (sc.steps() / POINTS as u64).max(1);
     let mut records = Vec::new();
-    let metrics = crate::team::run(sc, LinkKind::InProc, &Default::default(), |r| {
+    let metrics = crate::manip_1d::team::run(sc, LinkKind::InProc, &Default::default(), |r| {
         if r.tick % every == 0 {
             records.push(r.clone());
         }
@@ -501,8 +501,8 @@ pub fn run_team(sc: &crate::team::TeamScenario, label: &str) -> Result<TeamRun> 
 fn team_t(
     label: &str,
     style: Style,
-    rs: &[crate::team::TeamRecord],
-    f: impl Fn(&crate::team::TeamRecord) -> f64,
+    rs: &[crate::manip_1d::team::TeamRecord],
+    f: impl Fn(&crate::manip_1d::team::TeamRecord) -> f64,
 ) -> Series {
     Series::new(label, style, rs.iter().map(|r| (r.t, f(r))).collect())
 }

@@ -4,13 +4,13 @@
 //! The plant is B1's rigid closed chain with N bodies: every body shares the object's acceleration,
 //! each substep solves the constrained dynamics for it and for the N grasp forces, and each wrist
 //! reports its grasp force at the sample, under the command held over the last period. The
-//! two-robot [`crate::manip::ManipSim`] runs on this plant, so B1 and an N = 2 team are one code path.
+//! two-robot [`crate::manip_1d::pair::ManipSim`] runs on this plant, so B1 and an N = 2 team are one code path.
 
-use crate::faults::{Counts, FaultCounts, Faults};
+use crate::input::{invalid, ScenarioError, SimSection};
+use crate::link::faults::{Counts, FaultCounts, Faults};
+use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
-use crate::manip::{EstimatorToml, LeaderToml, ManipInitial, ManipScenario};
-use crate::scenario::{invalid, ScenarioError, SimSection};
-use crate::sim::LinkKind;
+use crate::manip_1d::pair::{EstimatorToml, LeaderToml, ManipInitial, ManipScenario};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tacit_controllers::manip::one_d::{
@@ -98,11 +98,11 @@ pub struct TeamScenario {
 
 impl TeamScenario {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        Self::parse(&crate::scenario::read_text(path)?, &path.display().to_string())
+        Self::parse(&crate::input::read_text(path)?, &path.display().to_string())
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let raw: TeamToml = crate::scenario::parse_toml(text, origin)?;
+        let raw: TeamToml = crate::input::parse_toml(text, origin)?;
         let n = raw.follower.len() + 1;
         if raw.follower.is_empty() || raw.follower.len() > MAX_FOLLOWERS {
             return Err(invalid(
@@ -163,7 +163,7 @@ impl TeamScenario {
         if !p.gravity_mps2.is_finite() {
             return Err(invalid(origin, "plant.gravity_mps2", "must be finite".into()));
         }
-        crate::manip::plausible_1d(origin, p.gravity_mps2, &p.grasp_offset_m, &self.initial, |k| {
+        crate::manip_1d::pair::plausible_1d(origin, p.gravity_mps2, &p.grasp_offset_m, &self.initial, |k| {
             format!("plant.grasp_offset_m[{k}]")
         })?;
         self.configure_all(origin, |k| format!("follower[{k}]"))?;
@@ -392,7 +392,7 @@ impl From<&ManipScenario> for TeamScenario {
 
 /// True for a file that declares `kind = "manipulator-1d-team"`.
 pub fn is_team_file(path: &Path) -> bool {
-    crate::transport::file_kind(path).is_some_and(|k| k == KIND)
+    crate::arms::file_kind(path).is_some_and(|k| k == KIND)
 }
 
 /// One tick of an N-robot run: the object at the sample, and each robot's wrist force and command,
@@ -443,23 +443,31 @@ pub struct TeamSim {
 
 impl TeamSim {
     pub fn new(sc: &TeamScenario, link: LinkKind) -> Result<Self, LinkError> {
-        Self::with_kind(sc, link, &crate::qemu::QemuOptions::default())
+        Self::with_kind(sc, link, &crate::link::qemu::QemuOptions::default())
     }
 
     /// Against the `manip-leader` and `manip-follower` firmware images in QEMU, one per robot.
-    pub fn new_qemu(sc: &TeamScenario, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
+    pub fn new_qemu(sc: &TeamScenario, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
         Self::with_kind(sc, LinkKind::Qemu, opts)
     }
 
-    fn with_kind(sc: &TeamScenario, link: LinkKind, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
+    fn with_kind(sc: &TeamScenario, link: LinkKind, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
         if link == LinkKind::Qemu {
-            crate::qemu::image_path(opts, "manip-leader")?;
-            crate::qemu::image_path(opts, "manip-follower")?;
+            crate::link::qemu::image_path(opts, "manip-leader")?;
+            crate::link::qemu::image_path(opts, "manip-follower")?;
         }
         let counts: Vec<Counts> = (0..sc.robots()).map(|_| Counts::default()).collect();
         let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
-        let l =
-            crate::faults::make_link(link, ManipLeader::new(), "leader", "manip-leader", f, rate, opts, &counts[0])?;
+        let l = crate::link::faults::make_link(
+            link,
+            ManipLeader::new(),
+            "leader",
+            "manip-leader",
+            f,
+            rate,
+            opts,
+            &counts[0],
+        )?;
         let mut fl = Vec::with_capacity(sc.followers.len());
         for k in 0..sc.followers.len() {
             // Faults (two-robot scenarios only) reach the first follower.
@@ -470,7 +478,7 @@ impl TeamSim {
             if k > 0 {
                 o.log_name = Some(format!("manip-follower-{}", k + 1));
             }
-            fl.push(crate::faults::make_link(
+            fl.push(crate::link::faults::make_link(
                 link,
                 ManipFollower::new(),
                 name,
@@ -669,7 +677,7 @@ pub struct TeamMetrics {
 pub fn run(
     sc: &TeamScenario,
     link: LinkKind,
-    qemu: &crate::qemu::QemuOptions,
+    qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&TeamRecord),
 ) -> anyhow::Result<TeamMetrics> {
     run_checked(sc, link, qemu, |r| {
@@ -682,7 +690,7 @@ pub fn run(
 pub fn run_checked(
     sc: &TeamScenario,
     link: LinkKind,
-    qemu: &crate::qemu::QemuOptions,
+    qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&TeamRecord) -> anyhow::Result<()>,
 ) -> anyhow::Result<TeamMetrics> {
     let mut sim = match link {
@@ -715,7 +723,7 @@ pub fn run_checked(
         m.steps += 1;
         sink(r)?;
         if !(r.p_o.is_finite()
-            && r.p_o.abs() < crate::manip::POSITION_LIMIT_M
+            && r.p_o.abs() < crate::manip_1d::pair::POSITION_LIMIT_M
             && r.forces.iter().all(|f| f.abs() < 1e6))
         {
             m.diverged_at_s = Some(r.t);
@@ -789,8 +797,8 @@ pub fn run_checked(
 /// last quarter (ρ there taken at the quarter's start, ρ_∞ for a long run); with N ≥ 3 the followers' agreement (§4); along gravity with the true mass, each
 /// robot's load share; with the leader's adaptation, M̂_o within 1% of M_o. A claim over samples the
 /// run never reached is not evaluated.
-pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::transport::Verdict)> {
-    use crate::transport::Verdict;
+pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::arms::Verdict)> {
+    use crate::arms::Verdict;
     let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
     let every = |kept: bool| Verdict::every_sample(kept, end);
     let tail = |holds: bool| match (end && m.tail_samples > 0, holds) {

@@ -8,7 +8,7 @@
 //!
 //! Every run is deterministic; a `[faults]` table's seed is set to the study's seed.
 
-use crate::claims;
+use crate::mobile::claims;
 use crate::LinkKind;
 use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
@@ -138,7 +138,7 @@ pub struct Spec {
 
 impl Spec {
     pub fn new(scenario: &Path, params: Vec<Param>, seed: u64) -> Result<Spec> {
-        let text = crate::scenario::read_text(scenario)?;
+        let text = crate::input::read_text(scenario)?;
         Spec::from_text(&scenario.display().to_string(), text, params, seed)
     }
 
@@ -275,9 +275,9 @@ impl Kind {
     pub fn of_text(text: &str) -> Kind {
         let t: Option<toml::Table> = text.parse().ok();
         match t.as_ref().and_then(|t| t.get("kind")).and_then(|k| k.as_str()) {
-            Some(crate::manip::KIND) => Kind::Manip,
-            Some(crate::transport::PLANAR_KIND) => Kind::Planar,
-            Some(crate::transport::SPATIAL_KIND) => Kind::Spatial,
+            Some(crate::manip_1d::pair::KIND) => Kind::Manip,
+            Some(crate::arms::PLANAR_KIND) => Kind::Planar,
+            Some(crate::arms::SPATIAL_KIND) => Kind::Spatial,
             _ => Kind::Mobile,
         }
     }
@@ -338,9 +338,9 @@ fn flag(b: bool) -> f64 {
 pub fn validate(text: &str, origin: &str) -> Result<()> {
     match Kind::of_text(text) {
         Kind::Mobile => crate::Scenario::parse(text, origin).map(|_| ())?,
-        Kind::Manip => crate::manip::ManipScenario::parse(text, origin).map(|_| ())?,
-        Kind::Planar => crate::transport::PlanarScenario::parse(text, origin).map(|_| ())?,
-        Kind::Spatial => crate::transport::SpatialScenario::parse(text, origin).map(|_| ())?,
+        Kind::Manip => crate::manip_1d::pair::ManipScenario::parse(text, origin).map(|_| ())?,
+        Kind::Planar => crate::arms::PlanarScenario::parse(text, origin).map(|_| ())?,
+        Kind::Spatial => crate::arms::SpatialScenario::parse(text, origin).map(|_| ())?,
     }
     Ok(())
 }
@@ -369,8 +369,8 @@ pub fn evaluate(text: &str, origin: &str) -> Result<Outcome> {
             })
         }
         Kind::Manip => {
-            let sc = crate::manip::ManipScenario::parse(text, origin)?;
-            let m = crate::manip::run(&sc, LinkKind::InProc, |_| {})?;
+            let sc = crate::manip_1d::pair::ManipScenario::parse(text, origin)?;
+            let m = crate::manip_1d::pair::run(&sc, LinkKind::InProc, |_| {})?;
             Ok(Outcome {
                 metrics: vec![
                     m.funnel_violations as f64,
@@ -381,16 +381,16 @@ pub fn evaluate(text: &str, origin: &str) -> Result<Outcome> {
                     m.max_abs_grasp_force_n,
                     flag(m.diverged_at_s.is_some()),
                 ],
-                claims_hold: claims::manip(&sc, &m).iter().all(|c| c.holds),
+                claims_hold: crate::manip_1d::claims::manip(&sc, &m).iter().all(|c| c.holds),
             })
         }
-        Kind::Planar => arm_outcome(&crate::transport::PlanarScenario::parse(text, origin)?),
-        Kind::Spatial => arm_outcome(&crate::transport::SpatialScenario::parse(text, origin)?),
+        Kind::Planar => arm_outcome(&crate::arms::PlanarScenario::parse(text, origin)?),
+        Kind::Spatial => arm_outcome(&crate::arms::SpatialScenario::parse(text, origin)?),
     }
 }
 
 /// Runs a Scenario A file in-process, metrics only.
-pub fn mobile_metrics(sc: &crate::Scenario) -> Result<crate::report::Metrics> {
+pub fn mobile_metrics(sc: &crate::Scenario) -> Result<crate::output::metrics::Metrics> {
     let opts = crate::RunOptions {
         link: LinkKind::InProc,
         out: None,
@@ -402,8 +402,8 @@ pub fn mobile_metrics(sc: &crate::Scenario) -> Result<crate::report::Metrics> {
     Ok(crate::run_scenario(sc, &opts)?.summary.metrics)
 }
 
-fn arm_outcome<const R: usize, const N: usize>(sc: &crate::transport::ArmScenario<R, N>) -> Result<Outcome> {
-    let m = crate::transport::run(sc, LinkKind::InProc, &Default::default(), |_| {})?;
+fn arm_outcome<const R: usize, const N: usize>(sc: &crate::arms::ArmScenario<R, N>) -> Result<Outcome> {
+    let m = crate::arms::run(sc, LinkKind::InProc, &Default::default(), |_| {})?;
     Ok(Outcome {
         metrics: vec![
             m.funnel_violations as f64,
@@ -413,7 +413,7 @@ fn arm_outcome<const R: usize, const N: usize>(sc: &crate::transport::ArmScenari
             m.min_obstacle_clearance_m.unwrap_or(f64::NAN),
             flag(m.diverged_at_s.is_some()),
         ],
-        claims_hold: crate::transport::claims(sc, &m).iter().all(|c| c.1),
+        claims_hold: crate::arms::claims(sc, &m).iter().all(|c| c.1),
     })
 }
 
@@ -591,8 +591,8 @@ pub fn merge(csvs: &[PathBuf]) -> Result<(Spec, Vec<Row>)> {
 }
 
 /// A plot of `metric` against the first parameter, one line per combination of the others (at most 8).
-pub fn figure(spec: &Spec, rows: &[Row], metric: &str) -> Result<crate::figure::Figure> {
-    use crate::figure::{Figure, Panel, Series, Style};
+pub fn figure(spec: &Spec, rows: &[Row], metric: &str) -> Result<crate::output::figure::Figure> {
+    use crate::output::figure::{Figure, Panel, Series, Style};
     let kind = Kind::of_text(&spec.text);
     let col = match metric {
         "claims_hold" => None,

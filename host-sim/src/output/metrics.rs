@@ -1,7 +1,7 @@
 //! What a run leaves behind: metrics accumulated tick by tick, `summary.json` and `trace.csv`.
 
-use crate::scenario::Scenario;
-use crate::sim::Record;
+use crate::mobile::scenario::Scenario;
+use crate::mobile::sim::Record;
 use serde::Serialize;
 use std::io::Write;
 use tacit_controllers::{flags, LeaderParams, Mode, TrackingParams};
@@ -193,10 +193,10 @@ impl Metrics {
             t_s: r.t,
             x_l_m: s.x_l,
             y_l_m: s.y_l,
-            theta_l_rad: crate::plant::wrap(s.theta_l),
+            theta_l_rad: crate::mobile::plant::wrap(s.theta_l),
             x_f_m: s.x_f,
             y_f_m: s.y_f,
-            theta_f_rad: crate::plant::wrap(s.theta_f),
+            theta_f_rad: crate::mobile::plant::wrap(s.theta_f),
             theta_rad: d.theta,
             length_m: d.length,
             phi_l_rad: d.phi_l,
@@ -248,7 +248,7 @@ impl Metrics {
             tm.final_position_error_m = e;
             if r.tick >= rf.tail_from_tick {
                 tm.tail_max_position_error_m = tm.tail_max_position_error_m.max(e);
-                let h = crate::plant::wrap(d.theta - theta_d).abs();
+                let h = crate::mobile::plant::wrap(d.theta - theta_d).abs();
                 tm.tail_max_abs_heading_error_rad = tm.tail_max_abs_heading_error_rad.max(h);
                 tm.tail_sum_sq += e * e;
                 tm.tail_samples += 1;
@@ -272,11 +272,11 @@ pub struct Summary {
     pub funnel_violations: u64,
     pub funnel_violations_after_first: u64,
     pub max_abs_phi_l: f64,
-    /// `"ok"`, or `"failed"` when a claim of [`crate::claims::all`] does not hold, with `failures`.
+    /// `"ok"`, or `"failed"` when a claim of [`crate::mobile::claims::all`] does not hold, with `failures`.
     pub status: &'static str,
     pub failures: Vec<String>,
     /// Every claim of the run's kind and leader law, judged on it.
-    pub claims: Vec<crate::claims::Claim>,
+    pub claims: Vec<crate::output::claim::Claim>,
     /// Why the figures could not be drawn (values beyond what a figure can show), if they could not.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub figures_not_drawn: Option<String>,
@@ -286,8 +286,8 @@ pub struct Summary {
     pub final_state: FinalState,
     pub metrics: Metrics,
     /// The scenario's `[faults]`, and what they did to the leader's and the follower's links.
-    pub faults: Option<crate::faults::Faults>,
-    pub fault_counts: [crate::faults::FaultCounts; 2],
+    pub faults: Option<crate::link::faults::Faults>,
+    pub fault_counts: [crate::link::faults::FaultCounts; 2],
 }
 
 impl Summary {
@@ -343,10 +343,10 @@ impl<W: Write> TraceWriter<W> {
             r.t,
             s.x_l,
             s.y_l,
-            crate::plant::wrap(s.theta_l),
+            crate::mobile::plant::wrap(s.theta_l),
             s.x_f,
             s.y_f,
-            crate::plant::wrap(s.theta_f),
+            crate::mobile::plant::wrap(s.theta_f),
             d.theta,
             d.length,
             d.phi_l,

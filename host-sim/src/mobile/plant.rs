@@ -1,7 +1,7 @@
 //! The true plant of Scenario A: two unicycles (2.2)–(2.3) whose reference points hold a bar through a
 //! compliant contact. Integrated in f64 from the unicycle equations, never from the analysis model (2.18).
 
-use crate::scenario::{InitialSection, PlantSection};
+use crate::mobile::scenario::{InitialSection, PlantSection};
 use std::f64::consts::{PI, TAU};
 
 /// Wraps an angle to (−π, π].

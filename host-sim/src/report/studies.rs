@@ -1,10 +1,10 @@
 //! The report's three studies: the lowest control rate at which the follower's funnel holds, the
 //! closed loop's region of attraction against the open loop's, and the B1 estimator over (ρ_∞, k).
 //!
-//! Each is a grid of in-process runs in parallel (rayon), deterministic, built on [`crate::sweep`].
+//! Each is a grid of in-process runs in parallel (rayon), deterministic, built on [`crate::commands::sweep`].
 
-use crate::figure::{Figure, Panel, Series, Style};
-use crate::sweep::{self, Param, Shard, Spec};
+use crate::commands::sweep::{self, Param, Shard, Spec};
+use crate::output::figure::{Figure, Panel, Series, Style};
 use anyhow::{anyhow, Context, Result};
 use rayon::prelude::*;
 use std::f64::consts::FRAC_PI_2;
@@ -188,11 +188,11 @@ pub struct Attraction {
     pub law: &'static str,
     pub backward: bool,
     pub starts: usize,
-    /// Reached the goal with |φ_l| < π/2 throughout ([`crate::claims::reached_goal`]).
+    /// Reached the goal with |φ_l| < π/2 throughout ([`crate::mobile::claims::reached_goal`]).
     pub converged: usize,
     /// Kept |φ_l| < π/2 throughout, goal or not.
     pub bounded: usize,
-    /// Converged with φ_l settled within 0.05 rad too ([`crate::claims::converged`]).
+    /// Converged with φ_l settled within 0.05 rad too ([`crate::mobile::claims::converged`]).
     pub settled: usize,
     /// The follower's funnel held too.
     pub funnel_held: usize,
@@ -327,7 +327,7 @@ pub fn estimator_study(ppc_text: &str, grids: &Grids, tick: impl Fn() + Sync) ->
         Param { key: "follower.estimator.rho_inf_m".into(), values: grids.rho_inf.clone() },
         Param { key: "follower.estimator.gain_mps".into(), values: grids.gain.clone() },
     ];
-    let sc = crate::manip::ManipScenario::parse(ppc_text, "B1")?;
+    let sc = crate::manip_1d::pair::ManipScenario::parse(ppc_text, "B1")?;
     let (kappa, dt) = (sc.kappa(), 1.0 / sc.sim.control_rate_hz);
     let spec = Spec::from_text("B1", ppc_text.to_string(), params, 1)?;
     let rows = sweep::run(&spec, Shard::ALL, &tick);

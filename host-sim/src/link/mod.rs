@@ -1,6 +1,10 @@
 //! Links between the simulator and one robot's controller. The simulator speaks to every kind the
 //! same way: one `Configure`, then per tick one sensor frame out and one command back.
 
+pub mod faults;
+pub mod qemu;
+pub mod replay;
+
 use embedded_io::{ErrorType, Read, Write};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -11,6 +15,27 @@ use tacit_controllers::protocol::wire::{
     Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, ToRobot, MAX_FRAME,
 };
 use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
+
+/// Which link carries the frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkKind {
+    /// Direct calls.
+    InProc,
+    /// Every frame encoded and decoded, both ways.
+    Bytes,
+    /// Each robot's firmware image in QEMU, over an emulated UART (see [`crate::link::qemu`]).
+    Qemu,
+}
+
+impl LinkKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            LinkKind::InProc => "inproc",
+            LinkKind::Bytes => "bytes",
+            LinkKind::Qemu => "qemu",
+        }
+    }
+}
 
 /// How a link failed.
 #[derive(Debug, thiserror::Error)]

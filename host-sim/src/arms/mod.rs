@@ -1,15 +1,17 @@
 //! Scenarios B2 (planar) and B3 (spatial): two mobile manipulators carrying one rigid object on the
-//! closed-chain plant of [`crate::closed_chain`].
+//! closed-chain plant of [`crate::arms::closed_chain`].
 //!
 //! Each robot's sensor frame is built from that robot's own joints and its own wrist only
 //! ([`ArmSim::sample`]); the object pose and velocity it needs it computes from its kinematics.
 //! The wrists report the grasp wrench as a real sensor would: at the sample instant, under the
 //! command held over the last period.
 
-use crate::closed_chain::{base_transform, place, ChainState, ClosedChain, Holder};
+pub mod closed_chain;
+
+use crate::arms::closed_chain::{base_transform, place, ChainState, ClosedChain, Holder};
+use crate::input::{invalid, parse_toml, ScenarioError, SimSection};
+use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
-use crate::scenario::{invalid, parse_toml, ScenarioError, SimSection};
-use crate::sim::LinkKind;
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -192,7 +194,7 @@ struct ArmToml<const R: usize, const N: usize> {
     leader: LeaderToml<R, N>,
     follower: FollowerToml<R, N>,
     claims: ClaimsToml<R>,
-    faults: Option<crate::faults::Faults>,
+    faults: Option<crate::link::faults::Faults>,
 }
 
 /// A validated B2/B3 scenario: the plant and both robots' configurations.
@@ -207,7 +209,7 @@ pub struct ArmScenario<const R: usize, const N: usize> {
     pub follower: ArmFollowerParams<R, N>,
     pub claims: ClaimsToml<R>,
     /// `[faults]` (none if absent).
-    pub faults: Option<crate::faults::Faults>,
+    pub faults: Option<crate::link::faults::Faults>,
 }
 
 /// B2.
@@ -240,7 +242,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
     pub const KIND: &'static str = if R == 3 { PLANAR_KIND } else { SPATIAL_KIND };
 
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        Self::parse(&crate::scenario::read_text(path)?, &path.display().to_string())
+        Self::parse(&crate::input::read_text(path)?, &path.display().to_string())
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
@@ -292,7 +294,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             return Err(invalid(origin, "plant.baumgarte_per_s", "must be > 0".into()));
         }
         // The initial object pose, and each robot's joints solved onto its grasp.
-        let x0 = crate::closed_chain::expand(&raw.initial.object_pose);
+        let x0 = crate::arms::closed_chain::expand(&raw.initial.object_pose);
         let p0 = Vector3::new(x0[0], x0[1], x0[2]);
         let rot0 = *Rotation3::new(Vector3::new(x0[3], x0[4], x0[5])).matrix();
         let mut q = [SVector::<f64, N>::zeros(); 2];
@@ -444,7 +446,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
 
 /// The `kind` a scenario file declares, if it is readable (within the size cap) and parses as TOML.
 pub fn file_kind(path: &Path) -> Option<String> {
-    let t = crate::scenario::read_text(path).ok()?.parse::<toml::Table>().ok()?;
+    let t = crate::input::read_text(path).ok()?.parse::<toml::Table>().ok()?;
     t.get("kind").and_then(|k| k.as_str().map(str::to_string))
 }
 
@@ -492,7 +494,7 @@ pub struct ArmSim<const R: usize, const N: usize> {
     record: Option<ArmRecord<R, N>>,
     diverged_at: Option<f64>,
     /// What the `[faults]` did, leader then follower.
-    fault_counts: [crate::faults::Counts; 2],
+    fault_counts: [crate::link::faults::Counts; 2],
 }
 
 /// The firmware image names for a shape.
@@ -506,15 +508,19 @@ pub fn image_names<const R: usize>() -> (&'static str, &'static str) {
 
 impl<const R: usize, const N: usize> ArmSim<R, N> {
     pub fn new(sc: &ArmScenario<R, N>, link: LinkKind) -> Result<Self, LinkError> {
-        Self::with_kind(sc, link, &crate::qemu::QemuOptions::default())
+        Self::with_kind(sc, link, &crate::link::qemu::QemuOptions::default())
     }
 
     /// Against the arm firmware images in QEMU.
-    pub fn new_qemu(sc: &ArmScenario<R, N>, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
+    pub fn new_qemu(sc: &ArmScenario<R, N>, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
         Self::with_kind(sc, LinkKind::Qemu, opts)
     }
 
-    fn with_kind(sc: &ArmScenario<R, N>, link: LinkKind, opts: &crate::qemu::QemuOptions) -> Result<Self, LinkError> {
+    fn with_kind(
+        sc: &ArmScenario<R, N>,
+        link: LinkKind,
+        opts: &crate::link::qemu::QemuOptions,
+    ) -> Result<Self, LinkError> {
         let (li, fi) = image_names::<R>();
         if link == LinkKind::Qemu {
             if R != 3 {
@@ -525,20 +531,21 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
                         .into(),
                 });
             }
-            crate::qemu::image_path(opts, li)?;
-            crate::qemu::image_path(opts, fi)?;
+            crate::link::qemu::image_path(opts, li)?;
+            crate::link::qemu::image_path(opts, fi)?;
         }
-        let counts = [crate::faults::Counts::default(), crate::faults::Counts::default()];
+        let counts = [crate::link::faults::Counts::default(), crate::link::faults::Counts::default()];
         let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
-        let l = crate::faults::make_link(link, TransportLeader::new(), "leader", li, f, rate, opts, &counts[0])?;
-        let fl = crate::faults::make_link(link, TransportFollower::new(), "follower", fi, f, rate, opts, &counts[1])?;
+        let l = crate::link::faults::make_link(link, TransportLeader::new(), "leader", li, f, rate, opts, &counts[0])?;
+        let fl =
+            crate::link::faults::make_link(link, TransportFollower::new(), "follower", fi, f, rate, opts, &counts[1])?;
         let mut sim = Self::with_links(sc, l, fl)?;
         sim.fault_counts = counts;
         Ok(sim)
     }
 
     /// What the faults did so far, leader then follower.
-    pub fn fault_counts(&self) -> [crate::faults::FaultCounts; 2] {
+    pub fn fault_counts(&self) -> [crate::link::faults::FaultCounts; 2] {
         [*self.fault_counts[0].borrow(), *self.fault_counts[1].borrow()]
     }
 
@@ -675,7 +682,7 @@ pub struct ArmMetrics {
     pub fault_ticks: u64,
     pub first_fault_s: Option<f64>,
     /// What the `[faults]` did to each robot's link, leader then follower.
-    pub fault_counts: [crate::faults::FaultCounts; 2],
+    pub fault_counts: [crate::link::faults::FaultCounts; 2],
     /// Over the last quarter: max |F_i − F_d,i| per robot, F_d from the plant's true state (3.12).
     pub tail_load_share_residual_n: [f64; 2],
     /// The largest load (M_o a + C_o ṗ + G_o) magnitude over the last quarter, for scale.
@@ -707,7 +714,7 @@ pub fn load_share_targets<const R: usize, const N: usize>(
     let bias6 = SVector::<f64, 6>::new(g.x, g.y, g.z, gyro.x, gyro.y, gyro.z);
     let bias: SVector<f64, R> = tacit_controllers::manip::arms::select(&bias6);
     let load = mo * accel + bias;
-    let jo = crate::closed_chain::object_jacobian::<R>;
+    let jo = crate::arms::closed_chain::object_jacobian::<R>;
     let (l0, l1) = (pl.lever(0, state), pl.lever(1, state));
     let (j0, j1) = (jo(&l0), jo(&l1));
     let rot6 = {
@@ -732,7 +739,7 @@ pub fn holding_torques<const R: usize, const N: usize>(sc: &ArmScenario<R, N>) -
     let (want, _) = load_share_targets(sc, s, &SVector::zeros());
     [0, 1].map(|i| {
         let c = &sc.plant.robots[i].chain;
-        let j = crate::closed_chain::task_jacobian::<R, N>(&c.jacobian(&s.q[i]));
+        let j = crate::arms::closed_chain::task_jacobian::<R, N>(&c.jacobian(&s.q[i]));
         c.gravity_torque(&s.q[i]) - j.transpose() * want[i]
     })
 }
@@ -741,7 +748,7 @@ pub fn holding_torques<const R: usize, const N: usize>(sc: &ArmScenario<R, N>) -
 pub fn run<const R: usize, const N: usize>(
     sc: &ArmScenario<R, N>,
     link: LinkKind,
-    qemu: &crate::qemu::QemuOptions,
+    qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&ArmRecord<R, N>),
 ) -> anyhow::Result<ArmMetrics> {
     run_checked(sc, link, qemu, |r| {
@@ -754,7 +761,7 @@ pub fn run<const R: usize, const N: usize>(
 pub fn run_checked<const R: usize, const N: usize>(
     sc: &ArmScenario<R, N>,
     link: LinkKind,
-    qemu: &crate::qemu::QemuOptions,
+    qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&ArmRecord<R, N>) -> anyhow::Result<()>,
 ) -> anyhow::Result<ArmMetrics> {
     let mut sim = match link {

@@ -10,8 +10,8 @@
 //!
 //! The robot's answer to a missing frame is its own (see `tacit_controllers::protocol::endpoint`).
 
+use crate::input::{invalid, num, ScenarioError};
 use crate::link::{LinkError, RobotLink, Wire};
-use crate::scenario::{invalid, num, ScenarioError};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
@@ -230,8 +230,8 @@ impl Faults {
     /// Refuses byte damage on a link without bytes (`inproc`, the default), naming the first key
     /// that asks for it: the one refusal that depends on the link, shared by `tacit check` and
     /// `tacit run`.
-    pub fn check_link(&self, origin: &str, link: crate::sim::LinkKind) -> Result<(), ScenarioError> {
-        if link != crate::sim::LinkKind::InProc {
+    pub fn check_link(&self, origin: &str, link: crate::link::LinkKind) -> Result<(), ScenarioError> {
+        if link != crate::link::LinkKind::InProc {
             return Ok(());
         }
         for (at, f) in [("faults.leader", &self.leader), ("faults.follower", &self.follower)] {
@@ -575,13 +575,13 @@ where
 /// faulty delivery. Byte damage on `inproc` is refused (there are no bytes to damage).
 #[allow(clippy::too_many_arguments)]
 pub fn make_link<C>(
-    kind: crate::sim::LinkKind,
+    kind: crate::link::LinkKind,
     ctrl: C,
     robot: &'static str,
     image: &'static str,
     faults: Option<&Faults>,
     rate_hz: f64,
-    qemu: &crate::qemu::QemuOptions,
+    qemu: &crate::link::qemu::QemuOptions,
     counts: &Counts,
 ) -> Result<Box<dyn RobotLink<C>>, LinkError>
 where
@@ -590,7 +590,7 @@ where
     C::Sensors: Serialize + serde::de::DeserializeOwned + Channels,
     C::Command: Serialize + serde::de::DeserializeOwned,
 {
-    use crate::sim::LinkKind;
+    use crate::link::LinkKind;
     let index = if robot == "leader" { 0 } else { 1 };
     let rf = faults.map(|f| if index == 0 { &f.leader } else { &f.follower });
     let seed = faults.map_or(0, |f| f.seed);
@@ -615,7 +615,7 @@ where
             })
         }
         LinkKind::Qemu => {
-            let l = crate::qemu::link::<C>(qemu, image)?;
+            let l = crate::link::qemu::link::<C>(qemu, image)?;
             Box::new(match w {
                 Some(w) => l.with_wire(w),
                 None => l,

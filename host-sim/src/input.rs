@@ -1,0 +1,133 @@
+//! What every scenario loader shares, below all of them: the typed refusal [`ScenarioError`] (the
+//! key and the reason), reading a file within its size limit, number formatting and range checks,
+//! and the `[sim]` table.
+
+use serde::Deserialize;
+use std::io::Read;
+use std::path::Path;
+
+/// A refused scenario: the key and the reason.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read (the OS error is part of the message, not a separate cause, so
+    /// that it is printed once).
+    #[error("cannot read {path}: {err}")]
+    Io { path: String, err: std::io::Error },
+    #[error("{path}: larger than {} MiB; a scenario file is a few kilobytes of TOML", MAX_SCENARIO_BYTES >> 20)]
+    TooLarge { path: String },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: `{key}` {reason}")]
+    Invalid { path: String, key: String, reason: String },
+}
+
+impl ScenarioError {
+    /// The offending key, when the error is about one.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ScenarioError::Invalid { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+}
+
+/// The largest scenario file a loader reads (1 MiB); the shipped ones are a few kilobytes.
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// Reads a scenario file as text, refusing one larger than [`MAX_SCENARIO_BYTES`] (`/dev/zero`, a
+/// trace given by mistake) before it fills memory.
+pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    let p = path.display().to_string();
+    let io = |err| ScenarioError::Io { path: p.clone(), err };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path).map_err(io)?.take(MAX_SCENARIO_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::TooLarge { path: p });
+    }
+    String::from_utf8(bytes).map_err(|e| ScenarioError::Parse {
+        path: p.clone(),
+        message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+    })
+}
+
+/// A number for a message: plain when it is of an everyday size, else in exponent form, so that
+/// 1e-320 does not print as hundreds of digits.
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Refuses `v` at `key` unless it is finite and lies in [lo, hi] (`unit` after the numbers).
+pub(crate) fn in_range(origin: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ScenarioError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        return Ok(());
+    }
+    let u = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+    Err(invalid(origin, key, format!("is {}{u}; it must lie in [{}, {}]{u}", num(v), num(lo), num(hi))))
+}
+
+/// `[sim]`: how the simulator runs.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    /// Control rate of both controllers (Hz); the plant is sampled and commanded at this rate.
+    pub control_rate_hz: f64,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// RK4 substeps per control period.
+    pub substeps: u32,
+    /// Ticks a robot reuses its last sensor frame when none arrives, before it brakes to zero and
+    /// reports `LinkLost` (sent in each `Configure` frame).
+    #[serde(default = "default_hold_ticks")]
+    pub hold_ticks: u16,
+}
+
+fn default_hold_ticks() -> u16 {
+    20
+}
+
+impl SimSection {
+    /// Refuses a rate outside [1, 1e6] Hz, a duration shorter than one control period (a run with
+    /// no tick), more than 2³² ticks, or substeps outside [1, 1000], naming the key.
+    pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let bad = |key: &str, reason: String| Err(invalid(origin, key, reason));
+        if !(self.control_rate_hz.is_finite() && (1.0..=1.0e6).contains(&self.control_rate_hz)) {
+            return bad("sim.control_rate_hz", format!("is {}; it must lie in [1, 1e6] Hz", self.control_rate_hz));
+        }
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return bad("sim.duration_s", format!("is {}; it must be > 0", num(self.duration_s)));
+        }
+        if self.duration_s * self.control_rate_hz < 1.0 {
+            return bad(
+                "sim.duration_s",
+                format!(
+                    "is {} s, shorter than one control period (1/{} Hz = {} s): the run would have no tick",
+                    num(self.duration_s),
+                    self.control_rate_hz,
+                    num(1.0 / self.control_rate_hz)
+                ),
+            );
+        }
+        if (self.duration_s * self.control_rate_hz).round() > u32::MAX as f64 {
+            return bad("sim.duration_s", "gives more than 2^32 control ticks".into());
+        }
+        if !(1..=1000).contains(&self.substeps) {
+            return bad("sim.substeps", format!("is {}; it must lie in [1, 1000]", self.substeps));
+        }
+        Ok(())
+    }
+}
+
+/// Parses TOML into `T`; the error carries toml's own message, which names the key.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, ScenarioError> {
+    toml::from_str(text)
+        .map_err(|e| ScenarioError::Parse { path: origin.to_string(), message: e.to_string().trim_end().to_string() })
+}
+
+/// A refusal naming `key`.
+pub(crate) fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError {
+    ScenarioError::Invalid { path: origin.to_string(), key: key.to_string(), reason }
+}

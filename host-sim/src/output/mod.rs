@@ -1,0 +1,9 @@
+//! What a run leaves behind: its [`metrics`] with `trace.csv` and `summary.json`, the [`claim`]s
+//! judged on it, its [`plot`]s and the report's [`figure`] renderer, and the [`outdir`] it writes
+//! into atomically.
+
+pub mod claim;
+pub mod figure;
+pub mod metrics;
+pub mod outdir;
+pub mod plot;
