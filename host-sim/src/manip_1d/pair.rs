@@ -10,12 +10,13 @@ use crate::link::{LinkError, RobotLink};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tacit_controllers::manip::one_d::{
-    Estimator, ImpedanceParams, Integration, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams,
-    ManipSensors, MassAdaptation, SinusoidParams, TeamParams,
+    ImpedanceParams, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams, ManipSensors, TeamParams,
 };
 use tacit_controllers::{Configure, Reply};
 
 use crate::input::{invalid, ScenarioError, SimSection};
+use crate::manip_1d::input::{plausible_1d, EstimatorToml, LeaderToml, ManipInitial, POSITION_LIMIT_M};
+use crate::manip_1d::team::{TeamPlant, TeamScenario};
 
 /// `[plant]` of a manipulator scenario.
 #[derive(Clone, Debug, Deserialize)]
@@ -29,76 +30,6 @@ pub struct ManipPlant {
     /// l_l: leader end effector minus object position (m).
     pub leader_grasp_offset_m: f64,
     pub follower_grasp_offset_m: f64,
-}
-
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct ManipInitial {
-    pub object_position_m: f64,
-    pub object_velocity_mps: f64,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub(crate) enum EstimatorToml {
-    Ppc {
-        rho0_m: f32,
-        rho_inf_m: f32,
-        decay_per_s: f32,
-        gain_mps: f32,
-        /// `"euler"` (default) or `"taylor2"`.
-        #[serde(default)]
-        integration: Integration,
-    },
-    Baseline {
-        kp_per_s2: f32,
-        kv_per_s: f32,
-    },
-}
-
-impl EstimatorToml {
-    pub(crate) fn to_params(&self) -> Estimator {
-        match *self {
-            EstimatorToml::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps, integration } => {
-                Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps, integration }
-            }
-            EstimatorToml::Baseline { kp_per_s2, kv_per_s } => Estimator::Baseline { kp_per_s2, kv_per_s },
-        }
-    }
-}
-
-/// `[leader.mass_adaptation]`: the keys of [`MassAdaptation`] a file sets; M̂_F comes from the followers.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct MassAdaptationToml {
-    gain: f32,
-    min_kg: f32,
-    max_kg: f32,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct LeaderToml {
-    pub(crate) impedance: ImpedanceParams,
-    trajectory: SinusoidParams,
-    #[serde(default)]
-    mass_adaptation: Option<MassAdaptationToml>,
-}
-
-impl LeaderToml {
-    /// The leader's parameters; `followers_mass_kg` is M̂_F, the followers' `object_mass_kg`.
-    pub(crate) fn to_params(&self, followers_mass_kg: f32) -> ManipLeaderParams {
-        ManipLeaderParams {
-            impedance: self.impedance,
-            trajectory: self.trajectory,
-            mass_adaptation: self.mass_adaptation.as_ref().map(|a| MassAdaptation {
-                gain: a.gain,
-                min_kg: a.min_kg,
-                max_kg: a.max_kg,
-                followers_mass_kg,
-            }),
-        }
-    }
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -252,28 +183,6 @@ impl ManipScenario {
     pub fn team(&self) -> crate::manip_1d::team::TeamScenario {
         crate::manip_1d::team::TeamScenario::from(self)
     }
-}
-
-/// The range a one-coordinate run stays in before it counts as diverged (|p_o| < 1 km).
-pub const POSITION_LIMIT_M: f64 = 1e3;
-
-/// Refuses a one-coordinate scenario's gravity, grasp offsets and initial state outside plausible
-/// ranges (by key): a start at or past [`POSITION_LIMIT_M`] would count as diverged at once.
-pub(crate) fn plausible_1d(
-    origin: &str,
-    gravity_mps2: f64,
-    offsets: &[f64],
-    initial: &ManipInitial,
-    offset_key: impl Fn(usize) -> String,
-) -> Result<(), ScenarioError> {
-    use crate::input::in_range;
-    in_range(origin, "plant.gravity_mps2", gravity_mps2, -100.0, 100.0, "m/s²")?;
-    for (k, l) in offsets.iter().enumerate() {
-        in_range(origin, &offset_key(k), *l, -100.0, 100.0, "m")?;
-    }
-    let lim = 0.1 * POSITION_LIMIT_M;
-    in_range(origin, "initial.object_position_m", initial.object_position_m, -lim, lim, "m")?;
-    in_range(origin, "initial.object_velocity_mps", initial.object_velocity_mps, -100.0, 100.0, "m/s")
 }
 
 /// True for a file that declares `kind = "manipulator-1d"`.
@@ -531,5 +440,32 @@ impl<W: std::io::Write> ManipTrace<W> {
 
     pub fn finish(mut self) -> std::io::Result<()> {
         self.w.flush()
+    }
+}
+
+impl From<&ManipScenario> for TeamScenario {
+    /// B1's two robots as a team of two.
+    fn from(sc: &ManipScenario) -> Self {
+        let p = &sc.plant;
+        TeamScenario {
+            name: sc.name.clone(),
+            description: sc.description.clone(),
+            sim: sc.sim.clone(),
+            plant: TeamPlant {
+                object_mass_kg: p.object_mass_kg,
+                gravity_mps2: p.gravity_mps2,
+                robot_mass_kg: vec![p.leader_mass_kg, p.follower_mass_kg],
+                grasp_offset_m: vec![p.leader_grasp_offset_m, p.follower_grasp_offset_m],
+            },
+            initial: sc.initial.clone(),
+            leader: sc.leader,
+            // c_l = 1 − c_f (3.13) from the follower's current share, so edits of a loaded B1
+            // scenario's shares carry over.
+            followers: vec![ManipFollowerParams {
+                team: TeamParams { robots: 2, leader_load_share: 1.0 - sc.follower.impedance.load_share },
+                ..sc.follower
+            }],
+            faults: sc.faults.clone(),
+        }
     }
 }

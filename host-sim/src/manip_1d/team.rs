@@ -10,7 +10,7 @@ use crate::input::{invalid, ScenarioError, SimSection};
 use crate::link::faults::{Counts, FaultCounts, Faults};
 use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
-use crate::manip_1d::pair::{EstimatorToml, LeaderToml, ManipInitial, ManipScenario};
+use crate::manip_1d::input::{EstimatorToml, LeaderToml, ManipInitial};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tacit_controllers::manip::one_d::{
@@ -163,7 +163,7 @@ impl TeamScenario {
         if !p.gravity_mps2.is_finite() {
             return Err(invalid(origin, "plant.gravity_mps2", "must be finite".into()));
         }
-        crate::manip_1d::pair::plausible_1d(origin, p.gravity_mps2, &p.grasp_offset_m, &self.initial, |k| {
+        crate::manip_1d::input::plausible_1d(origin, p.gravity_mps2, &p.grasp_offset_m, &self.initial, |k| {
             format!("plant.grasp_offset_m[{k}]")
         })?;
         self.configure_all(origin, |k| format!("follower[{k}]"))?;
@@ -360,33 +360,6 @@ pub(crate) fn rho_of(e: &Estimator, t: f64) -> Option<f64> {
             Some((rho0_m as f64 - rho_inf_m as f64) * (-(decay_per_s as f64) * t).exp() + rho_inf_m as f64)
         }
         Estimator::Baseline { .. } => None,
-    }
-}
-
-impl From<&ManipScenario> for TeamScenario {
-    /// B1's two robots as a team of two.
-    fn from(sc: &ManipScenario) -> Self {
-        let p = &sc.plant;
-        TeamScenario {
-            name: sc.name.clone(),
-            description: sc.description.clone(),
-            sim: sc.sim.clone(),
-            plant: TeamPlant {
-                object_mass_kg: p.object_mass_kg,
-                gravity_mps2: p.gravity_mps2,
-                robot_mass_kg: vec![p.leader_mass_kg, p.follower_mass_kg],
-                grasp_offset_m: vec![p.leader_grasp_offset_m, p.follower_grasp_offset_m],
-            },
-            initial: sc.initial.clone(),
-            leader: sc.leader,
-            // c_l = 1 − c_f (3.13) from the follower's current share, so edits of a loaded B1
-            // scenario's shares carry over.
-            followers: vec![ManipFollowerParams {
-                team: TeamParams { robots: 2, leader_load_share: 1.0 - sc.follower.impedance.load_share },
-                ..sc.follower
-            }],
-            faults: sc.faults.clone(),
-        }
     }
 }
 
@@ -723,7 +696,7 @@ pub fn run_checked(
         m.steps += 1;
         sink(r)?;
         if !(r.p_o.is_finite()
-            && r.p_o.abs() < crate::manip_1d::pair::POSITION_LIMIT_M
+            && r.p_o.abs() < crate::manip_1d::input::POSITION_LIMIT_M
             && r.forces.iter().all(|f| f.abs() < 1e6))
         {
             m.diverged_at_s = Some(r.t);
