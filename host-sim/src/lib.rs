@@ -353,7 +353,7 @@ pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result
 pub struct TeamRunOutput {
     pub metrics: team::TeamMetrics,
     /// Every claim of the team kind ([`team::judge`]), judged on this run.
-    pub claims: Vec<(String, arms::Verdict)>,
+    pub claims: Vec<(String, crate::output::claim::Verdict)>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
@@ -392,7 +392,10 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         let claims = team::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(
-            claims.iter().filter(|(_, v)| *v != arms::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
+            claims
+                .iter()
+                .filter(|(_, v)| *v != crate::output::claim::Verdict::Holds)
+                .map(|(c, v)| format!("{}: {c}", v.name())),
         );
         let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
         if let Some(dir) = dir {
@@ -400,7 +403,7 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
                 if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
             let claims_json: Vec<_> = claims
                 .iter()
-                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == arms::Verdict::Holds, "verdict": v}))
+                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == crate::output::claim::Verdict::Holds, "verdict": v}))
                 .collect();
             let extra =
                 serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
@@ -477,7 +480,7 @@ fn write_summary(
 pub struct ArmRunOutput {
     pub metrics: arms::ArmMetrics,
     /// Each claim of the scenario's `[claims]` table, judged on this run.
-    pub claims: Vec<(String, arms::Verdict)>,
+    pub claims: Vec<(String, crate::output::claim::Verdict)>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (a claim failed or was not evaluated, the run stopped early); empty if not.
@@ -516,7 +519,10 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let claims = arms::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(
-            claims.iter().filter(|(_, v)| *v != arms::Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name())),
+            claims
+                .iter()
+                .filter(|(_, v)| *v != crate::output::claim::Verdict::Holds)
+                .map(|(c, v)| format!("{}: {c}", v.name())),
         );
         if let Some(dir) = dir {
             let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
@@ -529,7 +535,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
             };
             let claims_json: Vec<_> = claims
                 .iter()
-                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == arms::Verdict::Holds, "verdict": v}))
+                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == crate::output::claim::Verdict::Holds, "verdict": v}))
                 .collect();
             let extra =
                 serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });

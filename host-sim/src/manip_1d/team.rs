@@ -770,8 +770,8 @@ pub fn run_checked(
 /// last quarter (ρ there taken at the quarter's start, ρ_∞ for a long run); with N ≥ 3 the followers' agreement (§4); along gravity with the true mass, each
 /// robot's load share; with the leader's adaptation, M̂_o within 1% of M_o. A claim over samples the
 /// run never reached is not evaluated.
-pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::arms::Verdict)> {
-    use crate::arms::Verdict;
+pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::output::claim::Verdict)> {
+    use crate::output::claim::Verdict;
     let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
     let every = |kept: bool| Verdict::every_sample(kept, end);
     let tail = |holds: bool| match (end && m.tail_samples > 0, holds) {

@@ -20,3 +20,35 @@ pub fn claim(text: impl Into<String>, holds: bool, measured: impl Into<String>) 
 pub fn failures(claims: &[Claim]) -> Vec<String> {
     claims.iter().filter(|c| !c.holds).map(|c| format!("{} ({})", c.text, c.measured)).collect()
 }
+
+/// The verdict on a claim of a run that may have stopped before its end (B2/B3, N-robot teams).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    Holds,
+    Fails,
+    /// The claim is over samples the run never reached (it stopped early), and what it did reach
+    /// does not break it: neither held nor failed.
+    #[serde(rename = "not evaluated")]
+    NotEvaluated,
+}
+
+impl Verdict {
+    /// A claim over every sample of the run: broken by any sample that breaks it, kept only if the
+    /// run reached its end.
+    pub fn every_sample(kept_so_far: bool, reached_end: bool) -> Verdict {
+        match (kept_so_far, reached_end) {
+            (false, _) => Verdict::Fails,
+            (true, true) => Verdict::Holds,
+            (true, false) => Verdict::NotEvaluated,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Fails => "FAILS",
+            Verdict::NotEvaluated => "not evaluated",
+        }
+    }
+}

@@ -2,11 +2,11 @@
 //! scenario kind makes (issue 17): the tracking leader (A8/A9) over its reference and its start, the
 //! N-robot team over N × c_l, and the adaptive object mass over M̂_o(0) × c_l.
 
-use crate::arms::Verdict;
 use crate::commands::sweep;
 use crate::manip_1d::team::{self, TeamMetrics, TeamScenario};
 use crate::mobile::claims;
 use crate::output::claim::Claim;
+use crate::output::claim::Verdict;
 use crate::output::figure::{Figure, Panel, Series, Style};
 use anyhow::{Context, Result};
 use rayon::prelude::*;

@@ -1,0 +1,210 @@
+//! The B2/B3 lockstep runner: the closed-chain plant, each robot's own sensor frame, its link.
+
+use super::*;
+
+/// One tick of a B2/B3 run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmRecord<const R: usize, const N: usize> {
+    pub tick: u64,
+    pub t: f64,
+    /// Object pose and twist (task rows) at the sample.
+    pub pose: SVector<f64, R>,
+    pub twist: SVector<f64, R>,
+    /// The object's acceleration at the start of the period, under the new command.
+    pub accel: SVector<f64, R>,
+    /// Grasp wrenches at the sample (under the previous command), as the wrists measured them.
+    pub wrench: [SVector<f64, R>; 2],
+    /// Where the grasp segment is, in world x-y (for clearance).
+    pub grasp_xy: [[f64; 2]; 2],
+    /// The largest grasp constraint error at the sample.
+    pub grasp_error: f64,
+    pub cmd_l: ArmCommand<R, N>,
+    pub cmd_f: ArmCommand<R, N>,
+    pub rho: Option<SVector<f64, R>>,
+}
+
+impl<const R: usize, const N: usize> ArmRecord<R, N> {
+    pub fn p_dl(&self) -> SVector<f64, R> {
+        self.cmd_l.desired.map(|v| v as f64)
+    }
+    pub fn p_df(&self) -> SVector<f64, R> {
+        self.cmd_f.desired.map(|v| v as f64)
+    }
+}
+
+type LeaderLink<const R: usize, const N: usize> = Box<dyn RobotLink<TransportLeader<R, N>>>;
+type FollowerLink<const R: usize, const N: usize> = Box<dyn RobotLink<TransportFollower<R, N>>>;
+
+/// The closed-chain plant, the clock and the two links.
+pub struct ArmSim<const R: usize, const N: usize> {
+    sc: ArmScenario<R, N>,
+    leader: LeaderLink<R, N>,
+    follower: FollowerLink<R, N>,
+    state: ChainState<N>,
+    wrench: [SVector<f64, R>; 2],
+    tick: u64,
+    record: Option<ArmRecord<R, N>>,
+    diverged_at: Option<f64>,
+    /// What the `[faults]` did, leader then follower.
+    fault_counts: [crate::link::faults::Counts; 2],
+}
+
+/// The firmware image names for a shape.
+pub fn image_names<const R: usize>() -> (&'static str, &'static str) {
+    if R == 3 {
+        ("arm-leader", "arm-follower")
+    } else {
+        ("arm6-leader", "arm6-follower")
+    }
+}
+
+impl<const R: usize, const N: usize> ArmSim<R, N> {
+    pub fn new(sc: &ArmScenario<R, N>, link: LinkKind) -> Result<Self, LinkError> {
+        Self::with_kind(sc, link, &crate::link::qemu::QemuOptions::default())
+    }
+
+    /// Against the arm firmware images in QEMU.
+    pub fn new_qemu(sc: &ArmScenario<R, N>, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
+        Self::with_kind(sc, LinkKind::Qemu, opts)
+    }
+
+    fn with_kind(
+        sc: &ArmScenario<R, N>,
+        link: LinkKind,
+        opts: &crate::link::qemu::QemuOptions,
+    ) -> Result<Self, LinkError> {
+        let (li, fi) = image_names::<R>();
+        if link == LinkKind::Qemu {
+            if R != 3 {
+                return Err(LinkError::Unsupported {
+                    robot: "leader",
+                    detail: "B3 (spatial, 9 joints) has no firmware image: the arm images (arm-leader, \
+                             arm-follower) run B2's planar arm only. Run B3 with --link inproc or --link bytes"
+                        .into(),
+                });
+            }
+            crate::link::qemu::image_path(opts, li)?;
+            crate::link::qemu::image_path(opts, fi)?;
+        }
+        let counts = [crate::link::faults::Counts::default(), crate::link::faults::Counts::default()];
+        let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
+        let l = crate::link::faults::make_link(link, TransportLeader::new(), "leader", li, f, rate, opts, &counts[0])?;
+        let fl =
+            crate::link::faults::make_link(link, TransportFollower::new(), "follower", fi, f, rate, opts, &counts[1])?;
+        let mut sim = Self::with_links(sc, l, fl)?;
+        sim.fault_counts = counts;
+        Ok(sim)
+    }
+
+    /// What the faults did so far, leader then follower.
+    pub fn fault_counts(&self) -> [crate::link::faults::FaultCounts; 2] {
+        [*self.fault_counts[0].borrow(), *self.fault_counts[1].borrow()]
+    }
+
+    pub fn with_links(
+        sc: &ArmScenario<R, N>,
+        mut leader: LeaderLink<R, N>,
+        mut follower: FollowerLink<R, N>,
+    ) -> Result<Self, LinkError> {
+        let rate = sc.sim.control_rate_hz as f32;
+        leader.configure(&Configure {
+            control_rate_hz: rate,
+            hold_ticks: sc.sim.hold_ticks,
+            params: sc.leader.clone(),
+        })?;
+        follower.configure(&Configure {
+            control_rate_hz: rate,
+            hold_ticks: sc.sim.hold_ticks,
+            params: sc.follower.clone(),
+        })?;
+        // The run starts with the object held at rest: before t = 0 each robot held its share of the
+        // object's weight and its internal wrench (3.12) against gravity, τ_i = G_i − J_iᵀ F_d,i,
+        // and that is what the wrists read at the first sample.
+        let wrench =
+            sc.plant.solve(&sc.initial, &holding_torques(sc)).map(|s| s.wrench).unwrap_or([SVector::zeros(); 2]);
+        Ok(ArmSim {
+            sc: sc.clone(),
+            leader,
+            follower,
+            state: sc.initial,
+            wrench,
+            tick: 0,
+            record: None,
+            diverged_at: None,
+            fault_counts: Default::default(),
+        })
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.sc.steps()
+    }
+
+    pub fn state(&self) -> &ChainState<N> {
+        &self.state
+    }
+
+    /// Robot `i`'s sensor frame: its own joints and its own wrist, nothing else.
+    pub fn sample(state: &ChainState<N>, wrench: &[SVector<f64, R>; 2], i: usize) -> ArmSensors<R, N> {
+        ArmSensors {
+            q: state.q[i].map(|v| v as f32),
+            qd: state.qd[i].map(|v| v as f32),
+            wrench: wrench[i].map(|v| v as f32),
+        }
+    }
+
+    /// When the closed chain blew up (its constrained dynamics had no finite solution), if it did.
+    pub fn diverged_at(&self) -> Option<f64> {
+        self.diverged_at
+    }
+
+    /// One tick; `None` at the end, or after the plant diverged (see [`Self::diverged_at`]).
+    pub fn step(&mut self) -> Result<Option<&ArmRecord<R, N>>, LinkError> {
+        if self.tick >= self.steps() || self.diverged_at.is_some() {
+            return Ok(None);
+        }
+        let t = self.tick as f64 / self.sc.sim.control_rate_hz;
+        self.leader.send(&Self::sample(&self.state, &self.wrench, 0))?;
+        self.follower.send(&Self::sample(&self.state, &self.wrench, 1))?;
+        let cl = self.leader.receive()?;
+        let cf = self.follower.receive()?;
+        let tau = [cl.torque.map(|v| v as f64), cf.torque.map(|v| v as f64)];
+        let plant = &self.sc.plant;
+        let start = plant.solve(&self.state, &tau);
+        let accel = start.map(|s| s.xdd).unwrap_or_else(|| SVector::repeat(f64::NAN));
+        let lever = |i: usize| self.state.p + plant.lever(i, &self.state);
+        let (g0, g1) = (lever(0), lever(1));
+        let rec = ArmRecord {
+            tick: self.tick,
+            t,
+            pose: plant.object_pose(&self.state),
+            twist: plant.object_twist(&self.state),
+            accel,
+            wrench: self.wrench,
+            grasp_xy: [[g0.x, g0.y], [g1.x, g1.y]],
+            grasp_error: plant
+                .grasp_error(&self.state, 0)
+                .abs()
+                .max()
+                .max(plant.grasp_error(&self.state, 1).abs().max()),
+            cmd_l: cl,
+            cmd_f: cf,
+            rho: self.sc.rho(t),
+        };
+        let h = 1.0 / self.sc.sim.control_rate_hz / self.sc.sim.substeps as f64;
+        // The first substep reuses the solution at the sample, already solved for `accel`.
+        let mut next = start.and_then(|d| plant.step_from(&self.state, &tau, h, &d));
+        for _ in 1..self.sc.sim.substeps {
+            next = next.and_then(|s| plant.step(&s, &tau, h));
+        }
+        // What the wrists will read at the next sample: the wrench under the command just held.
+        match next.and_then(|s| plant.solve(&s, &tau).map(|d| (s, d.wrench))) {
+            Some((s, w)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
+                self.state = s;
+                self.wrench = w;
+            }
+            _ => self.diverged_at = Some(t),
+        }
+        self.tick += 1;
+        Ok(Some(self.record.insert(rec)))
+    }
+}
