@@ -391,20 +391,12 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         trace.finish(|w| w.finish())?;
         let claims = team::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
-        failures.extend(
-            claims
-                .iter()
-                .filter(|(_, v)| *v != crate::output::claim::Verdict::Holds)
-                .map(|(c, v)| format!("{}: {c}", v.name())),
-        );
+        failures.extend(crate::output::claim::verdict_failures(&claims));
         let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
         if let Some(dir) = dir {
             let not_drawn =
                 if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
-            let claims_json: Vec<_> = claims
-                .iter()
-                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == crate::output::claim::Verdict::Holds, "verdict": v}))
-                .collect();
+            let claims_json = crate::output::claim::verdicts_json(&claims);
             let extra =
                 serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
             files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
@@ -518,12 +510,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         trace.finish(|w| w.finish())?;
         let claims = arms::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
-        failures.extend(
-            claims
-                .iter()
-                .filter(|(_, v)| *v != crate::output::claim::Verdict::Holds)
-                .map(|(c, v)| format!("{}: {c}", v.name())),
-        );
+        failures.extend(crate::output::claim::verdict_failures(&claims));
         if let Some(dir) = dir {
             let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
             let not_drawn = if opts.plots {
@@ -533,10 +520,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
             } else {
                 None
             };
-            let claims_json: Vec<_> = claims
-                .iter()
-                .map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == crate::output::claim::Verdict::Holds, "verdict": v}))
-                .collect();
+            let claims_json = crate::output::claim::verdicts_json(&claims);
             let extra =
                 serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
             files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);

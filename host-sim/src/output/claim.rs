@@ -52,3 +52,14 @@ impl Verdict {
         }
     }
 }
+
+/// The failures of `tacit run` for judged claims: one line per claim that does not hold, with its
+/// verdict (`FAILS` or `not evaluated`).
+pub fn verdict_failures(claims: &[(String, Verdict)]) -> impl Iterator<Item = String> + '_ {
+    claims.iter().filter(|(_, v)| *v != Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name()))
+}
+
+/// Judged claims as `summary.json` holds them: `claim`, `holds` and `verdict`.
+pub fn verdicts_json(claims: &[(String, Verdict)]) -> Vec<serde_json::Value> {
+    claims.iter().map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == Verdict::Holds, "verdict": v})).collect()
+}
