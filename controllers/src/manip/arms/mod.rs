@@ -21,214 +21,21 @@
 //! vector of the object's orientation and treat it as Euclidean, with ω as its rate; this is exact
 //! for rotations about one fixed axis and good to second order for the small rotations B3 asks for.
 
+mod params;
+mod task;
+
+pub use params::*;
+use task::rpy;
+pub use task::*;
+
 use crate::config::{self, ConfigError, Reason};
-use crate::manip::chain::{Chain, Joint, Link, Scalar, MAX_JOINTS};
+use crate::manip::chain::{Chain, Joint, Link, MAX_JOINTS};
 use crate::manip::one_d::ppc_estimate;
 use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
 use crate::ppc::Performance;
 use crate::protocol::controller::{tick_time, Configure, Controller, Reply};
 use crate::protocol::status::{flags, Mode, Status};
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
-use serde::{Deserialize, Serialize};
-
-/// Rows of the geometric Jacobian a planar task uses: x, y and yaw.
-pub const PLANAR_ROWS: [usize; 3] = [0, 1, 5];
-
-/// The task rows for R coordinates: planar for R = 3, all six for R = 6.
-pub const fn task_rows<const R: usize>() -> [usize; R] {
-    let mut rows = [0; R];
-    let mut k = 0;
-    while k < R {
-        rows[k] = if R == 3 { PLANAR_ROWS[k] } else { k };
-        k += 1;
-    }
-    rows
-}
-
-/// What one arm's own sensors report: its joints and its wrist.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ArmSensors<const R: usize, const N: usize> {
-    /// Joint positions (m for prismatic, rad for revolute), from its encoders.
-    pub q: SVector<f32, N>,
-    /// Joint velocities.
-    pub qd: SVector<f32, N>,
-    /// The wrench the object exerts on its end effector, F_i of (3.5), in world axes (the robot
-    /// rotates its wrist reading with its own kinematics): (f; m) in the task rows.
-    pub wrench: SVector<f32, R>,
-}
-
-/// One arm's command: joint torques, with telemetry for the trace (its task force U_i and its own
-/// desired object pose; neither ever reaches the other robot) and the status word.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ArmCommand<const R: usize, const N: usize> {
-    /// τ_i (N or N·m per joint).
-    pub torque: SVector<f32, N>,
-    /// U_i of (3.10).
-    pub task_force: SVector<f32, R>,
-    /// p_dl, or the follower's estimate p_df.
-    pub desired: SVector<f32, R>,
-    pub status: Status,
-}
-
-impl<const R: usize, const N: usize> Reply for ArmCommand<R, N> {
-    fn status(&self) -> &Status {
-        &self.status
-    }
-    fn status_mut(&mut self) -> &mut Status {
-        &mut self.status
-    }
-    fn idle(mode: Mode, f: u16) -> Self {
-        ArmCommand {
-            torque: SVector::zeros(),
-            task_force: SVector::zeros(),
-            desired: SVector::zeros(),
-            status: Status { mode, flags: f, funnel_margin: 1.0, frame_errors: 0 },
-        }
-    }
-}
-
-/// One DH row with its link's inertial data (principal inertia in the link frame).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ArmLink {
-    pub joint: Joint,
-    /// [a, α, d, θ] (m, rad).
-    pub dh: [f32; 4],
-    pub mass_kg: f32,
-    /// Centre of mass in the link frame (m).
-    pub com_m: [f32; 3],
-    /// Principal moments about the centre of mass, link axes (kg·m²).
-    pub inertia_kgm2: [f32; 3],
-}
-
-/// The robot's own model, known off-line.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobotModel {
-    /// Frame 0 in the world: the top three rows of the homogeneous transform, row-major.
-    pub base: [f32; 12],
-    /// The DH table, base joints first; exactly N rows.
-    pub links: heapless::Vec<ArmLink, MAX_JOINTS>,
-    /// Gravity in world axes (m/s²).
-    pub gravity_mps2: [f32; 3],
-}
-
-/// The object and both grasps (known off-line, Remark 3.3).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObjectModel {
-    pub mass_kg: f32,
-    /// Principal moments about the centre of mass, object axes (kg·m²).
-    pub inertia_kgm2: [f32; 3],
-    /// This robot's grasp point in the object frame, l_i of (3.2) (m).
-    pub grasp_m: [f32; 3],
-    /// This robot's end-effector orientation in the object frame, roll-pitch-yaw (rad).
-    pub grasp_rpy_rad: [f32; 3],
-    /// The other robot's grasp point in the object frame (m), for the grasp matrix (3.9).
-    pub other_grasp_m: [f32; 3],
-}
-
-/// The impedance law's gains and the load distribution.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ArmImpedance<const R: usize> {
-    /// D of (3.14) (1/s).
-    pub damping_per_s: f32,
-    /// K of (3.14) (1/s²).
-    pub stiffness_per_s2: f32,
-    /// c_i of (3.12)–(3.13).
-    pub load_share: f32,
-    /// This robot's internal-wrench set point in object axes; the other robot's is its negative.
-    /// Projected through I − G^#G (3.9) before use, so only its internal part acts.
-    pub internal_wrench: SVector<f32, R>,
-    /// M_t/M_o (≥ 1 recommended once the robots' task inertia exceeds twice the object's; 1 is the thesis).
-    pub target_inertia_ratio: f32,
-}
-
-/// The null-space objective τ_in = −k∇V − d q̇, V = ½ Σ k_j (q_j − q_rest,j)² (3.6).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Posture<const N: usize> {
-    /// q_rest.
-    pub rest: SVector<f32, N>,
-    /// k_j per joint (N·m/rad or N/m; 0 leaves a joint free).
-    pub stiffness: SVector<f32, N>,
-    /// d (N·m·s/rad).
-    pub damping: f32,
-}
-
-/// Sensor plausibility ranges: a reading outside is a fault, not clamped.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ArmRanges {
-    pub joint_position: f32,
-    pub joint_velocity: f32,
-    pub wrench: f32,
-}
-
-/// Everything both roles share.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ArmParams<const R: usize, const N: usize> {
-    pub robot: RobotModel,
-    pub object: ObjectModel,
-    pub impedance: ArmImpedance<R>,
-    pub posture: Posture<N>,
-    pub ranges: ArmRanges,
-}
-
-/// One rest-to-rest waypoint of the leader's path.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Waypoint<const R: usize> {
-    pub t_s: f32,
-    pub pose: SVector<f32, R>,
-}
-
-/// A potential field that steers x and y past circular obstacles (the other coordinates follow the waypoints).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FieldParams {
-    pub goal_m: [f32; 2],
-    /// (x, y, radius) per obstacle (m).
-    pub obstacles: heapless::Vec<[f32; 3], MAX_OBSTACLES>,
-    pub k_attract: f32,
-    pub k_repulse: f32,
-    pub influence_m: f32,
-    pub max_speed_mps: f32,
-    pub max_accel_mps2: f32,
-}
-
-/// The leader's on-board path: minimum-jerk waypoints, optionally with x, y from a potential field.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ArmPath<const R: usize> {
-    pub waypoints: heapless::Vec<Waypoint<R>, MAX_WAYPOINTS>,
-    pub field: Option<FieldParams>,
-}
-
-/// Leader parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ArmLeaderParams<const R: usize, const N: usize> {
-    pub arm: ArmParams<R, N>,
-    pub path: ArmPath<R>,
-}
-
-/// The follower's estimator of the leader's desired pose, per coordinate.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum ArmEstimator<const R: usize> {
-    /// Prescribed performance (3.18) with the exact derivative of (3.19); one decay rate for all.
-    Ppc { rho0: SVector<f32, R>, rho_inf: SVector<f32, R>, decay_per_s: f32, gain: SVector<f32, R> },
-    /// The **baseline** linear estimator p̈_df = K_v ė + K_p e (not the thesis's method).
-    Baseline { kp_per_s2: f32, kv_per_s: f32 },
-}
-
-/// Follower parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ArmFollowerParams<const R: usize, const N: usize> {
-    pub arm: ArmParams<R, N>,
-    pub estimator: ArmEstimator<R>,
-}
 
 /// The planar B2 robot: a holonomic base (3 joints) with a 3-link arm.
 pub type PlanarLeader = TransportLeader<3, 6>;
@@ -236,56 +43,6 @@ pub type PlanarFollower = TransportFollower<3, 6>;
 /// The spatial B3 robot: a holonomic base with a 6-joint arm.
 pub type SpatialLeader = TransportLeader<6, 9>;
 pub type SpatialFollower = TransportFollower<6, 9>;
-
-fn rpy(r: [f32; 3]) -> Matrix3<f32> {
-    *nalgebra::Rotation3::from_euler_angles(r[0], r[1], r[2]).matrix()
-}
-
-/// The rotation vector of `m` (log map), through libm.
-pub fn rotation_vector(m: &Matrix3<f32>) -> Vector3<f32> {
-    let c = ((m.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let angle = libm::acosf(c);
-    let axis2 = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
-    // angle/(2 sin angle) → 1/2 + angle²/12 near zero; near π the axis is ill-posed (not reached in B3).
-    let k = if angle < 1e-2 { 0.5 + angle * angle / 12.0 } else { angle / (2.0 * libm::sinf(angle)) };
-    axis2 * k
-}
-
-/// The task rows of a 6-vector (v; ω).
-pub fn select<T: Scalar, const R: usize>(full: &SVector<T, 6>) -> SVector<T, R> {
-    let rows = task_rows::<R>();
-    SVector::from_fn(|k, _| full[rows[k]])
-}
-
-/// The task rows of a 6 × C matrix (a geometric Jacobian).
-pub fn select_rows<T: Scalar, const R: usize, const C: usize>(full: &SMatrix<T, 6, C>) -> SMatrix<T, R, C> {
-    let rows = task_rows::<R>();
-    SMatrix::from_fn(|k, c| full[(rows[k], c)])
-}
-
-/// The task rows and columns of a 6 × 6 matrix.
-pub fn select_square<T: Scalar, const R: usize>(full: &SMatrix<T, 6, 6>) -> SMatrix<T, R, R> {
-    let rows = task_rows::<R>();
-    SMatrix::from_fn(|a, b| full[(rows[a], rows[b])])
-}
-
-/// (top; bottom).
-pub fn stack<T: Scalar>(top: &Vector3<T>, bottom: &Vector3<T>) -> SVector<T, 6> {
-    SVector::<T, 6>::new(top.x, top.y, top.z, bottom.x, bottom.y, bottom.z)
-}
-
-/// The object's state as one robot sees it through its own kinematics.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ObjectView<const R: usize> {
-    /// p_o in task coordinates.
-    pub pose: SVector<f32, R>,
-    /// ṗ_o (linear velocity of the centre of mass; angular velocity), task rows.
-    pub twist: SVector<f32, R>,
-    /// R_o.
-    pub rotation: Matrix3<f32>,
-    /// ω in world axes.
-    pub omega: Vector3<f32>,
-}
 
 /// The model and parameters shared by both roles, set at `configure`.
 #[derive(Clone, Debug)]

@@ -1,0 +1,216 @@
+//! What one manipulator senses and commands, and the parameters its leader and follower are configured with.
+
+use crate::config::{self, ConfigError, Reason};
+use crate::math::sincos;
+use crate::protocol::status::Mode;
+use core::f32::consts::TAU;
+use serde::{Deserialize, Serialize};
+
+/// What one manipulator's own sensors report.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipSensors {
+    /// Its end effector's position along the task axis (m), from its own joint encoders.
+    pub position_m: f32,
+    /// Its end effector's velocity (m/s).
+    pub velocity_mps: f32,
+    /// The wrist force the object exerts on it (N), F_i in (3.5).
+    pub force_n: f32,
+}
+
+/// One manipulator's command: the task-space force U_i of (3.10), its own desired position (telemetry
+/// for the trace; it never reaches the other robot), and the status word.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipCommand {
+    /// U_i (N).
+    pub force_n: f32,
+    /// p_di: the leader's desired position, or the follower's estimate p_df (m).
+    pub desired_m: f32,
+    /// The object mass this robot compensates with (kg): its configured `object_mass_kg`, or, at a
+    /// leader with [`MassAdaptation`], the current estimate M̂_o of (A.3) in `docs/adaptive-mass.md`.
+    pub object_mass_kg: f32,
+    pub status: crate::protocol::status::Status,
+}
+
+/// The impedance law's parameters, set off-line (Remark 3.3). Keys of `[leader]`/`[follower]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(deny_unknown_fields)]
+pub struct ImpedanceParams {
+    /// M_i: this robot's task-space inertia (kg).
+    pub robot_mass_kg: f32,
+    /// M_o (kg).
+    pub object_mass_kg: f32,
+    /// Gravity along the task axis (m/s², 0 for horizontal motion).
+    pub gravity_mps2: f32,
+    /// c_i of (3.12)–(3.13), in (0, 1).
+    pub load_share: f32,
+    /// F_int,i: this robot's internal-force set point (N); the two must sum to zero.
+    pub internal_force_n: f32,
+    /// D of (3.14) (1/s).
+    pub damping_per_s: f32,
+    /// K of (3.14) (1/s²).
+    pub stiffness_per_s2: f32,
+    /// M_t: the inertia of the impedance relation (kg); M_o reproduces the thesis. See the module doc.
+    pub target_inertia_kg: f32,
+    /// l_i: the grasp offset, p_o = p_i − l_i (3.2) (m).
+    pub grasp_offset_m: f32,
+    /// Force-sensor full scale (N).
+    pub force_range_n: f32,
+    /// Position range (m).
+    pub position_range_m: f32,
+    /// Velocity range (m/s).
+    pub velocity_range_mps: f32,
+}
+
+impl ImpedanceParams {
+    pub(super) fn validate(&self) -> Result<(), ConfigError> {
+        config::positive("robot_mass_kg", self.robot_mass_kg)?;
+        config::positive("object_mass_kg", self.object_mass_kg)?;
+        config::finite("gravity_mps2", self.gravity_mps2)?;
+        config::positive("load_share", self.load_share)?;
+        if self.load_share >= 1.0 {
+            return Err(ConfigError { param: "load_share", reason: Reason::OutOfRange { lo: 0.0, hi: 1.0 } });
+        }
+        config::finite("internal_force_n", self.internal_force_n)?;
+        config::positive("damping_per_s", self.damping_per_s)?;
+        config::positive("stiffness_per_s2", self.stiffness_per_s2)?;
+        config::positive("target_inertia_kg", self.target_inertia_kg)?;
+        config::finite("grasp_offset_m", self.grasp_offset_m)?;
+        config::positive("force_range_n", self.force_range_n)?;
+        config::positive("position_range_m", self.position_range_m)?;
+        config::positive("velocity_range_mps", self.velocity_range_mps)
+    }
+
+    /// r = M_o/M_t.
+    pub(super) fn ratio(&self) -> f32 {
+        self.object_mass_kg / self.target_inertia_kg
+    }
+}
+
+/// The leader's desired trajectory, generated on board: p_dl = p₀ + v t + A sin(2π f t).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(deny_unknown_fields)]
+pub struct SinusoidParams {
+    pub offset_m: f32,
+    pub velocity_mps: f32,
+    pub amplitude_m: f32,
+    pub frequency_hz: f32,
+}
+
+impl SinusoidParams {
+    /// (p, ṗ, p̈) at `t_s`.
+    pub fn at(&self, t_s: f32) -> (f32, f32, f32) {
+        let w = TAU * self.frequency_hz;
+        let (s, c) = sincos(w * t_s);
+        let a = self.amplitude_m;
+        (self.offset_m + self.velocity_mps * t_s + a * s, self.velocity_mps + a * w * c, -a * w * w * s)
+    }
+}
+
+/// How the follower advances its estimate p_df over one control period.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(rename_all = "lowercase")]
+pub enum Integration {
+    /// p_df ← p_df + Δt ṗ_df (B1 as shipped).
+    #[default]
+    Euler,
+    /// p_df ← p_df + Δt ṗ_df + ½Δt² p̈_df, consistent with the p̈_df fed forward in (3.14): the Euler
+    /// step leaves a per-period mismatch whose effect on the tracking error grows like κ(κ − 1)
+    /// (`docs/n-followers.md` §5). The sum is compensated (the f32 rounding of each increment is
+    /// carried to the next), since κ² amplifies that rounding too (§5); a team of N ≥ 3 must use it.
+    Taylor2,
+}
+
+/// The follower's estimator of the leader's desired trajectory.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Estimator {
+    /// Prescribed performance (3.18) with the exact derivative of (3.19).
+    Ppc { rho0_m: f32, rho_inf_m: f32, decay_per_s: f32, gain_mps: f32, integration: Integration },
+    /// The **baseline**: a linear estimator p̈_df = K_v ė + K_p e (not the thesis's method); it converges
+    /// only when the leader's desired acceleration is zero.
+    Baseline { kp_per_s2: f32, kv_per_s: f32 },
+}
+
+/// The leader's adaptive object mass (`docs/adaptive-mass.md`): a projected gradient law on M̂_o.
+///
+/// M̂_o starts at `impedance.object_mass_kg`. The followers keep their own off-line mass M̂_F
+/// (`followers_mass_kg`, the same on every follower): their impedance error carries no steady
+/// information about the mass (docs §2), so the leader compensates the team's share
+/// c_l M̂_l = M̂_o − (1 − c_l) M̂_F (A.4), and M̂_o converges to the object's mass.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(deny_unknown_fields)]
+pub struct MassAdaptation {
+    /// γ of (A.3) (kg·s³/m²).
+    pub gain: f32,
+    /// Lower end of the projection interval (kg), > 0.
+    pub min_kg: f32,
+    /// Upper end of the projection interval (kg).
+    pub max_kg: f32,
+    /// M̂_F: the object mass every follower compensates with (kg), set off-line.
+    pub followers_mass_kg: f32,
+}
+
+impl MassAdaptation {
+    pub(super) fn validate(&self, initial_kg: f32) -> Result<(), ConfigError> {
+        config::positive("gain", self.gain)?;
+        config::positive("min_kg", self.min_kg)?;
+        config::positive("max_kg", self.max_kg)?;
+        if self.max_kg <= self.min_kg {
+            return Err(ConfigError { param: "max_kg", reason: Reason::Above("min_kg") });
+        }
+        config::in_range("object_mass_kg", initial_kg, self.min_kg, self.max_kg)?;
+        config::positive("followers_mass_kg", self.followers_mass_kg)
+    }
+}
+
+/// Leader parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipLeaderParams {
+    pub impedance: ImpedanceParams,
+    pub trajectory: SinusoidParams,
+    /// `None`: M̂_o is the configured `object_mass_kg` throughout (B1).
+    pub mass_adaptation: Option<MassAdaptation>,
+}
+
+/// What a follower knows of its team, set off-line (Remark 3.3): how many robots hold the object and
+/// the leader's load share. The error factor κ (N.5) needs nothing else.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct TeamParams {
+    /// N: the leader and every follower, 2 ≤ N ≤ [`MAX_TEAM`].
+    pub robots: u8,
+    /// c_l, in (0, 1); with N = 2 it is 1 − c_f.
+    pub leader_load_share: f32,
+}
+
+/// The largest team a follower accepts.
+pub const MAX_TEAM: u8 = 64;
+
+/// Follower parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ManipFollowerParams {
+    pub impedance: ImpedanceParams,
+    pub estimator: Estimator,
+    pub team: TeamParams,
+}
+
+impl crate::protocol::controller::Reply for ManipCommand {
+    fn status(&self) -> &crate::protocol::status::Status {
+        &self.status
+    }
+    fn status_mut(&mut self) -> &mut crate::protocol::status::Status {
+        &mut self.status
+    }
+    fn idle(mode: Mode, f: u16) -> Self {
+        let c = crate::protocol::status::Command::zero(mode, f);
+        ManipCommand { force_n: 0.0, desired_m: 0.0, object_mass_kg: 0.0, status: c.status }
+    }
+}

@@ -1,0 +1,167 @@
+//! The command line: every subcommand, its arguments and their help text.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use tacit_sim::link::replay;
+use tacit_sim::LinkKind;
+
+#[derive(Parser)]
+#[command(name = "tacit", version, about = "Two robots carry one object and never exchange a message: simulate it")]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) cmd: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Link {
+    /// Direct calls into the controllers.
+    Inproc,
+    /// Every frame encoded and decoded, both ways, through the firmware's endpoint code.
+    Bytes,
+    /// The firmware images in QEMU (mps2-an386), one per robot, over an emulated UART.
+    Qemu,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Cmd {
+    /// Run a scenario and write trace.csv, summary.json and plots.
+    Run {
+        /// The scenario file (see `tacit list`).
+        scenario: PathBuf,
+        /// How frames reach the controllers.
+        #[arg(long, value_enum, default_value = "inproc")]
+        link: Link,
+        /// Output directory [default: out/<scenario name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write every N-th control tick to trace.csv.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        trace_every: u64,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+        /// With --link qemu: directory holding the `leader` and `follower` images
+        /// [default: firmware/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR].
+        #[arg(long)]
+        images: Option<PathBuf>,
+        /// With --link qemu: the emulator to run.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: PathBuf,
+        /// With --link qemu: run QEMU with `-icount shift=N` (deterministic instruction timing).
+        #[arg(long)]
+        icount_shift: Option<u32>,
+    },
+    /// List the shipped scenarios, one line each.
+    List {
+        /// Directory to search [default: the checkout's scenarios/].
+        #[arg(long)]
+        dir: Option<PathBuf>,
+    },
+    /// Sweep fault intensity (noise σ, latency, drop probability, corruption) on a Scenario A or B1
+    /// file and report the largest at which each claim still holds (parallel, fixed seed).
+    Robustness {
+        /// One or more Scenario A or B1 files; each gets its own table.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Seed of every fault draw.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory [default: out/robustness]; each scenario writes into <dir>/<name>/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run a scenario at several control rates and report where the follower's funnel holds.
+    RateStudy {
+        scenario: PathBuf,
+        /// Control rates to try (Hz), comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![1000.0, 2000.0, 5000.0, 10000.0, 20000.0, 50000.0])]
+        rates_hz: Vec<f64>,
+    },
+    /// Superimpose the estimation errors of two one-coordinate manipulator scenarios in one PNG
+    /// (e.g. B1 against its baseline, as the thesis's Figure 3.5).
+    Compare {
+        first: PathBuf,
+        second: PathBuf,
+        #[arg(long, default_value = "comparison.png")]
+        out: PathBuf,
+    },
+    /// Validate scenario files without running them: everything `tacit run` refuses before a run
+    /// on the same link.
+    Check {
+        scenarios: Vec<PathBuf>,
+        /// The link the files are meant for (byte damage in `[faults]` needs bytes or qemu).
+        #[arg(long, value_enum, default_value = "inproc")]
+        link: Link,
+    },
+    /// Run the shipped scenarios and the studies, regenerate the thesis's figures, judge every claim,
+    /// and write one self-contained HTML page (index.html) with the PNG/SVG figures beside it.
+    Report {
+        /// Output directory.
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
+        /// Reduced study grids (what CI runs): the same figures and claims, coarser studies.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// A parameter study of one scenario file: the cartesian product of the grids, run in parallel.
+    ///
+    /// KEY is a dotted key of the scenario's TOML, e.g. follower.k_f_mps or leader.eigenvalues_per_s.0.
+    /// Writes sweep.csv, sweep.json (the study) and sweep.png; with --shard, sweep-i-of-N.* to merge later.
+    Sweep {
+        scenario: PathBuf,
+        /// KEY=a..b:n (n values from a to b), KEY=a..b:n:log (geometric), or KEY=v1,v2,… (repeatable).
+        #[arg(long = "param", required = true, value_parser = parse_param)]
+        params: Vec<tacit_sim::commands::sweep::Param>,
+        /// Seed of every fault draw ([faults] seed), fixed so that a study is reproducible.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Run only shard i of N (1 ≤ i ≤ N): the points whose index is i − 1 modulo N.
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<tacit_sim::commands::sweep::Shard>,
+        /// The metric to plot against the first parameter [default: the scenario kind's first].
+        #[arg(long)]
+        metric: Option<String>,
+        /// Output directory [default: out/sweep/<scenario file stem>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Feed a recorded host byte stream to one image's in-process endpoint and write its replies.
+    Replay {
+        /// Whose endpoint: the firmware image's name.
+        #[arg(long, value_enum)]
+        image: replay::Image,
+        /// The bytes a host sent.
+        sent: PathBuf,
+        /// Where the endpoint's replies go.
+        replies: PathBuf,
+    },
+    /// Join the shards of one `tacit sweep` (their CSV files) into sweep.csv and sweep.png.
+    SweepMerge {
+        /// The shard CSV files (each with its .json sidecar beside it).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        #[arg(long)]
+        metric: Option<String>,
+        /// Output directory [default: the first shard's directory].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn parse_param(s: &str) -> Result<tacit_sim::commands::sweep::Param, String> {
+    s.parse()
+}
+
+fn parse_shard(s: &str) -> Result<tacit_sim::commands::sweep::Shard, String> {
+    s.parse()
+}
+
+impl Link {
+    pub(crate) fn kind(self) -> LinkKind {
+        match self {
+            Link::Inproc => LinkKind::InProc,
+            Link::Bytes => LinkKind::Bytes,
+            Link::Qemu => LinkKind::Qemu,
+        }
+    }
+}
