@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A refused scenario: the key and the reason.
 #[derive(Debug, thiserror::Error)]
@@ -130,4 +130,28 @@ pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &st
 /// A refusal naming `key`.
 pub(crate) fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError {
     ScenarioError::Invalid { path: origin.to_string(), key: key.to_string(), reason }
+}
+
+/// Where the shipped scenarios live in a source checkout.
+pub fn default_scenario_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+}
+
+/// Every `.toml` under `dir`, sorted.
+pub fn scenario_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else { continue };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
 }

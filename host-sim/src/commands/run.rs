@@ -1,0 +1,496 @@
+//! `tacit run` of every kind: one run, its trace, figures, summary and verdicts in its output folder.
+
+use crate::link::qemu;
+use crate::manip_1d::{pair, team};
+use crate::mobile::claims;
+use crate::output::{metrics, outdir, plot};
+
+use crate::mobile::sim::Simulation;
+use crate::{arms, input, LinkKind, Scenario};
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of one `tacit run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub link: LinkKind,
+    /// Output directory; nothing is written when `None`.
+    pub out: Option<PathBuf>,
+    /// Write every n-th tick to `trace.csv` (1 = every tick).
+    pub trace_every: u64,
+    pub plots: bool,
+    /// Show a progress bar once the run has taken more than a second.
+    pub progress: bool,
+    /// For `LinkKind::Qemu`.
+    pub qemu: qemu::QemuOptions,
+}
+
+/// What one run produced.
+#[derive(Debug)]
+pub struct RunOutput {
+    pub summary: metrics::Summary,
+    pub files: Vec<PathBuf>,
+}
+
+/// Creates `dir/trace.csv` (and `dir`), noting it in `files`.
+fn trace_file(dir: &Path, files: &mut Vec<PathBuf>) -> Result<std::io::BufWriter<Stopping>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let p = dir.join("trace.csv");
+    let file = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
+    files.push(p);
+    Ok(std::io::BufWriter::with_capacity(1 << 20, Stopping { file, failed: false }))
+}
+
+/// A file that, after its first failed write, refuses every later one at once, without a system
+/// call: the buffers above it would otherwise try their contents again at every flush and on drop.
+struct Stopping {
+    file: std::fs::File,
+    failed: bool,
+}
+
+impl std::io::Write for Stopping {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.failed {
+            return Err(std::io::Error::other("an earlier write to this file failed"));
+        }
+        self.file.write(buf).inspect_err(|_| self.failed = true)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if self.failed {
+            return Err(std::io::Error::other("an earlier write to this file failed"));
+        }
+        self.file.flush().inspect_err(|_| self.failed = true)
+    }
+}
+
+/// A run's `trace.csv` as it is written: every `every`-th tick and the last one. The first write
+/// error (a full disk) ends the run: [`Sampled::offer`] returns it, saying where the run stopped.
+struct Sampled<T> {
+    writer: Option<T>,
+    every: u64,
+    steps: u64,
+}
+
+impl<T> Sampled<T> {
+    fn new(writer: Option<T>, every: u64, steps: u64) -> Self {
+        Sampled { writer, every: every.max(1), steps }
+    }
+
+    /// Hands the writer to `write` when `tick` (at time `t`) is one to keep; on a write error the
+    /// writer is dropped (it writes nothing more) and the error is returned.
+    fn offer(&mut self, tick: u64, t: f64, write: impl FnOnce(&mut T) -> csv::Result<()>) -> Result<()> {
+        if let Some(w) = self.writer.as_mut() {
+            if tick % self.every == 0 || tick + 1 == self.steps {
+                if let Err(e) = write(w) {
+                    self.writer = None;
+                    anyhow::bail!(
+                        "writing trace.csv: {e}; the run stopped at tick {tick} of {} (t = {t} s)",
+                        self.steps
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Flushes the writer with `flush`.
+    fn finish(self, flush: impl FnOnce(T) -> std::io::Result<()>) -> Result<()> {
+        if let Some(w) = self.writer {
+            flush(w).context("writing trace.csv")?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs `body` with the folder it writes into: none without `opts.out`; else the partial folder of
+/// the claimed output folder (see [`outdir`]), whose files `body` lists in its second argument. On
+/// success they move into the output folder (the paths returned); on an error they are removed and
+/// the folder says `FAILED`.
+fn in_out_dir<T>(
+    opts: &RunOptions,
+    body: impl FnOnce(Option<&Path>, &mut Vec<PathBuf>) -> Result<T>,
+) -> Result<(T, Vec<PathBuf>)> {
+    let mut files = Vec::new();
+    let Some(dir) = &opts.out else {
+        return Ok((body(None, &mut files)?, files));
+    };
+    let out = outdir::OutDir::claim(dir)?;
+    match body(Some(out.path()), &mut files) {
+        Ok(t) => Ok((t, out.commit(&files)?)),
+        Err(e) => {
+            out.fail(&e);
+            Err(e)
+        }
+    }
+}
+
+/// The figures' files into `files`, or, when they cannot be drawn (values beyond what a figure can
+/// show), a warning on stderr and the reason, for summary.json. The figures drawn before the failing
+/// one are kept.
+fn figures(files: &mut Vec<PathBuf>, dir: &Path, drawn: Result<Vec<PathBuf>>) -> Option<String> {
+    match drawn {
+        Ok(f) => {
+            files.extend(f);
+            None
+        }
+        Err(e) => {
+            let why = format!("{e:#}");
+            eprintln!("warning: figures not drawn: {why}");
+            if let Ok(rd) = std::fs::read_dir(dir) {
+                files.extend(rd.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "png")));
+            }
+            Some(why)
+        }
+    }
+}
+
+/// Runs a scenario to the end, writing what `opts` asks for.
+pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
+    let (summary, files) = in_out_dir(opts, |dir, files| run_mobile(sc, opts, dir, files))?;
+    Ok(RunOutput { summary, files })
+}
+
+fn run_mobile(
+    sc: &Scenario,
+    opts: &RunOptions,
+    dir: Option<&Path>,
+    files: &mut Vec<PathBuf>,
+) -> Result<metrics::Summary> {
+    let mut sim = match opts.link {
+        LinkKind::Qemu => Simulation::new_qemu(sc, &opts.qemu)?,
+        other => Simulation::new(sc, other)?,
+    };
+    let steps = sim.steps();
+    let mut metrics = metrics::Metrics::new(sc);
+    let writer = match dir {
+        Some(dir) => Some(metrics::TraceWriter::new(trace_file(dir, files)?)?),
+        None => None,
+    };
+    let mut trace = Sampled::new(writer, opts.trace_every, steps);
+    let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64)
+        .with_reference(metrics::TrackingReference::of(sc));
+    let bar = indicatif::ProgressBar::hidden();
+    bar.set_length(steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {human_pos}/{human_len} ticks, {elapsed} elapsed, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(sc.name.clone());
+    let start = Instant::now();
+    let mut shown = false;
+    while let Some(r) = sim.step()? {
+        metrics.add(r);
+        trace.offer(r.tick, r.t, |w| w.write(r))?;
+        if opts.plots && dir.is_some() {
+            plot.add(r, r.tick + 1 == steps);
+        }
+        if r.tick % 8192 == 0 {
+            if opts.progress && !shown && start.elapsed().as_secs_f64() > 1.0 {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                shown = true;
+            }
+            bar.set_position(r.tick);
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(last) = sim.last_record() {
+        metrics.finish(last);
+    }
+    bar.finish_and_clear();
+    trace.finish(|w| w.finish())?;
+    let claims = claims::all(sc, &metrics);
+    let mut summary = metrics::Summary::new(sc, opts.link.name(), wall_s, metrics);
+    summary.fault_counts = sim.fault_counts();
+    summary.failures = crate::output::claim::failures(&claims);
+    summary.status = if summary.failures.is_empty() { "ok" } else { "failed" };
+    summary.claims = claims;
+    if let Some(dir) = dir {
+        if opts.plots {
+            summary.figures_not_drawn = figures(files, dir, plot::write_plots(dir, &sc.name, &plot.points));
+        }
+        let p = dir.join("summary.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
+            .with_context(|| format!("cannot write {}", p.display()))?;
+        files.push(p);
+    }
+    Ok(summary)
+}
+
+/// What one manipulator run produced.
+#[derive(Debug)]
+pub struct ManipRunOutput {
+    pub metrics: pair::ManipMetrics,
+    /// Every claim of the one-coordinate kind ([`crate::manip_1d::claims::manip`]), judged on this run.
+    pub claims: Vec<crate::output::claim::Claim>,
+    pub wall_s: f64,
+    pub files: Vec<PathBuf>,
+    /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
+    pub failures: Vec<String>,
+}
+
+/// Decimated plot samples of a one-coordinate manipulator run (in memory, nothing written).
+pub fn manip_points(sc: &pair::ManipScenario, link: LinkKind) -> Result<Vec<plot::ManipPoint>> {
+    let every = (sc.steps() / 4000).max(1);
+    let mut points = Vec::new();
+    pair::run(sc, link, |r| {
+        if r.tick % every == 0 {
+            points.push(plot::ManipPoint::from(r));
+        }
+    })?;
+    Ok(points)
+}
+
+/// Why a run that stops at divergence failed: it diverged (nothing after is evaluated), and if it
+/// never reached its last quarter, the last-quarter errors are not evaluated.
+fn stop_failures(diverged_at_s: Option<f64>, tail_samples: u64, steps: u64, rate_hz: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(t) = diverged_at_s {
+        out.push(format!(
+            "the run diverged at t = {t:.3} s and stopped there; no claim over the rest of the run is evaluated"
+        ));
+    }
+    if tail_samples == 0 {
+        let from = (steps - steps / 4) as f64 / rate_hz;
+        out.push(format!(
+            "the last quarter of the run (from t = {from:.3} s) was never reached: its errors are not evaluated"
+        ));
+    }
+    out
+}
+
+/// Runs a one-coordinate manipulator scenario, writing `trace.csv`, `summary.json` and plots.
+pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
+    let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+        let steps = sc.steps();
+        let writer = match dir {
+            Some(dir) => Some(pair::ManipTrace::new(trace_file(dir, files)?)?),
+            None => None,
+        };
+        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let plot_every = (steps / 4000).max(1);
+        let mut points = Vec::new();
+        let start = Instant::now();
+        let metrics = pair::run_checked(sc, opts.link, &opts.qemu, |r| {
+            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            if r.tick % plot_every == 0 {
+                points.push(plot::ManipPoint::from(r));
+            }
+            Ok(())
+        })?;
+        let wall_s = start.elapsed().as_secs_f64();
+        trace.finish(|w| w.finish())?;
+        let claims = crate::manip_1d::claims::manip(sc, &metrics);
+        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        failures.extend(crate::output::claim::failures(&claims));
+        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+        if let Some(dir) = dir {
+            let not_drawn =
+                if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
+            let extra = serde_json::json!({ "claims": claims, "metrics": metrics, "figures_not_drawn": not_drawn });
+            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
+        }
+        Ok((metrics, claims, wall_s, failures))
+    })?;
+    Ok(ManipRunOutput { metrics, claims, wall_s, files, failures })
+}
+
+/// What one N-robot manipulator run produced.
+#[derive(Debug)]
+pub struct TeamRunOutput {
+    pub metrics: team::TeamMetrics,
+    /// Every claim of the team kind ([`team::judge`]), judged on this run.
+    pub claims: Vec<(String, crate::output::claim::Verdict)>,
+    pub wall_s: f64,
+    pub files: Vec<PathBuf>,
+    /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
+    pub failures: Vec<String>,
+}
+
+/// Runs an N-robot one-coordinate scenario, writing `trace.csv`, `summary.json` and plots (the
+/// plots show the first follower).
+pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<TeamRunOutput> {
+    let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+        let steps = sc.steps();
+        let writer = match dir {
+            Some(dir) => Some(team::TeamTrace::new(trace_file(dir, files)?, sc)?),
+            None => None,
+        };
+        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let plot_every = (steps / 4000).max(1);
+        let mut points = Vec::new();
+        let start = Instant::now();
+        let metrics = team::run_checked(sc, opts.link, &opts.qemu, |r| {
+            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            if r.tick % plot_every == 0 {
+                points.push(plot::ManipPoint {
+                    t: r.t,
+                    e_est: r.p_dl() - r.p_df(0),
+                    e_track: r.p_o - r.p_dl(),
+                    rho: r.rho.unwrap_or(f64::NAN),
+                    f_l: r.forces[0],
+                    f_f: r.forces[1],
+                });
+            }
+            Ok(())
+        })?;
+        let wall_s = start.elapsed().as_secs_f64();
+        trace.finish(|w| w.finish())?;
+        let claims = team::judge(sc, &metrics);
+        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        failures.extend(crate::output::claim::verdict_failures(&claims));
+        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+        if let Some(dir) = dir {
+            let not_drawn =
+                if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
+            let claims_json = crate::output::claim::verdicts_json(&claims);
+            let extra =
+                serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
+            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
+        }
+        Ok((metrics, claims, wall_s, failures))
+    })?;
+    Ok(TeamRunOutput { metrics, claims, wall_s, files, failures })
+}
+
+/// What every Scenario B `summary.json` starts with.
+struct RunFacts<'a> {
+    name: &'a str,
+    description: &'a str,
+    link: LinkKind,
+    sim: &'a input::SimSection,
+    wall_s: f64,
+}
+
+/// Writes null for every `tail_*` value of an object whose `tail_samples` is 0, and of the objects
+/// inside it: a run that never reached its last quarter measured nothing there (0 would read as a
+/// perfect result).
+fn null_unreached_tails(v: &mut serde_json::Value, unreached: bool) {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => {
+            let unreached = unreached || m.get("tail_samples").and_then(Value::as_u64) == Some(0);
+            for (k, x) in m.iter_mut() {
+                if unreached && k.starts_with("tail_") && k != "tail_samples" {
+                    *x = Value::Null;
+                } else {
+                    null_unreached_tails(x, unreached);
+                }
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(|x| null_unreached_tails(x, unreached)),
+        _ => {}
+    }
+}
+
+/// Writes `dir/summary.json`: the run's facts, its `status` (`"ok"`, or `"failed"` with the
+/// `failures`), then the fields of `extra` (an object; last-quarter numbers a run never reached are
+/// null, see [`null_unreached_tails`]).
+fn write_summary(
+    dir: &Path,
+    run: &RunFacts<'_>,
+    steps: u64,
+    failures: &[String],
+    mut extra: serde_json::Value,
+) -> Result<PathBuf> {
+    let mut summary = serde_json::json!({
+        "scenario": run.name,
+        "description": run.description,
+        "link": run.link.name(),
+        "control_rate_hz": run.sim.control_rate_hz,
+        "steps": steps,
+        "wall_s": run.wall_s,
+        "steps_per_s": steps as f64 / run.wall_s.max(1e-9),
+        "status": if failures.is_empty() { "ok" } else { "failed" },
+        "failures": failures,
+    });
+    null_unreached_tails(&mut extra, false);
+    if let (Some(m), serde_json::Value::Object(e)) = (summary.as_object_mut(), extra) {
+        m.extend(e.into_iter().filter(|(k, v)| !(k == "figures_not_drawn" && v.is_null())));
+    }
+    let p = dir.join("summary.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("cannot write {}", p.display()))?;
+    Ok(p)
+}
+
+/// What one B2/B3 run produced.
+#[derive(Debug)]
+pub struct ArmRunOutput {
+    pub metrics: arms::ArmMetrics,
+    /// Each claim of the scenario's `[claims]` table, judged on this run.
+    pub claims: Vec<(String, crate::output::claim::Verdict)>,
+    pub wall_s: f64,
+    pub files: Vec<PathBuf>,
+    /// Why the run failed (a claim failed or was not evaluated, the run stopped early); empty if not.
+    pub failures: Vec<String>,
+}
+
+/// Runs a B2/B3 scenario, writing `trace.csv`, `summary.json` and plots, with a progress bar.
+pub fn run_arm_scenario<const R: usize, const N: usize>(
+    sc: &arms::ArmScenario<R, N>,
+    opts: &RunOptions,
+) -> Result<ArmRunOutput> {
+    let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+        let steps = sc.steps();
+        let writer = match dir {
+            Some(dir) => Some(arms::ArmTrace::new::<R>(trace_file(dir, files)?)?),
+            None => None,
+        };
+        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let plot_every = (steps / 4000).max(1);
+        let mut points = Vec::new();
+        let bar = progress_bar(steps, &sc.name, opts.progress);
+        let start = Instant::now();
+        let metrics = arms::run_checked(sc, opts.link, &opts.qemu, |r| {
+            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            if r.tick % plot_every == 0 || r.tick + 1 == steps {
+                points.push(plot::ArmPoint::from(r));
+            }
+            if r.tick % 256 == 0 {
+                bar.set_position(r.tick);
+            }
+            Ok(())
+        })?;
+        bar.finish_and_clear();
+        let wall_s = start.elapsed().as_secs_f64();
+        trace.finish(|w| w.finish())?;
+        let claims = arms::judge(sc, &metrics);
+        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
+        failures.extend(crate::output::claim::verdict_failures(&claims));
+        if let Some(dir) = dir {
+            let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
+            let not_drawn = if opts.plots {
+                let obstacles = sc.obstacles();
+                let drawn = plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &obstacles);
+                figures(files, dir, drawn)
+            } else {
+                None
+            };
+            let claims_json = crate::output::claim::verdicts_json(&claims);
+            let extra =
+                serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
+            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
+        }
+        Ok((metrics, claims, wall_s, failures))
+    })?;
+    Ok(ArmRunOutput { metrics, claims, wall_s, files, failures })
+}
+
+/// A progress bar over `steps` ticks, drawn on stderr when `show` (hidden otherwise).
+pub fn progress_bar(steps: u64, name: &str, show: bool) -> indicatif::ProgressBar {
+    let bar = if show { indicatif::ProgressBar::new(steps) } else { indicatif::ProgressBar::hidden() };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {human_pos}/{human_len} ticks, {elapsed} elapsed, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(name.to_string());
+    bar
+}

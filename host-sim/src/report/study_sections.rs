@@ -1,0 +1,184 @@
+//! The report's section of the three studies (control rate, region of attraction, B1 estimator):
+//! their claims, appended to the table, and their tables and figures.
+
+use super::studies::{self, Grids};
+use super::thesis::ThesisRuns;
+use super::thesis::{MANIP_FILES, MOBILE_FILES};
+use super::{read, rows, Row, Section};
+use crate::output::claim::Claim;
+use anyhow::Result;
+use std::fmt::Write as _;
+
+/// The studies: their claims appended to `claims`, and their section.
+pub fn studies(runs: &ThesisRuns, grids: &Grids, claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section> {
+    let b1_base = &runs.b1_base;
+    let (a1_text, a1_origin) = read(MOBILE_FILES[0])?;
+    let cells = studies::rate_study(&a1_text, &a1_origin, grids, tick)?;
+    let thesis_cell = cells.iter().find(|c| c.k_f == 0.1 && c.rho_f_inf == 0.1);
+    if let Some(c) = thesis_cell {
+        let in_band = c.holds_hz.is_some_and(|h| h > 2000.0 && h <= 5000.0);
+        claims.extend(rows(
+            "study 1",
+            "study 1",
+            vec![Claim {
+                text: "SPEC: with k_f = 0.1, ρ_∞ = 0.1 N the funnel breaks at ≤ 2 kHz and holds at 5 kHz".into(),
+                holds: in_band,
+                measured: format!(
+                    "lowest rate that holds {:?} Hz, highest that breaks {:?} Hz",
+                    c.holds_hz, c.breaks_hz
+                ),
+            }],
+        ));
+    }
+    let worst = cells
+        .iter()
+        .filter(|c| c.breaks_hz.is_some())
+        .filter_map(|c| c.holds_hz.map(|h| (h / c.estimate_hz).max(c.estimate_hz / h)))
+        .fold(1.0, f64::max);
+    claims.extend(rows(
+        "study 1",
+        "study 1",
+        vec![Claim {
+            text: "the estimate a/2 is within a factor 1.5 of the measured lowest rate in every bracketed cell".into(),
+            holds: worst <= 1.5 && cells.iter().all(|c| c.holds_hz.is_some()),
+            measured: format!("worst ratio {worst:.2}"),
+        }],
+    ));
+    let (closed_text, _) = read("mobile/a5-closed-loop-backward-pos-1khz.toml")?;
+    let (open_text, _) = read("mobile/a3-open-loop-backward.toml")?;
+    let (attraction, _) = studies::attraction(&closed_text, &open_text, grids, tick)?;
+    let frac = |law: &str, backward: bool| {
+        attraction.iter().find(|a| a.law == law && a.backward == backward).map_or(0.0, |a| a.fraction())
+    };
+    claims.extend(rows(
+        "study 2",
+        "study 2",
+        vec![Claim {
+            text: "backward, the closed loop converges from more starts than the open loop".into(),
+            holds: frac("closed loop", true) > frac("open loop", true),
+            measured: format!(
+                "closed {:.0}%, open {:.0}% of backward starts",
+                100.0 * frac("closed loop", true),
+                100.0 * frac("open loop", true)
+            ),
+        }],
+    ));
+    let (ppc_text, _) = read(MANIP_FILES[0])?;
+    let est = studies::estimator_study(&ppc_text, grids, tick)?;
+    let baseline = b1_base.metrics.tail_max_abs_e_est_m;
+    // The sampled estimator is a first-order loop of gain a·T about e = 0: stable for a·T < 2. The cells
+    // inside that limit (2.5% margin) must keep Theorem 3.1; the ones past it are reported.
+    let fast_enough: Vec<&studies::EstimatorCell> = est.iter().filter(|c| c.a_t < 1.95).collect();
+    let inside = fast_enough.iter().filter(|c| !c.diverged && c.funnel_violations == 0.0).count();
+    let past: Vec<String> = est
+        .iter()
+        .filter(|c| c.a_t >= 1.95)
+        .map(|c| {
+            let broke = c.diverged || c.funnel_violations > 0.0;
+            format!(
+                "ρ_∞ = {}, k = {} (a·T = {:.2}): {}",
+                c.rho_inf,
+                c.gain,
+                c.a_t,
+                if broke { "broke" } else { "held" }
+            )
+        })
+        .collect();
+    claims.extend(rows(
+        "study 3",
+        "study 3",
+        vec![
+            Claim {
+                text: "the PPC estimator keeps |e| < ρ at every sample (Theorem 3.1) in every cell inside the \
+                       sampled-data limit a·T = 2κkT/ρ_∞ < 2"
+                    .into(),
+                holds: inside == fast_enough.len(),
+                measured: format!(
+                    "{inside} of {} cells; past the limit: {}",
+                    fast_enough.len(),
+                    if past.is_empty() { "none".to_string() } else { past.join("; ") }
+                ),
+            },
+            Claim {
+                text: "in every cell its error is below the linear baseline's".into(),
+                holds: est.iter().all(|c| c.tail_e_est < baseline),
+                measured: format!(
+                    "worst PPC {:.4} m, baseline {baseline:.4} m",
+                    est.iter().map(|c| c.tail_e_est).fold(0.0, f64::max)
+                ),
+            },
+        ],
+    ));
+    Ok(Section {
+        title: "Studies".into(),
+        prose: studies_prose(&cells, &attraction, &est, baseline),
+        figures: vec![
+            studies::rate_figure(&cells, &grids.rho_f_inf),
+            studies::attraction_figure(&attraction),
+            studies::estimator_figure(&est, &grids.gain, baseline),
+        ],
+        strip: false,
+    })
+}
+
+fn studies_prose(
+    cells: &[studies::RateCell],
+    att: &[studies::Attraction],
+    est: &[studies::EstimatorCell],
+    baseline: f64,
+) -> String {
+    let mut s = String::from(
+        "<h3>1. Control rate</h3><table><tr><th>k_f (m/s)</th><th>ρ_f,∞ (N)</th><th>breaks at (Hz)</th>\
+         <th>holds from (Hz)</th><th>estimate a/2 (Hz)</th><th>runs</th></tr>",
+    );
+    let hz = |v: Option<f64>, none: &str| v.map_or(none.to_string(), |h| format!("{h:.0}"));
+    for c in cells {
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.0}</td><td>{}</td></tr>",
+            c.k_f,
+            c.rho_f_inf,
+            hz(c.breaks_hz, &format!("held at {}", studies::RATE_LO)),
+            hz(c.holds_hz, &format!("> {}", studies::RATE_HI)),
+            c.estimate_hz,
+            c.runs
+        );
+    }
+    s.push_str(
+        "</table><h3>2. Region of attraction</h3><table><tr><th>leader</th><th>direction</th><th>starts</th>\
+         <th>|φ_l| &lt; π/2 throughout</th><th>reached the goal, |φ_l| &lt; π/2</th><th>and φ_l within 0.05 rad</th>\
+         <th>follower funnel held</th><th>contact kept</th></tr>",
+    );
+    for a in att {
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} ({:.0}%)</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            a.law,
+            if a.backward { "backward" } else { "forward" },
+            a.starts,
+            a.bounded,
+            a.converged,
+            100.0 * a.fraction(),
+            a.settled,
+            a.funnel_held,
+            a.contact_kept
+        );
+    }
+    s.push_str("</table><h3>3. B1 estimator</h3><table><tr><th>ρ_∞ (m)</th><th>k (m/s)</th><th>tail |e_est| (m)</th><th>violations</th></tr>");
+    for c in est {
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.5}</td><td>{}</td></tr>",
+            c.rho_inf, c.gain, c.a_t, c.tail_e_est, c.funnel_violations
+        );
+    }
+    let settled = est.iter().filter(|c| c.tail_e_est < 1.05 * c.rho_inf).count();
+    let _ = write!(
+        s,
+        "</table><p>The linear baseline's tail error: {baseline:.5} m. The estimate settles within ρ_∞ in {settled} of \
+         {} cells; Theorem 3.1 bounds κ(p_o − p_df) by ρ, and p_dl − p_df only by ρ + (3/(c_l+1))Δp̄ (3.27), so a \
+         cell can keep |e| &lt; ρ and still end above ρ_∞.</p>",
+        est.len()
+    );
+    s
+}
