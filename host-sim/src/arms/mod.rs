@@ -135,10 +135,7 @@ pub fn run_checked<const R: usize, const N: usize>(
     qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&ArmRecord<R, N>) -> anyhow::Result<()>,
 ) -> anyhow::Result<ArmMetrics> {
-    let mut sim = match link {
-        LinkKind::Qemu => ArmSim::new_qemu(sc, qemu)?,
-        other => ArmSim::new(sc, other)?,
-    };
+    let mut sim = ArmSim::open(sc, link, qemu)?;
     let steps = sim.steps();
     let tail_from = steps - steps / 4;
     let kappa = sc.kappa();

@@ -60,15 +60,16 @@ pub fn image_names<const R: usize>() -> (&'static str, &'static str) {
 
 impl<const R: usize, const N: usize> ArmSim<R, N> {
     pub fn new(sc: &ArmScenario<R, N>, link: LinkKind) -> Result<Self, LinkError> {
-        Self::with_kind(sc, link, &crate::link::qemu::QemuOptions::default())
+        Self::open(sc, link, &crate::link::qemu::QemuOptions::default())
     }
 
     /// Against the arm firmware images in QEMU.
     pub fn new_qemu(sc: &ArmScenario<R, N>, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
-        Self::with_kind(sc, LinkKind::Qemu, opts)
+        Self::open(sc, LinkKind::Qemu, opts)
     }
 
-    fn with_kind(
+    /// On `link`; `qemu` says how to start the images and is read only for [`LinkKind::Qemu`].
+    pub fn open(
         sc: &ArmScenario<R, N>,
         link: LinkKind,
         opts: &crate::link::qemu::QemuOptions,

@@ -74,8 +74,20 @@ struct Sampled<T> {
 }
 
 impl<T> Sampled<T> {
-    fn new(writer: Option<T>, every: u64, steps: u64) -> Self {
-        Sampled { writer, every: every.max(1), steps }
+    /// Every `every`-th of `steps` ticks into `dir/trace.csv`, through the writer `make` puts around
+    /// the file (noted in `files`); nothing without `dir`.
+    fn create(
+        dir: Option<&Path>,
+        files: &mut Vec<PathBuf>,
+        every: u64,
+        steps: u64,
+        make: impl FnOnce(std::io::BufWriter<Stopping>) -> Result<T>,
+    ) -> Result<Self> {
+        let writer = match dir {
+            Some(dir) => Some(make(trace_file(dir, files)?)?),
+            None => None,
+        };
+        Ok(Sampled { writer, every: every.max(1), steps })
     }
 
     /// Hands the writer to `write` when `tick` (at time `t`) is one to keep; on a write error the
@@ -158,29 +170,13 @@ fn run_mobile(
     dir: Option<&Path>,
     files: &mut Vec<PathBuf>,
 ) -> Result<metrics::Summary> {
-    let mut sim = match opts.link {
-        LinkKind::Qemu => Simulation::new_qemu(sc, &opts.qemu)?,
-        other => Simulation::new(sc, other)?,
-    };
+    let mut sim = Simulation::open(sc, opts.link, &opts.qemu)?;
     let steps = sim.steps();
     let mut metrics = metrics::Metrics::new(sc);
-    let writer = match dir {
-        Some(dir) => Some(metrics::TraceWriter::new(trace_file(dir, files)?)?),
-        None => None,
-    };
-    let mut trace = Sampled::new(writer, opts.trace_every, steps);
+    let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(metrics::TraceWriter::new(f)?))?;
     let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64)
         .with_reference(metrics::TrackingReference::of(sc));
-    let bar = indicatif::ProgressBar::hidden();
-    bar.set_length(steps);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg} [{bar:40}] {human_pos}/{human_len} ticks, {elapsed} elapsed, eta {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_message(sc.name.clone());
+    let bar = progress_bar(steps, &sc.name, false);
     let start = Instant::now();
     let mut shown = false;
     while let Some(r) = sim.step()? {
@@ -267,11 +263,7 @@ fn stop_failures(diverged_at_s: Option<f64>, tail_samples: u64, steps: u64, rate
 pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
-        let writer = match dir {
-            Some(dir) => Some(pair::ManipTrace::new(trace_file(dir, files)?)?),
-            None => None,
-        };
-        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(pair::ManipTrace::new(f)?))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
@@ -287,13 +279,18 @@ pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result
         let claims = crate::manip_1d::claims::manip(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(crate::output::claim::failures(&claims));
-        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-        if let Some(dir) = dir {
-            let not_drawn =
-                if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
-            let extra = serde_json::json!({ "claims": claims, "metrics": metrics, "figures_not_drawn": not_drawn });
-            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
-        }
+        let run = RunFacts {
+            name: &sc.name,
+            description: &sc.description,
+            link: opts.link,
+            sim: &sc.sim,
+            wall_s,
+            steps: metrics.steps,
+            plots: opts.plots,
+        };
+        finish_b(dir, files, &run, &failures, serde_json::to_value(&claims)?, &metrics, |dir| {
+            plot::write_manip_plots(dir, &sc.name, &points)
+        })?;
         Ok((metrics, claims, wall_s, failures))
     })?;
     Ok(ManipRunOutput { metrics, claims, wall_s, files, failures })
@@ -316,11 +313,7 @@ pub struct TeamRunOutput {
 pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<TeamRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
-        let writer = match dir {
-            Some(dir) => Some(team::TeamTrace::new(trace_file(dir, files)?, sc)?),
-            None => None,
-        };
-        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(team::TeamTrace::new(f, sc)?))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
@@ -343,15 +336,19 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         let claims = team::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(crate::output::claim::verdict_failures(&claims));
-        let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-        if let Some(dir) = dir {
-            let not_drawn =
-                if opts.plots { figures(files, dir, plot::write_manip_plots(dir, run.name, &points)) } else { None };
-            let claims_json = crate::output::claim::verdicts_json(&claims);
-            let extra =
-                serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
-            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
-        }
+        let run = RunFacts {
+            name: &sc.name,
+            description: &sc.description,
+            link: opts.link,
+            sim: &sc.sim,
+            wall_s,
+            steps: metrics.steps,
+            plots: opts.plots,
+        };
+        let claims_json = serde_json::to_value(crate::output::claim::verdicts_json(&claims))?;
+        finish_b(dir, files, &run, &failures, claims_json, &metrics, |dir| {
+            plot::write_manip_plots(dir, &sc.name, &points)
+        })?;
         Ok((metrics, claims, wall_s, failures))
     })?;
     Ok(TeamRunOutput { metrics, claims, wall_s, files, failures })
@@ -364,6 +361,27 @@ struct RunFacts<'a> {
     link: LinkKind,
     sim: &'a input::SimSection,
     wall_s: f64,
+    steps: u64,
+    plots: bool,
+}
+
+/// Ends a Scenario B run that writes into `dir`: its figures (drawn by `draw`, when plots are asked
+/// for) and its summary.json, with the judged `claims` and the kind's `metrics`.
+fn finish_b(
+    dir: Option<&Path>,
+    files: &mut Vec<PathBuf>,
+    run: &RunFacts<'_>,
+    failures: &[String],
+    claims: serde_json::Value,
+    metrics: &impl serde::Serialize,
+    draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>>,
+) -> Result<()> {
+    if let Some(dir) = dir {
+        let not_drawn = if run.plots { figures(files, dir, draw(dir)) } else { None };
+        let extra = serde_json::json!({ "claims": claims, "metrics": metrics, "figures_not_drawn": not_drawn });
+        files.push(write_summary(dir, run, failures, extra)?);
+    }
+    Ok(())
 }
 
 /// Writes null for every `tail_*` value of an object whose `tail_samples` is 0, and of the objects
@@ -390,21 +408,15 @@ fn null_unreached_tails(v: &mut serde_json::Value, unreached: bool) {
 /// Writes `dir/summary.json`: the run's facts, its `status` (`"ok"`, or `"failed"` with the
 /// `failures`), then the fields of `extra` (an object; last-quarter numbers a run never reached are
 /// null, see [`null_unreached_tails`]).
-fn write_summary(
-    dir: &Path,
-    run: &RunFacts<'_>,
-    steps: u64,
-    failures: &[String],
-    mut extra: serde_json::Value,
-) -> Result<PathBuf> {
+fn write_summary(dir: &Path, run: &RunFacts<'_>, failures: &[String], mut extra: serde_json::Value) -> Result<PathBuf> {
     let mut summary = serde_json::json!({
         "scenario": run.name,
         "description": run.description,
         "link": run.link.name(),
         "control_rate_hz": run.sim.control_rate_hz,
-        "steps": steps,
+        "steps": run.steps,
         "wall_s": run.wall_s,
-        "steps_per_s": steps as f64 / run.wall_s.max(1e-9),
+        "steps_per_s": run.steps as f64 / run.wall_s.max(1e-9),
         "status": if failures.is_empty() { "ok" } else { "failed" },
         "failures": failures,
     });
@@ -437,11 +449,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
 ) -> Result<ArmRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
-        let writer = match dir {
-            Some(dir) => Some(arms::ArmTrace::new::<R>(trace_file(dir, files)?)?),
-            None => None,
-        };
-        let mut trace = Sampled::new(writer, opts.trace_every, steps);
+        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(arms::ArmTrace::new::<R>(f)?))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let bar = progress_bar(steps, &sc.name, opts.progress);
@@ -462,20 +470,19 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let claims = arms::judge(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(crate::output::claim::verdict_failures(&claims));
-        if let Some(dir) = dir {
-            let run = RunFacts { name: &sc.name, description: &sc.description, link: opts.link, sim: &sc.sim, wall_s };
-            let not_drawn = if opts.plots {
-                let obstacles = sc.obstacles();
-                let drawn = plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &obstacles);
-                figures(files, dir, drawn)
-            } else {
-                None
-            };
-            let claims_json = crate::output::claim::verdicts_json(&claims);
-            let extra =
-                serde_json::json!({ "claims": claims_json, "metrics": metrics, "figures_not_drawn": not_drawn });
-            files.push(write_summary(dir, &run, metrics.steps, &failures, extra)?);
-        }
+        let run = RunFacts {
+            name: &sc.name,
+            description: &sc.description,
+            link: opts.link,
+            sim: &sc.sim,
+            wall_s,
+            steps: metrics.steps,
+            plots: opts.plots,
+        };
+        let claims_json = serde_json::to_value(crate::output::claim::verdicts_json(&claims))?;
+        finish_b(dir, files, &run, &failures, claims_json, &metrics, |dir| {
+            plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &sc.obstacles())
+        })?;
         Ok((metrics, claims, wall_s, failures))
     })?;
     Ok(ArmRunOutput { metrics, claims, wall_s, files, failures })
@@ -483,7 +490,8 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
 
 /// A progress bar over `steps` ticks, drawn on stderr when `show` (hidden otherwise).
 pub fn progress_bar(steps: u64, name: &str, show: bool) -> indicatif::ProgressBar {
-    let bar = if show { indicatif::ProgressBar::new(steps) } else { indicatif::ProgressBar::hidden() };
+    let target = if show { indicatif::ProgressDrawTarget::stderr() } else { indicatif::ProgressDrawTarget::hidden() };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(steps), target);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{msg} [{bar:40}] {human_pos}/{human_len} ticks, {elapsed} elapsed, eta {eta}",

@@ -232,6 +232,11 @@ impl ManipSim {
         Ok(Self::wrap(crate::manip_1d::team::TeamSim::new_qemu(&sc.team(), opts)?))
     }
 
+    /// On `link`; `qemu` says how to start the images and is read only for [`LinkKind::Qemu`].
+    pub fn open(sc: &ManipScenario, link: LinkKind, qemu: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
+        Ok(Self::wrap(crate::manip_1d::team::TeamSim::open(&sc.team(), link, qemu)?))
+    }
+
     fn wrap(inner: crate::manip_1d::team::TeamSim) -> Self {
         ManipSim { inner, record: None }
     }
@@ -336,10 +341,7 @@ pub fn run_checked(
     qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&ManipRecord) -> anyhow::Result<()>,
 ) -> anyhow::Result<ManipMetrics> {
-    let mut sim = match link {
-        LinkKind::Qemu => ManipSim::new_qemu(sc, qemu)?,
-        other => ManipSim::new(sc, other)?,
-    };
+    let mut sim = ManipSim::open(sc, link, qemu)?;
     let steps = sim.steps();
     let tail_from = steps - steps / 4;
     let kappa = sc.kappa();

@@ -98,19 +98,16 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation of `sc` over the given link kind, both controllers configured.
     pub fn new(sc: &Scenario, link: LinkKind) -> Result<Simulation, LinkError> {
-        Simulation::with_kind(sc, link, &crate::link::qemu::QemuOptions::default())
+        Simulation::open(sc, link, &crate::link::qemu::QemuOptions::default())
     }
 
     /// A simulation of `sc` against the firmware images in QEMU, both configured over their UARTs.
     pub fn new_qemu(sc: &Scenario, opts: &crate::link::qemu::QemuOptions) -> Result<Simulation, LinkError> {
-        Simulation::with_kind(sc, LinkKind::Qemu, opts)
+        Simulation::open(sc, LinkKind::Qemu, opts)
     }
 
-    fn with_kind(
-        sc: &Scenario,
-        link: LinkKind,
-        opts: &crate::link::qemu::QemuOptions,
-    ) -> Result<Simulation, LinkError> {
+    /// On `link`; `qemu` says how to start the images and is read only for [`LinkKind::Qemu`].
+    pub fn open(sc: &Scenario, link: LinkKind, opts: &crate::link::qemu::QemuOptions) -> Result<Simulation, LinkError> {
         if link == LinkKind::Qemu {
             // Check both images before booting either, so a missing one fails fast.
             crate::link::qemu::image_path(opts, "leader")?;

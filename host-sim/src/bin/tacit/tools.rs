@@ -92,12 +92,7 @@ pub(crate) fn robustness(scenarios: Vec<PathBuf>, seed: u64, out: Option<PathBuf
     for scenario in scenarios {
         let subject = tacit_sim::commands::robustness::Subject::load(&scenario)?;
         let total: u64 = tacit_sim::commands::robustness::Axis::ALL.iter().map(|a| a.grid().len() as u64).sum();
-        let bar = tacit_sim::progress_bar(total, &format!("{} robustness", subject.name()), true);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, eta {eta}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
+        let bar = study_bar(total, &format!("{} robustness", subject.name()));
         let points = tacit_sim::commands::robustness::study(&subject, seed, || bar.inc(1));
         bar.finish_and_clear();
         for p in points.iter().filter(|p| p.error.is_some()) {

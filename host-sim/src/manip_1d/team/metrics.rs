@@ -84,10 +84,7 @@ pub fn run_checked(
     qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&TeamRecord) -> anyhow::Result<()>,
 ) -> anyhow::Result<TeamMetrics> {
-    let mut sim = match link {
-        LinkKind::Qemu => TeamSim::new_qemu(sc, qemu)?,
-        other => TeamSim::new(sc, other)?,
-    };
+    let mut sim = TeamSim::open(sc, link, qemu)?;
     let steps = sim.steps();
     let tail_from = steps - steps / 4;
     let kappa = sc.kappa();

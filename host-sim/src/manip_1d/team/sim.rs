@@ -51,15 +51,16 @@ pub struct TeamSim {
 
 impl TeamSim {
     pub fn new(sc: &TeamScenario, link: LinkKind) -> Result<Self, LinkError> {
-        Self::with_kind(sc, link, &crate::link::qemu::QemuOptions::default())
+        Self::open(sc, link, &crate::link::qemu::QemuOptions::default())
     }
 
     /// Against the `manip-leader` and `manip-follower` firmware images in QEMU, one per robot.
     pub fn new_qemu(sc: &TeamScenario, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
-        Self::with_kind(sc, LinkKind::Qemu, opts)
+        Self::open(sc, LinkKind::Qemu, opts)
     }
 
-    fn with_kind(sc: &TeamScenario, link: LinkKind, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
+    /// On `link`; `qemu` says how to start the images and is read only for [`LinkKind::Qemu`].
+    pub fn open(sc: &TeamScenario, link: LinkKind, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
         if link == LinkKind::Qemu {
             crate::link::qemu::image_path(opts, "manip-leader")?;
             crate::link::qemu::image_path(opts, "manip-follower")?;
