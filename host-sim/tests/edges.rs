@@ -135,12 +135,8 @@ fn a_killed_run_leaves_no_summary_of_an_earlier_run() {
     let o = tacit().arg("run").arg(&short).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
     assert!(completed(&o), "{}", stderr(&o));
     assert!(out.join("summary.json").is_file());
-    // 4 s of A5 at 200 kHz: long enough to kill it halfway.
-    let long = edited(
-        &dir,
-        "mobile/a5-closed-loop-backward-pos.toml",
-        &[("control_rate_hz = 20000.0", "control_rate_hz = 200000.0"), ("duration_s = 40.0", "duration_s = 4.0")],
-    );
+    // 2000 s of A5 at 20 kHz (40,000,000 ticks, several seconds of work): long enough to kill it halfway.
+    let long = edited(&dir, "mobile/a5-closed-loop-backward-pos.toml", &[("duration_s = 40.0", "duration_s = 2000.0")]);
     let mut child = tacit()
         .arg("run")
         .arg(&long)
@@ -178,11 +174,7 @@ fn a_killed_run_leaves_no_summary_of_an_earlier_run() {
 fn a_second_run_into_a_busy_folder_is_refused() {
     let dir = temp_dir("busy");
     let out = dir.join("out");
-    let long = edited(
-        &dir,
-        "mobile/a5-closed-loop-backward-pos.toml",
-        &[("control_rate_hz = 20000.0", "control_rate_hz = 200000.0"), ("duration_s = 40.0", "duration_s = 4.0")],
-    );
+    let long = edited(&dir, "mobile/a5-closed-loop-backward-pos.toml", &[("duration_s = 40.0", "duration_s = 600.0")]);
     let short = edited(&dir, "mobile/a1-follower-manoeuvres.toml", &[("duration_s = 25.0", "duration_s = 1.0")]);
     let mut first = tacit()
         .arg("run")
@@ -207,12 +199,13 @@ fn a_second_run_into_a_busy_folder_is_refused() {
     assert!(!second.status.success(), "the second run into a busy folder succeeded: {}", stdout(&second));
     let err = stderr(&second);
     assert!(err.contains(&out.display().to_string()) && err.contains("in use"), "{err}");
-    // 800,000 ticks, every 1000th and the last: 801 rows and the header, all from the first run.
+    // 12,000,000 ticks (about ten times the 200 ms the test waits), every 1000th and the last: 12,001
+    // rows and the header, all from the first run.
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
-    assert_eq!(trace.lines().count(), 802);
+    assert_eq!(trace.lines().count(), 12_002);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["steps"], 800_000);
+    assert_eq!(summary["steps"], 12_000_000);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -237,12 +230,8 @@ fn a_stale_lock_is_taken_over() {
 #[test]
 fn a_write_error_stops_the_run_at_once() {
     let dir = temp_dir("efbig");
-    // 4 s of A5 at 200 kHz, 800,000 ticks; the limit is reached within the first few thousand rows.
-    let sc = edited(
-        &dir,
-        "mobile/a5-closed-loop-backward-pos.toml",
-        &[("control_rate_hz = 20000.0", "control_rate_hz = 200000.0"), ("duration_s = 40.0", "duration_s = 4.0")],
-    );
+    // 100 s of A5 at 20 kHz, 2,000,000 ticks; the limit is reached within the first few thousand rows.
+    let sc = edited(&dir, "mobile/a5-closed-loop-backward-pos.toml", &[("duration_s = 40.0", "duration_s = 100.0")]);
     let out = dir.join("out");
     let o = tacit_with_file_limit(
         200,
