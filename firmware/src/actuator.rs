@@ -6,7 +6,7 @@
 
 use core::convert::Infallible;
 use core::ptr::{read_volatile, write_volatile};
-use embedded_hal::digital::{ErrorType, OutputPin};
+use embedded_hal::digital::{ErrorType, OutputPin, StatefulOutputPin};
 
 const FPGAIO_LED: usize = 0x4002_8000;
 
@@ -63,5 +63,16 @@ impl OutputPin for EnableLine {
     fn set_high(&mut self) -> Result<(), Infallible> {
         self.update(true);
         Ok(())
+    }
+}
+
+impl StatefulOutputPin for EnableLine {
+    /// Reads the register back: the watchdog's NMI may have dropped the line behind the owner's back.
+    fn is_set_high(&mut self) -> Result<bool, Infallible> {
+        Ok(is_high())
+    }
+
+    fn is_set_low(&mut self) -> Result<bool, Infallible> {
+        Ok(!is_high())
     }
 }

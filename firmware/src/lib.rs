@@ -1,8 +1,10 @@
-//! Board glue for the tacit controllers on QEMU's mps2-an386 (Cortex-M4F): start-up, the CMSDK
-//! UART, SysTick instruction counting, stack painting, logs, and the lockstep main loop.
+//! The mps2-an386 board (QEMU's Cortex-M4F) for the tacit firmware core: start-up, the CMSDK UART,
+//! the CMSDK watchdog on the NMI, the enable line on the FPGA LED, SysTick instruction counting,
+//! stack painting, and logs over semihosting (plain text, or defmt frames with the `defmt` feature).
 //!
-//! Everything that decides anything lives in `tacit-controllers`; this crate only moves bytes:
-//! UART → [`Endpoint`] (decode, step, encode) → UART.
+//! Everything that decides anything lives in `tacit-firmware-core` (the loop, the enable and
+//! watchdog policies) and `tacit-controllers` (the laws, the endpoint); this crate only hands the
+//! core the board's parts and prints its notes.
 #![no_std]
 #![deny(unsafe_op_in_unsafe_fn)]
 
@@ -15,12 +17,9 @@ pub mod watchdog;
 use core::panic::PanicInfo;
 use cortex_m_rt::{exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hprintln};
-use embedded_hal::digital::OutputPin;
-use embedded_io::Write;
 use serde::de::DeserializeOwned;
-use tacit_controllers::protocol::endpoint::{Endpoint, Event, Tick};
-use tacit_controllers::protocol::wire::MAX_FRAME;
-use tacit_controllers::{ConfigError, Configure, Controller, Mode, Reply};
+use tacit_controllers::Controller;
+use tacit_firmware_core::{mode_name, Core, Cycles, Log, Note};
 
 #[cfg(feature = "defmt")]
 use defmt_semihosting as _;
@@ -40,56 +39,54 @@ macro_rules! log {
     }};
 }
 
-/// A controller whose every `step` is timed in SysTick counts: the "controller step alone" budget.
+/// SysTick as the core's cycle counter (instruction counts under `-icount`).
+#[derive(Clone, Copy, Debug)]
+pub struct SysTick;
+
+impl Cycles for SysTick {
+    #[inline(always)]
+    fn now(&self) -> u32 {
+        timing::now()
+    }
+    #[inline(always)]
+    fn elapsed(&self, start: u32, end: u32) -> u32 {
+        timing::elapsed(start, end)
+    }
+}
+
+/// The core's notes as log lines; under `bench`, the per-tick counts and the stack high-water mark.
 #[derive(Debug)]
-pub struct Timed<C> {
-    inner: C,
-    last_step: u32,
-}
+pub struct Semihosting;
 
-impl<C: Controller> Controller for Timed<C> {
-    const ROLE: tacit_controllers::protocol::identity::Role = C::ROLE;
-    const TASK: tacit_controllers::protocol::identity::Task = C::TASK;
-    const SCHEMA: u32 = C::SCHEMA;
-    type Params = C::Params;
-    type Sensors = C::Sensors;
-    type Command = C::Command;
-
-    fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), ConfigError> {
-        self.inner.configure(cfg)
-    }
-
-    fn resume(&mut self) {
-        self.inner.resume();
-    }
-
-    fn step(&mut self, s: &C::Sensors) -> C::Command {
-        let t0 = timing::now();
-        let c = self.inner.step(s);
-        self.last_step = timing::elapsed(t0, timing::now());
-        c
-    }
-}
-
-fn mode_name(m: Mode) -> &'static str {
-    match m {
-        Mode::Unconfigured => "unconfigured",
-        Mode::Running => "running",
-        Mode::Stopped => "stopped",
-        Mode::Fault => "fault",
-        Mode::Ready => "ready",
-        Mode::LinkLost => "link lost",
+impl Log for Semihosting {
+    fn note(&mut self, note: Note) {
+        match note {
+            Note::Configured => log!("configured; ready"),
+            Note::Refused(e) => log!("configuration refused: {}", e),
+            Note::Identified { protocol, schema } => log!("hello: protocol {}, schema {:#010x}", protocol, schema),
+            Note::Rejected { count, error } => log!("frame rejected ({} so far): {}", count, error),
+            Note::WatchdogFired { timeout_ms, line_was_high: true } => {
+                log!("watchdog: no control tick for {} ms; outputs came back on before this tick", timeout_ms)
+            }
+            Note::WatchdogFired { timeout_ms, line_was_high: false } => {
+                log!("watchdog: no control tick for {} ms; outputs were off until this one", timeout_ms)
+            }
+            Note::Holding => log!("no sensor frame this tick: holding the last one"),
+            Note::LinkLost => log!("no sensor frame for too long: braking"),
+            Note::Mode { from, to } => log!("mode: {} -> {}", mode_name(from), mode_name(to)),
+            Note::Ticked { step, work, count } => {
+                if cfg!(feature = "bench") {
+                    hprintln!("B {} {}", step, work);
+                    if count % 1000 == 0 {
+                        hprintln!("S {} {}", stack::high_water(), stack::static_ram());
+                    }
+                }
+            }
+        }
     }
 }
 
-/// The lockstep loop: wait for a frame, answer it, forever.
-///
-/// Bytes are gathered up to each `0x00` delimiter (or a full buffer) and handed to the endpoint,
-/// which answers every completed frame except a sensor frame with exactly one reply: the
-/// configuration's acknowledgement, the tick's command, the image's identity for a `Hello`, or a
-/// `Rejected` reply for a rejected frame (counted in the status word too). The actuator-enable line
-/// follows the endpoint's policy ([`tacit_controllers::protocol::endpoint::Reply::enable`]): only a tick that
-/// ran the law raises it. Nothing here can panic on bad input.
+/// The lockstep image: the core on this board's parts, clocked by the host's `Tick` frames.
 pub fn run<C>(role: &'static str, ctrl: C) -> !
 where
     C: Controller,
@@ -100,132 +97,17 @@ where
     stack::paint();
     let Some(cp) = cortex_m::Peripherals::take() else { fatal("core peripherals already taken") };
     timing::start(cp.SYST);
-    let overhead = {
-        let t0 = timing::now();
-        timing::elapsed(t0, timing::now())
-    };
+    let overhead = SysTick.elapsed(SysTick.now(), SysTick.now());
     // SAFETY: UART0 of mps2-an386, driven only from here.
-    let mut uart = unsafe { uart::Uart::new(uart::UART0_BASE) };
+    let uart = unsafe { uart::Uart::new(uart::UART0_BASE) };
     // SAFETY: the FPGA I/O LED register of mps2-an386, driven only from here.
-    let mut enable = unsafe { actuator::EnableLine::new() };
-    let _ = enable.set_low();
+    let enable = unsafe { actuator::EnableLine::new() };
+    let core = Core::new(ctrl, enable, watchdog::Cmsdk::new(), SysTick, Semihosting);
     log!("tacit-firmware {}: up; waiting for a Configure frame", role);
     if cfg!(feature = "bench") {
         hprintln!("C {}", overhead);
     }
-
-    let mut ep = Endpoint::new(Timed { inner: ctrl, last_step: 0 });
-    let mut rx = [0u8; MAX_FRAME];
-    let mut n = 0usize;
-    let mut out = [0u8; MAX_FRAME];
-    let mut mode = Mode::Unconfigured;
-    let mut ticks: u32 = 0;
-    // Endpoint work since the last tick: the sensor frame's decode, then the tick's decode, step and
-    // encode (the UART's byte I/O is outside it).
-    let mut tick = 0u32;
-    loop {
-        let b = uart.read_byte();
-        if let Some(slot) = rx.get_mut(n) {
-            *slot = b;
-            n += 1;
-        }
-        if b != 0 && n < rx.len() {
-            continue;
-        }
-        // A delimiter (or a full buffer, which the decoder reports as an oversized frame).
-        let mut rest = rx.get(..n).unwrap_or(&[]);
-        let mut event = None;
-        let mut new_mode = mode;
-        // What the enable line must do: only a tick that ran the law raises it; a refused Configure,
-        // a sensor frame, a Hello, a rejected frame or a lone delimiter leaves it as it is, so once
-        // the watchdog has dropped it, the next tick that runs the law is what raises it again.
-        let mut enable_to = None;
-        while !rest.is_empty() {
-            let t0 = timing::now();
-            let (used, reply) = ep.feed(rest, &mut out);
-            tick = tick.wrapping_add(timing::elapsed(t0, timing::now()));
-            rest = rest.get(used..).unwrap_or(&[]);
-            if let Some(r) = reply {
-                if r.len > 0 {
-                    let _ = uart.write_all(out.get(..r.len).unwrap_or(&[]));
-                }
-                if matches!(r.event, Event::Configured(_) | Event::Ticked(_)) {
-                    new_mode = ep.last_command().status().mode;
-                }
-                if r.enable.is_some() {
-                    enable_to = r.enable;
-                }
-                event = Some(r.event);
-            }
-        }
-        n = 0;
-
-        // Everything below is outside the measured window.
-        let line_was_high = actuator::is_high();
-        match enable_to {
-            Some(true) => {
-                let _ = enable.set_high();
-            }
-            Some(false) => {
-                let _ = enable.set_low();
-            }
-            None => {}
-        }
-        match event {
-            Some(Event::Configured(Ok(()))) => {
-                log!("configured; ready");
-                // The configuration's own work is not a control tick's.
-                tick = 0;
-                // Under `bench` QEMU runs with -icount, whose idle time warps forward: no watchdog.
-                if !cfg!(feature = "bench") {
-                    watchdog::start();
-                }
-            }
-            Some(Event::Configured(Err(e))) => {
-                log!("configuration refused: {}", e);
-                tick = 0;
-            }
-            Some(Event::Identified) => {
-                let id = ep.identity();
-                log!("hello: protocol {}, schema {:#010x}", id.protocol, id.schema);
-            }
-            Some(Event::Rejected(e)) => log!("frame rejected ({} so far): {}", ep.frame_errors(), e),
-            Some(Event::Ticked(t)) => {
-                watchdog::kick();
-                if watchdog::take_fired() > 0 {
-                    if line_was_high {
-                        log!(
-                            "watchdog: no control tick for {} ms; outputs came back on before this tick",
-                            watchdog::TIMEOUT_MS
-                        );
-                    } else {
-                        log!(
-                            "watchdog: no control tick for {} ms; outputs were off until this one",
-                            watchdog::TIMEOUT_MS
-                        );
-                    }
-                }
-                ticks = ticks.wrapping_add(1);
-                match t {
-                    Tick::Held(1) => log!("no sensor frame this tick: holding the last one"),
-                    Tick::LinkLost if new_mode != mode => log!("no sensor frame for too long: braking"),
-                    _ => {}
-                }
-                if cfg!(feature = "bench") && t == Tick::Fresh {
-                    hprintln!("B {} {}", ep.controller().last_step, tick);
-                    if ticks % 1000 == 0 {
-                        hprintln!("S {} {}", stack::high_water(), stack::static_ram());
-                    }
-                }
-                tick = 0;
-            }
-            Some(Event::Received) | None => {}
-        }
-        if new_mode != mode {
-            log!("mode: {} -> {}", mode_name(mode), mode_name(new_mode));
-            mode = new_mode;
-        }
-    }
+    core.run_lockstep(uart)
 }
 
 fn fatal(why: &str) -> ! {

@@ -45,6 +45,43 @@ pub fn take_fired() -> u32 {
     FIRED.swap(0, Ordering::Relaxed)
 }
 
+/// The watchdog as the core sees it. Under `bench` QEMU runs with `-icount`, whose idle time warps
+/// forward: the countdown is never started there.
+#[derive(Debug)]
+pub struct Cmsdk {
+    _private: (),
+}
+
+impl Cmsdk {
+    /// The board's one watchdog (its registers are touched only through this module).
+    pub fn new() -> Self {
+        Cmsdk { _private: () }
+    }
+}
+
+impl Default for Cmsdk {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl tacit_firmware_core::Watchdog for Cmsdk {
+    fn start(&mut self) {
+        if !cfg!(feature = "bench") {
+            start();
+        }
+    }
+    fn kick(&mut self) {
+        kick();
+    }
+    fn take_fired(&mut self) -> u32 {
+        take_fired()
+    }
+    fn timeout_ms(&self) -> u32 {
+        TIMEOUT_MS
+    }
+}
+
 /// The watchdog's interrupt: outputs off, countdown reloaded, counted.
 ///
 /// # Safety

@@ -161,7 +161,18 @@ pub(crate) fn run() -> Result {
             .arg(Variant::Bench.image_dir())
             .arg("--out")
             .arg(&out);
-        run_step(&format!("{} in QEMU -icount shift={ICOUNT_SHIFT}", spec.scenario), c)?;
+        let step = format!("{} in QEMU -icount shift={ICOUNT_SHIFT}", spec.scenario);
+        if spec.rate_hz.is_none() {
+            run_step(&step, c)?;
+        } else {
+            // At a rate its file was not tuned for, the run's claims need not hold (it exits 1 after
+            // writing its outputs): only its instruction counts are used. It must still have run.
+            eprintln!("\n==> {step} (claims not judged at this rate: only the counts are used)");
+            let status = c.status().map_err(|e| format!("{step}: cannot start: {e}"))?;
+            if !status.success() && !out.join("summary.json").is_file() {
+                return Err(format!("{step} failed ({status}) before writing its outputs"));
+            }
+        }
         for &(image, label) in spec.report {
             let s = parse_log(&out.join(format!("{image}.log")))?;
             let e = stack.entry(image).or_insert(0);

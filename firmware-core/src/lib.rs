@@ -1,0 +1,317 @@
+//! tacit-firmware-core: the robot side of tacit on any board, with no address, no interrupt and no
+//! log back end of its own.
+//!
+//! A board hands it what it has, through traits:
+//! - the link: bytes in and out, `embedded-io` [`Read`]/[`Write`] (a UART);
+//! - the actuator-enable line: an `embedded-hal` [`StatefulOutputPin`];
+//! - its watchdog ([`Watchdog`]), a cycle counter for the timing logs ([`Cycles`]), and a log
+//!   back end ([`Log`]: semihosting, defmt, nothing).
+//!
+//! The core decides everything else: it gathers frames at their `0x00` delimiters, hands them to the
+//! controller's [`Endpoint`], sends its replies, drives the enable line by the endpoint's policy
+//! ([`tacit_controllers::protocol::endpoint::Reply::enable`]: only a tick that ran the law raises
+//! it), kicks the watchdog on every tick, and reports what happened as [`Note`]s.
+//!
+//! Two sources of the control period:
+//! - **lockstep** ([`Core::run_lockstep`], or [`Core::byte`] byte by byte): the host's `Tick` frames,
+//!   bit-exact with the simulator's `bytes` link (SIL/PIL);
+//! - **timer-driven** ([`Core::period`], called by the board's timer at the configured rate, with
+//!   [`Core::byte`] fed from the receiver as bytes arrive): the newest sensor frame is used, and the
+//!   endpoint's missing-frame policy (hold, then `LinkLost`) covers the periods without one.
+#![no_std]
+#![forbid(unsafe_code)]
+
+use embedded_hal::digital::StatefulOutputPin;
+use embedded_io::{Read, Write};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use tacit_controllers::protocol::endpoint::{Endpoint, Event, Tick};
+use tacit_controllers::protocol::wire::FrameError;
+use tacit_controllers::protocol::wire::MAX_FRAME;
+use tacit_controllers::{ConfigError, Configure, Controller, Mode, Reply};
+
+/// The board's watchdog: it must drop the enable line on its own (from its interrupt) when no tick
+/// comes in time, so that a stalled loop never leaves the motors driven.
+pub trait Watchdog {
+    /// Starts the countdown; called once a `Configure` is accepted.
+    fn start(&mut self);
+    /// One control tick ran: reload the countdown.
+    fn kick(&mut self);
+    /// How often it fired (and dropped the line) since the last call.
+    fn take_fired(&mut self) -> u32;
+    /// Its timeout, for the log.
+    fn timeout_ms(&self) -> u32;
+}
+
+/// A free-running counter for the timing logs (SysTick under QEMU's `-icount`, DWT CYCCNT on
+/// silicon). Only differences are used.
+pub trait Cycles: Copy {
+    fn now(&self) -> u32;
+    /// Counts from `start` to `end`, across one wrap at most.
+    fn elapsed(&self, start: u32, end: u32) -> u32;
+}
+
+/// No cycle counter: every duration reads 0.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoCycles;
+
+impl Cycles for NoCycles {
+    fn now(&self) -> u32 {
+        0
+    }
+    fn elapsed(&self, _: u32, _: u32) -> u32 {
+        0
+    }
+}
+
+/// What the core reports, for the board's log.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Note {
+    /// A `Configure` was accepted: the robot is ready.
+    Configured,
+    /// A `Configure` was refused (the robot keeps its mode and previous configuration).
+    Refused(ConfigError),
+    /// A `Hello` was answered.
+    Identified { protocol: u16, schema: u32 },
+    /// A frame was rejected; `count` so far.
+    Rejected { count: u16, error: FrameError },
+    /// The watchdog fired since the last tick; `line_was_high`: a later tick had already raised the
+    /// line again before this one.
+    WatchdogFired { timeout_ms: u32, line_was_high: bool },
+    /// The first tick with no new sensor frame: the last one is held.
+    Holding,
+    /// No sensor frame for longer than the hold: zero command, braking.
+    LinkLost,
+    /// The mode changed.
+    Mode { from: Mode, to: Mode },
+    /// A tick ran on a fresh frame: the controller's step and the endpoint's work since the last
+    /// tick (decode, step, encode; the byte I/O is outside), in [`Cycles`] counts, and the tick's
+    /// number.
+    Ticked { step: u32, work: u32, count: u32 },
+}
+
+/// The board's log back end.
+pub trait Log {
+    fn note(&mut self, note: Note);
+}
+
+/// A controller whose every `step` is timed: the "controller step alone" budget.
+#[derive(Debug)]
+pub struct Timed<C, K> {
+    inner: C,
+    cycles: K,
+    last_step: u32,
+}
+
+impl<C: Controller, K: Cycles> Controller for Timed<C, K> {
+    const ROLE: tacit_controllers::protocol::identity::Role = C::ROLE;
+    const TASK: tacit_controllers::protocol::identity::Task = C::TASK;
+    const SCHEMA: u32 = C::SCHEMA;
+    type Params = C::Params;
+    type Sensors = C::Sensors;
+    type Command = C::Command;
+
+    fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), ConfigError> {
+        self.inner.configure(cfg)
+    }
+
+    fn resume(&mut self) {
+        self.inner.resume();
+    }
+
+    fn step(&mut self, s: &C::Sensors) -> C::Command {
+        let t0 = self.cycles.now();
+        let c = self.inner.step(s);
+        self.last_step = self.cycles.elapsed(t0, self.cycles.now());
+        c
+    }
+}
+
+/// The robot side of one robot: its endpoint, its frame buffer, and the board's parts.
+pub struct Core<C: Controller, P, W, K: Cycles, G> {
+    ep: Endpoint<Timed<C, K>>,
+    rx: [u8; MAX_FRAME],
+    n: usize,
+    out: [u8; MAX_FRAME],
+    mode: Mode,
+    ticks: u32,
+    /// Endpoint work since the last tick, in cycles.
+    work: u32,
+    enable: P,
+    watchdog: W,
+    cycles: K,
+    log: G,
+}
+
+impl<C, P, W, K, G> Core<C, P, W, K, G>
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+    C::Command: Serialize,
+    P: StatefulOutputPin,
+    W: Watchdog,
+    K: Cycles,
+    G: Log,
+{
+    /// The core around a fresh controller; the enable line starts low.
+    pub fn new(ctrl: C, mut enable: P, watchdog: W, cycles: K, log: G) -> Self {
+        let _ = enable.set_low();
+        Core {
+            ep: Endpoint::new(Timed { inner: ctrl, cycles, last_step: 0 }),
+            rx: [0; MAX_FRAME],
+            n: 0,
+            out: [0; MAX_FRAME],
+            mode: Mode::Unconfigured,
+            ticks: 0,
+            work: 0,
+            enable,
+            watchdog,
+            cycles,
+            log,
+        }
+    }
+
+    /// The endpoint (its counters, the last command, the controller).
+    pub fn endpoint(&self) -> &Endpoint<Timed<C, K>> {
+        &self.ep
+    }
+
+    /// The enable line.
+    pub fn enable_line(&mut self) -> &mut P {
+        &mut self.enable
+    }
+
+    /// The lockstep loop: every byte `link` delivers through [`Core::byte`], forever. A read error
+    /// is skipped (the decoder resynchronises at the next delimiter).
+    pub fn run_lockstep<L: Read + Write>(mut self, mut link: L) -> ! {
+        let mut b = [0u8; 1];
+        loop {
+            if let Ok(1) = link.read(&mut b) {
+                self.byte(b[0], &mut link);
+            }
+        }
+    }
+
+    /// One received byte. Bytes are gathered up to each `0x00` delimiter (or a full buffer, which
+    /// the decoder reports as an oversized frame) and handed to the endpoint, which answers every
+    /// completed frame except a sensor frame with exactly one reply, written to `tx`. Nothing here
+    /// can panic on bad input.
+    pub fn byte<T: Write>(&mut self, b: u8, tx: &mut T) {
+        if let Some(slot) = self.rx.get_mut(self.n) {
+            *slot = b;
+            self.n += 1;
+        }
+        if b != 0 && self.n < self.rx.len() {
+            return;
+        }
+        let mut used_total = 0;
+        let mut event = None;
+        let mut new_mode = self.mode;
+        // Only a tick that ran the law raises the line; a refused Configure, a sensor frame, a
+        // Hello, a rejected frame or a lone delimiter leaves it as it is, so once the watchdog has
+        // dropped it, the next tick that runs the law is what raises it again.
+        let mut enable_to = None;
+        while used_total < self.n {
+            let rest = self.rx.get(used_total..self.n).unwrap_or(&[]);
+            let t0 = self.cycles.now();
+            let (used, reply) = self.ep.feed(rest, &mut self.out);
+            self.work = self.work.wrapping_add(self.cycles.elapsed(t0, self.cycles.now()));
+            used_total += used.max(1).min(rest.len());
+            if let Some(r) = reply {
+                if r.len > 0 {
+                    let _ = tx.write_all(self.out.get(..r.len).unwrap_or(&[]));
+                }
+                if matches!(r.event, Event::Configured(_) | Event::Ticked(_)) {
+                    new_mode = self.ep.last_command().status().mode;
+                }
+                if r.enable.is_some() {
+                    enable_to = r.enable;
+                }
+                event = Some(r.event);
+            }
+        }
+        self.n = 0;
+        self.after(event, enable_to, new_mode);
+    }
+
+    /// One timer-driven control period: steps on the newest sensor frame (or applies the
+    /// missing-frame policy) and sends the command to `tx`.
+    pub fn period<T: Write>(&mut self, tx: &mut T) {
+        let t0 = self.cycles.now();
+        let t = self.ep.tick(&mut self.out);
+        self.work = self.work.wrapping_add(self.cycles.elapsed(t0, self.cycles.now()));
+        if t.len > 0 {
+            let _ = tx.write_all(self.out.get(..t.len).unwrap_or(&[]));
+        }
+        let new_mode = self.ep.last_command().status().mode;
+        self.after(Some(Event::Ticked(t.tick)), Some(new_mode == Mode::Running), new_mode);
+    }
+
+    /// Everything after the endpoint's work, outside the measured window: the enable line, the
+    /// watchdog, the notes.
+    fn after(&mut self, event: Option<Event>, enable_to: Option<bool>, new_mode: Mode) {
+        let line_was_high = self.enable.is_set_high().unwrap_or(false);
+        match enable_to {
+            Some(true) => {
+                let _ = self.enable.set_high();
+            }
+            Some(false) => {
+                let _ = self.enable.set_low();
+            }
+            None => {}
+        }
+        match event {
+            Some(Event::Configured(Ok(()))) => {
+                self.log.note(Note::Configured);
+                // The configuration's own work is not a control tick's.
+                self.work = 0;
+                self.watchdog.start();
+            }
+            Some(Event::Configured(Err(e))) => {
+                self.log.note(Note::Refused(e));
+                self.work = 0;
+            }
+            Some(Event::Identified) => {
+                let id = self.ep.identity();
+                self.log.note(Note::Identified { protocol: id.protocol, schema: id.schema });
+            }
+            Some(Event::Rejected(error)) => self.log.note(Note::Rejected { count: self.ep.frame_errors(), error }),
+            Some(Event::Ticked(t)) => {
+                self.watchdog.kick();
+                if self.watchdog.take_fired() > 0 {
+                    self.log.note(Note::WatchdogFired { timeout_ms: self.watchdog.timeout_ms(), line_was_high });
+                }
+                self.ticks = self.ticks.wrapping_add(1);
+                match t {
+                    Tick::Held(1) => self.log.note(Note::Holding),
+                    Tick::LinkLost if new_mode != self.mode => self.log.note(Note::LinkLost),
+                    Tick::Fresh => self.log.note(Note::Ticked {
+                        step: self.ep.controller().last_step,
+                        work: self.work,
+                        count: self.ticks,
+                    }),
+                    _ => {}
+                }
+                self.work = 0;
+            }
+            Some(Event::Received) | None => {}
+        }
+        if new_mode != self.mode {
+            self.log.note(Note::Mode { from: self.mode, to: new_mode });
+            self.mode = new_mode;
+        }
+    }
+}
+
+/// The name of a mode, for logs.
+pub fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Unconfigured => "unconfigured",
+        Mode::Running => "running",
+        Mode::Stopped => "stopped",
+        Mode::Fault => "fault",
+        Mode::Ready => "ready",
+        Mode::LinkLost => "link lost",
+    }
+}

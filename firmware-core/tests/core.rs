@@ -1,0 +1,313 @@
+//! The firmware core on the host: driven by the simulator's own framing over a byte stream, it
+//! must answer exactly as the `bytes` link's endpoint does (so every board that runs it is bit-exact
+//! with `bytes`), drive the enable line by the endpoint's policy, and keep its watchdog and notes.
+
+use std::cell::RefCell;
+use std::convert::Infallible;
+use std::rc::Rc;
+use tacit_controllers::protocol::controller::Configure;
+use tacit_controllers::protocol::wire::{encode, Decoder, FromRobot, SeqPolicy, ToRobot, MAX_FRAME};
+use tacit_controllers::{Command, Controller, Follower, Leader, Mode};
+use tacit_firmware_core::{Core, Cycles, Log, Note, Watchdog};
+use tacit_sim::link::{Framed, LinkKind};
+use tacit_sim::{Scenario, Simulation};
+
+/// What the board parts saw, shared with the test.
+#[derive(Debug, Default)]
+struct Seen {
+    line: bool,
+    line_raised: u32,
+    started: u32,
+    kicks: u32,
+    fire_next: u32,
+    notes: Vec<Note>,
+}
+
+type Shared = Rc<RefCell<Seen>>;
+
+struct Pin(Shared);
+impl embedded_hal::digital::ErrorType for Pin {
+    type Error = Infallible;
+}
+impl embedded_hal::digital::OutputPin for Pin {
+    fn set_low(&mut self) -> Result<(), Infallible> {
+        self.0.borrow_mut().line = false;
+        Ok(())
+    }
+    fn set_high(&mut self) -> Result<(), Infallible> {
+        let mut s = self.0.borrow_mut();
+        s.line_raised += u32::from(!s.line);
+        s.line = true;
+        Ok(())
+    }
+}
+impl embedded_hal::digital::StatefulOutputPin for Pin {
+    fn is_set_high(&mut self) -> Result<bool, Infallible> {
+        Ok(self.0.borrow().line)
+    }
+    fn is_set_low(&mut self) -> Result<bool, Infallible> {
+        Ok(!self.0.borrow().line)
+    }
+}
+
+struct Dog(Shared);
+impl Watchdog for Dog {
+    fn start(&mut self) {
+        self.0.borrow_mut().started += 1;
+    }
+    fn kick(&mut self) {
+        self.0.borrow_mut().kicks += 1;
+    }
+    fn take_fired(&mut self) -> u32 {
+        std::mem::take(&mut self.0.borrow_mut().fire_next)
+    }
+    fn timeout_ms(&self) -> u32 {
+        100
+    }
+}
+
+/// A counter that advances by one per read, so that every measured window is non-zero.
+#[derive(Clone, Copy)]
+struct Counter;
+thread_local!(static COUNT: std::cell::Cell<u32> = const { std::cell::Cell::new(0) });
+impl Cycles for Counter {
+    fn now(&self) -> u32 {
+        COUNT.with(|c| {
+            c.set(c.get().wrapping_add(1));
+            c.get()
+        })
+    }
+    fn elapsed(&self, start: u32, end: u32) -> u32 {
+        end.wrapping_sub(start)
+    }
+}
+
+struct Notes(Shared);
+impl Log for Notes {
+    fn note(&mut self, note: Note) {
+        self.0.borrow_mut().notes.push(note);
+    }
+}
+
+type TestCore<C> = Core<C, Pin, Dog, Counter, Notes>;
+
+fn core<C>(ctrl: C) -> (TestCore<C>, Shared)
+where
+    C: Controller,
+    C::Params: serde::de::DeserializeOwned,
+    C::Sensors: serde::de::DeserializeOwned,
+    C::Command: serde::Serialize,
+{
+    let seen = Shared::default();
+    (Core::new(ctrl, Pin(seen.clone()), Dog(seen.clone()), Counter, Notes(seen.clone())), seen)
+}
+
+/// The core as a byte stream: what is written goes byte by byte into [`Core::byte`] (as a UART
+/// delivers it), its replies queue for reading.
+struct CoreIo<C: Controller> {
+    core: TestCore<C>,
+    replies: Vec<u8>,
+    pos: usize,
+}
+
+impl<C: Controller> embedded_io::ErrorType for CoreIo<C> {
+    type Error = Infallible;
+}
+
+/// The replies' sink.
+struct Sink<'a>(&'a mut Vec<u8>);
+impl embedded_io::ErrorType for Sink<'_> {
+    type Error = Infallible;
+}
+impl embedded_io::Write for Sink<'_> {
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
+        self.0.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> Result<(), Infallible> {
+        Ok(())
+    }
+}
+
+impl<C> embedded_io::Write for CoreIo<C>
+where
+    C: Controller,
+    C::Params: serde::de::DeserializeOwned,
+    C::Sensors: serde::de::DeserializeOwned,
+    C::Command: serde::Serialize,
+{
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
+        for &b in buf {
+            self.core.byte(b, &mut Sink(&mut self.replies));
+        }
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> Result<(), Infallible> {
+        Ok(())
+    }
+}
+
+impl<C: Controller> embedded_io::Read for CoreIo<C> {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
+        let pending = &self.replies[self.pos..];
+        let n = buf.len().min(pending.len());
+        buf[..n].copy_from_slice(&pending[..n]);
+        self.pos += n;
+        Ok(n)
+    }
+}
+
+fn scenario(rel: &str) -> Scenario {
+    Scenario::load(&tacit_sim::default_scenario_dir().join(rel)).unwrap()
+}
+
+/// A whole shipped run through the core, frame for frame, against the `bytes` link: the same
+/// records at every tick, the enable line up exactly while the law runs, one watchdog kick per tick.
+#[test]
+fn a_run_through_the_core_is_bit_exact_with_bytes() {
+    for rel in ["mobile/a5-closed-loop-backward-pos-1khz.toml", "mobile/a1-follower-manoeuvres-1khz.toml"] {
+        let mut sc = scenario(rel);
+        sc.sim.duration_s = sc.sim.duration_s.min(4.0);
+        let (lc, lseen) = core(Leader::new());
+        let (fc, fseen) = core(Follower::new());
+        let leader = Framed::new(CoreIo { core: lc, replies: Vec::new(), pos: 0 }, "leader");
+        let follower = Framed::new(CoreIo { core: fc, replies: Vec::new(), pos: 0 }, "follower");
+        let mut through_core = Simulation::with_links(&sc, Box::new(leader), Box::new(follower)).unwrap();
+        let mut bytes = Simulation::new(&sc, LinkKind::Bytes).unwrap();
+        let mut ticks = 0u32;
+        loop {
+            let a = through_core.step().unwrap().copied();
+            let b = bytes.step().unwrap().copied();
+            assert_eq!(a, b, "{rel}: tick {ticks} differs");
+            let Some(r) = a else { break };
+            ticks += 1;
+            for (seen, mode) in [(&lseen, r.leader.status.mode), (&fseen, r.follower.status.mode)] {
+                assert_eq!(seen.borrow().line, mode == Mode::Running, "{rel}: tick {ticks}: line against {mode:?}");
+            }
+        }
+        assert!(ticks > 1000, "{rel}: only {ticks} ticks");
+        for seen in [&lseen, &fseen] {
+            let s = seen.borrow();
+            assert_eq!(s.kicks, ticks, "{rel}: one kick per tick");
+            assert_eq!(s.started, 1, "{rel}: the watchdog starts at the Configure");
+            assert!(s.notes.contains(&Note::Configured));
+            assert!(s.notes.contains(&Note::Mode { from: Mode::Ready, to: Mode::Running }), "{:?}", &s.notes[..4]);
+            let fresh = s
+                .notes
+                .iter()
+                .filter(|n| matches!(n, Note::Ticked { step, work, .. } if *step > 0 && work > step))
+                .count();
+            assert_eq!(fresh as u32, ticks, "{rel}: every tick stepped on a fresh frame, timed");
+        }
+    }
+}
+
+fn frame<M: serde::Serialize>(msg: &M, seq: &mut u32) -> Vec<u8> {
+    let mut out = vec![0u8; MAX_FRAME];
+    let n = encode(*seq, msg, &mut out).unwrap();
+    *seq += 1;
+    out.truncate(n);
+    out
+}
+
+fn feed<C>(c: &mut TestCore<C>, bytes: &[u8]) -> Vec<u8>
+where
+    C: Controller,
+    C::Params: serde::de::DeserializeOwned,
+    C::Sensors: serde::de::DeserializeOwned,
+    C::Command: serde::Serialize,
+{
+    let mut out = Vec::new();
+    for &b in bytes {
+        c.byte(b, &mut Sink(&mut out));
+    }
+    out
+}
+
+fn commands(bytes: &[u8]) -> Vec<Command> {
+    let mut d = Decoder::new(SeqPolicy::Any);
+    let mut out = Vec::new();
+    let mut rest = bytes;
+    while !rest.is_empty() {
+        let (used, msg) = d.feed::<FromRobot<Command>>(rest);
+        rest = &rest[used..];
+        if let Some(Ok(f)) = msg {
+            if let FromRobot::Command(c) = f.msg {
+                out.push(c);
+            }
+        }
+    }
+    out
+}
+
+/// Timer-driven: the board's timer calls `period`; the newest sensor frame is stepped on, a period
+/// without one holds it (`Holding`), and past `hold_ticks` the robot brakes (`LinkLost`, line down).
+/// A watchdog that fired is reported at the next period.
+#[test]
+fn timer_driven_periods_use_the_newest_frame_then_hold_then_brake() {
+    let sc = scenario("mobile/a1-follower-manoeuvres-1khz.toml");
+    let (mut c, seen) = core(Follower::new());
+    let mut seq = 0;
+    let cfg = Configure { control_rate_hz: sc.sim.control_rate_hz as f32, hold_ticks: 3, params: sc.follower };
+    let replies = feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
+    assert_eq!(commands(&replies)[0].status.mode, Mode::Ready);
+    let mut s = tacit_controllers::FollowerSensors { force_n: sc.follower.force_desired_n + 0.5, ..Default::default() };
+    let mut out = Vec::new();
+    // Two sensor frames arrive before the first period: the newer one is used.
+    for f in [0.1f32, 0.2] {
+        s.force_n = sc.follower.force_desired_n + f;
+        assert!(feed(&mut c, &frame(&ToRobot::<tacit_controllers::FollowerParams, _>::Sensors(s), &mut seq)).is_empty());
+    }
+    c.period(&mut Sink(&mut out));
+    let first = commands(&out);
+    assert_eq!(first.len(), 1);
+    assert_eq!(first[0].status.mode, Mode::Running);
+    assert!(seen.borrow().line, "a period that ran the law raises the line");
+    // The same step in lockstep, on the newer frame only, gives the same command.
+    let mut lock = Follower::new();
+    lock.configure(&cfg).unwrap();
+    assert_eq!(lock.step(&s).u_mps, first[0].u_mps);
+    // No more frames: 3 held periods (one `Holding` note), then LinkLost.
+    seen.borrow_mut().fire_next = 1;
+    for _ in 0..4 {
+        c.period(&mut Sink(&mut out));
+    }
+    let cmds = commands(&out);
+    assert_eq!(cmds.len(), 5);
+    assert!(cmds[1..4].iter().all(|c| c.status.mode == Mode::Running));
+    assert_eq!(cmds[4].status.mode, Mode::LinkLost);
+    assert_eq!((cmds[4].u_mps, cmds[4].r_radps), (0.0, 0.0));
+    let s = seen.borrow();
+    assert!(!s.line, "LinkLost drops the line");
+    assert_eq!(s.notes.iter().filter(|n| **n == Note::Holding).count(), 1);
+    assert!(s.notes.contains(&Note::LinkLost));
+    assert!(s.notes.contains(&Note::WatchdogFired { timeout_ms: 100, line_was_high: true }));
+    assert_eq!(s.kicks, 5);
+}
+
+/// Garbage, an oversized frame and a refused Configure: each answered (a `Rejected` reply, or the
+/// refused status), counted, noted, and none raises the line.
+#[test]
+fn bad_frames_are_answered_and_never_raise_the_line() {
+    let sc = scenario("mobile/a1-follower-manoeuvres-1khz.toml");
+    let (mut c, seen) = core(Follower::new());
+    let mut seq = 0;
+    let junk = feed(&mut c, &[0x55, 0x13, 0x77, 0x00]);
+    assert!(!junk.is_empty(), "garbage is answered with a Rejected reply");
+    let mut long = vec![0x42u8; MAX_FRAME + 10];
+    assert!(feed(&mut c, &long).is_empty(), "no answer before the frame ends");
+    long.truncate(1);
+    long[0] = 0;
+    assert!(!feed(&mut c, &long).is_empty(), "an oversized frame is answered at its delimiter");
+    let mut bad = sc.follower;
+    bad.k_f_mps = f32::NAN;
+    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: bad };
+    let r = feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
+    assert_eq!(commands(&r)[0].status.mode, Mode::Unconfigured);
+    let s = seen.borrow();
+    assert!(!s.line && s.line_raised == 0 && s.started == 0);
+    assert!(s.notes.iter().any(|n| matches!(n, Note::Refused(_))));
+    let rejected = s.notes.iter().filter(|n| matches!(n, Note::Rejected { .. })).count();
+    assert!(rejected >= 2, "{:?}", s.notes);
+    assert_eq!(c.endpoint().frame_errors() as usize, rejected);
+}
