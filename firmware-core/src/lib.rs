@@ -101,6 +101,8 @@ pub struct Timed<C, K> {
     inner: C,
     cycles: K,
     last_step: u32,
+    /// The rate of the configuration in force (for a board's period timer).
+    rate_hz: Option<f32>,
 }
 
 impl<C: Controller, K: Cycles> Controller for Timed<C, K> {
@@ -112,7 +114,11 @@ impl<C: Controller, K: Cycles> Controller for Timed<C, K> {
     type Command = C::Command;
 
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), ConfigError> {
-        self.inner.configure(cfg)
+        let r = self.inner.configure(cfg);
+        if r.is_ok() {
+            self.rate_hz = Some(cfg.control_rate_hz);
+        }
+        r
     }
 
     fn resume(&mut self) {
@@ -158,7 +164,7 @@ where
     pub fn new(ctrl: C, mut enable: P, watchdog: W, cycles: K, log: G) -> Self {
         let _ = enable.set_low();
         Core {
-            ep: Endpoint::new(Timed { inner: ctrl, cycles, last_step: 0 }),
+            ep: Endpoint::new(Timed { inner: ctrl, cycles, last_step: 0, rate_hz: None }),
             rx: [0; MAX_FRAME],
             n: 0,
             out: [0; MAX_FRAME],
@@ -175,6 +181,12 @@ where
     /// The endpoint (its counters, the last command, the controller).
     pub fn endpoint(&self) -> &Endpoint<Timed<C, K>> {
         &self.ep
+    }
+
+    /// The control rate of the configuration in force (`None` before the first accepted
+    /// `Configure`): a timer-driven board sets its period timer from it.
+    pub fn control_rate_hz(&self) -> Option<f32> {
+        self.ep.controller().rate_hz
     }
 
     /// The enable line.

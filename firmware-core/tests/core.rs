@@ -251,6 +251,7 @@ fn timer_driven_periods_use_the_newest_frame_then_hold_then_brake() {
     let cfg = Configure { control_rate_hz: sc.sim.control_rate_hz as f32, hold_ticks: 3, params: sc.follower };
     let replies = feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
     assert_eq!(commands(&replies)[0].status.mode, Mode::Ready);
+    assert_eq!(c.control_rate_hz(), Some(1000.0), "the period timer's rate");
     let mut s = tacit_controllers::FollowerSensors { force_n: sc.follower.force_desired_n + 0.5, ..Default::default() };
     let mut out = Vec::new();
     // Two sensor frames arrive before the first period: the newer one is used.
@@ -304,6 +305,7 @@ fn bad_frames_are_answered_and_never_raise_the_line() {
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: bad };
     let r = feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
     assert_eq!(commands(&r)[0].status.mode, Mode::Unconfigured);
+    assert_eq!(c.control_rate_hz(), None, "a refused Configure sets no rate");
     let s = seen.borrow();
     assert!(!s.line && s.line_raised == 0 && s.started == 0);
     assert!(s.notes.iter().any(|n| matches!(n, Note::Refused(_))));

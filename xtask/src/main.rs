@@ -10,13 +10,14 @@
 
 mod budget;
 mod fuzz;
+mod nucleo;
 mod size;
 
 use std::env;
 use std::path::{Path, PathBuf};
 use std::process::{exit, Command};
 
-const TARGET: &str = "thumbv7em-none-eabihf";
+pub(crate) const TARGET: &str = "thumbv7em-none-eabihf";
 const DEB_TOOLCHAIN: &str = "deb-web";
 const DEB_PACKAGES: [&str; 4] = ["rustc-web", "cargo-web", "rust-web-src", "lld"];
 const FONT_PACKAGE: &str = "fonts-dejavu-core";
@@ -30,15 +31,17 @@ fn main() {
         Some("thumb") => thumb(),
         Some("firmware") => firmware(&[Variant::Release, Variant::Bench, Variant::Defmt]),
         Some("size") => size::check(args.iter().any(|a| a == "--update")),
+        Some("nucleo") => nucleo::build(),
         Some("budget") => budget::run(),
         Some("setup") => setup(),
         Some("fuzz") => fuzz::fuzz(&args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <ci|thumb|firmware|size|budget|setup>");
+            eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz>");
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
             eprintln!("  thumb     build tacit-controllers for {TARGET}");
             eprintln!("  firmware  build the leader and follower images (release, bench and defmt variants)");
             eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
+            eprintln!("  nucleo    build the NUCLEO-F446RE images (boards/nucleo-f446re) and check their sizes");
             eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
             eprintln!("  setup     install the Debian cross toolchain pieces, QEMU and a font (needs root)");
             eprintln!("  fuzz      the fuzz targets: --runs N (default 200000) or --seconds S, --seed K (default 1)");
@@ -81,12 +84,16 @@ fn ci() -> Result {
     let mut fmt = cargo();
     fmt.args(["fmt", "--all", "--manifest-path", "firmware/Cargo.toml", "--", "--check"]);
     run("cargo fmt --check (firmware)", fmt)?;
+    let mut fmt = cargo();
+    fmt.args(["fmt", "--all", "--manifest-path", "boards/nucleo-f446re/Cargo.toml", "--", "--check"]);
+    run("cargo fmt --check (boards/nucleo-f446re)", fmt)?;
     let mut clippy = cargo();
     clippy.args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]);
     run("cargo clippy --all-targets -- -D warnings", clippy)?;
     thumb()?;
     firmware(&[Variant::Release, Variant::Bench, Variant::Defmt])?;
     size::check(false)?;
+    nucleo::build()?;
     let mut test = cargo();
     // The QEMU tests are #[ignore]d for a plain `cargo test` (they need the images and QEMU); here
     // both exist, so they run.
@@ -211,14 +218,14 @@ fn setup() -> Result {
 
 /// Which way this machine builds for the Cortex-M4F.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Toolchain {
+pub(crate) enum Toolchain {
     /// `rustup target add thumbv7em-none-eabihf`: prebuilt `core`, rust-lld.
     Rustup,
     /// Debian's rustc-web 1.96 with its library source: `core` built from source, ld.lld.
     Debian,
 }
 
-fn toolchain() -> Result<Toolchain> {
+pub(crate) fn toolchain() -> Result<Toolchain> {
     if has_rustup_target() {
         return Ok(Toolchain::Rustup);
     }
@@ -237,7 +244,7 @@ fn toolchain() -> Result<Toolchain> {
 }
 
 /// `cargo build --release --target thumbv7em-none-eabihf` in `dir`, the way `tc` needs it.
-fn cross_build(dir: &Path, tc: Toolchain, target_dir: &Path) -> Command {
+pub(crate) fn cross_build(dir: &Path, tc: Toolchain, target_dir: &Path) -> Command {
     let mut c = Command::new("cargo");
     c.current_dir(dir).env_remove("RUSTUP_TOOLCHAIN").env_remove("CARGO").env_remove("RUSTC");
     match tc {
@@ -314,6 +321,9 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
                 c.args(["--features", "defmt"]);
                 // Merged with .cargo/config.toml's `-Tlink.x`.
                 c.env("CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS", "-C link-arg=-Tdefmt.x");
+                // defmt compiles out every level below DEFMT_LOG (default: error only); the
+                // session's lines are info.
+                c.env("DEFMT_LOG", std::env::var("DEFMT_LOG").unwrap_or_else(|_| "info".into()));
             }
         }
         run(&format!("firmware images, {v:?} ({tc:?} toolchain)"), c)?;

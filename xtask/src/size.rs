@@ -21,10 +21,14 @@ fn snapshot_path() -> std::path::PathBuf {
     root().join("firmware/size-snapshot.json")
 }
 
-/// Reads the section sizes of an ELF image.
+/// Reads the section sizes of an mps2-an386 image.
 pub(crate) fn measure(image: &str) -> Result<Size> {
-    let p = Variant::Release.image_dir().join(image);
-    let data = std::fs::read(&p).map_err(|e| format!("{}: {e} (build with `cargo xtask firmware`)", p.display()))?;
+    measure_elf(&Variant::Release.image_dir().join(image))
+}
+
+/// Reads the section sizes of an ELF file.
+pub(crate) fn measure_elf(p: &std::path::Path) -> Result<Size> {
+    let data = std::fs::read(p).map_err(|e| format!("{}: {e} (build with `cargo xtask firmware`)", p.display()))?;
     let file = object::File::parse(&*data).map_err(|e| format!("{}: {e}", p.display()))?;
     let mut s = Size { flash: 0, ram: 0 };
     for sec in file.sections() {
