@@ -173,11 +173,26 @@ where
     out
 }
 
-/// Boots `robot`, sends `stream` over its UART, reads `replies` frames back.
+/// Boots `robot`, sends `stream` over its UART, reads `replies` frames back; returns them and the
+/// semihosting log as text, watchdog lines left out.
 fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, String) {
+    let (got, log) = exchange_raw(robot, stream, replies, None);
+    (got, without_watchdog(&String::from_utf8_lossy(&log)))
+}
+
+/// Watchdog lines depend on host timing (a stall of the emulator itself), not on the bytes.
+fn without_watchdog(log: &str) -> String {
+    log.lines().filter(|l| !l.starts_with("watchdog:")).map(|l| format!("{l}\n")).collect()
+}
+
+/// [`exchange`] with the images of `images` (the release images by default), the log as bytes.
+fn exchange_raw(robot: &'static str, stream: &[u8], replies: usize, images: Option<PathBuf>) -> (Vec<u8>, Vec<u8>) {
     let dir = std::env::temp_dir().join(format!("tacit-golden-{robot}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let opts = options(Some(dir.clone()));
+    let mut opts = options(Some(dir.clone()));
+    if let Some(images) = images {
+        opts.images = images;
+    }
     let mut t = qemu::spawn(&opts, robot).unwrap();
     let s = t.stream();
     s.write_all(stream).unwrap();
@@ -190,12 +205,12 @@ fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, Str
     }
     // The firmware logs an event after its reply is sent; wait until the log stops growing.
     let log_path = dir.join(format!("{robot}.log"));
-    let mut log = String::new();
+    let mut log = Vec::new();
     let start = Instant::now();
     let mut stable = 0;
     while start.elapsed() < Duration::from_secs(10) && stable < 20 {
         std::thread::sleep(Duration::from_millis(25));
-        let now = std::fs::read_to_string(&log_path).unwrap_or_default();
+        let now = std::fs::read(&log_path).unwrap_or_default();
         if now == log && !now.is_empty() {
             stable += 1;
         } else {
@@ -205,9 +220,24 @@ fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, Str
     }
     drop(t);
     let _ = std::fs::remove_dir_all(&dir);
-    // Watchdog lines depend on host timing (a stall of the emulator itself), not on the bytes.
-    let log = log.lines().filter(|l| !l.starts_with("watchdog:")).map(|l| format!("{l}\n")).collect();
     (got, log)
+}
+
+/// The log lines of a defmt image's output, decoded with the image's own defmt table.
+fn defmt_lines(image: &std::path::Path, log: &[u8]) -> String {
+    let elf = std::fs::read(image).unwrap_or_else(|e| panic!("{}: {e}", image.display()));
+    let table = defmt_decoder::Table::parse(&elf).unwrap().expect("the image carries a defmt table");
+    let mut decoder = table.new_stream_decoder();
+    decoder.received(log);
+    let mut out = String::new();
+    loop {
+        match decoder.decode() {
+            Ok(frame) => out.push_str(&format!("{}\n", frame.display_message())),
+            Err(defmt_decoder::DecodeError::UnexpectedEof) => break,
+            Err(defmt_decoder::DecodeError::Malformed) => panic!("{}: a malformed defmt frame", image.display()),
+        }
+    }
+    without_watchdog(&out)
 }
 
 /// Reads `n` reply frames from the UART and returns the commands among them.
@@ -300,9 +330,34 @@ fn golden_and_bad_bytes<C>(
     assert_eq!(log, golden(robot, &log), "{robot} semihosting log differs from tests/golden/{robot}.out");
 }
 
-#[test]
-#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
-fn follower_golden_log_and_bad_bytes() {
+/// The defmt images (`cargo xtask firmware` builds them with `DEFMT_LOG=info`): the same scripted
+/// session gives the same replies, byte for byte, and a log that decodes to the golden lines.
+fn defmt_golden<C>(
+    robot: &'static str,
+    ctrl: C,
+    bad: Configure<C::Params>,
+    cfg: Configure<C::Params>,
+    sensors: &[C::Sensors],
+    nan: C::Sensors,
+) where
+    C: Controller,
+    C::Params: serde::Serialize + serde::de::DeserializeOwned + Copy,
+    C::Sensors: serde::Serialize + serde::de::DeserializeOwned + Copy,
+    C::Command: serde::Serialize,
+{
+    let images = tacit_sim::default_scenario_dir().join("../firmware/target/defmt/thumbv7em-none-eabihf/release");
+    let stream = script::<C::Params, C::Sensors>(bad, cfg, sensors, nan);
+    let host = host_replies(ctrl, &stream);
+    let replies = host.iter().filter(|&&b| b == 0).count();
+    let (chip, log) = exchange_raw(robot, &stream, replies, Some(images.clone()));
+    assert!(chip == host, "{robot} (defmt): firmware replies differ from the host endpoint's");
+    let lines = defmt_lines(&images.join(robot), &log);
+    assert!(lines.lines().count() >= 8, "{robot}: the defmt image logged only {lines:?}");
+    let name = format!("{robot}.defmt");
+    assert_eq!(lines, golden(&name, &lines), "{robot} defmt log differs from tests/golden/{name}.out");
+}
+
+fn follower_session() -> Session<FollowerParams, FollowerSensors> {
     let sc = load("a1-follower-manoeuvres-1khz");
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.follower };
     let mut bad = cfg;
@@ -311,12 +366,33 @@ fn follower_golden_log_and_bad_bytes() {
         .map(|i| FollowerSensors { force_n: 40.0 - i as f32, torque_nm: 8.0 - 0.5 * i as f32, ..Default::default() })
         .collect();
     let nan = FollowerSensors { force_n: f32::NAN, ..sensors[0] };
+    (bad, cfg, sensors, nan)
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn follower_defmt_image_logs_the_golden_lines() {
+    let (bad, cfg, sensors, nan) = follower_session();
+    defmt_golden("follower", Follower::new(), bad, cfg, &sensors, nan);
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn follower_golden_log_and_bad_bytes() {
+    let (bad, cfg, sensors, nan) = follower_session();
     golden_and_bad_bytes("follower", Follower::new(), bad, cfg, &sensors, nan);
 }
 
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn leader_golden_log_and_bad_bytes() {
+    let (bad, cfg, sensors, nan) = leader_session();
+    golden_and_bad_bytes("leader", Leader::new(), bad, cfg, &sensors, nan);
+}
+
+type Session<P, S> = (Configure<P>, Configure<P>, Vec<S>, S);
+
+fn leader_session() -> Session<tacit_controllers::LeaderParams, LeaderSensors> {
     let sc = load("a5-closed-loop-backward-pos-1khz");
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.leader };
     let mut bad = cfg;
@@ -327,7 +403,14 @@ fn leader_golden_log_and_bad_bytes() {
         .map(|i| LeaderSensors { x_m: 4.0 - 0.01 * i as f32, y_m: 1.0, theta_rad: 0.3, phi_l_rad: 0.001 * i as f32 })
         .collect();
     let nan = LeaderSensors { theta_rad: f32::INFINITY, ..sensors[0] };
-    golden_and_bad_bytes("leader", Leader::new(), bad, cfg, &sensors, nan);
+    (bad, cfg, sensors, nan)
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn leader_defmt_image_logs_the_golden_lines() {
+    let (bad, cfg, sensors, nan) = leader_session();
+    defmt_golden("leader", Leader::new(), bad, cfg, &sensors, nan);
 }
 
 /// Scenario B1 on the `manip-leader`/`manip-follower` images: identical to `bytes`, tick by tick.
