@@ -187,7 +187,9 @@ fn without_watchdog(log: &str) -> String {
 
 /// [`exchange`] with the images of `images` (the release images by default), the log as bytes.
 fn exchange_raw(robot: &'static str, stream: &[u8], replies: usize, images: Option<PathBuf>) -> (Vec<u8>, Vec<u8>) {
-    let dir = std::env::temp_dir().join(format!("tacit-golden-{robot}-{}", std::process::id()));
+    // One folder per image set: the text and the defmt tests of one robot run side by side.
+    let set = if images.is_some() { "other" } else { "release" };
+    let dir = std::env::temp_dir().join(format!("tacit-golden-{robot}-{set}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mut opts = options(Some(dir.clone()));
     if let Some(images) = images {
