@@ -79,6 +79,25 @@ pub(crate) fn check(update: bool) -> Result {
             s.ram
         );
     }
+    // The defmt variant logs frames instead of formatted text: no `core::fmt` (float formatting
+    // above all) in the image. Its sizes are the ones a robot's image has; they must meet the goal.
+    eprintln!("  the defmt variant (what a robot would flash):");
+    let mut over = Vec::new();
+    for img in IMAGES {
+        let s = measure_elf(&Variant::Defmt.image_dir().join(img))?;
+        eprintln!(
+            "  {img:<15} flash {:>6} B ({:.0}% of the 64 KiB goal)   static RAM {:>5} B",
+            s.flash,
+            100.0 * s.flash as f64 / FLASH_GOAL as f64,
+            s.ram
+        );
+        if s.flash > FLASH_GOAL || s.ram > RAM_GOAL {
+            over.push(format!("{img} (defmt): {} B flash, {} B static RAM", s.flash, s.ram));
+        }
+    }
+    if !over.is_empty() {
+        return Err(format!("over the 64 KiB flash / 16 KiB RAM goal: {}", over.join("; ")));
+    }
     if update {
         write_snapshot(&sizes)?;
         eprintln!("  wrote {}", snapshot_path().display());
