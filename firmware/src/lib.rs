@@ -9,7 +9,11 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod actuator;
+#[cfg(feature = "timer")]
+pub mod device;
 pub mod stack;
+#[cfg(feature = "timer")]
+pub mod timer;
 pub mod timing;
 pub mod uart;
 pub mod watchdog;
@@ -108,6 +112,85 @@ where
         hprintln!("C {}", overhead);
     }
     core.run_lockstep(uart)
+}
+
+/// The timer-driven image of one role: an RTIC 2 app with two hardware tasks over the same core.
+/// - `UART0RX` (priority 1): every received byte into the core; the first accepted `Configure`
+///   (and any later one with another rate) starts timer 0 at its control rate.
+/// - `TIMER0` (priority 2): one control period on the newest sensor frame ([`Core::period`]);
+///   it preempts the receiver, which holds the core only for one byte at a time.
+///
+/// The host sends sensor frames when it has them and no `Tick` frames.
+#[cfg(feature = "timer")]
+#[macro_export]
+macro_rules! timer_image {
+    ($role:literal, $ctrl:ty) => {
+        #[rtic::app(device = tacit_firmware::device, peripherals = false)]
+        mod app {
+            use tacit_firmware::{actuator, timer, uart, watchdog, Semihosting, SysTick};
+            use tacit_firmware_core::Core;
+
+            #[shared]
+            struct Shared {
+                core: Core<$ctrl, actuator::EnableLine, watchdog::Cmsdk, SysTick, Semihosting>,
+                uart: uart::Uart,
+            }
+
+            #[local]
+            struct Local {
+                rate_hz: Option<f32>,
+            }
+
+            #[init]
+            fn init(cx: init::Context) -> (Shared, Local) {
+                tacit_firmware::stack::paint();
+                tacit_firmware::timing::start(cx.core.SYST);
+                // SAFETY: UART0 of mps2-an386, driven only through this shared resource.
+                let uart = unsafe { uart::Uart::new(uart::UART0_BASE) };
+                // SAFETY: the FPGA I/O LED register of mps2-an386, driven only by the core.
+                let enable = unsafe { actuator::EnableLine::new() };
+                let core = Core::new(<$ctrl>::new(), enable, watchdog::Cmsdk::new(), SysTick, Semihosting);
+                tacit_firmware::log!("tacit-firmware {} (timer-driven): up; waiting for a Configure frame", $role);
+                (Shared { core, uart }, Local { rate_hz: None })
+            }
+
+            #[idle]
+            fn idle(_: idle::Context) -> ! {
+                loop {
+                    cortex_m::asm::wfi();
+                }
+            }
+
+            #[task(binds = UART0RX, priority = 1, shared = [core, uart], local = [rate_hz])]
+            fn receive(mut cx: receive::Context) {
+                loop {
+                    let got = cx.shared.uart.lock(|u| {
+                        u.clear_rx_interrupt();
+                        u.try_read_byte()
+                    });
+                    let Some(b) = got else { break };
+                    let rate = (&mut cx.shared.core, &mut cx.shared.uart).lock(|c, u| {
+                        c.byte(b, u);
+                        c.control_rate_hz()
+                    });
+                    if rate != *cx.local.rate_hz {
+                        *cx.local.rate_hz = rate;
+                        if let Some(hz) = rate {
+                            if !timer::start(hz) {
+                                tacit_firmware::log!("timer 0 cannot run at {} Hz", hz);
+                            }
+                        }
+                    }
+                }
+            }
+
+            #[task(binds = TIMER0, priority = 2, shared = [core, uart])]
+            fn period(mut cx: period::Context) {
+                timer::clear();
+                (&mut cx.shared.core, &mut cx.shared.uart).lock(|c, u| c.period(u));
+            }
+        }
+    };
 }
 
 fn fatal(why: &str) -> ! {

@@ -108,6 +108,12 @@ impl Uart {
         self.write_reg(DATA, b as u32);
     }
 
+    /// Acknowledges the receive interrupt (the timer-driven images take bytes in its handler; a byte
+    /// that arrives after this raises it again).
+    pub fn clear_rx_interrupt(&mut self) {
+        self.write_reg(INTSTATUS, INT_RX);
+    }
+
     /// Receive overruns seen so far.
     pub fn rx_overruns(&self) -> u32 {
         self.rx_overruns

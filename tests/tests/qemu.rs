@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tacit_controllers::protocol::endpoint::Endpoint;
-use tacit_controllers::protocol::wire::{encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
+use tacit_controllers::protocol::wire::{self, encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
 use tacit_controllers::{
     flags, Command, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors, Mode,
 };
@@ -702,4 +702,63 @@ fn images_identify_themselves_and_the_wrong_role_fails_at_once() {
         Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("a5-closed-loop-backward-pos-1khz").leader };
     let err = link.configure(&cfg).expect_err("a follower image is not a leader").to_string();
     assert!(err.contains("drives a mobile leader") && err.contains("as a mobile follower"), "{err}");
+}
+
+/// The timer-driven follower image (`cargo xtask firmware` builds it with `--features timer`): no
+/// `Tick` frame is ever sent, and it still answers every period on its own: on the one sensor frame
+/// it got (running), then holding it for `hold_ticks` periods (STALE), then braking (zero command,
+/// LinkLost) for as long as no frame comes. Its first command equals the host controller's step on
+/// that frame, bit for bit.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn the_timer_driven_image_runs_its_periods_without_tick_frames() {
+    let images = tacit_sim::default_scenario_dir().join("../firmware/target/timer/thumbv7em-none-eabihf/release");
+    let mut opts = options(None);
+    opts.images = images;
+    let (_, cfg, sensors, _) = follower_session();
+    let mut t = qemu::spawn(&opts, "follower-timer").unwrap();
+    let s = t.stream();
+    let mut stream = enc(0, &wire::ToRobot::<FollowerParams, FollowerSensors>::Hello);
+    stream.extend(enc(1, &wire::ToRobot::<FollowerParams, FollowerSensors>::Configure(cfg)));
+    stream.extend(enc(2, &wire::ToRobot::<FollowerParams, FollowerSensors>::Sensors(sensors[0])));
+    s.write_all(&stream).unwrap();
+    // The Identity, the Configure's acknowledgement, then 30 periods.
+    let want = 2 + 30;
+    let mut got = Vec::new();
+    let mut buf = [0u8; 256];
+    while got.iter().filter(|&&b| b == 0).count() < want {
+        let n = s.read(&mut buf).expect("replies from the timer-driven image");
+        assert!(n > 0, "UART closed");
+        got.extend_from_slice(&buf[..n]);
+    }
+    drop(t);
+    let cmds = decode_all(&got);
+    assert!(cmds.len() >= 21, "{} commands", cmds.len());
+    assert_eq!(cmds[0].status.mode, Mode::Ready, "the Configure's acknowledgement");
+    // Periods that came before the sensor frame did are idle (Ready, zero command).
+    let first_run = cmds[1..].iter().position(|c| c.status.mode != Mode::Ready).expect("a period that ran");
+    assert!(cmds[1..=first_run].iter().all(|c| c.u_mps == 0.0 && c.r_radps == 0.0));
+    let periods = &cmds[1 + first_run..];
+    assert!(periods.len() > cfg.hold_ticks as usize + 2, "{} periods after the frame", periods.len());
+    let mut host = Follower::new();
+    host.configure(&cfg).unwrap();
+    let first = host.step(&sensors[0]);
+    assert_eq!(
+        (periods[0].u_mps.to_bits(), periods[0].r_radps.to_bits()),
+        (first.u_mps.to_bits(), first.r_radps.to_bits())
+    );
+    assert!(periods[0].status.mode == Mode::Running && periods[0].status.flags & flags::STALE == 0);
+    let hold = cfg.hold_ticks as usize;
+    for (k, c) in periods[1..=hold].iter().enumerate() {
+        assert!(
+            c.status.mode == Mode::Running && c.status.flags & flags::STALE != 0,
+            "period {}: {:?}",
+            k + 1,
+            c.status
+        );
+    }
+    for c in &periods[hold + 1..] {
+        assert_eq!(c.status.mode, Mode::LinkLost, "{:?}", c.status);
+        assert!(c.u_mps == 0.0 && c.r_radps == 0.0);
+    }
 }

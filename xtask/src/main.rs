@@ -29,7 +29,7 @@ fn main() {
     let result = match args.first().map(String::as_str) {
         Some("ci") => ci(),
         Some("thumb") => thumb(),
-        Some("firmware") => firmware(&[Variant::Release, Variant::Bench, Variant::Defmt]),
+        Some("firmware") => firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer]),
         Some("size") => size::check(args.iter().any(|a| a == "--update")),
         Some("nucleo") => nucleo::build(),
         Some("budget") => budget::run(),
@@ -91,7 +91,7 @@ fn ci() -> Result {
     clippy.args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]);
     run("cargo clippy --all-targets -- -D warnings", clippy)?;
     thumb()?;
-    firmware(&[Variant::Release, Variant::Bench, Variant::Defmt])?;
+    firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer])?;
     size::check(false)?;
     nucleo::build()?;
     let mut test = cargo();
@@ -289,6 +289,8 @@ pub(crate) enum Variant {
     Bench,
     /// Logs as defmt frames.
     Defmt,
+    /// The images, and the timer-driven `leader-timer` and `follower-timer` (RTIC 2).
+    Timer,
 }
 
 impl Variant {
@@ -298,6 +300,7 @@ impl Variant {
             Variant::Release => fw,
             Variant::Bench => fw.join("bench"),
             Variant::Defmt => fw.join("defmt"),
+            Variant::Timer => fw.join("timer"),
         }
     }
 
@@ -317,6 +320,9 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             Variant::Bench => {
                 c.args(["--features", "bench"]);
             }
+            Variant::Timer => {
+                c.args(["--features", "timer"]);
+            }
             Variant::Defmt => {
                 c.args(["--features", "defmt"]);
                 // Merged with .cargo/config.toml's `-Tlink.x`.
@@ -327,7 +333,8 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             }
         }
         run(&format!("firmware images, {v:?} ({tc:?} toolchain)"), c)?;
-        for img in size::IMAGES {
+        let timer_images = if v == Variant::Timer { &["leader-timer", "follower-timer"][..] } else { &[] };
+        for img in size::IMAGES.iter().chain(timer_images) {
             let p = v.image_dir().join(img);
             if !p.is_file() {
                 return Err(format!("build reported success but {} is missing", p.display()));
