@@ -2,6 +2,7 @@
 //! same way: one `Configure`, then per tick one sensor frame out and one command back.
 
 pub mod faults;
+pub mod free;
 pub mod qemu;
 pub mod replay;
 

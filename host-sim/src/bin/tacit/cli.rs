@@ -125,6 +125,28 @@ pub(crate) enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run a Scenario A file free-running against the timer-driven images in QEMU (each robot's
+    /// timer clocks its law; the host paces the plant in real time, sends a sensor frame every period
+    /// and no Tick) and report the commands' jitter and the sensor frames' age. Not deterministic.
+    FreeRun {
+        scenario: PathBuf,
+        /// Seconds to run (at most the scenario's duration).
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// Run at this control rate instead of the file's (Hz).
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// The directory holding `leader-timer` and `follower-timer`
+        /// [default: firmware/target/timer/thumbv7em-none-eabihf/release].
+        #[arg(long)]
+        images: Option<PathBuf>,
+        /// The emulator to run.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: PathBuf,
+        /// Directory for the images' semihosting logs (none by default).
+        #[arg(long)]
+        logs: Option<PathBuf>,
+    },
     /// Feed a recorded host byte stream to one image's in-process endpoint and write its replies.
     Replay {
         /// Whose endpoint: the firmware image's name.

@@ -81,6 +81,9 @@ fn real_main() -> Result<()> {
             out!("{}", tacit_sim::link::replay::run(image, &sent, &replies)?);
             Ok(())
         }
+        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs } => {
+            tools::free_run(&scenario, seconds, rate_hz, images, qemu, logs)
+        }
         Cmd::SweepMerge { shards, metric, out } => tools::sweep_merge(&shards, metric, out),
         Cmd::Check { scenarios, link } => tools::check(&scenarios, link),
     }

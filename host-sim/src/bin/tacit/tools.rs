@@ -239,3 +239,35 @@ pub(crate) fn study_bar(len: u64, msg: &str) -> indicatif::ProgressBar {
     );
     bar
 }
+
+/// `tacit free-run`: a Scenario A file against the timer-driven images, and the loop's timing.
+pub(crate) fn free_run(
+    scenario: &Path,
+    seconds: f64,
+    rate_hz: Option<f64>,
+    images: Option<PathBuf>,
+    qemu: PathBuf,
+    logs: Option<PathBuf>,
+) -> Result<()> {
+    use tacit_sim::commands::free_run;
+    if !(seconds > 0.0 && seconds.is_finite()) {
+        bail!("--seconds must be a positive number of seconds, not {seconds}");
+    }
+    let mut sc = Scenario::load(scenario)?;
+    if let Some(hz) = rate_hz {
+        sc = sc.with_control_rate(hz)?;
+    }
+    let opts = tacit_sim::link::qemu::QemuOptions {
+        qemu,
+        images: images.unwrap_or_else(free_run::default_images),
+        log_dir: logs,
+        ..Default::default()
+    };
+    eprintln!(
+        "free-running {} at {} Hz for {seconds} s against the timer-driven images",
+        sc.name, sc.sim.control_rate_hz
+    );
+    let r = free_run::run(&sc, &opts, seconds)?;
+    out!("{}: {}", sc.name, free_run::describe(&r, sc.sim.control_rate_hz));
+    Ok(())
+}

@@ -1,0 +1,101 @@
+//! `tacit free-run`: Scenario A against the timer-driven images in QEMU, free-running: each robot's
+//! timer clocks its law, the host paces the plant in real time (one period of plant per period of
+//! wall clock) and sends a sensor frame every period, and the plant always holds the newest command
+//! that has arrived. Not deterministic: what it reports is the loop's timing (the commands' jitter,
+//! the sensor frames' age) and what the claims make of it.
+
+use crate::link::free::{FreeRunning, Timing};
+use crate::link::qemu::QemuOptions;
+use crate::output::claim::Claim;
+use crate::output::metrics::Metrics;
+use crate::{Scenario, Simulation};
+use anyhow::Result;
+use std::time::{Duration, Instant};
+use tacit_controllers::{Follower, Leader};
+
+/// What a free-running run gave.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FreeRun {
+    pub ticks: u64,
+    pub wall_s: f64,
+    /// Host periods that started late (the host's own step overran its period).
+    pub late_periods: u64,
+    pub leader: Timing,
+    pub follower: Timing,
+    /// Scenario A's claims on this run (informative: the timing is the host's and QEMU's).
+    pub claims: Vec<Claim>,
+}
+
+/// Where `cargo xtask firmware` puts the timer-driven images.
+pub fn default_images() -> std::path::PathBuf {
+    crate::default_scenario_dir().join("../firmware/target/timer/thumbv7em-none-eabihf/release")
+}
+
+/// Runs `sc` free-running for `seconds` (at most its duration).
+pub fn run(sc: &Scenario, qemu: &QemuOptions, seconds: f64) -> Result<FreeRun> {
+    let mut sc = sc.clone();
+    sc.sim.duration_s = sc.sim.duration_s.min(seconds);
+    let leader = FreeRunning::<Leader>::spawn(qemu, "leader-timer", "leader")?;
+    let follower = FreeRunning::<Follower>::spawn(qemu, "follower-timer", "follower")?;
+    let (lo, fo) = (leader.observed(), follower.observed());
+    let mut sim = Simulation::with_links(&sc, Box::new(leader), Box::new(follower))?;
+    let mut metrics = Metrics::new(&sc);
+    let period = Duration::from_secs_f64(1.0 / sc.sim.control_rate_hz);
+    let start = Instant::now();
+    let mut late = 0;
+    let mut ticks = 0u64;
+    loop {
+        let deadline = start + period.mul_f64(ticks as f64);
+        let now = Instant::now();
+        if deadline > now {
+            std::thread::sleep(deadline - now);
+        } else if now - deadline > period {
+            late += 1;
+        }
+        let Some(r) = sim.step()? else { break };
+        metrics.add(r);
+        ticks += 1;
+    }
+    if let Some(last) = sim.last_record() {
+        metrics.finish(last);
+    }
+    let claims = crate::mobile::claims::all(&sc, &metrics);
+    let (leader, follower) = (lo.borrow().timing(), fo.borrow().timing());
+    Ok(FreeRun { ticks, wall_s: start.elapsed().as_secs_f64(), late_periods: late, leader, follower, claims })
+}
+
+/// The report, one line per robot.
+pub fn describe(r: &FreeRun, rate_hz: f64) -> String {
+    let period_ms = 1e3 / rate_hz;
+    let line = |name: &str, t: &Timing| {
+        format!(
+            "  {name}: {} commands ({} fresh, {} on a held frame, {} link lost), {} periods without one; \
+             interval {:.3}–{:.3} ms (jitter {:.3} ms, period {period_ms:.3} ms); sensor age {:.3} / {:.3} / {:.3} ms \
+             (min / median / max); {} undecoded reply frames",
+            t.commands,
+            t.fresh,
+            t.held,
+            t.link_lost,
+            t.periods_without_command,
+            t.min_interval_ms,
+            t.max_interval_ms,
+            t.max_interval_ms - t.min_interval_ms,
+            t.min_age_ms,
+            t.median_age_ms,
+            t.max_age_ms,
+            t.undecoded_frames
+        )
+    };
+    let mut s = format!(
+        "{} ticks in {:.2} s of wall clock, {} late host periods\n{}\n{}",
+        r.ticks,
+        r.wall_s,
+        r.late_periods,
+        line("leader", &r.leader),
+        line("follower", &r.follower)
+    );
+    for c in &r.claims {
+        s.push_str(&format!("\n  [{}] {}: {}", if c.holds { "holds" } else { "FAILS" }, c.text, c.measured));
+    }
+    s
+}
