@@ -334,8 +334,6 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
         let claims = team::judge(sc, &metrics);
-        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
-        failures.extend(crate::output::claim::verdict_failures(&claims));
         let run = RunFacts {
             name: &sc.name,
             description: &sc.description,
@@ -345,8 +343,8 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
             steps: metrics.steps,
             plots: opts.plots,
         };
-        let claims_json = serde_json::to_value(crate::output::claim::verdicts_json(&claims))?;
-        finish_b(dir, files, &run, &failures, claims_json, &metrics, |dir| {
+        let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
+        let failures = finish_judged(dir, files, &run, stop, &claims, &metrics, |dir| {
             plot::write_manip_plots(dir, &sc.name, &points)
         })?;
         Ok((metrics, claims, wall_s, failures))
@@ -382,6 +380,24 @@ fn finish_b(
         files.push(write_summary(dir, run, failures, extra)?);
     }
     Ok(())
+}
+
+/// Ends a team or B2/B3 run: its failures (a stop, given as (diverged at, last-quarter samples, planned
+/// steps), then every claim that did not hold), its figures and summary.json; returns the failures.
+fn finish_judged(
+    dir: Option<&Path>,
+    files: &mut Vec<PathBuf>,
+    run: &RunFacts<'_>,
+    stop: (Option<f64>, u64, u64),
+    claims: &[(String, crate::output::claim::Verdict)],
+    metrics: &impl serde::Serialize,
+    draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>>,
+) -> Result<Vec<String>> {
+    let mut failures = stop_failures(stop.0, stop.1, stop.2, run.sim.control_rate_hz);
+    failures.extend(crate::output::claim::verdict_failures(claims));
+    let claims_json = serde_json::to_value(crate::output::claim::verdicts_json(claims))?;
+    finish_b(dir, files, run, &failures, claims_json, metrics, draw)?;
+    Ok(failures)
 }
 
 /// Writes null for every `tail_*` value of an object whose `tail_samples` is 0, and of the objects
@@ -468,8 +484,6 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
         let claims = arms::judge(sc, &metrics);
-        let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
-        failures.extend(crate::output::claim::verdict_failures(&claims));
         let run = RunFacts {
             name: &sc.name,
             description: &sc.description,
@@ -479,8 +493,8 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
             steps: metrics.steps,
             plots: opts.plots,
         };
-        let claims_json = serde_json::to_value(crate::output::claim::verdicts_json(&claims))?;
-        finish_b(dir, files, &run, &failures, claims_json, &metrics, |dir| {
+        let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
+        let failures = finish_judged(dir, files, &run, stop, &claims, &metrics, |dir| {
             plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &sc.obstacles())
         })?;
         Ok((metrics, claims, wall_s, failures))
