@@ -19,7 +19,12 @@ pub enum Reason {
     /// Must be > the named other parameter.
     Above(&'static str),
     /// Outside the allowed interval [lo, hi].
-    OutOfRange { lo: f32, hi: f32 },
+    OutOfRange {
+        /// Lower end of the interval.
+        lo: f32,
+        /// Upper end of the interval.
+        hi: f32,
+    },
 }
 
 /// A refused configuration: which parameter, and why.
@@ -28,6 +33,7 @@ pub enum Reason {
 pub struct ConfigError {
     /// Parameter name, as spelled in the scenario file.
     pub param: &'static str,
+    /// Why it was refused.
     pub reason: Reason,
 }
 

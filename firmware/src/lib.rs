@@ -151,6 +151,11 @@ macro_rules! timer_image {
                 let enable = unsafe { actuator::EnableLine::new() };
                 let core = Core::new(<$ctrl>::new(), enable, watchdog::Cmsdk::new(), SysTick, Semihosting);
                 tacit_firmware::log!("tacit-firmware {} (timer-driven): up; waiting for a Configure frame", $role);
+                if cfg!(feature = "bench") {
+                    use tacit_firmware_core::Cycles;
+                    let t = SysTick;
+                    cortex_m_semihosting::hprintln!("C {}", t.elapsed(t.now(), t.now()));
+                }
                 (Shared { core, uart }, Local { rate_hz: None })
             }
 
@@ -194,17 +199,23 @@ macro_rules! timer_image {
 }
 
 fn fatal(why: &str) -> ! {
-    hprintln!("tacit-firmware: fatal: {}", why);
+    actuator::force_low();
+    log!("tacit-firmware: fatal: {}", why);
     debug::exit(debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();
     }
 }
 
-/// Reports the panic over semihosting and exits QEMU with a failure status.
+/// Drops the enable line, reports the panic on the log's channel (text or defmt) and exits QEMU
+/// with a failure status.
 #[panic_handler]
 fn panic(info: &PanicInfo) -> ! {
     cortex_m::interrupt::disable();
+    actuator::force_low();
+    #[cfg(feature = "defmt")]
+    defmt::error!("tacit-firmware: panic: {}", defmt::Display2Format(info));
+    #[cfg(not(feature = "defmt"))]
     hprintln!("tacit-firmware: panic: {}", info);
     debug::exit(debug::EXIT_FAILURE);
     loop {
@@ -212,10 +223,12 @@ fn panic(info: &PanicInfo) -> ! {
     }
 }
 
-/// A fault is reported and ends the run; it never hangs silently.
+/// A fault drops the enable line, is reported on the log's channel and ends the run; it never hangs
+/// silently.
 #[exception]
 unsafe fn HardFault(ef: &ExceptionFrame) -> ! {
-    hprintln!("tacit-firmware: hard fault at pc {:#010x}", ef.pc());
+    actuator::force_low();
+    log!("tacit-firmware: hard fault at pc {:#010x}", ef.pc());
     debug::exit(debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();

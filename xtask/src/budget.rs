@@ -24,6 +24,9 @@ const GOAL_CLOSED_LOOP: f64 = 800.0;
 const GOAL_TICK: f64 = 2_500.0;
 /// Scenario B's goal is a whole tick under 30,000 instructions (set for B2; B1 is one coordinate).
 const GOAL_TICK_B: f64 = 30_000.0;
+/// The timer-driven rows' control rate: under `-icount shift=10` an instruction is 1.024 µs of
+/// virtual time, so a period must hold the tick and the receiver's per-byte interrupts.
+const TIMER_RATE_HZ: u32 = 100;
 const README_START: &str = "<!-- budget:start -->";
 const README_END: &str = "<!-- budget:end -->";
 
@@ -138,7 +141,7 @@ fn pct(instr: f64, rate: f64, cpi: f64) -> f64 {
 
 /// Builds the bench images, runs the scenarios in QEMU, writes `firmware/BUDGET.md` and the README table.
 pub(crate) fn run() -> Result {
-    firmware(&[Variant::Release, Variant::Bench])?;
+    firmware(&[Variant::Release, Variant::Bench, Variant::TimerBench])?;
     let mut build = cargo();
     build.args(["build", "--release", "-p", "tacit-sim"]);
     run_step("cargo build --release -p tacit-sim", build)?;
@@ -181,6 +184,27 @@ pub(crate) fn run() -> Result {
         }
     }
 
+    // The timer-driven images, free-running (`tacit free-run`) under the same -icount: a tick is the
+    // receiver's work on the period's sensor frame plus the period itself (no Tick frame to decode).
+    let timer_out = work.join("a5-timer-driven");
+    let mut c = Command::new(&tacit);
+    c.arg("free-run")
+        .arg(root().join("scenarios/mobile/a5-closed-loop-backward-pos-1khz.toml"))
+        .args(["--rate-hz", &TIMER_RATE_HZ.to_string(), "--seconds", "3", "--icount-shift"])
+        .arg(ICOUNT_SHIFT.to_string())
+        .arg("--images")
+        .arg(Variant::TimerBench.image_dir())
+        .arg("--logs")
+        .arg(&timer_out);
+    run_step(&format!("A5, timer-driven at {TIMER_RATE_HZ} Hz, in QEMU -icount shift={ICOUNT_SHIFT}"), c)?;
+    for (image, label) in [
+        ("follower-timer", format!("follower (A5, timer-driven at {TIMER_RATE_HZ} Hz)")),
+        ("leader-timer", format!("closed-loop leader (A5, timer-driven at {TIMER_RATE_HZ} Hz)")),
+    ] {
+        let s = parse_log(&timer_out.join(format!("{image}.log")))?;
+        rows.push((label, image, s));
+    }
+
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -188,14 +212,16 @@ pub(crate) fn run() -> Result {
          `-icount shift={ICOUNT_SHIFT}`, over whole scenarios. Instructions, not cycles: QEMU has no \
          cycle model. *step* is the controller's `step` alone; *tick* is the endpoint's whole work on a \
          frame once its delimiter arrives: COBS + CRC + postcard decode, the step, and the reply's \
-         encode (the UART's byte I/O is outside it).\n"
+         encode (the UART's byte I/O is outside it). For the timer-driven images, *tick* is the \
+         receiver's work on the period's sensor frame plus the period's step and encode: no `Tick` \
+         frame is decoded.\n"
     );
     let _ = writeln!(md, "| role | ticks | step min / median / max | tick min / median / max | goal |");
     let _ = writeln!(md, "|---|---:|---:|---:|---|");
     for (label, image, s) in &rows {
         let (a, b, c) = stats(&s.step);
         let (d, e, f) = stats(&s.tick);
-        let goal = if *image == "follower" {
+        let goal = if image.starts_with("follower") {
             format!("step ≤ {GOAL_FOLLOWER:.0}: {}", if c <= GOAL_FOLLOWER { "met" } else { "**not met**" })
         } else if label.starts_with("closed-loop") {
             format!("step ≤ {GOAL_CLOSED_LOOP:.0}: {}", if c <= GOAL_CLOSED_LOOP { "met" } else { "**not met**" })

@@ -90,6 +90,12 @@ fn ci() -> Result {
     let mut clippy = cargo();
     clippy.args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]);
     run("cargo clippy --all-targets -- -D warnings", clippy)?;
+    // Every public item of the controllers documented (clippy above denies `missing_docs`), and no
+    // broken intra-doc link.
+    let mut doc = cargo();
+    doc.env("RUSTDOCFLAGS", "-D rustdoc::broken_intra_doc_links -D missing_docs")
+        .args(["doc", "-p", "tacit-controllers", "--no-deps"]);
+    run("cargo doc -p tacit-controllers (missing docs, broken links)", doc)?;
     thumb()?;
     firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer])?;
     size::check(false)?;
@@ -291,6 +297,8 @@ pub(crate) enum Variant {
     Defmt,
     /// The images, and the timer-driven `leader-timer` and `follower-timer` (RTIC 2).
     Timer,
+    /// The timer-driven images with the bench counts (`cargo xtask budget` only).
+    TimerBench,
 }
 
 impl Variant {
@@ -301,6 +309,7 @@ impl Variant {
             Variant::Bench => fw.join("bench"),
             Variant::Defmt => fw.join("defmt"),
             Variant::Timer => fw.join("timer"),
+            Variant::TimerBench => fw.join("timer-bench"),
         }
     }
 
@@ -323,6 +332,9 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             Variant::Timer => {
                 c.args(["--features", "timer"]);
             }
+            Variant::TimerBench => {
+                c.args(["--features", "timer bench"]);
+            }
             Variant::Defmt => {
                 c.args(["--features", "defmt"]);
                 // Merged with .cargo/config.toml's `-Tlink.x`.
@@ -333,7 +345,8 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             }
         }
         run(&format!("firmware images, {v:?} ({tc:?} toolchain)"), c)?;
-        let timer_images = if v == Variant::Timer { &["leader-timer", "follower-timer"][..] } else { &[] };
+        let timer = matches!(v, Variant::Timer | Variant::TimerBench);
+        let timer_images = if timer { &["leader-timer", "follower-timer"][..] } else { &[] };
         for img in size::IMAGES.iter().chain(timer_images) {
             let p = v.image_dir().join(img);
             if !p.is_file() {

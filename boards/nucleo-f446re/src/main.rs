@@ -8,6 +8,8 @@
 //! - `TIM2` (priority 2, timer-driven builds only): one control period at the configured rate, on
 //!   the newest sensor frame; it preempts the receiver, so a frame arriving mid-period waits.
 //!
+//! A panic or a HardFault drops the enable line before anything else, and reports over defmt.
+//!
 //! Built and size-checked in CI; not run on a board here (there is none). See the README.
 #![no_std]
 #![no_main]
@@ -15,7 +17,34 @@
 mod board;
 
 use defmt_rtt as _;
-use panic_probe as _;
+
+/// PA5 low through its set/reset register, whoever owns the pin: the one write a panic or a fault
+/// handler can make safely.
+fn enable_line_off() {
+    // SAFETY: a single write to GPIOA's BSRR, which only resets PA5 (atomic in hardware; the other
+    // pins are untouched).
+    unsafe { (*stm32f4xx_hal::pac::GPIOA::ptr()).bsrr().write(|w| w.br5().set_bit()) };
+}
+
+/// The enable line off first, then what panic-probe does: the message over defmt, and `udf`, which
+/// `probe-rs run` reports with a backtrace (panic-probe itself cannot drop the line before it halts).
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    cortex_m::interrupt::disable();
+    enable_line_off();
+    defmt::error!("panic: {}", defmt::Display2Format(info));
+    cortex_m::asm::udf()
+}
+
+/// A fault: the enable line off, reported over defmt; the watchdog resets the chip.
+#[cortex_m_rt::exception]
+unsafe fn HardFault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
+    enable_line_off();
+    defmt::error!("hard fault at pc {:#010x}", ef.pc());
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
 
 #[cfg(feature = "leader")]
 type Robot = tacit_controllers::Leader;

@@ -36,7 +36,9 @@ pub const MAX_JOINTS: usize = 9;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Joint {
+    /// Turns about z: the joint value is θ (rad).
     Revolute,
+    /// Slides along z: the joint value is d (m).
     Prismatic,
 }
 
@@ -44,13 +46,17 @@ pub enum Joint {
 /// inertial data in its own frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Link<T: Scalar> {
+    /// What the joint moves: θ or d.
     pub joint: Joint,
+    /// DH a: the link length along x (m).
     pub a: T,
+    /// DH α: the link twist about x (rad).
     pub alpha: T,
     /// d for a revolute joint; the offset added to q for a prismatic one.
     pub d: T,
     /// θ for a prismatic joint; the offset added to q for a revolute one.
     pub theta: T,
+    /// Link mass (kg).
     pub mass: T,
     /// Centre of mass in the link frame.
     pub com: Vector3<T>,
@@ -58,6 +64,7 @@ pub struct Link<T: Scalar> {
     pub inertia: Matrix3<T>,
     /// sin α and cos α, computed once by [`Link::from_dh`].
     pub sin_alpha: T,
+    /// cos α (see `sin_alpha`).
     pub cos_alpha: T,
 }
 
@@ -76,8 +83,11 @@ impl<T: Scalar> Link<T> {
 /// DH puts joint 1's axis on z₀, so a base that slides along world x needs `base` to turn z₀ onto x.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Chain<T: Scalar, const N: usize> {
+    /// DH frame 0 in the world, as a homogeneous transform.
     pub base: Matrix4<T>,
+    /// The DH table, joint 1 first.
     pub links: [Link<T>; N],
+    /// Gravity in world axes (m/s²).
     pub gravity: Vector3<T>,
 }
 

@@ -7,7 +7,7 @@ pub fn planar_object_jacobian(l: &Vector2<f32>) -> Matrix3<f32> {
     Matrix3::new(1.0, 0.0, -l.y, 0.0, 1.0, l.x, 0.0, 0.0, 1.0)
 }
 
-/// J_oi of (3.3) for spatial motion: [[I, −[l]×], [0, I]].
+/// J_oi of (3.3) for spatial motion: `[[I, −[l]×], [0, I]]`.
 pub fn spatial_object_jacobian<T: crate::manip::chain::Scalar>(l: &Vector3<T>) -> Matrix6<T> {
     let mut j = Matrix6::identity();
     let skew = l.cross_matrix();

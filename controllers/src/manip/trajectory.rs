@@ -13,8 +13,11 @@ pub const MAX_OBSTACLES: usize = 4;
 /// Position, velocity and acceleration of a desired trajectory at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Desired<const D: usize> {
+    /// Position (m, or rad for an angle coordinate).
     pub p: SVector<f32, D>,
+    /// Velocity (m/s, or rad/s).
     pub v: SVector<f32, D>,
+    /// Acceleration (m/s², or rad/s²).
     pub a: SVector<f32, D>,
 }
 
@@ -87,7 +90,9 @@ impl<const D: usize> Waypoints<D> {
 /// A circular (planar) obstacle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Obstacle {
+    /// Centre (x, y) (m).
     pub center: SVector<f32, 2>,
+    /// Radius (m).
     pub radius: f32,
 }
 

@@ -11,14 +11,18 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3, Vector4};
 /// Gains for n = 3: k and (p₂, p₃).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains3 {
+    /// k of (2.51) (1/s).
     pub k: f32,
+    /// (p₂, p₃) of (2.51), the first row of Λ (2.46).
     pub p: Vector2<f32>,
 }
 
 /// Gains for n = 4: k and (p₂, p₃, p₄).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains4 {
+    /// k of (2.51) (1/s).
     pub k: f32,
+    /// (p₂, p₃, p₄) of (2.51), the first row of Λ (2.46).
     pub p: Vector3<f32>,
 }
 

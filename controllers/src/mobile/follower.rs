@@ -10,6 +10,11 @@ use serde::{Deserialize, Serialize};
 
 /// What the follower's own sensors report: the contact's force and torque, and its own odometry.
 ///
+/// The law (2.25)–(2.26) uses `force_n` and `torque_nm` only. The odometry fields are checked on
+/// every step (`odom_x_m`, `odom_y_m` against `position_range_m`, `odom_theta_rad` for finiteness; a
+/// bad one is a `SENSOR_FAULT` with a zero command) but the law never reads them: they are in the
+/// frame because a follower robot has odometry and a host logs it (`docs/protocol.md`).
+///
 /// There is deliberately no field that could carry anything of the leader's.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -18,11 +23,11 @@ pub struct FollowerSensors {
     pub force_n: f32,
     /// Torque T at the compliant joint (N·m).
     pub torque_nm: f32,
-    /// Own odometry: x (m).
+    /// Own odometry: x (m). Range-checked, not used by the law.
     pub odom_x_m: f32,
-    /// Own odometry: y (m).
+    /// Own odometry: y (m). Range-checked, not used by the law.
     pub odom_y_m: f32,
-    /// Own odometry: heading (rad).
+    /// Own odometry: heading (rad). Checked finite, not used by the law.
     pub odom_theta_rad: f32,
 }
 
@@ -111,10 +116,15 @@ pub struct Follower {
 /// The follower's law evaluated at one sample: what it commands and why.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FollowerLaw {
+    /// u_f of (2.25) (m/s).
     pub u_mps: f32,
+    /// r_f of (2.26) (rad/s).
     pub r_radps: f32,
+    /// ξ_f = 2e_f/ρ_f of (2.27), before the funnel guard.
     pub xi_f: f32,
+    /// ξ_τ = T/ρ_τ of (2.28), before the funnel guard.
     pub xi_tau: f32,
+    /// The [`flags`] this sample raised: `FUNNEL_EXIT_FORCE`, `FUNNEL_EXIT_TORQUE`, `SATURATED`.
     pub flags: u16,
 }
 

@@ -85,8 +85,9 @@ pub struct TrackingParams {
     pub speed_x_mps: f32,
     /// Drive the reference backward (ẋ_d = −`speed_x_mps`, the car reversing with θ_d near 0).
     pub reverse: bool,
-    /// (x₀, y₀): the reference rear point at t = 0 (m).
+    /// x₀: the reference rear point's x at t = 0 (m).
     pub start_x_m: f32,
+    /// y₀: the reference rear point's y at t = 0 (m).
     pub start_y_m: f32,
     /// A: the sinusoid's amplitude (m); 0 gives a straight line.
     pub amplitude_m: f32,
@@ -124,8 +125,11 @@ impl CarReference {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Turn {
+    /// t₀: when the turn starts (s).
     pub start_s: f32,
+    /// D: how long it lasts (s).
     pub duration_s: f32,
+    /// The heading change over the whole turn, ∫r dt (rad).
     pub angle_rad: f32,
 }
 
@@ -133,9 +137,11 @@ pub struct Turn {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ScriptedParams {
+    /// u_l: the constant forward speed (m/s).
     pub speed_mps: f32,
     /// The first `turn_count` entries are used.
     pub turns: [Turn; MAX_TURNS],
+    /// How many of `turns` are used, at most [`MAX_TURNS`].
     pub turn_count: u8,
     /// Localisation range (m).
     pub position_range_m: f32,
@@ -145,9 +151,13 @@ pub struct ScriptedParams {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum LeaderParams {
+    /// Open-loop point stabilisation (2.53)–(2.55) with the ε stop.
     OpenLoop(OpenLoopParams),
+    /// Closed-loop car-like point stabilisation (2.59)–(2.66) with the b₁ stop (2.72).
     ClosedLoop(ClosedLoopParams),
+    /// The scripted A1 manoeuvre: constant speed and smooth turns, no feedback.
     Scripted(ScriptedParams),
+    /// Closed-loop car-like tracking of the on-board sinusoid, through (2.59)–(2.66).
     Tracking(TrackingParams),
 }
 

@@ -14,6 +14,7 @@ pub struct Configure<P> {
     /// Ticks without a new sensor frame on which the last one is reused, before the robot brakes
     /// to zero and reports `LinkLost` (see [`crate::protocol::endpoint::Endpoint`]).
     pub hold_ticks: u16,
+    /// The controller's own parameters (its [`Controller::Params`]).
     pub params: P,
 }
 
@@ -28,6 +29,7 @@ pub trait Controller {
     /// FNV-1a of its message schema text, `docs/protocol-schema/<role>-<task>.txt`
     /// (`tests/tests/protocol.rs` derives the text from the types and checks this value).
     const SCHEMA: u32;
+    /// The off-line parameters [`Controller::configure`] takes, inside a [`Configure`].
     type Params;
     /// One sensor frame's payload (plain data: the endpoint holds the last one).
     type Sensors: Copy + core::fmt::Debug;

@@ -44,6 +44,7 @@ pub enum Event {
 pub struct Reply {
     /// Bytes of the reply frame in the caller's buffer (0: nothing to send).
     pub len: usize,
+    /// The frame that caused it, and what the endpoint did with it.
     pub event: Event,
     /// The actuator-enable policy: `Some(true)` only after a tick that ran the law (mode
     /// `Running`), `Some(false)` after a tick that did not or an accepted `Configure` (mode
@@ -69,7 +70,9 @@ pub enum Tick {
 /// A tick's reply: its length in the caller's buffer, and what the tick did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TickReply {
+    /// Bytes of the reply frame in the caller's buffer (0: `out` was too small, nothing to send).
     pub len: usize,
+    /// What the tick did.
     pub tick: Tick,
 }
 
@@ -91,6 +94,7 @@ impl<S: Copy> Default for FramePolicy<S> {
 }
 
 impl<S: Copy> FramePolicy<S> {
+    /// A policy with no configuration and no frame held: every tick is `Idle`.
     pub const fn new() -> Self {
         FramePolicy { held: None, fresh: false, missed: 0, hold_ticks: 0, configured: false }
     }

@@ -33,7 +33,9 @@ pub enum Task {
 pub struct Identity {
     /// [`crate::protocol::wire::PROTOCOL_VERSION`].
     pub protocol: u16,
+    /// Which robot it controls.
     pub role: Role,
+    /// The task shape of its messages.
     pub task: Task,
     /// FNV-1a (32-bit) of the image's message schema text (`docs/protocol-schema/`): two sides agree
     /// on every byte layout exactly when their hashes agree.

@@ -57,6 +57,7 @@ pub mod flags {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Status {
+    /// Operating mode.
     pub mode: Mode,
     /// Bitwise OR of [`flags`].
     pub flags: u16,
@@ -81,6 +82,7 @@ pub struct Command {
     pub u_mps: f32,
     /// Turn rate r (rad/s).
     pub r_radps: f32,
+    /// Mode, flags and funnel margin of this tick.
     pub status: Status,
 }
 

@@ -36,7 +36,9 @@ pub const PROTOCOL_VERSION: u16 = 2;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Frame<M> {
+    /// Sequence number (compared in serial-number arithmetic, wraps).
     pub seq: u32,
+    /// The message.
     pub msg: M,
 }
 
@@ -128,16 +130,32 @@ pub enum FrameError {
     /// The bytes between delimiters are not valid COBS.
     Cobs,
     /// The decoded frame is shorter than a CRC: a truncated frame.
-    TooShort { len: u8 },
+    TooShort {
+        /// Decoded length (bytes).
+        len: u8,
+    },
     /// The CRC does not match the payload.
-    Crc { expected: u32, found: u32 },
+    Crc {
+        /// The CRC the frame carries.
+        expected: u32,
+        /// The CRC computed over the received payload.
+        found: u32,
+    },
     /// The CRC matched but postcard could not decode the message (unknown variant, bad varint, …).
     Decode,
     /// The message decoded with bytes left over.
-    TrailingBytes { extra: u8 },
+    TrailingBytes {
+        /// Bytes left over (at most 255: saturating).
+        extra: u8,
+    },
     /// The sequence number does not follow the last accepted one (serial-number arithmetic: it is
     /// equal to it, or up to 2³¹ behind it).
-    OutOfOrder { last: u32, got: u32 },
+    OutOfOrder {
+        /// The last accepted sequence number.
+        last: u32,
+        /// This frame's sequence number.
+        got: u32,
+    },
 }
 
 impl FrameError {
@@ -255,6 +273,7 @@ impl Default for Encoder {
 }
 
 impl Encoder {
+    /// An encoder with a zeroed scratch buffer.
     pub const fn new() -> Self {
         Encoder { scratch: [0; MAX_PAYLOAD] }
     }

@@ -39,9 +39,11 @@ use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
 
 /// The planar B2 robot: a holonomic base (3 joints) with a 3-link arm.
 pub type PlanarLeader = TransportLeader<3, 6>;
+/// The planar B2 follower, on the same robot.
 pub type PlanarFollower = TransportFollower<3, 6>;
 /// The spatial B3 robot: a holonomic base with a 6-joint arm.
 pub type SpatialLeader = TransportLeader<6, 9>;
+/// The spatial B3 follower, on the same robot.
 pub type SpatialFollower = TransportFollower<6, 9>;
 
 /// The model and parameters shared by both roles, set at `configure`.
@@ -323,6 +325,7 @@ pub struct TransportLeader<const R: usize, const N: usize> {
 }
 
 impl<const R: usize, const N: usize> TransportLeader<R, N> {
+    /// A leader that waits for its configuration.
     pub const fn new() -> Self {
         TransportLeader { active: None, tick: 0 }
     }
@@ -375,6 +378,7 @@ pub struct TransportFollower<const R: usize, const N: usize> {
 }
 
 impl<const R: usize, const N: usize> TransportFollower<R, N> {
+    /// A follower that waits for its configuration.
     pub const fn new() -> Self {
         TransportFollower {
             active: None,

@@ -29,6 +29,7 @@ pub struct ArmCommand<const R: usize, const N: usize> {
     pub task_force: SVector<f32, R>,
     /// p_dl, or the follower's estimate p_df.
     pub desired: SVector<f32, R>,
+    /// Mode, flags and funnel margin of this tick.
     pub status: Status,
 }
 
@@ -53,9 +54,11 @@ impl<const R: usize, const N: usize> Reply for ArmCommand<R, N> {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmLink {
+    /// Revolute or prismatic.
     pub joint: Joint,
     /// [a, α, d, θ] (m, rad).
     pub dh: [f32; 4],
+    /// Link mass (kg).
     pub mass_kg: f32,
     /// Centre of mass in the link frame (m).
     pub com_m: [f32; 3],
@@ -79,6 +82,7 @@ pub struct RobotModel {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectModel {
+    /// M_o: the object's mass (kg).
     pub mass_kg: f32,
     /// Principal moments about the centre of mass, object axes (kg·m²).
     pub inertia_kgm2: [f32; 3],
@@ -123,8 +127,11 @@ pub struct Posture<const N: usize> {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmRanges {
+    /// Bound on every |q_j| (m for prismatic, rad for revolute joints).
     pub joint_position: f32,
+    /// Bound on every |q̇_j| (m/s or rad/s).
     pub joint_velocity: f32,
+    /// Bound on every wrench component (N or N·m).
     pub wrench: f32,
 }
 
@@ -132,10 +139,15 @@ pub struct ArmRanges {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmParams<const R: usize, const N: usize> {
+    /// The robot's own model: base, DH table, gravity.
     pub robot: RobotModel,
+    /// The object and both grasps.
     pub object: ObjectModel,
+    /// The impedance law (3.10)–(3.14): gains and load share.
     pub impedance: ArmImpedance<R>,
+    /// The null-space posture objective of (3.6).
     pub posture: Posture<N>,
+    /// Sensor plausibility ranges.
     pub ranges: ArmRanges,
 }
 
@@ -143,7 +155,9 @@ pub struct ArmParams<const R: usize, const N: usize> {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint<const R: usize> {
+    /// Arrival time (s); the first waypoint's is the start.
     pub t_s: f32,
+    /// The desired object pose p_dl there, in task coordinates (m, rad).
     pub pose: SVector<f32, R>,
 }
 
@@ -151,13 +165,19 @@ pub struct Waypoint<const R: usize> {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FieldParams {
+    /// The goal (x, y) (m).
     pub goal_m: [f32; 2],
     /// (x, y, radius) per obstacle (m).
     pub obstacles: heapless::Vec<[f32; 3], MAX_OBSTACLES>,
+    /// k_a: the goal's attraction gain (1/s).
     pub k_attract: f32,
+    /// k_r: the obstacles' repulsion gain (m⁴/s).
     pub k_repulse: f32,
+    /// ρ₀: an obstacle's reach beyond its surface (m).
     pub influence_m: f32,
+    /// Speed cap of the desired point (m/s).
     pub max_speed_mps: f32,
+    /// Acceleration cap of the desired point (m/s²).
     pub max_accel_mps2: f32,
 }
 
@@ -165,14 +185,18 @@ pub struct FieldParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmPath<const R: usize> {
+    /// At least two waypoints, times increasing.
     pub waypoints: heapless::Vec<Waypoint<R>, MAX_WAYPOINTS>,
+    /// `Some`: x and y come from this field, started at the first waypoint; `None`: waypoints only.
     pub field: Option<FieldParams>,
 }
 
 /// Leader parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmLeaderParams<const R: usize, const N: usize> {
+    /// The model and the law, as the follower has them.
     pub arm: ArmParams<R, N>,
+    /// The on-board path p_dl.
     pub path: ArmPath<R>,
 }
 
@@ -180,14 +204,30 @@ pub struct ArmLeaderParams<const R: usize, const N: usize> {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ArmEstimator<const R: usize> {
     /// Prescribed performance (3.18) with the exact derivative of (3.19); one decay rate for all.
-    Ppc { rho0: SVector<f32, R>, rho_inf: SVector<f32, R>, decay_per_s: f32, gain: SVector<f32, R> },
+    Ppc {
+        /// ρ_j(0) per coordinate (m, rad).
+        rho0: SVector<f32, R>,
+        /// ρ_j,∞ per coordinate (m, rad).
+        rho_inf: SVector<f32, R>,
+        /// Decay rate of every ρ_j (1/s).
+        decay_per_s: f32,
+        /// k_j of (3.18) per coordinate (m/s, rad/s).
+        gain: SVector<f32, R>,
+    },
     /// The **baseline** linear estimator p̈_df = K_v ė + K_p e (not the thesis's method).
-    Baseline { kp_per_s2: f32, kv_per_s: f32 },
+    Baseline {
+        /// K_p (1/s²).
+        kp_per_s2: f32,
+        /// K_v (1/s).
+        kv_per_s: f32,
+    },
 }
 
 /// Follower parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmFollowerParams<const R: usize, const N: usize> {
+    /// The model and the law, as the leader has them.
     pub arm: ArmParams<R, N>,
+    /// How it estimates the leader's desired pose.
     pub estimator: ArmEstimator<R>,
 }

@@ -124,6 +124,7 @@ pub struct ManipLeader {
 }
 
 impl ManipLeader {
+    /// A leader that waits for its configuration.
     pub const fn new() -> Self {
         ManipLeader { active: None, tick: 0, mass: 0.0, last: None }
     }
@@ -216,6 +217,7 @@ pub struct ManipFollower {
 }
 
 impl ManipFollower {
+    /// A follower that waits for its configuration.
     pub const fn new() -> Self {
         ManipFollower { active: None, tick: 0 }
     }

@@ -30,6 +30,7 @@ pub struct ManipCommand {
     /// The object mass this robot compensates with (kg): its configured `object_mass_kg`, or, at a
     /// leader with [`MassAdaptation`], the current estimate M̂_o of (A.3) in `docs/adaptive-mass.md`.
     pub object_mass_kg: f32,
+    /// Mode, flags and funnel margin of this tick.
     pub status: crate::protocol::status::Status,
 }
 
@@ -94,9 +95,13 @@ impl ImpedanceParams {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[serde(deny_unknown_fields)]
 pub struct SinusoidParams {
+    /// p₀ (m).
     pub offset_m: f32,
+    /// v (m/s).
     pub velocity_mps: f32,
+    /// A (m).
     pub amplitude_m: f32,
+    /// f (Hz), in [0, 100].
     pub frequency_hz: f32,
 }
 
@@ -130,10 +135,26 @@ pub enum Integration {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Estimator {
     /// Prescribed performance (3.18) with the exact derivative of (3.19).
-    Ppc { rho0_m: f32, rho_inf_m: f32, decay_per_s: f32, gain_mps: f32, integration: Integration },
+    Ppc {
+        /// ρ(0) (m).
+        rho0_m: f32,
+        /// ρ_∞ (m).
+        rho_inf_m: f32,
+        /// Decay rate of ρ (1/s).
+        decay_per_s: f32,
+        /// k of (3.18) (m/s).
+        gain_mps: f32,
+        /// How p_df is advanced over one period.
+        integration: Integration,
+    },
     /// The **baseline**: a linear estimator p̈_df = K_v ė + K_p e (not the thesis's method); it converges
     /// only when the leader's desired acceleration is zero.
-    Baseline { kp_per_s2: f32, kv_per_s: f32 },
+    Baseline {
+        /// K_p (1/s²).
+        kp_per_s2: f32,
+        /// K_v (1/s).
+        kv_per_s: f32,
+    },
 }
 
 /// The leader's adaptive object mass (`docs/adaptive-mass.md`): a projected gradient law on M̂_o.
@@ -173,7 +194,9 @@ impl MassAdaptation {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ManipLeaderParams {
+    /// The impedance law (3.10)–(3.14) and the sensor ranges.
     pub impedance: ImpedanceParams,
+    /// The on-board desired trajectory p_dl.
     pub trajectory: SinusoidParams,
     /// `None`: M̂_o is the configured `object_mass_kg` throughout (B1).
     pub mass_adaptation: Option<MassAdaptation>,
@@ -197,8 +220,11 @@ pub const MAX_TEAM: u8 = 64;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ManipFollowerParams {
+    /// The impedance law (3.10)–(3.14) and the sensor ranges.
     pub impedance: ImpedanceParams,
+    /// How it estimates p_dl: (3.18)–(3.19) or the baseline.
     pub estimator: Estimator,
+    /// Team size and the leader's load share, for κ (N.5).
     pub team: TeamParams,
 }
 

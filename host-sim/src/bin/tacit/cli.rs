@@ -146,6 +146,13 @@ pub(crate) enum Cmd {
         /// Directory for the images' semihosting logs (none by default).
         #[arg(long)]
         logs: Option<PathBuf>,
+        /// Run QEMU with `-icount shift=N` (the budget's instruction counts; virtual time then
+        /// follows the instructions, and idle time the wall clock).
+        #[arg(long)]
+        icount_shift: Option<u32>,
+        /// Where summary.json goes [default: out/<scenario name>-free-run].
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Feed a recorded host byte stream to one image's in-process endpoint and write its replies.
     Replay {

@@ -81,8 +81,15 @@ fn real_main() -> Result<()> {
             out!("{}", tacit_sim::link::replay::run(image, &sent, &replies)?);
             Ok(())
         }
-        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs } => {
-            tools::free_run(&scenario, seconds, rate_hz, images, qemu, logs)
+        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs, icount_shift, out } => {
+            let opts = tacit_sim::link::qemu::QemuOptions {
+                qemu,
+                images: images.unwrap_or_else(tacit_sim::commands::free_run::default_images),
+                log_dir: logs,
+                icount_shift,
+                ..Default::default()
+            };
+            tools::free_run(&scenario, seconds, rate_hz, &opts, out)
         }
         Cmd::SweepMerge { shards, metric, out } => tools::sweep_merge(&shards, metric, out),
         Cmd::Check { scenarios, link } => tools::check(&scenarios, link),

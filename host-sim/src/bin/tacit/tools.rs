@@ -245,9 +245,8 @@ pub(crate) fn free_run(
     scenario: &Path,
     seconds: f64,
     rate_hz: Option<f64>,
-    images: Option<PathBuf>,
-    qemu: PathBuf,
-    logs: Option<PathBuf>,
+    opts: &tacit_sim::link::qemu::QemuOptions,
+    out: Option<PathBuf>,
 ) -> Result<()> {
     use tacit_sim::commands::free_run;
     if !(seconds > 0.0 && seconds.is_finite()) {
@@ -257,17 +256,23 @@ pub(crate) fn free_run(
     if let Some(hz) = rate_hz {
         sc = sc.with_control_rate(hz)?;
     }
-    let opts = tacit_sim::link::qemu::QemuOptions {
-        qemu,
-        images: images.unwrap_or_else(free_run::default_images),
-        log_dir: logs,
-        ..Default::default()
-    };
     eprintln!(
         "free-running {} at {} Hz for {seconds} s against the timer-driven images",
         sc.name, sc.sim.control_rate_hz
     );
-    let r = free_run::run(&sc, &opts, seconds)?;
+    let r = free_run::run(&sc, opts, seconds)?;
     out!("{}: {}", sc.name, free_run::describe(&r, sc.sim.control_rate_hz));
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-free-run", sc.name)));
+    std::fs::create_dir_all(&dir).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    let summary = serde_json::json!({
+        "scenario": sc.name,
+        "link": "qemu, timer-driven (free-running)",
+        "control_rate_hz": sc.sim.control_rate_hz,
+        "free_run": r,
+    });
+    let p = dir.join("summary.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", p.display()))?;
+    out!("  wrote {}", p.display());
     Ok(())
 }
