@@ -93,8 +93,12 @@ fn ci() -> Result {
     // Every public item of the controllers documented (clippy above denies `missing_docs`), and no
     // broken intra-doc link.
     let mut doc = cargo();
-    doc.env("RUSTDOCFLAGS", "-D rustdoc::broken_intra_doc_links -D missing_docs")
-        .args(["doc", "-p", "tacit-controllers", "--no-deps"]);
+    doc.env("RUSTDOCFLAGS", "-D rustdoc::broken_intra_doc_links -D missing_docs").args([
+        "doc",
+        "-p",
+        "tacit-controllers",
+        "--no-deps",
+    ]);
     run("cargo doc -p tacit-controllers (missing docs, broken links)", doc)?;
     thumb()?;
     firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer])?;
