@@ -279,15 +279,7 @@ pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result
         let claims = crate::manip_1d::claims::manip(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(crate::output::claim::failures(&claims));
-        let run = RunFacts {
-            name: &sc.name,
-            description: &sc.description,
-            link: opts.link,
-            sim: &sc.sim,
-            wall_s,
-            steps: metrics.steps,
-            plots: opts.plots,
-        };
+        let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         finish_b(dir, files, &run, &failures, serde_json::to_value(&claims)?, &metrics, |dir| {
             plot::write_manip_plots(dir, &sc.name, &points)
         })?;
@@ -334,15 +326,7 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
         let claims = team::judge(sc, &metrics);
-        let run = RunFacts {
-            name: &sc.name,
-            description: &sc.description,
-            link: opts.link,
-            sim: &sc.sim,
-            wall_s,
-            steps: metrics.steps,
-            plots: opts.plots,
-        };
+        let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
         let failures = finish_judged(dir, files, &run, stop, &claims, &metrics, |dir| {
             plot::write_manip_plots(dir, &sc.name, &points)
@@ -361,6 +345,20 @@ struct RunFacts<'a> {
     wall_s: f64,
     steps: u64,
     plots: bool,
+}
+
+impl<'a> RunFacts<'a> {
+    /// The facts of a run of the scenario named `name` with `opts`, which took `steps` ticks.
+    fn of(
+        name: &'a str,
+        description: &'a str,
+        sim: &'a input::SimSection,
+        opts: &RunOptions,
+        wall_s: f64,
+        steps: u64,
+    ) -> Self {
+        RunFacts { name, description, link: opts.link, sim, wall_s, steps, plots: opts.plots }
+    }
 }
 
 /// Ends a Scenario B run that writes into `dir`: its figures (drawn by `draw`, when plots are asked
@@ -484,15 +482,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish(|w| w.finish())?;
         let claims = arms::judge(sc, &metrics);
-        let run = RunFacts {
-            name: &sc.name,
-            description: &sc.description,
-            link: opts.link,
-            sim: &sc.sim,
-            wall_s,
-            steps: metrics.steps,
-            plots: opts.plots,
-        };
+        let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
         let failures = finish_judged(dir, files, &run, stop, &claims, &metrics, |dir| {
             plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &sc.obstacles())
