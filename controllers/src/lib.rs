@@ -96,13 +96,13 @@
 //! // A refused configuration names its key; the follower stays as it was.
 //! let bad = FollowerParams { force_max_n: 5.0, ..params };
 //! let bad = Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: bad };
-//! let err = follower.configure(&bad).unwrap_err();
-//! assert_eq!(err.param, "force_max_n");
-//! assert_eq!(err.to_string(), "`force_max_n` must be > `force_desired_n`");
+//! let refused = follower.configure(&bad).map_err(|e| (e.param, e.to_string()));
+//! assert_eq!(refused, Err(("force_max_n", "`force_max_n` must be > `force_desired_n`".to_string())));
 //!
 //! let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 20, params };
 //! if let Err(e) = follower.configure(&cfg) {
-//!     panic!("refused: {e}");
+//!     eprintln!("refused: {e}"); // your loop: report it, keep the outputs off, do not start
+//!     return;
 //! }
 //!
 //! // F = 40 N, T = 8 N·m: too much compression, so the follower backs off (u < 0) and turns (r > 0).
@@ -139,7 +139,7 @@
 //!     position_range_m: 1000.0,
 //! });
 //! let mut leader = Leader::new();
-//! leader.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params }).expect("valid parameters");
+//! assert!(leader.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params }).is_ok());
 //!
 //! // Its own pose and free joint: (x_l, y_l) = (4, 1) m, θ_l = 0.3 rad, φ_l = 0.
 //! let cmd = leader.step(&LeaderSensors { x_m: 4.0, y_m: 1.0, theta_rad: 0.3, phi_l_rad: 0.0 });

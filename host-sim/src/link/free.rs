@@ -180,8 +180,8 @@ where
     /// from then on the UART is read without waiting.
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), LinkError> {
         self.link.configure(cfg)?;
-        // Hello (0) and Configure (1) were the link's frames.
-        self.seq = 2;
+        // The sensor frames go on from the link's Hello and Configure.
+        self.seq = self.link.seq();
         let stream = self.link.transport_mut().stream();
         stream.set_nonblocking(true).map_err(|e| LinkError::Io { robot: self.robot, detail: e.to_string() })?;
         Ok(())

@@ -201,6 +201,11 @@ impl<C, T> Framed<C, T> {
         self.identity
     }
 
+    /// The sequence number the next frame will carry.
+    pub fn seq(&self) -> u32 {
+        self.seq
+    }
+
     /// Starts the sequence at `seq` (a host that restarts mid-count; tests use it).
     pub fn set_seq(&mut self, seq: u32) {
         self.seq = seq;
