@@ -43,50 +43,53 @@ impl Performance {
     }
 }
 
-/// Ticks between exact re-evaluations of e^{−l t} in [`PerformanceClock`].
+/// Ticks between re-anchorings of e^{−l t} in [`PerformanceClock`].
 pub const ANCHOR_TICKS: u32 = 256;
 
-/// ρ(t) tick by tick, cheaply: e^{−l t} is advanced by one multiplication per tick and re-anchored
-/// with an exact `expf` every [`ANCHOR_TICKS`] ticks, so rounding cannot accumulate (relative error of
-/// the decaying part ≤ 256 ulp ≈ 1.5·10⁻⁵) and every target computes the same bits.
+/// ρ(t) tick by tick, with no `expf` after construction: e^{−l t} is advanced by one multiplication
+/// per tick, and every [`ANCHOR_TICKS`] ticks it is reset to an anchor that advances by
+/// e^{−l·256·dt}, so the per-tick rounding never accumulates past one anchor interval.
+///
+/// After j anchors the decaying part is off by at most about (256 + 2j) ulp, relative; since it decays as
+/// e^{−l t} while j grows as t, the absolute error stays below (ρ₀ − ρ_∞)·6·10⁻⁸·(256 + 1/(128·l·dt)).
+/// Every target computes the same bits. Use [`Performance::at`] for ρ at an arbitrary time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PerformanceClock {
     perf: Performance,
-    dt_s: f32,
     factor: f32,
+    anchor_factor: f32,
+    /// e^{−l t} at the next anchor tick.
+    anchor: f32,
     decay: f32,
-    next_tick: u32,
-    phase: u32,
+    /// Ticks left before the next anchor tick.
+    countdown: u32,
 }
 
 impl PerformanceClock {
-    /// A clock for `perf` sampled every `dt_s` seconds.
+    /// A clock for `perf` sampled every `dt_s` seconds; its first [`advance`](Self::advance) gives ρ(0).
     pub fn new(perf: Performance, dt_s: f32) -> Self {
-        Self::with_phase(perf, dt_s, 0)
-    }
-
-    /// The same, re-anchoring on ticks ≡ `phase` (mod [`ANCHOR_TICKS`]); two clocks with different
-    /// phases never both pay for an `expf` on the same tick.
-    pub fn with_phase(perf: Performance, dt_s: f32, phase: u32) -> Self {
         PerformanceClock {
             perf,
-            dt_s,
             factor: libm::expf(-perf.decay_per_s * dt_s),
+            anchor_factor: libm::expf(-perf.decay_per_s * (ANCHOR_TICKS as f32 * dt_s)),
+            // Tick 0 is the first anchor tick, and e⁰ = 1 exactly.
+            anchor: 1.0,
             decay: 1.0,
-            // No tick has been seen: the first one is always evaluated exactly.
-            next_tick: u32::MAX,
-            phase: phase % ANCHOR_TICKS,
+            countdown: 0,
         }
     }
 
-    /// ρ at `tick`. Sequential ticks cost one multiplication; any other tick is evaluated exactly.
-    pub fn at_tick(&mut self, tick: u32) -> f32 {
-        if tick % ANCHOR_TICKS == self.phase || tick != self.next_tick {
-            self.decay = libm::expf(-self.perf.decay_per_s * (tick as f32 * self.dt_s));
+    /// ρ at the next tick: ρ(0) on the first call, then ρ(dt), ρ(2·dt), … One multiplication each.
+    #[inline]
+    pub fn advance(&mut self) -> f32 {
+        if self.countdown == 0 {
+            self.decay = self.anchor;
+            self.anchor *= self.anchor_factor;
+            self.countdown = ANCHOR_TICKS - 1;
         } else {
             self.decay *= self.factor;
+            self.countdown -= 1;
         }
-        self.next_tick = tick.wrapping_add(1);
         (self.perf.initial - self.perf.steady) * self.decay + self.perf.steady
     }
 }

@@ -124,19 +124,34 @@ proptest! {
     }
 }
 
-/// Found by `cargo xtask fuzz`: valid but extreme gains (k_f = 3.4·10³⁸) overflowed the follower's
-/// command to +∞. Such a command now faults to zero with `NON_FINITE` instead of reaching a motor.
+/// Found by `cargo xtask fuzz`: extreme gains (k_f = 3.4·10³⁸) overflowed the follower's command to
+/// +∞. Gains above `GAIN_LIMIT` are now refused at `Configure`, naming the key, and at the limit
+/// itself the most saturated command is still finite.
 #[test]
-fn extreme_gains_give_a_zero_command_not_infinity() {
+fn extreme_gains_are_refused_and_the_limit_gives_a_finite_command() {
+    use tacit_controllers::config::Reason;
+    use tacit_controllers::mobile::follower::GAIN_LIMIT;
     let sc = load("a1-follower-manoeuvres");
-    let mut p = sc.follower;
-    p.k_f_mps = 3.4e38;
-    let mut f = Follower::new();
-    f.configure(&Configure { control_rate_hz: 5000.0, hold_ticks: 20, params: p }).unwrap();
-    // Far outside the force funnel: the transform saturates and k_f times it overflows.
-    let c = f.step(&FollowerSensors { force_n: 200.0, ..Default::default() });
-    assert_eq!((c.u_mps, c.r_radps, c.status.mode), (0.0, 0.0, Mode::Fault), "{c:?}");
-    assert!(c.status.flags & flags::NON_FINITE != 0, "{c:?}");
+    for (key, set) in [
+        ("k_f_mps", (|p: &mut FollowerParams, v| p.k_f_mps = v) as fn(&mut FollowerParams, f32)),
+        ("k_tau_radps", |p: &mut FollowerParams, v| p.k_tau_radps = v),
+    ] {
+        let mut p = sc.follower;
+        set(&mut p, 3.4e38);
+        let e =
+            Follower::new().configure(&Configure { control_rate_hz: 5000.0, hold_ticks: 20, params: p }).unwrap_err();
+        assert_eq!(e.param, key);
+        assert!(matches!(e.reason, Reason::OutOfRange { hi, .. } if hi == GAIN_LIMIT), "{e:?}");
+        set(&mut p, GAIN_LIMIT);
+        let mut f = Follower::new();
+        f.configure(&Configure { control_rate_hz: 5000.0, hold_ticks: 20, params: p }).unwrap();
+        // Far outside both funnels: both transforms saturate.
+        for (force_n, torque_nm) in [(200.0, 50.0), (-200.0, -50.0)] {
+            let c = f.step(&FollowerSensors { force_n, torque_nm, ..Default::default() });
+            assert!(c.u_mps.is_finite() && c.r_radps.is_finite(), "{c:?}");
+            assert!(c.status.flags & flags::SATURATED != 0, "{c:?}");
+        }
+    }
 }
 
 proptest! {

@@ -3,10 +3,16 @@
 //! It feels the bar force F and torque T at its compliant joint. It never sees the leader.
 
 use crate::config::{self, ConfigError, Reason};
-use crate::ppc::{transform, Performance, PerformanceClock, ANCHOR_TICKS};
+use crate::ppc::{transform, Performance, PerformanceClock, TRANSFORM_LIMIT};
 use crate::protocol::controller::{Configure, Controller};
 use crate::protocol::status::{flags, Command, Mode, Status};
 use serde::{Deserialize, Serialize};
+
+/// The largest k_f or k_τ accepted: gain × [`TRANSFORM_LIMIT`] stays below `f32::MAX`, so no reading can
+/// drive the command of (2.25)–(2.26) to ±∞ and the step needs no finiteness check of its own.
+pub const GAIN_LIMIT: f32 = 2.0e37;
+
+const _: () = assert!(GAIN_LIMIT * TRANSFORM_LIMIT < f32::MAX);
 
 /// What the follower's own sensors report: the contact's force and torque, and its own odometry.
 ///
@@ -92,7 +98,9 @@ impl FollowerParams {
             return Err(ConfigError { param: "rho_tau0_nm", reason: Reason::AtMost("torque_max_nm") });
         }
         config::positive("k_f_mps", self.k_f_mps)?;
+        config::in_range("k_f_mps", self.k_f_mps, 0.0, GAIN_LIMIT)?;
         config::positive("k_tau_radps", self.k_tau_radps)?;
+        config::in_range("k_tau_radps", self.k_tau_radps, 0.0, GAIN_LIMIT)?;
         config::positive("force_range_n", self.force_range_n)?;
         config::positive("torque_range_nm", self.torque_range_nm)?;
         config::positive("position_range_m", self.position_range_m)
@@ -195,7 +203,7 @@ impl Controller for Follower {
         self.active = Some(Active {
             p: cfg.params,
             rho_f: PerformanceClock::new(cfg.params.rho_f(), dt_s),
-            rho_tau: PerformanceClock::with_phase(cfg.params.rho_tau(), dt_s, ANCHOR_TICKS / 2),
+            rho_tau: PerformanceClock::new(cfg.params.rho_tau(), dt_s),
         });
         self.tick = 0;
         Ok(())
@@ -205,11 +213,10 @@ impl Controller for Follower {
         let Some(a) = self.active.as_mut() else {
             return Command::zero(Mode::Unconfigured, flags::NOT_CONFIGURED);
         };
-        let tick = self.tick;
         self.tick = self.tick.saturating_add(1);
         // The funnels advance every tick, whatever the sensors say, so they stay in step with time.
-        let rho_f = a.rho_f.at_tick(tick);
-        let rho_tau = a.rho_tau.at_tick(tick);
+        let rho_f = a.rho_f.advance();
+        let rho_tau = a.rho_tau.advance();
         // `|v| <= range` is false for NaN and ±∞ (the ranges are finite), so it is the finiteness check too.
         let in_range = s.odom_theta_rad.is_finite()
             && s.force_n.abs() <= a.p.force_range_n
@@ -219,11 +226,8 @@ impl Controller for Follower {
         if !in_range {
             return Command::zero(Mode::Fault, flags::SENSOR_FAULT);
         }
+        // Finite by construction: |transform| ≤ TRANSFORM_LIMIT and the gains are ≤ GAIN_LIMIT.
         let law = follower_law(&a.p, s.force_n, s.torque_nm, rho_f, rho_tau);
-        if !(law.u_mps.is_finite() && law.r_radps.is_finite()) {
-            // Extreme gains can overflow f32: such a command must never reach a motor.
-            return Command::zero(Mode::Fault, law.flags | flags::NON_FINITE);
-        }
         Command {
             u_mps: law.u_mps,
             r_radps: law.r_radps,
