@@ -152,6 +152,39 @@ fn unicycle_rk4(u: f64, r: f64, cs0: (f64, f64), h: f64) -> (f64, f64, (f64, f64
 /// by exact-to-rounding rotations, so at most this many roundings (≈ 10⁻¹⁴) accumulate.
 const REFRESH_PERIODS: u32 = 64;
 
+/// A first-order lag between commanded and actual (u, r), both robots: τ·v̇ = v_cmd − v.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorLag {
+    /// τ (s).
+    pub tau_s: f64,
+    /// The actual speeds now. The robots start at rest.
+    pub actual: Inputs,
+}
+
+/// One unicycle's step over `h` with its actual speeds (u₀, r₀) lagging towards the held command
+/// (u_c, r_c) with time constant τ. The lag is solved exactly, u(t) = u_c + (u₀ − u_c)·e^{−t/τ} and
+/// θ(t) = θ₀ + r_c·t + (r₀ − r_c)·τ·(1 − e^{−t/τ}); the position, whose rate u(t)·(cos θ(t), sin θ(t))
+/// then depends on t alone, is RK4's (Simpson's) quadrature of it. Returns (Δx, Δy, Δθ, u(h), r(h)).
+fn lagged_unicycle(cmd: (f64, f64), now: (f64, f64), theta0: f64, tau: f64, h: f64) -> (f64, f64, f64, f64, f64) {
+    let (uc, rc) = cmd;
+    let (u0, r0) = now;
+    let at = |t: f64| {
+        let decay = (-t / tau).exp();
+        let u = uc + (u0 - uc) * decay;
+        let r = rc + (r0 - rc) * decay;
+        let dth = rc * t + (r0 - rc) * tau * (1.0 - decay);
+        (u, r, dth)
+    };
+    let (ua, _, _) = at(0.0);
+    let (um, _, thm) = at(0.5 * h);
+    let (ue, re, the) = at(h);
+    let (s0, c0) = theta0.sin_cos();
+    let (sm, cm) = (theta0 + thm).sin_cos();
+    let (se, ce) = (theta0 + the).sin_cos();
+    let k = h / 6.0;
+    (k * (ua * c0 + 4.0 * um * cm + ue * ce), k * (ua * s0 + 4.0 * um * sm + ue * se), the, ue, re)
+}
+
 /// Integrates the plant with RK4, `substeps` steps per control period.
 #[derive(Clone, Debug)]
 pub struct Integrator {
@@ -160,6 +193,8 @@ pub struct Integrator {
     /// (θ, (cos θ, sin θ)) of each robot at the end of the last period.
     heading_l: (f64, (f64, f64)),
     heading_f: (f64, (f64, f64)),
+    /// The wheel motors' lag, if the plant has one.
+    lag: Option<MotorLag>,
 }
 
 fn cos_sin(th: f64) -> (f64, f64) {
@@ -175,7 +210,19 @@ impl Integrator {
             periods: 0,
             heading_l: (f64::NAN, (1.0, 0.0)),
             heading_f: (f64::NAN, (1.0, 0.0)),
+            lag: None,
         }
+    }
+
+    /// The same, with a first-order motor lag of `tau_s` (none when it is 0). The robots start at rest.
+    pub fn with_motor_lag(mut self, tau_s: f64) -> Self {
+        self.lag = (tau_s > 0.0).then_some(MotorLag { tau_s, actual: Inputs::default() });
+        self
+    }
+
+    /// The robots' actual speeds: the lagged ones, or the command when there is no lag.
+    pub fn actual(&self, commanded: &Inputs) -> Inputs {
+        self.lag.map_or(*commanded, |l| l.actual)
     }
 
     fn start(cache: (f64, (f64, f64)), th: f64, refresh: bool) -> (f64, f64) {
@@ -189,6 +236,24 @@ impl Integrator {
     /// Advances `s` by `dt` under inputs held constant.
     pub fn advance(&mut self, s: &mut State, inp: &Inputs, dt: f64) {
         let h = dt / self.substeps as f64;
+        if let Some(lag) = self.lag.as_mut() {
+            for _ in 0..self.substeps {
+                let a = lag.actual;
+                let (dx, dy, dth, u, r) = lagged_unicycle((inp.u_l, inp.r_l), (a.u_l, a.r_l), s.theta_l, lag.tau_s, h);
+                s.x_l += dx;
+                s.y_l += dy;
+                s.theta_l += dth;
+                lag.actual.u_l = u;
+                lag.actual.r_l = r;
+                let (dx, dy, dth, u, r) = lagged_unicycle((inp.u_f, inp.r_f), (a.u_f, a.r_f), s.theta_f, lag.tau_s, h);
+                s.x_f += dx;
+                s.y_f += dy;
+                s.theta_f += dth;
+                lag.actual.u_f = u;
+                lag.actual.r_f = r;
+            }
+            return;
+        }
         let refresh = self.periods % REFRESH_PERIODS == 0;
         self.periods = self.periods.wrapping_add(1);
         let mut csl = Self::start(self.heading_l, s.theta_l, refresh);
@@ -229,6 +294,42 @@ mod tests {
         let y = -u / r * (th1.cos() - th0.cos());
         assert!((s.x_l - x).abs() < 1e-12 && (s.y_l - y).abs() < 1e-12, "{} {}", s.x_l - x, s.y_l - y);
         assert!((s.theta_l - th1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn motor_lag_matches_a_fine_euler_integration_and_settles_on_the_command() {
+        // Reference: the lag and the unicycle together, by explicit Euler at a 1000× finer step.
+        let tau = 0.02;
+        let inp = Inputs { u_l: 0.8, r_l: -0.6, u_f: -0.3, r_f: 0.9 };
+        let start = State { x_l: 1.0, y_l: 0.5, theta_l: 0.3, x_f: 0.0, y_f: 0.0, theta_f: -0.2 };
+        let mut s = start;
+        let mut integ = Integrator::new(1).with_motor_lag(tau);
+        for _ in 0..200 {
+            integ.advance(&mut s, &inp, 1e-3);
+        }
+        let (mut r, mut v) = (start, Inputs::default());
+        let h = 1e-6;
+        for _ in 0..200_000 {
+            r.x_l += h * v.u_l * r.theta_l.cos();
+            r.y_l += h * v.u_l * r.theta_l.sin();
+            r.theta_l += h * v.r_l;
+            r.x_f += h * v.u_f * r.theta_f.cos();
+            r.y_f += h * v.u_f * r.theta_f.sin();
+            r.theta_f += h * v.r_f;
+            v.u_l += h / tau * (inp.u_l - v.u_l);
+            v.r_l += h / tau * (inp.r_l - v.r_l);
+            v.u_f += h / tau * (inp.u_f - v.u_f);
+            v.r_f += h / tau * (inp.r_f - v.r_f);
+        }
+        for (a, b) in [(s.x_l, r.x_l), (s.y_l, r.y_l), (s.theta_l, r.theta_l), (s.x_f, r.x_f), (s.theta_f, r.theta_f)] {
+            assert!((a - b).abs() < 2e-6, "{a} vs {b}");
+        }
+        // After 10 τ the actual speeds are the command to e⁻¹⁰.
+        let act = integ.actual(&inp);
+        assert!((act.u_l - 0.8).abs() < 0.8 * 5e-5 && (act.r_f - 0.9).abs() < 0.9 * 5e-5, "{act:?}");
+        // No lag: the robots move as commanded, on the unchanged path.
+        let plain = Integrator::new(1).with_motor_lag(0.0);
+        assert_eq!(plain.actual(&inp), inp);
     }
 
     #[test]

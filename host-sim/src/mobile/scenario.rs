@@ -23,6 +23,11 @@ pub struct PlantSection {
     pub natural_length_m: f64,
     /// L₀ − L at the contact's maximum compression; past it the run is flagged a contact failure (m).
     pub max_compression_m: f64,
+    /// τ of a first-order lag between each robot's commanded and actual wheel speeds (s); absent or
+    /// 0: none (the robots move exactly as commanded). Both wheels of both robots get the same τ, so
+    /// the lag acts on (u, r) alike (the wheel speeds are linear in them).
+    #[serde(default)]
+    pub motor_lag_s: f64,
 }
 
 /// `[initial]`: the thesis's initial configuration (x_l, y_l, φ_l, θ, F, T).
@@ -265,6 +270,9 @@ impl Scenario {
         }
         if p.max_compression_m >= p.natural_length_m {
             return bad("plant.max_compression_m", "must be below `plant.natural_length_m`".into());
+        }
+        if p.motor_lag_s != 0.0 {
+            in_range(origin, "plant.motor_lag_s", p.motor_lag_s, 1e-6, 10.0, "s")?;
         }
         let i = &self.initial;
         for (key, v) in

@@ -141,7 +141,7 @@ impl Simulation {
         let contact = Contact::from(&sc.plant);
         Ok(Simulation {
             contact,
-            integrator: Integrator::new(sc.sim.substeps),
+            integrator: Integrator::new(sc.sim.substeps).with_motor_lag(sc.plant.motor_lag_s),
             state: State::initial(&sc.initial, &contact),
             funnels: Funnels::new(&sc.follower),
             leader,
