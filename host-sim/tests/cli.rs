@@ -34,10 +34,11 @@ fn list_shows_every_shipped_scenario_on_one_line() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 17, "{text}");
+    assert_eq!(lines.len(), 20, "{text}");
     for name in [
         "a1-follower-manoeuvres.toml",
         "a5-closed-loop-backward-pos-1khz.toml",
+        "a5-closed-loop-backward-pos-robot.toml",
         "a8-closed-loop-tracking.toml",
         "a9-closed-loop-tracking-backward.toml",
         "b1-sinusoid-1d-baseline.toml",

@@ -8,14 +8,17 @@ use tacit_sim::output::metrics::Metrics;
 use tacit_sim::{LinkKind, Record, RunOptions, Scenario, Simulation};
 
 /// Every shipped Scenario A file name, without the extension.
-pub const MOBILE: [&str; 11] = [
+pub const MOBILE: [&str; 14] = [
     "a1-follower-manoeuvres",
     "a1-follower-manoeuvres-1khz",
+    "a1-follower-manoeuvres-robot",
     "a2-open-loop-forward",
     "a3-open-loop-backward",
     "a4-closed-loop-forward-pos",
     "a5-closed-loop-backward-pos",
     "a5-closed-loop-backward-pos-1khz",
+    "a5-closed-loop-backward-pos-robot",
+    "a5-closed-loop-backward-pos-robot-500hz",
     "a6-closed-loop-forward-neg",
     "a7-closed-loop-backward-neg",
     "a8-closed-loop-tracking",

@@ -299,9 +299,14 @@ fn robustness_study_is_reproducible_and_finds_limits() {
     for axis in Axis::ALL {
         let row: Vec<_> = p1.iter().filter(|p| p.axis == axis).collect();
         assert_eq!(row.len(), axis.grid().len());
-        assert!(row[0].value == 0.0 && row[0].claims.iter().all(|c| c.1), "{axis:?}: clean run fails {:?}", row[0]);
         assert!(row.iter().all(|p| p.error.is_none()), "{row:?}");
         assert!(row.last().unwrap().claims.iter().any(|c| !c.1), "{axis:?}: nothing breaks at the top of the grid");
+        if let Axis::NoiseAtLatency(_) = axis {
+            // Latency alone already breaks this file's funnel: the combined axes fail at σ = 0.
+            assert!(row[0].value == 0.0 && !row[0].claims[0].1, "{axis:?}: {:?}", row[0]);
+        } else {
+            assert!(row[0].value == 0.0 && row[0].claims.iter().all(|c| c.1), "{axis:?}: clean run fails {:?}", row[0]);
+        }
     }
     // The funnel is the most fragile claim: one tick of latency already breaks it at 1 kHz.
     let l = limits(&p1, &a5.claim_names());
@@ -309,4 +314,28 @@ fn robustness_study_is_reproducible_and_finds_limits() {
     let b1 = Subject::load(&tacit_sim::default_scenario_dir().join("manipulator/b1-sinusoid-1d.toml")).unwrap();
     let pb = study(&b1, 1, || {});
     assert!(pb.iter().filter(|p| p.value == 0.0).all(|p| p.claims.iter().all(|c| c.1)), "{pb:?}");
+}
+
+/// Issue 18's bar for the robot-grade files: with their 20 ms motor lag, every claim holds with white
+/// force noise of σ = 0.5 N (0.25 N·m on the torque) and both robots' frames 2 ticks late, and at
+/// every smaller σ of the grid. A scripted leader's third claim is the contact's, not a goal's.
+#[test]
+fn robot_grade_files_keep_every_claim_with_noise_latency_and_motor_lag_at_once() {
+    use tacit_sim::commands::robustness::{limits, study, Axis, Subject};
+    for name in
+        ["a5-closed-loop-backward-pos-robot", "a5-closed-loop-backward-pos-robot-500hz", "a1-follower-manoeuvres-robot"]
+    {
+        let sc = load(name);
+        assert_eq!(sc.plant.motor_lag_s, 0.02, "{name}");
+        let subject = Subject::load(&scenario_path(name)).unwrap();
+        let points = study(&subject, 1, || {});
+        let claims = subject.claim_names();
+        let (_, per_claim) = limits(&points, &claims).into_iter().find(|(a, _)| *a == Axis::NoiseAtLatency(2)).unwrap();
+        for (claim, (last, all)) in claims.iter().zip(per_claim) {
+            assert!(all || last.is_some_and(|v| v >= 0.5), "{name}: `{claim}` holds only up to σ = {last:?}");
+        }
+        if name.starts_with("a1") {
+            assert_eq!(claims[2], "contact intact");
+        }
+    }
 }

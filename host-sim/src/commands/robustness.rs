@@ -1,13 +1,17 @@
 //! `tacit robustness`: how much of each fault a scenario survives.
 //!
-//! One axis at a time (the others clean), it sweeps a fault's intensity over a fixed grid, runs every
+//! Along each axis it sweeps a fault's intensity over a fixed grid (the other faults clean), runs every
 //! point in parallel with a fixed seed, and reports for each claim the largest intensity at which it
 //! still holds (with every smaller intensity holding too):
-//! - **noise**: white noise of σ on the force sensors (Scenario A: the follower's force in N and its
-//!   torque in N·m, same σ; B1: both wrists, N);
+//! - **noise**: white noise on the force sensors (Scenario A: σ N on the follower's force and σ/2 N·m
+//!   on its torque, the ratio of a typical six-axis sensor's; B1: σ N on both wrists);
 //! - **latency**: both robots' sensor frames delayed by N ticks;
 //! - **drops**: each sensor frame of both robots lost with probability p (single-frame drops);
-//! - **corruption**: each byte of both robots' sensor frames bit-flipped with probability p, over `bytes`.
+//! - **corruption**: each byte of both robots' sensor frames bit-flipped with probability p, over `bytes`;
+//! - **noise with latency**: the noise axis again, with both robots' frames 2 (then 5) ticks late: the
+//!   faults a robot has at once.
+//!
+//! The file's own `[faults]` are replaced by each point's; its `[plant]` (a motor lag, say) stays.
 
 use crate::link::faults::{Faults, RobotFaults, SensorFault};
 use crate::manip_1d::pair::ManipScenario;
@@ -25,24 +29,33 @@ pub enum Axis {
     Latency,
     Drops,
     Corruption,
+    /// Noise, with both robots' sensor frames this many ticks late.
+    NoiseAtLatency(u32),
 }
 
 impl Axis {
-    pub const ALL: [Axis; 4] = [Axis::Noise, Axis::Latency, Axis::Drops, Axis::Corruption];
+    pub const ALL: [Axis; 6] =
+        [Axis::Noise, Axis::Latency, Axis::Drops, Axis::Corruption, Axis::NoiseAtLatency(2), Axis::NoiseAtLatency(5)];
 
-    pub fn name(self) -> &'static str {
+    pub fn name(self) -> String {
         match self {
-            Axis::Noise => "noise σ",
-            Axis::Latency => "latency (ticks)",
-            Axis::Drops => "drop probability",
-            Axis::Corruption => "corruption (per byte)",
+            Axis::Noise => "noise σ".into(),
+            Axis::Latency => "latency (ticks)".into(),
+            Axis::Drops => "drop probability".into(),
+            Axis::Corruption => "corruption (per byte)".into(),
+            Axis::NoiseAtLatency(n) => format!("noise σ, {n} ticks late"),
         }
+    }
+
+    /// Its place in [`Axis::ALL`], for sorting.
+    pub fn index(self) -> usize {
+        Axis::ALL.iter().position(|&a| a == self).unwrap_or(Axis::ALL.len())
     }
 
     /// The grid, clean first.
     pub fn grid(self) -> &'static [f64] {
         match self {
-            Axis::Noise => &[0.0, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0],
+            Axis::Noise | Axis::NoiseAtLatency(_) => &[0.0, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0],
             Axis::Latency => &[0.0, 1.0, 2.0, 3.0, 5.0, 8.0, 13.0, 20.0],
             Axis::Drops => &[0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9],
             Axis::Corruption => &[0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1],
@@ -50,19 +63,26 @@ impl Axis {
     }
 }
 
-fn noise(channel: &str, sigma: f64) -> SensorFault {
-    SensorFault { noise_sigma: sigma, ..SensorFault::on(channel) }
+/// The noise of σ (in the first channel's units) on each of `channels`, each with its scale:
+/// Scenario A's torque channel gets σ/2.
+fn noise(channels: &[(&str, f64)], sigma: f64) -> Vec<SensorFault> {
+    channels.iter().map(|&(c, scale)| SensorFault { noise_sigma: sigma * scale, ..SensorFault::on(c) }).collect()
 }
 
-/// Both robots' faults for one grid point; `channels` are (leader, follower) force channels.
-fn faults(axis: Axis, v: f64, seed: u64, channels: (&[&str], &[&str])) -> Faults {
-    let robot = |chans: &[&str]| {
+/// Both robots' faults for one grid point; `channels` are (leader, follower) force channels with
+/// their noise scales.
+fn faults(axis: Axis, v: f64, seed: u64, channels: (&[(&str, f64)], &[(&str, f64)])) -> Faults {
+    let robot = |chans: &[(&str, f64)]| {
         let mut f = RobotFaults::default();
         match axis {
-            Axis::Noise => f.sensor = chans.iter().map(|c| noise(c, v)).collect(),
+            Axis::Noise => f.sensor = noise(chans, v),
             Axis::Latency => f.latency_ticks = v as u32,
             Axis::Drops => f.drop_probability = v,
             Axis::Corruption => f.bit_flip_per_byte = v,
+            Axis::NoiseAtLatency(n) => {
+                f.sensor = noise(chans, v);
+                f.latency_ticks = n;
+            }
         }
         f
     };
@@ -108,6 +128,10 @@ impl Subject {
     /// The claims this family reports, in order.
     pub fn claim_names(&self) -> Vec<&'static str> {
         match self {
+            // A scripted leader has no goal to converge to: its third claim is the contact's.
+            Subject::A(s) if matches!(s.leader, tacit_controllers::LeaderParams::Scripted(_)) => {
+                vec!["funnel kept", "φ_l bounded", "contact intact"]
+            }
             Subject::A(_) => vec!["funnel kept", "φ_l bounded", "converged"],
             Subject::B1(_) => vec!["estimation within ρ", "bounded", "tracking converged"],
         }
@@ -119,12 +143,12 @@ impl Subject {
         let result = match self {
             Subject::A(sc) => {
                 let mut sc = sc.clone();
-                sc.faults = Some(faults(axis, v, seed, (&[], &["force_n", "torque_nm"])));
+                sc.faults = Some(faults(axis, v, seed, (&[], &[("force_n", 1.0), ("torque_nm", 0.5)])));
                 run_a(&sc, link)
             }
             Subject::B1(sc) => {
                 let mut sc = sc.clone();
-                sc.faults = Some(faults(axis, v, seed, (&["force_n"], &["force_n"])));
+                sc.faults = Some(faults(axis, v, seed, (&[("force_n", 1.0)], &[("force_n", 1.0)])));
                 run_b1(&sc, link)
             }
         };
@@ -153,7 +177,9 @@ fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
             f.z1_m.abs() <= tol && f.theta_rad.abs() < 0.05 && f.phi_l_rad.abs() < 0.05
         }
         tacit_controllers::LeaderParams::Tracking(_) => m.tracking.as_ref().is_some_and(|t| t.settled()),
-        _ => f.leader_distance_m < 0.1,
+        tacit_controllers::LeaderParams::OpenLoop(_) => f.leader_distance_m < 0.1,
+        // No goal: the claim is the contact's alone (see `claim_names`).
+        tacit_controllers::LeaderParams::Scripted(_) => true,
     };
     Ok(vec![
         m.funnel_violations_after_first == 0,
@@ -183,7 +209,7 @@ pub fn study(subject: &Subject, seed: u64, tick: impl Fn() + Sync) -> Vec<Point>
         })
         .collect();
     points.sort_by(|x, y| {
-        (x.axis as u8, x.value).partial_cmp(&(y.axis as u8, y.value)).unwrap_or(std::cmp::Ordering::Equal)
+        (x.axis.index(), x.value).partial_cmp(&(y.axis.index(), y.value)).unwrap_or(std::cmp::Ordering::Equal)
     });
     points
 }
@@ -224,7 +250,8 @@ fn show(axis: Axis, v: f64) -> String {
     }
 }
 
-/// The markdown table: the largest intensity at which each claim still holds.
+/// The markdown table: the largest intensity at which each claim still holds. "fails with no fault":
+/// the claim fails at the axis's clean point (for the noise-with-latency axes, latency alone breaks it).
 pub fn table(subject: &Subject, points: &[Point]) -> String {
     let claims = subject.claim_names();
     let mut md = format!("| {} | ", subject.name());
@@ -238,7 +265,7 @@ pub fn table(subject: &Subject, points: &[Point]) -> String {
             let cell = match (last, all) {
                 (_, true) => format!("≥ {} (whole grid)", show(axis, *axis.grid().last().unwrap_or(&0.0))),
                 (Some(v), false) => show(axis, v),
-                (None, false) => "fails clean".to_string(),
+                (None, false) => "fails with no fault".to_string(),
             };
             md += &format!(" {cell} |");
         }
@@ -258,7 +285,7 @@ pub fn write(dir: &Path, subject: &Subject, points: &[Point]) -> Result<Vec<std:
     header.push("error".into());
     w.write_record(&header)?;
     for p in points {
-        let mut row = vec![format!("{:?}", p.axis), p.value.to_string()];
+        let mut row = vec![p.axis.name(), p.value.to_string()];
         row.extend(p.claims.iter().map(|c| c.1.to_string()));
         row.push(p.error.clone().unwrap_or_default());
         w.write_record(&row)?;
@@ -273,10 +300,10 @@ pub fn write(dir: &Path, subject: &Subject, points: &[Point]) -> Result<Vec<std:
 /// `robustness.png`: per swept fault, which claims hold (green) or fail (red) at each intensity.
 pub fn write_figure(dir: &Path, title: &str, claims: &[&str], points: &[Point]) -> Result<PathBuf> {
     crate::output::plot::ensure_font()?;
-    crate::output::plot::png(dir, "robustness.png", (1200, 720), |root| {
+    crate::output::plot::png(dir, "robustness.png", (1200, 1050), |root| {
         let root =
             root.titled(&format!("{title}: which claims hold under each fault"), (crate::output::plot::FONT, 22))?;
-        for (area, axis) in root.split_evenly((2, 2)).iter().zip(Axis::ALL) {
+        for (area, axis) in root.split_evenly((3, 2)).iter().zip(Axis::ALL) {
             let row: Vec<&Point> = points.iter().filter(|p| p.axis == axis).collect();
             let n = row.len().max(1);
             let mut chart = plotters::prelude::ChartBuilder::on(area)
