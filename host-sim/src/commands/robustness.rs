@@ -63,16 +63,19 @@ impl Axis {
     }
 }
 
+/// Sensor channels with their noise scales: channel (name, σ multiplier).
+type Channels<'a> = &'a [(&'a str, f64)];
+
 /// The noise of σ (in the first channel's units) on each of `channels`, each with its scale:
 /// Scenario A's torque channel gets σ/2.
-fn noise(channels: &[(&str, f64)], sigma: f64) -> Vec<SensorFault> {
+fn noise(channels: Channels, sigma: f64) -> Vec<SensorFault> {
     channels.iter().map(|&(c, scale)| SensorFault { noise_sigma: sigma * scale, ..SensorFault::on(c) }).collect()
 }
 
 /// Both robots' faults for one grid point; `channels` are (leader, follower) force channels with
 /// their noise scales.
-fn faults(axis: Axis, v: f64, seed: u64, channels: (&[(&str, f64)], &[(&str, f64)])) -> Faults {
-    let robot = |chans: &[(&str, f64)]| {
+fn faults(axis: Axis, v: f64, seed: u64, channels: (Channels, Channels)) -> Faults {
+    let robot = |chans: Channels| {
         let mut f = RobotFaults::default();
         match axis {
             Axis::Noise => f.sensor = noise(chans, v),
