@@ -226,6 +226,20 @@ fn the_studies_show_what_their_claims_say() {
     for s in est.panels[0].series.iter().filter(|s| s.label.starts_with("PPC")) {
         assert!(s.ys().all(|y| y < base), "{}", s.label);
     }
+    // Study 4: the shipped robot tuning (k_f = 0.5, ρ_f,∞ = 10 N) is drawn as holding with the noise at
+    // 2 ticks; at 2 ticks nothing below the estimate's curve at k_f = 0.5 holds, and the 2-tick limit
+    // is below the no-delay one.
+    let robot = r.figures().find(|f| f.slug == "study-robot").unwrap();
+    let two = robot.panels.iter().find(|p| p.title.starts_with("2 ticks late")).unwrap();
+    let noisy = two.series.iter().find(|s| s.label.starts_with("holds, also at σ = 0.5")).unwrap();
+    assert!(noisy.points.contains(&(0.5, 10.0)), "{noisy:?}");
+    let curve = two.series.iter().find(|s| s.label.starts_with("estimate")).unwrap();
+    let rho_min = curve.points.iter().min_by(|a, b| (a.0 - 0.5).abs().total_cmp(&(b.0 - 0.5).abs())).unwrap().1;
+    for s in two.series.iter().filter(|s| s.label.starts_with("holds")) {
+        assert!(s.points.iter().filter(|p| p.0 == 0.5).all(|p| p.1 >= 0.8 * rho_min), "{s:?} vs {rho_min}");
+    }
+    let limit = |title: &str| title.rsplit("p* = ").next().and_then(|v| v.parse::<f64>().ok()).unwrap();
+    assert!(limit(&two.title) < limit(&robot.panels[0].title), "{} vs {}", two.title, robot.panels[0].title);
 }
 
 #[test]

@@ -5,6 +5,7 @@ pub mod beyond;
 mod beyond_sections;
 pub mod gallery;
 mod html;
+pub mod robot_study;
 pub mod studies;
 mod study_sections;
 pub mod thesis;

@@ -23,6 +23,8 @@ pub struct Grids {
     /// Study 3: ρ_∞ (m) and the estimator gain k (m/s).
     pub rho_inf: Vec<f64>,
     pub gain: Vec<f64>,
+    /// Study 4: the robot-grade funnel over (k_f, ρ_f,∞, latency, noise).
+    pub robot: super::robot_study::RobotGrid,
 }
 
 impl Grids {
@@ -36,6 +38,7 @@ impl Grids {
             theta: vec![-0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6],
             rho_inf: vec![0.002, 0.005, 0.01, 0.02, 0.05],
             gain: vec![0.1, 0.25, 0.5, 1.0],
+            robot: super::robot_study::RobotGrid::full(),
         }
     }
 
@@ -50,6 +53,7 @@ impl Grids {
             theta: vec![-0.3, 0.3],
             rho_inf: vec![0.005, 0.02],
             gain: vec![0.25, 1.0],
+            robot: super::robot_study::RobotGrid::quick(),
         }
     }
 
@@ -59,7 +63,7 @@ impl Grids {
         let bisect = 2.0 + ((RATE_HI / RATE_LO).ln() / self.rate_ratio.ln()).log2().ceil();
         let roa = 4 * self.x.len() * self.y.len() * self.theta.len();
         let b1 = self.rho_inf.len() * self.gain.len();
-        (cells * bisect) as u64 + roa as u64 + b1 as u64
+        (cells * bisect) as u64 + roa as u64 + b1 as u64 + self.robot.runs()
     }
 }
 

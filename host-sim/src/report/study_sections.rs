@@ -1,6 +1,7 @@
 //! The report's section of the three studies (control rate, region of attraction, B1 estimator):
 //! their claims, appended to the table, and their tables and figures.
 
+use super::robot_study;
 use super::studies::{self, Grids};
 use super::thesis::ThesisRuns;
 use super::thesis::{MANIP_FILES, MOBILE_FILES};
@@ -100,25 +101,136 @@ pub fn studies(runs: &ThesisRuns, grids: &Grids, claims: &mut Vec<Row>, tick: &(
                 ),
             },
             Claim {
-                text: "in every cell its error is below the linear baseline's".into(),
-                holds: est.iter().all(|c| c.tail_e_est < baseline),
+                text: "in every cell that did not diverge, its error is below the linear baseline's".into(),
+                // A diverged run has no last quarter to measure (NaN): it is named, not compared.
+                holds: est.iter().filter(|c| !c.diverged).all(|c| c.tail_e_est < baseline),
                 measured: format!(
-                    "worst PPC {:.4} m, baseline {baseline:.4} m",
-                    est.iter().map(|c| c.tail_e_est).fold(0.0, f64::max)
+                    "worst PPC {:.4} m, baseline {baseline:.4} m; diverged: {}",
+                    est.iter().filter(|c| !c.diverged).map(|c| c.tail_e_est).fold(0.0, f64::max),
+                    {
+                        let d: Vec<String> = est
+                            .iter()
+                            .filter(|c| c.diverged)
+                            .map(|c| format!("ρ_∞ = {}, k = {}", c.rho_inf, c.gain))
+                            .collect();
+                        if d.is_empty() {
+                            "none".to_string()
+                        } else {
+                            d.join("; ")
+                        }
+                    }
                 ),
             },
         ],
     ));
+    let (robot_text, robot_origin) = read(ROBOT_FILE)?;
+    let (robot_base, robot_cells) = robot_study::robot_study(&robot_text, &robot_origin, &grids.robot, tick)?;
+    claims.extend(rows("study 4", "study 4", robot_claims(&robot_cells)));
+    let mut prose = studies_prose(&cells, &attraction, &est, baseline);
+    prose.push_str(&robot_prose(&robot_base, &robot_cells, &grids.robot));
     Ok(Section {
         title: "Studies".into(),
-        prose: studies_prose(&cells, &attraction, &est, baseline),
+        prose,
         figures: vec![
             studies::rate_figure(&cells, &grids.rho_f_inf),
             studies::attraction_figure(&attraction),
             studies::estimator_figure(&est, &grids.gain, baseline),
+            robot_study::robot_figure(&robot_base, &robot_cells, &grids.robot)?,
         ],
         strip: false,
     })
+}
+
+/// The robot-grade A5 file study 4 runs on.
+const ROBOT_FILE: &str = "mobile/a5-closed-loop-backward-pos-robot.toml";
+
+/// Below this k_f (m/s) the follower saturates at the start of A5 and the estimate does not apply.
+const SATURATION_K_F: f64 = 0.3;
+
+/// The shipped tuning's point of study 4.
+const ROBOT_TUNING: (f64, f64) = (0.5, 10.0);
+
+/// Study 4's claims: the shipped tuning holds at the robot's faults, and how often the estimate
+/// predicts the outcome.
+fn robot_claims(cells: &[robot_study::RobotCell]) -> Vec<Claim> {
+    let (k_f, rho) = ROBOT_TUNING;
+    let shipped = cells.iter().find(|c| c.k_f == k_f && c.rho_f_inf == rho && c.latency == 2 && c.sigma == 0.5);
+    let agree = |sigma: f64| {
+        let mine: Vec<_> = cells.iter().filter(|c| c.sigma == sigma).collect();
+        (mine.iter().filter(|c| c.predicted() == c.funnel).count(), mine.len())
+    };
+    let (clean_ok, clean_n) = agree(0.0);
+    // Where the estimate says stable and the run broke: the cases a user would be misled by.
+    let misled: Vec<&robot_study::RobotCell> =
+        cells.iter().filter(|c| c.sigma == 0.0 && c.predicted() && !c.funnel).collect();
+    vec![
+        Claim {
+            text: format!(
+                "the robot tuning (k_f = {k_f} m/s, ρ_f,∞ = {rho} N) keeps the funnel and every claim with σ = 0.5 N, \
+                 2 ticks of latency and the 20 ms motor lag"
+            ),
+            holds: shipped.is_some_and(|c| c.funnel && c.all_claims),
+            measured: shipped.map_or("not in the grid".into(), |c| {
+                format!("funnel {}, claims {}, a·T = {:.3} < p* = {:.3}", c.funnel, c.all_claims, c.a_t, c.limit)
+            }),
+        },
+        Claim {
+            text: format!(
+                "with no noise, every cell with k_f ≥ {SATURATION_K_F} m/s that the estimate a·T < p*(n, τ/T) predicts \
+                 to hold keeps its funnel (below, the follower saturates at k_f × 14.56 m/s in the first 0.1 s, which the \
+                 linear estimate does not model)"
+            ),
+            holds: clean_n > 0 && misled.iter().all(|c| c.k_f < SATURATION_K_F),
+            measured: format!(
+                "the estimate agrees with {clean_ok} of {clean_n} cells; predicted to hold but broke: {}",
+                if misled.is_empty() {
+                    "none".to_string()
+                } else {
+                    misled
+                        .iter()
+                        .map(|c| format!("k_f = {}, ρ = {} N, {} ticks", c.k_f, c.rho_f_inf, c.latency))
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                }
+            ),
+        },
+    ]
+}
+
+fn robot_prose(
+    base: &robot_study::RobotBase,
+    cells: &[robot_study::RobotCell],
+    grid: &robot_study::RobotGrid,
+) -> String {
+    let mut s = format!(
+        "<h3>4. A robot's sensors: noise, latency and motor lag</h3><p>The robot-grade A5 file at {:.0} Hz with its \
+         τ = {:.0} ms motor lag; each cell replaces its faults with σ N of white noise on the force (σ/2 N·m on the \
+         torque) and both robots' frames n ticks late. Each entry is the smallest ρ_f,∞ (N) of the grid from which \
+         the funnel held at every larger ρ_f,∞ too (— : at none), then the estimate's smallest ρ_f,∞ where \
+         a·T = p*(n, τ/T). Read a tuning off it: pick your sensor's σ and your loop's latency, then a (k_f, ρ_f,∞) \
+         at or above the entry.</p><table><tr><th>n (ticks)</th><th>p*</th><th>σ (N)</th>",
+        1.0 / base.dt,
+        base.lag_periods * base.dt * 1e3
+    );
+    for k in &grid.k_f {
+        let _ = write!(s, "<th>k_f = {k}</th>");
+    }
+    s.push_str("</tr>");
+    for &n in &grid.latency {
+        let limit = cells.iter().find(|c| c.latency == n).map_or(0.0, |c| c.limit);
+        for &sigma in &grid.noise {
+            let _ = write!(s, "<tr><td>{n}</td><td>{limit:.3}</td><td>{sigma}</td>");
+            for &k in &grid.k_f {
+                let measured =
+                    robot_study::smallest_holding(cells, n, sigma, k).map_or("—".to_string(), |r| format!("{r}"));
+                let est = robot_study::rho_min(base.stiffness, k, base.peak_speed, base.dt, limit);
+                let _ = write!(s, "<td>{measured} (est. {est:.1})</td>");
+            }
+            s.push_str("</tr>");
+        }
+    }
+    s.push_str("</table>");
+    s
 }
 
 fn studies_prose(
