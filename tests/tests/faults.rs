@@ -337,5 +337,9 @@ fn robot_grade_files_keep_every_claim_with_noise_latency_and_motor_lag_at_once()
         if name.starts_with("a1") {
             assert_eq!(claims[2], "contact intact");
         }
+        // The README's table is this study's, verbatim.
+        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+        let table = tacit_sim::commands::robustness::table(&subject, &points);
+        assert!(readme.contains(&table), "README's robustness table for {name} differs from the study's:\n{table}");
     }
 }
