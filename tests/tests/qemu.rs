@@ -764,24 +764,29 @@ fn the_timer_driven_image_runs_its_periods_without_tick_frames() {
 }
 
 /// Free-running SIL (`tacit free-run`): A5 at 200 Hz for 2 s against the timer-driven images, the
-/// host pacing the plant in real time. The timing is the host's and QEMU's, so nothing about it is
-/// asserted: only that both loops ran on their own clocks (commands on fresh frames from both, every
-/// reply decoded, periods accounted for), and the report is printed (`--nocapture`).
+/// host pacing the plant in real time, on the robot-grade 500 Hz file (its noise applied, its
+/// simulated latency replaced by the link's own). The timing is the host's and QEMU's, so nothing
+/// about it is asserted: only that both loops ran on their own clocks (commands on fresh frames from
+/// both, every reply decoded), that every period either sent its frame or withheld it (at most
+/// `IN_FLIGHT` unread), and the report is printed (`--nocapture`). The claims are printed, not
+/// asserted: they depend on the host's load (README, "Free-running SIL").
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn free_running_sil_reports_jitter_and_sensor_age() {
     use tacit_sim::commands::free_run;
-    let sc = load("a5-closed-loop-backward-pos-1khz").with_control_rate(200.0).unwrap();
+    let sc = load("a5-closed-loop-backward-pos-robot-500hz");
     let mut opts = options(None);
     opts.images = free_run::default_images();
-    let r = free_run::run(&sc, &opts, 2.0).unwrap();
-    println!("{}", free_run::describe(&r, 200.0));
-    assert_eq!(r.ticks, 400);
+    let r = free_run::run(&sc, &opts, 3.0).unwrap();
+    println!("{}", free_run::describe(&r, 500.0));
+    assert_eq!(r.ticks, 1500);
+    assert!(r.sensor_faults.as_ref().is_some_and(|f| !f.follower.sensor.is_empty() && f.follower.latency_ticks == 0));
     for (robot, t) in [("leader", &r.leader), ("follower", &r.follower)] {
         assert!(t.fresh > 0, "{robot}: no command on a fresh frame: {t:?}");
         // At most the one partial frame the configuration's reader may have left behind.
         assert!(t.undecoded_frames <= 1, "{robot}: {t:?}");
         assert!(t.commands >= t.fresh + t.held + t.link_lost, "{robot}: {t:?}");
         assert!(t.min_age_ms.is_finite() && t.max_age_ms >= t.median_age_ms, "{robot}: {t:?}");
+        assert_eq!(t.frames_sent + t.withheld_frames, r.ticks, "{robot}: {t:?}");
     }
 }

@@ -4,6 +4,7 @@
 //! that has arrived. Not deterministic: what it reports is the loop's timing (the commands' jitter,
 //! the sensor frames' age) and what the claims make of it.
 
+use crate::link::faults::{Faults, RobotFaults};
 use crate::link::free::{FreeRunning, Timing};
 use crate::link::qemu::QemuOptions;
 use crate::output::claim::Claim;
@@ -24,6 +25,14 @@ pub struct FreeRun {
     pub follower: Timing,
     /// Scenario A's claims on this run (informative: the timing is the host's and QEMU's).
     pub claims: Vec<Claim>,
+    /// The file's sensor faults that were applied (its latency and drops never are).
+    pub sensor_faults: Option<Faults>,
+}
+
+/// `f` with only its sensor-value faults: no simulated latency, drops, silences or byte damage.
+pub fn sensor_faults_only(f: &Faults) -> Faults {
+    let keep = |r: &RobotFaults| RobotFaults { sensor: r.sensor.clone(), ..RobotFaults::default() };
+    Faults { seed: f.seed, leader: keep(&f.leader), follower: keep(&f.follower) }
 }
 
 /// Where `cargo xtask firmware` puts the timer-driven images.
@@ -38,7 +47,14 @@ pub fn run(sc: &Scenario, qemu: &QemuOptions, seconds: f64) -> Result<FreeRun> {
     let leader = FreeRunning::<Leader>::spawn(qemu, "leader-timer", "leader")?;
     let follower = FreeRunning::<Follower>::spawn(qemu, "follower-timer", "follower")?;
     let (lo, fo) = (leader.observed(), follower.observed());
-    let mut sim = Simulation::with_links(&sc, Box::new(leader), Box::new(follower))?;
+    // The file's sensor faults (noise, bias, …) apply; its latency and drops do not: here the link's
+    // own timing is the latency, and it is what this run measures.
+    let faults = sc.faults.as_ref().map(sensor_faults_only);
+    let counts = crate::link::faults::Counts::default();
+    let rate = sc.sim.control_rate_hz;
+    let leader = crate::link::faults::wrap(Box::new(leader), faults.as_ref(), 0, rate, &counts);
+    let follower = crate::link::faults::wrap(Box::new(follower), faults.as_ref(), 1, rate, &counts);
+    let mut sim = Simulation::with_links(&sc, leader, follower)?;
     let mut metrics = Metrics::new(&sc);
     let period = Duration::from_secs_f64(1.0 / sc.sim.control_rate_hz);
     let start = Instant::now();
@@ -61,7 +77,15 @@ pub fn run(sc: &Scenario, qemu: &QemuOptions, seconds: f64) -> Result<FreeRun> {
     }
     let claims = crate::mobile::claims::all(&sc, &metrics);
     let (leader, follower) = (lo.borrow().timing(), fo.borrow().timing());
-    Ok(FreeRun { ticks, wall_s: start.elapsed().as_secs_f64(), late_periods: late, leader, follower, claims })
+    Ok(FreeRun {
+        ticks,
+        wall_s: start.elapsed().as_secs_f64(),
+        late_periods: late,
+        leader,
+        follower,
+        claims,
+        sensor_faults: faults,
+    })
 }
 
 /// The report, one line per robot.
@@ -71,7 +95,7 @@ pub fn describe(r: &FreeRun, rate_hz: f64) -> String {
         format!(
             "  {name}: {} commands ({} fresh, {} on a held frame, {} link lost), {} periods without one; \
              interval {:.3}–{:.3} ms (jitter {:.3} ms, period {period_ms:.3} ms); sensor age {:.3} / {:.3} / {:.3} ms \
-             (min / median / max); {} undecoded reply frames",
+             (min / median / max); {} frames withheld ({} already unread); {} undecoded reply frames",
             t.commands,
             t.fresh,
             t.held,
@@ -83,6 +107,8 @@ pub fn describe(r: &FreeRun, rate_hz: f64) -> String {
             t.min_age_ms,
             t.median_age_ms,
             t.max_age_ms,
+            t.withheld_frames,
+            crate::link::free::IN_FLIGHT,
             t.undecoded_frames
         )
     };
@@ -94,6 +120,16 @@ pub fn describe(r: &FreeRun, rate_hz: f64) -> String {
         line("leader", &r.leader),
         line("follower", &r.follower)
     );
+    match &r.sensor_faults {
+        Some(f) if !(f.leader.is_clean() && f.follower.is_clean()) => s.push_str(
+            "\n  the file's sensor faults were applied (noise, bias, …); its simulated latency and drops were not: \
+             the link's own timing stands in for them",
+        ),
+        Some(_) => s.push_str(
+            "\n  the file's [faults] hold no sensor faults; its simulated latency and drops were not applied",
+        ),
+        None => {}
+    }
     for c in &r.claims {
         s.push_str(&format!("\n  [{}] {}: {}", if c.holds { "holds" } else { "FAILS" }, c.text, c.measured));
     }

@@ -5,6 +5,12 @@
 //! the newest command that has arrived (the one an actuator would be holding), so the plant sees the
 //! loop's real latency. Every command's arrival and the age of the sensor frame it was computed on
 //! (the frame's sequence number comes back in the reply) are recorded for [`FreeRunning::timing`].
+//!
+//! A robot reads its own sensors, which are never queued; here they come over an emulated UART that
+//! can fall behind (QEMU delivers one byte per receive interrupt), and a queue that grows faster than
+//! it drains would make every later frame older without bound. So the host keeps at most
+//! [`IN_FLIGHT`] frames ahead of the newest one a reply says the image used, and withholds (and
+//! counts) a period's frame past that, as a sensor bus that always offers the newest sample would.
 
 use crate::link::qemu::{QemuOptions, QemuTransport};
 use crate::link::{Framed, LinkError, RobotLink};
@@ -20,6 +26,13 @@ use tacit_controllers::{Configure, Controller, Mode, Reply};
 
 /// Sensor frames kept for the age lookup (a reply older than this many frames counts as lost).
 const SENT_KEPT: usize = 4096;
+
+/// Frames the host lets be in flight beyond the newest one the image has used.
+pub const IN_FLIGHT: u32 = 3;
+
+/// Periods in a row a frame may be withheld: past them one is sent anyway (the image's replies may
+/// have stopped, and then only a frame can tell).
+const WITHHELD_MAX: u32 = 50;
 
 /// What the timing of one robot's commands was.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
@@ -43,6 +56,10 @@ pub struct Timing {
     pub periods_without_command: u64,
     /// Reply bytes that did not decode (the first, partial frame after the configuration, or damage).
     pub undecoded_frames: u64,
+    /// Sensor frames sent, and periods whose frame the host withheld because [`IN_FLIGHT`] frames
+    /// were already unread: together, one per period.
+    pub frames_sent: u64,
+    pub withheld_frames: u64,
 }
 
 /// The raw observations behind a [`Timing`], shared with whoever runs the link.
@@ -77,6 +94,10 @@ pub struct FreeRunning<C: Controller> {
     sent: VecDeque<(u32, Instant)>,
     last: Option<C::Command>,
     last_arrival: Option<Instant>,
+    /// The newest sensor frame a reply said the image used.
+    used: Option<u32>,
+    /// Frames withheld in a row.
+    withheld_run: u32,
     seen: Rc<RefCell<Observed>>,
 }
 
@@ -100,6 +121,8 @@ where
             sent: VecDeque::with_capacity(SENT_KEPT),
             last: None,
             last_arrival: None,
+            used: None,
+            withheld_run: 0,
             seen: Rc::default(),
         })
     }
@@ -156,6 +179,10 @@ where
         }
         if let Some(&(_, at)) = self.sent.iter().rev().find(|(s, _)| *s == seq) {
             seen.ages.push(ms(now - at));
+            // Only a frame this link sent moves it (serial-number order: the newest wins).
+            if self.used.is_none_or(|u| seq.wrapping_sub(u) < u32::MAX / 2) {
+                self.used = Some(seq);
+            }
         }
         self.last = Some(c);
     }
@@ -188,6 +215,19 @@ where
     }
 
     fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError> {
+        // Frames sent after the newest one used: unread, or in the emulated UART.
+        let first_sent = self.sent.front().map(|&(s, _)| s);
+        let unread = match (self.used, first_sent) {
+            (Some(u), _) => self.seq.wrapping_sub(u).saturating_sub(1),
+            (None, Some(f)) => self.seq.wrapping_sub(f),
+            (None, None) => 0,
+        };
+        if unread >= IN_FLIGHT && self.withheld_run < WITHHELD_MAX {
+            self.withheld_run += 1;
+            self.seen.borrow_mut().timing.withheld_frames += 1;
+            return Ok(());
+        }
+        self.withheld_run = 0;
         let robot = self.robot;
         let msg = ToRobot::<C::Params, C::Sensors>::Sensors(*sensors);
         let n = self.encoder.encode(self.seq, &msg, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })?;
@@ -197,6 +237,7 @@ where
             self.sent.pop_front();
         }
         self.sent.push_back((self.seq, Instant::now()));
+        self.seen.borrow_mut().timing.frames_sent += 1;
         self.seq = self.seq.wrapping_add(1);
         Ok(())
     }
