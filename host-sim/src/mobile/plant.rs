@@ -164,25 +164,30 @@ pub struct MotorLag {
 /// One unicycle's step over `h` with its actual speeds (u₀, r₀) lagging towards the held command
 /// (u_c, r_c) with time constant τ. The lag is solved exactly, u(t) = u_c + (u₀ − u_c)·e^{−t/τ} and
 /// θ(t) = θ₀ + r_c·t + (r₀ − r_c)·τ·(1 − e^{−t/τ}); the position, whose rate u(t)·(cos θ(t), sin θ(t))
-/// then depends on t alone, is RK4's (Simpson's) quadrature of it. Returns (Δx, Δy, Δθ, u(h), r(h)).
-fn lagged_unicycle(cmd: (f64, f64), now: (f64, f64), theta0: f64, tau: f64, h: f64) -> (f64, f64, f64, f64, f64) {
-    let (uc, rc) = cmd;
-    let (u0, r0) = now;
+/// then depends on t alone, is RK4's (Simpson's) quadrature of it. Updates the pose (x, y, θ) and the
+/// actual speeds (u, r) in place.
+fn lagged_unicycle(
+    (uc, rc): (f64, f64),
+    (u, r): (&mut f64, &mut f64),
+    (x, y, theta): (&mut f64, &mut f64, &mut f64),
+    tau: f64,
+    h: f64,
+) {
+    let (u0, r0) = (*u, *r);
     let at = |t: f64| {
         let decay = (-t / tau).exp();
-        let u = uc + (u0 - uc) * decay;
-        let r = rc + (r0 - rc) * decay;
-        let dth = rc * t + (r0 - rc) * tau * (1.0 - decay);
-        (u, r, dth)
+        (uc + (u0 - uc) * decay, rc + (r0 - rc) * decay, rc * t + (r0 - rc) * tau * (1.0 - decay))
     };
-    let (ua, _, _) = at(0.0);
     let (um, _, thm) = at(0.5 * h);
     let (ue, re, the) = at(h);
-    let (s0, c0) = theta0.sin_cos();
-    let (sm, cm) = (theta0 + thm).sin_cos();
-    let (se, ce) = (theta0 + the).sin_cos();
+    let (s0, c0) = theta.sin_cos();
+    let (sm, cm) = (*theta + thm).sin_cos();
+    let (se, ce) = (*theta + the).sin_cos();
     let k = h / 6.0;
-    (k * (ua * c0 + 4.0 * um * cm + ue * ce), k * (ua * s0 + 4.0 * um * sm + ue * se), the, ue, re)
+    *x += k * (u0 * c0 + 4.0 * um * cm + ue * ce);
+    *y += k * (u0 * s0 + 4.0 * um * sm + ue * se);
+    *theta += the;
+    (*u, *r) = (ue, re);
 }
 
 /// Integrates the plant with RK4, `substeps` steps per control period.
@@ -237,20 +242,11 @@ impl Integrator {
     pub fn advance(&mut self, s: &mut State, inp: &Inputs, dt: f64) {
         let h = dt / self.substeps as f64;
         if let Some(lag) = self.lag.as_mut() {
+            let tau = lag.tau_s;
+            let a = &mut lag.actual;
             for _ in 0..self.substeps {
-                let a = lag.actual;
-                let (dx, dy, dth, u, r) = lagged_unicycle((inp.u_l, inp.r_l), (a.u_l, a.r_l), s.theta_l, lag.tau_s, h);
-                s.x_l += dx;
-                s.y_l += dy;
-                s.theta_l += dth;
-                lag.actual.u_l = u;
-                lag.actual.r_l = r;
-                let (dx, dy, dth, u, r) = lagged_unicycle((inp.u_f, inp.r_f), (a.u_f, a.r_f), s.theta_f, lag.tau_s, h);
-                s.x_f += dx;
-                s.y_f += dy;
-                s.theta_f += dth;
-                lag.actual.u_f = u;
-                lag.actual.r_f = r;
+                lagged_unicycle((inp.u_l, inp.r_l), (&mut a.u_l, &mut a.r_l), (&mut s.x_l, &mut s.y_l, &mut s.theta_l), tau, h);
+                lagged_unicycle((inp.u_f, inp.r_f), (&mut a.u_f, &mut a.r_f), (&mut s.x_f, &mut s.y_f, &mut s.theta_f), tau, h);
             }
             return;
         }
