@@ -245,8 +245,20 @@ impl Integrator {
             let tau = lag.tau_s;
             let a = &mut lag.actual;
             for _ in 0..self.substeps {
-                lagged_unicycle((inp.u_l, inp.r_l), (&mut a.u_l, &mut a.r_l), (&mut s.x_l, &mut s.y_l, &mut s.theta_l), tau, h);
-                lagged_unicycle((inp.u_f, inp.r_f), (&mut a.u_f, &mut a.r_f), (&mut s.x_f, &mut s.y_f, &mut s.theta_f), tau, h);
+                lagged_unicycle(
+                    (inp.u_l, inp.r_l),
+                    (&mut a.u_l, &mut a.r_l),
+                    (&mut s.x_l, &mut s.y_l, &mut s.theta_l),
+                    tau,
+                    h,
+                );
+                lagged_unicycle(
+                    (inp.u_f, inp.r_f),
+                    (&mut a.u_f, &mut a.r_f),
+                    (&mut s.x_f, &mut s.y_f, &mut s.theta_f),
+                    tau,
+                    h,
+                );
             }
             return;
         }
