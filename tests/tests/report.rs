@@ -371,3 +371,62 @@ fn the_tracking_study_judges_every_cell_and_the_readme_states_its_ranges() {
         assert_eq!(f.panels.len(), TRACKING_PARAMS.len());
     }
 }
+
+/// Every claim of the report says what was measured, in figures a reader can take in: no empty cell,
+/// no `Some(…)`/`None`, no negative zero, no decimal of more than 4 significant digits; and no claim
+/// cites a document that is not in the repository.
+#[test]
+fn every_claim_shows_its_measured_value_cleanly() {
+    let r = report();
+    // The decimal numbers of a text ("2.5", "-0.0001", "1.00e-3"), each as (mantissa digits, text).
+    fn decimals(text: &str) -> Vec<(usize, String)> {
+        let mut out = Vec::new();
+        let b = text.as_bytes();
+        let mut i = 0;
+        while i < b.len() {
+            if b[i].is_ascii_digit() && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_')) {
+                let start = if i > 0 && b[i - 1] == b'-' { i - 1 } else { i };
+                let mut j = i;
+                while j < b.len() && (b[j].is_ascii_digit() || b[j] == b'.') {
+                    j += 1;
+                }
+                let num = &text[i..j];
+                if num.contains('.') && !num.ends_with('.') {
+                    let digits: String = num.chars().filter(|c| c.is_ascii_digit()).collect();
+                    let significant = digits.trim_start_matches('0').len();
+                    out.push((significant, text[start..j].to_string()));
+                }
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+        out
+    }
+    let mut bad = Vec::new();
+    for c in &r.claims {
+        let m = &c.measured;
+        let mut why = Vec::new();
+        if m.trim().is_empty() {
+            why.push("empty".to_string());
+        }
+        if m.contains("Some(") || m.contains("None") {
+            why.push("Option text".into());
+        }
+        if c.claim.starts_with("SPEC") {
+            why.push("cites SPEC".into());
+        }
+        for (sig, num) in decimals(m) {
+            if sig > 4 {
+                why.push(format!("{num}: {sig} significant digits"));
+            }
+            if num.starts_with('-') && num[1..].chars().all(|ch| ch == '0' || ch == '.') {
+                why.push(format!("{num}: negative zero"));
+            }
+        }
+        if !why.is_empty() {
+            bad.push(format!("{} / {}: `{}` ({})", c.scenario, c.claim, m, why.join(", ")));
+        }
+    }
+    assert!(bad.is_empty(), "{} claims:\n{}", bad.len(), bad.join("\n"));
+}

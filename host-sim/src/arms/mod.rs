@@ -204,41 +204,77 @@ pub fn run_checked<const R: usize, const N: usize>(
     Ok(m)
 }
 
-/// The claims of the scenario's `[claims]` table, each judged on this run. Every claim is over the
-/// whole run, so a run that stopped early (diverged) holds none of them: each is failed by what the
-/// run reached, or not evaluated.
-pub fn judge<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, Verdict)> {
+/// The claims of the scenario's `[claims]` table, each judged on this run, with what was measured.
+/// Every claim is over the whole run, so a run that stopped early (diverged) holds none of them: each
+/// is failed by what the run reached, or not evaluated.
+pub fn judge_measured<const R: usize, const N: usize>(
+    sc: &ArmScenario<R, N>,
+    m: &ArmMetrics,
+) -> Vec<(String, Verdict, String)> {
+    use crate::output::claim::sig;
     let c = &sc.claims;
     let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
     let every = |kept: bool| Verdict::every_sample(kept, end);
+    let list = |v: &[f64]| format!("[{}]", v.iter().map(|x| sig(*x, 2)).collect::<Vec<_>>().join(", "));
     let mut out = vec![
         (
             format!("tracking |p_o − p_dl| within {:?} at every sample", c.max_tracking_error.as_slice()),
             every(m.max_abs_e_track.iter().zip(c.max_tracking_error.iter()).all(|(v, b)| v <= b)),
+            format!("max |p_o − p_dl| = {} (m; rad for rotations)", list(&m.max_abs_e_track)),
         ),
-        (format!("grasp forces ≤ {} N", c.max_grasp_force_n), every(m.max_grasp_force_n <= c.max_grasp_force_n)),
+        (
+            format!("grasp forces ≤ {} N", c.max_grasp_force_n),
+            every(m.max_grasp_force_n <= c.max_grasp_force_n),
+            format!("max {} N", sig(m.max_grasp_force_n, 3)),
+        ),
         (
             format!("grasp moments ≤ {} N·m", c.max_grasp_moment_nm),
             every(m.max_grasp_moment_nm <= c.max_grasp_moment_nm),
+            format!("max {} N·m", sig(m.max_grasp_moment_nm, 3)),
         ),
-        ("no controller fault".into(), every(m.fault_ticks == 0)),
-        ("the closed chain stays bounded to the end".into(), if end { Verdict::Holds } else { Verdict::Fails }),
+        (
+            "no controller fault".into(),
+            every(m.fault_ticks == 0),
+            match m.first_fault_s {
+                Some(t) => format!("{} fault ticks, the first at t = {} s", m.fault_ticks, sig(t, 3)),
+                None => "0 fault ticks".into(),
+            },
+        ),
+        (
+            "the closed chain stays bounded to the end".into(),
+            if end { Verdict::Holds } else { Verdict::Fails },
+            match m.diverged_at_s {
+                Some(t) => format!("diverged at t = {} s", sig(t, 3)),
+                None => format!("ran all {} ticks", m.steps),
+            },
+        ),
     ];
     if let Some(cl) = m.min_obstacle_clearance_m {
         out.push((
             format!("obstacle clearance ≥ {} m", c.min_obstacle_clearance_m),
             every(cl >= c.min_obstacle_clearance_m),
+            format!("least clearance {} m", sig(cl, 3)),
         ));
     }
     if matches!(sc.follower.estimator, ArmEstimator::Ppc { .. }) {
-        out.push(("estimation error inside ρ at every sample".into(), every(m.funnel_violations == 0)));
+        out.push((
+            "estimation error inside ρ at every sample".into(),
+            every(m.funnel_violations == 0),
+            format!("{} violations in {} samples, max |ξ| = {}", m.funnel_violations, m.steps, sig(m.max_abs_xi, 3)),
+        ));
     }
     out
 }
 
-/// The claims of [`judge`], each with whether this run kept it (a claim not evaluated is not kept).
-pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, bool)> {
-    judge(sc, m).into_iter().map(|(c, v)| (c, v == Verdict::Holds)).collect()
+/// [`judge_measured`] without the measured values.
+pub fn judge<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, Verdict)> {
+    judge_measured(sc, m).into_iter().map(|(c, v, _)| (c, v)).collect()
+}
+
+/// The claims, each with whether this run kept it (a claim not evaluated is not kept) and what was
+/// measured.
+pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, bool, String)> {
+    judge_measured(sc, m).into_iter().map(|(c, v, measured)| (c, v == Verdict::Holds, measured)).collect()
 }
 
 /// The coordinate suffixes of the trace columns.

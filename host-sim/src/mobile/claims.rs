@@ -2,7 +2,7 @@
 //! parameter sweep and the region-of-attraction study share.
 
 use crate::mobile::scenario::Scenario;
-use crate::output::claim::{claim, Claim};
+use crate::output::claim::{claim, fixed, Claim};
 use crate::output::metrics::Metrics;
 use std::f64::consts::FRAC_PI_2;
 use tacit_controllers::LeaderParams;
@@ -104,7 +104,7 @@ pub fn leader(sc: &Scenario, m: &Metrics) -> Vec<Claim> {
                 claim(
                     "θ and φ_l converge near 0 (within 0.05 rad)",
                     f.theta_rad.abs() < 0.05 && f.phi_l_rad.abs() < 0.05,
-                    format!("final θ = {:.4}, φ_l = {:.4} rad", f.theta_rad, f.phi_l_rad),
+                    format!("final θ = {}, φ_l = {} rad", fixed(f.theta_rad, 4), fixed(f.phi_l_rad, 4)),
                 ),
             ]
         }

@@ -5,8 +5,8 @@
 use crate::commands::sweep;
 use crate::manip_1d::team::{self, TeamMetrics, TeamScenario};
 use crate::mobile::claims;
-use crate::output::claim::Claim;
 use crate::output::claim::Verdict;
+use crate::output::claim::{sig, Claim};
 use crate::output::figure::{Figure, Panel, Series, Style};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
@@ -134,11 +134,11 @@ impl TrackingCell {
         let (lo, hi) = tracking_range(self.file, p.key).unwrap_or((f64::NAN, f64::NAN));
         let failed: Vec<&str> = self.claims.iter().filter(|c| !c.holds).map(|c| c.text.as_str()).collect();
         let measured = format!(
-            "last half: position within {:.4} m, heading within {:.4} rad; least funnel margin {:.3}; max |φ_l| = {:.3} rad{}",
-            self.tail_position_error_m,
-            self.tail_heading_error_rad,
-            self.min_funnel_margin,
-            self.max_abs_phi_l_rad,
+            "last half: position within {} m, heading within {} rad; least funnel margin {}; max |φ_l| = {} rad{}",
+            sig(self.tail_position_error_m, 3),
+            sig(self.tail_heading_error_rad, 3),
+            sig(self.min_funnel_margin, 3),
+            sig(self.max_abs_phi_l_rad, 3),
             if failed.is_empty() { String::new() } else { format!("; fails: {}", failed.join("; ")) }
         );
         let at = format!("{} = {} {} ({:.0} s)", p.name, self.value, p.unit, self.duration_s);

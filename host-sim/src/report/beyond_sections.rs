@@ -5,7 +5,7 @@ use super::beyond;
 use super::gallery;
 use super::thesis::{ThesisRuns, TRACKING_FILES};
 use super::{read, rows, section, Row, Section};
-use crate::output::claim::Claim;
+use crate::output::claim::{sig, Claim};
 use anyhow::{anyhow, Result};
 use rayon::prelude::*;
 
@@ -143,8 +143,11 @@ pub fn teams(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section>
                         cell.judged.len()
                     ),
                     format!(
-                        "M̂_o ends at {:.4} kg (true {m_o} kg), last quarter within {:.4} kg; |p_o − p_dl| ≤ {:.4} m against {bound:.4} m",
-                        m.mass.final_kg, m.mass.tail_max_abs_error_kg, m.tail_max_abs_e_track_m
+                        "M̂_o ends at {} kg (true {m_o} kg), last quarter within {} kg; |p_o − p_dl| ≤ {} m against {} m",
+                        sig(m.mass.final_kg, 4),
+                        sig(m.mass.tail_max_abs_error_kg, 2),
+                        sig(m.tail_max_abs_e_track_m, 2),
+                        sig(bound, 2)
                     ),
                 )
             })
@@ -159,15 +162,17 @@ pub fn teams(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section>
                 ),
                 holds: m.tail_max_abs_e_track_m < b1_bound && m.mass.tail_max_abs_error_kg < 0.01 * m_o,
                 measured: format!(
-                    "{:.4} m; M̂_o ends at {:.4} kg (true {m_o}), within 1% from {:?} s",
-                    m.tail_max_abs_e_track_m, m.mass.final_kg, m.mass.within_1pct_from_s
+                    "{} m; M̂_o ends at {} kg (true {m_o} kg), within 1% from {}",
+                    sig(m.tail_max_abs_e_track_m, 2),
+                    sig(m.mass.final_kg, 4),
+                    m.mass.within_1pct_from_s.map_or("never".to_string(), |t| format!("t = {} s", sig(t, 3)))
                 ),
             }
         } else {
             Claim {
                 text: format!("without adaptation, M̂_o = {m_hat} M_o misses that bound (the compensation is needed)"),
                 holds: m.tail_max_abs_e_track_m > b1_bound,
-                measured: format!("{:.4} m", m.tail_max_abs_e_track_m),
+                measured: format!("{} m", sig(m.tail_max_abs_e_track_m, 2)),
             }
         };
         claims.extend(rows(&b5.name, "adaptive mass", vec![c]));

@@ -6,7 +6,7 @@ use super::studies::{self, Grids};
 use super::thesis::ThesisRuns;
 use super::thesis::{MANIP_FILES, MOBILE_FILES};
 use super::{read, rows, Row, Section};
-use crate::output::claim::Claim;
+use crate::output::claim::{sig, Claim};
 use anyhow::Result;
 use std::fmt::Write as _;
 
@@ -22,11 +22,14 @@ pub fn studies(runs: &ThesisRuns, grids: &Grids, claims: &mut Vec<Row>, tick: &(
             "study 1",
             "study 1",
             vec![Claim {
-                text: "SPEC: with k_f = 0.1, ρ_∞ = 0.1 N the funnel breaks at ≤ 2 kHz and holds at 5 kHz".into(),
+                text: "with k_f = 0.1, ρ_∞ = 0.1 N the funnel breaks at ≤ 2 kHz and holds at 5 kHz (README, \
+                       \"The sampled-data fact\")"
+                    .into(),
                 holds: in_band,
                 measured: format!(
-                    "lowest rate that holds {:?} Hz, highest that breaks {:?} Hz",
-                    c.holds_hz, c.breaks_hz
+                    "lowest rate that holds: {}; highest that breaks: {}",
+                    c.holds_hz.map_or("none up to 64 kHz".to_string(), |h| format!("{} Hz", sig(h, 4))),
+                    c.breaks_hz.map_or("none down to 50 Hz".to_string(), |h| format!("{} Hz", sig(h, 4)))
                 ),
             }],
         ));
@@ -276,15 +279,24 @@ fn studies_prose(
             a.contact_kept
         );
     }
-    s.push_str("</table><h3>3. B1 estimator</h3><table><tr><th>ρ_∞ (m)</th><th>k (m/s)</th><th>tail |e_est| (m)</th><th>violations</th></tr>");
+    s.push_str(
+        "</table><h3>3. B1 estimator</h3><table><tr><th>ρ_∞ (m)</th><th>k (m/s)</th><th>a·T</th>\
+         <th>tail |e_est| (m)</th><th>samples with |e| ≥ ρ</th></tr>",
+    );
     for c in est {
+        // A diverged run never reached its last quarter: there is no tail error to show.
+        let tail = if c.diverged || !c.tail_e_est.is_finite() {
+            "diverged".to_string()
+        } else {
+            format!("{:.5}", c.tail_e_est)
+        };
         let _ = write!(
             s,
-            "<tr><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.5}</td><td>{}</td></tr>",
-            c.rho_inf, c.gain, c.a_t, c.tail_e_est, c.funnel_violations
+            "<tr><td>{}</td><td>{}</td><td>{:.2}</td><td>{tail}</td><td>{}</td></tr>",
+            c.rho_inf, c.gain, c.a_t, c.funnel_violations
         );
     }
-    let settled = est.iter().filter(|c| c.tail_e_est < 1.05 * c.rho_inf).count();
+    let settled = est.iter().filter(|c| !c.diverged && c.tail_e_est < 1.05 * c.rho_inf).count();
     let _ = write!(
         s,
         "</table><p>The linear baseline's tail error: {baseline:.5} m. The estimate settles within ρ_∞ in {settled} of \

@@ -144,12 +144,12 @@ pub fn sections(runs: &ThesisRuns, claims: &mut Vec<Row>) -> Vec<Section> {
         }],
     ));
     for a in [&b2, &b3] {
-        for (text, holds) in &a.claims {
+        for (text, holds, measured) in &a.claims {
             claims.push(Row {
                 scenario: a.name.clone(),
                 claim: text.clone(),
                 figure: "frames".into(),
-                measured: String::new(),
+                measured: measured.clone(),
                 holds: *holds,
             });
         }

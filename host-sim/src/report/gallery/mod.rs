@@ -289,7 +289,8 @@ pub struct ArmRun {
     pub frames: Vec<ArmFrame>,
     pub obstacles: Vec<[f64; 3]>,
     pub metrics: crate::arms::ArmMetrics,
-    pub claims: Vec<(String, bool)>,
+    /// (claim, holds, measured).
+    pub claims: Vec<(String, bool, String)>,
 }
 
 /// Runs a B2/B3 scenario in-process, keeping about [`POINTS`] drawable samples.
