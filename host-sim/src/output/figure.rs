@@ -173,6 +173,97 @@ fn panel_limits(p: &Panel, w: f64, h: f64) -> Result<((f64, f64), (f64, f64))> {
     Ok((crate::output::plot::window_pair(lg(x, p.log_x))?, crate::output::plot::window_pair(lg(y, p.log_y))?))
 }
 
+/// Round tick positions for an axis over `range` (in plotting space: log10 of the value on a log
+/// axis). Linear: multiples of a 1-2-5 step, about six of them, so zero is exactly 0. Log: 1, 2, 5
+/// times the powers of ten within the range (only the powers over more than two decades, every few
+/// over more than six); a range within one decade falls back to round values in value space.
+pub fn ticks(range: (f64, f64), log: bool) -> Vec<f64> {
+    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return Vec::new();
+    }
+    if log {
+        let decades = hi - lo;
+        let every = (decades / 6.0).ceil().max(1.0) as i32;
+        let within = |mantissas: &[f64]| {
+            let mut out = Vec::new();
+            for k in (lo.floor() as i32)..=(hi.ceil() as i32) {
+                if k.rem_euclid(every) != 0 {
+                    continue;
+                }
+                for m in mantissas {
+                    let v = (m * 10f64.powi(k)).log10();
+                    if v >= lo - 1e-12 && v <= hi + 1e-12 {
+                        out.push(v);
+                    }
+                }
+            }
+            out
+        };
+        let powers = within(&[1.0]);
+        if decades > 3.0 && powers.len() >= 3 {
+            return powers;
+        }
+        let out = within(&[1.0, 2.0, 5.0]);
+        if out.len() >= 3 {
+            return out;
+        }
+        // Within a decade or so: round values in value space.
+        let (a, b) = (10f64.powf(lo), 10f64.powf(hi));
+        return ticks((a, b), false).into_iter().filter(|v| *v > 0.0).map(f64::log10).collect();
+    }
+    let raw = (hi - lo) / 6.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let norm = raw / mag;
+    let step = mag
+        * if norm < 1.5 {
+            1.0
+        } else if norm < 3.5 {
+            2.0
+        } else if norm < 7.5 {
+            5.0
+        } else {
+            10.0
+        };
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
+}
+
+/// An f64 axis whose ticks (and grid lines) are [`ticks`], not plotters' own.
+struct Ticked {
+    inner: plotters::coord::types::RangedCoordf64,
+    ticks: Vec<f64>,
+}
+
+impl Ticked {
+    fn new(range: (f64, f64), log: bool) -> Self {
+        Ticked { inner: (range.0..range.1).into(), ticks: ticks(range, log) }
+    }
+}
+
+impl plotters::coord::ranged1d::Ranged for Ticked {
+    type FormatOption = plotters::coord::ranged1d::DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<Hint: plotters::coord::ranged1d::KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        // The bold grid only: no light lines between the round ticks.
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+}
+
 /// A tick label with no more digits than it needs.
 fn tick_label(v: f64) -> String {
     let a = v.abs();
@@ -183,8 +274,10 @@ fn tick_label(v: f64) -> String {
         return format!("{v:.1e}");
     }
     let s = if a >= 100.0 { format!("{v:.0}") } else { format!("{v:.3}") };
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+    // A tiny negative value rounds to "-0": it is 0.
+    if s == "-0" {
+        "0".into()
     } else {
         s
     }
@@ -205,7 +298,7 @@ where
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(65)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+        .build_cartesian_2d(Ticked::new(xr, lx), Ticked::new(yr, ly))?;
     let fx = move |v: &f64| tick_label(if lx { 10f64.powf(*v) } else { *v });
     let fy = move |v: &f64| tick_label(if ly { 10f64.powf(*v) } else { *v });
     chart
@@ -305,6 +398,25 @@ pub fn decimate<T: Clone>(v: &[T], n: usize) -> Vec<T> {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn ticks_are_round_and_zero_is_zero() {
+        let t = ticks((-1e-17, 1.0), false);
+        assert_eq!(t, vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        assert!(ticks((-0.37, 0.41), false).contains(&0.0));
+        let values = |r: (f64, f64)| {
+            ticks((r.0.log10(), r.1.log10()), true).iter().map(|v| tick_label(10f64.powf(*v))).collect::<Vec<_>>()
+        };
+        assert_eq!(values((1.0, 100.0)), ["1", "2", "5", "10", "20", "50", "100"]);
+        assert_eq!(values((0.5, 60.0)), ["0.5", "1", "2", "5", "10", "20", "50"]);
+        assert_eq!(values((50.0, 64_000.0)), ["100", "1000", "10000"]);
+        // Within a decade: round values, not 251, 398, 631.
+        assert_eq!(values((250.0, 700.0)), ["300", "400", "500", "600", "700"]);
+        assert_eq!(tick_label(-1e-9), "-1.0e-9");
+        assert_eq!(tick_label(-0.0), "0");
+        assert_eq!(tick_label(-0.0001), "-1.0e-4");
+    }
+
     use super::*;
 
     #[test]
