@@ -300,7 +300,8 @@ pub fn write(dir: &Path, subject: &Subject, points: &[Point]) -> Result<Vec<std:
     Ok(vec![csv_path, md_path, png])
 }
 
-/// `robustness.png`: per swept fault, which claims hold (green) or fail (red) at each intensity.
+/// `robustness.png`: per swept fault, which claims hold (blue, "holds") or fail (vermilion, "fails")
+/// at each intensity.
 pub fn write_figure(dir: &Path, title: &str, claims: &[&str], points: &[Point]) -> Result<PathBuf> {
     crate::output::plot::ensure_font()?;
     crate::output::plot::png(dir, "robustness.png", (1200, 1050), |root| {
@@ -341,14 +342,26 @@ pub fn write_figure(dir: &Path, title: &str, claims: &[&str], points: &[Point]) 
                 .draw()?;
             for (i, p) in row.iter().enumerate() {
                 for (k, (_, ok)) in p.claims.iter().enumerate() {
-                    let color = if *ok {
-                        plotters::prelude::RGBColor(90, 170, 90)
+                    // Colour-blind safe (Okabe–Ito blue and vermilion), and a word as the second cue.
+                    let (color, word) = if *ok {
+                        (plotters::prelude::RGBColor(0, 114, 178), "holds")
                     } else {
-                        plotters::prelude::RGBColor(210, 80, 70)
+                        (plotters::prelude::RGBColor(213, 94, 0), "fails")
                     };
                     chart.draw_series(std::iter::once(plotters::prelude::Rectangle::new(
                         [(i as f64 + 0.04, k as f64 + 0.06), (i as f64 + 0.96, k as f64 + 0.94)],
                         color.filled(),
+                    )))?;
+                    let style = plotters::prelude::TextStyle::from((crate::output::plot::FONT, 11))
+                        .color(&plotters::prelude::WHITE)
+                        .pos(plotters::style::text_anchor::Pos::new(
+                            plotters::style::text_anchor::HPos::Center,
+                            plotters::style::text_anchor::VPos::Center,
+                        ));
+                    chart.draw_series(std::iter::once(plotters::prelude::Text::new(
+                        word,
+                        (i as f64 + 0.5, k as f64 + 0.5),
+                        style,
                     )))?;
                 }
             }
