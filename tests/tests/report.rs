@@ -430,3 +430,23 @@ fn every_claim_shows_its_measured_value_cleanly() {
     }
     assert!(bad.is_empty(), "{} claims:\n{}", bad.len(), bad.join("\n"));
 }
+
+/// The README's table of the sampled loop's limit p*(n, τ/T) is what `loop_limit` computes.
+#[test]
+fn the_readmes_loop_limit_table_is_computed() {
+    use tacit_sim::report::robot_study::loop_limit;
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    let start = readme.find("| latency n (ticks) | no lag |").expect("the p* table");
+    let lags = [0.0, 5.0, 10.0, 20.0, 40.0];
+    let mut rows = 0;
+    for line in readme[start..].lines().skip(2).take_while(|l| l.starts_with('|')) {
+        let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        let n: usize = cells[0].parse().unwrap();
+        for (cell, lag) in cells[1..].iter().zip(lags) {
+            let want = format!("{:.3}", loop_limit(n, lag));
+            assert_eq!(*cell, want, "p*({n}, {lag}) in the README");
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 5);
+}
