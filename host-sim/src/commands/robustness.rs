@@ -72,6 +72,15 @@ fn noise(channels: Channels, sigma: f64) -> Vec<SensorFault> {
     channels.iter().map(|&(c, scale)| SensorFault { noise_sigma: sigma * scale, ..SensorFault::on(c) }).collect()
 }
 
+/// Scenario A's noise channels, (leader, follower): σ on the follower's force, σ/2 on its torque.
+const A_CHANNELS: (Channels<'static>, Channels<'static>) = (&[], &[("force_n", 1.0), ("torque_nm", 0.5)]);
+
+/// Scenario A's faults at one point of the noise-with-latency axis: white noise of σ N on the
+/// follower's force and σ/2 N·m on its torque, both robots' sensor frames `latency` ticks late.
+pub fn scenario_a_faults(sigma: f64, latency: u32, seed: u64) -> Faults {
+    faults(Axis::NoiseAtLatency(latency), sigma, seed, A_CHANNELS)
+}
+
 /// Both robots' faults for one grid point; `channels` are (leader, follower) force channels with
 /// their noise scales.
 fn faults(axis: Axis, v: f64, seed: u64, channels: (Channels, Channels)) -> Faults {
@@ -146,7 +155,7 @@ impl Subject {
         let result = match self {
             Subject::A(sc) => {
                 let mut sc = sc.clone();
-                sc.faults = Some(faults(axis, v, seed, (&[], &[("force_n", 1.0), ("torque_nm", 0.5)])));
+                sc.faults = Some(faults(axis, v, seed, A_CHANNELS));
                 run_a(&sc, link)
             }
             Subject::B1(sc) => {

@@ -140,17 +140,6 @@ pub struct RobotBase {
     pub peak_speed: f64,
 }
 
-/// The faults of one cell: σ on the follower's force, σ/2 on its torque, both robots `latency` late.
-fn faults_table(sigma: f64, latency: u32) -> Result<toml::Value> {
-    let text = format!(
-        "seed = 1\n[leader]\nlatency_ticks = {latency}\n[follower]\nlatency_ticks = {latency}\n\
-         [[follower.sensor]]\nchannel = \"force_n\"\nnoise_sigma = {sigma}\n\
-         [[follower.sensor]]\nchannel = \"torque_nm\"\nnoise_sigma = {}\n",
-        sigma / 2.0
-    );
-    Ok(toml::Value::Table(text.parse()?))
-}
-
 /// Runs the study over the robot-grade A5 text (its own `[faults]` replaced by each cell's).
 pub fn robot_study(
     text: &str,
@@ -194,7 +183,8 @@ pub fn robot_study(
             let mut t = clean.clone();
             sweep::set_key(&mut t, "follower.k_f_mps", k_f)?;
             sweep::set_key(&mut t, "follower.rho_f_inf_n", rho)?;
-            t.insert("faults".into(), faults_table(sigma, latency)?);
+            let faults = crate::commands::robustness::scenario_a_faults(sigma, latency, 1);
+            t.insert("faults".into(), toml::Value::try_from(faults)?);
             let o = sweep::evaluate(&toml::to_string(&t)?, &format!("{origin}, k_f = {k_f}, ρ_f,∞ = {rho}"))?;
             tick();
             let funnel = o.metrics.first() == Some(&0.0) && o.metrics.get(7) == Some(&0.0);
