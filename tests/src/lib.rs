@@ -90,3 +90,71 @@ pub fn first_difference(a: &mut Simulation, b: &mut Simulation) -> Option<(u64, 
         }
     }
 }
+
+/// Checks a drawn legend against its panel's data, independently of how the renderer placed it:
+/// every entry names a series and its key is drawn as that series is (dashed for bounds and
+/// references, a marker for markers, a line otherwise); a legend inside the plot covers no point of
+/// any series, of the lines between its points (64 samples a segment), or of a shape's outline.
+pub fn legend_covers_no_data(
+    panel: &tacit_sim::output::figure::Panel,
+    l: &tacit_sim::output::figure::LegendLayout,
+) -> Result<(), String> {
+    use tacit_sim::output::figure::{Key, LegendAt, Style};
+    for (label, key) in &l.entries {
+        if label.trim().is_empty() {
+            return Err("an empty legend entry".into());
+        }
+        let s = panel.series.iter().find(|s| s.label.trim() == label).ok_or(format!("entry {label} has no series"))?;
+        let want = match s.style {
+            Style::Bound | Style::Reference => Key::Dashed,
+            Style::Markers => Key::Marker,
+            Style::Line | Style::Segment => Key::Line,
+        };
+        if *key != want {
+            return Err(format!("entry {label}: key {key:?}, but the series is drawn {:?}", s.style));
+        }
+    }
+    if l.at == LegendAt::Outside {
+        return Ok(());
+    }
+    let tx = |v: f64| if panel.log_x { v.log10() } else { v };
+    let ty = |v: f64| if panel.log_y { v.log10() } else { v };
+    let frac = |q: &(f64, f64)| {
+        ((tx(q.0) - l.x_range.0) / (l.x_range.1 - l.x_range.0), (ty(q.1) - l.y_range.0) / (l.y_range.1 - l.y_range.0))
+    };
+    let r = l.rect;
+    let check = |p: (f64, f64), margin: (f64, f64), what: &str| -> Result<(), String> {
+        let inside_plot = (0.0..=1.0).contains(&p.0) && (0.0..=1.0).contains(&p.1);
+        if inside_plot && p.0 > r.0 - margin.0 && p.0 < r.2 + margin.0 && p.1 > r.1 - margin.1 && p.1 < r.3 + margin.1 {
+            return Err(format!("the legend ({:?}) covers {what} at {p:?} of the plot", l.at));
+        }
+        Ok(())
+    };
+    let path = |pts: &[(f64, f64)], connected: bool, closed: bool, what: &str| -> Result<(), String> {
+        let f: Vec<(f64, f64)> = pts.iter().filter(|q| q.0.is_finite() && q.1.is_finite()).map(frac).collect();
+        let margin = if connected { (0.0, 0.0) } else { l.marker_margin };
+        for p in &f {
+            check(*p, margin, what)?;
+        }
+        if connected {
+            let mut segs: Vec<((f64, f64), (f64, f64))> = f.windows(2).map(|w| (w[0], w[1])).collect();
+            if closed && f.len() > 2 {
+                segs.push((f[f.len() - 1], f[0]));
+            }
+            for (a, b) in segs {
+                for k in 1..64 {
+                    let s = k as f64 / 64.0;
+                    check((a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1)), margin, what)?;
+                }
+            }
+        }
+        Ok(())
+    };
+    for s in &panel.series {
+        path(&s.points, s.style != Style::Markers, false, &format!("series {:?}", s.label))?;
+    }
+    for sh in &panel.shapes {
+        path(&sh.points, true, true, "a shape")?;
+    }
+    Ok(())
+}

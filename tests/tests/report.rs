@@ -450,3 +450,31 @@ fn the_readmes_loop_limit_table_is_computed() {
     }
     assert_eq!(rows, 5);
 }
+
+/// No legend of the report covers data (issue 14: funnels, φ_l, adaptive mass, sweep, study-rate
+/// had theirs over the curves): each sits in a corner no point or line of its panel crosses, or
+/// outside the plot; no entry is blank; every key is drawn as its series is (dashed bounds).
+#[test]
+fn no_legend_of_the_report_covers_data() {
+    let mut outside = 0;
+    let mut inside = 0;
+    for f in report().figures() {
+        let layouts = tacit_sim::output::figure::legends(f).unwrap();
+        for (panel, layout) in f.panels.iter().zip(layouts) {
+            let Some(l) = layout else {
+                assert!(panel.series.iter().all(|s| s.label.trim().is_empty()), "{}: a legend was not drawn", f.slug);
+                continue;
+            };
+            if let Err(e) = tacit_tests::legend_covers_no_data(panel, &l) {
+                panic!("{} panel {:?}: {e}", f.slug, panel.title);
+            }
+            if l.at == tacit_sim::output::figure::LegendAt::Outside {
+                outside += 1;
+            } else {
+                inside += 1;
+            }
+        }
+    }
+    assert!(inside > 0, "every legend went outside: the corner search finds nothing");
+    eprintln!("legends: {inside} inside a free corner, {outside} outside the plot");
+}

@@ -7,6 +7,7 @@
 use anyhow::{Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
 /// How a series is drawn.
@@ -283,16 +284,213 @@ fn tick_label(v: f64) -> String {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()>
+/// How a legend entry's key is drawn: as its series is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Key {
+    /// A solid line.
+    Line,
+    /// A dashed line (bounds and references).
+    Dashed,
+    /// A marker.
+    Marker,
+}
+
+impl Key {
+    /// The key of a series drawn in `style`.
+    pub fn of(style: Style) -> Key {
+        match style {
+            Style::Line | Style::Segment => Key::Line,
+            Style::Bound | Style::Reference => Key::Dashed,
+            Style::Markers => Key::Marker,
+        }
+    }
+}
+
+/// Where a panel's legend went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LegendAt {
+    UpperRight,
+    UpperLeft,
+    LowerRight,
+    LowerLeft,
+    /// Right of the plot, outside the data: no corner was free of it.
+    Outside,
+}
+
+/// A drawn panel's legend: its entries, where it went, and (inside the plot) the box it covers as
+/// fractions of the plot area (x0, y0, x1, y1 with y up), with the plot's limits in drawing units
+/// (log10 on a log axis), so that a test can check the box against the data.
+#[derive(Clone, Debug)]
+pub struct LegendLayout {
+    pub entries: Vec<(String, Key)>,
+    pub at: LegendAt,
+    pub rect: (f64, f64, f64, f64),
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    /// The box's margin around a marker, as fractions of the plot (x, y).
+    pub marker_margin: (f64, f64),
+}
+
+/// The colour of each series, in order: the palette for lines and markers, fixed for the rest.
+fn series_colors(p: &Panel) -> Vec<RGBColor> {
+    let mut next = 0usize;
+    p.series
+        .iter()
+        .map(|s| match s.style {
+            Style::Bound => BOUND,
+            Style::Reference => REFERENCE,
+            Style::Segment => BLACK,
+            Style::Line | Style::Markers => {
+                next += 1;
+                PALETTE[(next - 1) % PALETTE.len()]
+            }
+        })
+        .collect()
+}
+
+/// The legend's entries: every labelled series once (a blank label is no entry).
+fn legend_entries(p: &Panel, colors: &[RGBColor]) -> Vec<(String, Key, RGBColor)> {
+    let mut out: Vec<(String, Key, RGBColor)> = Vec::new();
+    for (s, c) in p.series.iter().zip(colors) {
+        let label = s.label.trim();
+        if !label.is_empty() && !out.iter().any(|e| e.0 == label) {
+            out.push((label.to_string(), Key::of(s.style), *c));
+        }
+    }
+    out
+}
+
+/// Every point a panel draws, as fractions of its plot area (y up), with lines and outlines sampled
+/// every `step` so that a segment crossing a box is seen in it. Points outside the plot are left out.
+pub fn data_fractions(p: &Panel, x_range: (f64, f64), y_range: (f64, f64), step: f64) -> Vec<(f64, f64)> {
+    let (lx, ly) = (p.log_x, p.log_y);
+    let fx = |v: f64| ((if lx { v.log10() } else { v }) - x_range.0) / (x_range.1 - x_range.0);
+    let fy = |v: f64| ((if ly { v.log10() } else { v }) - y_range.0) / (y_range.1 - y_range.0);
+    let mut out = Vec::new();
+    let mut add_path = |pts: &[(f64, f64)], connected: bool, closed: bool| {
+        let f: Vec<(f64, f64)> =
+            pts.iter().filter(|q| q.0.is_finite() && q.1.is_finite()).map(|q| (fx(q.0), fy(q.1))).collect();
+        let mut segs: Vec<((f64, f64), (f64, f64))> = Vec::new();
+        if connected {
+            segs.extend(f.windows(2).map(|w| (w[0], w[1])));
+            if closed && f.len() > 2 {
+                segs.push((f[f.len() - 1], f[0]));
+            }
+        }
+        for q in &f {
+            out.push(*q);
+        }
+        for (a, b) in segs {
+            let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+            // Only the part within the plot matters; a segment longer than the plot is cut to 400 samples.
+            let n = ((len / step).ceil() as usize).min(400);
+            for k in 1..n {
+                let s = k as f64 / n as f64;
+                out.push((a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1)));
+            }
+        }
+    };
+    for s in &p.series {
+        add_path(&s.points, s.style != Style::Markers, false);
+    }
+    for sh in &p.shapes {
+        add_path(&sh.points, true, true);
+    }
+    out.retain(|q| (0.0..=1.0).contains(&q.0) && (0.0..=1.0).contains(&q.1));
+    out
+}
+
+/// The first corner (upper right, upper left, lower right, lower left) whose box of `size`
+/// fractions of the plot (inset by `inset`) no data point falls in, grown by `margin`.
+fn free_corner(
+    data: &[(f64, f64)],
+    size: (f64, f64),
+    inset: (f64, f64),
+    margin: (f64, f64),
+) -> Option<(LegendAt, (f64, f64, f64, f64))> {
+    if size.0 + 2.0 * inset.0 > 1.0 || size.1 + 2.0 * inset.1 > 1.0 {
+        return None;
+    }
+    let (right, left) = (1.0 - inset.0 - size.0, inset.0);
+    let (top, bottom) = (1.0 - inset.1 - size.1, inset.1);
+    [
+        (LegendAt::UpperRight, right, top),
+        (LegendAt::UpperLeft, left, top),
+        (LegendAt::LowerRight, right, bottom),
+        (LegendAt::LowerLeft, left, bottom),
+    ]
+    .into_iter()
+    .map(|(at, x0, y0)| (at, (x0, y0, x0 + size.0, y0 + size.1)))
+    .find(|(_, r)| {
+        !data
+            .iter()
+            .any(|q| q.0 >= r.0 - margin.0 && q.0 <= r.2 + margin.0 && q.1 >= r.1 - margin.1 && q.1 <= r.3 + margin.1)
+    })
+}
+
+const LEGEND_FONT: u32 = 13;
+const LEGEND_ROW: u32 = 18;
+const LEGEND_PAD: u32 = 6;
+const LEGEND_KEY: u32 = 22;
+
+/// The legend box in pixels (width, height) for `entries`.
+fn legend_size(entries: &[(String, Key, RGBColor)]) -> (u32, u32) {
+    let font = (crate::output::plot::FONT, LEGEND_FONT).into_font();
+    let text = entries
+        .iter()
+        .map(|e| font.box_size(&e.0).map(|b| b.0).unwrap_or(8 * e.0.chars().count() as u32))
+        .max()
+        .unwrap_or(0);
+    (LEGEND_PAD * 3 + LEGEND_KEY + text + 4, LEGEND_PAD * 2 + LEGEND_ROW * entries.len() as u32)
+}
+
+/// Draws the legend box with its top-left corner at `at` (pixels in `area`).
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    at: (i32, i32),
+    size: (u32, u32),
+    entries: &[(String, Key, RGBColor)],
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    let (w, h) = area.dim_in_pixel();
-    let (xr, yr) = panel_limits(p, w.saturating_sub(90).max(1) as f64, h.saturating_sub(80).max(1) as f64)
-        .with_context(|| format!("panel `{}`", p.title))?;
+    let (x0, y0) = at;
+    let corner = (x0 + size.0 as i32, y0 + size.1 as i32);
+    area.draw(&Rectangle::new([(x0, y0), corner], WHITE.mix(0.9).filled()))?;
+    area.draw(&Rectangle::new([(x0, y0), corner], BLACK.stroke_width(1)))?;
+    let font =
+        TextStyle::from((crate::output::plot::FONT, LEGEND_FONT).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let kx = x0 + LEGEND_PAD as i32;
+    for (i, (label, key, color)) in entries.iter().enumerate() {
+        let y = y0 + (LEGEND_PAD + LEGEND_ROW * i as u32 + LEGEND_ROW / 2) as i32;
+        let style = color.stroke_width(2);
+        match key {
+            Key::Line => area.draw(&PathElement::new(vec![(kx, y), (kx + LEGEND_KEY as i32, y)], style))?,
+            Key::Dashed => {
+                for (a, b) in [(0, 6), (9, 14), (17, 22)] {
+                    area.draw(&PathElement::new(vec![(kx + a, y), (kx + b, y)], style))?;
+                }
+            }
+            Key::Marker => area.draw(&Circle::new((kx + LEGEND_KEY as i32 / 2, y), 4, color.filled()))?,
+        }
+        area.draw(&Text::new(label.as_str(), (kx + (LEGEND_KEY + LEGEND_PAD) as i32, y), font.clone()))?;
+    }
+    Ok(())
+}
+
+type PanelChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Ticked, Ticked>>;
+
+/// The chart of a panel on `area` with its mesh (no series yet).
+fn chart_on<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    p: &Panel,
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> Result<PanelChart<'a, DB>>
+where
+    DB::ErrorType: 'static,
+{
     let (lx, ly) = (p.log_x, p.log_y);
-    let tx = move |v: f64| if lx { v.log10() } else { v };
-    let ty = move |v: f64| if ly { v.log10() } else { v };
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (crate::output::plot::FONT, 18))
         .margin(10)
@@ -309,6 +507,51 @@ where
         .y_label_formatter(&fy)
         .label_style((crate::output::plot::FONT, 13))
         .draw()?;
+    Ok(chart)
+}
+
+/// Draws one panel on `area`; its legend goes in the first corner of the plot no data crosses,
+/// else outside the plot, on its right. Returns where the legend went (`None`: no labelled series).
+pub(crate) fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<Option<LegendLayout>>
+where
+    DB::ErrorType: 'static,
+{
+    let (w, h) = area.dim_in_pixel();
+    let colors = series_colors(p);
+    let entries = legend_entries(p, &colors);
+    let limits = |w: u32| {
+        panel_limits(p, w.saturating_sub(90).max(1) as f64, h.saturating_sub(80).max(1) as f64)
+            .with_context(|| format!("panel `{}`", p.title))
+    };
+    let (mut xr, mut yr) = limits(w)?;
+    let size = legend_size(&entries);
+    // The plot area's size, from a chart built the same way on a scratch canvas.
+    let plot_px = {
+        let mut scratch = vec![0u8; (w as usize) * (h as usize) * 3];
+        let dry = BitMapBackend::with_buffer(&mut scratch, (w.max(1), h.max(1))).into_drawing_area();
+        let c = chart_on(&dry, p, xr, yr)?;
+        c.plotting_area().dim_in_pixel()
+    };
+    let frac = |px: u32, of: u32| px as f64 / of.max(1) as f64;
+    let marker_margin = (frac(5, plot_px.0), frac(5, plot_px.1));
+    let placed = if entries.is_empty() {
+        None
+    } else {
+        let data = data_fractions(p, xr, yr, 0.5 * frac(4, plot_px.0.min(plot_px.1)));
+        let rel = (frac(size.0, plot_px.0), frac(size.1, plot_px.1));
+        let inset = (frac(8, plot_px.0), frac(8, plot_px.1));
+        Some(free_corner(&data, rel, inset, marker_margin))
+    };
+    let outside = matches!(placed, Some(None));
+    let strip = if outside { size.0 + 16 } else { 0 };
+    let (chart_area, strip_area) = area.split_horizontally(w.saturating_sub(strip));
+    if outside {
+        (xr, yr) = limits(w.saturating_sub(strip))?;
+    }
+    let mut chart = chart_on(&chart_area, p, xr, yr)?;
+    let (lx, ly) = (p.log_x, p.log_y);
+    let tx = move |v: f64| if lx { v.log10() } else { v };
+    let ty = move |v: f64| if ly { v.log10() } else { v };
     for s in &p.shapes {
         let c = PALETTE[s.color % PALETTE.len()];
         let pts: Vec<(f64, f64)> = s.points.iter().map(|q| (tx(q.0), ty(q.1))).collect();
@@ -319,20 +562,10 @@ where
         }
         chart.draw_series(std::iter::once(PathElement::new(outline, c.stroke_width(1))))?;
     }
-    let mut next = 0usize;
-    let mut labelled = false;
-    for s in &p.series {
+    for (s, color) in p.series.iter().zip(&colors) {
+        let color = *color;
         let pts = s.points.iter().filter(|q| q.0.is_finite() && q.1.is_finite()).map(|q| (tx(q.0), ty(q.1)));
-        let color = match s.style {
-            Style::Bound => BOUND,
-            Style::Reference => REFERENCE,
-            Style::Segment => BLACK,
-            Style::Line | Style::Markers => {
-                next += 1;
-                PALETTE[(next - 1) % PALETTE.len()]
-            }
-        };
-        let anno = match s.style {
+        match s.style {
             Style::Line => chart.draw_series(LineSeries::new(pts, color.stroke_width(2)))?,
             Style::Bound | Style::Reference => {
                 chart.draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(2)))?
@@ -340,39 +573,76 @@ where
             Style::Markers => chart.draw_series(pts.map(|q| Circle::new(q, 4, color.filled())))?,
             Style::Segment => chart.draw_series(LineSeries::new(pts, color.stroke_width(1)))?,
         };
-        if !s.label.is_empty() {
-            labelled = true;
-            let anno = anno.label(s.label.as_str());
-            match s.style {
-                // The key drawn as the series is: a marker for markers, a line for lines.
-                Style::Markers => anno.legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled())),
-                _ => anno.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))),
-            };
+    }
+    let Some(corner) = placed else { return Ok(None) };
+    let plot = chart.plotting_area();
+    let (pw, ph) = plot.dim_in_pixel();
+    let base = plot.get_base_pixel();
+    let cell = area.get_base_pixel();
+    let (ox, oy) = (base.0 - cell.0, base.1 - cell.1);
+    let (at, rect) = match corner {
+        Some((at, rect)) => {
+            // rect is in fractions with y up; the top-left pixel of the box:
+            let x = ox + (rect.0 * pw as f64).round() as i32;
+            let y = oy + ((1.0 - rect.3) * ph as f64).round() as i32;
+            draw_legend(area, (x, y), size, &entries)?;
+            (at, rect)
         }
-    }
-    if labelled {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((crate::output::plot::FONT, 13))
-            .draw()?;
-    }
-    Ok(())
+        None => {
+            draw_legend(&strip_area, (8, oy), size, &entries)?;
+            (LegendAt::Outside, (1.0, 1.0, 1.0, 1.0))
+        }
+    };
+    let layout = LegendLayout {
+        entries: entries.into_iter().map(|e| (e.0, e.1)).collect(),
+        at,
+        rect,
+        x_range: xr,
+        y_range: yr,
+        marker_margin,
+    };
+    RECORDING.with(|r| {
+        if let Some(v) = r.borrow_mut().as_mut() {
+            v.push((p.clone(), layout.clone()));
+        }
+    });
+    Ok(Some(layout))
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
+thread_local! {
+    static RECORDING: std::cell::RefCell<Option<Vec<(Panel, LegendLayout)>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `draw` (anything that draws panels: a run's plots, a sweep's figure) and returns, with its
+/// result, every panel it drew with a legend and where that legend went: what a test checks the
+/// figures' legends on, for figures that are drawn straight to a file.
+pub fn recording<T>(draw: impl FnOnce() -> T) -> (T, Vec<(Panel, LegendLayout)>) {
+    RECORDING.with(|r| *r.borrow_mut() = Some(Vec::new()));
+    let out = draw();
+    let drawn = RECORDING.with(|r| r.borrow_mut().take()).unwrap_or_default();
+    (out, drawn)
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<Vec<Option<LegendLayout>>>
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
     let cells = root.split_evenly((fig.panels.len().max(1), 1));
+    let mut out = Vec::new();
     for (cell, p) in cells.iter().zip(&fig.panels) {
-        draw_panel(cell, p)?;
+        out.push(draw_panel(cell, p)?);
     }
     root.present()?;
-    Ok(())
+    Ok(out)
+}
+
+/// Where each panel's legend goes when `fig` is drawn (drawn on a scratch canvas; nothing written).
+pub fn legends(fig: &Figure) -> Result<Vec<Option<LegendLayout>>> {
+    crate::output::plot::ensure_font()?;
+    let (w, h) = fig.size;
+    let mut scratch = vec![0u8; (w as usize) * (h as usize) * 3];
+    draw(BitMapBackend::with_buffer(&mut scratch, (w, h)).into_drawing_area(), fig).with_context(|| fig.slug.clone())
 }
 
 /// Draws `fig` to `dir/<slug>.png` and `dir/<slug>.svg`.

@@ -118,7 +118,8 @@ pub(crate) enum Cmd {
         /// Run only shard i of N (1 ≤ i ≤ N): the points whose index is i − 1 modulo N.
         #[arg(long, value_parser = parse_shard)]
         shard: Option<tacit_sim::commands::sweep::Shard>,
-        /// The metric to plot against the first parameter [default: the scenario kind's first].
+        /// The metric to plot against the first parameter [default: funnel_violation_fraction, the
+        /// fraction of ticks outside the funnel, which compares across control rates].
         #[arg(long)]
         metric: Option<String>,
         /// Output directory [default: out/sweep/<scenario file stem>].

@@ -212,8 +212,7 @@ fn finish_sweep(
     metric: Option<String>,
 ) -> Result<()> {
     use tacit_sim::commands::sweep;
-    let kind = sweep::Kind::of_text(&spec.text);
-    let metric = metric.unwrap_or_else(|| kind.metrics()[0].to_string());
+    let metric = metric.unwrap_or_else(|| sweep::Kind::DEFAULT_METRIC.to_string());
     let mut files = sweep::write(dir, spec, sweep::Shard::ALL, rows)?;
     let fig = sweep::figure(spec, rows, &metric)?;
     files.extend(tacit_sim::output::figure::render(&fig, dir)?);

@@ -174,15 +174,13 @@ pub fn figure(spec: &Spec, rows: &[Row], metric: &str) -> Result<crate::output::
             None => groups.push((rest, vec![(r.values[0], y)])),
         }
     }
-    let mut panel = Panel::new(&format!("{metric} over {}", spec.params[0].key), &spec.params[0].key, metric);
+    let x_label = key_label(&spec.params[0].key);
+    let y_label = metric_label(metric);
+    let mut panel = Panel::new(&format!("{y_label} over {x_label}"), &x_label, &y_label);
     let lines = groups.len();
     for (rest, pts) in groups.into_iter().take(8) {
-        let label = spec.params[1..]
-            .iter()
-            .zip(&rest)
-            .map(|(p, v)| format!("{} = {v:.4}", p.key))
-            .collect::<Vec<_>>()
-            .join(", ");
+        let label =
+            spec.params[1..].iter().zip(&rest).map(|(p, v)| key_value_label(&p.key, *v)).collect::<Vec<_>>().join(", ");
         panel.series.push(Series::new(&label, if pts.len() == 1 { Style::Markers } else { Style::Line }, pts));
     }
     let p0 = &spec.params[0].values;

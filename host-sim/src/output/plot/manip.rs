@@ -40,10 +40,10 @@ pub fn write_manip_plots(dir: &Path, title: &str, points: &[ManipPoint]) -> Resu
     written.push(png(dir, "errors.png", (1000, 700), |root| {
         let (top, bottom) = root.split_vertically(350);
         let mut est: Vec<Series<'_, ManipPoint>> =
-            vec![("e_est = p_dl − p_df", BLUE, Box::new(|p: &ManipPoint| p.e_est))];
+            vec![("e_est = p_dl − p_df", Style::Line, Box::new(|p: &ManipPoint| p.e_est))];
         if has_rho {
-            est.push(("±ρ", RED, Box::new(|p: &ManipPoint| p.rho)));
-            est.push(("", RED, Box::new(|p: &ManipPoint| -p.rho)));
+            est.push(("±ρ", Style::Bound, Box::new(|p: &ManipPoint| p.rho)));
+            est.push(("", Style::Bound, Box::new(|p: &ManipPoint| -p.rho)));
         }
         time_panel(&top, &format!("{title}: estimation error"), "m", points, est)?;
         time_panel(
@@ -51,7 +51,7 @@ pub fn write_manip_plots(dir: &Path, title: &str, points: &[ManipPoint]) -> Resu
             "tracking error",
             "m",
             points,
-            vec![("e_track = p_o − p_dl", BLUE, Box::new(|p: &ManipPoint| p.e_track))],
+            vec![("e_track = p_o − p_dl", Style::Line, Box::new(|p: &ManipPoint| p.e_track))],
         )
     })?);
     written.push(png(dir, "forces.png", (1000, 400), |root| {
@@ -60,7 +60,10 @@ pub fn write_manip_plots(dir: &Path, title: &str, points: &[ManipPoint]) -> Resu
             &format!("{title}: wrist forces"),
             "N",
             points,
-            vec![("F_l", BLUE, Box::new(|p: &ManipPoint| p.f_l)), ("F_f", RED, Box::new(|p: &ManipPoint| p.f_f))],
+            vec![
+                ("F_l", Style::Line, Box::new(|p: &ManipPoint| p.f_l)),
+                ("F_f", Style::Line, Box::new(|p: &ManipPoint| p.f_f)),
+            ],
         )
     })?);
     Ok(written)
@@ -90,7 +93,7 @@ pub fn write_comparison(path: &Path, a: (&str, &[ManipPoint]), b: (&str, &[Manip
             "estimation error p_dl − p_df",
             "m",
             &pairs,
-            vec![(a.0, BLUE, Box::new(|p: &Pair| p.a)), (b.0, RED, Box::new(|p: &Pair| p.b))],
+            vec![(a.0, Style::Line, Box::new(|p: &Pair| p.a)), (b.0, Style::Line, Box::new(|p: &Pair| p.b))],
         )
     })?;
     Ok(())
@@ -161,13 +164,13 @@ pub fn write_arm_plots(
                 let unit = if suffixes[k].starts_with("_r") { "rad" } else { "m" };
                 let mut s: Vec<Series<'_, ArmPoint>> = Vec::new();
                 if file == "errors.png" {
-                    s.push((suffixes[k], BLUE, Box::new(move |p: &ArmPoint| p.e_est[k])));
+                    s.push((suffixes[k], Style::Line, Box::new(move |p: &ArmPoint| p.e_est[k])));
                     if has_rho {
-                        s.push(("±ρ", RED, Box::new(move |p: &ArmPoint| p.rho[k])));
-                        s.push(("", RED, Box::new(move |p: &ArmPoint| -p.rho[k])));
+                        s.push(("±ρ", Style::Bound, Box::new(move |p: &ArmPoint| p.rho[k])));
+                        s.push(("", Style::Bound, Box::new(move |p: &ArmPoint| -p.rho[k])));
                     }
                 } else {
-                    s.push((suffixes[k], BLUE, Box::new(move |p: &ArmPoint| p.e_track[k])));
+                    s.push((suffixes[k], Style::Line, Box::new(move |p: &ArmPoint| p.e_track[k])));
                 }
                 let caption = if k == 0 { format!("{title}: {what}") } else { String::new() };
                 time_panel(area, &caption, unit, points, s)?;
@@ -181,60 +184,35 @@ pub fn write_arm_plots(
             &format!("{title}: grasp force magnitudes"),
             "N",
             points,
-            vec![("|F_l|", BLUE, Box::new(|p: &ArmPoint| p.f_l)), ("|F_f|", RED, Box::new(|p: &ArmPoint| p.f_f))],
+            vec![
+                ("|F_l|", Style::Line, Box::new(|p: &ArmPoint| p.f_l)),
+                ("|F_f|", Style::Line, Box::new(|p: &ArmPoint| p.f_f)),
+            ],
         )
     })?);
     written.push(png(dir, "path.png", (1000, 700), |root| {
-        let mut xs: Vec<f64> = points.iter().flat_map(|p| [p.grasps[0][0], p.grasps[1][0], p.p_dl[0]]).collect();
-        let mut ys: Vec<f64> = points.iter().flat_map(|p| [p.grasps[0][1], p.grasps[1][1], p.p_dl[1]]).collect();
+        let mut panel = Panel::new(&format!("{title}: paths in the plane (bar drawn every 1 s)"), "x (m)", "y (m)");
+        panel.equal_aspect = true;
         for o in obstacles {
-            xs.extend([o[0] - o[2], o[0] + o[2]]);
-            ys.extend([o[1] - o[2], o[1] + o[2]]);
-        }
-        let (x0, x1) = axis_of(finite_bounds(xs.into_iter()).unwrap_or((-1.0, 1.0)))?;
-        let (y0, y1) = axis_of(finite_bounds(ys.into_iter()).unwrap_or((-1.0, 1.0)))?;
-        // Equal scales on both axes: pad the narrower range.
-        let span = ((x1 - x0) / 1.43).max(y1 - y0).max(0.1) * 1.1;
-        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-        let (px0, px1) = window(cx - span * 0.715, cx + span * 0.715)?;
-        let (py0, py1) = window(cy - span / 2.0, cy + span / 2.0)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(format!("{title}: paths in the plane (bar drawn every 1 s)"), (FONT, 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(px0..px1, py0..py1)?;
-        chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").label_style((FONT, 13)).draw()?;
-        for o in obstacles {
-            let ring = (0..=64).map(|k| {
+            let ring = (0..64).map(|k| {
                 let a = k as f64 / 64.0 * std::f64::consts::TAU;
                 (o[0] + o[2] * a.cos(), o[1] + o[2] * a.sin())
             });
-            chart.draw_series(std::iter::once(Polygon::new(
-                ring.collect::<Vec<_>>(),
-                RGBColor(200, 200, 200).filled(),
-            )))?;
+            panel.shapes.push(figure::Shape { points: ring.collect(), color: 4 });
         }
-        line(&mut chart, points.iter().map(|p| (p.p_dl[0], p.p_dl[1])), RED, "p_dl (leader's desired)")?;
-        line(&mut chart, points.iter().map(|p| (p.p_df[0], p.p_df[1])), GREEN, "p_df (follower's estimate)")?;
-        line(&mut chart, points.iter().map(|p| (p.p_o[0], p.p_o[1])), BLUE, "p_o (object)")?;
         let mut next = 0.0;
         for p in points {
             if p.t + 1e-9 >= next {
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(p.grasps[0][0], p.grasps[0][1]), (p.grasps[1][0], p.grasps[1][1])],
-                    BLACK.stroke_width(3),
-                )))?;
+                let bar = vec![(p.grasps[0][0], p.grasps[0][1]), (p.grasps[1][0], p.grasps[1][1])];
+                panel.series.push(figure::Series::new("", Style::Segment, bar));
                 next += 1.0;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()?;
+        let xy = |f: fn(&ArmPoint) -> [f64; 2]| points.iter().map(f).map(|v| (v[0], v[1])).collect();
+        panel.series.push(figure::Series::new("p_o (object)", Style::Line, xy(|p| p.p_o)));
+        panel.series.push(figure::Series::new("p_dl (leader's desired)", Style::Line, xy(|p| p.p_dl)));
+        panel.series.push(figure::Series::new("p_df (follower's estimate)", Style::Line, xy(|p| p.p_df)));
+        figure::draw_panel(root, &panel)?;
         Ok(())
     })?);
     Ok(written)

@@ -6,10 +6,11 @@ pub use manip::*;
 
 use crate::mobile::sim::Record;
 use anyhow::{anyhow, bail, Context, Result};
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+use crate::output::figure::{self, Panel, Style};
 
 /// One decimated sample for plotting.
 #[derive(Clone, Copy, Debug)]
@@ -124,7 +125,7 @@ pub(crate) fn ensure_font() -> Result<()> {
     .map_err(|e| anyhow!(e))
 }
 
-type Series<'a, T = PlotPoint> = (&'a str, RGBColor, Box<dyn Fn(&T) -> f64 + 'a>);
+type Series<'a, T = PlotPoint> = (&'a str, Style, Box<dyn Fn(&T) -> f64 + 'a>);
 
 /// Samples that carry a time.
 pub trait Timed {
@@ -172,26 +173,8 @@ fn axis_within(lo: f64, hi: f64, limit: f64) -> Result<(f64, f64)> {
     Ok((lo, hi))
 }
 
-/// The least and greatest finite value of `values`, `None` if there is none.
-fn finite_bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    values
-        .filter(|v| v.is_finite())
-        .fold(None, |b, v| Some(b.map_or((v, v), |(lo, hi): (f64, f64)| (lo.min(v), hi.max(v)))))
-}
-
-/// The finite range of the series over `points`, padded by 5% ((−1, 1) when there is nothing finite;
-/// unpadded beyond ±[`AXIS_LIMIT`], which [`axis`] then refuses).
-fn range<T>(points: &[T], fs: &[&dyn Fn(&T) -> f64]) -> (f64, f64) {
-    let Some((lo, hi)) = finite_bounds(points.iter().flat_map(|p| fs.iter().map(move |f| f(p)))) else {
-        return (-1.0, 1.0);
-    };
-    if lo.abs().max(hi.abs()) > AXIS_LIMIT {
-        return (lo, hi);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-6);
-    (lo - pad, hi + pad)
-}
-
+/// One panel of series against time on `area`, drawn as the report's figures are (round ticks, the
+/// legend where it covers no data).
 fn time_panel<T: Timed>(
     area: &Area<'_>,
     title: &str,
@@ -199,51 +182,18 @@ fn time_panel<T: Timed>(
     points: &[T],
     series: Vec<Series<'_, T>>,
 ) -> Result<()> {
-    let fs: Vec<&dyn Fn(&T) -> f64> = series.iter().map(|s| s.2.as_ref()).collect();
-    let (lo, hi) = axis_of(range(points, &fs))?;
     let t_end = points.last().map_or(1.0, |p| p.t().max(1e-9));
     let t_start = points.first().map_or(0.0, |p| p.t());
-    let (t_start, t_end) = axis(t_start, t_end)?;
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 20))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t_start..t_end, lo..hi)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc(y_label).label_style((FONT, 13)).draw()?;
-    for (name, color, f) in &series {
-        line(&mut chart, points.iter().map(|p| (p.t(), f(p))), *color, name)?;
+    let mut panel = Panel::new(title, "t (s)", y_label);
+    panel.x_range = Some(axis(t_start, t_end)?);
+    for (name, style, f) in &series {
+        panel.series.push(figure::Series::new(name, *style, points.iter().map(|p| (p.t(), f(p))).collect()));
     }
-    legend(&mut chart)
-}
-
-type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// One labelled line.
-fn line(chart: &mut Chart<'_, '_>, pts: impl Iterator<Item = (f64, f64)>, c: RGBColor, name: &str) -> Result<()> {
-    chart
-        .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
-        .label(name)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-    Ok(())
-}
-
-/// The legend box, in the same style on every chart.
-fn legend<'a>(chart: &mut Chart<'a, 'a>) -> Result<()> {
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font((FONT, 13))
-        .draw()?;
+    figure::draw_panel(area, &panel)?;
     Ok(())
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-
-fn axis_of(r: (f64, f64)) -> Result<(f64, f64)> {
-    axis(r.0, r.1)
-}
 
 /// [`axis`] of a pair (for `figure`).
 pub(crate) fn axis_pair(r: (f64, f64)) -> Result<(f64, f64)> {
@@ -284,37 +234,26 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
     let mut written = Vec::new();
 
     written.push(png(dir, "trajectories.png", (900, 700), |root| {
-        let x_d = |p: &PlotPoint| p.reference.map_or(p.x_f, |r| r.0);
-        let y_d = |p: &PlotPoint| p.reference.map_or(p.y_f, |r| r.1);
-        let (xlo, xhi) = axis_of(range(points, &[&|p: &PlotPoint| p.x_l, &|p: &PlotPoint| p.x_f, &x_d]))?;
-        let (ylo, yhi) = axis_of(range(points, &[&|p: &PlotPoint| p.y_l, &|p: &PlotPoint| p.y_f, &y_d]))?;
-        // Equal scales on both axes, so the bar keeps its length on the page.
-        let span = (xhi - xlo).max((yhi - ylo) * 9.0 / 7.0);
-        let (cx, cy) = (0.5 * (xlo + xhi), 0.5 * (ylo + yhi));
-        let (x0, x1) = window(cx - span / 2.0, cx + span / 2.0)?;
-        let (y0, y1) = window(cy - span * 7.0 / 18.0, cy + span * 7.0 / 18.0)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(format!("{title}: trajectories"), (FONT, 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(50)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").label_style((FONT, 13)).draw()?;
+        let mut panel = Panel::new(&format!("{title}: trajectories"), "x (m)", "y (m)");
+        panel.equal_aspect = true;
         let n = points.len().max(1);
         for i in (0..n).step_by((n / 12).max(1)) {
             if let Some(p) = points.get(i) {
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(p.x_f, p.y_f), (p.x_l, p.y_l)],
-                    RGBColor(150, 150, 150),
-                )))?;
+                panel.series.push(figure::Series::new("", Style::Segment, vec![(p.x_f, p.y_f), (p.x_l, p.y_l)]));
             }
         }
-        line(&mut chart, points.iter().map(|p| (p.x_l, p.y_l)), BLUE, "leader")?;
-        line(&mut chart, points.iter().map(|p| (p.x_f, p.y_f)), RED, "follower")?;
+        panel.series.push(figure::Series::new("leader", Style::Line, points.iter().map(|p| (p.x_l, p.y_l)).collect()));
+        panel.series.push(figure::Series::new(
+            "follower",
+            Style::Line,
+            points.iter().map(|p| (p.x_f, p.y_f)).collect(),
+        ));
         if points.iter().any(|p| p.reference.is_some()) {
-            line(&mut chart, points.iter().filter_map(|p| p.reference), RGBColor(0, 150, 0), "reference (rear point)")?;
+            let r = points.iter().filter_map(|p| p.reference).collect();
+            panel.series.push(figure::Series::new("reference (rear point)", Style::Reference, r));
         }
-        legend(&mut chart)
+        figure::draw_panel(root, &panel)?;
+        Ok(())
     })?);
 
     written.push(png(dir, "funnels.png", (1200, 800), |root| {
@@ -329,9 +268,9 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
                 "N",
                 pts,
                 vec![
-                    ("F − F_d", BLUE, Box::new(|p: &PlotPoint| p.e_f)),
-                    ("ρ_f", RED, Box::new(|p: &PlotPoint| p.rho_f)),
-                    ("0", BLACK, Box::new(|_: &PlotPoint| 0.0)),
+                    ("F − F_d", Style::Line, Box::new(|p: &PlotPoint| p.e_f)),
+                    ("ρ_f", Style::Bound, Box::new(|p: &PlotPoint| p.rho_f)),
+                    ("", Style::Reference, Box::new(|_: &PlotPoint| 0.0)),
                 ],
             )?;
             time_panel(
@@ -340,9 +279,9 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
                 "N·m",
                 pts,
                 vec![
-                    ("T", BLUE, Box::new(|p: &PlotPoint| p.torque)),
-                    ("ρ_τ", RED, Box::new(|p: &PlotPoint| p.rho_tau)),
-                    ("−ρ_τ", RED, Box::new(|p: &PlotPoint| -p.rho_tau)),
+                    ("T", Style::Line, Box::new(|p: &PlotPoint| p.torque)),
+                    ("±ρ_τ", Style::Bound, Box::new(|p: &PlotPoint| p.rho_tau)),
+                    ("", Style::Bound, Box::new(|p: &PlotPoint| -p.rho_tau)),
                 ],
             )?;
         }
@@ -357,9 +296,9 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
             "rad",
             points,
             vec![
-                ("φ_l", BLUE, Box::new(|p: &PlotPoint| p.phi_l)),
-                ("±π/2", RED, Box::new(move |_: &PlotPoint| half_pi)),
-                ("", RED, Box::new(move |_: &PlotPoint| -half_pi)),
+                ("φ_l", Style::Line, Box::new(|p: &PlotPoint| p.phi_l)),
+                ("±π/2", Style::Bound, Box::new(move |_: &PlotPoint| half_pi)),
+                ("", Style::Bound, Box::new(move |_: &PlotPoint| -half_pi)),
             ],
         )
     })?);
@@ -371,14 +310,20 @@ pub fn write_plots(dir: &Path, title: &str, points: &[PlotPoint]) -> Result<Vec<
             "forward speeds",
             "m/s",
             points,
-            vec![("u_l", BLUE, Box::new(|p: &PlotPoint| p.u_l)), ("u_f", RED, Box::new(|p: &PlotPoint| p.u_f))],
+            vec![
+                ("u_l", Style::Line, Box::new(|p: &PlotPoint| p.u_l)),
+                ("u_f", Style::Line, Box::new(|p: &PlotPoint| p.u_f)),
+            ],
         )?;
         time_panel(
             &bottom,
             "turn rates",
             "rad/s",
             points,
-            vec![("r_l", BLUE, Box::new(|p: &PlotPoint| p.r_l)), ("r_f", RED, Box::new(|p: &PlotPoint| p.r_f))],
+            vec![
+                ("r_l", Style::Line, Box::new(|p: &PlotPoint| p.r_l)),
+                ("r_f", Style::Line, Box::new(|p: &PlotPoint| p.r_f)),
+            ],
         )?;
         Ok(())
     })?);
