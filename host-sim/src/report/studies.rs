@@ -151,6 +151,48 @@ pub fn rate_study(a1_text: &str, origin: &str, grids: &Grids, tick: impl Fn() + 
         .collect()
 }
 
+/// An integer with thousands separators ("20,349").
+fn thousands(v: f64) -> String {
+    let digits = format!("{:.0}", v.abs());
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    if v < 0.0 {
+        out.insert(0, '-');
+    }
+    out
+}
+
+/// Study 1 as the README prints it: one row per k_f, one column per ρ_f,∞, each cell the lowest rate
+/// that holds (Hz) with the estimate in brackets.
+pub fn rate_table_markdown(cells: &[RateCell], k_f: &[f64], rho_f_inf: &[f64]) -> String {
+    let mut out = String::from("| k_f (m/s) |");
+    for (i, r) in rho_f_inf.iter().enumerate() {
+        out += &if i == 0 { format!(" ρ_f,∞ = {r} N |") } else { format!(" {r} N |") };
+    }
+    out += "
+|---|";
+    out += &"---|".repeat(rho_f_inf.len());
+    for &k in k_f {
+        out += &format!("\n| {k} |");
+        for &r in rho_f_inf {
+            let cell = cells.iter().find(|c| c.k_f == k && c.rho_f_inf == r);
+            out += &match cell {
+                Some(c) => match c.holds_hz {
+                    Some(h) => format!(" {} ({}) |", thousands(h), thousands(c.estimate_hz)),
+                    None => format!(" > {} ({}) |", thousands(RATE_HI), thousands(c.estimate_hz)),
+                },
+                None => " - |".to_string(),
+            };
+        }
+    }
+    out
+}
+
 /// Study 1's figure: the lowest rate against k_f, one line per ρ_f,∞, with the estimate dashed.
 pub fn rate_figure(cells: &[RateCell], rhos: &[f64]) -> Figure {
     let mut p = Panel::new(
