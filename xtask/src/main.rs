@@ -203,6 +203,10 @@ fn setup() -> Result {
     if !python_has_pip() {
         missing.push(PIP_PACKAGE);
     }
+    // GNU parallel: the README's sharded-sweep example, which a test runs.
+    if !on_path("parallel") {
+        missing.push("parallel");
+    }
     if !missing.is_empty() {
         if !is_root() || !Path::new("/usr/bin/apt-get").exists() {
             return Err(format!(

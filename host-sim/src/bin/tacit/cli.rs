@@ -115,7 +115,9 @@ pub(crate) enum Cmd {
         /// Seed of every fault draw ([faults] seed), fixed so that a study is reproducible.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Run only shard i of N (1 ≤ i ≤ N): the points whose index is i − 1 modulo N.
+        /// Run only shard i of N (1 ≤ i ≤ N): the points whose index is i − 1 modulo N. `env` takes
+        /// i and N from a batch scheduler's array task: TACIT_SHARD=i/N, Slurm's
+        /// SLURM_ARRAY_TASK_ID/_COUNT (_MIN, _STEP), or Grid Engine's SGE_TASK_ID/_FIRST/_LAST.
         #[arg(long, value_parser = parse_shard)]
         shard: Option<tacit_sim::commands::sweep::Shard>,
         /// The metric to plot against the first parameter [default: funnel_violation_fraction, the

@@ -111,9 +111,69 @@ impl Shard {
     }
 }
 
+impl Shard {
+    /// The shard a batch scheduler's array task is, from its environment (`get` reads a variable):
+    /// `TACIT_SHARD=i/N`; Slurm's `SLURM_ARRAY_TASK_ID` with `SLURM_ARRAY_TASK_COUNT` (and
+    /// `SLURM_ARRAY_TASK_MIN`, `SLURM_ARRAY_TASK_STEP` when the array does not start at 1 or steps);
+    /// Grid Engine's `SGE_TASK_ID` with `SGE_TASK_FIRST`, `SGE_TASK_LAST` and `SGE_TASK_STEPSIZE`.
+    pub fn from_env_with(get: impl Fn(&str) -> Option<String>) -> Result<Shard, String> {
+        let num = |name: &str| -> Result<Option<i64>, String> {
+            match get(name) {
+                None => Ok(None),
+                Some(v) if v.trim().is_empty() || v.trim() == "undefined" => Ok(None),
+                Some(v) => v.trim().parse().map(Some).map_err(|_| format!("{name}={v}: not a whole number")),
+            }
+        };
+        let array = |id: i64, first: i64, step: i64, count: i64, names: &str| -> Result<Shard, String> {
+            if step < 1 || count < 1 {
+                return Err(format!("{names}: a step of {step} and a count of {count} make no array"));
+            }
+            let offset = id - first;
+            if offset < 0 || offset % step != 0 || offset / step >= count {
+                return Err(format!(
+                    "{names}: task {id} is not one of the {count} tasks from {first} in steps of {step}"
+                ));
+            }
+            Ok(Shard { index: (offset / step) as usize, count: count as usize })
+        };
+        if let Some(v) = get("TACIT_SHARD") {
+            return v.parse().map_err(|e| format!("TACIT_SHARD={e}"));
+        }
+        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let names = "Slurm's SLURM_ARRAY_TASK_*";
+            let first = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(1);
+            let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+            let count = match num("SLURM_ARRAY_TASK_COUNT")? {
+                Some(c) => c,
+                None => match num("SLURM_ARRAY_TASK_MAX")? {
+                    Some(max) => (max - first) / step.max(1) + 1,
+                    None => return Err(format!("{names}: SLURM_ARRAY_TASK_ID is set but neither COUNT nor MAX")),
+                },
+            };
+            return array(id, first, step, count, names);
+        }
+        if let Some(id) = num("SGE_TASK_ID")? {
+            let names = "Grid Engine's SGE_TASK_*";
+            let first = num("SGE_TASK_FIRST")?.unwrap_or(1);
+            let step = num("SGE_TASK_STEPSIZE")?.unwrap_or(1);
+            let Some(last) = num("SGE_TASK_LAST")? else {
+                return Err(format!("{names}: SGE_TASK_ID is set but not SGE_TASK_LAST"));
+            };
+            return array(id, first, step, (last - first) / step.max(1) + 1, names);
+        }
+        Err("--shard env: no array task in the environment (set TACIT_SHARD=i/N, or run as a Slurm or \
+             Grid Engine array task)"
+            .into())
+    }
+}
+
 impl std::str::FromStr for Shard {
     type Err = String;
+    /// `i/N`, or `env`: the batch scheduler's array task ([`Shard::from_env_with`]).
     fn from_str(s: &str) -> Result<Self, String> {
+        if s.trim() == "env" {
+            return Shard::from_env_with(|k| std::env::var(k).ok());
+        }
         let bad = || format!("`{s}`: expected i/N with 1 ≤ i ≤ N, e.g. 2/8");
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let i: usize = i.trim().parse().map_err(|_| bad())?;
