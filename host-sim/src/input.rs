@@ -132,9 +132,88 @@ pub(crate) fn invalid(origin: &str, key: &str, reason: String) -> ScenarioError 
     ScenarioError::Invalid { path: origin.to_string(), key: key.to_string(), reason }
 }
 
-/// Where the shipped scenarios live in a source checkout.
+mod shipped {
+    include!(concat!(env!("OUT_DIR"), "/shipped.rs"));
+}
+
+/// The shipped scenario files, built into the binary: (path under `scenarios/`, text).
+pub fn shipped_scenarios() -> &'static [(&'static str, &'static str)] {
+    shipped::SHIPPED
+}
+
+/// The source checkout this binary was built from, while it is still there (and not
+/// `TACIT_IGNORE_CHECKOUT=1`, which makes a binary behave as an installed one whose checkout is gone).
+pub fn checkout_dir() -> Option<PathBuf> {
+    if std::env::var_os("TACIT_IGNORE_CHECKOUT").is_some_and(|v| v == "1") {
+        return None;
+    }
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    p.join("scenarios").is_dir().then_some(p)
+}
+
+/// Where the shipped scenarios are read from: `$TACIT_SCENARIO_DIR`; else the checkout's
+/// `scenarios/`; else (an installed binary, its checkout gone) the built-in copy, unpacked once into
+/// `$XDG_DATA_HOME/tacit-<version>/scenarios` (by default `~/.local/share/…`).
 pub fn default_scenario_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+    if let Some(d) = std::env::var_os("TACIT_SCENARIO_DIR") {
+        return PathBuf::from(d);
+    }
+    if let Some(c) = checkout_dir() {
+        return c.join("scenarios");
+    }
+    match unpack_shipped() {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("warning: cannot unpack the built-in scenarios ({e}); looking in ./scenarios");
+            PathBuf::from("scenarios")
+        }
+    }
+}
+
+/// Writes the built-in scenarios into the data folder (the files that are missing or differ) and
+/// returns it.
+fn unpack_shipped() -> std::io::Result<PathBuf> {
+    let base = match std::env::var_os("XDG_DATA_HOME").filter(|v| !v.is_empty()) {
+        Some(d) => PathBuf::from(d),
+        None => match std::env::var_os("HOME") {
+            Some(h) => PathBuf::from(h).join(".local/share"),
+            None => return Err(std::io::Error::other("neither XDG_DATA_HOME nor HOME is set")),
+        },
+    };
+    let dir = base.join(format!("tacit-{}", env!("CARGO_PKG_VERSION"))).join("scenarios");
+    let mut wrote = 0;
+    for (rel, text) in shipped_scenarios() {
+        let p = dir.join(rel);
+        if std::fs::read_to_string(&p).is_ok_and(|t| t == *text) {
+            continue;
+        }
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        std::fs::write(&p, text)?;
+        wrote += 1;
+    }
+    if wrote > 0 {
+        eprintln!("note: unpacked {wrote} built-in scenario files into {}", dir.display());
+    }
+    Ok(dir)
+}
+
+/// A scenario named on the command line: the path if it exists, else a shipped scenario of that
+/// name ("a5-closed-loop-backward-pos", "mobile/a5-….toml" or "scenarios/mobile/a5-….toml") in
+/// [`default_scenario_dir`]. `None` when neither is there.
+pub fn resolve_scenario(arg: &Path) -> Option<PathBuf> {
+    if arg.exists() {
+        return Some(arg.to_path_buf());
+    }
+    let wanted = arg.to_string_lossy().replace('\\', "/");
+    let wanted = wanted.strip_prefix("scenarios/").unwrap_or(&wanted);
+    let stem = wanted.strip_suffix(".toml").unwrap_or(wanted);
+    let (rel, _) = shipped_scenarios().iter().find(|(rel, _)| {
+        let rel_stem = rel.strip_suffix(".toml").unwrap_or(rel);
+        *rel == wanted || rel_stem == stem || rel_stem.rsplit('/').next() == Some(stem)
+    })?;
+    Some(default_scenario_dir().join(rel))
 }
 
 /// Every `.toml` under `dir`, sorted.

@@ -31,4 +31,4 @@ pub use commands::run::{
     manip_points, progress_bar, run_arm_scenario, run_manip_scenario, run_scenario, run_team_scenario, ArmRunOutput,
     ManipRunOutput, RunOptions, RunOutput, TeamRunOutput,
 };
-pub use input::{default_scenario_dir, scenario_files};
+pub use input::{checkout_dir, default_scenario_dir, resolve_scenario, scenario_files, shipped_scenarios};

@@ -461,3 +461,52 @@ fn sweep_refuses_unknown_keys_and_bad_grids_by_name() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// An installed `tacit` whose checkout is gone (`TACIT_IGNORE_CHECKOUT=1`), run from a folder with no
+/// scenarios in it: it lists the shipped scenarios from its built-in copy (unpacked into
+/// `$XDG_DATA_HOME`, byte for byte the checkout's files), and runs one named by its name.
+#[test]
+fn an_installed_tacit_works_from_anywhere() {
+    let home = temp_dir("installed");
+    let data = home.join("data");
+    let run = |args: &[&str]| {
+        let o = tacit()
+            .current_dir(&home)
+            .env("TACIT_IGNORE_CHECKOUT", "1")
+            .env("XDG_DATA_HOME", &data)
+            .env_remove("TACIT_SCENARIO_DIR")
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            o.status.success(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (ok, stdout, stderr) = run(&["list"]);
+    assert!(ok, "{stderr}");
+    let unpacked = data.join("tacit-0.1.0/scenarios");
+    assert!(stderr.contains("unpacked"), "{stderr}");
+    let shipped: Vec<PathBuf> = tacit_sim::scenario_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios"));
+    assert_eq!(stdout.lines().count(), shipped.len(), "{stdout}");
+    for f in &shipped {
+        let rel = f.strip_prefix(Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")).unwrap();
+        assert_eq!(std::fs::read(unpacked.join(rel)).unwrap(), std::fs::read(f).unwrap(), "{}", rel.display());
+    }
+    // A second run finds them in place and says nothing.
+    let (ok, _, stderr) = run(&["list"]);
+    assert!(ok && !stderr.contains("unpacked"), "{stderr}");
+    // By name, and by the checkout-relative path the README uses.
+    for arg in ["a2-open-loop-forward", "scenarios/mobile/a2-open-loop-forward.toml"] {
+        let (ok, stdout, stderr) = run(&["run", arg, "--no-plots", "--out", "o"]);
+        assert!(ok, "{arg}: {stderr}");
+        assert!(stderr.contains("using the shipped"), "{stderr}");
+        assert!(stdout.contains("a2-open-loop-forward:"), "{stdout}");
+        assert!(home.join("o/summary.json").is_file());
+    }
+    // A name that is nothing still gets the loader's message.
+    let (ok, _, stderr) = run(&["run", "no-such-scenario"]);
+    assert!(!ok && stderr.contains("no-such-scenario"), "{stderr}");
+    let _ = std::fs::remove_dir_all(home);
+}

@@ -37,7 +37,9 @@ pub fn sensor_faults_only(f: &Faults) -> Faults {
 
 /// Where `cargo xtask firmware` puts the timer-driven images.
 pub fn default_images() -> std::path::PathBuf {
-    crate::default_scenario_dir().join("../firmware/target/timer/thumbv7em-none-eabihf/release")
+    crate::input::checkout_dir()
+        .unwrap_or_else(|| std::path::PathBuf::from("."))
+        .join("firmware/target/timer/thumbv7em-none-eabihf/release")
 }
 
 /// Runs `sc` free-running for `seconds` (at most its duration).

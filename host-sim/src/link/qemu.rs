@@ -62,7 +62,9 @@ impl Default for QemuOptions {
 pub fn default_image_dir() -> PathBuf {
     match std::env::var_os("TACIT_FIRMWARE_DIR") {
         Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware/target/thumbv7em-none-eabihf/release"),
+        None => crate::input::checkout_dir()
+            .unwrap_or_else(|| PathBuf::from("."))
+            .join("firmware/target/thumbv7em-none-eabihf/release"),
     }
 }
 

@@ -15,6 +15,7 @@ mod tools;
 use anyhow::{anyhow, Result};
 use clap::Parser;
 use cli::{Cli, Cmd};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Stdout went away (`tacit list | head -2`): the command ends quietly, as Unix tools do.
@@ -63,8 +64,37 @@ fn main() -> ExitCode {
     }
 }
 
+/// A scenario argument that is not a file but names a shipped scenario ("a5-closed-loop-backward-pos",
+/// or a checkout-relative path typed elsewhere) becomes that file, said on stderr.
+fn shipped(p: &mut PathBuf) {
+    if p.exists() {
+        return;
+    }
+    if let Some(found) = tacit_sim::resolve_scenario(p) {
+        eprintln!("note: {} is not a file here; using the shipped {}", p.display(), found.display());
+        *p = found;
+    }
+}
+
+/// Every scenario argument of `cmd` through [`shipped`].
+fn resolve_args(mut cmd: Cmd) -> Cmd {
+    match &mut cmd {
+        Cmd::Run { scenario, .. }
+        | Cmd::RateStudy { scenario, .. }
+        | Cmd::Sweep { scenario, .. }
+        | Cmd::FreeRun { scenario, .. } => shipped(scenario),
+        Cmd::Robustness { scenarios, .. } | Cmd::Check { scenarios, .. } => scenarios.iter_mut().for_each(shipped),
+        Cmd::Compare { first, second, .. } => {
+            shipped(first);
+            shipped(second);
+        }
+        Cmd::List { .. } | Cmd::Report { .. } | Cmd::Replay { .. } | Cmd::SweepMerge { .. } => {}
+    }
+    cmd
+}
+
 fn real_main() -> Result<()> {
-    match Cli::parse().cmd {
+    match resolve_args(Cli::parse().cmd) {
         Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
             let args = run::RunArgs { link: link.kind(), out, trace_every, no_plots, images, qemu, icount_shift };
             run::run(&scenario, args)
