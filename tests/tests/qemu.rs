@@ -543,6 +543,7 @@ fn corrupted_uart_bytes_are_rejected_and_the_claims_hold() {
             link,
             out: None,
             trace_every: 1,
+            mcap: false,
             plots: false,
             progress: false,
             qemu: options(None),

@@ -1,7 +1,7 @@
 //! `cargo xtask <task>`: the project's tasks, in plain Rust so they run wherever cargo does.
 //!
 //! - `ci`: the whole suite: fmt, clippy, the thumbv7em builds, size snapshots, all tests (QEMU included),
-//!   and the Python client's tests (clients/python).
+//!   the Python client's tests (clients/python) and the MCAP read-back (tests/python).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
 //! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
@@ -115,6 +115,7 @@ fn ci() -> Result {
     build.args(["build", "--release", "-p", "tacit-sim"]);
     run("cargo build --release -p tacit-sim", build)?;
     python_client()?;
+    mcap_readback()?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();
     report.args(["run", "--release", "-p", "tacit-sim", "--", "report", "--quick", "--out", "target/report-ci"]);
@@ -139,6 +140,27 @@ fn python_client() -> Result {
     let mut pytest = Command::new("python3");
     pytest.current_dir(root()).args(["-m", "pytest", "clients/python", "-q"]);
     run("python3 -m pytest clients/python -q", pytest)
+}
+
+/// `python3 -m pytest tests/python -q`: `tacit run --mcap` read back with PyPI's `mcap` (installed
+/// here with jsonschema, as [`python_client`] installs pytest) and compared with trace.csv.
+fn mcap_readback() -> Result {
+    const PACKAGES: [&str; 3] = ["mcap", "jsonschema", "pytest"];
+    let pip = |extra: &[&str]| {
+        let mut c = Command::new("python3");
+        c.current_dir(root()).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(extra);
+        c.args(PACKAGES);
+        c
+    };
+    if run("python3 -m pip install mcap jsonschema pytest", pip(&[])).is_err() {
+        run(
+            "python3 -m pip install --break-system-packages mcap jsonschema pytest",
+            pip(&["--break-system-packages"]),
+        )?;
+    }
+    let mut pytest = Command::new("python3");
+    pytest.current_dir(root()).args(["-m", "pytest", "tests/python", "-q"]);
+    run("python3 -m pytest tests/python -q (trace.mcap against trace.csv)", pytest)
 }
 
 fn has_rustup_target() -> bool {

@@ -11,6 +11,7 @@ mod scenario;
 mod sim;
 
 use crate::output::claim::Verdict;
+use crate::output::columns::Cell;
 pub use scenario::*;
 pub use sim::*;
 
@@ -299,45 +300,48 @@ pub fn trace_columns<const R: usize>() -> Vec<String> {
     cols
 }
 
+/// One B2/B3 `trace.csv` row of `r`, in [`trace_columns`] order, into `out` (cleared first).
+pub fn trace_cells<const R: usize, const N: usize>(r: &ArmRecord<R, N>, out: &mut Vec<Cell>) {
+    let (pdl, pdf) = (r.p_dl(), r.p_df());
+    let rho = r.rho.unwrap_or_else(|| SVector::repeat(f64::NAN));
+    let groups = [
+        r.pose,
+        r.twist,
+        pdl,
+        pdf,
+        r.pose - pdl,
+        pdl - pdf,
+        rho,
+        r.wrench[0],
+        r.wrench[1],
+        r.cmd_l.task_force.map(|v| v as f64),
+        r.cmd_f.task_force.map(|v| v as f64),
+    ];
+    out.clear();
+    out.push(Cell::F64(r.t));
+    for g in groups {
+        out.extend(g.iter().map(|v| Cell::F64(*v)));
+    }
+    out.extend([r.cmd_l.status().word(), r.cmd_f.status().word()].map(Cell::Word));
+}
+
 /// Streams a B2/B3 `trace.csv`.
 pub struct ArmTrace<W: std::io::Write> {
     w: csv::Writer<W>,
+    row: Vec<Cell>,
 }
 
 impl<W: std::io::Write> ArmTrace<W> {
     pub fn new<const R: usize>(out: W) -> csv::Result<Self> {
         let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
-        w.write_record(trace_columns::<R>())?;
-        Ok(ArmTrace { w })
+        let cols = trace_columns::<R>();
+        w.write_record(&cols)?;
+        Ok(ArmTrace { w, row: Vec::with_capacity(cols.len()) })
     }
 
     pub fn write<const R: usize, const N: usize>(&mut self, r: &ArmRecord<R, N>) -> csv::Result<()> {
-        let mut b = ryu::Buffer::new();
-        self.w.write_field(b.format(r.t))?;
-        let (pdl, pdf) = (r.p_dl(), r.p_df());
-        let rho = r.rho.unwrap_or_else(|| SVector::repeat(f64::NAN));
-        let groups = [
-            r.pose,
-            r.twist,
-            pdl,
-            pdf,
-            r.pose - pdl,
-            pdl - pdf,
-            rho,
-            r.wrench[0],
-            r.wrench[1],
-            r.cmd_l.task_force.map(|v| v as f64),
-            r.cmd_f.task_force.map(|v| v as f64),
-        ];
-        for g in groups {
-            for v in g.iter() {
-                self.w.write_field(b.format(*v))?;
-            }
-        }
-        let mut i = itoa::Buffer::new();
-        self.w.write_field(i.format(r.cmd_l.status().word()))?;
-        self.w.write_field(i.format(r.cmd_f.status().word()))?;
-        self.w.write_record(None::<&[u8]>)
+        trace_cells(r, &mut self.row);
+        crate::output::columns::write_row(&mut self.w, &self.row)
     }
 
     pub fn finish(mut self) -> std::io::Result<()> {

@@ -21,6 +21,8 @@ pub struct ArmRecord<const R: usize, const N: usize> {
     pub cmd_l: ArmCommand<R, N>,
     pub cmd_f: ArmCommand<R, N>,
     pub rho: Option<SVector<f64, R>>,
+    /// Each robot's joints at the sample (for drawing the robots: `trace.mcap`).
+    pub q: [SVector<f64, N>; 2],
 }
 
 impl<const R: usize, const N: usize> ArmRecord<R, N> {
@@ -190,6 +192,7 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             cmd_l: cl,
             cmd_f: cf,
             rho: self.sc.rho(t),
+            q: self.state.q,
         };
         let h = 1.0 / self.sc.sim.control_rate_hz / self.sc.sim.substeps as f64;
         // The first substep reuses the solution at the sample, already solved for `accel`.

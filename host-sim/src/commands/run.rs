@@ -3,7 +3,7 @@
 use crate::link::qemu;
 use crate::manip_1d::{pair, team};
 use crate::mobile::claims;
-use crate::output::{metrics, outdir, plot};
+use crate::output::{columns, mcap_log, metrics, outdir, plot};
 
 use crate::mobile::sim::Simulation;
 use crate::{arms, input, LinkKind, Scenario};
@@ -19,6 +19,8 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     /// Write every n-th tick to `trace.csv` (1 = every tick).
     pub trace_every: u64,
+    /// Also write the trace as `trace.mcap` (see [`mcap_log`]).
+    pub mcap: bool,
     pub plots: bool,
     /// Show a progress bar once the run has taken more than a second.
     pub progress: bool,
@@ -65,52 +67,93 @@ impl std::io::Write for Stopping {
     }
 }
 
-/// A run's `trace.csv` as it is written: every `every`-th tick and the last one. The first write
-/// error (a full disk) ends the run: [`Sampled::offer`] returns it, saying where the run stopped.
-struct Sampled<T> {
+/// A run's `trace.csv` (and, with `--mcap`, `trace.mcap`) as it is written: every `every`-th tick
+/// and the last one. The first write error (a full disk) ends the run: [`Sampled::offer`] returns
+/// it, saying where the run stopped.
+struct Sampled<T, M> {
     writer: Option<T>,
+    log: Option<M>,
     every: u64,
     steps: u64,
 }
 
-impl<T> Sampled<T> {
+impl<T, M> Sampled<T, M> {
     /// Every `every`-th of `steps` ticks into `dir/trace.csv`, through the writer `make` puts around
-    /// the file (noted in `files`); nothing without `dir`.
+    /// the file (noted in `files`), with `dir/trace.columns.json` for a `kind` trace with `header`
+    /// beside it; nothing without `dir`.
     fn create(
         dir: Option<&Path>,
         files: &mut Vec<PathBuf>,
         every: u64,
         steps: u64,
+        (kind, header): (columns::TraceKind, &[String]),
         make: impl FnOnce(std::io::BufWriter<Stopping>) -> Result<T>,
     ) -> Result<Self> {
         let writer = match dir {
-            Some(dir) => Some(make(trace_file(dir, files)?)?),
+            Some(dir) => {
+                files.push(columns::write_sidecar(dir, kind, header)?);
+                Some(make(trace_file(dir, files)?)?)
+            }
             None => None,
         };
-        Ok(Sampled { writer, every: every.max(1), steps })
+        Ok(Sampled { writer, log: None, every: every.max(1), steps })
     }
 
-    /// Hands the writer to `write` when `tick` (at time `t`) is one to keep; on a write error the
-    /// writer is dropped (it writes nothing more) and the error is returned.
-    fn offer(&mut self, tick: u64, t: f64, write: impl FnOnce(&mut T) -> csv::Result<()>) -> Result<()> {
+    /// With `on` (and an output folder), also writes the kept ticks into the MCAP log `open` creates.
+    fn with_mcap(
+        mut self,
+        on: bool,
+        dir: Option<&Path>,
+        files: &mut Vec<PathBuf>,
+        open: impl FnOnce(&Path, &mut Vec<PathBuf>) -> Result<M>,
+    ) -> Result<Self> {
+        if let (true, Some(dir)) = (on, dir) {
+            self.log = Some(open(dir, files)?);
+        }
+        Ok(self)
+    }
+
+    /// Hands the writer to `write` (and the MCAP log to `log`) when `tick` (at time `t`) is one to
+    /// keep; on a write error both are dropped (nothing more is written) and the error is returned.
+    fn offer(
+        &mut self,
+        tick: u64,
+        t: f64,
+        write: impl FnOnce(&mut T) -> csv::Result<()>,
+        log: impl FnOnce(&mut M) -> Result<()>,
+    ) -> Result<()> {
         if let Some(w) = self.writer.as_mut() {
             if tick % self.every == 0 || tick + 1 == self.steps {
+                let steps = self.steps;
+                let stopped = |e: &dyn std::fmt::Display, file: &str| {
+                    anyhow::anyhow!("writing {file}: {e}; the run stopped at tick {tick} of {steps} (t = {t} s)")
+                };
                 if let Err(e) = write(w) {
+                    let e = stopped(&e, "trace.csv");
                     self.writer = None;
-                    anyhow::bail!(
-                        "writing trace.csv: {e}; the run stopped at tick {tick} of {} (t = {t} s)",
-                        self.steps
-                    );
+                    self.log = None;
+                    return Err(e);
+                }
+                if let Some(m) = self.log.as_mut() {
+                    if let Err(e) = log(m) {
+                        let e = stopped(&format!("{e:#}"), mcap_log::FILE);
+                        self.writer = None;
+                        self.log = None;
+                        return Err(e);
+                    }
                 }
             }
         }
         Ok(())
     }
 
-    /// Flushes the writer with `flush`.
-    fn finish(self, flush: impl FnOnce(T) -> std::io::Result<()>) -> Result<()> {
+    /// Flushes the writer with `flush` and completes the MCAP log with `close`.
+    fn finish(self, flush: impl FnOnce(T) -> std::io::Result<()>, close: impl FnOnce(M) -> Result<()>) -> Result<()> {
         if let Some(w) = self.writer {
             flush(w).context("writing trace.csv")?;
+        }
+        if let Some(m) = self.log {
+            close(m).context("writing trace.mcap")?;
         }
         Ok(())
     }
@@ -173,7 +216,10 @@ fn run_mobile(
     let mut sim = Simulation::open(sc, opts.link, &opts.qemu)?;
     let steps = sim.steps();
     let mut metrics = metrics::Metrics::new(sc);
-    let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(metrics::TraceWriter::new(f)?))?;
+    let header = metrics::TRACE_COLUMNS.map(String::from);
+    let kind = (columns::TraceKind::Mobile, &header[..]);
+    let mut trace = Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(metrics::TraceWriter::new(f)?))?
+        .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::MobileMcap::create(d, f, sc))?;
     let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64)
         .with_reference(metrics::TrackingReference::of(sc));
     let bar = progress_bar(steps, &sc.name, false);
@@ -181,7 +227,7 @@ fn run_mobile(
     let mut shown = false;
     while let Some(r) = sim.step()? {
         metrics.add(r);
-        trace.offer(r.tick, r.t, |w| w.write(r))?;
+        trace.offer(r.tick, r.t, |w| w.write(r), |m| m.write(r))?;
         if opts.plots && dir.is_some() {
             plot.add(r, r.tick + 1 == steps);
         }
@@ -198,7 +244,7 @@ fn run_mobile(
         metrics.finish(last);
     }
     bar.finish_and_clear();
-    trace.finish(|w| w.finish())?;
+    trace.finish(|w| w.finish(), |m| m.finish())?;
     let claims = claims::all(sc, &metrics);
     let mut summary = metrics::Summary::new(sc, opts.link.name(), wall_s, metrics);
     summary.fault_counts = sim.fault_counts();
@@ -263,19 +309,23 @@ fn stop_failures(diverged_at_s: Option<f64>, tail_samples: u64, steps: u64, rate
 pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result<ManipRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
-        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(pair::ManipTrace::new(f)?))?;
+        let header = pair::TRACE_COLUMNS.map(String::from);
+        let kind = (columns::TraceKind::Manip1d, &header[..]);
+        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(pair::ManipTrace::new(f)?))?
+            .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
         let metrics = pair::run_checked(sc, opts.link, &opts.qemu, |r| {
-            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            let log = |m: &mut mcap_log::McapLog| m.row_with(mcap_log::nanos(r.t), |out| pair::trace_cells(r, out));
+            trace.offer(r.tick, r.t, |w| w.write(r), log)?;
             if r.tick % plot_every == 0 {
                 points.push(plot::ManipPoint::from(r));
             }
             Ok(())
         })?;
         let wall_s = start.elapsed().as_secs_f64();
-        trace.finish(|w| w.finish())?;
+        trace.finish(|w| w.finish(), |m| m.finish())?;
         let claims = crate::manip_1d::claims::manip(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(crate::output::claim::failures(&claims));
@@ -305,12 +355,17 @@ pub struct TeamRunOutput {
 pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<TeamRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
-        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(team::TeamTrace::new(f, sc)?))?;
+        let header = team::trace_columns(sc.followers.len());
+        let kind = (columns::TraceKind::Team, &header[..]);
+        let mut trace =
+            Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(team::TeamTrace::new(f, sc)?))?
+                .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
         let metrics = team::run_checked(sc, opts.link, &opts.qemu, |r| {
-            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            let log = |m: &mut mcap_log::McapLog| m.row_with(mcap_log::nanos(r.t), |out| team::trace_cells(r, out));
+            trace.offer(r.tick, r.t, |w| w.write(r), log)?;
             if r.tick % plot_every == 0 {
                 points.push(plot::ManipPoint {
                     t: r.t,
@@ -324,7 +379,7 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
             Ok(())
         })?;
         let wall_s = start.elapsed().as_secs_f64();
-        trace.finish(|w| w.finish())?;
+        trace.finish(|w| w.finish(), |m| m.finish())?;
         let claims = team::judge(sc, &metrics);
         let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
@@ -463,13 +518,17 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
 ) -> Result<ArmRunOutput> {
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
-        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(arms::ArmTrace::new::<R>(f)?))?;
+        let header = arms::trace_columns::<R>();
+        let k = if R == 3 { columns::TraceKind::ArmsPlanar } else { columns::TraceKind::ArmsSpatial };
+        let mut trace =
+            Sampled::create(dir, files, opts.trace_every, steps, (k, &header), |f| Ok(arms::ArmTrace::new::<R>(f)?))?
+                .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::ArmMcap::create(d, f, sc))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let bar = progress_bar(steps, &sc.name, opts.progress);
         let start = Instant::now();
         let metrics = arms::run_checked(sc, opts.link, &opts.qemu, |r| {
-            trace.offer(r.tick, r.t, |w| w.write(r))?;
+            trace.offer(r.tick, r.t, |w| w.write(r), |m| m.write(r))?;
             if r.tick % plot_every == 0 || r.tick + 1 == steps {
                 points.push(plot::ArmPoint::from(r));
             }
@@ -480,7 +539,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         })?;
         bar.finish_and_clear();
         let wall_s = start.elapsed().as_secs_f64();
-        trace.finish(|w| w.finish())?;
+        trace.finish(|w| w.finish(), |m| m.finish())?;
         let claims = arms::judge(sc, &metrics);
         let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);

@@ -7,6 +7,7 @@
 
 use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
+use crate::output::columns::Cell;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tacit_controllers::manip::one_d::{
@@ -403,21 +404,11 @@ pub fn load_share_residuals(sc: &ManipScenario, records: &[ManipRecord]) -> (f64
 pub const TRACE_COLUMNS: [&str; 14] =
     ["t", "p_o", "v_o", "p_dl", "p_df", "e_track", "e_est", "rho", "F_l", "F_f", "U_l", "U_f", "status_l", "status_f"];
 
-/// Streams the one-coordinate `trace.csv`.
-pub struct ManipTrace<W: std::io::Write> {
-    w: csv::Writer<W>,
-}
-
-impl<W: std::io::Write> ManipTrace<W> {
-    pub fn new(out: W) -> csv::Result<Self> {
-        let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
-        w.write_record(TRACE_COLUMNS)?;
-        Ok(ManipTrace { w })
-    }
-
-    pub fn write(&mut self, r: &ManipRecord) -> csv::Result<()> {
-        let mut b = ryu::Buffer::new();
-        let vals = [
+/// One B1 `trace.csv` row of `r`, in [`TRACE_COLUMNS`] order, into `out` (cleared first).
+pub fn trace_cells(r: &ManipRecord, out: &mut Vec<Cell>) {
+    out.clear();
+    out.extend(
+        [
             r.t,
             r.p_o,
             r.v_o,
@@ -430,14 +421,28 @@ impl<W: std::io::Write> ManipTrace<W> {
             r.f_f,
             r.cmd_l.force_n as f64,
             r.cmd_f.force_n as f64,
-        ];
-        for v in vals {
-            self.w.write_field(b.format(v))?;
-        }
-        let mut i = itoa::Buffer::new();
-        self.w.write_field(i.format(r.cmd_l.status().word()))?;
-        self.w.write_field(i.format(r.cmd_f.status().word()))?;
-        self.w.write_record(None::<&[u8]>)
+        ]
+        .map(Cell::F64),
+    );
+    out.extend([r.cmd_l.status().word(), r.cmd_f.status().word()].map(Cell::Word));
+}
+
+/// Streams the one-coordinate `trace.csv`.
+pub struct ManipTrace<W: std::io::Write> {
+    w: csv::Writer<W>,
+    row: Vec<Cell>,
+}
+
+impl<W: std::io::Write> ManipTrace<W> {
+    pub fn new(out: W) -> csv::Result<Self> {
+        let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
+        w.write_record(TRACE_COLUMNS)?;
+        Ok(ManipTrace { w, row: Vec::with_capacity(TRACE_COLUMNS.len()) })
+    }
+
+    pub fn write(&mut self, r: &ManipRecord) -> csv::Result<()> {
+        trace_cells(r, &mut self.row);
+        crate::output::columns::write_row(&mut self.w, &self.row)
     }
 
     pub fn finish(mut self) -> std::io::Result<()> {

@@ -2,6 +2,7 @@
 
 use crate::mobile::scenario::Scenario;
 use crate::mobile::sim::Record;
+use crate::output::columns::Cell;
 use serde::Serialize;
 use std::io::Write;
 use tacit_controllers::{flags, LeaderParams, Mode, TrackingParams};
@@ -323,50 +324,38 @@ pub const TRACE_COLUMNS: [&str; 23] = [
     "u_f", "r_f", "xi_f", "xi_tau", "rho_f", "rho_tau", "status_l", "status_f",
 ];
 
+/// One `trace.csv` row of `r`, in [`TRACE_COLUMNS`] order, into `out` (cleared first).
+pub fn trace_cells(r: &Record, out: &mut Vec<Cell>) {
+    let s = &r.state;
+    let d = &r.derived;
+    let wrap = crate::mobile::plant::wrap;
+    out.clear();
+    out.extend(
+        [r.t, s.x_l, s.y_l, wrap(s.theta_l), s.x_f, s.y_f, wrap(s.theta_f), d.theta, d.length, d.phi_l, d.phi_f]
+            .map(Cell::F64),
+    );
+    out.extend([d.force, d.torque].map(Cell::F64));
+    out.extend([r.leader.u_mps, r.leader.r_radps, r.follower.u_mps, r.follower.r_radps].map(Cell::F32));
+    out.extend([r.xi_f, r.xi_tau, r.rho_f, r.rho_tau].map(Cell::F64));
+    out.extend([r.leader.status.word(), r.follower.status.word()].map(Cell::Word));
+}
+
 /// Streams `trace.csv`, one row per control tick.
 pub struct TraceWriter<W: Write> {
     w: csv::Writer<W>,
+    row: Vec<Cell>,
 }
 
 impl<W: Write> TraceWriter<W> {
     pub fn new(out: W) -> csv::Result<Self> {
         let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
         w.write_record(TRACE_COLUMNS)?;
-        Ok(TraceWriter { w })
+        Ok(TraceWriter { w, row: Vec::with_capacity(TRACE_COLUMNS.len()) })
     }
 
     pub fn write(&mut self, r: &Record) -> csv::Result<()> {
-        let s = &r.state;
-        let d = &r.derived;
-        let mut b = ryu::Buffer::new();
-        let f64s = [
-            r.t,
-            s.x_l,
-            s.y_l,
-            crate::mobile::plant::wrap(s.theta_l),
-            s.x_f,
-            s.y_f,
-            crate::mobile::plant::wrap(s.theta_f),
-            d.theta,
-            d.length,
-            d.phi_l,
-            d.phi_f,
-            d.force,
-            d.torque,
-        ];
-        for v in f64s {
-            self.w.write_field(b.format(v))?;
-        }
-        for v in [r.leader.u_mps, r.leader.r_radps, r.follower.u_mps, r.follower.r_radps] {
-            self.w.write_field(b.format(v))?;
-        }
-        for v in [r.xi_f, r.xi_tau, r.rho_f, r.rho_tau] {
-            self.w.write_field(b.format(v))?;
-        }
-        let mut i = itoa::Buffer::new();
-        self.w.write_field(i.format(r.leader.status.word()))?;
-        self.w.write_field(i.format(r.follower.status.word()))?;
-        self.w.write_record(None::<&[u8]>)
+        trace_cells(r, &mut self.row);
+        crate::output::columns::write_row(&mut self.w, &self.row)
     }
 
     pub fn finish(mut self) -> std::io::Result<()> {

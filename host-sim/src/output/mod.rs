@@ -3,7 +3,9 @@
 //! into atomically.
 
 pub mod claim;
+pub mod columns;
 pub mod figure;
+pub mod mcap_log;
 pub mod metrics;
 pub mod outdir;
 pub mod plot;

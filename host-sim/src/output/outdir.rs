@@ -28,8 +28,10 @@ const PARTIAL: &str = ".tacit-partial-";
 
 /// Every name a `tacit run` writes, of any scenario kind: cleared before a run even without a
 /// manifest (a folder written before manifests existed).
-const RUN_FILES: [&str; 10] = [
+const RUN_FILES: [&str; 12] = [
     "trace.csv",
+    "trace.columns.json",
+    "trace.mcap",
     "summary.json",
     "trajectories.png",
     "funnels.png",

@@ -154,6 +154,7 @@ pub fn robot_study(
         link: crate::LinkKind::InProc,
         out: None,
         trace_every: 1,
+        mcap: false,
         plots: false,
         progress: false,
         qemu: Default::default(),

@@ -34,9 +34,13 @@ pub(crate) enum Cmd {
         /// Output directory [default: out/<scenario name>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Write every N-th control tick to trace.csv.
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
-        trace_every: u64,
+        /// Write every N-th control tick to trace.csv (and trace.mcap); 1 writes every tick
+        /// [default: at most 1,000 rows per simulated second, ⌈rate / 1000⌉].
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        trace_every: Option<u64>,
+        /// Also write trace.mcap: the trace as typed channels for Foxglove (poses, scene, signals).
+        #[arg(long)]
+        mcap: bool,
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,

@@ -12,11 +12,27 @@ fn announce(name: &str, steps: u64, rate_hz: f64, link: LinkKind) {
 pub(crate) struct RunArgs {
     pub(crate) link: LinkKind,
     pub(crate) out: Option<PathBuf>,
-    pub(crate) trace_every: u64,
+    /// `None`: [`default_trace_every`].
+    pub(crate) trace_every: Option<u64>,
+    pub(crate) mcap: bool,
     pub(crate) no_plots: bool,
     pub(crate) images: Option<PathBuf>,
     pub(crate) qemu: PathBuf,
     pub(crate) icount_shift: Option<u32>,
+}
+
+/// The most trace rows per simulated second `tacit run` writes unless asked for more.
+const DEFAULT_TRACE_RATE_HZ: f64 = 1000.0;
+
+/// Without `--trace-every`: every ⌈rate / 1000⌉-th tick, at most 1,000 rows per simulated second
+/// (a 50 kHz run would otherwise write hundreds of MB).
+pub(crate) fn default_trace_every(rate_hz: f64) -> u64 {
+    let every = (rate_hz / DEFAULT_TRACE_RATE_HZ).ceil();
+    if every.is_finite() && every >= 1.0 {
+        every as u64
+    } else {
+        1
+    }
 }
 
 impl RunArgs {
@@ -25,6 +41,16 @@ impl RunArgs {
     fn options(self, name: &str, steps: u64, rate_hz: f64, progress: bool) -> RunOptions {
         let out = self.out.unwrap_or_else(|| PathBuf::from("out").join(name));
         announce(name, steps, rate_hz, self.link);
+        let trace_every = self.trace_every.unwrap_or_else(|| {
+            let every = default_trace_every(rate_hz);
+            if every > 1 {
+                eprintln!(
+                    "trace: one row every {every} ticks ({:.0} per simulated second); --trace-every 1 writes every tick",
+                    rate_hz / every as f64
+                );
+            }
+            every
+        });
         let mut qemu = tacit_sim::link::qemu::QemuOptions {
             qemu: self.qemu,
             icount_shift: self.icount_shift,
@@ -37,7 +63,8 @@ impl RunArgs {
         RunOptions {
             link: self.link,
             out: Some(out),
-            trace_every: self.trace_every,
+            trace_every,
+            mcap: self.mcap,
             plots: !self.no_plots,
             progress,
             qemu,

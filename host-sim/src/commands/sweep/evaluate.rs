@@ -142,6 +142,7 @@ pub fn mobile_metrics(sc: &crate::Scenario) -> Result<crate::output::metrics::Me
         link: LinkKind::InProc,
         out: None,
         trace_every: 1,
+        mcap: false,
         plots: false,
         progress: false,
         qemu: Default::default(),

@@ -1,6 +1,7 @@
 //! What an N-robot run measures, the claims judged on it, and its trace columns.
 
 use super::*;
+use crate::output::columns::Cell;
 
 /// Per-follower metrics of an N-robot run.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -288,43 +289,37 @@ pub fn trace_columns(followers: usize) -> Vec<String> {
     c
 }
 
+/// One N-robot `trace.csv` row of `r`, in [`trace_columns`] order, into `out` (cleared first).
+pub fn trace_cells(r: &TeamRecord, out: &mut Vec<Cell>) {
+    let p_dl = r.p_dl();
+    out.clear();
+    out.extend([r.t, r.p_o, r.v_o, p_dl, r.p_o - p_dl, r.commands[0].object_mass_kg as f64].map(Cell::F64));
+    let rho = r.rho.unwrap_or(f64::NAN);
+    for k in 0..r.commands.len() - 1 {
+        out.extend([r.p_df(k), p_dl - r.p_df(k), rho].map(Cell::F64));
+    }
+    out.extend(r.forces.iter().map(|f| Cell::F64(*f)));
+    out.extend(r.commands.iter().map(|c| Cell::F64(c.force_n as f64)));
+    out.extend(r.commands.iter().map(|c| Cell::Word(c.status().word())));
+}
+
 /// Streams an N-robot `trace.csv` (columns of [`trace_columns`]).
 pub struct TeamTrace<W: std::io::Write> {
     w: csv::Writer<W>,
-    followers: usize,
+    row: Vec<Cell>,
 }
 
 impl<W: std::io::Write> TeamTrace<W> {
     pub fn new(out: W, sc: &TeamScenario) -> csv::Result<Self> {
         let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
-        w.write_record(trace_columns(sc.followers.len()))?;
-        Ok(TeamTrace { w, followers: sc.followers.len() })
+        let cols = trace_columns(sc.followers.len());
+        w.write_record(&cols)?;
+        Ok(TeamTrace { w, row: Vec::with_capacity(cols.len()) })
     }
 
     pub fn write(&mut self, r: &TeamRecord) -> csv::Result<()> {
-        let mut b = ryu::Buffer::new();
-        let p_dl = r.p_dl();
-        let head = [r.t, r.p_o, r.v_o, p_dl, r.p_o - p_dl, r.commands[0].object_mass_kg as f64];
-        for v in head {
-            self.w.write_field(b.format(v))?;
-        }
-        let rho = r.rho.unwrap_or(f64::NAN);
-        for k in 0..self.followers {
-            for v in [r.p_df(k), p_dl - r.p_df(k), rho] {
-                self.w.write_field(b.format(v))?;
-            }
-        }
-        for f in &r.forces {
-            self.w.write_field(b.format(*f))?;
-        }
-        for c in &r.commands {
-            self.w.write_field(b.format(c.force_n as f64))?;
-        }
-        let mut i = itoa::Buffer::new();
-        for c in &r.commands {
-            self.w.write_field(i.format(c.status().word()))?;
-        }
-        self.w.write_record(None::<&[u8]>)
+        trace_cells(r, &mut self.row);
+        crate::output::columns::write_row(&mut self.w, &self.row)
     }
 
     pub fn finish(mut self) -> std::io::Result<()> {

@@ -1,0 +1,710 @@
+//! `trace.mcap` (`tacit run --mcap`): the rows of `trace.csv` as typed MCAP channels, for Foxglove.
+//!
+//! Every message is JSON with a JSON Schema. The trace's columns go to plain channels (`/state`,
+//! `/forces`, `/funnels`, `/commands`, `/status`, …; field names are the CSV's column names, with
+//! `t` in each), and the kinds with a geometry also get Foxglove's well-known schemas: the poses
+//! as `foxglove.FrameTransforms` on `/tf` and `foxglove.PoseInFrame`, the scene as
+//! `foxglove.SceneUpdate` on `/scene`. Each channel has one message per trace row, logged and
+//! published at the row's simulated time in ns.
+
+use crate::output::columns::{self, Cell, TraceKind};
+use anyhow::{Context, Result};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+/// The file's name in the output folder.
+pub const FILE: &str = "trace.mcap";
+
+/// The simulated time `t` (s) in ns, as log and publish time.
+pub fn nanos(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
+}
+
+/// The channel a trace column goes to (`t` goes to all of them).
+pub fn topic_of(name: &str) -> &'static str {
+    let starts = |p: &[&str]| p.iter().any(|s| name.starts_with(s));
+    if starts(&["status"]) {
+        "/status"
+    } else if starts(&["U_", "u_", "r_"]) {
+        "/commands"
+    } else if starts(&["F_"]) || name == "F" || name == "T" {
+        "/forces"
+    } else if starts(&["xi", "rho"]) {
+        "/funnels"
+    } else if starts(&["p_o", "v_o", "m_hat"]) {
+        "/object"
+    } else if starts(&["p_d", "e_"]) {
+        "/estimation"
+    } else {
+        "/state"
+    }
+}
+
+/// A channel of trace columns: its id and the row indices of its fields.
+struct Signals {
+    id: u16,
+    cells: Vec<usize>,
+}
+
+/// An open `trace.mcap`: the trace's column channels, and any other JSON channel a kind adds.
+pub struct McapLog {
+    w: mcap::Writer<BufWriter<std::fs::File>>,
+    path: PathBuf,
+    header: Vec<String>,
+    signals: Vec<Signals>,
+    sequence: BTreeMap<u16, u32>,
+    buf: Vec<u8>,
+    /// Scratch for one row's cells.
+    row: Vec<Cell>,
+}
+
+/// `msg` about the file at `path`, for every MCAP error.
+fn ctx(path: &Path, msg: &str) -> String {
+    format!("{msg} {}", path.display())
+}
+
+impl McapLog {
+    /// Creates `dir/trace.mcap` for a `kind` trace with `header`, with one channel per group of
+    /// columns (see [`topic_of`]); notes the file in `files`.
+    pub fn create(dir: &Path, files: &mut Vec<PathBuf>, kind: TraceKind, header: &[String]) -> Result<McapLog> {
+        let path = dir.join(FILE);
+        let file = std::fs::File::create(&path).with_context(|| ctx(&path, "cannot create"))?;
+        files.push(path.clone());
+        let opts = mcap::WriteOptions::new().profile("").compression_threads(0);
+        let w = opts.create(BufWriter::with_capacity(1 << 20, file)).with_context(|| ctx(&path, "writing"))?;
+        let mut log = McapLog {
+            w,
+            path,
+            header: header.to_vec(),
+            signals: Vec::new(),
+            sequence: BTreeMap::new(),
+            buf: Vec::with_capacity(4096),
+            row: Vec::new(),
+        };
+        let mut topics: Vec<&'static str> = Vec::new();
+        for n in header.iter().filter(|n| *n != "t") {
+            if !topics.contains(&topic_of(n)) {
+                topics.push(topic_of(n));
+            }
+        }
+        for topic in topics {
+            let cells: Vec<usize> =
+                (0..header.len()).filter(|&k| header[k] == "t" || topic_of(&header[k]) == topic).collect();
+            let schema = signal_schema(kind, topic, cells.iter().map(|&k| header[k].as_str()))?;
+            let id = log.channel(topic, &schema)?;
+            log.signals.push(Signals { id, cells });
+        }
+        Ok(log)
+    }
+
+    /// Adds a JSON channel on `topic` whose messages follow `schema` (its `title` names it).
+    pub fn channel(&mut self, topic: &str, schema: &Value) -> Result<u16> {
+        let name = schema["title"].as_str().unwrap_or(topic).to_string();
+        let data = serde_json::to_vec(schema)?;
+        let path = &self.path;
+        let sid = self.w.add_schema(&name, "jsonschema", &data).with_context(|| ctx(path, "writing"))?;
+        self.w.add_channel(sid, topic, "json", &BTreeMap::new()).with_context(|| ctx(path, "writing"))
+    }
+
+    fn put(&mut self, channel: u16, ns: u64) -> Result<()> {
+        let seq = self.sequence.entry(channel).or_insert(0);
+        *seq += 1;
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: *seq, log_time: ns, publish_time: ns };
+        self.w.write_to_known_channel(&header, &self.buf).with_context(|| ctx(&self.path, "writing"))
+    }
+
+    /// Writes `msg` on `channel` at `ns`.
+    pub fn json(&mut self, channel: u16, ns: u64, msg: &Value) -> Result<()> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg)?;
+        self.put(channel, ns)
+    }
+
+    /// Writes one trace row (cells in header order) on the column channels.
+    pub fn row(&mut self, ns: u64, row: &[Cell]) -> Result<()> {
+        anyhow::ensure!(
+            row.len() == self.header.len(),
+            "a trace row of {} cells for {} columns",
+            row.len(),
+            self.header.len()
+        );
+        for s in 0..self.signals.len() {
+            self.buf.clear();
+            self.buf.push(b'{');
+            for (j, &k) in self.signals[s].cells.iter().enumerate() {
+                if j > 0 {
+                    self.buf.push(b',');
+                }
+                self.buf.push(b'"');
+                self.buf.extend_from_slice(self.header[k].as_bytes());
+                self.buf.extend_from_slice(b"\":");
+                row[k].json(&mut self.buf);
+            }
+            self.buf.push(b'}');
+            self.put(self.signals[s].id, ns)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the row that `cells` puts into the scratch buffer.
+    pub fn row_with(&mut self, ns: u64, cells: impl FnOnce(&mut Vec<Cell>)) -> Result<()> {
+        let mut row = std::mem::take(&mut self.row);
+        cells(&mut row);
+        let r = self.row(ns, &row);
+        self.row = row;
+        r
+    }
+
+    /// Writes the summary and footer; the file is complete.
+    pub fn finish(mut self) -> Result<()> {
+        self.w.finish().with_context(|| ctx(&self.path, "writing"))?;
+        Ok(())
+    }
+}
+
+/// The JSON Schema of a column channel: each field a number (null for NaN), the status words
+/// integers, each described with its unit from [`columns::column`].
+fn signal_schema<'a>(kind: TraceKind, topic: &str, names: impl Iterator<Item = &'a str>) -> Result<Value> {
+    let mut props = serde_json::Map::new();
+    let mut required = Vec::new();
+    for n in names {
+        let c = columns::column(kind, n).with_context(|| format!("trace column {n:?} has no unit"))?;
+        let ty = if n.starts_with("status") { json!("integer") } else { json!(["number", "null"]) };
+        props.insert(n.to_string(), json!({"type": ty, "description": format!("{} ({})", c.meaning, c.unit)}));
+        required.push(n.to_string());
+    }
+    let name: String = topic.trim_start_matches('/').split('_').map(capitalised).collect();
+    Ok(json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": format!("tacit.{}.{name}", kind.name().replace('-', "_")),
+        "description": format!("{} of a {} run, one message per trace.csv row", topic, kind.name()),
+        "type": "object",
+        "properties": props,
+        "required": required,
+    }))
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
+}
+
+/// Foxglove's well-known types, as JSON Schemas written from their documented field lists, and
+/// the values that fill them.
+pub mod foxglove {
+    use super::*;
+
+    fn number() -> Value {
+        json!({"type": "number"})
+    }
+
+    fn object(title: &str, fields: &[(&str, Value)]) -> Value {
+        let props: serde_json::Map<String, Value> = fields.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+        json!({"title": title, "type": "object", "properties": props})
+    }
+
+    fn array(items: Value) -> Value {
+        json!({"type": "array", "items": items})
+    }
+
+    fn time() -> Value {
+        object(
+            "time",
+            &[
+                ("sec", json!({"type": "integer", "minimum": 0})),
+                ("nsec", json!({"type": "integer", "minimum": 0, "maximum": 999_999_999})),
+            ],
+        )
+    }
+
+    fn vector3() -> Value {
+        object("foxglove.Vector3", &[("x", number()), ("y", number()), ("z", number())])
+    }
+
+    fn quaternion() -> Value {
+        object("foxglove.Quaternion", &[("x", number()), ("y", number()), ("z", number()), ("w", number())])
+    }
+
+    fn pose() -> Value {
+        object("foxglove.Pose", &[("position", vector3()), ("orientation", quaternion())])
+    }
+
+    fn color() -> Value {
+        let unit = json!({"type": "number", "minimum": 0, "maximum": 1});
+        object("foxglove.Color", &[("r", unit.clone()), ("g", unit.clone()), ("b", unit.clone()), ("a", unit)])
+    }
+
+    fn string() -> Value {
+        json!({"type": "string"})
+    }
+
+    fn boolean() -> Value {
+        json!({"type": "boolean"})
+    }
+
+    fn with_schema(mut v: Value, description: &str) -> Value {
+        v["$schema"] = json!("https://json-schema.org/draft/2020-12/schema");
+        v["description"] = json!(description);
+        v
+    }
+
+    fn frame_transform() -> Value {
+        object(
+            "foxglove.FrameTransform",
+            &[
+                ("timestamp", time()),
+                ("parent_frame_id", string()),
+                ("child_frame_id", string()),
+                ("translation", vector3()),
+                ("rotation", quaternion()),
+            ],
+        )
+    }
+
+    /// `foxglove.FrameTransforms`: several frames' transforms at once.
+    pub fn frame_transforms_schema() -> Value {
+        with_schema(
+            object("foxglove.FrameTransforms", &[("transforms", array(frame_transform()))]),
+            "An array of FrameTransform messages",
+        )
+    }
+
+    /// `foxglove.PoseInFrame`.
+    pub fn pose_in_frame_schema() -> Value {
+        with_schema(
+            object("foxglove.PoseInFrame", &[("timestamp", time()), ("frame_id", string()), ("pose", pose())]),
+            "A timestamped pose for an object or reference frame in 3D space",
+        )
+    }
+
+    /// `foxglove.SceneUpdate`, with every primitive array of `SceneEntity`.
+    pub fn scene_update_schema() -> Value {
+        let duration = object(
+            "duration",
+            &[("sec", json!({"type": "integer"})), ("nsec", json!({"type": "integer", "minimum": 0}))],
+        );
+        let points = array(object("foxglove.Point3", &[("x", number()), ("y", number()), ("z", number())]));
+        let indices = array(json!({"type": "integer", "minimum": 0}));
+        let arrow = object(
+            "foxglove.ArrowPrimitive",
+            &[
+                ("pose", pose()),
+                ("shaft_length", number()),
+                ("shaft_diameter", number()),
+                ("head_length", number()),
+                ("head_diameter", number()),
+                ("color", color()),
+            ],
+        );
+        let cube = object("foxglove.CubePrimitive", &[("pose", pose()), ("size", vector3()), ("color", color())]);
+        let sphere = object("foxglove.SpherePrimitive", &[("pose", pose()), ("size", vector3()), ("color", color())]);
+        let cylinder = object(
+            "foxglove.CylinderPrimitive",
+            &[
+                ("pose", pose()),
+                ("size", vector3()),
+                ("bottom_scale", number()),
+                ("top_scale", number()),
+                ("color", color()),
+            ],
+        );
+        let line = object(
+            "foxglove.LinePrimitive",
+            &[
+                (
+                    "type",
+                    json!({"title": "foxglove.LineType", "type": "integer", "enum": [0, 1, 2], "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"}),
+                ),
+                ("pose", pose()),
+                ("thickness", number()),
+                ("scale_invariant", boolean()),
+                ("points", points.clone()),
+                ("color", color()),
+                ("colors", array(color())),
+                ("indices", indices.clone()),
+            ],
+        );
+        let triangles = object(
+            "foxglove.TriangleListPrimitive",
+            &[
+                ("pose", pose()),
+                ("points", points),
+                ("color", color()),
+                ("colors", array(color())),
+                ("indices", indices),
+            ],
+        );
+        let text = object(
+            "foxglove.TextPrimitive",
+            &[
+                ("pose", pose()),
+                ("billboard", boolean()),
+                ("font_size", number()),
+                ("scale_invariant", boolean()),
+                ("color", color()),
+                ("text", string()),
+            ],
+        );
+        let model = object(
+            "foxglove.ModelPrimitive",
+            &[
+                ("pose", pose()),
+                ("scale", vector3()),
+                ("color", color()),
+                ("override_color", boolean()),
+                ("url", string()),
+                ("media_type", string()),
+                ("data", json!({"type": "string", "contentEncoding": "base64"})),
+            ],
+        );
+        let entity = object(
+            "foxglove.SceneEntity",
+            &[
+                ("timestamp", time()),
+                ("frame_id", string()),
+                ("id", string()),
+                ("lifetime", duration),
+                ("frame_locked", boolean()),
+                ("metadata", array(object("foxglove.KeyValuePair", &[("key", string()), ("value", string())]))),
+                ("arrows", array(arrow)),
+                ("cubes", array(cube)),
+                ("spheres", array(sphere)),
+                ("cylinders", array(cylinder)),
+                ("lines", array(line)),
+                ("triangles", array(triangles)),
+                ("texts", array(text)),
+                ("models", array(model)),
+            ],
+        );
+        let deletion = object(
+            "foxglove.SceneEntityDeletion",
+            &[
+                ("timestamp", time()),
+                ("type", json!({"type": "integer", "enum": [0, 1], "description": "0 MATCHING_ID, 1 ALL"})),
+                ("id", string()),
+            ],
+        );
+        with_schema(
+            object("foxglove.SceneUpdate", &[("deletions", array(deletion)), ("entities", array(entity))]),
+            "An update to the entities displayed in a 3D scene",
+        )
+    }
+
+    /// A time value.
+    pub fn stamp(ns: u64) -> Value {
+        json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+    }
+
+    /// A pose value.
+    pub fn pose_value(p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> Value {
+        json!({
+            "position": {"x": p.x, "y": p.y, "z": p.z},
+            "orientation": {"x": q.i, "y": q.j, "z": q.k, "w": q.w},
+        })
+    }
+
+    /// A transform value from `parent` to `child`.
+    pub fn transform(ns: u64, parent: &str, child: &str, p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> Value {
+        json!({
+            "timestamp": stamp(ns),
+            "parent_frame_id": parent,
+            "child_frame_id": child,
+            "translation": {"x": p.x, "y": p.y, "z": p.z},
+            "rotation": {"x": q.i, "y": q.j, "z": q.k, "w": q.w},
+        })
+    }
+
+    /// A pose-in-frame value in `frame`.
+    pub fn pose_in_frame(ns: u64, frame: &str, p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> Value {
+        json!({"timestamp": stamp(ns), "frame_id": frame, "pose": pose_value(p, q)})
+    }
+
+    /// An RGBA colour value.
+    pub fn rgba([r, g, b, a]: [f64; 4]) -> Value {
+        json!({"r": r, "g": g, "b": b, "a": a})
+    }
+
+    /// A cube value.
+    pub fn cube(p: &Vector3<f64>, q: &UnitQuaternion<f64>, size: [f64; 3], c: [f64; 4]) -> Value {
+        json!({"pose": pose_value(p, q), "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": rgba(c)})
+    }
+
+    /// An arrow value along the pose's x axis.
+    pub fn arrow(p: &Vector3<f64>, q: &UnitQuaternion<f64>, length: f64, c: [f64; 4]) -> Value {
+        json!({
+            "pose": pose_value(p, q),
+            "shaft_length": 0.75 * length,
+            "shaft_diameter": 0.04 * length.max(0.25),
+            "head_length": 0.25 * length,
+            "head_diameter": 0.1 * length.max(0.25),
+            "color": rgba(c),
+        })
+    }
+
+    /// A line strip value through `points` (world).
+    pub fn line_strip(points: &[Vector3<f64>], thickness: f64, c: [f64; 4]) -> Value {
+        let pts: Vec<Value> = points.iter().map(|p| json!({"x": p.x, "y": p.y, "z": p.z})).collect();
+        json!({
+            "type": 0,
+            "pose": pose_value(&Vector3::zeros(), &UnitQuaternion::identity()),
+            "thickness": thickness,
+            "scale_invariant": false,
+            "points": pts,
+            "color": rgba(c),
+            "colors": [],
+            "indices": [],
+        })
+    }
+
+    /// A sphere value.
+    pub fn sphere(p: &Vector3<f64>, d: f64, c: [f64; 4]) -> Value {
+        json!({"pose": pose_value(p, &UnitQuaternion::identity()), "size": {"x": d, "y": d, "z": d}, "color": rgba(c)})
+    }
+
+    /// A scene entity in the world frame, every primitive array present.
+    pub fn entity(
+        ns: u64,
+        id: &str,
+        cubes: Vec<Value>,
+        arrows: Vec<Value>,
+        lines: Vec<Value>,
+        spheres: Vec<Value>,
+    ) -> Value {
+        json!({
+            "timestamp": stamp(ns),
+            "frame_id": "world",
+            "id": id,
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": false,
+            "metadata": [],
+            "arrows": arrows,
+            "cubes": cubes,
+            "spheres": spheres,
+            "cylinders": [],
+            "lines": lines,
+            "triangles": [],
+            "texts": [],
+            "models": [],
+        })
+    }
+
+    /// A scene update that replaces `entities`.
+    pub fn scene(entities: Vec<Value>) -> Value {
+        json!({"deletions": [], "entities": entities})
+    }
+}
+
+use foxglove as fx;
+
+/// The robots' colours: the leader blue, the follower vermilion (Okabe–Ito), the object grey.
+const LEADER: [f64; 4] = [0.0, 0.447, 0.698, 1.0];
+const FOLLOWER: [f64; 4] = [0.835, 0.369, 0.0, 1.0];
+const OBJECT: [f64; 4] = [0.35, 0.35, 0.35, 1.0];
+
+fn yaw(a: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a)
+}
+
+/// `trace.mcap` of a Scenario A run: the column channels, `/tf` (world → leader, follower, bar),
+/// `/leader/pose`, `/follower/pose`, `/scene` (the two robots and the bar) and `/funnels/bounds`
+/// (the force and torque bounds the funnels allow).
+pub struct MobileMcap {
+    log: McapLog,
+    tf: u16,
+    poses: [u16; 2],
+    scene: u16,
+    bounds: u16,
+    force_desired: f64,
+}
+
+impl MobileMcap {
+    /// Creates `dir/trace.mcap` for a run of `sc`.
+    pub fn create(dir: &Path, files: &mut Vec<PathBuf>, sc: &crate::Scenario) -> Result<MobileMcap> {
+        let header: Vec<String> = crate::output::metrics::TRACE_COLUMNS.iter().map(|s| s.to_string()).collect();
+        let mut log = McapLog::create(dir, files, TraceKind::Mobile, &header)?;
+        let tf = log.channel("/tf", &fx::frame_transforms_schema())?;
+        let poses = [
+            log.channel("/leader/pose", &fx::pose_in_frame_schema())?,
+            log.channel("/follower/pose", &fx::pose_in_frame_schema())?,
+        ];
+        let scene = log.channel("/scene", &fx::scene_update_schema())?;
+        let n = |d: &str| json!({"type": ["number", "null"], "description": d});
+        let bounds = log.channel(
+            "/funnels/bounds",
+            &json!({
+                "$schema": "https://json-schema.org/draft/2020-12/schema",
+                "title": "tacit.mobile.FunnelBounds",
+                "description": "What the funnels allow at each row: F_d < F < F_d + ρ_f and |T| < ρ_τ",
+                "type": "object",
+                "properties": {
+                    "t": n("simulated time (s)"),
+                    "F_lower": n("F_d, the force's lower bound (N)"),
+                    "F_upper": n("F_d + ρ_f, the force's upper bound (N)"),
+                    "T_lower": n("−ρ_τ, the torque's lower bound (N·m)"),
+                    "T_upper": n("ρ_τ, the torque's upper bound (N·m)"),
+                },
+                "required": ["t", "F_lower", "F_upper", "T_lower", "T_upper"],
+            }),
+        )?;
+        Ok(MobileMcap { log, tf, poses, scene, bounds, force_desired: sc.follower.force_desired_n as f64 })
+    }
+
+    /// Writes one sampled tick.
+    pub fn write(&mut self, r: &crate::mobile::sim::Record) -> Result<()> {
+        let ns = nanos(r.t);
+        self.log.row_with(ns, |out| crate::output::metrics::trace_cells(r, out))?;
+        let s = &r.state;
+        let d = &r.derived;
+        let wrap = crate::mobile::plant::wrap;
+        let pl = Vector3::new(s.x_l, s.y_l, 0.0);
+        let pf = Vector3::new(s.x_f, s.y_f, 0.0);
+        let (ql, qf) = (yaw(wrap(s.theta_l)), yaw(wrap(s.theta_f)));
+        let mid = (pl + pf) / 2.0;
+        let qb = yaw(d.theta);
+        let tf = json!({"transforms": [
+            fx::transform(ns, "world", "leader", &pl, &ql),
+            fx::transform(ns, "world", "follower", &pf, &qf),
+            fx::transform(ns, "world", "bar", &mid, &qb),
+        ]});
+        self.log.json(self.tf, ns, &tf)?;
+        self.log.json(self.poses[0], ns, &fx::pose_in_frame(ns, "world", &pl, &ql))?;
+        self.log.json(self.poses[1], ns, &fx::pose_in_frame(ns, "world", &pf, &qf))?;
+        let lift = Vector3::new(0.0, 0.0, 0.1);
+        let robot = |id: &str, p: &Vector3<f64>, q: &UnitQuaternion<f64>, c: [f64; 4]| {
+            let top = p + Vector3::new(0.0, 0.0, 0.2);
+            fx::entity(
+                ns,
+                id,
+                vec![fx::cube(&(p + lift), q, [0.3, 0.2, 0.2], c)],
+                vec![fx::arrow(&top, q, 0.4, c)],
+                vec![],
+                vec![],
+            )
+        };
+        let bar = fx::entity(
+            ns,
+            "bar",
+            vec![fx::cube(&(mid + Vector3::new(0.0, 0.0, 0.25)), &qb, [d.length, 0.04, 0.04], OBJECT)],
+            vec![],
+            vec![],
+            vec![],
+        );
+        let scene = fx::scene(vec![robot("leader", &pl, &ql, LEADER), robot("follower", &pf, &qf, FOLLOWER), bar]);
+        self.log.json(self.scene, ns, &scene)?;
+        let fin = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+        let bounds = json!({
+            "t": fin(r.t),
+            "F_lower": fin(self.force_desired),
+            "F_upper": fin(self.force_desired + r.rho_f),
+            "T_lower": fin(-r.rho_tau),
+            "T_upper": fin(r.rho_tau),
+        });
+        self.log.json(self.bounds, ns, &bounds)
+    }
+
+    /// Completes the file.
+    pub fn finish(self) -> Result<()> {
+        self.log.finish()
+    }
+}
+
+/// `trace.mcap` of a B2/B3 run: the column channels, `/tf` (world → object, each robot's base and
+/// hand), `/object/pose`, `/{leader,follower}/{base,hand}` poses and `/scene` (the object, each
+/// robot's base and its arm as a line through its joints).
+pub struct ArmMcap<const R: usize, const N: usize> {
+    log: McapLog,
+    chains: [tacit_controllers::manip::chain::Chain<f64, N>; 2],
+    tf: u16,
+    object: u16,
+    poses: [[u16; 2]; 2],
+    scene: u16,
+    /// The object's length between its grasps, plus a margin, for its cube.
+    length: f64,
+}
+
+fn rotation(m: &Matrix3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_matrix(m)
+}
+
+impl<const R: usize, const N: usize> ArmMcap<R, N> {
+    /// Creates `dir/trace.mcap` for a run of `sc`.
+    pub fn create(dir: &Path, files: &mut Vec<PathBuf>, sc: &crate::arms::ArmScenario<R, N>) -> Result<Self> {
+        let kind = if R == 3 { TraceKind::ArmsPlanar } else { TraceKind::ArmsSpatial };
+        let mut log = McapLog::create(dir, files, kind, &crate::arms::trace_columns::<R>())?;
+        let tf = log.channel("/tf", &fx::frame_transforms_schema())?;
+        let object = log.channel("/object/pose", &fx::pose_in_frame_schema())?;
+        let mut poses = [[0; 2]; 2];
+        for (i, robot) in ["leader", "follower"].iter().enumerate() {
+            for (j, part) in ["base", "hand"].iter().enumerate() {
+                poses[i][j] = log.channel(&format!("/{robot}/{part}"), &fx::pose_in_frame_schema())?;
+            }
+        }
+        let scene = log.channel("/scene", &fx::scene_update_schema())?;
+        let robots = &sc.plant.robots;
+        let length = (robots[0].grasp - robots[1].grasp).norm() + 0.2;
+        Ok(ArmMcap {
+            log,
+            chains: [robots[0].chain.clone(), robots[1].chain.clone()],
+            tf,
+            object,
+            poses,
+            scene,
+            length,
+        })
+    }
+
+    /// Writes one sampled tick.
+    pub fn write(&mut self, r: &crate::arms::ArmRecord<R, N>) -> Result<()> {
+        let ns = nanos(r.t);
+        self.log.row_with(ns, |out| crate::arms::trace_cells(r, out))?;
+        let full = crate::arms::closed_chain::expand::<R>(&r.pose);
+        let po = Vector3::new(full[0], full[1], full[2]);
+        let qo = UnitQuaternion::from_scaled_axis(Vector3::new(full[3], full[4], full[5]));
+        let mut transforms = vec![fx::transform(ns, "world", "object", &po, &qo)];
+        self.log.json(self.object, ns, &fx::pose_in_frame(ns, "world", &po, &qo))?;
+        let mut entities = vec![fx::entity(
+            ns,
+            "object",
+            vec![fx::cube(&po, &qo, [self.length, 0.05, 0.05], OBJECT)],
+            vec![],
+            vec![],
+            vec![],
+        )];
+        for (i, (robot, c)) in [("leader", LEADER), ("follower", FOLLOWER)].into_iter().enumerate() {
+            let frames = self.chains[i].frames(&r.q[i]);
+            let at = |k: usize| {
+                let f = &frames[k.min(N - 1)];
+                (Vector3::new(f[(0, 3)], f[(1, 3)], f[(2, 3)]), rotation(&f.fixed_view::<3, 3>(0, 0).into_owned()))
+            };
+            // The base is the frame after the base's yaw joint (the first three joints: x, y, yaw).
+            let (pb, qb) = at(2);
+            let (ph, qh) = at(N - 1);
+            transforms.push(fx::transform(ns, "world", &format!("{robot}_base"), &pb, &qb));
+            transforms.push(fx::transform(ns, "world", &format!("{robot}_hand"), &ph, &qh));
+            self.log.json(self.poses[i][0], ns, &fx::pose_in_frame(ns, "world", &pb, &qb))?;
+            self.log.json(self.poses[i][1], ns, &fx::pose_in_frame(ns, "world", &ph, &qh))?;
+            let joints: Vec<Vector3<f64>> = (2..N).map(|k| at(k).0).collect();
+            let heading = frames[2].fixed_view::<3, 1>(0, 0);
+            let base_yaw = yaw(heading[1].atan2(heading[0]));
+            entities.push(fx::entity(
+                ns,
+                robot,
+                vec![fx::cube(&(pb - Vector3::new(0.0, 0.0, 0.1)), &base_yaw, [0.5, 0.4, 0.2], c)],
+                vec![],
+                vec![fx::line_strip(&joints, 0.04, c)],
+                vec![fx::sphere(&ph, 0.08, c)],
+            ));
+        }
+        self.log.json(self.tf, ns, &json!({ "transforms": transforms }))?;
+        self.log.json(self.scene, ns, &fx::scene(entities))
+    }
+
+    /// Completes the file.
+    pub fn finish(self) -> Result<()> {
+        self.log.finish()
+    }
+}
