@@ -52,13 +52,52 @@ fn list_shows_every_shipped_scenario_on_one_line() {
     assert!(!text.contains("INVALID"), "{text}");
 }
 
+/// Without `--trace-every` a run above 1 kHz keeps at most 1,000 rows per simulated second (every
+/// ⌈rate / 1000⌉-th tick and the last), says so on stderr, and writes the units sidecar beside the
+/// trace; `trace.mcap` only with `--mcap`.
+#[test]
+fn the_default_trace_keeps_1000_rows_per_second_and_the_last_tick() {
+    let dir = temp_dir("default-every");
+    let sc = short_a1(&dir);
+    let out = dir.join("out");
+    let o = tacit().arg("run").arg(&sc).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("one row every 5 ticks") && err.contains("--trace-every 1"), "{err}");
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let ts: Vec<f64> = trace.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    // 2 s at 5 kHz: ticks 0, 5, …, 9995 and the last, 9999.
+    assert_eq!(ts.len(), 2001);
+    assert_eq!(ts[1], 5.0 / 5000.0);
+    assert_eq!(*ts.last().unwrap(), 9999.0 / 5000.0);
+    let sidecar: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trace.columns.json")).unwrap()).unwrap();
+    let names: Vec<&str> = sidecar["columns"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names.join(","), trace.lines().next().unwrap());
+    assert!(!out.join("trace.mcap").exists());
+    // At 1 kHz nothing is thinned, and nothing is said.
+    let b1 = dir.join("b1-short.toml");
+    let text = std::fs::read_to_string(scenarios().join("../manipulator/b1-sinusoid-1d.toml")).unwrap();
+    std::fs::write(&b1, text.replace("duration_s = 60.0", "duration_s = 1.0")).unwrap();
+    let o = tacit().arg("run").arg(&b1).args(["--no-plots", "--mcap", "--out"]).arg(&out).output().unwrap();
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("one row every"));
+    assert_eq!(std::fs::read_to_string(out.join("trace.csv")).unwrap().lines().count(), 1001);
+    assert!(out.join("trace.mcap").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn run_writes_trace_summary_and_plots() {
     let dir = temp_dir("run");
     let sc = short_a1(&dir);
     let out_dir = dir.join("out");
     for link in ["inproc", "bytes"] {
-        let o = tacit().args(["run"]).arg(&sc).args(["--link", link, "--out"]).arg(&out_dir).output().unwrap();
+        let o = tacit()
+            .args(["run"])
+            .arg(&sc)
+            .args(["--link", link, "--trace-every", "1", "--out"])
+            .arg(&out_dir)
+            .output()
+            .unwrap();
         // 2 s is too short for the follower to align (2.23): that claim fails, the run says so and
         // exits non-zero, and everything is still written.
         let stdout = String::from_utf8_lossy(&o.stdout);

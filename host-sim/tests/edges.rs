@@ -235,7 +235,15 @@ fn a_write_error_stops_the_run_at_once() {
     let out = dir.join("out");
     let o = tacit_with_file_limit(
         200,
-        &["run".as_ref(), sc.as_os_str(), "--no-plots".as_ref(), "--out".as_ref(), out.as_os_str()],
+        &[
+            "run".as_ref(),
+            sc.as_os_str(),
+            "--no-plots".as_ref(),
+            "--trace-every".as_ref(),
+            "1".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
     );
     assert!(!o.status.success());
     let err = stderr(&o);

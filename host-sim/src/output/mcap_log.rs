@@ -646,15 +646,7 @@ impl<const R: usize, const N: usize> ArmMcap<R, N> {
         let scene = log.channel("/scene", &fx::scene_update_schema())?;
         let robots = &sc.plant.robots;
         let length = (robots[0].grasp - robots[1].grasp).norm() + 0.2;
-        Ok(ArmMcap {
-            log,
-            chains: [robots[0].chain.clone(), robots[1].chain.clone()],
-            tf,
-            object,
-            poses,
-            scene,
-            length,
-        })
+        Ok(ArmMcap { log, chains: [robots[0].chain, robots[1].chain], tf, object, poses, scene, length })
     }
 
     /// Writes one sampled tick.
