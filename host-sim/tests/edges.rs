@@ -258,6 +258,29 @@ fn a_write_error_stops_the_run_at_once() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A failed write to trace.mcap stops the run as one to trace.csv does, naming the file. (The MCAP
+/// file reaches the limit first: its compressed chunks are written out while the CSV's 1 MB buffer
+/// is still filling.)
+#[test]
+fn an_mcap_write_error_stops_the_run_and_names_the_file() {
+    let dir = temp_dir("efbig-mcap");
+    let sc = scenarios().join("mobile/a5-closed-loop-backward-pos.toml");
+    let out = dir.join("out");
+    let o = tacit_with_file_limit(
+        200,
+        &["run".as_ref(), sc.as_os_str(), "--mcap".as_ref(), "--no-plots".as_ref(), "--out".as_ref(), out.as_os_str()],
+    );
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("writing trace.mcap: ") && err.contains("File too large"), "{err}");
+    assert!(err.contains("the run stopped at tick "), "{err}");
+    assert!(std::fs::read_to_string(out.join("FAILED")).unwrap().contains("trace.mcap"));
+    for f in ["trace.mcap", "trace.csv", "trace.columns.json", "summary.json"] {
+        assert!(!out.join(f).exists(), "{f} is left beside the failed run");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Defect 4: a sweep grid beyond the stated size is refused before anything is allocated or run.
 #[test]
 fn oversized_sweep_grids_are_refused_with_the_limit() {

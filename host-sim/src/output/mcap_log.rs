@@ -52,7 +52,6 @@ struct Signals {
 /// An open `trace.mcap`: the trace's column channels, and any other JSON channel a kind adds.
 pub struct McapLog {
     w: mcap::Writer<BufWriter<std::fs::File>>,
-    path: PathBuf,
     header: Vec<String>,
     signals: Vec<Signals>,
     sequence: BTreeMap<u16, u32>,
@@ -61,23 +60,17 @@ pub struct McapLog {
     row: Vec<Cell>,
 }
 
-/// `msg` about the file at `path`, for every MCAP error.
-fn ctx(path: &Path, msg: &str) -> String {
-    format!("{msg} {}", path.display())
-}
-
 impl McapLog {
     /// Creates `dir/trace.mcap` for a `kind` trace with `header`, with one channel per group of
     /// columns (see [`topic_of`]); notes the file in `files`.
     pub fn create(dir: &Path, files: &mut Vec<PathBuf>, kind: TraceKind, header: &[String]) -> Result<McapLog> {
         let path = dir.join(FILE);
-        let file = std::fs::File::create(&path).with_context(|| ctx(&path, "cannot create"))?;
+        let file = std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
         files.push(path.clone());
         let opts = mcap::WriteOptions::new().profile("").compression_threads(0);
-        let w = opts.create(BufWriter::with_capacity(1 << 20, file)).with_context(|| ctx(&path, "writing"))?;
+        let w = opts.create(BufWriter::with_capacity(1 << 20, file))?;
         let mut log = McapLog {
             w,
-            path,
             header: header.to_vec(),
             signals: Vec::new(),
             sequence: BTreeMap::new(),
@@ -104,9 +97,8 @@ impl McapLog {
     pub fn channel(&mut self, topic: &str, schema: &Value) -> Result<u16> {
         let name = schema["title"].as_str().unwrap_or(topic).to_string();
         let data = serde_json::to_vec(schema)?;
-        let path = &self.path;
-        let sid = self.w.add_schema(&name, "jsonschema", &data).with_context(|| ctx(path, "writing"))?;
-        self.w.add_channel(sid, topic, "json", &BTreeMap::new()).with_context(|| ctx(path, "writing"))
+        let sid = self.w.add_schema(&name, "jsonschema", &data)?;
+        Ok(self.w.add_channel(sid, topic, "json", &BTreeMap::new())?)
     }
 
     fn put(&mut self, channel: u16, ns: u64) -> Result<()> {
@@ -114,7 +106,7 @@ impl McapLog {
         *seq += 1;
         let header =
             mcap::records::MessageHeader { channel_id: channel, sequence: *seq, log_time: ns, publish_time: ns };
-        self.w.write_to_known_channel(&header, &self.buf).with_context(|| ctx(&self.path, "writing"))
+        Ok(self.w.write_to_known_channel(&header, &self.buf)?)
     }
 
     /// Writes `msg` on `channel` at `ns`.
@@ -161,7 +153,7 @@ impl McapLog {
 
     /// Writes the summary and footer; the file is complete.
     pub fn finish(mut self) -> Result<()> {
-        self.w.finish().with_context(|| ctx(&self.path, "writing"))?;
+        self.w.finish()?;
         Ok(())
     }
 }
