@@ -169,3 +169,31 @@ def test_b1_signals(tmp_path):
     out = run(tmp_path, "scenarios/manipulator/b1-sinusoid-1d.toml", 20)
     header, rows, chans, column_topics = check_common(out)
     assert set(column_topics) == set(chans)
+
+
+def quat_of_rotation_vector(rx, ry, rz):
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if angle == 0:
+        return (0.0, 0.0, 0.0, 1.0)
+    s = math.sin(angle / 2) / angle
+    return (rx * s, ry * s, rz * s, math.cos(angle / 2))
+
+
+def test_b3_spatial_object_pose(tmp_path):
+    out = run(tmp_path, "scenarios/manipulator/b3-spatial-transport.toml", 100)
+    header, rows, chans, _ = check_common(out)
+    col = {n: k for k, n in enumerate(header)}
+    for row, obj in zip(rows, chans["/object/pose"][2]):
+        p, q = obj[3]["pose"]["position"], obj[3]["pose"]["orientation"]
+        assert (p["x"], p["y"], p["z"]) == tuple(row[col[f"p_o_{a}"]] for a in "xyz")
+        want = quat_of_rotation_vector(*(row[col[f"p_o_r{a}"]] for a in "xyz"))
+        # q and −q are the same rotation.
+        dot = abs(sum(a * b for a, b in zip(want, (q["x"], q["y"], q["z"], q["w"]))))
+        assert abs(dot - 1) < 1e-9
+
+
+def test_b4_team_signals(tmp_path):
+    out = run(tmp_path, "scenarios/manipulator/b4-three-robots-1d.toml", 50)
+    header, rows, chans, column_topics = check_common(out)
+    assert {"p_df2", "status_f2"} <= set(header)
+    assert set(column_topics) == set(chans)
