@@ -692,3 +692,42 @@ impl<const R: usize, const N: usize> ArmMcap<R, N> {
         self.log.finish()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_go_to_their_channels_with_t_in_each_and_read_back() {
+        let dir = std::env::temp_dir().join(format!("tacit-mcap-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let header: Vec<String> = ["t", "p_o", "e_est", "rho", "F_l", "U_l", "status_l"].map(String::from).to_vec();
+        let mut files = Vec::new();
+        let mut log = McapLog::create(&dir, &mut files, TraceKind::Manip1d, &header).unwrap();
+        for k in 0..3 {
+            let t = k as f64 * 0.001;
+            let row = [t, 1.5, -0.25, f64::NAN, 2.0, 3.0].map(Cell::F64);
+            log.row(nanos(t), &[&row[..], &[Cell::Word(65536)]].concat()).unwrap();
+        }
+        assert!(log.row(0, &[Cell::F64(0.0)]).is_err(), "a row of the wrong width is refused");
+        log.finish().unwrap();
+        assert_eq!(files, vec![dir.join(FILE)]);
+        let bytes = std::fs::read(dir.join(FILE)).unwrap();
+        let mut by_topic: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+            assert_eq!((schema.encoding.as_str(), m.channel.message_encoding.as_str()), ("jsonschema", "json"));
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            by_topic.entry(m.channel.topic.clone()).or_default().push((m.log_time, v));
+        }
+        let topics: Vec<&str> = by_topic.keys().map(String::as_str).collect();
+        assert_eq!(topics, ["/commands", "/estimation", "/forces", "/funnels", "/object", "/status"]);
+        let est = &by_topic["/estimation"];
+        assert_eq!(est.iter().map(|(ns, _)| *ns).collect::<Vec<_>>(), [0, 1_000_000, 2_000_000]);
+        assert_eq!(est[1].1, json!({"t": 0.001, "e_est": -0.25}));
+        assert_eq!(by_topic["/funnels"][0].1, json!({"t": 0.0, "rho": null}));
+        assert_eq!(by_topic["/status"][2].1, json!({"t": 0.002, "status_l": 65536}));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
