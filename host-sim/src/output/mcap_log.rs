@@ -194,9 +194,11 @@ pub mod foxglove {
         json!({"type": "number"})
     }
 
+    /// An object type whose every field is required, as in Foxglove's own schemas.
     fn object(title: &str, fields: &[(&str, Value)]) -> Value {
         let props: serde_json::Map<String, Value> = fields.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
-        json!({"title": title, "type": "object", "properties": props})
+        let required: Vec<&str> = fields.iter().map(|(k, _)| *k).collect();
+        json!({"title": title, "type": "object", "properties": props, "required": required})
     }
 
     fn array(items: Value) -> Value {
