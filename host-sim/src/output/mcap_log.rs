@@ -110,7 +110,7 @@ impl McapLog {
     }
 
     /// Writes `msg` on `channel` at `ns`.
-    pub fn json(&mut self, channel: u16, ns: u64, msg: &Value) -> Result<()> {
+    pub fn json(&mut self, channel: u16, ns: u64, msg: &impl serde::Serialize) -> Result<()> {
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, msg)?;
         self.put(channel, ns)
@@ -189,6 +189,7 @@ fn capitalised(s: &str) -> String {
 /// the values that fill them.
 pub mod foxglove {
     use super::*;
+    use serde::Serialize;
 
     fn number() -> Value {
         json!({"type": "number"})
@@ -223,7 +224,7 @@ pub mod foxglove {
         object("foxglove.Quaternion", &[("x", number()), ("y", number()), ("z", number()), ("w", number())])
     }
 
-    fn pose() -> Value {
+    fn pose_type() -> Value {
         object("foxglove.Pose", &[("position", vector3()), ("orientation", quaternion())])
     }
 
@@ -270,7 +271,7 @@ pub mod foxglove {
     /// `foxglove.PoseInFrame`.
     pub fn pose_in_frame_schema() -> Value {
         with_schema(
-            object("foxglove.PoseInFrame", &[("timestamp", time()), ("frame_id", string()), ("pose", pose())]),
+            object("foxglove.PoseInFrame", &[("timestamp", time()), ("frame_id", string()), ("pose", pose_type())]),
             "A timestamped pose for an object or reference frame in 3D space",
         )
     }
@@ -286,7 +287,7 @@ pub mod foxglove {
         let arrow = object(
             "foxglove.ArrowPrimitive",
             &[
-                ("pose", pose()),
+                ("pose", pose_type()),
                 ("shaft_length", number()),
                 ("shaft_diameter", number()),
                 ("head_length", number()),
@@ -294,12 +295,13 @@ pub mod foxglove {
                 ("color", color()),
             ],
         );
-        let cube = object("foxglove.CubePrimitive", &[("pose", pose()), ("size", vector3()), ("color", color())]);
-        let sphere = object("foxglove.SpherePrimitive", &[("pose", pose()), ("size", vector3()), ("color", color())]);
+        let cube = object("foxglove.CubePrimitive", &[("pose", pose_type()), ("size", vector3()), ("color", color())]);
+        let sphere =
+            object("foxglove.SpherePrimitive", &[("pose", pose_type()), ("size", vector3()), ("color", color())]);
         let cylinder = object(
             "foxglove.CylinderPrimitive",
             &[
-                ("pose", pose()),
+                ("pose", pose_type()),
                 ("size", vector3()),
                 ("bottom_scale", number()),
                 ("top_scale", number()),
@@ -313,7 +315,7 @@ pub mod foxglove {
                     "type",
                     json!({"title": "foxglove.LineType", "type": "integer", "enum": [0, 1, 2], "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"}),
                 ),
-                ("pose", pose()),
+                ("pose", pose_type()),
                 ("thickness", number()),
                 ("scale_invariant", boolean()),
                 ("points", points.clone()),
@@ -325,7 +327,7 @@ pub mod foxglove {
         let triangles = object(
             "foxglove.TriangleListPrimitive",
             &[
-                ("pose", pose()),
+                ("pose", pose_type()),
                 ("points", points),
                 ("color", color()),
                 ("colors", array(color())),
@@ -335,7 +337,7 @@ pub mod foxglove {
         let text = object(
             "foxglove.TextPrimitive",
             &[
-                ("pose", pose()),
+                ("pose", pose_type()),
                 ("billboard", boolean()),
                 ("font_size", number()),
                 ("scale_invariant", boolean()),
@@ -346,7 +348,7 @@ pub mod foxglove {
         let model = object(
             "foxglove.ModelPrimitive",
             &[
-                ("pose", pose()),
+                ("pose", pose_type()),
                 ("scale", vector3()),
                 ("color", color()),
                 ("override_color", boolean()),
@@ -388,107 +390,247 @@ pub mod foxglove {
         )
     }
 
-    /// A time value.
-    pub fn stamp(ns: u64) -> Value {
-        json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+    /// A time (or a duration) value.
+    #[derive(Serialize)]
+    pub struct Time {
+        sec: u64,
+        nsec: u64,
+    }
+
+    /// `ns` as a time value.
+    pub fn stamp(ns: u64) -> Time {
+        Time { sec: ns / 1_000_000_000, nsec: ns % 1_000_000_000 }
+    }
+
+    /// A vector or point value.
+    #[derive(Serialize)]
+    pub struct Vec3 {
+        x: f64,
+        y: f64,
+        z: f64,
+    }
+
+    impl From<&Vector3<f64>> for Vec3 {
+        fn from(p: &Vector3<f64>) -> Self {
+            Vec3 { x: p.x, y: p.y, z: p.z }
+        }
+    }
+
+    /// A quaternion value.
+    #[derive(Serialize)]
+    pub struct Quat {
+        x: f64,
+        y: f64,
+        z: f64,
+        w: f64,
+    }
+
+    impl From<&UnitQuaternion<f64>> for Quat {
+        fn from(q: &UnitQuaternion<f64>) -> Self {
+            Quat { x: q.i, y: q.j, z: q.k, w: q.w }
+        }
     }
 
     /// A pose value.
-    pub fn pose_value(p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> Value {
-        json!({
-            "position": {"x": p.x, "y": p.y, "z": p.z},
-            "orientation": {"x": q.i, "y": q.j, "z": q.k, "w": q.w},
-        })
+    #[derive(Serialize)]
+    pub struct Pose {
+        position: Vec3,
+        orientation: Quat,
     }
 
-    /// A transform value from `parent` to `child`.
-    pub fn transform(ns: u64, parent: &str, child: &str, p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> Value {
-        json!({
-            "timestamp": stamp(ns),
-            "parent_frame_id": parent,
-            "child_frame_id": child,
-            "translation": {"x": p.x, "y": p.y, "z": p.z},
-            "rotation": {"x": q.i, "y": q.j, "z": q.k, "w": q.w},
-        })
+    /// The pose at `p` turned by `q`.
+    pub fn pose(p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> Pose {
+        Pose { position: p.into(), orientation: q.into() }
     }
 
-    /// A pose-in-frame value in `frame`.
-    pub fn pose_in_frame(ns: u64, frame: &str, p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> Value {
-        json!({"timestamp": stamp(ns), "frame_id": frame, "pose": pose_value(p, q)})
+    /// An RGBA colour value, each in [0, 1].
+    #[derive(Clone, Copy, Serialize)]
+    pub struct Color {
+        r: f64,
+        g: f64,
+        b: f64,
+        a: f64,
     }
 
-    /// An RGBA colour value.
-    pub fn rgba([r, g, b, a]: [f64; 4]) -> Value {
-        json!({"r": r, "g": g, "b": b, "a": a})
+    /// The colour `[r, g, b, a]`.
+    pub const fn rgba([r, g, b, a]: [f64; 4]) -> Color {
+        Color { r, g, b, a }
     }
 
-    /// A cube value.
-    pub fn cube(p: &Vector3<f64>, q: &UnitQuaternion<f64>, size: [f64; 3], c: [f64; 4]) -> Value {
-        json!({"pose": pose_value(p, q), "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": rgba(c)})
+    /// An empty array of any element type (JSON `[]`).
+    type Empty = [u8; 0];
+
+    /// A transform from `parent_frame_id` to `child_frame_id`.
+    #[derive(Serialize)]
+    pub struct FrameTransform<'a> {
+        timestamp: Time,
+        parent_frame_id: &'a str,
+        child_frame_id: &'a str,
+        translation: Vec3,
+        rotation: Quat,
     }
 
-    /// An arrow value along the pose's x axis.
-    pub fn arrow(p: &Vector3<f64>, q: &UnitQuaternion<f64>, length: f64, c: [f64; 4]) -> Value {
-        json!({
-            "pose": pose_value(p, q),
-            "shaft_length": 0.75 * length,
-            "shaft_diameter": 0.04 * length.max(0.25),
-            "head_length": 0.25 * length,
-            "head_diameter": 0.1 * length.max(0.25),
-            "color": rgba(c),
-        })
+    /// The transform of `child` in `parent` at `ns`: at `p`, turned by `q`.
+    pub fn transform<'a>(
+        ns: u64,
+        parent: &'a str,
+        child: &'a str,
+        p: &Vector3<f64>,
+        q: &UnitQuaternion<f64>,
+    ) -> FrameTransform<'a> {
+        FrameTransform {
+            timestamp: stamp(ns),
+            parent_frame_id: parent,
+            child_frame_id: child,
+            translation: p.into(),
+            rotation: q.into(),
+        }
     }
 
-    /// A line strip value through `points` (world).
-    pub fn line_strip(points: &[Vector3<f64>], thickness: f64, c: [f64; 4]) -> Value {
-        let pts: Vec<Value> = points.iter().map(|p| json!({"x": p.x, "y": p.y, "z": p.z})).collect();
-        json!({
-            "type": 0,
-            "pose": pose_value(&Vector3::zeros(), &UnitQuaternion::identity()),
-            "thickness": thickness,
-            "scale_invariant": false,
-            "points": pts,
-            "color": rgba(c),
-            "colors": [],
-            "indices": [],
-        })
+    /// A `foxglove.FrameTransforms` message.
+    #[derive(Serialize)]
+    pub struct FrameTransforms<'a> {
+        pub transforms: Vec<FrameTransform<'a>>,
     }
 
-    /// A sphere value.
-    pub fn sphere(p: &Vector3<f64>, d: f64, c: [f64; 4]) -> Value {
-        json!({"pose": pose_value(p, &UnitQuaternion::identity()), "size": {"x": d, "y": d, "z": d}, "color": rgba(c)})
+    /// A `foxglove.PoseInFrame` message.
+    #[derive(Serialize)]
+    pub struct PoseInFrame<'a> {
+        timestamp: Time,
+        frame_id: &'a str,
+        pose: Pose,
+    }
+
+    /// The pose at `p` turned by `q` in `frame`, at `ns`.
+    pub fn pose_in_frame<'a>(ns: u64, frame: &'a str, p: &Vector3<f64>, q: &UnitQuaternion<f64>) -> PoseInFrame<'a> {
+        PoseInFrame { timestamp: stamp(ns), frame_id: frame, pose: pose(p, q) }
+    }
+
+    /// A box (or, as a sphere primitive, an ellipsoid) centred on its pose.
+    #[derive(Serialize)]
+    pub struct Solid {
+        pose: Pose,
+        size: Vec3,
+        color: Color,
+    }
+
+    /// A box at `p` turned by `q`, of `size`.
+    pub fn cube(p: &Vector3<f64>, q: &UnitQuaternion<f64>, size: [f64; 3], c: [f64; 4]) -> Solid {
+        Solid { pose: pose(p, q), size: Vec3 { x: size[0], y: size[1], z: size[2] }, color: rgba(c) }
+    }
+
+    /// A ball of diameter `d` at `p`.
+    pub fn sphere(p: &Vector3<f64>, d: f64, c: [f64; 4]) -> Solid {
+        Solid { pose: pose(p, &UnitQuaternion::identity()), size: Vec3 { x: d, y: d, z: d }, color: rgba(c) }
+    }
+
+    /// An arrow from its pose's origin along its x axis.
+    #[derive(Serialize)]
+    pub struct Arrow {
+        pose: Pose,
+        shaft_length: f64,
+        shaft_diameter: f64,
+        head_length: f64,
+        head_diameter: f64,
+        color: Color,
+    }
+
+    /// An arrow of `length` from `p` along the x axis of `q`.
+    pub fn arrow(p: &Vector3<f64>, q: &UnitQuaternion<f64>, length: f64, c: [f64; 4]) -> Arrow {
+        Arrow {
+            pose: pose(p, q),
+            shaft_length: 0.75 * length,
+            shaft_diameter: 0.04 * length.max(0.25),
+            head_length: 0.25 * length,
+            head_diameter: 0.1 * length.max(0.25),
+            color: rgba(c),
+        }
+    }
+
+    /// A line through points.
+    #[derive(Serialize)]
+    pub struct Line {
+        #[serde(rename = "type")]
+        kind: u8,
+        pose: Pose,
+        thickness: f64,
+        scale_invariant: bool,
+        points: Vec<Vec3>,
+        color: Color,
+        colors: Empty,
+        indices: Empty,
+    }
+
+    /// A line strip through `points` (world), `thickness` wide (m).
+    pub fn line_strip(points: &[Vector3<f64>], thickness: f64, c: [f64; 4]) -> Line {
+        Line {
+            kind: 0,
+            pose: pose(&Vector3::zeros(), &UnitQuaternion::identity()),
+            thickness,
+            scale_invariant: false,
+            points: points.iter().map(Vec3::from).collect(),
+            color: rgba(c),
+            colors: [],
+            indices: [],
+        }
     }
 
     /// A scene entity in the world frame, every primitive array present.
+    #[derive(Serialize)]
+    pub struct Entity<'a> {
+        timestamp: Time,
+        frame_id: &'a str,
+        id: &'a str,
+        lifetime: Time,
+        frame_locked: bool,
+        metadata: Empty,
+        arrows: Vec<Arrow>,
+        cubes: Vec<Solid>,
+        spheres: Vec<Solid>,
+        cylinders: Empty,
+        lines: Vec<Line>,
+        triangles: Empty,
+        texts: Empty,
+        models: Empty,
+    }
+
+    /// The entity `id` at `ns`, in `world`, made of these primitives.
     pub fn entity(
         ns: u64,
         id: &str,
-        cubes: Vec<Value>,
-        arrows: Vec<Value>,
-        lines: Vec<Value>,
-        spheres: Vec<Value>,
-    ) -> Value {
-        json!({
-            "timestamp": stamp(ns),
-            "frame_id": "world",
-            "id": id,
-            "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": false,
-            "metadata": [],
-            "arrows": arrows,
-            "cubes": cubes,
-            "spheres": spheres,
-            "cylinders": [],
-            "lines": lines,
-            "triangles": [],
-            "texts": [],
-            "models": [],
-        })
+        cubes: Vec<Solid>,
+        arrows: Vec<Arrow>,
+        lines: Vec<Line>,
+        spheres: Vec<Solid>,
+    ) -> Entity<'_> {
+        Entity {
+            timestamp: stamp(ns),
+            frame_id: "world",
+            id,
+            lifetime: Time { sec: 0, nsec: 0 },
+            frame_locked: false,
+            metadata: [],
+            arrows,
+            cubes,
+            spheres,
+            cylinders: [],
+            lines,
+            triangles: [],
+            texts: [],
+            models: [],
+        }
     }
 
-    /// A scene update that replaces `entities`.
-    pub fn scene(entities: Vec<Value>) -> Value {
-        json!({"deletions": [], "entities": entities})
+    /// A `foxglove.SceneUpdate` message that replaces its entities.
+    #[derive(Serialize)]
+    pub struct SceneUpdate<'a> {
+        deletions: Empty,
+        entities: Vec<Entity<'a>>,
+    }
+
+    /// The update that shows `entities`.
+    pub fn scene(entities: Vec<Entity<'_>>) -> SceneUpdate<'_> {
+        SceneUpdate { deletions: [], entities }
     }
 }
 
@@ -501,6 +643,20 @@ const OBJECT: [f64; 4] = [0.35, 0.35, 0.35, 1.0];
 
 fn yaw(a: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a)
+}
+
+/// A `/funnels/bounds` message.
+#[derive(serde::Serialize)]
+struct Bounds {
+    t: f64,
+    #[serde(rename = "F_lower")]
+    f_lower: f64,
+    #[serde(rename = "F_upper")]
+    f_upper: f64,
+    #[serde(rename = "T_lower")]
+    t_lower: f64,
+    #[serde(rename = "T_upper")]
+    t_upper: f64,
 }
 
 /// `trace.mcap` of a Scenario A run: the column channels, `/tf` (world → leader, follower, bar),
@@ -559,16 +715,18 @@ impl MobileMcap {
         let (ql, qf) = (yaw(wrap(s.theta_l)), yaw(wrap(s.theta_f)));
         let mid = (pl + pf) / 2.0;
         let qb = yaw(d.theta);
-        let tf = json!({"transforms": [
-            fx::transform(ns, "world", "leader", &pl, &ql),
-            fx::transform(ns, "world", "follower", &pf, &qf),
-            fx::transform(ns, "world", "bar", &mid, &qb),
-        ]});
+        let tf = fx::FrameTransforms {
+            transforms: vec![
+                fx::transform(ns, "world", "leader", &pl, &ql),
+                fx::transform(ns, "world", "follower", &pf, &qf),
+                fx::transform(ns, "world", "bar", &mid, &qb),
+            ],
+        };
         self.log.json(self.tf, ns, &tf)?;
         self.log.json(self.poses[0], ns, &fx::pose_in_frame(ns, "world", &pl, &ql))?;
         self.log.json(self.poses[1], ns, &fx::pose_in_frame(ns, "world", &pf, &qf))?;
         let lift = Vector3::new(0.0, 0.0, 0.1);
-        let robot = |id: &str, p: &Vector3<f64>, q: &UnitQuaternion<f64>, c: [f64; 4]| {
+        let robot = |id: &'static str, p: &Vector3<f64>, q: &UnitQuaternion<f64>, c: [f64; 4]| {
             let top = p + Vector3::new(0.0, 0.0, 0.2);
             fx::entity(
                 ns,
@@ -589,14 +747,14 @@ impl MobileMcap {
         );
         let scene = fx::scene(vec![robot("leader", &pl, &ql, LEADER), robot("follower", &pf, &qf, FOLLOWER), bar]);
         self.log.json(self.scene, ns, &scene)?;
-        let fin = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
-        let bounds = json!({
-            "t": fin(r.t),
-            "F_lower": fin(self.force_desired),
-            "F_upper": fin(self.force_desired + r.rho_f),
-            "T_lower": fin(-r.rho_tau),
-            "T_upper": fin(r.rho_tau),
-        });
+        // serde_json writes a non-finite f64 as null, as the schema allows.
+        let bounds = Bounds {
+            t: r.t,
+            f_lower: self.force_desired,
+            f_upper: self.force_desired + r.rho_f,
+            t_lower: -r.rho_tau,
+            t_upper: r.rho_tau,
+        };
         self.log.json(self.bounds, ns, &bounds)
     }
 
@@ -660,7 +818,11 @@ impl<const R: usize, const N: usize> ArmMcap<R, N> {
             vec![],
             vec![],
         )];
-        for (i, (robot, c)) in [("leader", LEADER), ("follower", FOLLOWER)].into_iter().enumerate() {
+        let robots = [
+            ("leader", ["leader_base", "leader_hand"], LEADER),
+            ("follower", ["follower_base", "follower_hand"], FOLLOWER),
+        ];
+        for (i, (robot, [base, hand], c)) in robots.into_iter().enumerate() {
             let frames = self.chains[i].frames(&r.q[i]);
             let at = |k: usize| {
                 let f = &frames[k.min(N - 1)];
@@ -669,8 +831,8 @@ impl<const R: usize, const N: usize> ArmMcap<R, N> {
             // The base is the frame after the base's yaw joint (the first three joints: x, y, yaw).
             let (pb, qb) = at(2);
             let (ph, qh) = at(N - 1);
-            transforms.push(fx::transform(ns, "world", &format!("{robot}_base"), &pb, &qb));
-            transforms.push(fx::transform(ns, "world", &format!("{robot}_hand"), &ph, &qh));
+            transforms.push(fx::transform(ns, "world", base, &pb, &qb));
+            transforms.push(fx::transform(ns, "world", hand, &ph, &qh));
             self.log.json(self.poses[i][0], ns, &fx::pose_in_frame(ns, "world", &pb, &qb))?;
             self.log.json(self.poses[i][1], ns, &fx::pose_in_frame(ns, "world", &ph, &qh))?;
             let joints: Vec<Vector3<f64>> = (2..N).map(|k| at(k).0).collect();
@@ -685,7 +847,7 @@ impl<const R: usize, const N: usize> ArmMcap<R, N> {
                 vec![fx::sphere(&ph, 0.08, c)],
             ));
         }
-        self.log.json(self.tf, ns, &json!({ "transforms": transforms }))?;
+        self.log.json(self.tf, ns, &fx::FrameTransforms { transforms })?;
         self.log.json(self.scene, ns, &fx::scene(entities))
     }
 
