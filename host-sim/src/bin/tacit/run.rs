@@ -25,7 +25,7 @@ pub(crate) struct RunArgs {
 const DEFAULT_TRACE_RATE_HZ: f64 = 1000.0;
 
 /// Without `--trace-every`: every ⌈rate / 1000⌉-th tick, at most 1,000 rows per simulated second
-/// (a 50 kHz run would otherwise write hundreds of MB).
+/// (A2–A7, 40 s at 20 kHz, would otherwise write 320 MB each).
 pub(crate) fn default_trace_every(rate_hz: f64) -> u64 {
     let every = (rate_hz / DEFAULT_TRACE_RATE_HZ).ceil();
     if every.is_finite() && every >= 1.0 {
