@@ -95,8 +95,8 @@ fn resolve_args(mut cmd: Cmd) -> Cmd {
 
 fn real_main() -> Result<()> {
     match resolve_args(Cli::parse().cmd) {
-        Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
-            let args = run::RunArgs { link: link.kind(), out, trace_every, no_plots, images, qemu, icount_shift };
+        Cmd::Run { scenario, link, out, trace_every, mcap, no_plots, images, qemu, icount_shift } => {
+            let args = run::RunArgs { link: link.kind(), out, trace_every, mcap, no_plots, images, qemu, icount_shift };
             run::run(&scenario, args)
         }
         Cmd::List { dir } => tools::list(dir),
