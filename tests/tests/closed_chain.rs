@@ -145,3 +145,46 @@ fn b3_holding_torques_hold_the_box_still() {
         assert!((w[2] + c * weight).abs() < 1e-6, "robot {i}: {w:?}");
     }
 }
+
+/// The structured solve (Cholesky of each M, the grasp wrenches through the Schur complement) and
+/// the dense LU of the whole system solve the same equations: on moving states of B2 and B3 under
+/// arbitrary torques their accelerations and wrenches agree to rounding, and a factorisation
+/// reused for a second torque gives what a fresh solve gives.
+#[test]
+fn the_structured_and_dense_solves_agree() {
+    use tacit_sim::arms::closed_chain::KktSolver;
+    fn check<const R: usize, const N: usize>(sc: &ArmScenario<R, N>) {
+        let mut dense = sc.plant.clone();
+        dense.solver = KktSolver::Dense;
+        let structured = sc.plant.clone();
+        assert_eq!(structured.solver, KktSolver::Structured, "the shipped plant solves by structure");
+        for (k, twist) in
+            [[0.0; 6], [0.3, -0.2, 0.1, 0.2, -0.1, 0.4], [-0.5, 0.4, -0.2, 0.0, 0.3, -0.6]].iter().enumerate()
+        {
+            let s = moving(sc, *twist);
+            let f = structured.factor(&s).expect("a regular configuration factorises");
+            for j in 0..3 {
+                let tau: [SVector<f64, N>; 2] =
+                    std::array::from_fn(|i| SVector::from_fn(|r, _| ((r * 7 + i * 3 + j * 5 + k) % 11) as f64 - 5.0));
+                let a = dense.solve(&s, &tau).unwrap();
+                let b = structured.solve(&s, &tau).unwrap();
+                let c = f.solve(&tau).unwrap();
+                let close = |x: &[f64], y: &[f64], what: &str| {
+                    let scale = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                    for (u, v) in x.iter().zip(y) {
+                        assert!((u - v).abs() <= 1e-9 * scale, "{what}: {u} against {v} (R = {R})");
+                    }
+                };
+                for i in 0..2 {
+                    close(a.qdd[i].as_slice(), b.qdd[i].as_slice(), "q̈");
+                    close(a.wrench[i].as_slice(), b.wrench[i].as_slice(), "wrench");
+                    assert_eq!(b.qdd[i], c.qdd[i]);
+                    assert_eq!(b.wrench[i], c.wrench[i]);
+                }
+                close(a.xdd.as_slice(), b.xdd.as_slice(), "ẍ_o");
+            }
+        }
+    }
+    check(&PlanarScenario::load(&path("b2-planar-transport")).unwrap());
+    check(&SpatialScenario::load(&path("b3-spatial-transport")).unwrap());
+}

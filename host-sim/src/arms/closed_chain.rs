@@ -39,6 +39,31 @@ pub struct ClosedChain<const R: usize, const N: usize> {
     pub gravity: Vector3<f64>,
     /// Baumgarte rate α (1/s).
     pub baumgarte_per_s: f64,
+    /// How [`ClosedChain::solve`] solves the constrained dynamics.
+    pub solver: KktSolver,
+}
+
+/// The two ways to solve the constrained dynamics; both solve the same equations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum KktSolver {
+    /// By their structure: each robot's M by Cholesky, the grasp wrenches from the 2R × 2R Schur
+    /// complement (two R × R blocks), then back-substitution. Fixed-size, no allocation.
+    #[default]
+    Structured,
+    /// The whole (2N + 3R)-square system assembled and LU-factorised: the reference the structured
+    /// solve is checked and timed against.
+    Dense,
+}
+
+/// One robot's terms of the constrained dynamics at an instant.
+struct RobotTerms<const R: usize, const N: usize> {
+    m: SMatrix<f64, N, N>,
+    /// C q̇ + G.
+    h: SVector<f64, N>,
+    ji: SMatrix<f64, R, N>,
+    joi: SMatrix<f64, R, R>,
+    /// The grasp row's right-hand side: −J̇ q̇ + J̇_o ṗ_o − 2αė − α²e.
+    c: SVector<f64, R>,
 }
 
 /// Joint and object state. Object velocities outside the task rows stay zero.
@@ -52,6 +77,49 @@ pub struct ChainState<const N: usize> {
     /// Object linear and angular velocity, world.
     pub v: Vector3<f64>,
     pub w: Vector3<f64>,
+}
+
+/// One robot's part of a [`Factored`] state.
+#[derive(Clone, Debug)]
+struct FactoredRobot<const R: usize, const N: usize> {
+    chol: nalgebra::Cholesky<f64, nalgebra::Const<N>>,
+    minv_jt: SMatrix<f64, N, R>,
+    /// J_i M_i⁻¹ J_iᵀ.
+    own: SMatrix<f64, R, R>,
+    h: SVector<f64, N>,
+    ji: SMatrix<f64, R, N>,
+    joi: SMatrix<f64, R, R>,
+    /// c_i + J_oi M_o⁻¹ b_o: the grasp row's right-hand side before the torques.
+    r_free: SVector<f64, R>,
+}
+
+/// The constrained dynamics at one state, factorised ([`ClosedChain::factor`]): solving it for a
+/// torque is then a few back-substitutions ([`Factored::solve`]).
+#[derive(Clone, Debug)]
+pub struct Factored<const R: usize, const N: usize> {
+    robots: [FactoredRobot<R, N>; 2],
+    mo_inv: SMatrix<f64, R, R>,
+    xo_free: SVector<f64, R>,
+    s11: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
+    s11_inv_s12: SMatrix<f64, R, R>,
+    s12: SMatrix<f64, R, R>,
+    schur: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
+}
+
+impl<const R: usize, const N: usize> Factored<R, N> {
+    /// The accelerations and wrenches under joint torques `tau`.
+    pub fn solve(&self, tau: &[SVector<f64, N>; 2]) -> Option<Solved<R, N>> {
+        let [a, b] = &self.robots;
+        let minv_b = [a.chol.solve(&(tau[0] - a.h)), b.chol.solve(&(tau[1] - b.h))];
+        let r1 = a.r_free - a.ji * minv_b[0];
+        let r2 = b.r_free - b.ji * minv_b[1];
+        let s11_inv_r1 = self.s11.solve(&r1);
+        let f2 = self.schur.solve(&(r2 - self.s12.transpose() * s11_inv_r1));
+        let f1 = s11_inv_r1 - self.s11_inv_s12 * f2;
+        let qdd = [minv_b[0] + a.minv_jt * f1, minv_b[1] + b.minv_jt * f2];
+        let xdd = self.xo_free - self.mo_inv * (a.joi.transpose() * f1 + b.joi.transpose() * f2);
+        Some(Solved { qdd, xdd, wrench: [f1, f2] })
+    }
 }
 
 /// Accelerations and grasp wrenches at one instant.
@@ -150,23 +218,42 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
         rot * Matrix3::from_diagonal(&self.object_inertia_kgm2) * rot.transpose()
     }
 
-    /// Solves the constrained dynamics for joint torques `tau`.
+    /// Solves the constrained dynamics for joint torques `tau`, with [`Self::solver`].
     pub fn solve(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2]) -> Option<Solved<R, N>> {
-        let n = 2 * N + 3 * R;
-        let mut a = DMatrix::<f64>::zeros(n, n);
-        let mut b = DVector::<f64>::zeros(n);
+        self.solve_with(self.factor(s).as_ref(), s, tau)
+    }
+
+    /// [`Self::solve`] with the state's factorisation ([`Self::factor`]) at hand: only the parts that
+    /// depend on `tau` are computed. Without it (or with [`KktSolver::Dense`]) the dense solve.
+    pub fn solve_with(
+        &self,
+        factored: Option<&Factored<R, N>>,
+        s: &ChainState<N>,
+        tau: &[SVector<f64, N>; 2],
+    ) -> Option<Solved<R, N>> {
+        let sol = match (self.solver, factored) {
+            (KktSolver::Structured, Some(f)) => f.solve(tau),
+            _ => self.solve_dense(s, tau),
+        }?;
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let ok = sol.qdd.iter().all(|q| finite(q.as_slice()))
+            && finite(sol.xdd.as_slice())
+            && sol.wrench.iter().all(|w| finite(w.as_slice()));
+        ok.then_some(sol)
+    }
+
+    /// The object's mass matrix and its right-hand side −(C_o ṗ_o + G_o) (3.8), task rows, and each
+    /// robot's terms (3.5) with its grasp row.
+    fn terms(&self, s: &ChainState<N>) -> (SMatrix<f64, R, R>, SVector<f64, R>, [RobotTerms<R, N>; 2]) {
         let alpha = self.baumgarte_per_s;
-        let xo = 2 * N;
         let i_w = self.object_inertia_world(&s.rot);
         let mut mo6 = SMatrix::<f64, 6, 6>::identity() * self.object_mass_kg;
         mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_w);
         let mo: SMatrix<f64, R, R> = select_square(&mo6);
-        a.view_mut((xo, xo), (R, R)).copy_from(&mo);
         let bias_o = select::<f64, R>(&stack(&(-self.gravity * self.object_mass_kg), &s.w.cross(&(i_w * s.w))));
-        b.rows_mut(xo, R).copy_from(&(-bias_o));
         let twist_o = self.object_twist(s);
-        for (i, (holder, t)) in self.robots.iter().zip(tau).enumerate() {
-            let c = &holder.chain;
+        let robot = |i: usize| {
+            let c = &self.robots[i].chain;
             let (q, qd) = (&s.q[i], &s.qd[i]);
             let frames = c.frames(q);
             let m = c.mass_matrix_at(&frames);
@@ -175,23 +262,75 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             let ji = task_jacobian::<R, N>(&c.jacobian_at(&frames));
             let l = self.lever(i, s);
             let joi = object_jacobian::<R>(&l);
-            let (r, f) = (i * N, xo + R + R * i);
-            a.view_mut((r, r), (N, N)).copy_from(&m);
-            a.view_mut((r, f), (N, R)).copy_from(&(-ji.transpose()));
-            a.view_mut((xo, f), (R, R)).copy_from(&joi.transpose());
-            a.view_mut((f, r), (R, N)).copy_from(&ji);
-            a.view_mut((f, xo), (R, R)).copy_from(&(-joi));
-            b.rows_mut(r, N).copy_from(&(t - h));
             let jd_qd = select::<f64, R>(&bias);
             let joid_xd = select::<f64, R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
             let e = self.grasp_error_at(&frames[N - 1], s, i);
             let e_dot = ji * qd - joi * twist_o;
-            b.rows_mut(f, R).copy_from(&(-jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha)));
-        }
-        let sol = a.lu().solve(&b)?;
-        if !sol.iter().all(|v| v.is_finite()) {
+            let c = -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha);
+            RobotTerms { m, h, ji, joi, c }
+        };
+        (mo, -bias_o, [robot(0), robot(1)])
+    }
+
+    /// The structured factorisation of the constrained dynamics at `s` ([`KktSolver::Structured`]):
+    /// everything but the torques. `None` with [`KktSolver::Dense`], or where a Cholesky fails (a
+    /// singular arm; `solve` then takes the dense LU).
+    ///
+    /// With q̈_i = M_i⁻¹(τ_i − h_i + J_iᵀF_i) and ẍ_o = M_o⁻¹(b_o − Σ J_oiᵀF_i), the grasp rows become
+    /// S F = r, S_ij = δ_ij J_i M_i⁻¹ J_iᵀ + J_oi M_o⁻¹ J_ojᵀ, r_i = c_i − J_i M_i⁻¹(τ_i − h_i) + J_oi M_o⁻¹ b_o.
+    pub fn factor(&self, s: &ChainState<N>) -> Option<Factored<R, N>> {
+        if self.solver == KktSolver::Dense {
             return None;
         }
+        let (mo, bo, robots) = self.terms(s);
+        let mo_inv = mo.cholesky()?.inverse();
+        let xo_free = mo_inv * bo;
+        let robot = |t: &RobotTerms<R, N>| -> Option<FactoredRobot<R, N>> {
+            let chol = t.m.clone_owned().cholesky()?;
+            let minv_jt = chol.solve(&t.ji.transpose());
+            Some(FactoredRobot {
+                own: t.ji * minv_jt,
+                minv_jt,
+                chol,
+                h: t.h,
+                ji: t.ji,
+                joi: t.joi,
+                r_free: t.c + t.joi * xo_free,
+            })
+        };
+        let [r0, r1] = [robot(&robots[0])?, robot(&robots[1])?];
+        let coupling = |a: &FactoredRobot<R, N>, b: &FactoredRobot<R, N>| a.joi * mo_inv * b.joi.transpose();
+        let s11 = r0.own + coupling(&r0, &r0);
+        let s12 = coupling(&r0, &r1);
+        let s22 = r1.own + coupling(&r1, &r1);
+        // S is symmetric positive definite (M_i and M_o are, and the grasp Jacobians have full row
+        // rank away from singular arms): F_1 through S11's Cholesky, F_2 from the Schur complement.
+        let s11 = s11.cholesky()?;
+        let s11_inv_s12 = s11.solve(&s12);
+        let schur = (s22 - s12.transpose() * s11_inv_s12).cholesky()?;
+        Some(Factored { robots: [r0, r1], mo_inv, xo_free, s11, s11_inv_s12, s12, schur })
+    }
+
+    /// [`KktSolver::Dense`]: the whole system, assembled and LU-factorised.
+    fn solve_dense(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2]) -> Option<Solved<R, N>> {
+        let (mo, bo, robots) = self.terms(s);
+        let n = 2 * N + 3 * R;
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DVector::<f64>::zeros(n);
+        let xo = 2 * N;
+        a.view_mut((xo, xo), (R, R)).copy_from(&mo);
+        b.rows_mut(xo, R).copy_from(&bo);
+        for (i, t) in robots.iter().enumerate() {
+            let (r, f) = (i * N, xo + R + R * i);
+            a.view_mut((r, r), (N, N)).copy_from(&t.m);
+            a.view_mut((r, f), (N, R)).copy_from(&(-t.ji.transpose()));
+            a.view_mut((xo, f), (R, R)).copy_from(&t.joi.transpose());
+            a.view_mut((f, r), (R, N)).copy_from(&t.ji);
+            a.view_mut((f, xo), (R, R)).copy_from(&(-t.joi));
+            b.rows_mut(r, N).copy_from(&(tau[i] - t.h));
+            b.rows_mut(f, R).copy_from(&t.c);
+        }
+        let sol = a.lu().solve(&b)?;
         let part = |at: usize| SVector::<f64, N>::from_fn(|k, _| sol[at + k]);
         let task = |at: usize| SVector::<f64, R>::from_fn(|k, _| sol[at + k]);
         Some(Solved { qdd: [part(0), part(N)], xdd: task(xo), wrench: [task(xo + R), task(xo + 2 * R)] })

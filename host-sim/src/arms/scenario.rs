@@ -269,6 +269,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             object_inertia_kgm2: v3(o.inertia_kgm2),
             gravity: g,
             baumgarte_per_s: raw.plant.baumgarte_per_s,
+            solver: Default::default(),
         };
         if !(plant.baumgarte_per_s.is_finite() && plant.baumgarte_per_s > 0.0) {
             return Err(invalid(origin, "plant.baumgarte_per_s", "must be > 0".into()));

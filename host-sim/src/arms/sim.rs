@@ -44,6 +44,9 @@ pub struct ArmSim<const R: usize, const N: usize> {
     follower: FollowerLink<R, N>,
     state: ChainState<N>,
     wrench: [SVector<f64, R>; 2],
+    /// The plant's factorisation at `state` (it does not depend on the torques), from the solve that
+    /// read the wrists: the next tick's first solve reuses it.
+    factored: Option<crate::arms::closed_chain::Factored<R, N>>,
     tick: u64,
     record: Option<ArmRecord<R, N>>,
     diverged_at: Option<f64>,
@@ -123,14 +126,19 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         // The run starts with the object held at rest: before t = 0 each robot held its share of the
         // object's weight and its internal wrench (3.12) against gravity, τ_i = G_i − J_iᵀ F_d,i,
         // and that is what the wrists read at the first sample.
-        let wrench =
-            sc.plant.solve(&sc.initial, &holding_torques(sc)).map(|s| s.wrench).unwrap_or([SVector::zeros(); 2]);
+        let factored = sc.plant.factor(&sc.initial);
+        let wrench = sc
+            .plant
+            .solve_with(factored.as_ref(), &sc.initial, &holding_torques(sc))
+            .map(|s| s.wrench)
+            .unwrap_or([SVector::zeros(); 2]);
         Ok(ArmSim {
             sc: sc.clone(),
             leader,
             follower,
             state: sc.initial,
             wrench,
+            factored,
             tick: 0,
             record: None,
             diverged_at: None,
@@ -172,7 +180,7 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         let cf = self.follower.receive()?;
         let tau = [cl.torque.map(|v| v as f64), cf.torque.map(|v| v as f64)];
         let plant = &self.sc.plant;
-        let start = plant.solve(&self.state, &tau);
+        let start = plant.solve_with(self.factored.as_ref(), &self.state, &tau);
         let accel = start.map(|s| s.xdd).unwrap_or_else(|| SVector::repeat(f64::NAN));
         let lever = |i: usize| self.state.p + plant.lever(i, &self.state);
         let (g0, g1) = (lever(0), lever(1));
@@ -201,10 +209,15 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             next = next.and_then(|s| plant.step(&s, &tau, h));
         }
         // What the wrists will read at the next sample: the wrench under the command just held.
-        match next.and_then(|s| plant.solve(&s, &tau).map(|d| (s, d.wrench))) {
-            Some((s, w)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
+        let read = next.and_then(|s| {
+            let f = plant.factor(&s);
+            plant.solve_with(f.as_ref(), &s, &tau).map(|d| (s, d.wrench, f))
+        });
+        match read {
+            Some((s, w, f)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
                 self.state = s;
                 self.wrench = w;
+                self.factored = f;
             }
             _ => self.diverged_at = Some(t),
         }
