@@ -1,0 +1,497 @@
+//! The controllers from Python: configure once, then one `step` per control period, as a robot's own
+//! loop calls them (controllers/src/lib.rs, "Getting started"). The same f32 code the firmware runs:
+//! Python floats are rounded to f32 on the way in (as the simulator's sensor models do), and the
+//! commands come back as the f32 values widened to float.
+
+use crate::scenario::Any;
+use crate::ConfigError;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde::Deserialize;
+use tacit_controllers::manip::one_d::{
+    ManipCommand, ManipFollower, ManipFollowerParams, ManipLeader, ManipLeaderParams, ManipSensors,
+};
+use tacit_controllers::mobile::leader::MAX_TURNS;
+use tacit_controllers::{
+    flags, ClosedLoopParams, Command, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader,
+    LeaderParams, LeaderSensors, Mode, OpenLoopParams, ScriptedParams, Status, TrackingParams, Turn,
+};
+
+/// Every flag bit by its name, as `tacit_controllers::flags` spells it.
+const FLAGS: [(&str, u16); 12] = [
+    ("SENSOR_FAULT", flags::SENSOR_FAULT),
+    ("FUNNEL_EXIT_FORCE", flags::FUNNEL_EXIT_FORCE),
+    ("FUNNEL_EXIT_TORQUE", flags::FUNNEL_EXIT_TORQUE),
+    ("SATURATED", flags::SATURATED),
+    ("SINGULAR", flags::SINGULAR),
+    ("FRAME_ERROR", flags::FRAME_ERROR),
+    ("CONFIG_REJECTED", flags::CONFIG_REJECTED),
+    ("NOT_CONFIGURED", flags::NOT_CONFIGURED),
+    ("STALE", flags::STALE),
+    ("LINK_LOST", flags::LINK_LOST),
+    ("NON_FINITE", flags::NON_FINITE),
+    ("MASS_PROJECTED", flags::MASS_PROJECTED),
+];
+
+/// Every mode by its name, with its code (the high half of a trace's status word).
+const MODES: [(&str, Mode); 6] = [
+    ("Unconfigured", Mode::Unconfigured),
+    ("Running", Mode::Running),
+    ("Stopped", Mode::Stopped),
+    ("Fault", Mode::Fault),
+    ("Ready", Mode::Ready),
+    ("LinkLost", Mode::LinkLost),
+];
+
+fn mode_name(m: Mode) -> &'static str {
+    MODES.iter().find(|(_, x)| *x == m).map_or("?", |(n, _)| n)
+}
+
+/// A controller's refusal as the Python `ConfigError`, with `param` (None: the dict's shape was wrong).
+fn config_err(message: String, param: Option<&str>) -> PyErr {
+    let err = ConfigError::new_err(message);
+    Python::attach(|py| {
+        // As in `scenario_err`: the message is what matters.
+        let _ = err.value(py).setattr("param", param);
+    });
+    err
+}
+
+/// `params` (a dict with the scenario file's keys) read as `P`.
+fn params_from<P: for<'de> Deserialize<'de>>(params: &Bound<'_, PyAny>) -> PyResult<P> {
+    pythonize::depythonize::<P>(params).map_err(|e| config_err(format!("params: {e}"), None))
+}
+
+/// The `Configure` a controller gets, refusing a rate that is no f32 ([`Controller::configure`]
+/// checks the range).
+fn configure<C: Controller>(c: &mut C, control_rate_hz: f64, hold_ticks: u16, params: C::Params) -> PyResult<()> {
+    let cfg = Configure { control_rate_hz: control_rate_hz as f32, hold_ticks, params };
+    c.configure(&cfg).map_err(|e| config_err(e.to_string(), Some(e.param)))
+}
+
+/// The status word a command carries: mode, flags and funnel margin.
+#[derive(Clone, Copy, Debug)]
+struct StatusOut(Status);
+
+impl StatusOut {
+    fn flag_names(&self) -> Vec<&'static str> {
+        FLAGS.iter().filter(|(_, b)| self.0.flags & b != 0).map(|(n, _)| *n).collect()
+    }
+}
+
+/// A unicycle's command (Scenario A): forward speed, turn rate, status.
+#[pyclass(module = "tacit._tacit", name = "Command", frozen)]
+#[derive(Clone, Copy, Debug)]
+struct PyCommand(Command);
+
+#[pymethods]
+impl PyCommand {
+    /// Forward speed u (m/s).
+    #[getter]
+    fn u_mps(&self) -> f64 {
+        self.0.u_mps as f64
+    }
+    /// Turn rate r (rad/s).
+    #[getter]
+    fn r_radps(&self) -> f64 {
+        self.0.r_radps as f64
+    }
+    /// The mode's name: `Running`, `Stopped`, `Fault`, `Unconfigured` (actuators on only while `Running`).
+    #[getter]
+    fn mode(&self) -> &'static str {
+        mode_name(self.0.status.mode)
+    }
+    /// The flag bits (see `tacit.FLAGS`).
+    #[getter]
+    fn flags(&self) -> u16 {
+        self.0.status.flags
+    }
+    /// The names of the flags set.
+    #[getter]
+    fn flag_names(&self) -> Vec<&'static str> {
+        StatusOut(self.0.status).flag_names()
+    }
+    /// Follower: 1 − max(|ξ_f|, |ξ_τ|), ≤ 0 outside its funnels; leaders: 1.
+    #[getter]
+    fn funnel_margin(&self) -> f64 {
+        self.0.status.funnel_margin as f64
+    }
+    /// `mode << 16 | flags`, as the trace's `status_l` / `status_f` columns hold it.
+    #[getter]
+    fn status_word(&self) -> u32 {
+        self.0.status.word()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Command(u_mps={}, r_radps={}, mode={:?}, flags={:?})",
+            self.0.u_mps,
+            self.0.r_radps,
+            self.mode(),
+            self.flag_names()
+        )
+    }
+}
+
+/// A manipulator's command (Scenario B1): task-space force, desired position, object mass, status.
+#[pyclass(module = "tacit._tacit", name = "ManipCommand", frozen)]
+#[derive(Clone, Copy, Debug)]
+struct PyManipCommand(ManipCommand);
+
+#[pymethods]
+impl PyManipCommand {
+    /// U_i (N).
+    #[getter]
+    fn force_n(&self) -> f64 {
+        self.0.force_n as f64
+    }
+    /// The leader's desired position p_dl, or the follower's estimate p_df (m).
+    #[getter]
+    fn desired_m(&self) -> f64 {
+        self.0.desired_m as f64
+    }
+    /// The object mass compensated with (kg).
+    #[getter]
+    fn object_mass_kg(&self) -> f64 {
+        self.0.object_mass_kg as f64
+    }
+    /// The mode's name.
+    #[getter]
+    fn mode(&self) -> &'static str {
+        mode_name(self.0.status.mode)
+    }
+    /// The flag bits (see `tacit.FLAGS`).
+    #[getter]
+    fn flags(&self) -> u16 {
+        self.0.status.flags
+    }
+    /// The names of the flags set.
+    #[getter]
+    fn flag_names(&self) -> Vec<&'static str> {
+        StatusOut(self.0.status).flag_names()
+    }
+    /// Follower: 1 − |ξ|, ≤ 0 outside its funnel; leader: 1.
+    #[getter]
+    fn funnel_margin(&self) -> f64 {
+        self.0.status.funnel_margin as f64
+    }
+    /// `mode << 16 | flags`.
+    #[getter]
+    fn status_word(&self) -> u32 {
+        self.0.status.word()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "ManipCommand(force_n={}, desired_m={}, mode={:?}, flags={:?})",
+            self.0.force_n,
+            self.0.desired_m,
+            self.mode(),
+            self.flag_names()
+        )
+    }
+}
+
+/// Scenario A's follower: feels the bar's force and torque, never the leader.
+#[pyclass(module = "tacit._tacit", name = "Follower")]
+#[derive(Debug, Default)]
+struct PyFollower {
+    c: Follower,
+    configured: bool,
+}
+
+#[pymethods]
+impl PyFollower {
+    #[new]
+    fn new() -> Self {
+        Self::default()
+    }
+
+    /// Validates and applies `params` (the `[follower]` keys); raises `ConfigError` and keeps the
+    /// previous state on a refusal. Resets the clock.
+    #[pyo3(signature = (control_rate_hz, params, hold_ticks = 20))]
+    fn configure(&mut self, control_rate_hz: f64, params: &Bound<'_, PyAny>, hold_ticks: u16) -> PyResult<()> {
+        let p: FollowerParams = params_from(params)?;
+        configure(&mut self.c, control_rate_hz, hold_ticks, p)?;
+        self.configured = true;
+        Ok(())
+    }
+
+    /// One control period: the readings (N, N·m, m, m, rad) in, the command out. A NaN or
+    /// out-of-range reading gives mode `Fault` with `SENSOR_FAULT` and a zero command.
+    #[pyo3(signature = (force_n, torque_nm, odom_x_m = 0.0, odom_y_m = 0.0, odom_theta_rad = 0.0))]
+    fn step(&mut self, force_n: f64, torque_nm: f64, odom_x_m: f64, odom_y_m: f64, odom_theta_rad: f64) -> PyCommand {
+        PyCommand(self.c.step(&FollowerSensors {
+            force_n: force_n as f32,
+            torque_nm: torque_nm as f32,
+            odom_x_m: odom_x_m as f32,
+            odom_y_m: odom_y_m as f32,
+            odom_theta_rad: odom_theta_rad as f32,
+        }))
+    }
+
+    /// Steps since the last accepted `configure`.
+    #[getter]
+    fn tick(&self) -> u32 {
+        self.c.tick()
+    }
+
+    /// Whether a configuration has been accepted.
+    #[getter]
+    fn configured(&self) -> bool {
+        self.configured
+    }
+}
+
+/// `[leader] law = "scripted"` as a dict gives it: the turns as a list.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScriptedDict {
+    speed_mps: f32,
+    #[serde(default)]
+    turns: Vec<Turn>,
+    position_range_m: f32,
+}
+
+/// The laws a leader's `law` key names.
+const LAWS: [&str; 4] = ["open-loop", "closed-loop", "scripted", "tracking"];
+
+/// A `[leader]` dict (with its `law`) as [`LeaderParams`].
+fn leader_params_from(params: &Bound<'_, PyAny>) -> PyResult<LeaderParams> {
+    let dict = params.cast::<PyDict>().map_err(|_| config_err("params: expected a dict".into(), None))?.copy()?;
+    let law: String = match dict.get_item("law")? {
+        Some(l) => l.extract().map_err(|_| config_err("params: `law` must be a string".into(), Some("law")))?,
+        None => {
+            return Err(config_err(
+                format!("params: `law` is missing; it must be one of {}", LAWS.join(", ")),
+                Some("law"),
+            ))
+        }
+    };
+    dict.del_item("law")?;
+    let d = dict.as_any();
+    Ok(match law.as_str() {
+        "open-loop" => LeaderParams::OpenLoop(params_from::<OpenLoopParams>(d)?),
+        "closed-loop" => LeaderParams::ClosedLoop(params_from::<ClosedLoopParams>(d)?),
+        "tracking" => LeaderParams::Tracking(params_from::<TrackingParams>(d)?),
+        "scripted" => {
+            let s: ScriptedDict = params_from(d)?;
+            if s.turns.len() > MAX_TURNS {
+                return Err(config_err(
+                    format!("`turns` has {} entries; at most {MAX_TURNS} are supported", s.turns.len()),
+                    Some("turns"),
+                ));
+            }
+            let mut turns = [Turn::default(); MAX_TURNS];
+            turns[..s.turns.len()].copy_from_slice(&s.turns);
+            LeaderParams::Scripted(ScriptedParams {
+                speed_mps: s.speed_mps,
+                turns,
+                turn_count: s.turns.len() as u8,
+                position_range_m: s.position_range_m,
+            })
+        }
+        other => {
+            return Err(config_err(format!("`law` is `{other}`; it must be one of {}", LAWS.join(", ")), Some("law")))
+        }
+    })
+}
+
+/// [`LeaderParams`] as the dict [`leader_params_from`] reads.
+fn leader_dict<'py>(py: Python<'py>, p: &LeaderParams) -> PyResult<Bound<'py, PyAny>> {
+    let to_py =
+        |v: Result<Bound<'py, PyAny>, pythonize::PythonizeError>| v.map_err(|e| PyValueError::new_err(e.to_string()));
+    let (law, inner) = match p {
+        LeaderParams::OpenLoop(p) => ("open-loop", to_py(pythonize::pythonize(py, p))?),
+        LeaderParams::ClosedLoop(p) => ("closed-loop", to_py(pythonize::pythonize(py, p))?),
+        LeaderParams::Tracking(p) => ("tracking", to_py(pythonize::pythonize(py, p))?),
+        LeaderParams::Scripted(p) => {
+            let d = PyDict::new(py);
+            d.set_item("speed_mps", p.speed_mps)?;
+            d.set_item("turns", to_py(pythonize::pythonize(py, &p.active_turns().to_vec()))?)?;
+            d.set_item("position_range_m", p.position_range_m)?;
+            ("scripted", d.into_any())
+        }
+    };
+    let d = PyDict::new(py);
+    d.set_item("law", law)?;
+    d.update(inner.cast::<pyo3::types::PyMapping>()?)?;
+    Ok(d.into_any())
+}
+
+/// Scenario A's leader: its own pose and the bar's joint angle φ_l, one of the four laws.
+#[pyclass(module = "tacit._tacit", name = "Leader")]
+#[derive(Debug, Default)]
+struct PyLeader {
+    c: Leader,
+    configured: bool,
+    tick: u32,
+}
+
+#[pymethods]
+impl PyLeader {
+    #[new]
+    fn new() -> Self {
+        Self::default()
+    }
+
+    /// Validates and applies `params` (the `[leader]` keys with its `law`); raises `ConfigError` and
+    /// keeps the previous state on a refusal. Resets the clock.
+    #[pyo3(signature = (control_rate_hz, params, hold_ticks = 20))]
+    fn configure(&mut self, control_rate_hz: f64, params: &Bound<'_, PyAny>, hold_ticks: u16) -> PyResult<()> {
+        let p = leader_params_from(params)?;
+        configure(&mut self.c, control_rate_hz, hold_ticks, p)?;
+        self.configured = true;
+        self.tick = 0;
+        Ok(())
+    }
+
+    /// One control period: own position (m), heading (rad) and the joint angle φ_l (rad) in, the
+    /// command out. A singular state gives mode `Fault` with `SINGULAR`; a NaN, `SENSOR_FAULT`.
+    fn step(&mut self, x_m: f64, y_m: f64, theta_rad: f64, phi_l_rad: f64) -> PyCommand {
+        let s = LeaderSensors {
+            x_m: x_m as f32,
+            y_m: y_m as f32,
+            theta_rad: theta_rad as f32,
+            phi_l_rad: phi_l_rad as f32,
+        };
+        let c = self.c.step(&s);
+        if self.configured {
+            self.tick = self.tick.saturating_add(1);
+        }
+        PyCommand(c)
+    }
+
+    /// Steps since the last accepted `configure`.
+    #[getter]
+    fn tick(&self) -> u32 {
+        self.tick
+    }
+
+    /// Whether a configuration has been accepted.
+    #[getter]
+    fn configured(&self) -> bool {
+        self.configured
+    }
+}
+
+/// The Scenario B1 pair share one shape: dict params, (position, velocity, force) in, a
+/// [`ManipCommand`] out.
+macro_rules! manip_class {
+    ($py:ident, $name:literal, $ctrl:ty, $params:ty, $doc:literal) => {
+        #[doc = $doc]
+        #[pyclass(module = "tacit._tacit", name = $name)]
+        #[derive(Debug, Default)]
+        struct $py {
+            c: $ctrl,
+            configured: bool,
+            tick: u32,
+        }
+
+        #[pymethods]
+        impl $py {
+            #[new]
+            fn new() -> Self {
+                Self::default()
+            }
+
+            /// Validates and applies `params` (as `Scenario.leader_params` / `follower_params` of a
+            /// `manipulator-1d` file give them); raises `ConfigError` on a refusal. Resets the clock.
+            #[pyo3(signature = (control_rate_hz, params, hold_ticks = 20))]
+            fn configure(&mut self, control_rate_hz: f64, params: &Bound<'_, PyAny>, hold_ticks: u16) -> PyResult<()> {
+                let p: $params = params_from(params)?;
+                configure(&mut self.c, control_rate_hz, hold_ticks, p)?;
+                self.configured = true;
+                self.tick = 0;
+                Ok(())
+            }
+
+            /// One control period: own end-effector position (m), velocity (m/s) and wrist force (N)
+            /// in, the command out.
+            fn step(&mut self, position_m: f64, velocity_mps: f64, force_n: f64) -> PyManipCommand {
+                let s = ManipSensors {
+                    position_m: position_m as f32,
+                    velocity_mps: velocity_mps as f32,
+                    force_n: force_n as f32,
+                };
+                let c = self.c.step(&s);
+                if self.configured {
+                    self.tick = self.tick.saturating_add(1);
+                }
+                PyManipCommand(c)
+            }
+
+            /// Steps since the last accepted `configure`.
+            #[getter]
+            fn tick(&self) -> u32 {
+                self.tick
+            }
+
+            /// Whether a configuration has been accepted.
+            #[getter]
+            fn configured(&self) -> bool {
+                self.configured
+            }
+        }
+    };
+}
+
+manip_class!(
+    PyManipLeader,
+    "ManipLeader",
+    ManipLeader,
+    ManipLeaderParams,
+    "Scenario B1's leader: impedance control along its own trajectory."
+);
+manip_class!(
+    PyManipFollower,
+    "ManipFollower",
+    ManipFollower,
+    ManipFollowerParams,
+    "Scenario B1's follower: estimates the leader's desired position from its own force."
+);
+
+/// The `[follower]` table of a Scenario A or B1 scenario, as its controller's `configure` takes it.
+pub(crate) fn follower_params<'py>(py: Python<'py>, sc: &Any) -> PyResult<Bound<'py, PyAny>> {
+    let v = match sc {
+        Any::Mobile(s) => pythonize::pythonize(py, &s.follower),
+        Any::Pair(s) => pythonize::pythonize(py, &s.follower),
+        _ => {
+            return Err(PyValueError::new_err(
+                "follower_params: only Scenario A and manipulator-1d files have one follower table",
+            ))
+        }
+    };
+    v.map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// The `[leader]` table of a Scenario A or B1 scenario, as its controller's `configure` takes it.
+pub(crate) fn leader_params<'py>(py: Python<'py>, sc: &Any) -> PyResult<Bound<'py, PyAny>> {
+    match sc {
+        Any::Mobile(s) => leader_dict(py, &s.leader),
+        Any::Pair(s) => pythonize::pythonize(py, &s.leader).map_err(|e| PyValueError::new_err(e.to_string())),
+        _ => {
+            Err(PyValueError::new_err("leader_params: only Scenario A and manipulator-1d files have one leader table"))
+        }
+    }
+}
+
+/// Adds the controllers, their commands, and the `FLAGS` and `MODES` tables.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyCommand>()?;
+    m.add_class::<PyManipCommand>()?;
+    m.add_class::<PyFollower>()?;
+    m.add_class::<PyLeader>()?;
+    m.add_class::<PyManipLeader>()?;
+    m.add_class::<PyManipFollower>()?;
+    let f = PyDict::new(m.py());
+    for (n, b) in FLAGS {
+        f.set_item(n, b)?;
+    }
+    m.add("FLAGS", f)?;
+    let md = PyDict::new(m.py());
+    for (n, c) in MODES {
+        md.set_item(n, c as u8)?;
+    }
+    m.add("MODES", md)?;
+    Ok(())
+}

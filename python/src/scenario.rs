@@ -1,0 +1,356 @@
+//! Scenario files from Python: `load`, `check` and `run`, dispatched on the file's kind as `tacit run`
+//! does (host-sim/src/bin/tacit/run.rs).
+
+use crate::{RunError, ScenarioError};
+use anyhow::Context;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use std::path::{Path, PathBuf};
+use tacit_sim::arms::{PlanarScenario, SpatialScenario, PLANAR_KIND, SPATIAL_KIND};
+use tacit_sim::manip_1d::{pair::ManipScenario, team::TeamScenario};
+use tacit_sim::{LinkKind, RunOptions};
+
+/// The kind Scenario A files report (they declare none).
+const MOBILE_KIND: &str = "mobile";
+
+/// A loaded scenario file of any kind.
+#[derive(Clone, Debug)]
+pub(crate) enum Any {
+    Mobile(tacit_sim::Scenario),
+    Pair(ManipScenario),
+    Team(TeamScenario),
+    Planar(Box<PlanarScenario>),
+    Spatial(Box<SpatialScenario>),
+}
+
+/// What every kind has: name, description, `[sim]`, ticks, `[faults]`.
+struct Facts<'a> {
+    name: &'a str,
+    description: &'a str,
+    sim: &'a tacit_sim::input::SimSection,
+    steps: u64,
+    faults: Option<&'a tacit_sim::link::faults::Faults>,
+}
+
+impl Any {
+    /// Loads `path` by its declared kind, as `tacit check` and `tacit run` do.
+    fn load(path: &Path) -> Result<Any, tacit_sim::ScenarioError> {
+        Ok(match tacit_sim::arms::file_kind(path).as_deref() {
+            Some(PLANAR_KIND) => Any::Planar(Box::new(PlanarScenario::load(path)?)),
+            Some(SPATIAL_KIND) => Any::Spatial(Box::new(SpatialScenario::load(path)?)),
+            Some(tacit_sim::manip_1d::team::KIND) => Any::Team(TeamScenario::load(path)?),
+            Some(tacit_sim::manip_1d::pair::KIND) => Any::Pair(ManipScenario::load(path)?),
+            _ => Any::Mobile(tacit_sim::Scenario::load(path)?),
+        })
+    }
+
+    /// Parses `text` (named `origin` in errors) as the same kind as `self`.
+    fn parse_like(&self, text: &str, origin: &str) -> Result<Any, tacit_sim::ScenarioError> {
+        Ok(match self {
+            Any::Mobile(_) => Any::Mobile(tacit_sim::Scenario::parse(text, origin)?),
+            Any::Pair(_) => Any::Pair(ManipScenario::parse(text, origin)?),
+            Any::Team(_) => Any::Team(TeamScenario::parse(text, origin)?),
+            Any::Planar(_) => Any::Planar(Box::new(PlanarScenario::parse(text, origin)?)),
+            Any::Spatial(_) => Any::Spatial(Box::new(SpatialScenario::parse(text, origin)?)),
+        })
+    }
+
+    fn kind(&self) -> &'static str {
+        match self {
+            Any::Mobile(_) => MOBILE_KIND,
+            Any::Pair(_) => tacit_sim::manip_1d::pair::KIND,
+            Any::Team(_) => tacit_sim::manip_1d::team::KIND,
+            Any::Planar(_) => PLANAR_KIND,
+            Any::Spatial(_) => SPATIAL_KIND,
+        }
+    }
+
+    fn facts(&self) -> Facts<'_> {
+        macro_rules! facts {
+            ($s:expr) => {
+                Facts {
+                    name: &$s.name,
+                    description: &$s.description,
+                    sim: &$s.sim,
+                    steps: $s.steps(),
+                    faults: $s.faults.as_ref(),
+                }
+            };
+        }
+        match self {
+            Any::Mobile(s) => facts!(s),
+            Any::Pair(s) => facts!(s),
+            Any::Team(s) => facts!(s),
+            Any::Planar(s) => facts!(s),
+            Any::Spatial(s) => facts!(s),
+        }
+    }
+
+    /// Refuses a `[faults]` table the link cannot carry out, with `tacit check`'s message.
+    fn check_link(&self, path: &Path, link: LinkKind) -> Result<(), tacit_sim::ScenarioError> {
+        match self.facts().faults {
+            Some(f) => f.check_link(&path.display().to_string(), link),
+            None => Ok(()),
+        }
+    }
+
+    /// Runs to the end with `opts` (which must name an output folder: summary.json is read back).
+    fn run(&self, opts: &RunOptions) -> anyhow::Result<()> {
+        match self {
+            Any::Mobile(s) => tacit_sim::run_scenario(s, opts).map(drop),
+            Any::Pair(s) => tacit_sim::run_manip_scenario(s, opts).map(drop),
+            Any::Team(s) => tacit_sim::run_team_scenario(s, opts).map(drop),
+            Any::Planar(s) => tacit_sim::run_arm_scenario(&**s, opts).map(drop),
+            Any::Spatial(s) => tacit_sim::run_arm_scenario(&**s, opts).map(drop),
+        }
+    }
+}
+
+/// A scenario error as the Python `ScenarioError`: the message `tacit check` prints, with `path`
+/// and `key` (the offending key, or None).
+pub(crate) fn scenario_err(e: &tacit_sim::ScenarioError) -> PyErr {
+    let err = ScenarioError::new_err(e.to_string());
+    Python::attach(|py| {
+        let v = err.value(py);
+        let path = match e {
+            tacit_sim::ScenarioError::Io { path, .. }
+            | tacit_sim::ScenarioError::TooLarge { path }
+            | tacit_sim::ScenarioError::Parse { path, .. }
+            | tacit_sim::ScenarioError::Invalid { path, .. } => path.clone(),
+        };
+        // Setting attributes on a fresh exception instance cannot fail short of memory exhaustion;
+        // the message is what matters, so a failure here is not worth masking it.
+        let _ = v.setattr("path", path);
+        let _ = v.setattr("key", e.key());
+    });
+    err
+}
+
+/// The link a name asks for: `inproc` or `bytes` (QEMU needs the firmware images: use `tacit run`).
+fn link_kind(name: &str) -> PyResult<LinkKind> {
+    match name {
+        "inproc" => Ok(LinkKind::InProc),
+        "bytes" => Ok(LinkKind::Bytes),
+        other => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "link `{other}`: it must be `inproc` or `bytes` (QEMU runs go through `tacit run --link qemu`)"
+        ))),
+    }
+}
+
+/// A validated scenario file.
+#[pyclass(module = "tacit._tacit", name = "Scenario", frozen)]
+#[derive(Clone, Debug)]
+pub(crate) struct PyScenario {
+    pub(crate) sc: Any,
+    path: PathBuf,
+}
+
+#[pymethods]
+impl PyScenario {
+    /// The file it was loaded from.
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.path.clone()
+    }
+
+    /// `mobile` (Scenario A), `manipulator-1d`, `manipulator-1d-team`, `manipulator-planar` or
+    /// `manipulator-spatial`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.sc.kind()
+    }
+
+    /// The file's `name`.
+    #[getter]
+    fn name(&self) -> String {
+        self.sc.facts().name.to_string()
+    }
+
+    /// The file's `description`.
+    #[getter]
+    fn description(&self) -> String {
+        self.sc.facts().description.to_string()
+    }
+
+    /// `[sim] control_rate_hz`.
+    #[getter]
+    fn control_rate_hz(&self) -> f64 {
+        self.sc.facts().sim.control_rate_hz
+    }
+
+    /// `[sim] duration_s`.
+    #[getter]
+    fn duration_s(&self) -> f64 {
+        self.sc.facts().sim.duration_s
+    }
+
+    /// `[sim] hold_ticks`.
+    #[getter]
+    fn hold_ticks(&self) -> u16 {
+        self.sc.facts().sim.hold_ticks
+    }
+
+    /// Control ticks in the run.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.sc.facts().steps
+    }
+
+    /// Whether the file has a `[faults]` table.
+    #[getter]
+    fn has_faults(&self) -> bool {
+        self.sc.facts().faults.is_some()
+    }
+
+    /// The `[follower]` table as the controller takes it (Scenario A and B1 files).
+    #[getter]
+    fn follower_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::controllers::follower_params(py, &self.sc)
+    }
+
+    /// The `[leader]` table as the controller takes it (Scenario A and B1 files).
+    #[getter]
+    fn leader_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::controllers::leader_params(py, &self.sc)
+    }
+
+    fn __repr__(&self) -> String {
+        let f = self.sc.facts();
+        format!("Scenario({:?}, kind={:?}, {} ticks at {} Hz)", f.name, self.sc.kind(), f.steps, f.sim.control_rate_hz)
+    }
+}
+
+/// Loads and validates a scenario file of any kind; raises `ScenarioError` with `tacit check`'s message.
+#[pyfunction]
+fn load(path: PathBuf) -> PyResult<PyScenario> {
+    let sc = Any::load(&path).map_err(|e| scenario_err(&e))?;
+    Ok(PyScenario { sc, path })
+}
+
+/// `tacit check` of one file: its `ok` line, or `ScenarioError` with the message it prints.
+#[pyfunction]
+#[pyo3(signature = (path, link = "inproc"))]
+fn check(path: PathBuf, link: &str) -> PyResult<String> {
+    let kind = link_kind(link)?;
+    let sc = Any::load(&path).map_err(|e| scenario_err(&e))?;
+    sc.check_link(&path, kind).map_err(|e| scenario_err(&e))?;
+    let f = sc.facts();
+    Ok(format!("{}: ok ({}, {} ticks)", path.display(), f.name, f.steps))
+}
+
+/// The file's text with `[sim] duration_s` replaced, parsed again (so a duration the scenario
+/// cannot take is refused as the file would be).
+fn with_duration(sc: &Any, path: &Path, duration_s: f64) -> Result<Any, tacit_sim::ScenarioError> {
+    let origin = format!("{} with duration_s = {duration_s}", path.display());
+    let text = tacit_sim::input::read_text(path)?;
+    let bad = |message: String| tacit_sim::ScenarioError::Parse { path: origin.clone(), message };
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
+    match table.get_mut("sim") {
+        Some(toml::Value::Table(sim)) => {
+            sim.insert("duration_s".into(), toml::Value::Float(duration_s));
+        }
+        _ => return Err(bad("has no [sim] table".into())),
+    }
+    let text = toml::to_string(&table).map_err(|e| bad(e.to_string()))?;
+    sc.parse_like(&text, &origin)
+}
+
+/// What a run hands to the Python `Run`: summary.json's text, the trace's column names and columns,
+/// the files it kept.
+type Ran<'py> = (String, Vec<String>, Vec<Bound<'py, PyArray1<f64>>>, Vec<PathBuf>);
+
+/// Runs a scenario into `out` (a temporary folder when None) and reads its trace and summary back.
+///
+/// The GIL is released for the run itself.
+#[pyfunction]
+#[pyo3(signature = (scenario, link = "inproc", duration_s = None, trace_every = 1, out = None, plots = false))]
+fn run<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    link: &str,
+    duration_s: Option<f64>,
+    trace_every: u64,
+    out: Option<PathBuf>,
+    plots: bool,
+) -> PyResult<Ran<'py>> {
+    let kind = link_kind(link)?;
+    if trace_every == 0 {
+        return Err(pyo3::exceptions::PyValueError::new_err("trace_every must be ≥ 1"));
+    }
+    let loaded = match scenario.cast::<PyScenario>() {
+        Ok(s) => s.get().clone(),
+        Err(_) => load(scenario.extract::<PathBuf>()?)?,
+    };
+    let mut sc = loaded.sc;
+    if let Some(d) = duration_s {
+        sc = with_duration(&sc, &loaded.path, d).map_err(|e| scenario_err(&e))?;
+    }
+    sc.check_link(&loaded.path, kind).map_err(|e| scenario_err(&e))?;
+    // A temporary folder, removed once read back, unless the run is to be kept in `out`.
+    let (dir, tmp) = match out {
+        Some(o) => (o, None),
+        None => {
+            let t =
+                tempfile::tempdir().map_err(|e| RunError::new_err(format!("cannot create a temporary folder: {e}")))?;
+            (t.path().join(sc.facts().name), Some(t))
+        }
+    };
+    let opts = RunOptions {
+        link: kind,
+        out: Some(dir.clone()),
+        trace_every,
+        plots,
+        progress: false,
+        qemu: Default::default(),
+    };
+    let read = py.detach(move || -> anyhow::Result<_> {
+        sc.run(&opts)?;
+        let summary = std::fs::read_to_string(dir.join("summary.json")).context("reading summary.json back")?;
+        let (names, columns) = read_trace(&dir.join("trace.csv"))?;
+        let files = if tmp.is_some() { Vec::new() } else { list_files(&dir) };
+        drop(tmp);
+        Ok((summary, names, columns, files))
+    });
+    let (summary, names, columns, files) = read.map_err(|e| RunError::new_err(format!("{e:#}")))?;
+    let arrays = columns.into_iter().map(|c| PyArray1::from_vec(py, c)).collect();
+    Ok((summary, names, arrays, files))
+}
+
+/// The files a run left in `dir` (its manifest's names, sorted).
+fn list_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| rd.flatten().map(|e| e.path()).filter(|p| p.is_file()).collect())
+        .unwrap_or_default();
+    files.retain(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| !n.starts_with('.')));
+    files.sort();
+    files
+}
+
+/// `trace.csv` as columns of f64 (the status words are integers below 2²⁴, exact in f64).
+fn read_trace(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let mut r = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let names: Vec<String> = r.headers()?.iter().map(str::to_string).collect();
+    let mut columns = vec![Vec::new(); names.len()];
+    for (row, rec) in r.records().enumerate() {
+        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
+        for (k, field) in rec.iter().enumerate() {
+            let v: f64 = match field {
+                "" => f64::NAN,
+                f => f.parse().with_context(|| {
+                    format!("{} row {}: column `{}` is `{f}`, not a number", path.display(), row + 2, names[k])
+                })?,
+            };
+            columns[k].push(v);
+        }
+    }
+    Ok((names, columns))
+}
+
+/// Adds this module's functions and classes.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyScenario>()?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    Ok(())
+}
