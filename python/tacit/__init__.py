@@ -1,0 +1,164 @@
+"""The tacit simulator and controllers from Python.
+
+- ``load(path)`` / ``check(path)``: a scenario file of any kind ``tacit run`` takes, validated;
+  a refusal raises ``ScenarioError`` with the message ``tacit check`` prints.
+- ``run(scenario, link="inproc")``: the run, its trace as NumPy columns (``Run.trace``) and its
+  summary.json as a dict (``Run.summary``).
+- ``Follower``, ``Leader`` (Scenario A) and ``ManipLeader``, ``ManipFollower`` (Scenario B1): the
+  controllers themselves, ``configure(...)`` once and ``step(...)`` once per control period.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Dict, Iterator, List, Mapping, Optional, Union
+
+import numpy as np
+
+from . import _tacit
+from ._tacit import (
+    FLAGS,
+    MODES,
+    Command,
+    ConfigError,
+    Follower,
+    Leader,
+    ManipCommand,
+    ManipFollower,
+    ManipLeader,
+    RunError,
+    Scenario,
+    ScenarioError,
+    check,
+    load,
+)
+
+__all__ = [
+    "FLAGS",
+    "MODES",
+    "Command",
+    "ConfigError",
+    "Follower",
+    "Leader",
+    "ManipCommand",
+    "ManipFollower",
+    "ManipLeader",
+    "Run",
+    "RunError",
+    "Scenario",
+    "ScenarioError",
+    "Trace",
+    "check",
+    "load",
+    "run",
+]
+
+
+class Trace(Mapping[str, np.ndarray]):
+    """A run's trace.csv: column name → 1-D float64 array, one row per traced tick."""
+
+    def __init__(self, columns: List[str], arrays: List[np.ndarray]) -> None:
+        self._columns = list(columns)
+        self._data: Dict[str, np.ndarray] = dict(zip(self._columns, arrays))
+
+    @property
+    def columns(self) -> List[str]:
+        """The column names, in the file's order."""
+        return list(self._columns)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._data[name]
+        except KeyError:
+            raise KeyError(f"no column {name!r}; the trace has {', '.join(self._columns)}") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        return len(self._columns)
+
+    @property
+    def rows(self) -> int:
+        """Rows (traced ticks)."""
+        return len(self._data[self._columns[0]]) if self._columns else 0
+
+    def to_numpy(self) -> np.ndarray:
+        """The trace as one 2-D array, rows × columns (in ``columns`` order)."""
+        return np.column_stack([self._data[c] for c in self._columns])
+
+    def to_pandas(self):  # -> pandas.DataFrame
+        """The trace as a pandas DataFrame (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("Trace.to_pandas needs pandas: pip install pandas") from e
+        return pd.DataFrame({c: self._data[c] for c in self._columns})
+
+    def to_polars(self):  # -> polars.DataFrame
+        """The trace as a polars DataFrame (needs polars)."""
+        try:
+            import polars as pl
+        except ImportError as e:
+            raise ImportError("Trace.to_polars needs polars: pip install polars") from e
+        return pl.DataFrame({c: self._data[c] for c in self._columns})
+
+    def __repr__(self) -> str:
+        return f"Trace({self.rows} rows × {len(self._columns)} columns: {', '.join(self._columns)})"
+
+
+class Run:
+    """One finished run: its summary (summary.json as a dict), its trace, the files it kept."""
+
+    def __init__(self, summary: dict, trace: Trace, files: List[str]) -> None:
+        self.summary = summary
+        self.trace = trace
+        self.files = files
+
+    @property
+    def status(self) -> str:
+        """``"ok"``, or ``"failed"`` when a claim did not hold or the run stopped early."""
+        return self.summary["status"]
+
+    @property
+    def failures(self) -> List[str]:
+        """Why the run failed; empty if it did not."""
+        return list(self.summary.get("failures", []))
+
+    @property
+    def ok(self) -> bool:
+        """Whether the status is ``"ok"``."""
+        return self.status == "ok"
+
+    def __repr__(self) -> str:
+        return f"Run({self.summary.get('scenario')!r}, status={self.status!r}, {self.trace.rows} rows)"
+
+
+def run(
+    scenario: Union[Scenario, str, "os.PathLike[str]"],
+    link: str = "inproc",
+    *,
+    duration_s: Optional[float] = None,
+    trace_every: int = 1,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    plots: bool = False,
+) -> Run:
+    """Runs a scenario (a loaded ``Scenario`` or a path) to the end on ``link`` (``"inproc"`` or
+    ``"bytes"``), as ``tacit run`` does.
+
+    ``duration_s`` replaces the file's ``[sim] duration_s``; ``trace_every`` keeps every n-th tick
+    (and the last). The run writes into ``out`` (kept, with figures if ``plots``) or a temporary
+    folder (removed); its trace.csv and summary.json are read back. A run whose claims fail returns
+    normally with ``status == "failed"``; a run that cannot be carried out raises ``RunError``, a
+    file that is refused raises ``ScenarioError``. The GIL is released while it runs.
+    """
+    text, columns, arrays, files = _tacit.run(
+        scenario,
+        link=link,
+        duration_s=duration_s,
+        trace_every=trace_every,
+        out=None if out is None else os.fspath(out),
+        plots=plots,
+    )
+    return Run(json.loads(text), Trace(columns, arrays), [os.fspath(f) for f in files])

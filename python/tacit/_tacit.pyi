@@ -1,0 +1,168 @@
+"""Type stubs of the native module (python/src); see tacit/__init__.py for the documented API."""
+
+import os
+from typing import Any, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+_Path = Union[str, "os.PathLike[str]"]
+
+FLAGS: Dict[str, int]
+"""Every flag bit of a command's status, by name (SENSOR_FAULT, FUNNEL_EXIT_FORCE, …)."""
+MODES: Dict[str, int]
+"""Every mode by name, with its code (the high half of a trace's status word)."""
+
+class ScenarioError(ValueError):
+    """A scenario file was refused: ``str(e)`` is what ``tacit check`` prints."""
+
+    path: str
+    key: Optional[str]
+
+class ConfigError(ValueError):
+    """A controller refused its configuration; ``param`` names the first offending key."""
+
+    param: Optional[str]
+
+class RunError(RuntimeError):
+    """A run could not be carried out (a link error, an output that could not be written)."""
+
+class Scenario:
+    """A validated scenario file of any kind."""
+
+    @property
+    def path(self) -> str: ...
+    @property
+    def kind(self) -> str:
+        """``mobile``, ``manipulator-1d``, ``manipulator-1d-team``, ``manipulator-planar`` or ``manipulator-spatial``."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def control_rate_hz(self) -> float: ...
+    @property
+    def duration_s(self) -> float: ...
+    @property
+    def hold_ticks(self) -> int: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def has_faults(self) -> bool: ...
+    @property
+    def follower_params(self) -> Dict[str, Any]:
+        """The ``[follower]`` table as ``Follower.configure`` / ``ManipFollower.configure`` take it."""
+    @property
+    def leader_params(self) -> Dict[str, Any]:
+        """The ``[leader]`` table as ``Leader.configure`` / ``ManipLeader.configure`` take it."""
+
+def load(path: _Path) -> Scenario:
+    """Loads and validates a scenario file; raises ``ScenarioError``."""
+
+def check(path: _Path, link: str = "inproc") -> str:
+    """``tacit check`` of one file: its ``ok`` line, or ``ScenarioError``."""
+
+def run(
+    scenario: Union[Scenario, _Path],
+    link: str = "inproc",
+    duration_s: Optional[float] = None,
+    trace_every: int = 1,
+    out: Optional[str] = None,
+    plots: bool = False,
+) -> Tuple[str, List[str], List[npt.NDArray[np.float64]], List[str]]:
+    """The run's summary.json text, trace column names, columns and kept files (see ``tacit.run``)."""
+
+class Command:
+    """A unicycle's command (Scenario A)."""
+
+    @property
+    def u_mps(self) -> float: ...
+    @property
+    def r_radps(self) -> float: ...
+    @property
+    def mode(self) -> str:
+        """``Running``, ``Stopped``, ``Fault``, ``Unconfigured``, ``Ready`` or ``LinkLost``."""
+    @property
+    def flags(self) -> int: ...
+    @property
+    def flag_names(self) -> List[str]: ...
+    @property
+    def funnel_margin(self) -> float: ...
+    @property
+    def status_word(self) -> int:
+        """``mode << 16 | flags``, as the trace's ``status_l`` / ``status_f`` hold it."""
+
+class ManipCommand:
+    """A manipulator's command (Scenario B1)."""
+
+    @property
+    def force_n(self) -> float: ...
+    @property
+    def desired_m(self) -> float: ...
+    @property
+    def object_mass_kg(self) -> float: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def flags(self) -> int: ...
+    @property
+    def flag_names(self) -> List[str]: ...
+    @property
+    def funnel_margin(self) -> float: ...
+    @property
+    def status_word(self) -> int: ...
+
+class Follower:
+    """Scenario A's follower."""
+
+    def __init__(self) -> None: ...
+    def configure(self, control_rate_hz: float, params: Dict[str, Any], hold_ticks: int = 20) -> None:
+        """Validates and applies the ``[follower]`` keys; raises ``ConfigError``."""
+    def step(
+        self,
+        force_n: float,
+        torque_nm: float,
+        odom_x_m: float = 0.0,
+        odom_y_m: float = 0.0,
+        odom_theta_rad: float = 0.0,
+    ) -> Command:
+        """One control period (inputs rounded to f32)."""
+    @property
+    def tick(self) -> int: ...
+    @property
+    def configured(self) -> bool: ...
+
+class Leader:
+    """Scenario A's leader (law ``open-loop``, ``closed-loop``, ``scripted`` or ``tracking``)."""
+
+    def __init__(self) -> None: ...
+    def configure(self, control_rate_hz: float, params: Dict[str, Any], hold_ticks: int = 20) -> None:
+        """Validates and applies the ``[leader]`` keys, with ``law``; raises ``ConfigError``."""
+    def step(self, x_m: float, y_m: float, theta_rad: float, phi_l_rad: float) -> Command:
+        """One control period (inputs rounded to f32)."""
+    @property
+    def tick(self) -> int: ...
+    @property
+    def configured(self) -> bool: ...
+
+class ManipLeader:
+    """Scenario B1's leader."""
+
+    def __init__(self) -> None: ...
+    def configure(self, control_rate_hz: float, params: Dict[str, Any], hold_ticks: int = 20) -> None: ...
+    def step(self, position_m: float, velocity_mps: float, force_n: float) -> ManipCommand: ...
+    @property
+    def tick(self) -> int: ...
+    @property
+    def configured(self) -> bool: ...
+
+class ManipFollower:
+    """Scenario B1's follower."""
+
+    def __init__(self) -> None: ...
+    def configure(self, control_rate_hz: float, params: Dict[str, Any], hold_ticks: int = 20) -> None: ...
+    def step(self, position_m: float, velocity_mps: float, force_n: float) -> ManipCommand: ...
+    @property
+    def tick(self) -> int: ...
+    @property
+    def configured(self) -> bool: ...
