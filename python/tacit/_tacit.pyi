@@ -1,6 +1,7 @@
 """Type stubs of the native module (python/src); see tacit/__init__.py for the documented API."""
 
 import os
+from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
@@ -31,7 +32,7 @@ class Scenario:
     """A validated scenario file of any kind."""
 
     @property
-    def path(self) -> str: ...
+    def path(self) -> Path: ...
     @property
     def kind(self) -> str:
         """``mobile``, ``manipulator-1d``, ``manipulator-1d-team``, ``manipulator-planar`` or ``manipulator-spatial``."""
@@ -69,7 +70,7 @@ def run(
     trace_every: int = 1,
     out: Optional[str] = None,
     plots: bool = False,
-) -> Tuple[str, List[str], List[npt.NDArray[np.float64]], List[str]]:
+) -> Tuple[str, List[str], List[npt.NDArray[np.float64]], List[Path]]:
     """The run's summary.json text, trace column names, columns and kept files (see ``tacit.run``)."""
 
 class Command:

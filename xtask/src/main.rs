@@ -1,7 +1,7 @@
 //! `cargo xtask <task>`: the project's tasks, in plain Rust so they run wherever cargo does.
 //!
 //! - `ci`: the whole suite: fmt, clippy, the thumbv7em builds, size snapshots, all tests (QEMU included),
-//!   and the Python client's tests (clients/python).
+//!   the Python client's tests (clients/python) and the Python package's (python/).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
 //! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
@@ -115,12 +115,62 @@ fn ci() -> Result {
     build.args(["build", "--release", "-p", "tacit-sim"]);
     run("cargo build --release -p tacit-sim", build)?;
     python_client()?;
+    python_package()?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();
     report.args(["run", "--release", "-p", "tacit-sim", "--", "report", "--quick", "--out", "target/report-ci"]);
     run("tacit report --quick", report)?;
     // A short fixed-seed fuzz pass over the frame codec, the endpoints and every controller.
     fuzz::fuzz(&["--runs".into(), "100000".into(), "--seed".into(), "1".into()])
+}
+
+/// `pip install` of `packages`, falling back to `--break-system-packages` as [`python_client`] does.
+fn pip_install(packages: &[&str]) -> Result {
+    let pip = |extra: &[&str]| {
+        let mut c = Command::new("python3");
+        c.current_dir(root()).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(extra);
+        c.args(packages);
+        c
+    };
+    let step = format!("python3 -m pip install {}", packages.join(" "));
+    if run(&step, pip(&[])).is_err() {
+        run(&format!("{step} (--break-system-packages)"), pip(&["--break-system-packages"]))?;
+    }
+    Ok(())
+}
+
+/// The Python package (python/, its own cargo workspace): fmt and clippy, the wheel built by maturin
+/// and installed, then its pytest suite (which compares `tacit check`'s messages with the binary's).
+fn python_package() -> Result {
+    pip_install(&["maturin>=1.9.4,<2", "numpy", "pytest", "matplotlib"])?;
+    let manifest = "python/Cargo.toml";
+    let mut fmt = cargo();
+    fmt.args(["fmt", "--manifest-path", manifest, "--", "--check"]);
+    run("cargo fmt --check (python)", fmt)?;
+    // The workspace's target dir: the python crate's dependencies are the workspace's, already built.
+    let target = root().join("target");
+    let mut clippy = cargo();
+    clippy.env("CARGO_TARGET_DIR", &target).args(["clippy", "--manifest-path", manifest, "--all-targets"]);
+    clippy.args(["--", "-D", "warnings"]);
+    run("cargo clippy (python) -- -D warnings", clippy)?;
+    let wheels = target.join("wheels-python");
+    let _ = std::fs::remove_dir_all(&wheels);
+    let mut build = Command::new("python3");
+    build.current_dir(root()).env("CARGO_TARGET_DIR", &target);
+    build.args(["-m", "maturin", "build", "--release", "--quiet", "-m", manifest, "--out"]).arg(&wheels);
+    run("maturin build --release -m python/Cargo.toml", build)?;
+    let wheel = std::fs::read_dir(&wheels)
+        .map_err(|e| format!("{}: {e}", wheels.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "whl"))
+        .ok_or_else(|| format!("maturin wrote no wheel into {}", wheels.display()))?;
+    let wheel = wheel.to_string_lossy().into_owned();
+    pip_install(&["--force-reinstall", "--no-deps", &wheel])?;
+    let mut pytest = Command::new("python3");
+    pytest.current_dir(root()).env("TACIT_BIN", target.join("release").join("tacit"));
+    pytest.env("MPLBACKEND", "Agg").args(["-m", "pytest", "python/tests", "-q"]);
+    run("python3 -m pytest python/tests -q", pytest)
 }
 
 /// `python3 -m pytest clients/python -q`, after installing pytest. Any non-zero exit fails, so
