@@ -58,9 +58,14 @@ fn config_err(message: String, param: Option<&str>) -> PyErr {
     err
 }
 
-/// `params` (a dict with the scenario file's keys) read as `P`.
+/// `params` (a dict with the scenario file's keys) read as `P`; an unknown key or a value of the wrong
+/// type is named in `param`, a missing key only in the message.
 fn params_from<P: for<'de> Deserialize<'de>>(params: &Bound<'_, PyAny>) -> PyResult<P> {
-    pythonize::depythonize::<P>(params).map_err(|e| config_err(format!("params: {e}"), None))
+    let mut de = pythonize::Depythonizer::from_object(params);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| match e.path().to_string().as_str() {
+        "." => config_err(format!("params: {}", e.inner()), None),
+        key => config_err(format!("params: `{key}`: {}", e.inner()), Some(key)),
+    })
 }
 
 /// The `Configure` a controller gets, refusing a rate that is no f32 ([`Controller::configure`]

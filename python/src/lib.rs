@@ -21,7 +21,7 @@ pyo3::create_exception!(
     _tacit,
     ConfigError,
     pyo3::exceptions::PyValueError,
-    "A controller refused its configuration; `param` names the first offending key (None if the dict's shape was wrong)."
+    "A controller refused its configuration; `param` names the offending key (None for a missing key)."
 );
 pyo3::create_exception!(
     _tacit,

@@ -21,7 +21,7 @@ class ScenarioError(ValueError):
     key: Optional[str]
 
 class ConfigError(ValueError):
-    """A controller refused its configuration; ``param`` names the first offending key."""
+    """A controller refused its configuration; ``param`` names the offending key (None for a missing one)."""
 
     param: Optional[str]
 

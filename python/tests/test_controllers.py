@@ -68,18 +68,20 @@ def test_a_refused_configuration_names_its_key_and_changes_nothing():
 
 
 @pytest.mark.parametrize(
-    "change,words",
+    "change,words,param",
     [
-        (lambda p: {k: v for k, v in p.items() if k != "k_f_mps"}, "k_f_mps"),
-        (lambda p: {**p, "k_f": 1.0}, "k_f"),
-        (lambda p: {**p, "k_f_mps": "fast"}, "fast"),
+        (lambda p: {k: v for k, v in p.items() if k != "k_f_mps"}, "missing field `k_f_mps`", None),
+        (lambda p: {**p, "k_f": 1.0}, "unknown field `k_f`", "k_f"),
+        (lambda p: {**p, "k_f_mps": "fast"}, "`k_f_mps`: .*not str", "k_f_mps"),
     ],
 )
-def test_a_dict_of_the_wrong_shape_is_a_config_error(change, words):
+def test_a_dict_of_the_wrong_shape_is_a_config_error(change, words, param):
     params = tacit.load(A5).follower_params
+    f = tacit.Follower()
     with pytest.raises(tacit.ConfigError, match=words) as e:
-        tacit.Follower().configure(1000.0, change(params))
-    assert e.value.param is None
+        f.configure(1000.0, change(params))
+    assert e.value.param == param
+    assert not f.configured
 
 
 def test_a_nan_reading_is_a_fault_not_a_crash():
@@ -144,4 +146,4 @@ def test_the_b1_pair_from_python():
     assert c.mode == "Fault" and "SENSOR_FAULT" in c.flag_names and c.force_n == 0.0
     with pytest.raises(tacit.ConfigError):
         follower.configure(sc.control_rate_hz, sc.leader_params)
-    assert follower.tick == 3
+    assert follower.tick == 2 and leader.tick == 1

@@ -33,7 +33,7 @@ def test_the_funnel_holds_on_every_row_after_the_first(a5_short):
     e = tr["F"] - f_d
     # The summary says the funnel held after the first sample ...
     assert r.summary["funnel_violations_after_first"] == 0
-    claims = [c for c in r.summary["claims"] if "funnel" in c["text"].lower()]
+    claims = [c for c in r.summary["claims"] if "0 < F − F_d < ρ_f" in c["claim"]]
     assert claims and all(c["holds"] for c in claims)
     # ... and the trace agrees, row by row: 0 < F − F_d < ρ_f (so |F − F_d| < ρ_f) and |T| < ρ_τ.
     assert np.all(np.abs(e[1:]) < tr["rho_f"][1:])

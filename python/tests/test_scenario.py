@@ -33,7 +33,7 @@ def test_params_are_the_files_tables():
     assert f["force_desired_n"] == 10.0 and f["k_f_mps"] == 0.5 and len(f) == 14
     leader = sc.leader_params
     assert leader["law"] == "closed-loop"
-    assert leader["eigenvalues_per_s"] == [-0.5, -0.5, -0.5]
+    assert list(leader["eigenvalues_per_s"]) == [-0.5, -0.5, -0.5]
     # Only one-leader, one-follower kinds have these tables.
     with pytest.raises(ValueError, match="follower_params"):
         tacit.load(SCENARIOS / "manipulator" / "b2-planar-transport.toml").follower_params
