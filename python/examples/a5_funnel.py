@@ -33,7 +33,7 @@ def main(out: Path) -> None:
     ax.plot(tr["t"], e, color="tab:blue", lw=1.2, label="F − F_d")
     ax.set(xlabel="t (s)", ylabel="force error (N)", title=f"{sc.name}: force error in its funnel")
     ax.set_yscale("symlog", linthresh=0.1)  # the first second and the sub-newton tail, both readable
-    ax.legend(loc="upper right")
+    fig.legend(loc="outside lower center", ncols=3)  # below the axes: it covers no data
     fig.savefig(out, dpi=120)
     print(f"wrote {out}")
 

@@ -147,3 +147,25 @@ def test_the_b1_pair_from_python():
     with pytest.raises(tacit.ConfigError):
         follower.configure(sc.control_rate_hz, sc.leader_params)
     assert follower.tick == 2 and leader.tick == 1
+
+
+def test_the_b1_pair_commands_equal_the_runs_bit_for_bit():
+    tomllib = pytest.importorskip("tomllib")  # Python ≥ 3.11
+    sc = tacit.load(B1)
+    plant = tomllib.loads(B1.read_text())["plant"]
+    tr = tacit.run(sc, duration_s=2.0).trace
+    leader, follower = tacit.ManipLeader(), tacit.ManipFollower()
+    leader.configure(sc.control_rate_hz, sc.leader_params, hold_ticks=sc.hold_ticks)
+    follower.configure(sc.control_rate_hz, sc.follower_params, hold_ticks=sc.hold_ticks)
+    got = []
+    # The simulator's sensor model: the object's position plus each grasp offset, its velocity, each
+    # wrist force, rounded to f32.
+    for p, v, f_l, f_f in zip(tr["p_o"], tr["v_o"], tr["F_l"], tr["F_f"]):
+        got.append((leader.step(p + plant["leader_grasp_offset_m"], v, f_l),
+                    follower.step(p + plant["follower_grasp_offset_m"], v, f_f)))
+    for k, column in enumerate(["U_l", "U_f"]):
+        np.testing.assert_array_equal(np.array([c[k].force_n for c in got], dtype=F32), tr[column].astype(F32))
+    for k, column in enumerate(["status_l", "status_f"]):
+        np.testing.assert_array_equal(np.array([c[k].status_word for c in got]), tr[column].astype(np.int64))
+    np.testing.assert_array_equal(np.array([c[1].desired_m for c in got]), tr["p_df"])
+    assert np.ptp(tr["U_f"]) > 1.0
