@@ -169,3 +169,15 @@ def test_the_b1_pair_commands_equal_the_runs_bit_for_bit():
         np.testing.assert_array_equal(np.array([c[k].status_word for c in got]), tr[column].astype(np.int64))
     np.testing.assert_array_equal(np.array([c[1].desired_m for c in got]), tr["p_df"])
     assert np.ptp(tr["U_f"]) > 1.0
+
+
+@pytest.mark.parametrize("path", sorted((A5.parent).glob("*.toml")), ids=lambda p: p.stem)
+def test_every_scenario_a_files_tables_configure_its_controllers(path):
+    sc = tacit.load(path)
+    leader, follower = tacit.Leader(), tacit.Follower()
+    leader.configure(sc.control_rate_hz, sc.leader_params, hold_ticks=sc.hold_ticks)
+    follower.configure(sc.control_rate_hz, sc.follower_params, hold_ticks=sc.hold_ticks)
+    assert leader.configured and follower.configured
+    assert sc.leader_params["law"] in {"open-loop", "closed-loop", "scripted", "tracking"}
+    # F = 40 N, T = 8 N·m: every A file's initial contact.
+    assert follower.step(40.0, 8.0).mode == "Running"

@@ -144,3 +144,10 @@ def test_the_gil_is_released_during_a_run():
     during = [b for b in beats if span["start"] + 0.01 < b < span["end"] - 0.01]
     assert span["end"] - span["start"] > 0.05
     assert len(during) >= 5
+
+
+def test_an_output_folder_that_cannot_be_made_is_a_run_error(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    with pytest.raises(tacit.RunError, match="cannot create"):
+        tacit.run(A5, duration_s=0.1, out=blocker / "run")
