@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Dict, Iterator, List, Mapping, Optional, Union
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Union
 
 import numpy as np
 
@@ -88,18 +88,18 @@ class Trace(Mapping[str, np.ndarray]):
         """The trace as one 2-D array, rows × columns (in ``columns`` order)."""
         return np.column_stack([self._data[c] for c in self._columns])
 
-    def to_pandas(self):  # -> pandas.DataFrame
+    def to_pandas(self) -> Any:  # a pandas.DataFrame; Any so that pandas stays optional
         """The trace as a pandas DataFrame (needs pandas)."""
         try:
-            import pandas as pd
+            import pandas as pd  # type: ignore[import-untyped, unused-ignore]
         except ImportError as e:
             raise ImportError("Trace.to_pandas needs pandas: pip install pandas") from e
         return pd.DataFrame({c: self._data[c] for c in self._columns})
 
-    def to_polars(self):  # -> polars.DataFrame
+    def to_polars(self) -> Any:  # a polars.DataFrame
         """The trace as a polars DataFrame (needs polars)."""
         try:
-            import polars as pl
+            import polars as pl  # type: ignore[import-not-found, unused-ignore]
         except ImportError as e:
             raise ImportError("Trace.to_polars needs polars: pip install polars") from e
         return pl.DataFrame({c: self._data[c] for c in self._columns})
@@ -111,7 +111,7 @@ class Trace(Mapping[str, np.ndarray]):
 class Run:
     """One finished run: its summary (summary.json as a dict), its trace, the files it kept."""
 
-    def __init__(self, summary: dict, trace: Trace, files: List[str]) -> None:
+    def __init__(self, summary: Dict[str, Any], trace: Trace, files: List[str]) -> None:
         self.summary = summary
         self.trace = trace
         self.files = files
@@ -119,7 +119,7 @@ class Run:
     @property
     def status(self) -> str:
         """``"ok"``, or ``"failed"`` when a claim did not hold or the run stopped early."""
-        return self.summary["status"]
+        return str(self.summary["status"])
 
     @property
     def failures(self) -> List[str]:
