@@ -142,7 +142,7 @@ fn pip_install(packages: &[&str]) -> Result {
 /// The Python package (python/, its own cargo workspace): fmt and clippy, the wheel built by maturin
 /// and installed, then its pytest suite (which compares `tacit check`'s messages with the binary's).
 fn python_package() -> Result {
-    pip_install(&["maturin>=1.9.4,<2", "numpy", "pytest", "matplotlib"])?;
+    pip_install(&["maturin>=1.9.4,<2", "numpy", "pytest", "matplotlib", "pandas"])?;
     let manifest = "python/Cargo.toml";
     let mut fmt = cargo();
     fmt.args(["fmt", "--manifest-path", manifest, "--", "--check"]);
