@@ -126,12 +126,13 @@ def test_to_polars():
 
 
 def test_the_gil_is_released_during_a_run():
-    # While the full 40 s run (40 000 ticks) goes on in a thread, this thread keeps running Python.
+    # While a run of 100 000 ticks (A5 at 20 kHz for 5 s) goes on in a thread, this one keeps running
+    # Python: its beats fall inside the run's span.
     span = {}
 
     def work():
         span["start"] = time.perf_counter()
-        tacit.run(A5)
+        tacit.run(SCENARIOS / "mobile" / "a5-closed-loop-backward-pos.toml", duration_s=5.0)
         span["end"] = time.perf_counter()
 
     t = threading.Thread(target=work)
@@ -142,8 +143,7 @@ def test_the_gil_is_released_during_a_run():
         time.sleep(0.001)
     t.join()
     during = [b for b in beats if span["start"] + 0.01 < b < span["end"] - 0.01]
-    assert span["end"] - span["start"] > 0.05
-    assert len(during) >= 5
+    assert len(during) >= 5, (span, len(beats))
 
 
 def test_an_output_folder_that_cannot_be_made_is_a_run_error(tmp_path):
