@@ -6,6 +6,7 @@
 //! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
 //! - `budget`: instruction counts per step under QEMU `-icount`, into `firmware/BUDGET.md` and the README.
+//! - `python`: the Python package's part of `ci` (fmt, clippy, the wheel built and installed, pytest).
 //! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots, pip).
 
 mod budget;
@@ -35,8 +36,9 @@ fn main() {
         Some("budget") => budget::run(),
         Some("setup") => setup(),
         Some("fuzz") => fuzz::fuzz(&args[1..]),
+        Some("python") => python_package(),
         _ => {
-            eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz>");
+            eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz|python>");
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
             eprintln!("  thumb     build tacit-controllers for {TARGET}");
             eprintln!("  firmware  build the leader and follower images (release, bench and defmt variants)");
@@ -45,6 +47,7 @@ fn main() {
             eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
             eprintln!("  setup     install the Debian cross toolchain pieces, QEMU and a font (needs root)");
             eprintln!("  fuzz      the fuzz targets: --runs N (default 200000) or --seconds S, --seed K (default 1)");
+            eprintln!("  python    the Python package (python/): fmt, clippy, its wheel built and installed, pytest");
             exit(2);
         }
     };
