@@ -94,15 +94,16 @@ impl Any {
         }
     }
 
-    /// Runs to the end with `opts` (which must name an output folder: summary.json is read back).
-    fn run(&self, opts: &RunOptions) -> anyhow::Result<()> {
-        match self {
-            Any::Mobile(s) => tacit_sim::run_scenario(s, opts).map(drop),
-            Any::Pair(s) => tacit_sim::run_manip_scenario(s, opts).map(drop),
-            Any::Team(s) => tacit_sim::run_team_scenario(s, opts).map(drop),
-            Any::Planar(s) => tacit_sim::run_arm_scenario(&**s, opts).map(drop),
-            Any::Spatial(s) => tacit_sim::run_arm_scenario(&**s, opts).map(drop),
-        }
+    /// Runs to the end with `opts` (which must name an output folder: summary.json is read back);
+    /// returns the files it wrote.
+    fn run(&self, opts: &RunOptions) -> anyhow::Result<Vec<PathBuf>> {
+        Ok(match self {
+            Any::Mobile(s) => tacit_sim::run_scenario(s, opts)?.files,
+            Any::Pair(s) => tacit_sim::run_manip_scenario(s, opts)?.files,
+            Any::Team(s) => tacit_sim::run_team_scenario(s, opts)?.files,
+            Any::Planar(s) => tacit_sim::run_arm_scenario(&**s, opts)?.files,
+            Any::Spatial(s) => tacit_sim::run_arm_scenario(&**s, opts)?.files,
+        })
     }
 }
 
@@ -292,7 +293,8 @@ fn run<'py>(
         None => {
             let t =
                 tempfile::tempdir().map_err(|e| RunError::new_err(format!("cannot create a temporary folder: {e}")))?;
-            (t.path().join(sc.facts().name), Some(t))
+            // A fixed name: the scenario's own `name` is not a path to trust.
+            (t.path().join("run"), Some(t))
         }
     };
     let opts = RunOptions {
@@ -304,26 +306,17 @@ fn run<'py>(
         qemu: Default::default(),
     };
     let read = py.detach(move || -> anyhow::Result<_> {
-        sc.run(&opts)?;
+        let written = sc.run(&opts)?;
         let summary = std::fs::read_to_string(dir.join("summary.json")).context("reading summary.json back")?;
         let (names, columns) = read_trace(&dir.join("trace.csv"))?;
-        let files = if tmp.is_some() { Vec::new() } else { list_files(&dir) };
+        // The temporary folder goes with `tmp`, here: its files are not the caller's.
+        let files = if tmp.is_some() { Vec::new() } else { written };
         drop(tmp);
         Ok((summary, names, columns, files))
     });
     let (summary, names, columns, files) = read.map_err(|e| RunError::new_err(format!("{e:#}")))?;
     let arrays = columns.into_iter().map(|c| PyArray1::from_vec(py, c)).collect();
     Ok((summary, names, arrays, files))
-}
-
-/// The files a run left in `dir` (its manifest's names, sorted).
-fn list_files(dir: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| rd.flatten().map(|e| e.path()).filter(|p| p.is_file()).collect())
-        .unwrap_or_default();
-    files.retain(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| !n.starts_with('.')));
-    files.sort();
-    files
 }
 
 /// `trace.csv` as columns of f64 (the status words are integers below 2²⁴, exact in f64).
