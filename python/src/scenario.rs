@@ -215,6 +215,13 @@ impl PyScenario {
         crate::controllers::leader_params(py, &self.sc)
     }
 
+    /// The arms' initial joint positions and velocities, `{"leader": {"q": [...], "qd": [...]}, "follower": ...}`
+    /// (B2 and B3 files).
+    #[getter]
+    fn initial_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::controllers::initial_joints(py, &self.sc)
+    }
+
     fn __repr__(&self) -> String {
         let f = self.sc.facts();
         format!("Scenario({:?}, kind={:?}, {} ticks at {} Hz)", f.name, self.sc.kind(), f.steps, f.sim.control_rate_hz)

@@ -4,8 +4,9 @@
   a refusal raises ``ScenarioError`` with the message ``tacit check`` prints.
 - ``run(scenario, link="inproc")``: the run, its trace as NumPy columns (``Run.trace``) and its
   summary.json as a dict (``Run.summary``).
-- ``Follower``, ``Leader`` (Scenario A) and ``ManipLeader``, ``ManipFollower`` (Scenario B1): the
-  controllers themselves, ``configure(...)`` once and ``step(...)`` once per control period.
+- ``Follower``, ``Leader`` (Scenario A), ``ManipLeader``, ``ManipFollower`` (B1) and the arms
+  ``PlanarArmLeader``/``PlanarArmFollower`` (B2), ``SpatialArmLeader``/``SpatialArmFollower`` (B3):
+  the controllers themselves, ``configure(...)`` once and ``step(...)`` once per control period.
 """
 
 from __future__ import annotations
@@ -27,9 +28,15 @@ from ._tacit import (
     ManipCommand,
     ManipFollower,
     ManipLeader,
+    PlanarArmCommand,
+    PlanarArmFollower,
+    PlanarArmLeader,
     RunError,
     Scenario,
     ScenarioError,
+    SpatialArmCommand,
+    SpatialArmFollower,
+    SpatialArmLeader,
     check,
     load,
 )
@@ -44,10 +51,16 @@ __all__ = [
     "ManipCommand",
     "ManipFollower",
     "ManipLeader",
+    "PlanarArmCommand",
+    "PlanarArmFollower",
+    "PlanarArmLeader",
     "Run",
     "RunError",
     "Scenario",
     "ScenarioError",
+    "SpatialArmCommand",
+    "SpatialArmFollower",
+    "SpatialArmLeader",
     "Trace",
     "check",
     "load",

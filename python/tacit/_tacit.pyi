@@ -51,6 +51,9 @@ class Scenario:
     @property
     def has_faults(self) -> bool: ...
     @property
+    def initial_joints(self) -> Dict[str, Dict[str, List[float]]]:
+        """B2/B3: ``{"leader": {"q": [...], "qd": [...]}, "follower": {...}}``, the arms' initial joints."""
+    @property
     def follower_params(self) -> Dict[str, Any]:
         """The ``[follower]`` table as ``Follower.configure`` / ``ManipFollower.configure`` take it."""
     @property
@@ -167,3 +170,60 @@ class ManipFollower:
     def tick(self) -> int: ...
     @property
     def configured(self) -> bool: ...
+
+_Floats = Union[List[float], Tuple[float, ...], npt.NDArray[np.float64]]
+
+class _ArmCommand:
+    @property
+    def torque(self) -> npt.NDArray[np.float64]:
+        """τ_i, one per joint."""
+    @property
+    def task_force(self) -> npt.NDArray[np.float64]:
+        """U_i of (3.10), one per task coordinate."""
+    @property
+    def desired(self) -> npt.NDArray[np.float64]:
+        """p_dl, or the follower's estimate p_df."""
+    @property
+    def mode(self) -> str: ...
+    @property
+    def flags(self) -> int: ...
+    @property
+    def flag_names(self) -> List[str]: ...
+    @property
+    def funnel_margin(self) -> float: ...
+    @property
+    def status_word(self) -> int: ...
+
+class PlanarArmCommand(_ArmCommand):
+    """A B2 arm's command (3 task coordinates, 6 joints)."""
+
+class SpatialArmCommand(_ArmCommand):
+    """A B3 arm's command (6 task coordinates, 9 joints)."""
+
+class _Arm:
+    def __init__(self) -> None: ...
+    def configure(self, control_rate_hz: float, params: Dict[str, Any], hold_ticks: int = 20) -> None: ...
+    @property
+    def tick(self) -> int: ...
+    @property
+    def configured(self) -> bool: ...
+
+class PlanarArmLeader(_Arm):
+    """Scenario B2's leader arm."""
+
+    def step(self, q: _Floats, qd: _Floats, wrench: _Floats) -> PlanarArmCommand: ...
+
+class PlanarArmFollower(_Arm):
+    """Scenario B2's follower arm."""
+
+    def step(self, q: _Floats, qd: _Floats, wrench: _Floats) -> PlanarArmCommand: ...
+
+class SpatialArmLeader(_Arm):
+    """Scenario B3's leader arm."""
+
+    def step(self, q: _Floats, qd: _Floats, wrench: _Floats) -> SpatialArmCommand: ...
+
+class SpatialArmFollower(_Arm):
+    """Scenario B3's follower arm."""
+
+    def step(self, q: _Floats, qd: _Floats, wrench: _Floats) -> SpatialArmCommand: ...

@@ -181,3 +181,50 @@ def test_every_scenario_a_files_tables_configure_its_controllers(path):
     assert sc.leader_params["law"] in {"open-loop", "closed-loop", "scripted", "tracking"}
     # F = 40 N, T = 8 N·m: every A file's initial contact.
     assert follower.step(40.0, 8.0).mode == "Running"
+
+
+ARMS = [
+    ("b2-planar-transport.toml", tacit.PlanarArmLeader, tacit.PlanarArmFollower, 3, 6),
+    ("b3-spatial-transport.toml", tacit.SpatialArmLeader, tacit.SpatialArmFollower, 6, 9),
+]
+
+
+@pytest.mark.parametrize("name,Leader,Follower,r,n", ARMS, ids=["b2", "b3"])
+def test_the_arms_first_commands_equal_the_runs_bit_for_bit(name, Leader, Follower, r, n):
+    # The trace has no joint states after the first tick, so this checks the first: from the file's
+    # initial joints and the trace's first wrist wrenches, the run's first task forces and status words.
+    sc = tacit.load(B1.parent / name)
+    tr = tacit.run(sc, duration_s=0.01).trace
+    axes = [c[len("F_l_"):] for c in tr.columns if c.startswith("F_l_")]
+    assert len(axes) == r
+    j = sc.initial_joints
+    assert len(j["leader"]["q"]) == n and len(j["follower"]["qd"]) == n
+    for who, Ctrl, params, s in [("leader", Leader, sc.leader_params, "l"), ("follower", Follower, sc.follower_params, "f")]:
+        c = Ctrl()
+        c.configure(sc.control_rate_hz, params, hold_ticks=sc.hold_ticks)
+        cmd = c.step(j[who]["q"], np.array(j[who]["qd"]), [tr[f"F_{s}_{a}"][0] for a in axes])
+        assert cmd.mode == "Running"
+        want = np.array([tr[f"U_{s}_{a}"][0] for a in axes], dtype=F32)
+        np.testing.assert_array_equal(cmd.task_force.astype(F32), want)
+        assert cmd.status_word == tr[f"status_{s}"][0]
+        assert cmd.torque.shape == (n,) and np.all(np.isfinite(cmd.torque))
+        assert np.any(want != 0)
+
+
+@pytest.mark.parametrize("name,Leader,Follower,r,n", ARMS, ids=["b2", "b3"])
+def test_the_arms_refuse_bad_input(name, Leader, Follower, r, n):
+    sc = tacit.load(B1.parent / name)
+    j = sc.initial_joints["follower"]
+    f = Follower()
+    assert f.step(j["q"], j["qd"], [0.0] * r).mode == "Unconfigured"
+    with pytest.raises(tacit.ConfigError):
+        f.configure(sc.control_rate_hz, sc.leader_params)
+    f.configure(sc.control_rate_hz, sc.follower_params)
+    with pytest.raises(ValueError, match=f"q: {n - 1} values given; it takes {n}"):
+        f.step(j["q"][:-1], j["qd"], [0.0] * r)
+    with pytest.raises(ValueError, match="wrench"):
+        f.step(j["q"], j["qd"], [0.0] * (r + 1))
+    c = f.step(j["q"], j["qd"], [math.nan] * r)
+    assert c.mode == "Fault" and "SENSOR_FAULT" in c.flag_names and not np.any(c.torque)
+    assert f.step(j["q"], j["qd"], [0.0] * r).mode == "Running"
+    assert f.tick == 2

@@ -34,9 +34,11 @@ def test_params_are_the_files_tables():
     leader = sc.leader_params
     assert leader["law"] == "closed-loop"
     assert list(leader["eigenvalues_per_s"]) == [-0.5, -0.5, -0.5]
-    # Only one-leader, one-follower kinds have these tables.
+    # A team file has a table per follower, and no controller class here.
     with pytest.raises(ValueError, match="follower_params"):
-        tacit.load(SCENARIOS / "manipulator" / "b2-planar-transport.toml").follower_params
+        tacit.load(SCENARIOS / "manipulator" / "b4-three-robots-1d.toml").follower_params
+    with pytest.raises(ValueError, match="initial_joints"):
+        sc.initial_joints
 
 
 def test_check_gives_the_ok_line():
