@@ -264,14 +264,15 @@ fn with_duration(sc: &Any, path: &Path, duration_s: f64) -> Result<Any, tacit_si
 }
 
 /// What a run hands to the Python `Run`: summary.json's text, the trace's column names and columns,
-/// the files it kept.
-type Ran<'py> = (String, Vec<String>, Vec<Bound<'py, PyArray1<f64>>>, Vec<PathBuf>);
+/// trace.columns.json's text (units and meanings) if written, the files it kept.
+type Ran<'py> = (String, Vec<String>, Vec<Bound<'py, PyArray1<f64>>>, Option<String>, Vec<PathBuf>);
 
 /// Runs a scenario into `out` (a temporary folder when None) and reads its trace and summary back.
 ///
 /// The GIL is released for the run itself.
 #[pyfunction]
-#[pyo3(signature = (scenario, link = "inproc", duration_s = None, trace_every = 1, out = None, plots = false))]
+#[pyo3(signature = (scenario, link = "inproc", duration_s = None, trace_every = 1, out = None, plots = false, mcap = false))]
+#[allow(clippy::too_many_arguments)] // each one is a keyword argument of `tacit.run`
 fn run<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
@@ -280,6 +281,7 @@ fn run<'py>(
     trace_every: u64,
     out: Option<PathBuf>,
     plots: bool,
+    mcap: bool,
 ) -> PyResult<Ran<'py>> {
     let kind = link_kind(link)?;
     if trace_every == 0 {
@@ -308,6 +310,7 @@ fn run<'py>(
         link: kind,
         out: Some(dir.clone()),
         trace_every,
+        mcap,
         plots,
         progress: false,
         qemu: Default::default(),
@@ -316,14 +319,15 @@ fn run<'py>(
         let written = sc.run(&opts)?;
         let summary = std::fs::read_to_string(dir.join("summary.json")).context("reading summary.json back")?;
         let (names, columns) = read_trace(&dir.join("trace.csv"))?;
+        let sidecar = std::fs::read_to_string(dir.join("trace.columns.json")).ok();
         // The temporary folder goes with `tmp`, here: its files are not the caller's.
         let files = if tmp.is_some() { Vec::new() } else { written };
         drop(tmp);
-        Ok((summary, names, columns, files))
+        Ok((summary, names, columns, sidecar, files))
     });
-    let (summary, names, columns, files) = read.map_err(|e| RunError::new_err(format!("{e:#}")))?;
+    let (summary, names, columns, sidecar, files) = read.map_err(|e| RunError::new_err(format!("{e:#}")))?;
     let arrays = columns.into_iter().map(|c| PyArray1::from_vec(py, c)).collect();
-    Ok((summary, names, arrays, files))
+    Ok((summary, names, arrays, sidecar, files))
 }
 
 /// `trace.csv` as columns of f64 (the status words are integers below 2²⁴, exact in f64).

@@ -71,9 +71,24 @@ __all__ = [
 class Trace(Mapping[str, np.ndarray]):
     """A run's trace.csv: column name → 1-D float64 array, one row per traced tick."""
 
-    def __init__(self, columns: List[str], arrays: List[np.ndarray]) -> None:
+    def __init__(self, columns: List[str], arrays: List[np.ndarray], info: Optional[Dict[str, Any]] = None) -> None:
         self._columns = list(columns)
         self._data: Dict[str, np.ndarray] = dict(zip(self._columns, arrays))
+        described = (info or {}).get("columns", [])
+        self._units: Dict[str, str] = {c["name"]: c["unit"] for c in described}
+        self._meanings: Dict[str, str] = {c["name"]: c["meaning"] for c in described}
+        self.info: Dict[str, Any] = info or {}
+        """trace.columns.json as a dict (empty if the run wrote none)."""
+
+    @property
+    def units(self) -> Dict[str, str]:
+        """Each column's unit, from trace.columns.json."""
+        return dict(self._units)
+
+    @property
+    def meanings(self) -> Dict[str, str]:
+        """What each column holds, from trace.columns.json."""
+        return dict(self._meanings)
 
     @property
     def columns(self) -> List[str]:
@@ -156,22 +171,26 @@ def run(
     trace_every: int = 1,
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
     plots: bool = False,
+    mcap: bool = False,
 ) -> Run:
     """Runs a scenario (a loaded ``Scenario`` or a path) to the end on ``link`` (``"inproc"`` or
     ``"bytes"``), as ``tacit run`` does.
 
     ``duration_s`` replaces the file's ``[sim] duration_s``; ``trace_every`` keeps every n-th tick
-    (and the last). The run writes into ``out`` (kept, with figures if ``plots``) or a temporary
-    folder (removed); its trace.csv and summary.json are read back. A run whose claims fail returns
+    (and the last). The run writes into ``out`` (kept, with figures if ``plots`` and trace.mcap if
+    ``mcap``) or a temporary folder (removed); its trace.csv, trace.columns.json and summary.json
+    are read back. A run whose claims fail returns
     normally with ``status == "failed"``; a run that cannot be carried out raises ``RunError``, a
     file that is refused raises ``ScenarioError``. The GIL is released while it runs.
     """
-    text, columns, arrays, files = _tacit.run(
+    text, columns, arrays, info, files = _tacit.run(
         scenario,
         link=link,
         duration_s=duration_s,
         trace_every=trace_every,
         out=None if out is None else os.fspath(out),
         plots=plots,
+        mcap=mcap,
     )
-    return Run(json.loads(text), Trace(columns, arrays), [os.fspath(f) for f in files])
+    trace = Trace(columns, arrays, None if info is None else json.loads(info))
+    return Run(json.loads(text), trace, [os.fspath(f) for f in files])

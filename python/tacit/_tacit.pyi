@@ -73,8 +73,10 @@ def run(
     trace_every: int = 1,
     out: Optional[str] = None,
     plots: bool = False,
-) -> Tuple[str, List[str], List[npt.NDArray[np.float64]], List[Path]]:
-    """The run's summary.json text, trace column names, columns and kept files (see ``tacit.run``)."""
+    mcap: bool = False,
+) -> Tuple[str, List[str], List[npt.NDArray[np.float64]], Optional[str], List[Path]]:
+    """The run's summary.json text, trace column names, columns, trace.columns.json text and kept files
+    (see ``tacit.run``)."""
 
 class Command:
     """A unicycle's command (Scenario A)."""

@@ -151,3 +151,17 @@ def test_an_output_folder_that_cannot_be_made_is_a_run_error(tmp_path):
     blocker.write_text("not a folder")
     with pytest.raises(tacit.RunError, match="cannot create"):
         tacit.run(A5, duration_s=0.1, out=blocker / "run")
+
+
+def test_the_trace_knows_its_units(a5_short):
+    tr = a5_short.trace
+    assert set(tr.units) == set(tr.columns)
+    assert tr.units["F"] == "N" and tr.units["t"] == "s"
+    assert tr.meanings["F"]
+
+
+def test_mcap_is_kept_in_out(tmp_path):
+    r = tacit.run(A5, duration_s=0.2, out=tmp_path / "a5", mcap=True)
+    mcap = tmp_path / "a5" / "trace.mcap"
+    assert str(mcap) in r.files
+    assert mcap.read_bytes()[:8] == b"\x89MCAP0\r\n"

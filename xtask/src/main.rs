@@ -1,7 +1,8 @@
 //! `cargo xtask <task>`: the project's tasks, in plain Rust so they run wherever cargo does.
 //!
 //! - `ci`: the whole suite: fmt, clippy, the thumbv7em builds, size snapshots, all tests (QEMU included),
-//!   the Python client's tests (clients/python) and the Python package's (python/).
+//!   the Python client's tests (clients/python), the MCAP read-back (tests/python) and the Python
+//!   package's tests (python/).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
 //! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
@@ -118,6 +119,7 @@ fn ci() -> Result {
     build.args(["build", "--release", "-p", "tacit-sim"]);
     run("cargo build --release -p tacit-sim", build)?;
     python_client()?;
+    mcap_readback()?;
     python_package()?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();
@@ -194,6 +196,27 @@ fn python_client() -> Result {
     run("python3 -m pytest clients/python -q", pytest)
 }
 
+/// `python3 -m pytest tests/python -q`: `tacit run --mcap` read back with PyPI's `mcap` (installed
+/// here with jsonschema, as [`python_client`] installs pytest) and compared with trace.csv.
+fn mcap_readback() -> Result {
+    const PACKAGES: [&str; 3] = ["mcap", "jsonschema", "pytest"];
+    let pip = |extra: &[&str]| {
+        let mut c = Command::new("python3");
+        c.current_dir(root()).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(extra);
+        c.args(PACKAGES);
+        c
+    };
+    if run("python3 -m pip install mcap jsonschema pytest", pip(&[])).is_err() {
+        run(
+            "python3 -m pip install --break-system-packages mcap jsonschema pytest",
+            pip(&["--break-system-packages"]),
+        )?;
+    }
+    let mut pytest = Command::new("python3");
+    pytest.current_dir(root()).args(["-m", "pytest", "tests/python", "-q"]);
+    run("python3 -m pytest tests/python -q (trace.mcap against trace.csv)", pytest)
+}
+
 fn has_rustup_target() -> bool {
     Command::new("rustup")
         .args(["target", "list", "--installed"])
@@ -255,6 +278,10 @@ fn setup() -> Result {
     }
     if !python_has_pip() {
         missing.push(PIP_PACKAGE);
+    }
+    // GNU parallel: the README's sharded-sweep example, which a test runs.
+    if !on_path("parallel") {
+        missing.push("parallel");
     }
     if !missing.is_empty() {
         if !is_root() || !Path::new("/usr/bin/apt-get").exists() {

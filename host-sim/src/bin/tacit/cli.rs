@@ -34,9 +34,13 @@ pub(crate) enum Cmd {
         /// Output directory [default: out/<scenario name>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Write every N-th control tick to trace.csv.
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
-        trace_every: u64,
+        /// Write every N-th control tick to trace.csv (and trace.mcap); 1 writes every tick
+        /// [default: at most 1,000 rows per simulated second, ⌈rate / 1000⌉].
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        trace_every: Option<u64>,
+        /// Also write trace.mcap: the trace as typed channels for Foxglove (poses, scene, signals).
+        #[arg(long)]
+        mcap: bool,
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
@@ -115,10 +119,13 @@ pub(crate) enum Cmd {
         /// Seed of every fault draw ([faults] seed), fixed so that a study is reproducible.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Run only shard i of N (1 ≤ i ≤ N): the points whose index is i − 1 modulo N.
+        /// Run only shard i of N (1 ≤ i ≤ N): the points whose index is i − 1 modulo N. `env` takes
+        /// i and N from a batch scheduler's array task: TACIT_SHARD=i/N, Slurm's
+        /// SLURM_ARRAY_TASK_ID/_COUNT (_MIN, _STEP), or Grid Engine's SGE_TASK_ID/_FIRST/_LAST.
         #[arg(long, value_parser = parse_shard)]
         shard: Option<tacit_sim::commands::sweep::Shard>,
-        /// The metric to plot against the first parameter [default: the scenario kind's first].
+        /// The metric to plot against the first parameter [default: funnel_violation_fraction, the
+        /// fraction of ticks outside the funnel, which compares across control rates].
         #[arg(long)]
         metric: Option<String>,
         /// Output directory [default: out/sweep/<scenario file stem>].
