@@ -544,6 +544,7 @@ fn corrupted_uart_bytes_are_rejected_and_the_claims_hold() {
             out: None,
             trace_every: 1,
             plots: false,
+            animate: false,
             progress: false,
             qemu: options(None),
         };

@@ -135,6 +135,16 @@ pub fn run_checked<const R: usize, const N: usize>(
     qemu: &crate::link::qemu::QemuOptions,
     mut sink: impl FnMut(&ArmRecord<R, N>) -> anyhow::Result<()>,
 ) -> anyhow::Result<ArmMetrics> {
+    run_observed(sc, link, qemu, |r, _| sink(r))
+}
+
+/// [`run_checked`], handing `sink` the plant's state at each sample too (the arms, for drawing).
+pub fn run_observed<const R: usize, const N: usize>(
+    sc: &ArmScenario<R, N>,
+    link: LinkKind,
+    qemu: &crate::link::qemu::QemuOptions,
+    mut sink: impl FnMut(&ArmRecord<R, N>, &ChainState<N>) -> anyhow::Result<()>,
+) -> anyhow::Result<ArmMetrics> {
     let mut sim = ArmSim::open(sc, link, qemu)?;
     let steps = sim.steps();
     let tail_from = steps - steps / 4;
@@ -153,7 +163,7 @@ pub fn run_checked<const R: usize, const N: usize>(
         let state = *sim.state();
         let Some(r) = sim.step()? else { break };
         m.steps += 1;
-        sink(r)?;
+        sink(r, &state)?;
         let fl = r.p_dl();
         let e_track = r.pose - fl;
         let e_est = fl - r.p_df();

@@ -3,7 +3,7 @@
 use crate::link::qemu;
 use crate::manip_1d::{pair, team};
 use crate::mobile::claims;
-use crate::output::{metrics, outdir, plot};
+use crate::output::{animation, metrics, outdir, plot};
 
 use crate::mobile::sim::Simulation;
 use crate::{arms, input, LinkKind, Scenario};
@@ -20,6 +20,8 @@ pub struct RunOptions {
     /// Write every n-th tick to `trace.csv` (1 = every tick).
     pub trace_every: u64,
     pub plots: bool,
+    /// Also write `animation.html` and `animation.gif` (see [`crate::output::animation`]).
+    pub animate: bool,
     /// Show a progress bar once the run has taken more than a second.
     pub progress: bool,
     /// For `LinkKind::Qemu`.
@@ -176,12 +178,16 @@ fn run_mobile(
     let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(metrics::TraceWriter::new(f)?))?;
     let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64)
         .with_reference(metrics::TrackingReference::of(sc));
+    let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));
     let bar = progress_bar(steps, &sc.name, false);
     let start = Instant::now();
     let mut shown = false;
     while let Some(r) = sim.step()? {
         metrics.add(r);
         trace.offer(r.tick, r.t, |w| w.write(r))?;
+        if let Some(a) = frames.as_mut() {
+            a.offer(r.tick, || animation::mobile_frame(r, sc.follower.force_desired_n as f64));
+        }
         if opts.plots && dir.is_some() {
             plot.add(r, r.tick + 1 == steps);
         }
@@ -208,6 +214,10 @@ fn run_mobile(
     if let Some(dir) = dir {
         if opts.plots {
             summary.figures_not_drawn = figures(files, dir, plot::write_plots(dir, &sc.name, &plot.points));
+        }
+        if let Some(a) = frames {
+            let dt = a.frame_dt_s(sc.sim.control_rate_hz);
+            files.extend(animation::write(&animation::mobile_scene(sc, a.frames, dt), dir)?);
         }
         let p = dir.join("summary.json");
         std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
@@ -466,10 +476,14 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let mut trace = Sampled::create(dir, files, opts.trace_every, steps, |f| Ok(arms::ArmTrace::new::<R>(f)?))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
+        let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));
         let bar = progress_bar(steps, &sc.name, opts.progress);
         let start = Instant::now();
-        let metrics = arms::run_checked(sc, opts.link, &opts.qemu, |r| {
+        let metrics = arms::run_observed(sc, opts.link, &opts.qemu, |r, state| {
             trace.offer(r.tick, r.t, |w| w.write(r))?;
+            if let Some(a) = frames.as_mut() {
+                a.offer(r.tick, || arm_frame(sc, r, state));
+            }
             if r.tick % plot_every == 0 || r.tick + 1 == steps {
                 points.push(plot::ArmPoint::from(r));
             }
@@ -487,9 +501,33 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let failures = finish_judged(dir, files, &run, stop, &claims, &metrics, |dir| {
             plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &sc.obstacles())
         })?;
+        if let (Some(a), Some(dir)) = (frames, dir) {
+            let dt = a.frame_dt_s(sc.sim.control_rate_hz);
+            let scene = animation::arm_scene(&sc.name, &sc.description, sc.obstacles(), a.frames, dt);
+            files.extend(animation::write(&scene, dir)?);
+        }
         Ok((metrics, claims, wall_s, failures))
     })?;
     Ok(ArmRunOutput { metrics, claims, wall_s, files, failures })
+}
+
+/// A B2/B3 sample as an animation frame: each arm's joint origins from its base (the yaw joint, whose
+/// heading turns the base), and κ(p_o − p_df) in x and y against ρ.
+fn arm_frame<const R: usize, const N: usize>(
+    sc: &arms::ArmScenario<R, N>,
+    r: &arms::ArmRecord<R, N>,
+    state: &arms::closed_chain::ChainState<N>,
+) -> animation::Frame {
+    let arm = |i: usize| -> Vec<[f64; 3]> {
+        // The two prismatic frames before the yaw joint are not bodies.
+        let frames = sc.plant.robots[i].chain.frames(&state.q[i]);
+        frames.iter().skip(2).map(|f| [f[(0, 3)], f[(1, 3)], f[(1, 0)].atan2(f[(0, 0)])]).collect()
+    };
+    let (a, b) = (arm(0), arm(1));
+    let kappa = sc.kappa();
+    let e = (r.pose - r.p_df()) * kappa;
+    let xi = [0, 1].map(|k| [e[k], r.rho.map_or(f64::NAN, |rho| rho[k])]);
+    animation::arm_frame(r.t, [&a, &b], r.grasp_xy, [r.pose[0], r.pose[1]], xi)
 }
 
 /// A progress bar over `steps` ticks, drawn on stderr when `show` (hidden otherwise).

@@ -1,7 +1,8 @@
 //! What a run leaves behind: its [`metrics`] with `trace.csv` and `summary.json`, the [`claim`]s
-//! judged on it, its [`plot`]s and the report's [`figure`] renderer, and the [`outdir`] it writes
+//! judged on it, its [`plot`]s, its [`animation`] and the report's [`figure`] renderer, and the [`outdir`] it writes
 //! into atomically.
 
+pub mod animation;
 pub mod claim;
 pub mod figure;
 pub mod metrics;

@@ -28,7 +28,7 @@ const PARTIAL: &str = ".tacit-partial-";
 
 /// Every name a `tacit run` writes, of any scenario kind: cleared before a run even without a
 /// manifest (a folder written before manifests existed).
-const RUN_FILES: [&str; 10] = [
+const RUN_FILES: [&str; 12] = [
     "trace.csv",
     "summary.json",
     "trajectories.png",
@@ -39,6 +39,8 @@ const RUN_FILES: [&str; 10] = [
     "forces.png",
     "path.png",
     "tracking.png",
+    crate::output::animation::HTML,
+    crate::output::animation::GIF,
 ];
 
 /// A claimed output folder (see the module docs). Dropping it unclaimed removes the partial

@@ -16,7 +16,7 @@ const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em aut
 table{border-collapse:collapse;margin:1em 0;font-size:14px}td,th{border:1px solid #ccc;padding:4px 8px;text-align:left}\
 .pass{color:#1a7f37;font-weight:bold}.fail{color:#c62828;font-weight:bold}figure{margin:1.5em 0}\
 figure img{max-width:100%;border:1px solid #eee}figcaption{font-size:14px;color:#444}\
-.strip{display:flex;flex-wrap:wrap;gap:8px}.strip figure{width:32%;margin:0}";
+.strip{display:flex;flex-wrap:wrap;gap:8px}.strip figure{width:calc(50% - 4px);margin:0}.strip figcaption{font-size:15px}";
 
 /// Renders every figure into `dir/figures/` and writes `dir/index.html` and `dir/claims.json`.
 pub fn write(report: &Report, dir: &Path, wall_s: f64) -> Result<Vec<PathBuf>> {

@@ -155,6 +155,7 @@ pub fn robot_study(
         out: None,
         trace_every: 1,
         plots: false,
+        animate: false,
         progress: false,
         qemu: Default::default(),
     };

@@ -40,6 +40,9 @@ pub(crate) enum Cmd {
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
+        /// Also write animation.html (a self-contained player: scrub, play, speed) and animation.gif.
+        #[arg(long)]
+        animate: bool,
         /// With --link qemu: directory holding the `leader` and `follower` images
         /// [default: firmware/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR].
         #[arg(long)]

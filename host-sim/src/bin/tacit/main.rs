@@ -65,8 +65,9 @@ fn main() -> ExitCode {
 
 fn real_main() -> Result<()> {
     match Cli::parse().cmd {
-        Cmd::Run { scenario, link, out, trace_every, no_plots, images, qemu, icount_shift } => {
-            let args = run::RunArgs { link: link.kind(), out, trace_every, no_plots, images, qemu, icount_shift };
+        Cmd::Run { scenario, link, out, trace_every, no_plots, animate, images, qemu, icount_shift } => {
+            let args =
+                run::RunArgs { link: link.kind(), out, trace_every, no_plots, animate, images, qemu, icount_shift };
             run::run(&scenario, args)
         }
         Cmd::List { dir } => tools::list(dir),

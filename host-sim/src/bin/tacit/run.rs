@@ -14,6 +14,7 @@ pub(crate) struct RunArgs {
     pub(crate) out: Option<PathBuf>,
     pub(crate) trace_every: u64,
     pub(crate) no_plots: bool,
+    pub(crate) animate: bool,
     pub(crate) images: Option<PathBuf>,
     pub(crate) qemu: PathBuf,
     pub(crate) icount_shift: Option<u32>,
@@ -39,6 +40,7 @@ impl RunArgs {
             out: Some(out),
             trace_every: self.trace_every,
             plots: !self.no_plots,
+            animate: self.animate,
             progress,
             qemu,
         }

@@ -143,6 +143,7 @@ pub fn mobile_metrics(sc: &crate::Scenario) -> Result<crate::output::metrics::Me
         out: None,
         trace_every: 1,
         plots: false,
+        animate: false,
         progress: false,
         qemu: Default::default(),
     };

@@ -9,7 +9,88 @@ fn robot(x: f64, y: f64, th: f64, len: f64, color: usize) -> Shape {
     Shape { points: vec![pt(0.6 * len, 0.0), pt(-0.4 * len, 0.3 * len), pt(-0.4 * len, -0.3 * len)], color }
 }
 
-/// The formation at `frames` instants (still frames), each with the paths so far, on common axes.
+/// `n` sample indices spread evenly over how far the scene has moved, `motion[i]` being the motion up
+/// to sample i (non-decreasing): evenly spaced instants repeat a formation that stands still, these
+/// do not. The first is the start, the last where the motion ended; all are distinct (when `motion`
+/// has `n` samples). Without any motion they are evenly spaced in time.
+pub fn instants_by_motion(motion: &[f64], n: usize) -> Vec<usize> {
+    let len = motion.len();
+    if len == 0 || n == 0 {
+        return Vec::new();
+    }
+    let total = motion[len - 1];
+    let mut out: Vec<usize> = (0..n)
+        .map(|k| {
+            let u = if n == 1 { 1.0 } else { k as f64 / (n - 1) as f64 };
+            if total > 0.0 {
+                motion.partition_point(|&m| m < u * total).min(len - 1)
+            } else {
+                (u * (len - 1) as f64).round() as usize
+            }
+        })
+        .collect();
+    // Distinct and increasing: a jump in the motion (or too few samples) can give one index twice.
+    for k in 1..out.len() {
+        out[k] = out[k].max(out[k - 1] + 1);
+    }
+    for k in (0..out.len()).rev() {
+        let cap = len.saturating_sub(out.len() - k);
+        out[k] = out[k].min(cap);
+        if k + 1 < out.len() {
+            out[k] = out[k].min(out[k + 1].saturating_sub(1));
+        }
+    }
+    out.dedup();
+    out
+}
+
+/// The running sum of `step(previous, current)` over `items`, from 0.
+fn cumulative<T>(items: &[T], step: impl Fn(&T, &T) -> f64) -> Vec<f64> {
+    let mut sum = 0.0;
+    let mut out = Vec::with_capacity(items.len());
+    out.push(0.0);
+    for w in items.windows(2) {
+        let d = step(&w[0], &w[1]);
+        sum += if d.is_finite() { d } else { 0.0 };
+        out.push(sum);
+    }
+    out.truncate(items.len());
+    out
+}
+
+/// How far a Scenario A formation moved up to each record: both robots' distances travelled plus
+/// their headings' turns (in radians, one per metre: about a bar's length).
+pub fn formation_motion(rs: &[Record]) -> Vec<f64> {
+    cumulative(rs, |a, b| {
+        let (p, q) = (&a.state, &b.state);
+        (q.x_l - p.x_l).hypot(q.y_l - p.y_l)
+            + (q.x_f - p.x_f).hypot(q.y_f - p.y_f)
+            + (q.theta_l - p.theta_l).abs()
+            + (q.theta_f - p.theta_f).abs()
+    })
+}
+
+/// How far a B2/B3 scene moved up to each frame: the object's path plus the mean travel of the arms'
+/// joint origins.
+pub fn arm_motion(fs: &[ArmFrame]) -> Vec<f64> {
+    cumulative(fs, |a, b| {
+        let obj = (b.object[0] - a.object[0]).hypot(b.object[1] - a.object[1]);
+        let (mut sum, mut n) = (0.0, 0usize);
+        for (pa, pb) in a.arms.iter().zip(&b.arms) {
+            for (p, q) in pa.iter().zip(pb) {
+                sum += (q.0 - p.0).hypot(q.1 - p.1);
+                n += 1;
+            }
+        }
+        obj + sum / n.max(1) as f64
+    })
+}
+
+/// The size of one still frame: two to a row of the report's page, drawn at the size shown.
+pub const FRAME_SIZE: (u32, u32) = (540, 430);
+
+/// The formation at `frames` instants (still frames, chosen by [`instants_by_motion`]), each with
+/// the paths so far, on common axes.
 pub fn mobile_frames(run: &MobileRun, frames: usize) -> Vec<Figure> {
     let rs = &run.records;
     let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
@@ -20,10 +101,10 @@ pub fn mobile_frames(run: &MobileRun, frames: usize) -> Vec<Figure> {
         }
     }
     let pad = 0.5;
-    let n = rs.len();
-    (0..frames)
-        .map(|k| {
-            let i = if frames <= 1 { n - 1 } else { k * (n - 1) / (frames - 1) };
+    instants_by_motion(&formation_motion(rs), frames)
+        .into_iter()
+        .enumerate()
+        .map(|(k, i)| {
             let now = &rs[i];
             let so_far = &rs[..=i];
             let mut p = Panel::new(&format!("t = {:.1} s", now.t), "x (m)", "y (m)")
@@ -45,7 +126,7 @@ pub fn mobile_frames(run: &MobileRun, frames: usize) -> Vec<Figure> {
                 &format!("{} at t = {:.1} s", run.sc.name, now.t),
                 vec![p],
             );
-            f.size = (560, 420);
+            f.size = FRAME_SIZE;
             f
         })
         .collect()
@@ -77,11 +158,10 @@ pub fn arm_frames(run: &ArmRun, frames: usize) -> Vec<Figure> {
         lo = (lo.0.min(o[0] - o[2]), lo.1.min(o[1] - o[2]));
         hi = (hi.0.max(o[0] + o[2]), hi.1.max(o[1] + o[2]));
     }
-    let n = fs.len();
-    (0..frames)
-        .filter(|_| n > 0)
-        .map(|k| {
-            let i = if frames <= 1 { n - 1 } else { k * (n - 1) / (frames - 1) };
+    instants_by_motion(&arm_motion(fs), frames)
+        .into_iter()
+        .enumerate()
+        .map(|(k, i)| {
             let now = &fs[i];
             let mut p = Panel::new(&format!("t = {:.1} s", now.t), "x (m)", "y (m)").with(Series::new(
                 "object path",
@@ -117,8 +197,30 @@ pub fn arm_frames(run: &ArmRun, frames: usize) -> Vec<Figure> {
                 &format!("{} at t = {:.1} s", run.name, now.t),
                 vec![p],
             );
-            f.size = (560, 420);
+            f.size = FRAME_SIZE;
             f
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::instants_by_motion;
+
+    #[test]
+    fn instants_follow_the_motion_not_the_clock() {
+        // Moves over the first 100 samples, then stands still for 900.
+        let motion: Vec<f64> = (0..1000).map(|i| (i.min(100)) as f64).collect();
+        let at = instants_by_motion(&motion, 6);
+        assert_eq!(at, vec![0, 20, 40, 60, 80, 100]);
+        // Evenly in time, five of six would show the formation at rest.
+        let still: Vec<f64> = vec![0.0; 10];
+        assert_eq!(instants_by_motion(&still, 4), vec![0, 3, 6, 9]);
+        // One jump: the indices stay distinct and in order.
+        let jump = [0.0, 0.0, 10.0, 10.0, 10.0];
+        let at = instants_by_motion(&jump, 4);
+        assert!(at.windows(2).all(|w| w[0] < w[1]) && at.len() == 4, "{at:?}");
+        assert_eq!(instants_by_motion(&jump, 9).len(), 5, "no more instants than samples");
+        assert!(instants_by_motion(&[], 3).is_empty());
+    }
 }
