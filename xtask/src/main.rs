@@ -6,7 +6,8 @@
 //! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
 //! - `budget`: instruction counts per step under QEMU `-icount`, into `firmware/BUDGET.md` and the README.
-//! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots, pip).
+//! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots, pip,
+//!   chromium for the HTML player's test).
 
 mod budget;
 mod fuzz;
@@ -23,6 +24,8 @@ const DEB_PACKAGES: [&str; 4] = ["rustc-web", "cargo-web", "rust-web-src", "lld"
 const FONT_PACKAGE: &str = "fonts-dejavu-core";
 const QEMU_PACKAGE: &str = "qemu-system-arm";
 const PIP_PACKAGE: &str = "python3-pip";
+/// The headless browser of the HTML player's test (tests/tests/animation.rs).
+const CHROMIUM_PACKAGE: &str = "chromium";
 
 fn main() {
     let args: Vec<String> = env::args().skip(1).collect();
@@ -43,7 +46,7 @@ fn main() {
             eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
             eprintln!("  nucleo    build the NUCLEO-F446RE images (boards/nucleo-f446re) and check their sizes");
             eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
-            eprintln!("  setup     install the Debian cross toolchain pieces, QEMU and a font (needs root)");
+            eprintln!("  setup     install the Debian cross toolchain pieces, QEMU, a font and chromium (needs root)");
             eprintln!("  fuzz      the fuzz targets: --runs N (default 200000) or --seconds S, --seed K (default 1)");
             exit(2);
         }
@@ -108,6 +111,10 @@ fn ci() -> Result {
     // The QEMU tests are #[ignore]d for a plain `cargo test` (they need the images and QEMU); here
     // both exist, so they run.
     test.args(["test", "--workspace", "--release", "--", "--include-ignored"]);
+    // Under CI a test whose tool is missing (chromium, for the HTML player) fails instead of skipping.
+    if env::var_os("CI").is_none() {
+        test.env("CI", "true");
+    }
     run("cargo test --workspace --release -- --include-ignored", test)?;
     // The second host, clients/python (written from docs/protocol.md alone): the test vectors, and the
     // follower image in QEMU checked byte for byte against `tacit replay`, which needs the binary.
@@ -202,6 +209,9 @@ fn setup() -> Result {
     }
     if !python_has_pip() {
         missing.push(PIP_PACKAGE);
+    }
+    if !on_path("chromium") {
+        missing.push(CHROMIUM_PACKAGE);
     }
     if !missing.is_empty() {
         if !is_root() || !Path::new("/usr/bin/apt-get").exists() {

@@ -1,4 +1,5 @@
-//! `animation.gif`: the scene drawn by plotters at 10 frames a second, sped up to last about 15 s,
+//! `animation.gif`: the scene drawn by plotters at 10 frames a second until it came to rest (plus
+//! 2 s; [`rest_time`]), sped up to last about 15 s,
 //! each frame reduced to one fixed palette and stored as its difference from the one before (the
 //! pixels that did not change are transparent), which keeps a run's GIF to a few hundred kB.
 
@@ -89,13 +90,37 @@ impl Palette {
     }
 }
 
+/// When the scene came to rest: the first frame by which it had made 99.5% of its motion (the robots'
+/// and the lines' points' travel), if it moved at all.
+pub fn rest_time(scene: &Scene) -> Option<f64> {
+    let step = |a: &super::Frame, b: &super::Frame| -> f64 {
+        let poses = a.poses.iter().zip(&b.poses).map(|(p, q)| (q[0] - p[0]).hypot(q[1] - p[1]));
+        let lines =
+            a.lines.iter().flatten().zip(b.lines.iter().flatten()).map(|(p, q)| (q[0] - p[0]).hypot(q[1] - p[1]));
+        poses.chain(lines).filter(|d| d.is_finite()).sum()
+    };
+    let steps: Vec<f64> = scene.frames.windows(2).map(|w| step(&w[0], &w[1])).collect();
+    let total: f64 = steps.iter().sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let mut sum = 0.0;
+    for (k, d) in steps.iter().enumerate() {
+        sum += d;
+        if sum >= 0.995 * total {
+            return Some(scene.frames[k + 1].t);
+        }
+    }
+    scene.frames.last().map(|f| f.t)
+}
+
 /// The frame index at or before `s`.
 fn frame_at(scene: &Scene, s: f64) -> usize {
     scene.frames.partition_point(|f| f.t <= s).saturating_sub(1)
 }
 
 /// Draws the scene at frame `i` into an RGB buffer.
-fn draw(scene: &Scene, i: usize, speed: u32, buf: &mut [u8]) -> Result<()> {
+fn draw(scene: &Scene, i: usize, end: f64, speed: u32, buf: &mut [u8]) -> Result<()> {
     let root = BitMapBackend::with_buffer(buf, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
     let (top, bottom) = root.split_vertically(SCENE_H);
@@ -163,25 +188,22 @@ fn draw(scene: &Scene, i: usize, speed: u32, buf: &mut [u8]) -> Result<()> {
         chart.draw_series(std::iter::once(PathElement::new(outline, color.stroke_width(2)))).map_err(e)?;
     }
     let cells = bottom.split_evenly((1, scene.plots.len().max(1)));
-    let (t0, t1) = (scene.frames[0].t, scene.frames.last().map_or(1.0, |f| f.t).max(scene.frames[0].t + 1e-9));
+    let (t0, t1) = (scene.frames[0].t, end.max(scene.frames[0].t + 1e-9));
+    let shown = &scene.frames[..scene.frames.partition_point(|f| f.t <= t1)];
     for (j, (cell, plot)) in cells.iter().zip(&scene.plots).enumerate() {
+        // On a log scale, |value| under ρ: the funnel's shrinking is a straight line, and the error
+        // stays visible when ρ is a thousandth of where it started.
         let sig = |f: &super::Frame| f.signals[j];
-        let mut hi = scene
-            .frames
-            .iter()
-            .flat_map(|f| [sig(f)[0].abs(), sig(f)[1]])
-            .filter(|v| v.is_finite())
-            .fold(0.0, f64::max);
-        if hi <= 0.0 {
-            hi = 1.0;
-        }
-        let lo = if plot.one_sided { -0.08 * hi } else { -1.05 * hi };
+        let pos = |v: f64| (v.is_finite() && v > 0.0).then_some(v);
+        let hi = shown.iter().flat_map(|f| [sig(f)[0].abs(), sig(f)[1]]).filter_map(pos).fold(0.0, f64::max);
+        let lo = shown.iter().filter_map(|f| pos(sig(f)[1])).fold(f64::INFINITY, f64::min);
+        let (hi, lo) = if hi > 0.0 && lo.is_finite() { (hi * 1.5, lo / 20.0) } else { (10.0, 0.01) };
         let mut c = ChartBuilder::on(cell)
-            .caption(&plot.title, (FONT, 13))
+            .caption(&plot.log_title, (FONT, 13))
             .margin(6)
             .x_label_area_size(20)
-            .y_label_area_size(40)
-            .build_cartesian_2d(t0..t1, lo..1.05 * hi)
+            .y_label_area_size(44)
+            .build_cartesian_2d(t0..t1, (lo..hi).log_scale())
             .map_err(|e| anyhow!("{e}"))?;
         c.configure_mesh()
             .light_line_style(WHITE)
@@ -189,24 +211,28 @@ fn draw(scene: &Scene, i: usize, speed: u32, buf: &mut [u8]) -> Result<()> {
             .x_labels(6)
             .y_labels(4)
             .x_label_formatter(&num)
-            .y_label_formatter(&num)
+            .y_label_formatter(&|v: &f64| format!("{v:.0e}"))
             .label_style((FONT, 10))
             .draw()
             .map_err(|e| anyhow!("{e}"))?;
-        let bound = RGBColor(200, 30, 30);
-        let edges: [f64; 2] = if plot.one_sided { [1.0, 0.0] } else { [1.0, -1.0] };
-        for sign in edges {
-            let pts = scene.frames.iter().filter(|f| sig(f)[1].is_finite()).map(|f| (f.t, sign * sig(f)[1]));
-            c.draw_series(DashedLineSeries::new(pts, 5, 3, bound.stroke_width(1))).map_err(e)?;
-        }
-        let pts = scene.frames.iter().filter(|f| sig(f)[0].is_finite()).map(|f| (f.t, sig(f)[0].clamp(lo, 1.05 * hi)));
+        let clip = |v: f64| v.clamp(lo, hi);
+        let pts = shown.iter().filter_map(|f| pos(sig(f)[1]).map(|r| (f.t, clip(r))));
+        c.draw_series(DashedLineSeries::new(pts, 5, 3, RGBColor(200, 30, 30).stroke_width(2))).map_err(e)?;
+        let pts = shown.iter().filter(|f| sig(f)[0].is_finite()).map(|f| (f.t, clip(sig(f)[0].abs())));
         c.draw_series(LineSeries::new(pts, RGBColor(31, 119, 180).stroke_width(1))).map_err(e)?;
-        c.draw_series(std::iter::once(PathElement::new(vec![(now.t, lo), (now.t, 1.05 * hi)], BLACK.stroke_width(1))))
+        c.draw_series(std::iter::once(PathElement::new(vec![(now.t, lo), (now.t, hi)], BLACK.stroke_width(1))))
             .map_err(e)?;
         if sig(now)[0].is_finite() {
-            let v = sig(now)[0].clamp(lo, 1.05 * hi);
+            let v = clip(sig(now)[0].abs());
             c.draw_series(std::iter::once(Circle::new((now.t, v), 4, RGBColor(31, 119, 180).filled()))).map_err(e)?;
         }
+    }
+    // A legend for the robots, top left.
+    for (j, r) in scene.robots.iter().enumerate() {
+        let y = 26 + 16 * j as i32;
+        root.draw(&Rectangle::new([(60, y), (70, y + 10)], css(&r.color).filled())).map_err(|e| anyhow!("{e}"))?;
+        root.draw(&Text::new(r.name.as_str(), (76, y - 1), (FONT, 13).into_font().color(&BLACK)))
+            .map_err(|e| anyhow!("{e}"))?;
     }
     root.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())
@@ -225,9 +251,10 @@ pub fn write(scene: &Scene, path: &Path) -> Result<()> {
     let (Some(first), Some(last)) = (scene.frames.first(), scene.frames.last()) else {
         anyhow::bail!("the run has no frames to draw");
     };
-    let speed = speedup(last.t - first.t);
+    let end = rest_time(scene).map_or(last.t, |t| (t + 2.0).min(last.t));
+    let speed = speedup(end - first.t);
     let step = speed as f64 / FPS as f64;
-    let count = ((last.t - first.t) / step).floor() as usize + 1;
+    let count = ((end - first.t) / step).floor() as usize + 1;
     let mut extra: Vec<RGBColor> = [BLACK, RGBColor(200, 30, 30), RGBColor(190, 190, 190)].to_vec();
     extra.extend(scene.robots.iter().chain(&scene.lines).chain(&scene.trails).map(|i| css(&i.color)));
     let mut palette = Palette::new(&extra);
@@ -257,7 +284,7 @@ pub fn write(scene: &Scene, path: &Path) -> Result<()> {
     };
     for k in 0..count {
         let i = frame_at(scene, first.t + k as f64 * step);
-        draw(scene, i, speed, &mut rgb)?;
+        draw(scene, i, end, speed, &mut rgb)?;
         let idx: Vec<u8> = rgb.chunks_exact(3).map(|p| palette.index([p[0], p[1], p[2]])).collect();
         // The rectangle of pixels that changed (the whole frame the first time).
         let rect = match &prev {

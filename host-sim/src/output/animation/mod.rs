@@ -34,6 +34,8 @@ pub enum Body {
 #[derive(Clone, Debug, Serialize)]
 pub struct FunnelPlot {
     pub title: String,
+    /// The title of the GIF's plot, of |value| and ρ on a log scale.
+    pub log_title: String,
     /// The funnel is (0, ρ) (a force error) when true, (−ρ, ρ) otherwise.
     pub one_sided: bool,
 }
@@ -141,8 +143,16 @@ pub fn mobile_scene(sc: &crate::Scenario, frames: Vec<Frame>, frame_dt_s: f64) -
         lines: vec![Item::new("bar", "#222222")],
         trails: vec![Item::new("leader's path", LEADER), Item::new("follower's path", FOLLOWER)],
         plots: vec![
-            FunnelPlot { title: "F − F_d (N) in (0, ρ_f)".into(), one_sided: true },
-            FunnelPlot { title: "T (N·m) in ±ρ_τ".into(), one_sided: false },
+            FunnelPlot {
+                title: "F − F_d (N) in (0, ρ_f)".into(),
+                log_title: "F − F_d under ρ_f (N, log scale)".into(),
+                one_sided: true,
+            },
+            FunnelPlot {
+                title: "T (N·m) in ±ρ_τ".into(),
+                log_title: "|T| under ρ_τ (N·m, log scale)".into(),
+                one_sided: false,
+            },
         ],
         obstacles: Vec::new(),
         frames,
@@ -180,8 +190,16 @@ pub fn arm_scene(
         ],
         trails: vec![Item::new("object's path", "#2ca02c")],
         plots: vec![
-            FunnelPlot { title: "κ(p_o − p_df), x (m) in ±ρ".into(), one_sided: false },
-            FunnelPlot { title: "κ(p_o − p_df), y (m) in ±ρ".into(), one_sided: false },
+            FunnelPlot {
+                title: "κ(p_o − p_df), x (m) in ±ρ".into(),
+                log_title: "|κ(p_o − p_df)|, x, under ρ (m, log)".into(),
+                one_sided: false,
+            },
+            FunnelPlot {
+                title: "κ(p_o − p_df), y (m) in ±ρ".into(),
+                log_title: "|κ(p_o − p_df)|, y, under ρ (m, log)".into(),
+                one_sided: false,
+            },
         ],
         obstacles,
         frames,
@@ -281,7 +299,7 @@ mod tests {
             robots: vec![Item::new("a", LEADER), Item::new("b", FOLLOWER)],
             lines: vec![Item::new("bar", "#000")],
             trails: vec![Item::new("a", LEADER), Item::new("b", FOLLOWER)],
-            plots: vec![FunnelPlot { title: "e".into(), one_sided: true }],
+            plots: vec![FunnelPlot { title: "e".into(), log_title: "e".into(), one_sided: true }],
             obstacles: Vec::new(),
             frames: rec.frames,
             frame_dt_s: dt,
