@@ -185,6 +185,8 @@ fn the_formation_is_drawn_to_scale_at_several_instants() {
         // The path so far ends where the leader is now.
         assert_eq!(p.series("leader").unwrap().points.last(), Some(&bar.points[1]));
     }
+    // Drawn large enough to read: two to a row of the page, at the size shown.
+    assert!(a.iter().all(|f| f.size.0 >= 540), "{:?}", a.iter().map(|f| f.size).collect::<Vec<_>>());
     for name in ["b2", "b3"] {
         let b: Vec<&Figure> = strip.figures.iter().filter(|f| f.slug.starts_with(&format!("frame-{name}"))).collect();
         assert_eq!(b.len(), 4, "{name}");
@@ -258,6 +260,9 @@ fn every_claim_of_the_report_holds_and_the_page_is_written() {
     }
     assert!(html.contains("Figure 2.14 (thesis)") && html.contains("data:image/png;base64,"));
     assert!(!html.contains("src=\"http"), "the page must not load anything from the network");
+    // The A5 animation beside the page: its player linked, its GIF shown.
+    assert!(dir.join("animation-a5.html").is_file() && dir.join("animation-a5.gif").is_file());
+    assert!(html.contains("href=\"animation-a5.html\"") && html.contains("data:image/gif;base64,"));
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&files[1]).unwrap()).unwrap();
     assert_eq!(json.as_array().map(|a| a.len()), Some(r.claims.len()));
     let _ = std::fs::remove_dir_all(dir);
@@ -449,4 +454,58 @@ fn the_readmes_loop_limit_table_is_computed() {
         rows += 1;
     }
     assert_eq!(rows, 5);
+}
+
+/// The length of a path.
+fn path_length(s: &Series) -> f64 {
+    s.points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum()
+}
+
+#[test]
+fn the_formation_frames_show_instants_that_differ() {
+    for prefix in ["frame-a5", "frame-a9"] {
+        let a: Vec<&Figure> = report().figures().filter(|f| f.slug.starts_with(prefix)).collect();
+        assert!(a.len() >= 3, "{prefix}: {}", a.len());
+        // How far both robots have travelled by each frame (their paths so far).
+        let moved: Vec<f64> = a
+            .iter()
+            .map(|f| {
+                path_length(f.panels[0].series("leader").unwrap())
+                    + path_length(f.panels[0].series("follower").unwrap())
+            })
+            .collect();
+        let total = *moved.last().unwrap();
+        assert!(total > 3.0, "{prefix}: the robots travel {total} m");
+        let even = total / (a.len() - 1) as f64;
+        for (k, w) in moved.windows(2).enumerate() {
+            // Evenly spread over the motion: no two frames alike (evenly in time, A5's last four were).
+            assert!(
+                w[1] - w[0] > 0.5 * even,
+                "{prefix}: frames {k} and {} only {:.3} m apart (even spacing {even:.3} m)",
+                k + 1,
+                w[1] - w[0]
+            );
+        }
+        let times: Vec<f64> = a
+            .iter()
+            .map(|f| f.panels[0].title.trim_start_matches("t = ").trim_end_matches(" s").parse().unwrap())
+            .collect();
+        assert!(times.windows(2).all(|w| w[0] < w[1]), "{prefix}: {times:?}");
+    }
+}
+
+#[test]
+fn the_report_animates_a5_from_the_run_behind_figure_2_20() {
+    let (slug, _, scene) = report().animations.iter().find(|a| a.0 == "a5").expect("an A5 animation");
+    assert_eq!(slug, "a5");
+    assert!(scene.frames.len() > 500 && scene.frames.len() as u64 <= tacit_sim::output::animation::MAX_FRAMES + 1);
+    let leader = series(fig("2.20"), "leader");
+    let path: Vec<(f64, f64)> = leader.points.clone();
+    for f in &scene.frames {
+        let p = (f.poses[0][0], f.poses[0][1]);
+        assert!(path.contains(&p), "t = {}: leader at {p:?}, not on Figure 2.20's path", f.t);
+        // The bar joins the robots.
+        assert_eq!(f.lines[0], vec![[f.poses[1][0], f.poses[1][1]], [f.poses[0][0], f.poses[0][1]]]);
+    }
+    assert_eq!(scene.frames.last().map(|f| (f.poses[0][0], f.poses[0][1])), path.last().copied());
 }

@@ -18,12 +18,14 @@ table{border-collapse:collapse;margin:1em 0;font-size:14px}td,th{border:1px soli
 figure img{max-width:100%;border:1px solid #eee}figcaption{font-size:14px;color:#444}\
 .strip{display:flex;flex-wrap:wrap;gap:8px}.strip figure{width:calc(50% - 4px);margin:0}.strip figcaption{font-size:15px}";
 
-/// Renders every figure into `dir/figures/` and writes `dir/index.html` and `dir/claims.json`.
+/// Renders every figure into `dir/figures/` and writes `dir/index.html`, `dir/claims.json` and the
+/// animations beside them; returns index.html, claims.json, the figures' folder, then the animations.
 pub fn write(report: &Report, dir: &Path, wall_s: f64) -> Result<Vec<PathBuf>> {
     let fig_dir = dir.join("figures");
     let figs: Vec<&Figure> = report.figures().collect();
     let rendered: Vec<[PathBuf; 2]> = figs.par_iter().map(|f| figure::render(f, &fig_dir)).collect::<Result<_>>()?;
     let mut html = String::new();
+    let mut written = Vec::new();
     let passed = report.claims.iter().filter(|c| c.holds).count();
     let _ = write!(
         html,
@@ -31,9 +33,10 @@ pub fn write(report: &Report, dir: &Path, wall_s: f64) -> Result<Vec<PathBuf>> {
          <h1>tacit: the thesis's figures, regenerated</h1>\
          <p>Written by <code>tacit report</code> ({} grids) in {wall_s:.0} s. Every run is in-process and deterministic; \
          the figures are beside this page in <code>figures/</code> as PNG and SVG.</p>\
-         <h2>Claims</h2><p>{passed} of {} claims hold.</p>\
+         {}<h2>Claims</h2><p>{passed} of {} claims hold.</p>\
          <table><tr><th>scenario</th><th>claim</th><th>figure</th><th>measured</th><th></th></tr>",
         report.grids_name,
+        animations(report, dir, &mut written)?,
         report.claims.len()
     );
     for c in &report.claims {
@@ -81,5 +84,31 @@ pub fn write(report: &Report, dir: &Path, wall_s: f64) -> Result<Vec<PathBuf>> {
     std::fs::write(&index, html).with_context(|| format!("cannot write {}", index.display()))?;
     let cj = dir.join("claims.json");
     std::fs::write(&cj, serde_json::to_string_pretty(&report.claims)?)?;
-    Ok(vec![index, cj, fig_dir])
+    Ok([index, cj, fig_dir].into_iter().chain(written).collect())
+}
+
+/// Writes each of the report's animations beside index.html (`animation-<slug>.html` and `.gif`, noted
+/// in `written`) and returns the page's section showing them: the GIF, linked to its player.
+fn animations(report: &Report, dir: &Path, written: &mut Vec<PathBuf>) -> Result<String> {
+    let mut html = String::new();
+    if report.animations.is_empty() {
+        return Ok(html);
+    }
+    html.push_str("<h2>The formation in motion</h2>");
+    for (slug, caption, scene) in &report.animations {
+        let stem = format!("animation-{slug}");
+        let files = crate::output::animation::write_as(scene, dir, &stem)?;
+        let gif = std::fs::read(&files[1]).with_context(|| format!("cannot read {}", files[1].display()))?;
+        let b64 = base64::engine::general_purpose::STANDARD.encode(gif);
+        let _ = write!(
+            html,
+            "<figure id=\"{stem}\"><a href=\"{stem}.html\"><img alt=\"{}\" src=\"data:image/gif;base64,{b64}\"></a>\
+             <figcaption>{} <a href=\"{stem}.html\">Open the player</a> (scrub, play, pause, speed; one file beside \
+             this page, no server) · <a href=\"{stem}.gif\">GIF</a></figcaption></figure>",
+            esc(caption),
+            esc(caption)
+        );
+        written.extend(files);
+    }
+    Ok(html)
 }

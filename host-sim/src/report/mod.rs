@@ -64,6 +64,9 @@ pub struct Report {
     pub claims: Vec<Row>,
     pub grids_name: &'static str,
     pub runs: u64,
+    /// Runs in motion, each written beside index.html as `animation-<slug>.html` and `.gif` and shown
+    /// at the top of the page: (slug, caption, scene).
+    pub animations: Vec<(String, String, crate::output::animation::Scene)>,
 }
 
 impl Report {
@@ -106,5 +109,20 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
     sections.push(beyond_sections::tracking(&runs, &mut claims, tick)?);
     sections.push(beyond_sections::teams(&mut claims, tick)?);
     sections.push(study_sections::studies(&runs, grids, &mut claims, tick)?);
-    Ok(Report { sections, claims, grids_name: if grids.k_f.len() < 3 { "quick" } else { "full" }, runs: 0 })
+    let a5 = (
+        "a5".to_string(),
+        format!(
+            "{}: the closed-loop leader (blue) reverses the bar and the follower (red) to the origin; below, the \
+             follower's force and torque errors inside their shrinking funnels.",
+            runs.a5.sc.name
+        ),
+        gallery::animation(&runs.a5),
+    );
+    Ok(Report {
+        sections,
+        claims,
+        grids_name: if grids.k_f.len() < 3 { "quick" } else { "full" },
+        runs: 0,
+        animations: vec![a5],
+    })
 }

@@ -269,9 +269,15 @@ impl Scene {
 
 /// Writes `dir/animation.html` and `dir/animation.gif`; returns their paths.
 pub fn write(scene: &Scene, dir: &Path) -> Result<Vec<PathBuf>> {
-    let html = dir.join(HTML);
+    write_as(scene, dir, "animation")
+}
+
+/// Writes `dir/<stem>.html` and `dir/<stem>.gif`; returns their paths.
+pub fn write_as(scene: &Scene, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let html = dir.join(format!("{stem}.html"));
     std::fs::write(&html, scene.html()).with_context(|| format!("cannot write {}", html.display()))?;
-    let gif = dir.join(GIF);
+    let gif = dir.join(format!("{stem}.gif"));
     gif::write(scene, &gif).with_context(|| format!("cannot write {}", gif.display()))?;
     Ok(vec![html, gif])
 }

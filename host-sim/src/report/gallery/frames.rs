@@ -86,8 +86,16 @@ pub fn arm_motion(fs: &[ArmFrame]) -> Vec<f64> {
     })
 }
 
-/// The size of one still frame: two to a row of the report's page, drawn at the size shown.
-pub const FRAME_SIZE: (u32, u32) = (540, 430);
+/// The width of one still frame: two to a row of the report's page, drawn at the size shown.
+pub const FRAME_WIDTH: u32 = 540;
+
+/// A still frame's size for equal scales on these axes: [`FRAME_WIDTH`] wide, as tall as the
+/// axes' shape asks (within 300–620 pixels), so that the drawing fills it.
+pub fn frame_size(x: (f64, f64), y: (f64, f64)) -> (u32, u32) {
+    let aspect = (y.1 - y.0) / (x.1 - x.0).max(1e-9);
+    let h = (aspect * (FRAME_WIDTH - 90) as f64 + 90.0).clamp(300.0, 620.0);
+    (FRAME_WIDTH, h.round() as u32)
+}
 
 /// The formation at `frames` instants (still frames, chosen by [`instants_by_motion`]), each with
 /// the paths so far, on common axes.
@@ -126,7 +134,7 @@ pub fn mobile_frames(run: &MobileRun, frames: usize) -> Vec<Figure> {
                 &format!("{} at t = {:.1} s", run.sc.name, now.t),
                 vec![p],
             );
-            f.size = FRAME_SIZE;
+            f.size = frame_size(f.panels[0].x_range.unwrap_or((0.0, 1.0)), f.panels[0].y_range.unwrap_or((0.0, 1.0)));
             f
         })
         .collect()
@@ -197,7 +205,7 @@ pub fn arm_frames(run: &ArmRun, frames: usize) -> Vec<Figure> {
                 &format!("{} at t = {:.1} s", run.name, now.t),
                 vec![p],
             );
-            f.size = FRAME_SIZE;
+            f.size = frame_size(f.panels[0].x_range.unwrap_or((0.0, 1.0)), f.panels[0].y_range.unwrap_or((0.0, 1.0)));
             f
         })
         .collect()

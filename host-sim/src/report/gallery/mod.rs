@@ -46,6 +46,18 @@ pub fn run_mobile(sc: &Scenario) -> Result<MobileRun> {
     Ok(MobileRun { sc: sc.clone(), records, metrics })
 }
 
+/// A run in motion (the player and the GIF of [`crate::output::animation`]), from its kept records.
+pub fn animation(run: &MobileRun) -> crate::output::animation::Scene {
+    let rs = &run.records;
+    let mut rec = crate::output::animation::Recorder::new(rs.len() as u64);
+    let f_d = run.sc.follower.force_desired_n as f64;
+    for (k, r) in rs.iter().enumerate() {
+        rec.offer(k as u64, || crate::output::animation::mobile_frame(r, f_d));
+    }
+    let dt = rec.frames.windows(2).map(|w| w[1].t - w[0].t).fold(0.0, f64::max);
+    crate::output::animation::mobile_scene(&run.sc, rec.frames, dt)
+}
+
 /// A one-coordinate Scenario B run.
 #[derive(Clone, Debug)]
 pub struct ManipRun {
