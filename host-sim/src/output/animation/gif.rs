@@ -43,8 +43,8 @@ fn num(v: &f64) -> String {
     }
 }
 
-/// The palette: index 0 is transparent, then a 6×6×6 colour cube, a grey ramp and the scene's own
-/// colours; every pixel becomes its nearest entry.
+/// The palette (at most 256 entries): index 0 is transparent, then a 6×6×6 colour cube, a grey
+/// ramp and the scene's own colours; every pixel becomes its nearest entry.
 struct Palette {
     rgb: Vec<[u8; 3]>,
     cache: HashMap<[u8; 3], u8>,
@@ -64,12 +64,13 @@ impl Palette {
             let v = (k * 255 / 23) as u8;
             rgb.push([v, v, v]);
         }
-        for c in extra.iter().take(256 - rgb.len()) {
-            rgb.push([c.0, c.1, c.2]);
-            // The same colour lightly filled (a robot's body), as plotters blends it on white.
-            let light = |v: u8| (v as f64 * 0.35 + 255.0 * 0.65).round() as u8;
-            if rgb.len() < 256 {
-                rgb.push([light(c.0), light(c.1), light(c.2)]);
+        // Each colour and the same lightly filled (a robot's body), as plotters blends it on white.
+        let light = |v: u8| (v as f64 * 0.35 + 255.0 * 0.65).round() as u8;
+        for c in extra {
+            for q in [[c.0, c.1, c.2], [light(c.0), light(c.1), light(c.2)]] {
+                if rgb.len() < 256 && !rgb.contains(&q) {
+                    rgb.push(q);
+                }
             }
         }
         Palette { rgb, cache: HashMap::new() }
@@ -85,6 +86,7 @@ impl Palette {
         best
     }
 
+    /// The palette as the GIF stores it, at most 256 entries.
     fn flat(&self) -> Vec<u8> {
         self.rgb.iter().flatten().copied().collect()
     }
@@ -117,6 +119,23 @@ pub fn rest_time(scene: &Scene) -> Option<f64> {
 /// The frame index at or before `s`.
 fn frame_at(scene: &Scene, s: f64) -> usize {
     scene.frames.partition_point(|f| f.t <= s).saturating_sub(1)
+}
+
+/// The finite points, without repeats in a row (a zero-length segment has no direction to widen).
+fn distinct(pts: impl Iterator<Item = [f64; 2]>) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for p in pts.filter(|p| p[0].is_finite() && p[1].is_finite()) {
+        if out.last() != Some(&(p[0], p[1])) {
+            out.push((p[0], p[1]));
+        }
+    }
+    out
+}
+
+/// A wide polyline as separate segments: plotters joins wide segments with mitres, which at a sharp
+/// turn (an arm folded back) reach far off the drawing.
+fn segments(pts: &[(f64, f64)], style: ShapeStyle) -> Vec<PathElement<(f64, f64)>> {
+    pts.windows(2).map(|w| PathElement::new(vec![w[0], w[1]], style)).collect()
 }
 
 /// Draws the scene at frame `i` into an RGB buffer.
@@ -157,14 +176,12 @@ fn draw(scene: &Scene, i: usize, end: f64, speed: u32, buf: &mut [u8]) -> Result
         chart.draw_series(std::iter::once(Polygon::new(ring, RGBColor(190, 190, 190).filled()))).map_err(e)?;
     }
     for (j, tr) in scene.trails.iter().enumerate() {
-        let pts = scene.frames[..=i].iter().map(|f| f.trails[j]).filter(|p| p[0].is_finite() && p[1].is_finite());
-        chart
-            .draw_series(LineSeries::new(pts.map(|p| (p[0], p[1])), css(&tr.color).mix(0.6).stroke_width(2)))
-            .map_err(e)?;
+        let pts = distinct(scene.frames[..=i].iter().map(|f| f.trails[j]));
+        chart.draw_series(segments(&pts, css(&tr.color).mix(0.6).stroke_width(2))).map_err(e)?;
     }
     for (j, ln) in scene.lines.iter().enumerate() {
-        let pts: Vec<(f64, f64)> = now.lines[j].iter().map(|p| (p[0], p[1])).collect();
-        chart.draw_series(LineSeries::new(pts.clone(), css(&ln.color).stroke_width(3))).map_err(e)?;
+        let pts = distinct(now.lines[j].iter().copied());
+        chart.draw_series(segments(&pts, css(&ln.color).stroke_width(3))).map_err(e)?;
         if pts.len() > 2 {
             chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, css(&ln.color).filled()))).map_err(e)?;
         }
@@ -328,4 +345,34 @@ pub fn write(scene: &Scene, path: &Path) -> Result<()> {
         flush(&mut enc, p)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_palette_never_exceeds_256_colours_and_keeps_the_scenes_own() {
+        let many: Vec<RGBColor> = (0..40u8).map(|k| RGBColor(k * 6, 255 - k * 5, k * 3 + 1)).collect();
+        let mut p = Palette::new(&many);
+        assert!(p.rgb.len() <= 256 && p.flat().len() == 3 * p.rgb.len());
+        let mut q = Palette::new(&[RGBColor(31, 119, 180)]);
+        let i = q.index([31, 119, 180]) as usize;
+        assert_eq!(q.rgb[i], [31, 119, 180], "an exact colour maps to itself");
+        assert_ne!(p.index([255, 0, 255]), 0, "index 0 is kept for transparency");
+    }
+
+    #[test]
+    fn repeated_points_are_dropped() {
+        let pts = [[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [f64::NAN, 1.0], [1.0, 0.0], [2.0, 0.0]];
+        assert_eq!(distinct(pts.into_iter()), vec![(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
+    }
+
+    #[test]
+    fn a_long_run_is_sped_up_to_about_15_s() {
+        assert_eq!(speedup(10.0), 1);
+        assert_eq!(speedup(22.0), 2);
+        assert_eq!(speedup(300.0), 20);
+        assert_eq!(speedup(0.0), 1);
+    }
 }

@@ -165,7 +165,15 @@ pub fn mobile_scene(sc: &crate::Scenario, frames: Vec<Frame>, frame_dt_s: f64) -
 /// against ±ρ (on the scale of κ(p_o − p_df), where the funnel is).
 pub fn arm_frame(t: f64, arms: [&[[f64; 3]]; 2], grasps: [[f64; 2]; 2], object: [f64; 2], xi: [[f64; 2]; 2]) -> Frame {
     let poses = arms.map(|a| a.first().copied().unwrap_or([f64::NAN; 3])).to_vec();
-    let mut lines: Vec<Vec<[f64; 2]>> = arms.iter().map(|a| a.iter().map(|p| [p[0], p[1]]).collect()).collect();
+    // Joint frames at one origin (a spatial wrist) are one point of the drawing.
+    let mut lines: Vec<Vec<[f64; 2]>> = arms
+        .iter()
+        .map(|a| {
+            let mut pts: Vec<[f64; 2]> = a.iter().map(|p| [p[0], p[1]]).collect();
+            pts.dedup();
+            pts
+        })
+        .collect();
     lines.push(vec![grasps[0], grasps[1]]);
     Frame { t, poses, lines, trails: vec![object], signals: xi.to_vec() }
 }
