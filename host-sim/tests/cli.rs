@@ -461,3 +461,24 @@ fn sweep_refuses_unknown_keys_and_bad_grids_by_name() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `--animate` writes the player and the GIF beside the trace; the next run without it removes them.
+#[test]
+fn run_animate_writes_the_player_and_the_gif() {
+    let dir = temp_dir("animate");
+    let sc = short_a1(&dir);
+    let out = dir.join("out");
+    let o = tacit().arg("run").arg(&sc).args(["--no-plots", "--animate", "--out"]).arg(&out).output().unwrap();
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    for f in ["animation.html", "animation.gif"] {
+        assert!(stdout.contains(&format!("wrote {}", out.join(f).display())), "{stdout}");
+    }
+    let html = std::fs::read_to_string(out.join("animation.html")).unwrap();
+    assert!(html.starts_with("<!doctype html>") && html.contains("\"name\":\"a1-follower-manoeuvres\""));
+    let gif = std::fs::read(out.join("animation.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a") && gif.len() > 10_000, "{} bytes", gif.len());
+    tacit().arg("run").arg(&sc).args(["--no-plots", "--out"]).arg(&out).output().unwrap();
+    assert!(out.join("trace.csv").is_file());
+    assert!(!out.join("animation.html").exists() && !out.join("animation.gif").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

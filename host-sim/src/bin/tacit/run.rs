@@ -192,6 +192,15 @@ fn run_arm<const R: usize, const N: usize>(sc: &tacit_sim::arms::ArmScenario<R, 
     fail_if(&sc.name, &r.failures)
 }
 
+/// One-coordinate runs (B1, the N-robot team) have no animation: `--animate` says so and the run goes on.
+fn warn_not_animated(args: &RunArgs) {
+    if args.animate {
+        eprintln!(
+            "warning: --animate draws Scenario A and B2/B3 runs; a one-coordinate run (B1, B4, B5) writes no animation"
+        );
+    }
+}
+
 /// `tacit run`: loads the file by its kind and runs it on the asked link.
 pub(crate) fn run(scenario: &Path, args: RunArgs) -> Result<()> {
     let kind = args.link;
@@ -207,10 +216,13 @@ pub(crate) fn run(scenario: &Path, args: RunArgs) -> Result<()> {
             run_arm(&sc, args)
         }
         Some(tacit_sim::manip_1d::team::KIND) => {
-            run_team(&tacit_sim::manip_1d::team::TeamScenario::load(scenario)?, args)
+            let sc = tacit_sim::manip_1d::team::TeamScenario::load(scenario)?;
+            warn_not_animated(&args);
+            run_team(&sc, args)
         }
         _ if tacit_sim::manip_1d::pair::is_manip_file(scenario) => {
             let sc = tacit_sim::manip_1d::pair::ManipScenario::load(scenario)?;
+            warn_not_animated(&args);
             check_faults(sc.faults.as_ref(), scenario, kind)?;
             run_pair(&sc, args)
         }
