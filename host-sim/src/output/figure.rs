@@ -333,6 +333,14 @@ where
             }
         };
         let anno = match s.style {
+            // A short polyline (an arm's joints) as separate segments: plotters joins wide segments with
+            // mitres, which at an arm folded back reach off the chart.
+            Style::Line if s.points.len() <= 32 => {
+                let v: Vec<(f64, f64)> = pts.collect();
+                let segments: Vec<_> =
+                    v.windows(2).map(|w| PathElement::new(vec![w[0], w[1]], color.stroke_width(2))).collect();
+                chart.draw_series(segments)?
+            }
             Style::Line => chart.draw_series(LineSeries::new(pts, color.stroke_width(2)))?,
             Style::Bound | Style::Reference => {
                 chart.draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(2)))?

@@ -89,6 +89,12 @@ pub fn arm_motion(fs: &[ArmFrame]) -> Vec<f64> {
 /// The width of one still frame: two to a row of the report's page, drawn at the size shown.
 pub const FRAME_WIDTH: u32 = 540;
 
+/// Room above the drawing for a legend of `entries` lines (the legend sits in the upper right, where
+/// the formation often starts): about 20 pixels a line of a frame about 250 pixels tall.
+fn legend_room(lo: f64, hi: f64, entries: usize) -> f64 {
+    (hi - lo) * 0.09 * entries as f64
+}
+
 /// A still frame's size for equal scales on these axes: [`FRAME_WIDTH`] wide, as tall as the
 /// axes' shape asks (within 300–620 pixels), so that the drawing fills it.
 pub fn frame_size(x: (f64, f64), y: (f64, f64)) -> (u32, u32) {
@@ -126,7 +132,7 @@ pub fn mobile_frames(run: &MobileRun, frames: usize) -> Vec<Figure> {
             p.shapes.push(robot(now.state.x_l, now.state.y_l, now.state.theta_l, 0.35, 0));
             p.shapes.push(robot(now.state.x_f, now.state.y_f, now.state.theta_f, 0.35, 1));
             p.x_range = Some((lo.0 - pad, hi.0 + pad));
-            p.y_range = Some((lo.1 - pad, hi.1 + pad));
+            p.y_range = Some((lo.1 - pad, hi.1 + pad + legend_room(lo.1 - pad, hi.1 + pad, 3)));
             p.equal_aspect = true;
             let mut f = Figure::new(
                 &format!("frame-{}-{k}", run.sc.name),
@@ -176,8 +182,15 @@ pub fn arm_frames(run: &ArmRun, frames: usize) -> Vec<Figure> {
                 Style::Line,
                 fs[..=i].iter().map(|f| (f.object[0], f.object[1])).collect(),
             ));
-            p.series.push(Series::new("leader arm", Style::Line, now.arms[0].clone()));
-            p.series.push(Series::new("follower arm", Style::Line, now.arms[1].clone()));
+            // Joint frames at one origin (a spatial wrist) are one point: a wide line through two equal
+            // points is drawn off the chart.
+            let joints = |a: &Vec<(f64, f64)>| {
+                let mut a = a.clone();
+                a.dedup();
+                a
+            };
+            p.series.push(Series::new("leader arm", Style::Line, joints(&now.arms[0])));
+            p.series.push(Series::new("follower arm", Style::Line, joints(&now.arms[1])));
             p.series.push(Series::new(
                 "object (grasp to grasp)",
                 Style::Bound,
@@ -197,7 +210,7 @@ pub fn arm_frames(run: &ArmRun, frames: usize) -> Vec<Figure> {
                 p.shapes.push(circle(*o, 3));
             }
             p.x_range = Some((lo.0 - 0.5, hi.0 + 0.5));
-            p.y_range = Some((lo.1 - 0.5, hi.1 + 0.5));
+            p.y_range = Some((lo.1 - 0.5, hi.1 + 0.5 + legend_room(lo.1 - 0.5, hi.1 + 0.5, 4)));
             p.equal_aspect = true;
             let mut f = Figure::new(
                 &format!("frame-{}-{k}", run.name),
