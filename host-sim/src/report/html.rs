@@ -98,7 +98,8 @@ fn animations(report: &Report, dir: &Path, written: &mut Vec<PathBuf>) -> Result
     for (slug, caption, scene) in &report.animations {
         let stem = format!("animation-{slug}");
         let files = crate::output::animation::write_as(scene, dir, &stem)?;
-        let gif = std::fs::read(&files[1]).with_context(|| format!("cannot read {}", files[1].display()))?;
+        let path = files.get(1).with_context(|| format!("{stem}.gif was not drawn"))?;
+        let gif = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
         let b64 = base64::engine::general_purpose::STANDARD.encode(gif);
         let _ = write!(
             html,

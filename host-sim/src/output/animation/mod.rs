@@ -280,14 +280,21 @@ pub fn write(scene: &Scene, dir: &Path) -> Result<Vec<PathBuf>> {
     write_as(scene, dir, "animation")
 }
 
-/// Writes `dir/<stem>.html` and `dir/<stem>.gif`; returns their paths.
+/// Writes `dir/<stem>.html` and `dir/<stem>.gif`; returns their paths. A GIF that cannot be drawn
+/// (no font for its labels) is a warning on stderr, as the figures are: the player needs no font.
 pub fn write_as(scene: &Scene, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let html = dir.join(format!("{stem}.html"));
     std::fs::write(&html, scene.html()).with_context(|| format!("cannot write {}", html.display()))?;
     let gif = dir.join(format!("{stem}.gif"));
-    gif::write(scene, &gif).with_context(|| format!("cannot write {}", gif.display()))?;
-    Ok(vec![html, gif])
+    match gif::write(scene, &gif).with_context(|| format!("cannot write {}", gif.display())) {
+        Ok(()) => Ok(vec![html, gif]),
+        Err(e) => {
+            eprintln!("warning: {e:#}");
+            let _ = std::fs::remove_file(&gif);
+            Ok(vec![html])
+        }
+    }
 }
 
 #[cfg(test)]
