@@ -184,6 +184,7 @@ fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
         link,
         out: None,
         trace_every: 1,
+        mcap: false,
         plots: false,
         animate: false,
         progress: false,

@@ -4,7 +4,9 @@
 
 pub mod animation;
 pub mod claim;
+pub mod columns;
 pub mod figure;
+pub mod mcap_log;
 pub mod metrics;
 pub mod outdir;
 pub mod plot;
