@@ -311,6 +311,7 @@ fn run<'py>(
         out: Some(dir.clone()),
         trace_every,
         mcap,
+        animate: false,
         plots,
         progress: false,
         qemu: Default::default(),

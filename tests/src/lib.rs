@@ -43,6 +43,7 @@ pub fn run(sc: &Scenario, link: LinkKind) -> Metrics {
         trace_every: 1,
         mcap: false,
         plots: false,
+        animate: false,
         progress: false,
         qemu: Default::default(),
     };

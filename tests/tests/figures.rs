@@ -30,6 +30,7 @@ fn the_run_plots_of_scenario_a_keep_their_legends_off_the_data() {
             trace_every: 1000,
             mcap: false,
             plots: true,
+            animate: false,
             progress: false,
             qemu: Default::default(),
         };
@@ -48,6 +49,7 @@ fn opts(out: &std::path::Path) -> tacit_sim::RunOptions {
         trace_every: 1000,
         mcap: false,
         plots: true,
+        animate: false,
         progress: false,
         qemu: Default::default(),
     }

@@ -186,6 +186,7 @@ fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
         trace_every: 1,
         mcap: false,
         plots: false,
+        animate: false,
         progress: false,
         qemu: Default::default(),
     };

@@ -3,7 +3,7 @@
 use crate::link::qemu;
 use crate::manip_1d::{pair, team};
 use crate::mobile::claims;
-use crate::output::{columns, mcap_log, metrics, outdir, plot};
+use crate::output::{animation, columns, mcap_log, metrics, outdir, plot};
 
 use crate::mobile::sim::Simulation;
 use crate::{arms, input, LinkKind, Scenario};
@@ -22,6 +22,8 @@ pub struct RunOptions {
     /// Also write the trace as `trace.mcap` (see [`mcap_log`]).
     pub mcap: bool,
     pub plots: bool,
+    /// Also write `animation.html` and `animation.gif` (see [`crate::output::animation`]).
+    pub animate: bool,
     /// Show a progress bar once the run has taken more than a second.
     pub progress: bool,
     /// For `LinkKind::Qemu`.
@@ -222,12 +224,16 @@ fn run_mobile(
         .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::MobileMcap::create(d, f, sc))?;
     let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64)
         .with_reference(metrics::TrackingReference::of(sc));
+    let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));
     let bar = progress_bar(steps, &sc.name, false);
     let start = Instant::now();
     let mut shown = false;
     while let Some(r) = sim.step()? {
         metrics.add(r);
         trace.offer(r.tick, r.t, |w| w.write(r), |m| m.write(r))?;
+        if let Some(a) = frames.as_mut() {
+            a.offer(r.tick, || animation::mobile_frame(r, sc.follower.force_desired_n as f64));
+        }
         if opts.plots && dir.is_some() {
             plot.add(r, r.tick + 1 == steps);
         }
@@ -254,6 +260,10 @@ fn run_mobile(
     if let Some(dir) = dir {
         if opts.plots {
             summary.figures_not_drawn = figures(files, dir, plot::write_plots(dir, &sc.name, &plot.points));
+        }
+        if let Some(a) = frames {
+            let dt = a.frame_dt_s(sc.sim.control_rate_hz);
+            files.extend(animation::write(&animation::mobile_scene(sc, a.frames, dt), dir)?);
         }
         let p = dir.join("summary.json");
         std::fs::write(&p, serde_json::to_string_pretty(&summary)?)
@@ -525,10 +535,14 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
                 .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::ArmMcap::create(d, f, sc))?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
+        let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));
         let bar = progress_bar(steps, &sc.name, opts.progress);
         let start = Instant::now();
-        let metrics = arms::run_checked(sc, opts.link, &opts.qemu, |r| {
+        let metrics = arms::run_observed(sc, opts.link, &opts.qemu, |r, state| {
             trace.offer(r.tick, r.t, |w| w.write(r), |m| m.write(r))?;
+            if let Some(a) = frames.as_mut() {
+                a.offer(r.tick, || arm_frame(sc, r, state));
+            }
             if r.tick % plot_every == 0 || r.tick + 1 == steps {
                 points.push(plot::ArmPoint::from(r));
             }
@@ -546,9 +560,33 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let failures = finish_judged(dir, files, &run, stop, &claims, &metrics, |dir| {
             plot::write_arm_plots(dir, &sc.name, arms::suffixes::<R>(), &points, &sc.obstacles())
         })?;
+        if let (Some(a), Some(dir)) = (frames, dir) {
+            let dt = a.frame_dt_s(sc.sim.control_rate_hz);
+            let scene = animation::arm_scene(&sc.name, &sc.description, sc.obstacles(), a.frames, dt);
+            files.extend(animation::write(&scene, dir)?);
+        }
         Ok((metrics, claims, wall_s, failures))
     })?;
     Ok(ArmRunOutput { metrics, claims, wall_s, files, failures })
+}
+
+/// A B2/B3 sample as an animation frame: each arm's joint origins from its base (the yaw joint, whose
+/// heading turns the base), and κ(p_o − p_df) in x and y against ρ.
+fn arm_frame<const R: usize, const N: usize>(
+    sc: &arms::ArmScenario<R, N>,
+    r: &arms::ArmRecord<R, N>,
+    state: &arms::closed_chain::ChainState<N>,
+) -> animation::Frame {
+    let arm = |i: usize| -> Vec<[f64; 3]> {
+        // The two prismatic frames before the yaw joint are not bodies.
+        let frames = sc.plant.robots[i].chain.frames(&state.q[i]);
+        frames.iter().skip(2).map(|f| [f[(0, 3)], f[(1, 3)], f[(1, 0)].atan2(f[(0, 0)])]).collect()
+    };
+    let (a, b) = (arm(0), arm(1));
+    let kappa = sc.kappa();
+    let e = (r.pose - r.p_df()) * kappa;
+    let xi = [0, 1].map(|k| [e[k], r.rho.map_or(f64::NAN, |rho| rho[k])]);
+    animation::arm_frame(r.t, [&a, &b], r.grasp_xy, [r.pose[0], r.pose[1]], xi)
 }
 
 /// A progress bar over `steps` ticks, drawn on stderr when `show` (hidden otherwise).

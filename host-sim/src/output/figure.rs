@@ -566,6 +566,14 @@ where
         let color = *color;
         let pts = s.points.iter().filter(|q| q.0.is_finite() && q.1.is_finite()).map(|q| (tx(q.0), ty(q.1)));
         match s.style {
+            // A short polyline (an arm's joints) as separate segments: plotters joins wide segments with
+            // mitres, which at an arm folded back reach off the chart.
+            Style::Line if s.points.len() <= 32 => {
+                let v: Vec<(f64, f64)> = pts.collect();
+                let segments: Vec<_> =
+                    v.windows(2).map(|w| PathElement::new(vec![w[0], w[1]], color.stroke_width(2))).collect();
+                chart.draw_series(segments)?
+            }
             Style::Line => chart.draw_series(LineSeries::new(pts, color.stroke_width(2)))?,
             Style::Bound | Style::Reference => {
                 chart.draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(2)))?

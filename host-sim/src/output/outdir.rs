@@ -28,7 +28,7 @@ const PARTIAL: &str = ".tacit-partial-";
 
 /// Every name a `tacit run` writes, of any scenario kind: cleared before a run even without a
 /// manifest (a folder written before manifests existed).
-const RUN_FILES: [&str; 12] = [
+const RUN_FILES: [&str; 14] = [
     "trace.csv",
     "trace.columns.json",
     "trace.mcap",
@@ -41,6 +41,8 @@ const RUN_FILES: [&str; 12] = [
     "forces.png",
     "path.png",
     "tracking.png",
+    crate::output::animation::HTML,
+    crate::output::animation::GIF,
 ];
 
 /// A claimed output folder (see the module docs). Dropping it unclaimed removes the partial

@@ -156,6 +156,7 @@ pub fn robot_study(
         trace_every: 1,
         mcap: false,
         plots: false,
+        animate: false,
         progress: false,
         qemu: Default::default(),
     };

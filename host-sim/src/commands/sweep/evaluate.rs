@@ -242,6 +242,7 @@ pub fn mobile_metrics(sc: &crate::Scenario) -> Result<crate::output::metrics::Me
         trace_every: 1,
         mcap: false,
         plots: false,
+        animate: false,
         progress: false,
         qemu: Default::default(),
     };
