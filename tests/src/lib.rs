@@ -37,16 +37,7 @@ pub fn load(name: &str) -> Scenario {
 
 /// Runs a scenario in memory and returns its metrics.
 pub fn run(sc: &Scenario, link: LinkKind) -> Metrics {
-    let opts = RunOptions {
-        link,
-        out: None,
-        trace_every: 1,
-        mcap: false,
-        plots: false,
-        animate: false,
-        progress: false,
-        qemu: Default::default(),
-    };
+    let opts = RunOptions::in_memory(link);
     tacit_sim::run_scenario(sc, &opts).unwrap_or_else(|e| panic!("{}: {e:#}", sc.name)).summary.metrics
 }
 

@@ -539,16 +539,7 @@ fn corrupted_uart_bytes_are_rejected_and_the_claims_hold() {
         "[faults]\nseed = 5\n[faults.leader]\nbit_flip_per_byte = 1e-3\n[faults.follower]\nbit_flip_per_byte = 1e-3\n";
     let sc = Scenario::parse(&format!("{text}\n{faults}"), "a5+faults").unwrap();
     let run = |link| {
-        let opts = tacit_sim::RunOptions {
-            link,
-            out: None,
-            trace_every: 1,
-            mcap: false,
-            plots: false,
-            animate: false,
-            progress: false,
-            qemu: options(None),
-        };
+        let opts = tacit_sim::RunOptions { qemu: options(None), ..tacit_sim::RunOptions::in_memory(link) };
         tacit_sim::run_scenario(&sc, &opts).unwrap().summary
     };
     let chip = run(tacit_sim::LinkKind::Qemu);

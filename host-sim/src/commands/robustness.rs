@@ -180,16 +180,7 @@ impl Subject {
 }
 
 fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
-    let opts = RunOptions {
-        link,
-        out: None,
-        trace_every: 1,
-        mcap: false,
-        plots: false,
-        animate: false,
-        progress: false,
-        qemu: Default::default(),
-    };
+    let opts = RunOptions::in_memory(link);
     let m = crate::run_scenario(sc, &opts)?.summary.metrics;
     let f = &m.final_state;
     let converged = match sc.leader {

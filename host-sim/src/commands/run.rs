@@ -30,6 +30,23 @@ pub struct RunOptions {
     pub qemu: qemu::QemuOptions,
 }
 
+impl RunOptions {
+    /// A run in memory on `link`: no output folder, so no trace, figures or logs; what a study
+    /// that only wants the metrics asks for.
+    pub fn in_memory(link: LinkKind) -> Self {
+        RunOptions {
+            link,
+            out: None,
+            trace_every: 1,
+            mcap: false,
+            plots: false,
+            animate: false,
+            progress: false,
+            qemu: Default::default(),
+        }
+    }
+}
+
 /// What one run produced.
 #[derive(Debug)]
 pub struct RunOutput {

@@ -236,16 +236,7 @@ pub fn evaluate(text: &str, origin: &str) -> Result<Outcome> {
 
 /// Runs a Scenario A file in-process, metrics only.
 pub fn mobile_metrics(sc: &crate::Scenario) -> Result<crate::output::metrics::Metrics> {
-    let opts = crate::RunOptions {
-        link: LinkKind::InProc,
-        out: None,
-        trace_every: 1,
-        mcap: false,
-        plots: false,
-        animate: false,
-        progress: false,
-        qemu: Default::default(),
-    };
+    let opts = crate::RunOptions::in_memory(LinkKind::InProc);
     Ok(crate::run_scenario(sc, &opts)?.summary.metrics)
 }
 
