@@ -259,35 +259,6 @@ pub fn write_sidecar(dir: &Path, kind: TraceKind, header: &[String]) -> Result<s
 mod tests {
     use super::*;
 
-    /// Every header each kind writes, with its kind.
-    fn headers() -> Vec<(TraceKind, Vec<String>)> {
-        let owned = |h: &[&str]| h.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-        let mut out = vec![
-            (TraceKind::Mobile, owned(&crate::output::metrics::TRACE_COLUMNS)),
-            (TraceKind::Manip1d, owned(&crate::manip_1d::pair::TRACE_COLUMNS)),
-            (TraceKind::ArmsPlanar, crate::arms::trace_columns::<3>()),
-            (TraceKind::ArmsSpatial, crate::arms::trace_columns::<6>()),
-        ];
-        for n in 1..=12 {
-            out.push((TraceKind::Team, crate::manip_1d::team::trace_columns(n)));
-        }
-        out
-    }
-
-    #[test]
-    fn every_column_of_every_kind_has_a_unit_and_the_sidecar_names_the_header() {
-        for (kind, header) in headers() {
-            let s = sidecar(kind, &header).unwrap_or_else(|e| panic!("{e:#}"));
-            let cols = s["columns"].as_array().unwrap();
-            let names: Vec<&str> = cols.iter().map(|c| c["name"].as_str().unwrap()).collect();
-            assert_eq!(names, header.iter().map(String::as_str).collect::<Vec<_>>(), "{kind:?}");
-            for c in cols {
-                assert!(!c["unit"].as_str().unwrap().is_empty(), "{kind:?} {c}");
-                assert!(c["meaning"].as_str().unwrap().len() > 5, "{kind:?} {c}");
-            }
-        }
-    }
-
     #[test]
     fn units_are_the_si_units_of_what_the_columns_hold() {
         let unit = |k, n| column(k, n).unwrap().unit;

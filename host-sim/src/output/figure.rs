@@ -146,7 +146,7 @@ fn limits(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         return (lo / 1.3, hi * 1.3);
     }
     // Beyond the plottable range the limits stay as they are, and `draw_panel` refuses them.
-    if lo.abs().max(hi.abs()) > crate::output::plot::AXIS_LIMIT {
+    if lo.abs().max(hi.abs()) > crate::output::canvas::AXIS_LIMIT {
         return (lo, hi);
     }
     let pad = ((hi - lo) * 0.05).max(1e-9 + 1e-6 * hi.abs().max(lo.abs()));
@@ -161,8 +161,8 @@ fn panel_limits(p: &Panel, w: f64, h: f64) -> Result<((f64, f64), (f64, f64))> {
     let ys = ys.chain(p.shapes.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
     // Every axis through `plot::axis`: finite, within the plottable range, with a span the tick
     // search can step through.
-    let mut x = crate::output::plot::axis_pair(p.x_range.unwrap_or_else(|| limits(xs, p.log_x)))?;
-    let mut y = crate::output::plot::axis_pair(p.y_range.unwrap_or_else(|| limits(ys, p.log_y)))?;
+    let mut x = crate::output::canvas::axis_pair(p.x_range.unwrap_or_else(|| limits(xs, p.log_x)))?;
+    let mut y = crate::output::canvas::axis_pair(p.y_range.unwrap_or_else(|| limits(ys, p.log_y)))?;
     if p.equal_aspect {
         // Metres per pixel the same on both axes (the plot area is roughly w × h).
         let scale = ((x.1 - x.0) / w).max((y.1 - y.0) / h);
@@ -171,7 +171,7 @@ fn panel_limits(p: &Panel, w: f64, h: f64) -> Result<((f64, f64), (f64, f64))> {
         y = (cy - 0.5 * scale * h, cy + 0.5 * scale * h);
     }
     let lg = |r: (f64, f64), log: bool| if log { (r.0.log10(), r.1.log10()) } else { r };
-    Ok((crate::output::plot::window_pair(lg(x, p.log_x))?, crate::output::plot::window_pair(lg(y, p.log_y))?))
+    Ok((crate::output::canvas::window_pair(lg(x, p.log_x))?, crate::output::canvas::window_pair(lg(y, p.log_y))?))
 }
 
 /// Round tick positions for an axis over `range` (in plotting space: log10 of the value on a log
@@ -435,7 +435,7 @@ const LEGEND_KEY: u32 = 22;
 
 /// The legend box in pixels (width, height) for `entries`.
 fn legend_size(entries: &[(String, Key, RGBColor)]) -> (u32, u32) {
-    let font = (crate::output::plot::FONT, LEGEND_FONT).into_font();
+    let font = (crate::output::canvas::FONT, LEGEND_FONT).into_font();
     let text = entries
         .iter()
         .map(|e| font.box_size(&e.0).map(|b| b.0).unwrap_or(8 * e.0.chars().count() as u32))
@@ -459,7 +459,7 @@ where
     area.draw(&Rectangle::new([(x0, y0), corner], WHITE.mix(0.9).filled()))?;
     area.draw(&Rectangle::new([(x0, y0), corner], BLACK.stroke_width(1)))?;
     let font =
-        TextStyle::from((crate::output::plot::FONT, LEGEND_FONT).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        TextStyle::from((crate::output::canvas::FONT, LEGEND_FONT).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
     let kx = x0 + LEGEND_PAD as i32;
     for (i, (label, key, color)) in entries.iter().enumerate() {
         let y = y0 + (LEGEND_PAD + LEGEND_ROW * i as u32 + LEGEND_ROW / 2) as i32;
@@ -492,7 +492,7 @@ where
 {
     let (lx, ly) = (p.log_x, p.log_y);
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (crate::output::plot::FONT, 18))
+        .caption(&p.title, (crate::output::canvas::FONT, 18))
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(65)
@@ -505,7 +505,7 @@ where
         .y_desc(p.y_label.as_str())
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
-        .label_style((crate::output::plot::FONT, 13))
+        .label_style((crate::output::canvas::FONT, 13))
         .draw()?;
     Ok(chart)
 }
@@ -647,7 +647,7 @@ where
 
 /// Where each panel's legend goes when `fig` is drawn (drawn on a scratch canvas; nothing written).
 pub fn legends(fig: &Figure) -> Result<Vec<Option<LegendLayout>>> {
-    crate::output::plot::ensure_font()?;
+    crate::output::canvas::ensure_font()?;
     let (w, h) = fig.size;
     let mut scratch = vec![0u8; (w as usize) * (h as usize) * 3];
     draw(BitMapBackend::with_buffer(&mut scratch, (w, h)).into_drawing_area(), fig).with_context(|| fig.slug.clone())
@@ -655,7 +655,7 @@ pub fn legends(fig: &Figure) -> Result<Vec<Option<LegendLayout>>> {
 
 /// Draws `fig` to `dir/<slug>.png` and `dir/<slug>.svg`.
 pub fn render(fig: &Figure, dir: &Path) -> Result<[PathBuf; 2]> {
-    crate::output::plot::ensure_font()?;
+    crate::output::canvas::ensure_font()?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let png = dir.join(format!("{}.png", fig.slug));
     let svg = dir.join(format!("{}.svg", fig.slug));

@@ -3,6 +3,7 @@
 //! into atomically.
 
 pub mod animation;
+pub mod canvas;
 pub mod claim;
 pub mod columns;
 pub mod figure;

@@ -4,7 +4,7 @@
 //! pixels that did not change are transparent), which keeps a run's GIF to a few hundred kB.
 
 use super::{Body, Scene};
-use crate::output::plot::{ensure_font, FONT};
+use crate::output::canvas::{ensure_font, FONT};
 use anyhow::{anyhow, Context, Result};
 use plotters::prelude::*;
 use std::collections::HashMap;
