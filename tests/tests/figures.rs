@@ -24,16 +24,7 @@ fn the_run_plots_of_scenario_a_keep_their_legends_off_the_data() {
     for name in ["a5-closed-loop-backward-pos-1khz", "a1-follower-manoeuvres-1khz", "a8-closed-loop-tracking"] {
         let sc = tacit_tests::load(name);
         let out = scratch(name);
-        let opts = tacit_sim::RunOptions {
-            link: tacit_sim::LinkKind::InProc,
-            out: Some(out.clone()),
-            trace_every: 1000,
-            mcap: false,
-            plots: true,
-            animate: false,
-            progress: false,
-            qemu: Default::default(),
-        };
+        let opts = opts(&out);
         legends_of(name, || {
             let r = tacit_sim::run_scenario(&sc, &opts).expect("the run");
             assert!(r.summary.figures_not_drawn.is_none());
@@ -44,14 +35,10 @@ fn the_run_plots_of_scenario_a_keep_their_legends_off_the_data() {
 
 fn opts(out: &std::path::Path) -> tacit_sim::RunOptions {
     tacit_sim::RunOptions {
-        link: tacit_sim::LinkKind::InProc,
         out: Some(out.to_path_buf()),
         trace_every: 1000,
-        mcap: false,
         plots: true,
-        animate: false,
-        progress: false,
-        qemu: Default::default(),
+        ..tacit_sim::RunOptions::in_memory(tacit_sim::LinkKind::InProc)
     }
 }
 
