@@ -266,7 +266,13 @@ fuzz_target!(|data: &[u8]| {
                     rho_inf_m: i.f32(),
                     decay_per_s: i.f32(),
                     gain_mps: i.f32(),
-                    integration: if selector & 2 == 0 { Integration::Euler } else { Integration::Taylor2 },
+                    integration: match (selector >> 1) % 5 {
+                        0 => Integration::Euler,
+                        1 => Integration::Taylor2,
+                        2 => Integration::EulerPrevious,
+                        3 => Integration::EulerCompensated,
+                        _ => Integration::Exponential,
+                    },
                 }
             } else {
                 Estimator::Baseline { kp_per_s2: i.f32(), kv_per_s: i.f32() }

@@ -89,9 +89,9 @@ fn b1_as_team_toml(sc: &ManipScenario) -> String {
     };
     let est = match sc.follower.estimator {
         Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps, integration } => {
-            assert_eq!(integration, Integration::Euler);
+            let form = tacit_sim::manip_1d::team::integration_name(integration);
             format!(
-                "kind = \"ppc\"\nrho0_m = {rho0_m:?}\nrho_inf_m = {rho_inf_m:?}\ndecay_per_s = {decay_per_s:?}\ngain_mps = {gain_mps:?}\n"
+                "kind = \"ppc\"\nrho0_m = {rho0_m:?}\nrho_inf_m = {rho_inf_m:?}\ndecay_per_s = {decay_per_s:?}\ngain_mps = {gain_mps:?}\nintegration = \"{form}\"\n"
             )
         }
         Estimator::Baseline { kp_per_s2, kv_per_s } => {
@@ -136,7 +136,11 @@ fn n2_through_the_team_path_is_bit_identical_to_b1() {
     for (name, before) in
         [("b1-sinusoid-1d", 0x691b_0a22_a95f_755au64), ("b1-sinusoid-1d-baseline", 0xf730_684a_63ea_4424)]
     {
-        let b1 = load_b1(name);
+        let mut b1 = load_b1(name);
+        // The fingerprints are of B1 as it shipped then, with the Euler step (study 5 later chose Taylor2).
+        if let Estimator::Ppc { integration, .. } = &mut b1.follower.estimator {
+            *integration = Integration::Euler;
+        }
         let text = b1_as_team_toml(&b1);
         let tm = TeamScenario::parse(&text, "b1-as-team").unwrap_or_else(|e| panic!("{e}\n{text}"));
         assert_eq!(tm.robots(), 2);
@@ -534,8 +538,8 @@ fn mass_projection_is_flagged_and_counted() {
 }
 
 /// B1 as shipped moves horizontally: there a wrong mass only rescales the loop gain. Measured honestly:
-/// 1.3 M_o still keeps B1's bound, 0.7 M_o loses it, and the adaptive law, with a regressor of only
-/// the sinusoid's acceleration (≈ 0.2 m/s²), cannot fix that within the run.
+/// 1.3 and 0.7 M_o still keep B1's bound, 0.6 M_o loses it, and the adaptive law, with a regressor of
+/// only the sinusoid's acceleration (≈ 0.2 m/s²), cannot fix that within the run.
 #[test]
 fn horizontal_wrong_mass_matters_only_when_low_and_adaptation_needs_gravity() {
     let b1 = load_b1("b1-sinusoid-1d");
@@ -549,9 +553,11 @@ fn horizontal_wrong_mass_matters_only_when_low_and_adaptation_needs_gravity() {
     let adaptive = base.clone();
     base.leader.mass_adaptation = None;
     assert!(run(&base.clone().with_object_mass(1.3)).tail_max_abs_e_track_m < bound);
-    let low = run(&base.clone().with_object_mass(0.7));
-    assert!(low.tail_max_abs_e_track_m > bound, "0.7 M_o horizontally: {}", low.tail_max_abs_e_track_m);
-    let a = run(&adaptive.with_object_mass(0.7));
+    // With the Euler step (before study 5) 0.7 M_o lost it (0.0069 m); with Taylor2 it holds and 0.6 loses it.
+    assert!(run(&base.clone().with_object_mass(0.7)).tail_max_abs_e_track_m < bound);
+    let low = run(&base.clone().with_object_mass(0.6));
+    assert!(low.tail_max_abs_e_track_m > bound, "0.6 M_o horizontally: {}", low.tail_max_abs_e_track_m);
+    let a = run(&adaptive.with_object_mass(0.6));
     assert!(a.mass.final_kg < 0.8, "M̂ moved to {} without gravity", a.mass.final_kg);
     assert!(a.tail_max_abs_e_track_m > bound);
 }

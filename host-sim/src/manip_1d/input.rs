@@ -22,7 +22,7 @@ pub(crate) enum EstimatorToml {
         rho_inf_m: f32,
         decay_per_s: f32,
         gain_mps: f32,
-        /// `"euler"` (default) or `"taylor2"`.
+        /// `"euler"` (default), `"taylor2"`, `"euler-previous"`, `"euler-compensated"` or `"exponential"`.
         #[serde(default)]
         integration: Integration,
     },

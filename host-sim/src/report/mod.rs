@@ -3,6 +3,7 @@
 
 pub mod beyond;
 mod beyond_sections;
+pub mod discretisation;
 pub mod gallery;
 mod html;
 pub mod robot_study;

@@ -25,6 +25,8 @@ pub struct Grids {
     pub gain: Vec<f64>,
     /// Study 4: the robot-grade funnel over (k_f, ρ_f,∞, latency, noise).
     pub robot: super::robot_study::RobotGrid,
+    /// Study 5: B1 and one unseen setting only (CI), or the whole grid of settings.
+    pub discretisation_quick: bool,
 }
 
 impl Grids {
@@ -39,6 +41,7 @@ impl Grids {
             rho_inf: vec![0.002, 0.005, 0.01, 0.02, 0.05],
             gain: vec![0.1, 0.25, 0.5, 1.0],
             robot: super::robot_study::RobotGrid::full(),
+            discretisation_quick: false,
         }
     }
 
@@ -54,6 +57,7 @@ impl Grids {
             rho_inf: vec![0.005, 0.02],
             gain: vec![0.25, 1.0],
             robot: super::robot_study::RobotGrid::quick(),
+            discretisation_quick: true,
         }
     }
 
@@ -63,7 +67,9 @@ impl Grids {
         let bisect = 2.0 + ((RATE_HI / RATE_LO).ln() / self.rate_ratio.ln()).log2().ceil();
         let roa = 4 * self.x.len() * self.y.len() * self.theta.len();
         let b1 = self.rho_inf.len() * self.gain.len();
-        (cells * bisect) as u64 + roa as u64 + b1 as u64 + self.robot.runs()
+        // Study 5 ticks once per setting: B1 and 1 (quick) or 9 unseen ones.
+        let disc = if self.discretisation_quick { 2 } else { 10 };
+        (cells * bisect) as u64 + roa as u64 + b1 as u64 + self.robot.runs() + disc
     }
 }
 

@@ -1,6 +1,7 @@
 //! The report's section of the three studies (control rate, region of attraction, B1 estimator):
 //! their claims, appended to the table, and their tables and figures.
 
+use super::discretisation::{self, FORMS};
 use super::robot_study;
 use super::studies::{self, Grids};
 use super::thesis::ThesisRuns;
@@ -129,8 +130,14 @@ pub fn studies(runs: &ThesisRuns, grids: &Grids, claims: &mut Vec<Row>, tick: &(
     let (robot_text, robot_origin) = read(ROBOT_FILE)?;
     let (robot_base, robot_cells) = robot_study::robot_study(&robot_text, &robot_origin, &grids.robot, tick)?;
     claims.extend(rows("study 4", "study 4", robot_claims(&robot_cells)));
+    let b1 = &runs.b1.sc;
+    let settings = discretisation::settings(b1, grids.discretisation_quick);
+    let disc = discretisation::study(b1, &settings, b1.sim.duration_s, tick)?;
+    let high = discretisation::high_rate(b1, HIGH_RATE_HZ, &HIGH_RATE_FORMS, b1.sim.duration_s)?;
+    claims.extend(rows("study 5", "study 5", discretisation_claims(&disc, &high)));
     let mut prose = studies_prose(&cells, &attraction, &est, baseline);
     prose.push_str(&robot_prose(&robot_base, &robot_cells, &grids.robot));
+    prose.push_str(&discretisation_prose(&disc, &high));
     Ok(Section {
         title: "Studies".into(),
         prose,
@@ -303,6 +310,124 @@ fn studies_prose(
          {} cells; Theorem 3.1 bounds κ(p_o − p_df) by ρ, and p_dl − p_df only by ρ + (3/(c_l+1))Δp̄ (3.27), so a \
          cell can keep |e| &lt; ρ and still end above ρ_∞.</p>",
         est.len()
+    );
+    s
+}
+
+/// Study 5's high-rate check: the f32 position update at 20 kHz, per form.
+const HIGH_RATE_HZ: f64 = 20_000.0;
+const HIGH_RATE_FORMS: [tacit_controllers::manip::one_d::Integration; 3] = [
+    tacit_controllers::manip::one_d::Integration::Euler,
+    tacit_controllers::manip::one_d::Integration::EulerCompensated,
+    tacit_controllers::manip::one_d::Integration::Taylor2,
+];
+
+fn mm(x: f64) -> String {
+    format!("{:.3} mm", x * 1e3)
+}
+
+/// Study 5's claims: the default is the form closest to the continuous law; with it the estimator
+/// adds nothing measurable to the loop's sampling; the reference has converged; compensation
+/// removes the f32 drift at a high rate.
+fn discretisation_claims(cells: &[discretisation::Cell], high: &[f64]) -> Vec<Claim> {
+    use tacit_controllers::manip::one_d::Integration;
+    let names = discretisation::form_names();
+    let default = Integration::default();
+    let best = discretisation::best_form(cells);
+    let worst: Vec<String> =
+        (0..FORMS.len()).map(|k| format!("{} {}", names[k], mm(discretisation::worst_error(cells, k)))).collect();
+    let k_default = FORMS.iter().position(|f| *f == default).unwrap_or(0);
+    let excess = cells
+        .iter()
+        .map(|c| c.errors[k_default].map_or(f64::INFINITY, |e| (e.0 - c.floor) / c.floor))
+        .fold(0.0, f64::max);
+    let smallest = cells.iter().map(|c| c.errors[k_default].map_or(0.0, |e| e.0)).fold(f64::INFINITY, f64::min);
+    let reference = cells.iter().map(|c| c.reference_error).fold(0.0, f64::max);
+    vec![
+        Claim {
+            text: format!(
+                "the default form (\"{}\") has the smallest worst error of p_df against the continuous law, over B1 \
+                 and {} unseen settings",
+                discretisation::form_names()[k_default],
+                cells.len().saturating_sub(1)
+            ),
+            holds: best == default,
+            measured: format!("worst |p_df − p_df,ref|: {}", worst.join(", ")),
+        },
+        Claim {
+            text: "with the default form the f32 controllers are within 5% of the f64 loop at the same rate: the \
+                   estimator's discretisation and f32 add nothing to what sampling the loop costs"
+                .into(),
+            holds: excess <= 0.05,
+            measured: format!("largest excess over the f64 loop: {:.2}%", 100.0 * excess),
+        },
+        Claim {
+            text: "the reference has converged: at 20 kHz it is within a fifth of the default form's smallest \
+                   error of its 100 kHz self"
+                .into(),
+            holds: reference <= 0.2 * smallest,
+            measured: format!("{} against {}", mm(reference), mm(smallest)),
+        },
+        Claim {
+            text: format!(
+                "at {:.0} kHz the compensated sum removes most of the plain f32 sum's drift of p_df",
+                HIGH_RATE_HZ / 1e3
+            ),
+            holds: high.len() == 3 && high[1] < high[0] / 3.0,
+            measured: format!(
+                "Euler {}, Euler compensated {}, Taylor2 {}",
+                mm(high[0]),
+                mm(high.get(1).copied().unwrap_or(f64::NAN)),
+                mm(high.get(2).copied().unwrap_or(f64::NAN))
+            ),
+        },
+    ]
+}
+
+fn discretisation_prose(cells: &[discretisation::Cell], high: &[f64]) -> String {
+    let mut s = format!(
+        "<h3>5. The estimator's discretisation</h3><p>B1's follower runs (3.18)–(3.19) once per period. Each \
+         discrete form is run through the f32 controllers at 1 kHz and compared with the continuous law: the \
+         same closed loop in f64 at {:.0} kHz (its distance from a {:.0} kHz run bounds its own error). Each \
+         entry is max |p_df − p_df,ref| over the run; <em>f64 loop</em> is the law in f64 at 1 kHz, what \
+         sampling the loop costs with no form or rounding of the estimator's. Forms: <code>euler</code> \
+         p_df += Δt ṗ_df; <code>euler-previous</code> ė from the previous sample's ṗ_df; \
+         <code>euler-compensated</code> with a compensated sum; <code>taylor2</code> + ½Δt² p̈_df, \
+         compensated; <code>exponential</code> the exact zero-order-hold step of the linearised estimator, \
+         compensated.</p><table><tr><th>k (m/s)</th><th>ρ_∞ (m)</th><th>f (Hz)</th><th>a·T</th>\
+         <th>reference</th><th>f64 loop</th>",
+        discretisation::REFERENCE_HZ / 1e3,
+        discretisation::CHECK_HZ / 1e3
+    );
+    for n in discretisation::form_names() {
+        let _ = write!(s, "<th>{n}</th>");
+    }
+    s.push_str("</tr>");
+    for c in cells {
+        let st = &c.setting;
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td><td>{}</td>",
+            st.gain as f32,
+            st.rho_inf as f32,
+            st.frequency_hz as f32,
+            c.a_t,
+            mm(c.reference_error),
+            mm(c.floor)
+        );
+        for e in &c.errors {
+            let _ = write!(s, "<td>{}</td>", e.map_or("diverged".to_string(), |e| mm(e.0)));
+        }
+        s.push_str("</tr>");
+    }
+    let _ = write!(
+        s,
+        "</table><p>At {:.0} kHz (B1's setting), the f32 position update: Euler {}, Euler compensated {}, \
+         Taylor2 {}.</p>",
+        HIGH_RATE_HZ / 1e3,
+        mm(high.first().copied().unwrap_or(f64::NAN)),
+        mm(high.get(1).copied().unwrap_or(f64::NAN)),
+        mm(high.get(2).copied().unwrap_or(f64::NAN))
     );
     s
 }

@@ -202,10 +202,13 @@ struct FollowerState {
     /// κ = (N + r)/(1 + r c_l) (N.5): e = κ(p_o − p_df).
     kappa: f32,
     p_df: f32,
-    /// Taylor2 only: what the f32 sum p_df has not absorbed of its increments (compensated
-    /// summation), so the estimate is p_df + p_df_lo.
+    /// Compensated forms only: what the f32 sum p_df has not absorbed of its increments
+    /// (compensated summation), so the estimate is p_df + p_df_lo.
     p_df_lo: f32,
+    /// The baseline's ṗ_df state; for `EulerPrevious`, the last sample's ṗ_df.
     v_df: f32,
+    /// `v_df` holds a sample of this run (false at the start and after an outage).
+    v_valid: bool,
     started: bool,
 }
 
@@ -229,10 +232,31 @@ impl ManipFollower {
 /// ė = κ(ṗ_o − ṗ_df) uses this sample's ṗ_df. Returns (ṗ_df, p̈_df, ξ, flags; an estimator funnel
 /// exit raises `FUNNEL_EXIT_FORCE`). The thesis's (3.19) omits −ξρ̇/ρ.
 pub fn ppc_estimate(gain: f32, kappa: f32, e: f32, v_o: f32, rho: f32, rho_dot: f32) -> (f32, f32, f32, u16) {
+    let p = ppc_parts(gain, kappa, e, v_o, rho, rho_dot, None);
+    (p.v, p.a, p.xi, p.flags)
+}
+
+/// What one sample of the estimator (3.18)–(3.19) computed.
+#[derive(Clone, Copy, Debug)]
+struct PpcParts {
+    /// ṗ_df (3.18).
+    v: f32,
+    /// p̈_df, the exact derivative of (3.18) ((3.19) with its ρ̇ term).
+    a: f32,
+    xi: f32,
+    /// ξ as the derivative used it (clipped at the transform's limit).
+    xi_c: f32,
+    /// h = 2κk/(ρ(1 − ξ²)): the rate at which the linearised estimate relaxes.
+    rate: f32,
+    flags: u16,
+}
+
+/// (3.18)–(3.19); `v_prev`: take ė from the previous sample's ṗ_df instead of this one's.
+fn ppc_parts(gain: f32, kappa: f32, e: f32, v_o: f32, rho: f32, rho_dot: f32, v_prev: Option<f32>) -> PpcParts {
     let xi = e / rho;
     let t = transform(xi);
     let v = gain * t.value;
-    let e_dot = kappa * (v_o - v);
+    let e_dot = kappa * (v_o - v_prev.unwrap_or(v));
     let mut fl = 0;
     if t.exited {
         fl |= flags::FUNNEL_EXIT_FORCE;
@@ -241,8 +265,24 @@ pub fn ppc_estimate(gain: f32, kappa: f32, e: f32, v_o: f32, rho: f32, rho_dot: 
         fl |= flags::SATURATED;
     }
     let xi_c = if t.saturated { crate::ppc::XI_LIMIT.copysign(xi) } else { xi };
-    let a = gain * 2.0 / (1.0 - xi_c * xi_c) * (e_dot / rho - xi_c * rho_dot / rho);
-    (v, a, xi, fl)
+    let slope = gain * 2.0 / (1.0 - xi_c * xi_c);
+    let a = slope * (e_dot / rho - xi_c * rho_dot / rho);
+    PpcParts { v, a, xi, xi_c, rate: kappa * slope / rho, flags: fl }
+}
+
+/// The increment of p_df over one period Δt for `form` (see [`Integration`]).
+fn increment(form: Integration, dt: f32, p: &PpcParts, v_o: f32, kappa: f32, rho_dot: f32) -> f32 {
+    match form {
+        Integration::Euler | Integration::EulerPrevious | Integration::EulerCompensated => dt * p.v,
+        Integration::Taylor2 => dt * p.v + 0.5 * dt * dt * p.a,
+        Integration::Exponential => {
+            // Exact ZOH of ṗ_df' = h(w − ṗ_df), w = ṗ_o − ξρ̇/κ (the linearised (3.18)–(3.19)):
+            // Δ = Δt w − (w − ṗ_df)(1 − e^{−hΔt})/h; (1 − e^{−x})/h by expm1 keeps small hΔt exact.
+            let w = v_o - p.xi_c * rho_dot / kappa;
+            let relax = -libm::expm1f(-p.rate * dt) / p.rate;
+            dt * w - (w - p.v) * relax
+        }
+    }
 }
 
 impl Controller for ManipFollower {
@@ -289,6 +329,7 @@ impl Controller for ManipFollower {
             p_df: 0.0,
             p_df_lo: 0.0,
             v_df: 0.0,
+            v_valid: false,
             started: false,
         });
         self.tick = 0;
@@ -301,6 +342,7 @@ impl Controller for ManipFollower {
         if let Some(st) = self.active.as_mut() {
             st.started = false;
             st.v_df = 0.0;
+            st.v_valid = false;
         }
         self.tick = 0;
     }
@@ -321,34 +363,41 @@ impl Controller for ManipFollower {
             st.started = true;
         }
         let e = match st.p.estimator {
-            Estimator::Ppc { integration: Integration::Taylor2, .. } => st.kappa * ((po - st.p_df) - st.p_df_lo),
+            Estimator::Ppc { integration, .. } if integration.compensated() => st.kappa * ((po - st.p_df) - st.p_df_lo),
             _ => st.kappa * (po - st.p_df),
         };
-        let (v_df, a_df, margin, fl) = match st.p.estimator {
-            Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps, .. } => {
+        let (v_df, a_df, margin, fl, step) = match st.p.estimator {
+            Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps, integration } => {
                 let decay = libm::expf(-decay_per_s * t);
                 let rho = (rho0_m - rho_inf_m) * decay + rho_inf_m;
                 let rho_dot = -decay_per_s * (rho0_m - rho_inf_m) * decay;
-                let (v, a, xi, fl) = ppc_estimate(gain_mps, st.kappa, e, s.velocity_mps, rho, rho_dot);
-                (v, a, 1.0 - xi.abs(), fl)
+                // ė from the previous ṗ_df; at the first sample (and after an outage) there is none.
+                let prev = (integration == Integration::EulerPrevious && st.v_valid).then_some(st.v_df);
+                let p = ppc_parts(gain_mps, st.kappa, e, s.velocity_mps, rho, rho_dot, prev);
+                let step = increment(integration, st.dt, &p, s.velocity_mps, st.kappa, rho_dot);
+                (p.v, p.a, 1.0 - p.xi.abs(), p.flags, step)
             }
             Estimator::Baseline { kp_per_s2, kv_per_s } => {
                 let e_dot = st.kappa * (s.velocity_mps - st.v_df);
-                (st.v_df, kv_per_s * e_dot + kp_per_s2 * e, 1.0, 0)
+                (st.v_df, kv_per_s * e_dot + kp_per_s2 * e, 1.0, 0, 0.0)
             }
         };
         let d = (st.p_df, v_df, a_df);
         let u = impedance_law(&imp, po, s.velocity_mps, d, s.force_n);
         // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
         match st.p.estimator {
-            Estimator::Ppc { integration: Integration::Euler, .. } => st.p_df += st.dt * v_df,
-            Estimator::Ppc { integration: Integration::Taylor2, .. } => {
+            Estimator::Ppc { integration, .. } if integration.compensated() => {
                 // Kahan: the increment (≈ 3·10⁻⁴ m) loses its low bits against p_df (≈ 0.5 m) every
                 // period, a drift that κ² turns into centimetres at N ≈ 14 (docs/n-followers.md §5).
-                let y = st.dt * v_df + 0.5 * st.dt * st.dt * a_df + st.p_df_lo;
+                let y = step + st.p_df_lo;
                 let s = st.p_df + y;
                 st.p_df_lo = y - (s - st.p_df);
                 st.p_df = s;
+            }
+            Estimator::Ppc { .. } => {
+                st.p_df += step;
+                st.v_df = v_df;
+                st.v_valid = true;
             }
             Estimator::Baseline { .. } => {
                 st.v_df += st.dt * a_df;

@@ -115,19 +115,40 @@ impl SinusoidParams {
     }
 }
 
-/// How the follower advances its estimate p_df over one control period.
+/// How the follower discretises (3.18)–(3.19) over one control period: what ė uses, and how p_df
+/// advances. The report's study 5 ("the estimator's discretisation") compares every form against
+/// the continuous law and chose the default from it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Integration {
-    /// p_df ← p_df + Δt ṗ_df (B1 as shipped).
-    #[default]
+    /// p_df ← p_df + Δt ṗ_df, a plain f32 sum; ė = κ(ṗ_o − ṗ_df) with this sample's ṗ_df (B1 as
+    /// first shipped).
     Euler,
     /// p_df ← p_df + Δt ṗ_df + ½Δt² p̈_df, consistent with the p̈_df fed forward in (3.14): the Euler
     /// step leaves a per-period mismatch whose effect on the tracking error grows like κ(κ − 1)
     /// (`docs/n-followers.md` §5). The sum is compensated (the f32 rounding of each increment is
     /// carried to the next), since κ² amplifies that rounding too (§5); a team of N ≥ 3 must use it.
+    /// The default: the report's study 5 measured it closest to the continuous law of every form,
+    /// on B1 and on nine unseen settings (0.74 mm worst against Euler's 46 mm).
+    #[default]
     Taylor2,
+    /// [`Euler`](Self::Euler) with ė from the *previous* sample's ṗ_df (the other reading of (3.19)).
+    EulerPrevious,
+    /// [`Euler`](Self::Euler) with a compensated sum.
+    EulerCompensated,
+    /// The exact zero-order-hold step of the estimator linearised at this sample, compensated: with
+    /// ṗ_o held, ṗ_df relaxes towards w = ṗ_o − ξρ̇/κ at the rate h = 2κk/(ρ(1 − ξ²)), so
+    /// p_df ← p_df + Δt w − (w − ṗ_df)(1 − e^{−hΔt})/h. It is Taylor2 summed to every order of hΔt,
+    /// at one `expm1f` a tick.
+    Exponential,
+}
+
+impl Integration {
+    /// Whether the p_df sum carries its rounding (compensated summation).
+    pub const fn compensated(self) -> bool {
+        matches!(self, Integration::Taylor2 | Integration::EulerCompensated | Integration::Exponential)
+    }
 }
 
 /// The follower's estimator of the leader's desired trajectory.

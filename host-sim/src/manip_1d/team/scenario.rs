@@ -183,14 +183,18 @@ impl TeamScenario {
                 ));
             }
         }
-        if n >= 3 && matches!(f0.estimator, Estimator::Ppc { integration: Integration::Euler, .. }) {
-            return Err(invalid(
-                origin,
-                "follower[0].estimator.integration",
-                "is \"euler\": with N ≥ 3 robots the Euler step's mismatch with the fed-forward p̈_df grows like \
-                 κ(κ − 1) and breaks the tracking bound (N.8) (docs/n-followers.md §5); use \"taylor2\""
-                    .into(),
-            ));
+        if let Estimator::Ppc { integration, .. } = f0.estimator {
+            if n >= 3 && integration != Integration::Taylor2 {
+                return Err(invalid(
+                    origin,
+                    "follower[0].estimator.integration",
+                    format!(
+                        "is \"{}\": with N ≥ 3 robots only \"taylor2\" is shown to hold the tracking bound (N.8): the \
+                         Euler step's mismatch with the fed-forward p̈_df grows like κ(κ − 1) (docs/n-followers.md §5)",
+                        integration_name(integration)
+                    ),
+                ));
+            }
         }
         if (share - 1.0).abs() > 1e-6 {
             return Err(invalid(
@@ -349,4 +353,15 @@ pub(crate) fn rho_of(e: &Estimator, t: f64) -> Option<f64> {
 /// True for a file that declares `kind = "manipulator-1d-team"`.
 pub fn is_team_file(path: &Path) -> bool {
     crate::arms::file_kind(path).is_some_and(|k| k == KIND)
+}
+
+/// The TOML name of an integration form.
+pub fn integration_name(i: Integration) -> &'static str {
+    match i {
+        Integration::Euler => "euler",
+        Integration::Taylor2 => "taylor2",
+        Integration::EulerPrevious => "euler-previous",
+        Integration::EulerCompensated => "euler-compensated",
+        Integration::Exponential => "exponential",
+    }
 }
