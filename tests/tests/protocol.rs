@@ -366,14 +366,21 @@ fn coordinate_follower() -> Subject<ManipFollower> {
     let load = |n: &str| tacit_sim::manip_1d::pair::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
     let ppc = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("b1-sinusoid-1d").follower };
     let baseline = Configure { params: load("b1-sinusoid-1d-baseline").follower, ..ppc };
-    let mut taylor = ppc;
-    if let Estimator::Ppc { integration, .. } = &mut taylor.params.estimator {
-        *integration = Integration::Taylor2;
+    // Every discrete form of the estimator, each a layout of its own (B1 ships the default, Taylor2).
+    let forms =
+        [Integration::Euler, Integration::EulerPrevious, Integration::EulerCompensated, Integration::Exponential];
+    let mut cfgs = vec![ppc, baseline];
+    for form in forms {
+        let mut c = ppc;
+        if let Estimator::Ppc { integration, .. } = &mut c.params.estimator {
+            *integration = form;
+        }
+        cfgs.push(c);
     }
     let mut bad = ppc;
     bad.params.impedance.damping_per_s = -1.0;
     let (sensors, nan) = coordinate_sensors();
-    Subject { ctrl: ManipFollower::new, cfgs: vec![ppc, baseline, taylor], bad, sensors, nan, extra: vec![] }
+    Subject { ctrl: ManipFollower::new, cfgs, bad, sensors, nan, extra: vec![] }
 }
 
 fn arm_sensors<const R: usize, const N: usize>() -> (Vec<arms::ArmSensors<R, N>>, arms::ArmSensors<R, N>) {

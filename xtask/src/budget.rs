@@ -36,39 +36,60 @@ struct Spec {
     rate_hz: Option<f64>,
     /// Which images' numbers this run reports (each log is named after its image), with the law's name.
     report: &'static [(&'static str, &'static str)],
+    /// B1's follower with another discrete form of its estimator (`integration`), run this many
+    /// seconds: the instruction cost of each form of study 5.
+    form: Option<(&'static str, f64)>,
 }
 
-const SPECS: [Spec; 7] = [
+/// B1 with one discrete form of (3.18)–(3.19), for its row.
+const fn b1_form(integration: &'static str, report: &'static [(&'static str, &'static str)]) -> Spec {
+    Spec { scenario: "b1-sinusoid-1d", rate_hz: None, report, form: Some((integration, 10.0)) }
+}
+
+const SPECS: [Spec; 11] = [
     Spec {
         scenario: "a1-follower-manoeuvres-1khz",
         rate_hz: None,
         report: &[("follower", "follower (A1-1khz)"), ("leader", "scripted leader (A1-1khz)")],
+        form: None,
     },
     Spec {
         scenario: "a5-closed-loop-backward-pos-1khz",
         rate_hz: None,
         report: &[("follower", "follower (A5-1khz)"), ("leader", "closed-loop leader (A5-1khz)")],
+        form: None,
     },
     Spec {
         scenario: "a8-closed-loop-tracking",
         rate_hz: None,
         report: &[("leader", "closed-loop leader, path tracking (A8-1khz)")],
+        form: None,
     },
     // The open-loop leader's arithmetic does not depend on the rate; 1 kHz keeps the run short.
     Spec {
         scenario: "a2-open-loop-forward",
         rate_hz: Some(1000.0),
         report: &[("leader", "open-loop leader (A2 at 1 kHz)")],
+        form: None,
     },
     Spec {
         scenario: "b1-sinusoid-1d",
         rate_hz: None,
-        report: &[("manip-follower", "B1 follower, PPC estimator"), ("manip-leader", "B1 leader (impedance)")],
+        report: &[
+            ("manip-follower", "B1 follower, PPC estimator (taylor2, the default)"),
+            ("manip-leader", "B1 leader (impedance)"),
+        ],
+        form: None,
     },
+    b1_form("euler", &[("manip-follower", "B1 follower, euler (10 s)")]),
+    b1_form("euler-previous", &[("manip-follower", "B1 follower, euler-previous (10 s)")]),
+    b1_form("euler-compensated", &[("manip-follower", "B1 follower, euler-compensated (10 s)")]),
+    b1_form("exponential", &[("manip-follower", "B1 follower, exponential (10 s)")]),
     Spec {
         scenario: "b5-unknown-mass-1d",
         rate_hz: None,
         report: &[("manip-leader", "B5 leader, impedance + adaptive mass")],
+        form: None,
     },
     Spec {
         scenario: "b2-planar-transport",
@@ -77,6 +98,7 @@ const SPECS: [Spec; 7] = [
             ("arm-follower", "B2 follower, 6-joint arm, PPC estimator ×3"),
             ("arm-leader", "B2 leader, 6-joint arm, waypoints"),
         ],
+        form: None,
     },
 ];
 
@@ -130,7 +152,15 @@ fn scenario_file(spec: &Spec, dir: &Path) -> Result<PathBuf> {
         let line = text.lines().find(|l| l.starts_with("control_rate_hz")).ok_or("no control_rate_hz")?.to_string();
         text = text.replace(&line, &format!("control_rate_hz = {rate:.1}"));
     }
-    let p = dir.join(format!("{}.toml", spec.scenario));
+    let mut name = spec.scenario.to_string();
+    if let Some((integration, seconds)) = spec.form {
+        let gain = text.lines().find(|l| l.starts_with("gain_mps")).ok_or("no gain_mps")?.to_string();
+        text = text.replace(&gain, &format!("{gain}\nintegration = \"{integration}\""));
+        let duration = text.lines().find(|l| l.starts_with("duration_s")).ok_or("no duration_s")?.to_string();
+        text = text.replace(&duration, &format!("duration_s = {seconds:.1}"));
+        name = format!("{name}-{integration}");
+    }
+    let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
     Ok(p)
 }
@@ -154,7 +184,7 @@ pub(crate) fn run() -> Result {
     let mut stack: BTreeMap<&str, u64> = BTreeMap::new();
     for spec in &SPECS {
         let file = scenario_file(spec, &work)?;
-        let out = work.join(spec.scenario);
+        let out = work.join(file.file_stem().ok_or("no scenario name")?);
         let mut c = Command::new(&tacit);
         c.arg("run")
             .arg(&file)

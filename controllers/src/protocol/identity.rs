@@ -56,7 +56,7 @@ pub mod schema {
     /// Scenario B, one coordinate, leader.
     pub const COORDINATE_LEADER: u32 = 0x91B0_0B6E;
     /// Scenario B, one coordinate, follower.
-    pub const COORDINATE_FOLLOWER: u32 = 0xDF68_DE17;
+    pub const COORDINATE_FOLLOWER: u32 = 0xD275_D7B3;
     /// Scenario B2 (3-DOF task, 6 joints) leader.
     pub const PLANAR_LEADER: u32 = 0x6216_4BEA;
     /// Scenario B2 follower.
