@@ -243,7 +243,7 @@ fn defmt_lines(image: &std::path::Path, log: &[u8]) -> String {
 }
 
 /// Reads `n` reply frames from the UART and returns the commands among them.
-fn read_replies(st: &mut std::net::TcpStream, n: usize) -> Vec<Command> {
+fn read_replies(st: &mut std::os::unix::net::UnixStream, n: usize) -> Vec<Command> {
     let mut got = Vec::new();
     let mut buf = [0u8; 256];
     while got.iter().filter(|&&b| b == 0).count() < n {

@@ -138,6 +138,8 @@ pub struct Framed<C, T> {
     tap: Option<Tap>,
     rejections: u32,
     identity: Option<Identity>,
+    /// The `Tick` for the next [`RobotLink::receive`] went out with the last sensor frame.
+    tick_sent: bool,
     _c: PhantomData<fn() -> C>,
 }
 
@@ -170,6 +172,7 @@ impl<C, T> Framed<C, T> {
             tap: None,
             rejections: 0,
             identity: None,
+            tick_sent: false,
             _c: PhantomData,
         }
     }
@@ -255,23 +258,44 @@ where
         Ok(found)
     }
 
-    /// Encodes and writes one frame; `damage` may alter its bytes on the way (a faulty wire).
+    /// Encodes and writes one frame; `damage` may alter its bytes on the way (a faulty wire). With
+    /// `tick`, a lone delimiter and the `Tick` frame follow it in the same write.
     fn send_msg(&mut self, msg: &ToRobot<C::Params, C::Sensors>, damage: bool) -> Result<(), LinkError> {
+        self.send_frames(msg, damage, false)
+    }
+
+    fn send_frames(&mut self, msg: &ToRobot<C::Params, C::Sensors>, damage: bool, tick: bool) -> Result<(), LinkError> {
         let robot = self.robot;
-        let n = self.encoder.encode(self.seq, msg, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })?;
+        let mut n = self.encoder.encode(self.seq, msg, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })?;
         let io_err = |e: T::Error| LinkError::Io { robot, detail: format!("{e:?}") };
-        match self.wire.as_mut().filter(|_| damage) {
-            Some(w) => {
-                self.damaged.clear();
-                self.damaged.extend_from_slice(&self.out[..n]);
+        let wire = self.wire.as_mut().filter(|_| damage);
+        if wire.is_some() || tick {
+            // One buffer, so that the frame (as the wire altered it) and the tick leave in one write.
+            self.damaged.clear();
+            self.damaged.extend_from_slice(&self.out[..n]);
+            if let Some(w) = wire {
                 w(&mut self.damaged);
-                self.io.write_all(&self.damaged).map_err(io_err)?;
             }
-            None => self.io.write_all(&self.out[..n]).map_err(io_err)?,
+            if tick {
+                self.damaged.push(0);
+                n = self.encode_tick(self.seq.wrapping_add(1))?;
+                self.damaged.extend_from_slice(&self.out[..n]);
+            }
+            self.io.write_all(&self.damaged).map_err(io_err)?;
+        } else {
+            self.io.write_all(&self.out[..n]).map_err(io_err)?;
         }
         self.io.flush().map_err(io_err)?;
-        self.seq = self.seq.wrapping_add(1);
+        self.seq = self.seq.wrapping_add(if tick { 2 } else { 1 });
+        self.tick_sent = tick;
         Ok(())
+    }
+
+    /// The `Tick` frame numbered `seq`, encoded into `out`; its length.
+    fn encode_tick(&mut self, seq: u32) -> Result<usize, LinkError> {
+        let robot = self.robot;
+        let tick = ToRobot::<C::Params, C::Sensors>::Tick;
+        self.encoder.encode(seq, &tick, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })
     }
 
     /// Damages every sensor frame's bytes with `wire` before they are written (fault injection).
@@ -352,22 +376,32 @@ where
         }
     }
 
+    /// Sends the sensor frame and, in the same write, the `Tick` that [`RobotLink::receive`] then
+    /// waits on: the robot sees the bytes it would see if the tick were written by `receive` (the
+    /// frame, a lone delimiter, the tick), but every robot of a tick can run its period while the
+    /// host waits for the first reply, and each tick costs one write instead of two. So a lockstep
+    /// host must `receive` after each `send`, as the simulators do.
     fn send(&mut self, sensors: &C::Sensors) -> Result<(), LinkError> {
-        self.send_msg(&ToRobot::Sensors(*sensors), true)
+        debug_assert!(!self.tick_sent, "{}: send twice without a receive", self.robot);
+        self.send_frames(&ToRobot::Sensors(*sensors), true, true)
     }
 
     fn receive(&mut self) -> Result<C::Command, LinkError> {
-        // A lone delimiter first: whatever a damaged frame left unterminated ends here, and the
-        // tick itself always arrives whole.
-        let robot = self.robot;
-        self.out[0] = 0;
-        let n = self.encoder.encode(self.seq, &ToRobot::<C::Params, C::Sensors>::Tick, &mut self.out[1..]);
-        let n = n.map_err(|_| LinkError::Encode { robot })?;
-        let io_err = |e: T::Error| LinkError::Io { robot, detail: format!("{e:?}") };
-        // One write: on a socket the delimiter and the tick travel together.
-        self.io.write_all(&self.out[..n + 1]).map_err(io_err)?;
-        self.io.flush().map_err(io_err)?;
-        self.seq = self.seq.wrapping_add(1);
+        if !std::mem::take(&mut self.tick_sent) {
+            // No sensor frame this tick (a fault dropped it): the tick alone, after a lone
+            // delimiter: whatever a damaged frame left unterminated ends there, and the tick itself
+            // always arrives whole.
+            let robot = self.robot;
+            let n = self.encode_tick(self.seq)?;
+            self.damaged.clear();
+            self.damaged.push(0);
+            self.damaged.extend_from_slice(&self.out[..n]);
+            let io_err = |e: T::Error| LinkError::Io { robot, detail: format!("{e:?}") };
+            // One write: on a socket the delimiter and the tick travel together.
+            self.io.write_all(&self.damaged).map_err(io_err)?;
+            self.io.flush().map_err(io_err)?;
+            self.seq = self.seq.wrapping_add(1);
+        }
         self.recv_command("Tick")
     }
 }

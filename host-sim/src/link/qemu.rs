@@ -1,6 +1,7 @@
 //! `--link qemu`: each robot is its firmware image in its own `qemu-system-arm` (mps2-an386),
-//! its UART0 connected to the simulator through a TCP chardev on 127.0.0.1. Semihosting stays free
-//! for the firmware's log. The simulator runs the same lockstep tick as over the other links.
+//! its UART0 connected to the simulator through a Unix-domain socket chardev (a socket file in the
+//! temporary directory, removed once QEMU has connected). Semihosting stays free for the firmware's
+//! log. The simulator runs the same lockstep tick as over the other links.
 //!
 //! No QEMU outlives the simulator:
 //! - a QEMU is killed when its link is dropped (on success and on every error path);
@@ -19,7 +20,7 @@
 use crate::link::{Framed, LinkError};
 use embedded_io_adapters::std::FromStd;
 use std::io::Read as _;
-use std::net::{TcpListener, TcpStream};
+use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicI32, Ordering};
@@ -43,6 +44,11 @@ pub struct QemuOptions {
     pub log_name: Option<String>,
     /// How long to wait for QEMU to connect, and for any one reply.
     pub timeout: Duration,
+    /// Pin each QEMU (all its threads) to one CPU, the robots taking the allowed CPUs in turn (on
+    /// Linux, with at least two allowed). QEMU's UART passes a byte at a time, each a hand-over
+    /// between its I/O thread and its vCPU thread; on one CPU that is a plain switch, across two a
+    /// cross-CPU wake-up, which on this machine made a lockstep tick about twice as slow.
+    pub pin_cpus: bool,
 }
 
 impl Default for QemuOptions {
@@ -54,6 +60,7 @@ impl Default for QemuOptions {
             log_dir: None,
             log_name: None,
             timeout: Duration::from_secs(20),
+            pin_cpus: true,
         }
     }
 }
@@ -145,18 +152,49 @@ fn install_interrupt_handler() {
     });
 }
 
-/// Makes `cmd`'s process die with this one and keeps it out of the terminal's signals.
-fn tie_to_parent(cmd: &mut Command) {
+/// The next QEMU's CPU, when QEMUs are pinned: the allowed CPUs in turn, over every QEMU this
+/// process starts. `None` with fewer than two allowed (nothing to choose) or off Linux.
+#[cfg(target_os = "linux")]
+fn next_cpu() -> Option<libc::cpu_set_t> {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    // SAFETY: a zeroed cpu_set_t is an empty set; sched_getaffinity fills at most its size; the
+    // CPU_* helpers only touch the set passed to them, with indices below CPU_SETSIZE.
+    unsafe {
+        let mut allowed: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut allowed) != 0 {
+            return None;
+        }
+        let cpus: Vec<usize> = (0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &allowed)).collect();
+        if cpus.len() < 2 {
+            return None;
+        }
+        let cpu = cpus[NEXT.fetch_add(1, Ordering::Relaxed) % cpus.len()];
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        Some(set)
+    }
+}
+
+/// Makes `cmd`'s process die with this one and keeps it out of the terminal's signals; with `pin`,
+/// runs it on one CPU ([`QemuOptions::pin_cpus`]).
+fn tie_to_parent(cmd: &mut Command, pin: bool) {
     use std::os::unix::process::CommandExt;
     // Its own process group: a terminal's Ctrl-C reaches tacit only, which stops QEMU itself.
     cmd.process_group(0);
+    #[cfg(not(target_os = "linux"))]
+    let _ = pin;
     #[cfg(target_os = "linux")]
     {
         let parent = std::process::id() as libc::pid_t;
+        let cpu = if pin { next_cpu() } else { None };
         // SAFETY: the closure runs in the forked child before exec and only makes async-signal-safe
-        // calls (prctl, getppid), allocating nothing.
+        // calls (prctl, getppid, sched_setaffinity), allocating nothing.
         unsafe {
             cmd.pre_exec(move || {
+                if let Some(set) = &cpu {
+                    // Best effort: a refused pinning leaves QEMU where the scheduler puts it.
+                    let _ = libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), set);
+                }
                 // SIGKILL when the thread that forked us ends (with its process, on SIGKILL too).
                 if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong, 0, 0, 0) != 0 {
                     return Err(std::io::Error::last_os_error());
@@ -296,7 +334,7 @@ impl embedded_io::Error for QemuIoError {
 
 /// A robot's UART as a byte stream, with the QEMU that owns it.
 pub struct QemuTransport {
-    io: FromStd<TcpStream>,
+    io: FromStd<UnixStream>,
     process: QemuProcess,
     timeout: Duration,
 }
@@ -308,8 +346,8 @@ impl std::fmt::Debug for QemuTransport {
 }
 
 impl QemuTransport {
-    /// The raw TCP stream to the robot's UART (tests use it to send bad bytes).
-    pub fn stream(&mut self) -> &mut TcpStream {
+    /// The raw stream to the robot's UART (tests use it to send bad bytes).
+    pub fn stream(&mut self) -> &mut UnixStream {
         self.io.inner_mut()
     }
 
@@ -388,6 +426,40 @@ fn discard_empty_log(log: Option<&Path>) {
     }
 }
 
+/// The listening end of a robot's UART: a Unix-domain socket, non-blocking, whose file is removed
+/// when this is dropped (once QEMU has connected, or on failure). A Unix socket rather than TCP on
+/// 127.0.0.1: QEMU's UART model passes one byte per write, and a byte costs less on it.
+struct SocketFile {
+    listener: UnixListener,
+    path: PathBuf,
+}
+
+impl SocketFile {
+    fn new(robot: &str) -> std::io::Result<SocketFile> {
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        // Short: a socket's path is limited to 107 bytes. `robot` is an image name (letters, '-').
+        let name = format!("tacit-{}-{n}-{robot}.sock", std::process::id());
+        let path = std::env::temp_dir().join(name);
+        let _ = std::fs::remove_file(&path);
+        let listener = UnixListener::bind(&path)?;
+        let socket = SocketFile { listener, path };
+        socket.listener.set_nonblocking(true)?;
+        Ok(socket)
+    }
+
+    /// QEMU's `-chardev` for it. A `,` in the path would end the option; QEMU doubles it to escape.
+    fn chardev(&self) -> String {
+        format!("socket,id=u0,path={},server=off", self.path.display().to_string().replace(',', ",,"))
+    }
+}
+
+impl Drop for SocketFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
 /// Boots `robot`'s image in QEMU and connects to its UART. On failure it leaves no empty log (nor a
 /// log directory it made and left empty) behind.
 pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, LinkError> {
@@ -408,13 +480,12 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
     let image = image_path(opts, robot)?;
     let err = |detail: String| LinkError::Qemu { robot, detail };
     install_interrupt_handler();
-    let listener = TcpListener::bind("127.0.0.1:0").map_err(|e| err(format!("cannot listen on 127.0.0.1: {e}")))?;
-    let port = listener.local_addr().map_err(|e| err(e.to_string()))?.port();
+    let socket = SocketFile::new(robot).map_err(|e| err(format!("cannot listen on a Unix socket: {e}")))?;
     let mut cmd = Command::new(&opts.qemu);
     cmd.args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-display", "none", "-monitor", "none"])
         .args(["-semihosting-config", "enable=on,target=native"])
         .arg("-chardev")
-        .arg(format!("socket,id=u0,host=127.0.0.1,port={port},server=off,nodelay=on"))
+        .arg(socket.chardev())
         .args(["-serial", "chardev:u0", "-kernel"])
         .arg(&image)
         .stdin(Stdio::null())
@@ -422,7 +493,7 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
     if let Some(n) = opts.icount_shift {
         cmd.arg("-icount").arg(format!("shift={n},align=off,sleep=off"));
     }
-    tie_to_parent(&mut cmd);
+    tie_to_parent(&mut cmd, opts.pin_cpus);
     match &opts.log_dir {
         Some(dir) => {
             std::fs::create_dir_all(dir).map_err(|e| err(format!("cannot create {}: {e}", dir.display())))?;
@@ -448,10 +519,9 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
     register(child.id());
     let stderr = Stderr::collect(&mut child);
     let mut process = QemuProcess { child, robot, stderr, log: log.clone() };
-    listener.set_nonblocking(true).map_err(|e| err(e.to_string()))?;
     let start = Instant::now();
     let stream = loop {
-        match listener.accept() {
+        match socket.listener.accept() {
             Ok((s, _)) => break s,
             Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
                 if let Ok(Some(_)) = process.child.try_wait() {
@@ -466,8 +536,8 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
             Err(e) => return Err(err(format!("accept failed: {e}"))),
         }
     };
+    drop(socket);
     stream.set_nonblocking(false).map_err(|e| err(e.to_string()))?;
-    stream.set_nodelay(true).map_err(|e| err(e.to_string()))?;
     stream.set_read_timeout(Some(opts.timeout)).map_err(|e| err(e.to_string()))?;
     Ok(QemuTransport { io: FromStd::new(stream), process, timeout: opts.timeout })
 }
