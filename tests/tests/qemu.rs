@@ -28,14 +28,9 @@ fn options(log_dir: Option<PathBuf>) -> QemuOptions {
     o
 }
 
-fn shortened(name: &str, seconds: f64) -> Scenario {
-    let mut sc = load(name);
-    sc.sim.duration_s = seconds;
-    sc
-}
-
 /// Runs `sc` over QEMU and over `bytes` side by side: identical records every tick, and identical
-/// reply bytes from the firmware and from the host's endpoint.
+/// reply bytes from the firmware and from the host's endpoint. The callers run whole scenarios
+/// (A5-1khz and A8 40,000 ticks, A1-1khz 25,000).
 fn pil_matches_bytes(sc: &Scenario) {
     let opts = options(None);
     let (ql, qf, bl, bf) = (Tap::default(), Tap::default(), Tap::default(), Tap::default());
@@ -70,19 +65,19 @@ fn pil_matches_bytes(sc: &Scenario) {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_closed_loop_is_bit_exact_with_the_host() {
-    pil_matches_bytes(&shortened("a5-closed-loop-backward-pos-1khz", 5.0));
+    pil_matches_bytes(&load("a5-closed-loop-backward-pos-1khz"));
 }
 
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_tracking_is_bit_exact_with_the_host() {
-    pil_matches_bytes(&shortened("a8-closed-loop-tracking", 5.0));
+    pil_matches_bytes(&load("a8-closed-loop-tracking"));
 }
 
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_follower_only_is_bit_exact_with_the_host() {
-    pil_matches_bytes(&shortened("a1-follower-manoeuvres-1khz", 5.0));
+    pil_matches_bytes(&load("a1-follower-manoeuvres-1khz"));
 }
 
 fn enc<M: serde::Serialize>(seq: u32, m: &M) -> Vec<u8> {
