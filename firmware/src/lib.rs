@@ -111,16 +111,7 @@ where
     if cfg!(feature = "bench") {
         hprintln!("C {}", overhead);
     }
-    core.run_lockstep(uart::IrqRx::new(uart))
-}
-
-/// Every interrupt without a handler of its own: UART0's receive interrupt (external interrupt 0)
-/// feeds the lockstep images' [`uart::IrqRx`]; the timer-driven images bind it through RTIC instead.
-#[exception]
-unsafe fn DefaultHandler(irqn: i16) {
-    if irqn == 0 {
-        uart::on_uart0_rx();
-    }
+    core.run_lockstep(uart)
 }
 
 /// The timer-driven image of one role: an RTIC 2 app with two hardware tasks over the same core.

@@ -5,7 +5,6 @@
 
 use core::convert::Infallible;
 use core::ptr::{read_volatile, write_volatile};
-use core::sync::atomic::{AtomicU32, AtomicU8, Ordering};
 
 /// UART0's base address on mps2-an386.
 pub const UART0_BASE: usize = 0x4000_4000;
@@ -155,109 +154,5 @@ impl embedded_io::Write for Uart {
     fn flush(&mut self) -> Result<(), Infallible> {
         while self.read_reg(STATE) & STATE_TX_FULL != 0 {}
         Ok(())
-    }
-}
-
-/// Bytes the receive interrupt took from UART0 and [`IrqRx`] has not yet read: a single-producer
-/// (the handler), single-consumer (the main loop) ring. The handler runs only while [`IrqRx::read`]
-/// waits, so it never preempts a frame's work.
-struct Ring {
-    buf: [AtomicU8; RING],
-    /// Bytes written by the handler (wrapping).
-    head: AtomicU32,
-    /// Bytes taken by the main loop (wrapping).
-    tail: AtomicU32,
-    /// Bytes the handler found no room for.
-    lost: AtomicU32,
-}
-
-const RING: usize = 64;
-
-static RX: Ring = Ring {
-    buf: [const { AtomicU8::new(0) }; RING],
-    head: AtomicU32::new(0),
-    tail: AtomicU32::new(0),
-    lost: AtomicU32::new(0),
-};
-
-/// UART0's receive interrupt for the lockstep images (through `DefaultHandler`): two register
-/// accesses per byte, where polling took six. The latch is cleared before `DATA` is read: reading
-/// `DATA` lets QEMU deliver the next byte, whose latch must not be cleared unseen.
-pub fn on_uart0_rx() {
-    let reg = |off: usize| (UART0_BASE + off) as *mut u32;
-    // SAFETY: UART0's INTSTATUS and DATA registers; only this handler reads DATA while `IrqRx` is
-    // in use (the lockstep image's only reader).
-    let b = unsafe {
-        write_volatile(reg(INTSTATUS), INT_RX);
-        read_volatile(reg(DATA)) as u8
-    };
-    let head = RX.head.load(Ordering::Relaxed);
-    if head.wrapping_sub(RX.tail.load(Ordering::Acquire)) as usize >= RING {
-        RX.lost.fetch_add(1, Ordering::Relaxed);
-        return;
-    }
-    RX.buf[head as usize % RING].store(b, Ordering::Relaxed);
-    RX.head.store(head.wrapping_add(1), Ordering::Release);
-}
-
-/// The lockstep images' link: bytes from UART0's receive interrupt ([`on_uart0_rx`]), which is taken
-/// only while a read waits, so a frame's work is never interrupted; bytes out through [`Uart`].
-#[derive(Debug)]
-pub struct IrqRx {
-    uart: Uart,
-}
-
-impl IrqRx {
-    /// Takes over `uart`'s receive side. Interrupts stay masked (PRIMASK) outside [`IrqRx::read`].
-    pub fn new(uart: Uart) -> Self {
-        IrqRx { uart }
-    }
-
-    /// Bytes lost because the ring was full (none while the main loop keeps up).
-    pub fn lost(&self) -> u32 {
-        RX.lost.load(Ordering::Relaxed)
-    }
-}
-
-impl embedded_io::ErrorType for IrqRx {
-    type Error = Infallible;
-}
-
-impl embedded_io::Read for IrqRx {
-    /// Blocks (asleep) until a byte has arrived, then takes what the ring holds, up to `buf`'s length.
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
-        if buf.is_empty() {
-            return Ok(0);
-        }
-        loop {
-            let tail = RX.tail.load(Ordering::Relaxed);
-            let ready = RX.head.load(Ordering::Acquire).wrapping_sub(tail) as usize;
-            if ready > 0 {
-                let n = ready.min(buf.len());
-                for (i, slot) in buf.iter_mut().take(n).enumerate() {
-                    *slot = RX.buf[tail.wrapping_add(i as u32) as usize % RING].load(Ordering::Relaxed);
-                }
-                RX.tail.store(tail.wrapping_add(n as u32), Ordering::Release);
-                return Ok(n);
-            }
-            // Masked, `wfi` returns once the receive interrupt is pending; unmasking then takes it
-            // (the `isb` makes sure it is taken before the mask is set again).
-            cortex_m::asm::wfi();
-            // SAFETY: the only handler that can run here is `on_uart0_rx` (and the watchdog's NMI,
-            // which runs regardless); neither touches state this loop holds.
-            unsafe { cortex_m::interrupt::enable() };
-            cortex_m::asm::isb();
-            cortex_m::interrupt::disable();
-        }
-    }
-}
-
-impl embedded_io::Write for IrqRx {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
-        embedded_io::Write::write(&mut self.uart, buf)
-    }
-
-    fn flush(&mut self) -> Result<(), Infallible> {
-        embedded_io::Write::flush(&mut self.uart)
     }
 }
