@@ -18,7 +18,16 @@ use tacit_tests::{first_difference, load};
 
 fn options(log_dir: Option<PathBuf>) -> QemuOptions {
     let o = QemuOptions { log_dir, ..Default::default() };
-    for img in ["leader", "follower", "manip-leader", "manip-follower", "arm-leader", "arm-follower"] {
+    for img in [
+        "leader",
+        "follower",
+        "manip-leader",
+        "manip-follower",
+        "arm-leader",
+        "arm-follower",
+        "arm6-leader",
+        "arm6-follower",
+    ] {
         assert!(
             o.images.join(img).is_file(),
             "firmware image {} missing: build it with `cargo xtask firmware`",
@@ -492,19 +501,19 @@ fn pil_team_b4_b5_are_bit_exact_with_the_host() {
     }
 }
 
-/// Scenario B2 on the `arm-leader`/`arm-follower` images (each computing its own arm dynamics from
-/// the DH table in its Configure frame): every command bit-identical to `bytes`, tick by tick.
-#[test]
-#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
-fn pil_b2_is_bit_exact_with_the_host() {
-    use tacit_sim::arms::{ArmRecord, ArmSim, PlanarScenario};
-    let p = tacit_sim::default_scenario_dir().join("manipulator/b2-planar-transport.toml");
-    let mut sc = PlanarScenario::load(&p).unwrap();
-    sc.sim.duration_s = 3.0;
+/// Runs an arm scenario over QEMU and over `bytes` side by side for `seconds`: every record (the
+/// object's pose, both wrist wrenches, both commands and status words) bit-identical, tick by tick.
+/// Returns the number of ticks compared.
+fn pil_arms_match_bytes<const R: usize, const N: usize>(
+    mut sc: tacit_sim::arms::ArmScenario<R, N>,
+    seconds: f64,
+) -> u64 {
+    use tacit_sim::arms::{ArmRecord, ArmSim};
+    sc.sim.duration_s = seconds;
     let opts = options(None);
     let mut on_chip = ArmSim::new_qemu(&sc, &opts).unwrap();
     let mut on_host = ArmSim::new(&sc, tacit_sim::LinkKind::Bytes).unwrap();
-    let bits = |r: &ArmRecord<3, 6>| {
+    let bits = |r: &ArmRecord<R, N>| {
         let mut v: Vec<u64> =
             r.pose.iter().chain(r.wrench[0].iter()).chain(r.wrench[1].iter()).map(|x| x.to_bits()).collect();
         for c in [&r.cmd_l, &r.cmd_f] {
@@ -524,7 +533,29 @@ fn pil_b2_is_bit_exact_with_the_host() {
             _ => panic!("runs of different length"),
         }
     }
-    assert_eq!(ticks, 3000);
+    ticks
+}
+
+/// Scenario B2 on the `arm-leader`/`arm-follower` images (each computing its own arm dynamics from
+/// the DH table in its Configure frame): every command bit-identical to `bytes`, tick by tick.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_b2_is_bit_exact_with_the_host() {
+    let p = tacit_sim::default_scenario_dir().join("manipulator/b2-planar-transport.toml");
+    let sc = tacit_sim::arms::PlanarScenario::load(&p).unwrap();
+    assert_eq!(pil_arms_match_bytes(sc, 3.0), 3000);
+}
+
+/// Scenario B3 on the `arm6-leader`/`arm6-follower` images (9 joints, 6 task coordinates, each image
+/// computing its own spatial arm dynamics from its Configure frame's DH table) for its first 2.5 s,
+/// the lift under way: every command bit-identical to `bytes`, tick by tick.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_b3_is_bit_exact_with_the_host() {
+    let p = tacit_sim::default_scenario_dir().join("manipulator/b3-spatial-transport.toml");
+    let sc = tacit_sim::arms::SpatialScenario::load(&p).unwrap();
+    assert_eq!(sc.sim.control_rate_hz, 1000.0);
+    assert_eq!(pil_arms_match_bytes(sc, 2.5), 2500);
 }
 
 /// Corrupted UART bytes at 10⁻³ per byte on both robots' sensor frames, A5-1khz in full over QEMU:

@@ -1,6 +1,6 @@
 //! The QEMU processes behind `--link qemu`, and what the user is told when they fail: the emulators
 //! die with `tacit` (on SIGINT, SIGTERM, SIGHUP and even SIGKILL), QEMU's own reason reaches the
-//! error, a failed start leaves no log behind, and B3 (which has no firmware image) says so.
+//! error, a failed start leaves no log behind, and a missing B3 image is named.
 //!
 //! The signal tests run the `tacit` binary itself: they build it once (`cargo build --release -p
 //! tacit-sim --bin tacit`, into this test's own target directory) unless `$TACIT_BIN` names one.
@@ -323,15 +323,19 @@ fn an_emulator_that_exits_at_once_leaves_no_log() {
     assert!(!log_left, "a failed start left follower.log behind");
 }
 
-/// B3 (spatial, 9 joints) has no firmware image: `--link qemu` says so plainly and names the links
-/// it runs on, instead of advising a build that cannot produce one.
+/// B3 (spatial, 9 joints) runs on its own images, `arm6-leader` and `arm6-follower`: with an image
+/// folder that lacks them, `--link qemu` names the missing one and says how to build it, before any
+/// emulator starts.
 #[test]
-fn b3_over_qemu_says_there_is_no_image() {
+fn b3_over_qemu_without_its_images_names_them() {
     use tacit_sim::arms::{ArmSim, SpatialScenario};
     let p = tacit_sim::default_scenario_dir().join("manipulator/b3-spatial-transport.toml");
     let sc = SpatialScenario::load(&p).unwrap();
-    let e = ArmSim::new_qemu(&sc, &QemuOptions::default()).err().expect("B3 ran over QEMU").to_string();
-    assert!(e.contains("no firmware image"), "{e}");
-    assert!(e.contains("--link inproc") && e.contains("--link bytes"), "{e}");
-    assert!(!e.contains("cargo xtask firmware"), "advises building images that do not exist: {e}");
+    let dir = temp_dir("b3-no-images");
+    std::fs::create_dir_all(&dir).unwrap();
+    let opts = QemuOptions { images: dir.clone(), ..Default::default() };
+    let e = ArmSim::new_qemu(&sc, &opts).err().expect("B3 ran without its images").to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(e.contains("arm6-leader") && e.contains("not found"), "{e}");
+    assert!(e.contains("cargo xtask firmware"), "{e}");
 }

@@ -11,8 +11,16 @@ pub(crate) struct Size {
     pub ram: u64,
 }
 
-pub(crate) const IMAGES: [&str; 6] =
-    ["leader", "follower", "manip-leader", "manip-follower", "arm-leader", "arm-follower"];
+pub(crate) const IMAGES: [&str; 8] = [
+    "leader",
+    "follower",
+    "manip-leader",
+    "manip-follower",
+    "arm-leader",
+    "arm-follower",
+    "arm6-leader",
+    "arm6-follower",
+];
 const GROWTH_LIMIT: f64 = 1.10;
 pub(crate) const FLASH_GOAL: u64 = 64 * 1024;
 pub(crate) const RAM_GOAL: u64 = 16 * 1024;

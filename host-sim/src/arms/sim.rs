@@ -81,14 +81,6 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
     ) -> Result<Self, LinkError> {
         let (li, fi) = image_names::<R>();
         if link == LinkKind::Qemu {
-            if R != 3 {
-                return Err(LinkError::Unsupported {
-                    robot: "leader",
-                    detail: "B3 (spatial, 9 joints) has no firmware image: the arm images (arm-leader, \
-                             arm-follower) run B2's planar arm only. Run B3 with --link inproc or --link bytes"
-                        .into(),
-                });
-            }
             crate::link::qemu::image_path(opts, li)?;
             crate::link::qemu::image_path(opts, fi)?;
         }
