@@ -24,6 +24,8 @@ const GOAL_CLOSED_LOOP: f64 = 800.0;
 const GOAL_TICK: f64 = 2_500.0;
 /// Scenario B's goal is a whole tick under 30,000 instructions (set for B2; B1 is one coordinate).
 const GOAL_TICK_B: f64 = 30_000.0;
+/// B3's (9 joints, 6 task coordinates): a whole tick under 40,000 instructions.
+const GOAL_TICK_B3: f64 = 40_000.0;
 /// The timer-driven rows' control rate: under `-icount shift=10` an instruction is 1.024 µs of
 /// virtual time, so a period must hold the tick and the receiver's per-byte interrupts.
 const TIMER_RATE_HZ: u32 = 100;
@@ -38,7 +40,7 @@ struct Spec {
     report: &'static [(&'static str, &'static str)],
 }
 
-const SPECS: [Spec; 7] = [
+const SPECS: [Spec; 8] = [
     Spec {
         scenario: "a1-follower-manoeuvres-1khz",
         rate_hz: None,
@@ -76,6 +78,14 @@ const SPECS: [Spec; 7] = [
         report: &[
             ("arm-follower", "B2 follower, 6-joint arm, PPC estimator ×3"),
             ("arm-leader", "B2 leader, 6-joint arm, waypoints"),
+        ],
+    },
+    Spec {
+        scenario: "b3-spatial-transport",
+        rate_hz: None,
+        report: &[
+            ("arm6-follower", "B3 follower, 9-joint spatial arm, PPC estimator ×6"),
+            ("arm6-leader", "B3 leader, 9-joint spatial arm, waypoints + field"),
         ],
     },
 ];
@@ -140,8 +150,21 @@ fn pct(instr: f64, rate: f64, cpi: f64) -> f64 {
 }
 
 /// Builds the bench images, runs the scenarios in QEMU, writes `firmware/BUDGET.md` and the README table.
-pub(crate) fn run() -> Result {
-    firmware(&[Variant::Release, Variant::Bench, Variant::TimerBench])?;
+///
+/// With `only` (`cargo xtask budget --only b3`), runs just the scenarios whose names contain one of
+/// those words, skips the timer-driven rows, and prints the tables without writing either file: for
+/// measuring new rows while developing.
+pub(crate) fn run(only: &[String]) -> Result {
+    let selected = |spec: &Spec| only.is_empty() || only.iter().any(|w| spec.scenario.contains(w.as_str()));
+    if !SPECS.iter().any(selected) {
+        let names: Vec<&str> = SPECS.iter().map(|s| s.scenario).collect();
+        return Err(format!("--only {}: no such scenario among {}", only.join(","), names.join(", ")));
+    }
+    if only.is_empty() {
+        firmware(&[Variant::Release, Variant::Bench, Variant::TimerBench])?;
+    } else {
+        firmware(&[Variant::Release, Variant::Bench])?;
+    }
     let mut build = cargo();
     build.args(["build", "--release", "-p", "tacit-sim"]);
     run_step("cargo build --release -p tacit-sim", build)?;
@@ -152,7 +175,7 @@ pub(crate) fn run() -> Result {
     // label, image, samples
     let mut rows: Vec<(String, &'static str, Samples)> = Vec::new();
     let mut stack: BTreeMap<&str, u64> = BTreeMap::new();
-    for spec in &SPECS {
+    for spec in SPECS.iter().filter(|s| selected(s)) {
         let file = scenario_file(spec, &work)?;
         let out = work.join(spec.scenario);
         let mut c = Command::new(&tacit);
@@ -186,8 +209,34 @@ pub(crate) fn run() -> Result {
 
     // The timer-driven images, free-running (`tacit free-run`) under the same -icount: a tick is the
     // receiver's work on the period's sensor frame plus the period itself (no Tick frame to decode).
+    if only.is_empty() {
+        timer_rows(&tacit, &work, &mut rows)?;
+    }
+    let md = tables(&rows, &stack, only.is_empty())?;
+    if !only.is_empty() {
+        eprintln!("\n{md}");
+        eprintln!("(--only: firmware/BUDGET.md and the README left as they are)");
+        return Ok(());
+    }
+    let budget_md = root().join("firmware/BUDGET.md");
+    std::fs::write(&budget_md, format!("# Firmware budgets\n\n{md}"))
+        .map_err(|e| format!("{}: {e}", budget_md.display()))?;
+    let readme = root().join("README.md");
+    let text = std::fs::read_to_string(&readme).map_err(|e| format!("{}: {e}", readme.display()))?;
+    if let (Some(a), Some(b)) = (text.find(README_START), text.find(README_END)) {
+        let new = format!("{}{README_START}\n{md}{}", &text[..a], &text[b..]);
+        std::fs::write(&readme, new).map_err(|e| format!("{}: {e}", readme.display()))?;
+        eprintln!("updated the budget table in README.md");
+    }
+    eprintln!("\n{md}");
+    eprintln!("wrote {}", budget_md.display());
+    Ok(())
+}
+
+/// The timer-driven images' rows, from a free run of A5 (`tacit free-run`) under the bench -icount.
+fn timer_rows(tacit: &Path, work: &Path, rows: &mut Vec<(String, &'static str, Samples)>) -> Result {
     let timer_out = work.join("a5-timer-driven");
-    let mut c = Command::new(&tacit);
+    let mut c = Command::new(tacit);
     c.arg("free-run")
         .arg(root().join("scenarios/mobile/a5-closed-loop-backward-pos-1khz.toml"))
         .args(["--rate-hz", &TIMER_RATE_HZ.to_string(), "--seconds", "3", "--icount-shift"])
@@ -204,7 +253,12 @@ pub(crate) fn run() -> Result {
         let s = parse_log(&timer_out.join(format!("{image}.log")))?;
         rows.push((label, image, s));
     }
+    Ok(())
+}
 
+/// The three tables (instructions, share of the period, memory). `all_images`: the memory table lists
+/// every image; otherwise only those with rows.
+fn tables(rows: &[(String, &'static str, Samples)], stack: &BTreeMap<&str, u64>, all_images: bool) -> Result<String> {
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -218,7 +272,7 @@ pub(crate) fn run() -> Result {
     );
     let _ = writeln!(md, "| role | ticks | step min / median / max | tick min / median / max | goal |");
     let _ = writeln!(md, "|---|---:|---:|---:|---|");
-    for (label, image, s) in &rows {
+    for (label, image, s) in rows {
         let (a, b, c) = stats(&s.step);
         let (d, e, f) = stats(&s.tick);
         let goal = if image.starts_with("follower") {
@@ -228,7 +282,13 @@ pub(crate) fn run() -> Result {
         } else {
             "—".to_string()
         };
-        let tick_limit = if image.starts_with("manip") || image.starts_with("arm") { GOAL_TICK_B } else { GOAL_TICK };
+        let tick_limit = if image.starts_with("arm6") {
+            GOAL_TICK_B3
+        } else if image.starts_with("manip") || image.starts_with("arm") {
+            GOAL_TICK_B
+        } else {
+            GOAL_TICK
+        };
         let tick_goal = if f <= tick_limit { "met" } else { "**not met**" };
         let _ = writeln!(
             md,
@@ -252,7 +312,7 @@ pub(crate) fn run() -> Result {
         let _ = write!(md, "---:|");
     }
     let _ = writeln!(md);
-    for (label, _, s) in &rows {
+    for (label, _, s) in rows {
         let (_, _, worst) = stats(&s.tick);
         let _ = write!(md, "| {label} |");
         for r in RATES_HZ {
@@ -266,7 +326,7 @@ pub(crate) fn run() -> Result {
     );
     let _ = writeln!(md, "| image | flash | static RAM | peak stack | RAM total | goal (64 KiB flash, 16 KiB RAM) |");
     let _ = writeln!(md, "|---|---:|---:|---:|---:|---|");
-    for img in IMAGES {
+    for img in IMAGES.into_iter().filter(|i| all_images || stack.contains_key(i)) {
         let sz = size::measure(img)?;
         let st = stack.get(img).copied().unwrap_or(0);
         let total = sz.ram + st;
@@ -279,18 +339,21 @@ pub(crate) fn run() -> Result {
             if ok { "met" } else { "**not met**" }
         );
     }
+    Ok(md)
+}
 
-    let budget_md = root().join("firmware/BUDGET.md");
-    std::fs::write(&budget_md, format!("# Firmware budgets\n\n{md}"))
-        .map_err(|e| format!("{}: {e}", budget_md.display()))?;
-    let readme = root().join("README.md");
-    let text = std::fs::read_to_string(&readme).map_err(|e| format!("{}: {e}", readme.display()))?;
-    if let (Some(a), Some(b)) = (text.find(README_START), text.find(README_END)) {
-        let new = format!("{}{README_START}\n{md}{}", &text[..a], &text[b..]);
-        std::fs::write(&readme, new).map_err(|e| format!("{}: {e}", readme.display()))?;
-        eprintln!("updated the budget table in README.md");
+/// `budget`'s arguments: nothing, or `--only WORD[,WORD…]` (repeatable).
+pub(crate) fn only(args: &[String]) -> Result<Vec<String>> {
+    let mut words = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--only" => {
+                let v = it.next().ok_or("--only needs a scenario name (or part of one)")?;
+                words.extend(v.split(',').filter(|w| !w.is_empty()).map(str::to_string));
+            }
+            other => return Err(format!("budget: unknown argument `{other}` (only --only WORD[,WORD...])")),
+        }
     }
-    eprintln!("\n{md}");
-    eprintln!("wrote {}", budget_md.display());
-    Ok(())
+    Ok(words)
 }

@@ -6,7 +6,8 @@
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
 //! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
-//! - `budget`: instruction counts per step under QEMU `-icount`, into `firmware/BUDGET.md` and the README.
+//! - `budget [--only WORD,...]`: instruction counts per step under QEMU `-icount`, into
+//!   `firmware/BUDGET.md` and the README (with `--only`, just the matching scenarios, printed).
 //! - `python`: the Python package's part of `ci` (fmt, clippy, the wheel built and installed, pytest).
 //! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots, pip,
 //!   chromium for the HTML player's test, GNU parallel for the sharded-sweep example).
@@ -37,7 +38,7 @@ fn main() {
         Some("firmware") => firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer]),
         Some("size") => size::check(args.iter().any(|a| a == "--update")),
         Some("nucleo") => nucleo::build(),
-        Some("budget") => budget::run(),
+        Some("budget") => budget::only(&args[1..]).and_then(|o| budget::run(&o)),
         Some("setup") => setup(),
         Some("fuzz") => fuzz::fuzz(&args[1..]),
         Some("python") => python_package(),
@@ -49,6 +50,7 @@ fn main() {
             eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
             eprintln!("  nucleo    build the NUCLEO-F446RE images (boards/nucleo-f446re) and check their sizes");
             eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
+            eprintln!("            (--only b3,b2: just those scenarios, printed, nothing written)");
             eprintln!("  setup     install the Debian cross toolchain pieces, QEMU, a font and chromium (needs root)");
             eprintln!("  fuzz      the fuzz targets: --runs N (default 200000) or --seconds S, --seed K (default 1)");
             eprintln!("  python    the Python package (python/): fmt, clippy, its wheel built and installed, pytest");
