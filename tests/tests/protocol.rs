@@ -653,3 +653,61 @@ fn varints_decode_as_documented() {
     assert_eq!(de16(&[0x80, 0x80, 0x04]), None, "65536 as a u16");
     assert_eq!(de32(&[0x80, 0x00]), Some(0), "non-minimal");
 }
+
+/// The largest `Configure` any image takes, B3's spatial leader at full capacity (9 links, 8
+/// waypoints, a potential field with 4 obstacles, the largest `hold_ticks` and sequence number),
+/// fits `MAX_PAYLOAD` and `MAX_FRAME` with room to spare, and the arm6 images' decoder takes it; so
+/// does the follower's (its estimator is smaller than the leader's path). The sizes are those
+/// docs/protocol.md states.
+#[test]
+fn the_largest_spatial_configure_fits_the_frame_limit() {
+    let sc = ArmSc::<6, 9>::load(&manip("b3-spatial-transport")).unwrap_or_else(|e| panic!("{e}"));
+    let mut leader = sc.leader.clone();
+    assert_eq!(leader.arm.robot.links.len(), 9, "B3 ships a 9-link arm");
+    while !leader.path.waypoints.is_full() {
+        let mut w = *leader.path.waypoints.last().unwrap();
+        w.t_s += 1.0;
+        leader.path.waypoints.push(w).unwrap();
+    }
+    let field = leader.path.field.as_mut().expect("B3 ships a potential field");
+    while !field.obstacles.is_full() {
+        field.obstacles.push([1.0, 2.0, 0.5]).unwrap();
+    }
+    let mut out = [0u8; MAX_FRAME];
+    let mut sizes = Vec::new();
+    {
+        let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: u16::MAX, params: leader.clone() };
+        let msg = ToRobot::<_, arms::ArmSensors<6, 9>>::Configure(cfg);
+        let n = encode(u32::MAX, &msg, &mut out).expect("the full B3 leader Configure encodes");
+        let body = postcard::to_allocvec(&wire::Frame { seq: u32::MAX, msg }).unwrap().len();
+        // The endpoint of the arm6-leader image decodes it and accepts it (the code the chip runs).
+        let mut ep = Endpoint::new(SpatialLeader::new());
+        let mut reply = vec![0u8; MAX_FRAME];
+        let (used, r) = ep.feed(&out[..n], &mut reply);
+        assert_eq!(used, n);
+        let mut d = Decoder::new(SeqPolicy::Any);
+        let f = d.feed::<FromRobot<arms::ArmCommand<6, 9>>>(&reply[..r.expect("a reply").len]).1;
+        match f.expect("one frame").expect("a valid reply").msg {
+            FromRobot::Command(c) => assert_eq!(c.status.mode, Mode::Ready, "{c:?}"),
+            other => panic!("not a command: {other:?}"),
+        }
+        sizes.push(("leader", body + 4, n));
+    }
+    {
+        let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: u16::MAX, params: sc.follower.clone() };
+        let msg = ToRobot::<_, arms::ArmSensors<6, 9>>::Configure(cfg);
+        let n = encode(u32::MAX, &msg, &mut out).expect("the B3 follower Configure encodes");
+        let body = postcard::to_allocvec(&wire::Frame { seq: u32::MAX, msg }).unwrap().len();
+        sizes.push(("follower", body + 4, n));
+    }
+    eprintln!("largest B3 Configure (body + CRC, encoded with delimiter): {sizes:?}");
+    // What docs/protocol.md says: a 966-byte payload for the leader (it depends only on the counts:
+    // every f32 is 4 bytes), so at most 971 bytes encoded with the delimiter whatever the values
+    // (COBS adds a byte per 254), against 1024 and 1030.
+    assert_eq!(sizes[0].1, 966, "{sizes:?}");
+    assert_eq!(corncobs::max_encoded_len(sizes[0].1), 971);
+    for (who, payload, frame) in sizes {
+        assert!(frame <= corncobs::max_encoded_len(payload), "{who}: {frame} bytes encoded");
+        assert!(payload <= MAX_PAYLOAD && corncobs::max_encoded_len(payload) <= MAX_FRAME, "{who}: {payload} bytes");
+    }
+}

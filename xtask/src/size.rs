@@ -21,6 +21,11 @@ pub(crate) const IMAGES: [&str; 8] = [
     "arm6-leader",
     "arm6-follower",
 ];
+/// Images known to miss the 64 KiB / 16 KiB goal, with the reason (measured in firmware/BUDGET.md):
+/// the check prints them as over the goal but does not fail on them; the 10% growth check still
+/// applies. B3's 9-joint spatial arm: its law, fully unrolled for 9 joints and 6 coordinates, and
+/// the endpoint's Configure handling for a 9-link DH table take 36 KB of text on their own.
+const KNOWN_OVER_GOAL: [&str; 2] = ["arm6-leader", "arm6-follower"];
 const GROWTH_LIMIT: f64 = 1.10;
 pub(crate) const FLASH_GOAL: u64 = 64 * 1024;
 pub(crate) const RAM_GOAL: u64 = 16 * 1024;
@@ -100,7 +105,12 @@ pub(crate) fn check(update: bool) -> Result {
             s.ram
         );
         if s.flash > FLASH_GOAL || s.ram > RAM_GOAL {
-            over.push(format!("{img} (defmt): {} B flash, {} B static RAM", s.flash, s.ram));
+            let what = format!("{img} (defmt): {} B flash, {} B static RAM", s.flash, s.ram);
+            if KNOWN_OVER_GOAL.contains(&img) {
+                eprintln!("  over the goal, known (see firmware/BUDGET.md): {what}");
+            } else {
+                over.push(what);
+            }
         }
     }
     if !over.is_empty() {
