@@ -31,6 +31,8 @@ const GOAL_TICK_B3: f64 = 40_000.0;
 const TIMER_RATE_HZ: u32 = 100;
 const README_START: &str = "<!-- budget:start -->";
 const README_END: &str = "<!-- budget:end -->";
+/// Where `firmware/BUDGET.md`'s hand-written notes begin; everything from it on is kept.
+const NOTES_MARKER: &str = "<!-- notes: written by hand, kept by cargo xtask budget -->";
 
 /// One measured run: a scenario, optionally at another control rate.
 struct Spec {
@@ -219,7 +221,13 @@ pub(crate) fn run(only: &[String]) -> Result {
         return Ok(());
     }
     let budget_md = root().join("firmware/BUDGET.md");
-    std::fs::write(&budget_md, format!("# Firmware budgets\n\n{md}"))
+    // The notes below the tables (why a goal is missed, what was measured to find out) are written by
+    // hand: kept as they are, from their marker on.
+    let notes = std::fs::read_to_string(&budget_md)
+        .ok()
+        .and_then(|t| t.find(NOTES_MARKER).map(|i| format!("\n{}", &t[i..])))
+        .unwrap_or_default();
+    std::fs::write(&budget_md, format!("# Firmware budgets\n\n{md}{notes}"))
         .map_err(|e| format!("{}: {e}", budget_md.display()))?;
     let readme = root().join("README.md");
     let text = std::fs::read_to_string(&readme).map_err(|e| format!("{}: {e}", readme.display()))?;
