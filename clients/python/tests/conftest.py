@@ -28,6 +28,8 @@ IMAGE_OF_SECTION = {
     "spatial-follower": "spatial-follower",
     "spatial-leader": "spatial-leader",
 }
+# The image files, where their names differ from `tacit replay --image`'s: B3's spatial images.
+FILE_OF_SECTION = {**IMAGE_OF_SECTION, "spatial-follower": "arm6-follower", "spatial-leader": "arm6-leader"}
 
 
 def need_tacit():

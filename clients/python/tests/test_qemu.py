@@ -16,7 +16,7 @@ import tomllib
 
 import pytest
 
-from conftest import IMAGE_OF_SECTION, VECTORS, need_image, need_qemu, need_tacit
+from conftest import FILE_OF_SECTION, VECTORS, need_image, need_qemu, need_tacit
 from tacit_client import vectors
 from tacit_client.frame import Splitter, decode_frame
 from tacit_client.messages import CommandReply, IdentityReply, Mode, decode_from_robot, mobile_command
@@ -63,13 +63,13 @@ def test_follower_session_matches_tacit_replay(tmp_path):
     assert [seq for seq, _ in replies[2:]] == r.sensor_seqs
 
 
-SECTIONS = [s for s in vectors.load(VECTORS) if not s.name.startswith("spatial-")]
+SECTIONS = vectors.load(VECTORS)
 
 
 @pytest.mark.parametrize("section", SECTIONS, ids=[s.name for s in SECTIONS])
 def test_firmware_answers_the_vectors(section, tmp_path):
     qemu = need_qemu()
-    image = need_image(IMAGE_OF_SECTION[section.name])
+    image = need_image(FILE_OF_SECTION[section.name])
     with Qemu(image, qemu, log=tmp_path / "image.log") as q:
         received = bytearray()
         splitter = Splitter()
