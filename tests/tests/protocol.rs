@@ -656,9 +656,10 @@ fn varints_decode_as_documented() {
 
 /// The largest `Configure` any image takes, B3's spatial leader at full capacity (9 links, 8
 /// waypoints, a potential field with 4 obstacles, the largest `hold_ticks` and sequence number),
-/// fits `MAX_PAYLOAD` and `MAX_FRAME` with room to spare, and the arm6 images' decoder takes it; so
-/// does the follower's (its estimator is smaller than the leader's path). The sizes are those
-/// docs/protocol.md states.
+/// fits `MAX_PAYLOAD` and `MAX_FRAME` with room to spare, and the leader's endpoint (the code the
+/// arm6-leader image runs) decodes and accepts it. The follower's, at its largest (9 links, the PPC
+/// estimator, which is larger than the baseline), is smaller. The sizes are those docs/protocol.md
+/// states.
 #[test]
 fn the_largest_spatial_configure_fits_the_frame_limit() {
     let sc = ArmSc::<6, 9>::load(&manip("b3-spatial-transport")).unwrap_or_else(|e| panic!("{e}"));
@@ -705,6 +706,7 @@ fn the_largest_spatial_configure_fits_the_frame_limit() {
     // every f32 is 4 bytes), so at most 971 bytes encoded with the delimiter whatever the values
     // (COBS adds a byte per 254), against 1024 and 1030.
     assert_eq!(sizes[0].1, 966, "{sizes:?}");
+    assert_eq!(sizes[1].1, 740, "{sizes:?}");
     assert_eq!(corncobs::max_encoded_len(sizes[0].1), 971);
     for (who, payload, frame) in sizes {
         assert!(frame <= corncobs::max_encoded_len(payload), "{who}: {frame} bytes encoded");
