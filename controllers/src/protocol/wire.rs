@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 pub use super::identity::{fnv1a32, schema, Identity, Role, Task};
 
 /// Largest payload (postcard bytes + 4 CRC bytes) of any frame: sized for the largest `Configure`,
-/// a 9-joint arm's DH table with its impedance, posture, path and estimator (about 850 bytes).
+/// B3's leader: a 9-joint DH table with its impedance, posture, 8 waypoints and 4 obstacles, at
+/// most 966 bytes (`docs/protocol.md`; a test in `tests/tests/protocol.rs` checks it fits).
 pub const MAX_PAYLOAD: usize = 1024;
 /// Largest encoded frame, COBS overhead and the `0x00` delimiter included.
 pub const MAX_FRAME: usize = corncobs::max_encoded_len(MAX_PAYLOAD);

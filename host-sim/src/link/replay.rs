@@ -30,9 +30,9 @@ pub enum Image {
     ArmFollower,
     /// Scenario B2, planar arm leader (`arm-leader` image).
     ArmLeader,
-    /// Scenario B3, spatial arm follower (in process only).
+    /// Scenario B3, spatial arm follower (`arm6-follower` image).
     SpatialFollower,
-    /// Scenario B3, spatial arm leader (in process only).
+    /// Scenario B3, spatial arm leader (`arm6-leader` image).
     SpatialLeader,
 }
 
