@@ -210,3 +210,55 @@ fn manipulability_gradient_ascent_raises_it() {
     let w1 = c.manipulability(&q, PLANAR);
     assert!(w1 > 1.05 * w0, "manipulability {w0} → {w1}");
 }
+
+/// The composite-rigid-body M(q) equals the textbook sum over each link's centre-of-mass Jacobian.
+#[test]
+fn composite_rigid_body_mass_matrix_equals_the_jacobian_sum() {
+    let c = robot(9.81);
+    let mut worst = 0.0f64;
+    for k in 0..50 {
+        let (q, _, _) = sample(k);
+        let (a, b) = (c.mass_matrix(&q), c.mass_matrix_jacobian_sum(&q));
+        worst = worst.max((a - b).abs().max() / b.abs().max());
+    }
+    assert!(worst < 1e-13, "relative difference {worst:e}");
+}
+
+/// One pass (`Chain::dynamics`) gives what the separate entry points give.
+#[test]
+fn one_pass_dynamics_matches_the_separate_terms() {
+    let c = robot(9.81);
+    for k in 0..20 {
+        let (q, qd, _) = sample(k);
+        let d = c.dynamics(&q, &qd);
+        let zero = SVector::zeros();
+        let (_, bias) = c.newton_euler_at(&c.frames(&q), &qd, &zero, &c.gravity);
+        assert!((d.mass - c.mass_matrix(&q)).abs().max() < 1e-12);
+        assert!((d.h - (c.coriolis(&q, &qd) + c.gravity_torque(&q))).abs().max() < 1e-10);
+        assert!((d.jacobian - c.jacobian(&q)).abs().max() < 1e-14);
+        assert!((d.bias - bias).abs().max() < 1e-12);
+        assert!((d.kin.frame(N - 1) - c.forward(&q)).abs().max() < 1e-15);
+    }
+}
+
+/// The fixed-size Cholesky solves and inverts as nalgebra's does, and refuses what is not positive definite.
+#[test]
+fn fixed_size_cholesky_matches_nalgebra() {
+    use tacit_controllers::manip::chain::Cholesky;
+    let c = robot(9.81);
+    for k in 0..20 {
+        let (q, qd, qdd) = sample(k);
+        let m = c.mass_matrix(&q);
+        let b = nalgebra::SMatrix::<f64, N, 2>::from_columns(&[qd, qdd]);
+        let ours = Cholesky::new(&m).expect("positive definite").solve(&b);
+        let theirs = m.cholesky().unwrap().solve(&b);
+        assert!((ours - theirs).abs().max() < 1e-9 * theirs.abs().max(), "{ours} vs {theirs}");
+        let inv = Cholesky::new(&m).unwrap().inverse();
+        assert!((inv * m - nalgebra::SMatrix::<f64, N, N>::identity()).abs().max() < 1e-10);
+    }
+    let mut bad = nalgebra::Matrix3::<f64>::identity();
+    bad[(2, 2)] = -1.0;
+    assert!(Cholesky::new(&bad).is_none());
+    bad[(2, 2)] = f64::NAN;
+    assert!(Cholesky::new(&bad).is_none());
+}

@@ -91,136 +91,321 @@ pub struct Chain<T: Scalar, const N: usize> {
     pub gravity: Vector3<T>,
 }
 
-/// T · A for homogeneous transforms whose last row is (0, 0, 0, 1): the rotation and translation
-/// parts only (36 multiplies where a 4 × 4 product takes 64).
-fn compose<T: Scalar>(t: &Matrix4<T>, r_a: &Matrix3<T>, p_a: &Vector3<T>) -> Matrix4<T> {
-    let r = rot(t);
-    let rr = r * r_a;
-    let p = r * p_a + pos(t);
-    let mut out = Matrix4::identity();
-    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&rr);
-    out.fixed_view_mut::<3, 1>(0, 3).copy_from(&p);
+/// Each link frame of a chain at one q, in the base's world axes: rotation R₀ᵢ and origin p₀ᵢ
+/// (3.1). Kept as rotation and position (no homogeneous 4 × 4), so nothing copies out of views.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics<T: Scalar, const N: usize> {
+    /// R₀ᵢ: link i's frame orientation, world axes.
+    pub rot: [Matrix3<T>; N],
+    /// p₀ᵢ: link i's frame origin, world.
+    pub pos: [Vector3<T>; N],
+}
+
+/// The model terms of a chain at (q, q̇), from one pass over its links: the controllers' and the
+/// plant's (3.1), (3.4), (3.5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dynamics<T: Scalar, const N: usize> {
+    /// The link frames.
+    pub kin: Kinematics<T, N>,
+    /// J(q): the end effector's geometric Jacobian, rows (v; ω) (3.1).
+    pub jacobian: SMatrix<T, 6, N>,
+    /// M(q), by the composite-rigid-body algorithm (3.5).
+    pub mass: SMatrix<T, N, N>,
+    /// h = C(q, q̇)q̇ + G(q), by recursive Newton–Euler (3.5).
+    pub h: SVector<T, N>,
+    /// J̇ q̇: the end effector's spatial acceleration at q̈ = 0, without gravity (3.4).
+    pub bias: SVector<T, 6>,
+}
+
+#[inline(always)]
+fn v3<T: Scalar>(x: T, y: T, z: T) -> Vector3<T> {
+    Vector3::new(x, y, z)
+}
+
+#[inline(always)]
+fn add<T: Scalar>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+    v3(a.x + b.x, a.y + b.y, a.z + b.z)
+}
+
+#[inline(always)]
+fn sub<T: Scalar>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+    v3(a.x - b.x, a.y - b.y, a.z - b.z)
+}
+
+#[inline(always)]
+fn scale<T: Scalar>(a: &Vector3<T>, k: T) -> Vector3<T> {
+    v3(a.x * k, a.y * k, a.z * k)
+}
+
+#[inline(always)]
+fn dot<T: Scalar>(a: &Vector3<T>, b: &Vector3<T>) -> T {
+    a.x * b.x + a.y * b.y + a.z * b.z
+}
+
+#[inline(always)]
+fn cross<T: Scalar>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+    v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x)
+}
+
+#[inline(always)]
+fn col<T: Scalar>(m: &Matrix3<T>, j: usize) -> Vector3<T> {
+    v3(m[(0, j)], m[(1, j)], m[(2, j)])
+}
+
+/// m · v, written out.
+#[inline(always)]
+fn mat_vec<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    v3(
+        m[(0, 0)] * v.x + m[(0, 1)] * v.y + m[(0, 2)] * v.z,
+        m[(1, 0)] * v.x + m[(1, 1)] * v.y + m[(1, 2)] * v.z,
+        m[(2, 0)] * v.x + m[(2, 1)] * v.y + m[(2, 2)] * v.z,
+    )
+}
+
+/// R I Rᵀ: a link's inertia in world axes.
+fn rotate_inertia<T: Scalar>(r: &Matrix3<T>, i: &Matrix3<T>) -> Matrix3<T> {
+    let mut ri = Matrix3::zeros();
+    for a in 0..3 {
+        for b in 0..3 {
+            ri[(a, b)] = r[(a, 0)] * i[(0, b)] + r[(a, 1)] * i[(1, b)] + r[(a, 2)] * i[(2, b)];
+        }
+    }
+    let mut out = Matrix3::zeros();
+    for a in 0..3 {
+        for b in a..3 {
+            let v = ri[(a, 0)] * r[(b, 0)] + ri[(a, 1)] * r[(b, 1)] + ri[(a, 2)] * r[(b, 2)];
+            out[(a, b)] = v;
+            out[(b, a)] = v;
+        }
+    }
     out
 }
 
-/// A link's transform for joint value `q` (DH convention, T = Rot_z(θ) Trans_z(d) Trans_x(a)
-/// Rot_x(α)), as rotation and translation.
-fn dh<T: Scalar>(l: &Link<T>, q: T) -> (Matrix3<T>, Vector3<T>) {
-    let (theta, d) = match l.joint {
-        Joint::Revolute => (l.theta + q, l.d),
-        Joint::Prismatic => (l.theta, l.d + q),
-    };
-    let (st, ct) = theta.sin_cos_joint();
-    let (sa, ca) = (l.sin_alpha, l.cos_alpha);
-    let z = T::zero();
-    let r = Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, z, sa, ca);
-    (r, Vector3::new(l.a * ct, l.a * st, d))
+/// m (|d|² 1 − d dᵀ): the parallel-axis term of a point mass m at offset d.
+fn parallel_axis<T: Scalar>(m: T, d: &Vector3<T>) -> Matrix3<T> {
+    let (xx, yy, zz) = (d.x * d.x, d.y * d.y, d.z * d.z);
+    let (xy, xz, yz) = (-d.x * d.y * m, -d.x * d.z * m, -d.y * d.z * m);
+    Matrix3::new((yy + zz) * m, xy, xz, xy, (xx + zz) * m, yz, xz, yz, (xx + yy) * m)
 }
 
-fn rot<T: Scalar>(m: &Matrix4<T>) -> Matrix3<T> {
-    m.fixed_view::<3, 3>(0, 0).into_owned()
+/// The rotation and translation of a homogeneous transform.
+fn split<T: Scalar>(m: &Matrix4<T>) -> (Matrix3<T>, Vector3<T>) {
+    let r = Matrix3::new(m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 0)], m[(1, 1)], m[(1, 2)], m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+    (r, v3(m[(0, 3)], m[(1, 3)], m[(2, 3)]))
 }
 
-fn pos<T: Scalar>(m: &Matrix4<T>) -> Vector3<T> {
-    m.fixed_view::<3, 1>(0, 3).into_owned()
+/// The homogeneous transform of a rotation and a translation.
+fn join<T: Scalar>(r: &Matrix3<T>, p: &Vector3<T>) -> Matrix4<T> {
+    let (o, z) = (T::one(), T::zero());
+    Matrix4::new(
+        r[(0, 0)],
+        r[(0, 1)],
+        r[(0, 2)],
+        p.x,
+        r[(1, 0)],
+        r[(1, 1)],
+        r[(1, 2)],
+        p.y,
+        r[(2, 0)],
+        r[(2, 1)],
+        r[(2, 2)],
+        p.z,
+        z,
+        z,
+        z,
+        o,
+    )
+}
+
+/// Link frames from homogeneous transforms (for the `*_at` entry points).
+fn from_frames<T: Scalar, const N: usize>(f: &[Matrix4<T>; N]) -> Kinematics<T, N> {
+    let mut k = Kinematics { rot: [Matrix3::zeros(); N], pos: [Vector3::zeros(); N] };
+    for (i, m) in f.iter().enumerate() {
+        (k.rot[i], k.pos[i]) = split(m);
+    }
+    k
+}
+
+impl<T: Scalar, const N: usize> Kinematics<T, N> {
+    /// T₀ᵢ of link i as a homogeneous transform.
+    pub fn frame(&self, i: usize) -> Matrix4<T> {
+        join(&self.rot[i], &self.pos[i])
+    }
+}
+
+/// Each link's centre of mass and inertia in world axes.
+struct Bodies<T: Scalar, const N: usize> {
+    com: [Vector3<T>; N],
+    inertia: [Matrix3<T>; N],
 }
 
 impl<T: Scalar, const N: usize> Chain<T, N> {
     const FITS: () = assert!(N >= 1 && N <= MAX_JOINTS, "a chain has 1 to 9 joints");
 
+    /// The link frames R₀ᵢ, p₀ᵢ at q (3.1): T₀ᵢ = T₀ᵢ₋₁ Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α),
+    /// with the product written out for the DH structure.
+    pub fn kinematics(&self, q: &SVector<T, N>) -> Kinematics<T, N> {
+        let () = Self::FITS;
+        let (mut r, mut p) = split(&self.base);
+        let mut k = Kinematics { rot: [Matrix3::zeros(); N], pos: [Vector3::zeros(); N] };
+        for (i, l) in self.links.iter().enumerate() {
+            let (theta, d) = match l.joint {
+                Joint::Revolute => (l.theta + q[i], l.d),
+                Joint::Prismatic => (l.theta, l.d + q[i]),
+            };
+            let (st, ct) = theta.sin_cos_joint();
+            let (sa, ca) = (l.sin_alpha, l.cos_alpha);
+            let (x, y, z) = (col(&r, 0), col(&r, 1), col(&r, 2));
+            // R r with r = [[cθ, −sθcα, sθsα], [sθ, cθcα, −cθsα], [0, sα, cα]]:
+            // x' = cθx + sθy, y' = cα u + sα z, z' = cα z − sα u with u = −sθx + cθy.
+            let x1 = add(&scale(&x, ct), &scale(&y, st));
+            let u = sub(&scale(&y, ct), &scale(&x, st));
+            let y1 = add(&scale(&u, ca), &scale(&z, sa));
+            let z1 = sub(&scale(&z, ca), &scale(&u, sa));
+            // p' = p + R (a cθ, a sθ, d) = p + a x' + d z.
+            p = add(&p, &add(&scale(&x1, l.a), &scale(&z, d)));
+            r = Matrix3::new(x1.x, y1.x, z1.x, x1.y, y1.y, z1.y, x1.z, y1.z, z1.z);
+            k.rot[i] = r;
+            k.pos[i] = p;
+        }
+        k
+    }
+
     /// T₀ᵢ for every link: the frame after joint i, in the base frame (3.1).
     pub fn frames(&self, q: &SVector<T, N>) -> [Matrix4<T>; N] {
-        let () = Self::FITS;
-        let mut out = [Matrix4::identity(); N];
-        let mut t = self.base;
-        for (i, l) in self.links.iter().enumerate() {
-            let (r, p) = dh(l, q[i]);
-            t = compose(&t, &r, &p);
-            out[i] = t;
-        }
-        out
+        let k = self.kinematics(q);
+        core::array::from_fn(|i| k.frame(i))
     }
 
     /// The end effector's pose, p = f(q) (3.1).
     pub fn forward(&self, q: &SVector<T, N>) -> Matrix4<T> {
-        self.frames(q)[N - 1]
+        self.kinematics(q).frame(N - 1)
     }
 
-    /// The geometric Jacobian of a point `p` (base frame) on link `upto`: rows (v; ω), ṗ = J q̇ (3.1).
-    fn point_jacobian(&self, frames: &[Matrix4<T>; N], upto: usize, p: &Vector3<T>) -> SMatrix<T, 6, N> {
-        let mut j = SMatrix::<T, 6, N>::zeros();
-        for i in 0..=upto.min(N - 1) {
-            // Joint i moves about/along z of frame i−1.
-            let (z, o) = if i == 0 {
-                (rot(&self.base).column(2).into_owned(), pos(&self.base))
-            } else {
-                (rot(&frames[i - 1]).column(2).into_owned(), pos(&frames[i - 1]))
-            };
-            let (v, w) = match self.links[i].joint {
-                Joint::Revolute => (z.cross(&(p - o)), z),
-                Joint::Prismatic => (z, Vector3::zeros()),
-            };
-            j.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
-            j.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
+    /// Joint j's axis z and a point o on it (frame j−1), world.
+    fn axis(&self, k: &Kinematics<T, N>, j: usize) -> (Vector3<T>, Vector3<T>) {
+        if j == 0 {
+            let (r, p) = split(&self.base);
+            (col(&r, 2), p)
+        } else {
+            (col(&k.rot[j - 1], 2), k.pos[j - 1])
         }
-        j
+    }
+
+    fn bodies(&self, k: &Kinematics<T, N>) -> Bodies<T, N> {
+        let mut b = Bodies { com: [Vector3::zeros(); N], inertia: [Matrix3::zeros(); N] };
+        for (i, l) in self.links.iter().enumerate() {
+            b.com[i] = add(&k.pos[i], &mat_vec(&k.rot[i], &l.com));
+            b.inertia[i] = rotate_inertia(&k.rot[i], &l.inertia);
+        }
+        b
     }
 
     /// The end effector's geometric Jacobian J(q) (3.1).
     pub fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, 6, N> {
-        self.jacobian_at(&self.frames(q))
+        self.jacobian_of(&self.kinematics(q))
     }
 
     /// [`Self::jacobian`] from frames already computed by [`Self::frames`].
     pub fn jacobian_at(&self, f: &[Matrix4<T>; N]) -> SMatrix<T, 6, N> {
-        self.point_jacobian(f, N - 1, &pos(&f[N - 1]))
+        self.jacobian_of(&from_frames(f))
     }
 
-    /// M(q) = Σᵢ mᵢ J_vᵢᵀ J_vᵢ + J_ωᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_ωᵢ, from each link's centre-of-mass Jacobian (3.5).
-    pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        self.mass_matrix_at(&self.frames(q))
-    }
-
-    /// [`Self::mass_matrix`] from frames already computed by [`Self::frames`]. Link i's centre-of-mass
-    /// Jacobian has columns only for joints 0..=i, so only that block of the symmetric sum is formed.
-    pub fn mass_matrix_at(&self, f: &[Matrix4<T>; N]) -> SMatrix<T, N, N> {
-        // Joint j moves about/along z of frame j−1, through its origin.
-        let mut axis = [Vector3::zeros(); N];
-        let mut origin = [Vector3::zeros(); N];
-        for j in 0..N {
-            let prev = if j == 0 { &self.base } else { &f[j - 1] };
-            axis[j] = rot(prev).column(2).into_owned();
-            origin[j] = pos(prev);
+    /// J(q) = [z_{j−1} × (p_e − o_{j−1}); z_{j−1}] per revolute joint, [z_{j−1}; 0] per prismatic (3.1).
+    pub fn jacobian_of(&self, k: &Kinematics<T, N>) -> SMatrix<T, 6, N> {
+        let pe = k.pos[N - 1];
+        let mut j = SMatrix::<T, 6, N>::zeros();
+        for c in 0..N {
+            let (z, o) = self.axis(k, c);
+            let (v, w) = match self.links[c].joint {
+                Joint::Revolute => (cross(&z, &sub(&pe, &o)), z),
+                Joint::Prismatic => (z, Vector3::zeros()),
+            };
+            for r in 0..3 {
+                j[(r, c)] = v[r];
+                j[(r + 3, c)] = w[r];
+            }
         }
+        j
+    }
+
+    /// M(q) by the composite-rigid-body algorithm (3.5).
+    pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        let k = self.kinematics(q);
+        self.crba(&k, &self.bodies(&k))
+    }
+
+    /// [`Self::mass_matrix`] from frames already computed by [`Self::frames`].
+    pub fn mass_matrix_at(&self, f: &[Matrix4<T>; N]) -> SMatrix<T, N, N> {
+        let k = from_frames(f);
+        self.crba(&k, &self.bodies(&k))
+    }
+
+    /// M(q) = Σᵢ mᵢ J_vᵢᵀ J_vᵢ + J_ωᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_ωᵢ from each link's centre-of-mass Jacobian (3.5):
+    /// the textbook sum, kept as the reference the composite-rigid-body algorithm is checked against.
+    pub fn mass_matrix_jacobian_sum(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        let k = self.kinematics(q);
+        let b = self.bodies(&k);
         let mut m = SMatrix::<T, N, N>::zeros();
         let mut jv = [Vector3::zeros(); N];
         let mut jw = [Vector3::zeros(); N];
         for (i, l) in self.links.iter().enumerate() {
-            let r = rot(&f[i]);
-            let c = pos(&f[i]) + r * l.com;
-            let i_world = r * l.inertia * r.transpose();
             for j in 0..=i {
-                match self.links[j].joint {
-                    Joint::Revolute => {
-                        jv[j] = axis[j].cross(&(c - origin[j]));
-                        jw[j] = axis[j];
-                    }
-                    Joint::Prismatic => {
-                        jv[j] = axis[j];
-                        jw[j] = Vector3::zeros();
-                    }
-                }
+                let (z, o) = self.axis(&k, j);
+                (jv[j], jw[j]) = match self.links[j].joint {
+                    Joint::Revolute => (cross(&z, &sub(&b.com[i], &o)), z),
+                    Joint::Prismatic => (z, Vector3::zeros()),
+                };
             }
             for a in 0..=i {
-                let iw_a = i_world * jw[a];
-                for b in a..=i {
-                    m[(a, b)] += jv[a].dot(&jv[b]) * l.mass + iw_a.dot(&jw[b]);
+                let iw_a = mat_vec(&b.inertia[i], &jw[a]);
+                for c in a..=i {
+                    m[(a, c)] += dot(&jv[a], &jv[c]) * l.mass + dot(&iw_a, &jw[c]);
                 }
             }
         }
         for a in 0..N {
-            for b in 0..a {
-                m[(a, b)] = m[(b, a)];
+            for c in 0..a {
+                m[(a, c)] = m[(c, a)];
+            }
+        }
+        m
+    }
+
+    /// The composite-rigid-body algorithm (3.5): M_ab = S_a · (I^c_b S_b) for a ≤ b, where I^c_b is
+    /// the composite inertia of links b…N−1 (mass, centre of mass, inertia about it, world axes)
+    /// and S_j joint j's unit motion.
+    fn crba(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>) -> SMatrix<T, N, N> {
+        let mut m = SMatrix::<T, N, N>::zeros();
+        let mut axes = [(Vector3::zeros(), Vector3::zeros()); N];
+        for (j, a) in axes.iter_mut().enumerate() {
+            *a = self.axis(k, j);
+        }
+        let (mut mass, mut com, mut inertia) = (T::zero(), Vector3::zeros(), Matrix3::zeros());
+        for i in (0..N).rev() {
+            let l = &self.links[i];
+            // Add link i to the composite of links i+1…N−1.
+            let m_new = mass + l.mass;
+            let c_new = scale(&add(&scale(&com, mass), &scale(&b.com[i], l.mass)), T::one() / m_new);
+            inertia = inertia
+                + parallel_axis(mass, &sub(&com, &c_new))
+                + b.inertia[i]
+                + parallel_axis(l.mass, &sub(&b.com[i], &c_new));
+            (mass, com) = (m_new, c_new);
+            // The composite's momentum under joint i's unit rate: P (linear), L about its centre.
+            let (z, o) = axes[i];
+            let (p, lc) = match l.joint {
+                Joint::Revolute => (scale(&cross(&z, &sub(&com, &o)), mass), mat_vec(&inertia, &z)),
+                Joint::Prismatic => (scale(&z, mass), Vector3::zeros()),
+            };
+            for (a, (za, oa)) in axes.iter().enumerate().take(i + 1) {
+                let v = match self.links[a].joint {
+                    // z_a · (L + (c − o_a) × P)
+                    Joint::Revolute => dot(za, &lc) + dot(&p, &cross(za, &sub(&com, oa))),
+                    Joint::Prismatic => dot(za, &p),
+                };
+                m[(a, i)] = v;
+                m[(i, a)] = v;
             }
         }
         m
@@ -234,7 +419,8 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         g: &Vector3<T>,
     ) -> SVector<T, N> {
-        self.newton_euler_at(&self.frames(q), qd, qdd, g).0
+        let k = self.kinematics(q);
+        self.rnea(&k, &self.bodies(&k), qd, qdd, g).0
     }
 
     /// Recursive Newton–Euler from frames already computed by [`Self::frames`]: the joint torques
@@ -247,74 +433,83 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         g: &Vector3<T>,
     ) -> (SVector<T, N>, SVector<T, 6>) {
-        // Forward pass in the base frame: angular velocity/acceleration and the link origin's
-        // linear acceleration. Gravity enters as a base acceleration of −g.
+        let k = from_frames(f);
+        self.rnea(&k, &self.bodies(&k), qd, qdd, g)
+    }
+
+    /// Recursive Newton–Euler in world axes (3.5): forward pass for each link's angular
+    /// velocity/acceleration and origin acceleration (gravity as a base acceleration of −g), then
+    /// the backward pass for the wrench through each joint, about its axis point.
+    fn rnea(
+        &self,
+        k: &Kinematics<T, N>,
+        b: &Bodies<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        g: &Vector3<T>,
+    ) -> (SVector<T, N>, SVector<T, 6>) {
         let mut w = Vector3::zeros();
         let mut dw = Vector3::zeros();
         let mut a_o = -g;
-        let mut o_prev = pos(&self.base);
-        let mut z_prev = rot(&self.base).column(2).into_owned();
+        let (mut z_prev, mut o_prev) = self.axis(k, 0);
         let mut force = [Vector3::zeros(); N];
         let mut moment = [Vector3::zeros(); N];
-        let mut origin = [Vector3::zeros(); N];
-        let mut com = [Vector3::zeros(); N];
         for (i, l) in self.links.iter().enumerate() {
-            let o = pos(&f[i]);
-            let r = rot(&f[i]);
-            let (w_new, dw_new, a_new);
+            let o = k.pos[i];
+            let p = sub(&o, &o_prev);
+            let zq = scale(&z_prev, qd[i]);
             match l.joint {
                 Joint::Revolute => {
-                    w_new = w + z_prev * qd[i];
-                    dw_new = dw + z_prev * qdd[i] + w.cross(&(z_prev * qd[i]));
-                    let p = o - o_prev;
-                    a_new = a_o + dw_new.cross(&p) + w_new.cross(&w_new.cross(&p));
+                    let w_new = add(&w, &zq);
+                    dw = add(&add(&dw, &scale(&z_prev, qdd[i])), &cross(&w, &zq));
+                    w = w_new;
+                    a_o = add(&add(&a_o, &cross(&dw, &p)), &cross(&w, &cross(&w, &p)));
                 }
                 Joint::Prismatic => {
-                    w_new = w;
-                    dw_new = dw;
-                    let p = o - o_prev;
                     let two = T::one() + T::one();
-                    a_new =
-                        a_o + dw.cross(&p) + w.cross(&w.cross(&p)) + z_prev * qdd[i] + w.cross(&(z_prev * qd[i])) * two;
+                    let a = add(&add(&a_o, &cross(&dw, &p)), &cross(&w, &cross(&w, &p)));
+                    a_o = add(&add(&a, &scale(&z_prev, qdd[i])), &scale(&cross(&w, &zq), two));
                 }
             }
-            let c = o + r * l.com;
-            let pc = c - o;
-            let a_c = a_new + dw_new.cross(&pc) + w_new.cross(&w_new.cross(&pc));
-            let i_world = r * l.inertia * r.transpose();
-            force[i] = a_c * l.mass;
-            moment[i] = i_world * dw_new + w_new.cross(&(i_world * w_new));
-            origin[i] = o;
-            com[i] = c;
-            w = w_new;
-            dw = dw_new;
-            a_o = a_new;
+            let pc = sub(&b.com[i], &o);
+            let a_c = add(&add(&a_o, &cross(&dw, &pc)), &cross(&w, &cross(&w, &pc)));
+            force[i] = scale(&a_c, l.mass);
+            let iw = &b.inertia[i];
+            moment[i] = add(&mat_vec(iw, &dw), &cross(&w, &mat_vec(iw, &w)));
             o_prev = o;
-            z_prev = r.column(2).into_owned();
+            z_prev = col(&k.rot[i], 2);
         }
-        // Backward pass: wrench transmitted through each joint, about the joint's origin.
         let mut tau = SVector::<T, N>::zeros();
         let mut f_next = Vector3::zeros();
         let mut n_next = Vector3::zeros();
         let mut o_next = Vector3::zeros();
         for i in (0..N).rev() {
             // The wrench link i needs, about origin i−1 (the joint's axis point).
-            let o_joint = if i == 0 { pos(&self.base) } else { origin[i - 1] };
-            let f_i = force[i] + f_next;
-            let n_i = moment[i] + (com[i] - o_joint).cross(&force[i]) + n_next + (o_next - o_joint).cross(&f_next);
-            let z = if i == 0 { rot(&self.base).column(2).into_owned() } else { rot(&f[i - 1]).column(2).into_owned() };
+            let (z, o_joint) = self.axis(k, i);
+            let f_i = add(&force[i], &f_next);
+            let n_i = add(
+                &add(&moment[i], &cross(&sub(&b.com[i], &o_joint), &force[i])),
+                &add(&n_next, &cross(&sub(&o_next, &o_joint), &f_next)),
+            );
             tau[i] = match self.links[i].joint {
-                Joint::Revolute => z.dot(&n_i),
-                Joint::Prismatic => z.dot(&f_i),
+                Joint::Revolute => dot(&z, &n_i),
+                Joint::Prismatic => dot(&z, &f_i),
             };
             f_next = f_i;
             n_next = n_i;
             o_next = o_joint;
         }
-        let mut ee = SVector::<T, 6>::zeros();
-        ee.fixed_rows_mut::<3>(0).copy_from(&(a_o + g));
-        ee.fixed_rows_mut::<3>(3).copy_from(&dw);
-        (tau, ee)
+        let acc = add(&a_o, g);
+        (tau, SVector::<T, 6>::new(acc.x, acc.y, acc.z, dw.x, dw.y, dw.z))
+    }
+
+    /// Every model term at (q, q̇) from one set of frames (3.1), (3.4), (3.5): J, M by the
+    /// composite-rigid-body algorithm, h = C q̇ + G and J̇ q̇ from one Newton–Euler pass at q̈ = 0.
+    pub fn dynamics(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> Dynamics<T, N> {
+        let kin = self.kinematics(q);
+        let b = self.bodies(&kin);
+        let (h, bias) = self.rnea(&kin, &b, qd, &SVector::zeros(), &self.gravity);
+        Dynamics { jacobian: self.jacobian_of(&kin), mass: self.crba(&kin, &b), h, bias, kin }
     }
 
     /// G(q): the joint torques that hold the chain still under its gravity (3.5).
@@ -331,13 +526,85 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
 
     /// The chain's potential energy Σ −mᵢ gᵀcᵢ (for checks of G).
     pub fn potential_energy(&self, q: &SVector<T, N>) -> T {
-        let f = self.frames(q);
+        let k = self.kinematics(q);
+        let b = self.bodies(&k);
         let mut e = T::zero();
         for (i, l) in self.links.iter().enumerate() {
-            let c = pos(&f[i]) + rot(&f[i]) * l.com;
-            e -= self.gravity.dot(&c) * l.mass;
+            e -= dot(&self.gravity, &b.com[i]) * l.mass;
         }
         e
+    }
+}
+
+/// The Cholesky factor L (M = L Lᵀ) of a symmetric positive definite matrix, written out for fixed
+/// sizes: solving with it replaces the general inverses of M and of J M⁻¹ Jᵀ (3.5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cholesky<T: Scalar, const N: usize> {
+    l: SMatrix<T, N, N>,
+    /// 1 / Lᵢᵢ.
+    inv_diag: SVector<T, N>,
+}
+
+impl<T: Scalar, const N: usize> Cholesky<T, N> {
+    /// L of `m` (its lower triangle is read), or `None` if `m` is not positive definite (a pivot
+    /// ≤ 0 or not finite).
+    pub fn new(m: &SMatrix<T, N, N>) -> Option<Self> {
+        let mut l = SMatrix::<T, N, N>::zeros();
+        let mut inv_diag = SVector::<T, N>::zeros();
+        for j in 0..N {
+            let mut d = m[(j, j)];
+            for k in 0..j {
+                d -= l[(j, k)] * l[(j, k)];
+            }
+            // `!(d > 0)` also refuses NaN.
+            if !(d > T::zero()) {
+                return None;
+            }
+            let ljj = d.sqrt();
+            let inv = T::one() / ljj;
+            l[(j, j)] = ljj;
+            inv_diag[j] = inv;
+            for i in j + 1..N {
+                let mut s = m[(i, j)];
+                for k in 0..j {
+                    s -= l[(i, k)] * l[(j, k)];
+                }
+                l[(i, j)] = s * inv;
+            }
+        }
+        Some(Cholesky { l, inv_diag })
+    }
+
+    /// L, lower triangular.
+    pub fn l(&self) -> &SMatrix<T, N, N> {
+        &self.l
+    }
+
+    /// M⁻¹ B for B with C columns: forward then back substitution.
+    pub fn solve<const C: usize>(&self, b: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
+        let mut x = *b;
+        for c in 0..C {
+            for i in 0..N {
+                let mut s = x[(i, c)];
+                for k in 0..i {
+                    s -= self.l[(i, k)] * x[(k, c)];
+                }
+                x[(i, c)] = s * self.inv_diag[i];
+            }
+            for i in (0..N).rev() {
+                let mut s = x[(i, c)];
+                for k in i + 1..N {
+                    s -= self.l[(k, i)] * x[(k, c)];
+                }
+                x[(i, c)] = s * self.inv_diag[i];
+            }
+        }
+        x
+    }
+
+    /// M⁻¹, symmetric.
+    pub fn inverse(&self) -> SMatrix<T, N, N> {
+        self.solve(&SMatrix::<T, N, N>::identity())
     }
 }
 
@@ -365,17 +632,22 @@ impl<T: Scalar, const R: usize, const N: usize> TaskSpace<T, R, N> {
 impl<T: Scalar, const N: usize> Chain<T, N> {
     /// The task-space model at `q`, or `None` at a singular configuration (J M⁻¹ Jᵀ not invertible).
     pub fn task_space<const R: usize>(&self, q: &SVector<T, N>, rows: [usize; R]) -> Option<TaskSpace<T, R, N>> {
-        let full = self.jacobian(q);
+        let kin = self.kinematics(q);
+        let full = self.jacobian_of(&kin);
         let mut j = SMatrix::<T, R, N>::zeros();
         for (k, &r) in rows.iter().enumerate() {
             if r >= 6 {
                 return None;
             }
-            j.row_mut(k).copy_from(&full.row(r));
+            for c in 0..N {
+                j[(k, c)] = full[(r, c)];
+            }
         }
-        let m_inv = self.mass_matrix(q).cholesky()?.inverse();
-        let inertia = (j * m_inv * j.transpose()).try_inverse()?;
-        let jbar = m_inv * j.transpose() * inertia;
+        let m = self.crba(&kin, &self.bodies(&kin));
+        // Λ = (J M⁻¹ Jᵀ)⁻¹ and J̄ = M⁻¹ Jᵀ Λ through Cholesky solves of M and of J M⁻¹ Jᵀ.
+        let minv_jt = Cholesky::new(&m)?.solve(&j.transpose());
+        let inertia = Cholesky::new(&(j * minv_jt))?.inverse();
+        let jbar = minv_jt * inertia;
         Some(TaskSpace { jacobian: j, inertia, jbar })
     }
 

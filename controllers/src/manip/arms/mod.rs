@@ -29,7 +29,7 @@ use task::rpy;
 pub use task::*;
 
 use crate::config::{self, ConfigError, Reason};
-use crate::manip::chain::{Chain, Joint, Link, MAX_JOINTS};
+use crate::manip::chain::{Chain, Cholesky, Dynamics, Joint, Link, MAX_JOINTS};
 use crate::manip::one_d::ppc_estimate;
 use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
 use crate::ppc::Performance;
@@ -142,13 +142,12 @@ impl<const R: usize, const N: usize> Arm<R, N> {
 
     /// Object pose and velocity from this robot's kinematics: R_o = R_e R_gᵀ, p_o = p_e − R_o l_i (3.2),
     /// v_o = v_e − ω × R_o l_i (3.3).
-    fn view(&self, frames: &[Matrix4<f32>; N], jac: &SMatrix<f32, 6, N>, qd: &SVector<f32, N>) -> ObjectView<R> {
-        let ee = &frames[N - 1];
-        let re: Matrix3<f32> = ee.fixed_view::<3, 3>(0, 0).into_owned();
+    fn view(&self, dy: &Dynamics<f32, N>, qd: &SVector<f32, N>) -> ObjectView<R> {
+        let re = &dy.kin.rot[N - 1];
         let rotation = re * self.grasp_rot_t;
         let lever = rotation * Vector3::from(self.p.object.grasp_m);
-        let p = ee.fixed_view::<3, 1>(0, 3).into_owned() - lever;
-        let twist_ee = jac * qd;
+        let p = dy.kin.pos[N - 1] - lever;
+        let twist_ee = dy.jacobian * qd;
         let omega = Vector3::new(twist_ee[3], twist_ee[4], twist_ee[5]);
         let v = Vector3::new(twist_ee[0], twist_ee[1], twist_ee[2]) - omega.cross(&lever);
         let orient = if R == 3 {
@@ -164,8 +163,7 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     fn law(
         &self,
         s: &ArmSensors<R, N>,
-        frames: &[Matrix4<f32>; N],
-        jac_full: &SMatrix<f32, 6, N>,
+        dy: &Dynamics<f32, N>,
         o: &ObjectView<R>,
         d: &Desired<R>,
     ) -> Option<(SVector<f32, N>, SVector<f32, R>)> {
@@ -205,14 +203,14 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let lever_dot_dot = o.omega.cross(&o.omega.cross(&lever));
         let a_ee = j_oi * v + select::<f32, R>(&stack(&lever_dot_dot, &Vector3::zeros()));
         // The robot in task space (3.5): Λ, J̄, h = C q̇ + G and the bias J̇ q̇.
-        let jac = select_rows::<f32, R, N>(jac_full);
-        let m = self.chain.mass_matrix_at(frames);
-        // M⁻¹Jᵀ by a Cholesky solve (M is symmetric positive definite), without forming M⁻¹.
-        let m_inv_jt = m.cholesky()?.solve(&jac.transpose());
-        let lambda = (jac * m_inv_jt).try_inverse()?;
+        let jac = select_rows::<f32, R, N>(&dy.jacobian);
+        // M⁻¹Jᵀ by a Cholesky solve (M is symmetric positive definite), without forming M⁻¹, and
+        // Λ = (J M⁻¹ Jᵀ)⁻¹ through the Cholesky factor of J M⁻¹ Jᵀ (also symmetric positive definite).
+        let m_inv_jt = Cholesky::new(&dy.mass)?.solve(&jac.transpose());
+        let lambda = Cholesky::new(&(jac * m_inv_jt))?.inverse();
         let jbar = m_inv_jt * lambda;
-        let (h, bias_full) = self.chain.newton_euler_at(frames, &s.qd, &SVector::zeros(), &self.chain.gravity);
-        let jd_qd = select::<f32, R>(&bias_full);
+        let h = dy.h;
+        let jd_qd = select::<f32, R>(&dy.bias);
         // U = −F + Λ(a_ee − J̇q̇) + J̄ᵀh: (3.10) in the end effector's coordinates.
         let u = -s.wrench + lambda * (a_ee - jd_qd) + jbar.transpose() * h;
         // τ_in = −k∇V − d q̇ (3.6), and τ = JᵀU + (I − JᵀJ̄ᵀ)(τ_in + h).
@@ -224,12 +222,12 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         Some((tau, u))
     }
 
-    /// Frames, Jacobian and object view for one reading.
-    fn kinematics(&self, s: &ArmSensors<R, N>) -> ([Matrix4<f32>; N], SMatrix<f32, 6, N>, ObjectView<R>) {
-        let frames = self.chain.frames(&s.q);
-        let jac = self.chain.jacobian_at(&frames);
-        let view = self.view(&frames, &jac, &s.qd);
-        (frames, jac, view)
+    /// The chain's model terms (frames, J, M, h, J̇q̇: one pass, nothing twice) and the object view
+    /// for one reading (3.1)–(3.5).
+    fn kinematics(&self, s: &ArmSensors<R, N>) -> (Dynamics<f32, N>, ObjectView<R>) {
+        let dy = self.chain.dynamics(&s.q, &s.qd);
+        let view = self.view(&dy, &s.qd);
+        (dy, view)
     }
 }
 
@@ -362,8 +360,8 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let (frames, jac, view) = arm.kinematics(s);
-        finish(arm.law(s, &frames, &jac, &view, &d), &d.p, 0, 1.0)
+        let (dy, view) = arm.kinematics(s);
+        finish(arm.law(s, &dy, &view, &d), &d.p, 0, 1.0)
     }
 }
 
@@ -450,7 +448,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let (frames, jac, view) = arm.kinematics(s);
+        let (dy, view) = arm.kinematics(s);
         if !self.started {
             // p_df(0) = p_o(0): the follower knows where the object starts (§3.3).
             self.p_df = view.pose;
@@ -481,7 +479,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
             }
         };
         let d = Desired { p: self.p_df, v: v_df, a: a_df };
-        let out = arm.law(s, &frames, &jac, &view, &d);
+        let out = arm.law(s, &dy, &view, &d);
         // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
         match est {
             ArmEstimator::Ppc { .. } => self.p_df += v_df * arm.dt,
