@@ -66,6 +66,12 @@ pub struct Link<T: Scalar> {
     pub sin_alpha: T,
     /// cos α (see `sin_alpha`).
     pub cos_alpha: T,
+    /// sin θ and cos θ of a prismatic joint's fixed θ, computed once by [`Link::from_dh`].
+    pub sin_theta: T,
+    /// cos θ (see `sin_theta`).
+    pub cos_theta: T,
+    /// Whether `inertia` is diagonal (its world rotation then takes half the work).
+    pub diagonal_inertia: bool,
 }
 
 impl<T: Scalar> Link<T> {
@@ -74,7 +80,15 @@ impl<T: Scalar> Link<T> {
     pub fn from_dh(joint: Joint, dh: [T; 4], mass: T, com: Vector3<T>, inertia: Matrix3<T>) -> Self {
         let [a, alpha, d, theta] = dh;
         let (sin_alpha, cos_alpha) = alpha.sin_cos();
-        Link { joint, a, alpha, d, theta, mass, com, inertia, sin_alpha, cos_alpha }
+        let (sin_theta, cos_theta) = theta.sin_cos_joint();
+        let z = T::zero();
+        let diagonal_inertia = inertia[(0, 1)] == z
+            && inertia[(0, 2)] == z
+            && inertia[(1, 0)] == z
+            && inertia[(1, 2)] == z
+            && inertia[(2, 0)] == z
+            && inertia[(2, 1)] == z;
+        Link { joint, a, alpha, d, theta, mass, com, inertia, sin_alpha, cos_alpha, sin_theta, cos_theta, diagonal_inertia }
     }
 }
 
@@ -95,10 +109,17 @@ pub struct Chain<T: Scalar, const N: usize> {
 /// (3.1). Kept as rotation and position (no homogeneous 4 × 4), so nothing copies out of views.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kinematics<T: Scalar, const N: usize> {
-    /// R₀ᵢ: link i's frame orientation, world axes.
-    pub rot: [Matrix3<T>; N],
-    /// p₀ᵢ: link i's frame origin, world.
-    pub pos: [Vector3<T>; N],
+    /// Link i's frame.
+    pub frames: [Frame<T>; N],
+}
+
+/// One link frame: R₀ᵢ and p₀ᵢ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame<T: Scalar> {
+    /// R₀ᵢ: the frame's orientation, world axes.
+    pub rot: Matrix3<T>,
+    /// p₀ᵢ: the frame's origin, world.
+    pub pos: Vector3<T>,
 }
 
 /// The model terms of a chain at (q, q̇), from one pass over its links: the controllers' and the
@@ -163,7 +184,14 @@ fn mat_vec<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
 }
 
 /// R I Rᵀ: a link's inertia in world axes.
-fn rotate_inertia<T: Scalar>(r: &Matrix3<T>, i: &Matrix3<T>) -> Matrix3<T> {
+fn rotate_inertia<T: Scalar>(r: &Matrix3<T>, i: &Matrix3<T>, diagonal: bool) -> Matrix3<T> {
+    if diagonal {
+        // Σ_k I_kk r_k r_kᵀ over R's columns.
+        let (d0, d1, d2) = (i[(0, 0)], i[(1, 1)], i[(2, 2)]);
+        let e = |a: usize, b: usize| d0 * r[(a, 0)] * r[(b, 0)] + d1 * r[(a, 1)] * r[(b, 1)] + d2 * r[(a, 2)] * r[(b, 2)];
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        return Matrix3::new(e(0, 0), xy, xz, xy, e(1, 1), yz, xz, yz, e(2, 2));
+    }
     let mut ri = Matrix3::zeros();
     for a in 0..3 {
         for b in 0..3 {
@@ -219,24 +247,30 @@ fn join<T: Scalar>(r: &Matrix3<T>, p: &Vector3<T>) -> Matrix4<T> {
 
 /// Link frames from homogeneous transforms (for the `*_at` entry points).
 fn from_frames<T: Scalar, const N: usize>(f: &[Matrix4<T>; N]) -> Kinematics<T, N> {
-    let mut k = Kinematics { rot: [Matrix3::zeros(); N], pos: [Vector3::zeros(); N] };
-    for (i, m) in f.iter().enumerate() {
-        (k.rot[i], k.pos[i]) = split(m);
+    Kinematics {
+        frames: core::array::from_fn(|i| {
+            let (rot, pos) = split(&f[i]);
+            Frame { rot, pos }
+        }),
     }
-    k
 }
 
 impl<T: Scalar, const N: usize> Kinematics<T, N> {
     /// T₀ᵢ of link i as a homogeneous transform.
     pub fn frame(&self, i: usize) -> Matrix4<T> {
-        join(&self.rot[i], &self.pos[i])
+        join(&self.frames[i].rot, &self.frames[i].pos)
     }
 }
 
 /// Each link's centre of mass and inertia in world axes.
 struct Bodies<T: Scalar, const N: usize> {
-    com: [Vector3<T>; N],
-    inertia: [Matrix3<T>; N],
+    links: [Body<T>; N],
+}
+
+#[derive(Clone, Copy)]
+struct Body<T: Scalar> {
+    com: Vector3<T>,
+    inertia: Matrix3<T>,
 }
 
 impl<T: Scalar, const N: usize> Chain<T, N> {
@@ -244,16 +278,17 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
 
     /// The link frames R₀ᵢ, p₀ᵢ at q (3.1): T₀ᵢ = T₀ᵢ₋₁ Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α),
     /// with the product written out for the DH structure.
+    #[inline]
     pub fn kinematics(&self, q: &SVector<T, N>) -> Kinematics<T, N> {
         let () = Self::FITS;
         let (mut r, mut p) = split(&self.base);
-        let mut k = Kinematics { rot: [Matrix3::zeros(); N], pos: [Vector3::zeros(); N] };
-        for (i, l) in self.links.iter().enumerate() {
-            let (theta, d) = match l.joint {
-                Joint::Revolute => (l.theta + q[i], l.d),
-                Joint::Prismatic => (l.theta, l.d + q[i]),
+        // from_fn fills in ascending order: each frame from the one before.
+        let frames = core::array::from_fn(|i| {
+            let l = &self.links[i];
+            let (d, (st, ct)) = match l.joint {
+                Joint::Revolute => (l.d, (l.theta + q[i]).sin_cos_joint()),
+                Joint::Prismatic => (l.d + q[i], (l.sin_theta, l.cos_theta)),
             };
-            let (st, ct) = theta.sin_cos_joint();
             let (sa, ca) = (l.sin_alpha, l.cos_alpha);
             let (x, y, z) = (col(&r, 0), col(&r, 1), col(&r, 2));
             // R r with r = [[cθ, −sθcα, sθsα], [sθ, cθcα, −cθsα], [0, sα, cα]]:
@@ -265,10 +300,9 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
             // p' = p + R (a cθ, a sθ, d) = p + a x' + d z.
             p = add(&p, &add(&scale(&x1, l.a), &scale(&z, d)));
             r = Matrix3::new(x1.x, y1.x, z1.x, x1.y, y1.y, z1.y, x1.z, y1.z, z1.z);
-            k.rot[i] = r;
-            k.pos[i] = p;
-        }
-        k
+            Frame { rot: r, pos: p }
+        });
+        Kinematics { frames }
     }
 
     /// T₀ᵢ for every link: the frame after joint i, in the base frame (3.1).
@@ -288,17 +322,20 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
             let (r, p) = split(&self.base);
             (col(&r, 2), p)
         } else {
-            (col(&k.rot[j - 1], 2), k.pos[j - 1])
+            (col(&k.frames[j - 1].rot, 2), k.frames[j - 1].pos)
         }
     }
 
     fn bodies(&self, k: &Kinematics<T, N>) -> Bodies<T, N> {
-        let mut b = Bodies { com: [Vector3::zeros(); N], inertia: [Matrix3::zeros(); N] };
-        for (i, l) in self.links.iter().enumerate() {
-            b.com[i] = add(&k.pos[i], &mat_vec(&k.rot[i], &l.com));
-            b.inertia[i] = rotate_inertia(&k.rot[i], &l.inertia);
+        Bodies {
+            links: core::array::from_fn(|i| {
+                let (l, f) = (&self.links[i], &k.frames[i]);
+                Body {
+                    com: add(&f.pos, &mat_vec(&f.rot, &l.com)),
+                    inertia: rotate_inertia(&f.rot, &l.inertia, l.diagonal_inertia),
+                }
+            }),
         }
-        b
     }
 
     /// The end effector's geometric Jacobian J(q) (3.1).
@@ -313,7 +350,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
 
     /// J(q) = [z_{j−1} × (p_e − o_{j−1}); z_{j−1}] per revolute joint, [z_{j−1}; 0] per prismatic (3.1).
     pub fn jacobian_of(&self, k: &Kinematics<T, N>) -> SMatrix<T, 6, N> {
-        let pe = k.pos[N - 1];
+        let pe = k.frames[N - 1].pos;
         let mut j = SMatrix::<T, 6, N>::zeros();
         for c in 0..N {
             let (z, o) = self.axis(k, c);
@@ -353,12 +390,12 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
             for j in 0..=i {
                 let (z, o) = self.axis(&k, j);
                 (jv[j], jw[j]) = match self.links[j].joint {
-                    Joint::Revolute => (cross(&z, &sub(&b.com[i], &o)), z),
+                    Joint::Revolute => (cross(&z, &sub(&b.links[i].com, &o)), z),
                     Joint::Prismatic => (z, Vector3::zeros()),
                 };
             }
             for a in 0..=i {
-                let iw_a = mat_vec(&b.inertia[i], &jw[a]);
+                let iw_a = mat_vec(&b.links[i].inertia, &jw[a]);
                 for c in a..=i {
                     m[(a, c)] += dot(&jv[a], &jv[c]) * l.mass + dot(&iw_a, &jw[c]);
                 }
@@ -377,20 +414,18 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
     /// and S_j joint j's unit motion.
     fn crba(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>) -> SMatrix<T, N, N> {
         let mut m = SMatrix::<T, N, N>::zeros();
-        let mut axes = [(Vector3::zeros(), Vector3::zeros()); N];
-        for (j, a) in axes.iter_mut().enumerate() {
-            *a = self.axis(k, j);
-        }
+        let axes: [(Vector3<T>, Vector3<T>); N] = core::array::from_fn(|j| self.axis(k, j));
         let (mut mass, mut com, mut inertia) = (T::zero(), Vector3::zeros(), Matrix3::zeros());
         for i in (0..N).rev() {
             let l = &self.links[i];
             // Add link i to the composite of links i+1…N−1.
             let m_new = mass + l.mass;
-            let c_new = scale(&add(&scale(&com, mass), &scale(&b.com[i], l.mass)), T::one() / m_new);
+            let bi = &b.links[i];
+            let c_new = scale(&add(&scale(&com, mass), &scale(&bi.com, l.mass)), T::one() / m_new);
             inertia = inertia
                 + parallel_axis(mass, &sub(&com, &c_new))
-                + b.inertia[i]
-                + parallel_axis(l.mass, &sub(&b.com[i], &c_new));
+                + bi.inertia
+                + parallel_axis(l.mass, &sub(&bi.com, &c_new));
             (mass, com) = (m_new, c_new);
             // The composite's momentum under joint i's unit rate: P (linear), L about its centre.
             let (z, o) = axes[i];
@@ -452,10 +487,10 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         let mut dw = Vector3::zeros();
         let mut a_o = -g;
         let (mut z_prev, mut o_prev) = self.axis(k, 0);
-        let mut force = [Vector3::zeros(); N];
-        let mut moment = [Vector3::zeros(); N];
-        for (i, l) in self.links.iter().enumerate() {
-            let o = k.pos[i];
+        // Each link's force m a_c and moment I ω̇ + ω × Iω about its centre (from_fn: in order).
+        let wrench: [(Vector3<T>, Vector3<T>); N] = core::array::from_fn(|i| {
+            let l = &self.links[i];
+            let o = k.frames[i].pos;
             let p = sub(&o, &o_prev);
             let zq = scale(&z_prev, qd[i]);
             match l.joint {
@@ -471,14 +506,13 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
                     a_o = add(&add(&a, &scale(&z_prev, qdd[i])), &scale(&cross(&w, &zq), two));
                 }
             }
-            let pc = sub(&b.com[i], &o);
+            let pc = sub(&b.links[i].com, &o);
             let a_c = add(&add(&a_o, &cross(&dw, &pc)), &cross(&w, &cross(&w, &pc)));
-            force[i] = scale(&a_c, l.mass);
-            let iw = &b.inertia[i];
-            moment[i] = add(&mat_vec(iw, &dw), &cross(&w, &mat_vec(iw, &w)));
+            let iw = &b.links[i].inertia;
             o_prev = o;
-            z_prev = col(&k.rot[i], 2);
-        }
+            z_prev = col(&k.frames[i].rot, 2);
+            (scale(&a_c, l.mass), add(&mat_vec(iw, &dw), &cross(&w, &mat_vec(iw, &w))))
+        });
         let mut tau = SVector::<T, N>::zeros();
         let mut f_next = Vector3::zeros();
         let mut n_next = Vector3::zeros();
@@ -486,9 +520,10 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         for i in (0..N).rev() {
             // The wrench link i needs, about origin i−1 (the joint's axis point).
             let (z, o_joint) = self.axis(k, i);
-            let f_i = add(&force[i], &f_next);
+            let (force, moment) = &wrench[i];
+            let f_i = add(force, &f_next);
             let n_i = add(
-                &add(&moment[i], &cross(&sub(&b.com[i], &o_joint), &force[i])),
+                &add(moment, &cross(&sub(&b.links[i].com, &o_joint), force)),
                 &add(&n_next, &cross(&sub(&o_next, &o_joint), &f_next)),
             );
             tau[i] = match self.links[i].joint {
@@ -505,6 +540,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
 
     /// Every model term at (q, q̇) from one set of frames (3.1), (3.4), (3.5): J, M by the
     /// composite-rigid-body algorithm, h = C q̇ + G and J̇ q̇ from one Newton–Euler pass at q̈ = 0.
+    #[inline]
     pub fn dynamics(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> Dynamics<T, N> {
         let kin = self.kinematics(q);
         let b = self.bodies(&kin);
@@ -530,7 +566,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         let b = self.bodies(&k);
         let mut e = T::zero();
         for (i, l) in self.links.iter().enumerate() {
-            e -= dot(&self.gravity, &b.com[i]) * l.mass;
+            e -= dot(&self.gravity, &b.links[i].com) * l.mass;
         }
         e
     }
@@ -547,12 +583,12 @@ pub struct Cholesky<T: Scalar, const N: usize> {
 
 impl<T: Scalar, const N: usize> Cholesky<T, N> {
     /// L of `m` (its lower triangle is read), or `None` if `m` is not positive definite (a pivot
-    /// ≤ 0 or not finite).
+    /// ≤ 0 or not finite). Factorises in place.
     pub fn new(m: &SMatrix<T, N, N>) -> Option<Self> {
-        let mut l = SMatrix::<T, N, N>::zeros();
+        let mut l = *m;
         let mut inv_diag = SVector::<T, N>::zeros();
         for j in 0..N {
-            let mut d = m[(j, j)];
+            let mut d = l[(j, j)];
             for k in 0..j {
                 d -= l[(j, k)] * l[(j, k)];
             }
@@ -565,11 +601,17 @@ impl<T: Scalar, const N: usize> Cholesky<T, N> {
             l[(j, j)] = ljj;
             inv_diag[j] = inv;
             for i in j + 1..N {
-                let mut s = m[(i, j)];
+                let mut s = l[(i, j)];
                 for k in 0..j {
                     s -= l[(i, k)] * l[(j, k)];
                 }
                 l[(i, j)] = s * inv;
+            }
+        }
+        // The strict upper triangle still holds m's: L is lower triangular.
+        for j in 1..N {
+            for i in 0..j {
+                l[(i, j)] = T::zero();
             }
         }
         Some(Cholesky { l, inv_diag })

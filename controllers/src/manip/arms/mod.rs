@@ -143,10 +143,10 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     /// Object pose and velocity from this robot's kinematics: R_o = R_e R_gᵀ, p_o = p_e − R_o l_i (3.2),
     /// v_o = v_e − ω × R_o l_i (3.3).
     fn view(&self, dy: &Dynamics<f32, N>, qd: &SVector<f32, N>) -> ObjectView<R> {
-        let re = &dy.kin.rot[N - 1];
+        let re = &dy.kin.frames[N - 1].rot;
         let rotation = re * self.grasp_rot_t;
         let lever = rotation * Vector3::from(self.p.object.grasp_m);
-        let p = dy.kin.pos[N - 1] - lever;
+        let p = dy.kin.frames[N - 1].pos - lever;
         let twist_ee = dy.jacobian * qd;
         let omega = Vector3::new(twist_ee[3], twist_ee[4], twist_ee[5]);
         let v = Vector3::new(twist_ee[0], twist_ee[1], twist_ee[2]) - omega.cross(&lever);
@@ -224,6 +224,7 @@ impl<const R: usize, const N: usize> Arm<R, N> {
 
     /// The chain's model terms (frames, J, M, h, J̇q̇: one pass, nothing twice) and the object view
     /// for one reading (3.1)–(3.5).
+    #[inline(always)]
     fn kinematics(&self, s: &ArmSensors<R, N>) -> (Dynamics<f32, N>, ObjectView<R>) {
         let dy = self.chain.dynamics(&s.q, &s.qd);
         let view = self.view(&dy, &s.qd);
