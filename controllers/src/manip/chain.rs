@@ -136,6 +136,25 @@ pub struct Dynamics<T: Scalar, const N: usize> {
     pub h: SVector<T, N>,
     /// J̇ q̇: the end effector's spatial acceleration at q̈ = 0, without gravity (3.4).
     pub bias: SVector<T, 6>,
+    /// Work space: each link's centre of mass and world inertia, and its Newton–Euler wrench.
+    bodies: Bodies<T, N>,
+    wrench: [(Vector3<T>, Vector3<T>); N],
+}
+
+impl<T: Scalar, const N: usize> Dynamics<T, N> {
+    /// All zeros: a work space for [`Chain::update_dynamics`], which overwrites every term.
+    pub fn zeroed() -> Self {
+        let body = Body { com: Vector3::zeros(), inertia: Matrix3::zeros() };
+        Dynamics {
+            kin: Kinematics { frames: [Frame { rot: Matrix3::zeros(), pos: Vector3::zeros() }; N] },
+            jacobian: SMatrix::zeros(),
+            mass: SMatrix::zeros(),
+            h: SVector::zeros(),
+            bias: SVector::zeros(),
+            bodies: Bodies { links: [body; N] },
+            wrench: [(Vector3::zeros(), Vector3::zeros()); N],
+        }
+    }
 }
 
 #[inline(always)]
@@ -263,11 +282,12 @@ impl<T: Scalar, const N: usize> Kinematics<T, N> {
 }
 
 /// Each link's centre of mass and inertia in world axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Bodies<T: Scalar, const N: usize> {
     links: [Body<T>; N],
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Body<T: Scalar> {
     com: Vector3<T>,
     inertia: Matrix3<T>,
@@ -278,13 +298,17 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
 
     /// The link frames R₀ᵢ, p₀ᵢ at q (3.1): T₀ᵢ = T₀ᵢ₋₁ Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α),
     /// with the product written out for the DH structure.
-    #[inline]
     pub fn kinematics(&self, q: &SVector<T, N>) -> Kinematics<T, N> {
+        let mut k = Kinematics { frames: [Frame { rot: Matrix3::zeros(), pos: Vector3::zeros() }; N] };
+        self.kinematics_into(q, &mut k);
+        k
+    }
+
+    /// [`Self::kinematics`] into `k`, every frame overwritten.
+    pub fn kinematics_into(&self, q: &SVector<T, N>, k: &mut Kinematics<T, N>) {
         let () = Self::FITS;
         let (mut r, mut p) = split(&self.base);
-        // from_fn fills in ascending order: each frame from the one before.
-        let frames = core::array::from_fn(|i| {
-            let l = &self.links[i];
+        for (i, l) in self.links.iter().enumerate() {
             let (d, (st, ct)) = match l.joint {
                 Joint::Revolute => (l.d, (l.theta + q[i]).sin_cos_joint()),
                 Joint::Prismatic => (l.d + q[i], (l.sin_theta, l.cos_theta)),
@@ -300,9 +324,8 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
             // p' = p + R (a cθ, a sθ, d) = p + a x' + d z.
             p = add(&p, &add(&scale(&x1, l.a), &scale(&z, d)));
             r = Matrix3::new(x1.x, y1.x, z1.x, x1.y, y1.y, z1.y, x1.z, y1.z, z1.z);
-            Frame { rot: r, pos: p }
-        });
-        Kinematics { frames }
+            k.frames[i] = Frame { rot: r, pos: p };
+        }
     }
 
     /// T₀ᵢ for every link: the frame after joint i, in the base frame (3.1).
@@ -317,24 +340,28 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
     }
 
     /// Joint j's axis z and a point o on it (frame j−1), world.
+    #[inline(always)]
     fn axis(&self, k: &Kinematics<T, N>, j: usize) -> (Vector3<T>, Vector3<T>) {
         if j == 0 {
-            let (r, p) = split(&self.base);
-            (col(&r, 2), p)
+            let b = &self.base;
+            (v3(b[(0, 2)], b[(1, 2)], b[(2, 2)]), v3(b[(0, 3)], b[(1, 3)], b[(2, 3)]))
         } else {
             (col(&k.frames[j - 1].rot, 2), k.frames[j - 1].pos)
         }
     }
 
     fn bodies(&self, k: &Kinematics<T, N>) -> Bodies<T, N> {
-        Bodies {
-            links: core::array::from_fn(|i| {
-                let (l, f) = (&self.links[i], &k.frames[i]);
-                Body {
-                    com: add(&f.pos, &mat_vec(&f.rot, &l.com)),
-                    inertia: rotate_inertia(&f.rot, &l.inertia, l.diagonal_inertia),
-                }
-            }),
+        let mut b = Bodies { links: [Body { com: Vector3::zeros(), inertia: Matrix3::zeros() }; N] };
+        self.bodies_into(k, &mut b);
+        b
+    }
+
+    fn bodies_into(&self, k: &Kinematics<T, N>, b: &mut Bodies<T, N>) {
+        for (i, (l, f)) in self.links.iter().zip(k.frames.iter()).enumerate() {
+            b.links[i] = Body {
+                com: add(&f.pos, &mat_vec(&f.rot, &l.com)),
+                inertia: rotate_inertia(&f.rot, &l.inertia, l.diagonal_inertia),
+            };
         }
     }
 
@@ -350,8 +377,13 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
 
     /// J(q) = [z_{j−1} × (p_e − o_{j−1}); z_{j−1}] per revolute joint, [z_{j−1}; 0] per prismatic (3.1).
     pub fn jacobian_of(&self, k: &Kinematics<T, N>) -> SMatrix<T, 6, N> {
-        let pe = k.frames[N - 1].pos;
         let mut j = SMatrix::<T, 6, N>::zeros();
+        self.jacobian_into(k, &mut j);
+        j
+    }
+
+    fn jacobian_into(&self, k: &Kinematics<T, N>, j: &mut SMatrix<T, 6, N>) {
+        let pe = k.frames[N - 1].pos;
         for c in 0..N {
             let (z, o) = self.axis(k, c);
             let (v, w) = match self.links[c].joint {
@@ -363,13 +395,18 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
                 j[(r + 3, c)] = w[r];
             }
         }
-        j
     }
 
     /// M(q) by the composite-rigid-body algorithm (3.5).
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
         let k = self.kinematics(q);
         self.crba(&k, &self.bodies(&k))
+    }
+
+    fn crba(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>) -> SMatrix<T, N, N> {
+        let mut m = SMatrix::<T, N, N>::zeros();
+        self.crba_into(k, b, &mut m);
+        m
     }
 
     /// [`Self::mass_matrix`] from frames already computed by [`Self::frames`].
@@ -412,9 +449,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
     /// The composite-rigid-body algorithm (3.5): M_ab = S_a · (I^c_b S_b) for a ≤ b, where I^c_b is
     /// the composite inertia of links b…N−1 (mass, centre of mass, inertia about it, world axes)
     /// and S_j joint j's unit motion.
-    fn crba(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>) -> SMatrix<T, N, N> {
-        let mut m = SMatrix::<T, N, N>::zeros();
-        let axes: [(Vector3<T>, Vector3<T>); N] = core::array::from_fn(|j| self.axis(k, j));
+    fn crba_into(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>, m: &mut SMatrix<T, N, N>) {
         let (mut mass, mut com, mut inertia) = (T::zero(), Vector3::zeros(), Matrix3::zeros());
         for i in (0..N).rev() {
             let l = &self.links[i];
@@ -428,22 +463,22 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
                 + parallel_axis(l.mass, &sub(&bi.com, &c_new));
             (mass, com) = (m_new, c_new);
             // The composite's momentum under joint i's unit rate: P (linear), L about its centre.
-            let (z, o) = axes[i];
+            let (z, o) = self.axis(k, i);
             let (p, lc) = match l.joint {
                 Joint::Revolute => (scale(&cross(&z, &sub(&com, &o)), mass), mat_vec(&inertia, &z)),
                 Joint::Prismatic => (scale(&z, mass), Vector3::zeros()),
             };
-            for (a, (za, oa)) in axes.iter().enumerate().take(i + 1) {
+            for a in 0..i + 1 {
+                let (za, oa) = self.axis(k, a);
                 let v = match self.links[a].joint {
                     // z_a · (L + (c − o_a) × P)
-                    Joint::Revolute => dot(za, &lc) + dot(&p, &cross(za, &sub(&com, oa))),
-                    Joint::Prismatic => dot(za, &p),
+                    Joint::Revolute => dot(&za, &lc) + dot(&p, &cross(&za, &sub(&com, &oa))),
+                    Joint::Prismatic => dot(&za, &p),
                 };
                 m[(a, i)] = v;
                 m[(i, a)] = v;
             }
         }
-        m
     }
 
     /// Inverse dynamics τ = M(q)q̈ + C(q, q̇)q̇ + G(q) by recursive Newton–Euler, with gravity `g`.
@@ -455,7 +490,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         g: &Vector3<T>,
     ) -> SVector<T, N> {
         let k = self.kinematics(q);
-        self.rnea(&k, &self.bodies(&k), qd, qdd, g).0
+        self.rnea(&k, &self.bodies(&k), &mut [(Vector3::zeros(), Vector3::zeros()); N], qd, qdd, g).0
     }
 
     /// Recursive Newton–Euler from frames already computed by [`Self::frames`]: the joint torques
@@ -469,7 +504,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         g: &Vector3<T>,
     ) -> (SVector<T, N>, SVector<T, 6>) {
         let k = from_frames(f);
-        self.rnea(&k, &self.bodies(&k), qd, qdd, g)
+        self.rnea(&k, &self.bodies(&k), &mut [(Vector3::zeros(), Vector3::zeros()); N], qd, qdd, g)
     }
 
     /// Recursive Newton–Euler in world axes (3.5): forward pass for each link's angular
@@ -479,6 +514,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         &self,
         k: &Kinematics<T, N>,
         b: &Bodies<T, N>,
+        wrench: &mut [(Vector3<T>, Vector3<T>); N],
         qd: &SVector<T, N>,
         qdd: &SVector<T, N>,
         g: &Vector3<T>,
@@ -487,9 +523,8 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         let mut dw = Vector3::zeros();
         let mut a_o = -g;
         let (mut z_prev, mut o_prev) = self.axis(k, 0);
-        // Each link's force m a_c and moment I ω̇ + ω × Iω about its centre (from_fn: in order).
-        let wrench: [(Vector3<T>, Vector3<T>); N] = core::array::from_fn(|i| {
-            let l = &self.links[i];
+        // Each link's force m a_c and moment I ω̇ + ω × Iω about its centre.
+        for (i, l) in self.links.iter().enumerate() {
             let o = k.frames[i].pos;
             let p = sub(&o, &o_prev);
             let zq = scale(&z_prev, qd[i]);
@@ -511,8 +546,8 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
             let iw = &b.links[i].inertia;
             o_prev = o;
             z_prev = col(&k.frames[i].rot, 2);
-            (scale(&a_c, l.mass), add(&mat_vec(iw, &dw), &cross(&w, &mat_vec(iw, &w))))
-        });
+            wrench[i] = (scale(&a_c, l.mass), add(&mat_vec(iw, &dw), &cross(&w, &mat_vec(iw, &w))));
+        }
         let mut tau = SVector::<T, N>::zeros();
         let mut f_next = Vector3::zeros();
         let mut n_next = Vector3::zeros();
@@ -540,12 +575,20 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
 
     /// Every model term at (q, q̇) from one set of frames (3.1), (3.4), (3.5): J, M by the
     /// composite-rigid-body algorithm, h = C q̇ + G and J̇ q̇ from one Newton–Euler pass at q̈ = 0.
-    #[inline]
     pub fn dynamics(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> Dynamics<T, N> {
-        let kin = self.kinematics(q);
-        let b = self.bodies(&kin);
-        let (h, bias) = self.rnea(&kin, &b, qd, &SVector::zeros(), &self.gravity);
-        Dynamics { jacobian: self.jacobian_of(&kin), mass: self.crba(&kin, &b), h, bias, kin }
+        let mut d = Dynamics::zeroed();
+        self.update_dynamics(q, qd, &mut d);
+        d
+    }
+
+    /// [`Self::dynamics`] into `d`, every term overwritten: a caller that keeps `d` between calls
+    /// builds nothing on the stack and copies nothing.
+    pub fn update_dynamics(&self, q: &SVector<T, N>, qd: &SVector<T, N>, d: &mut Dynamics<T, N>) {
+        self.kinematics_into(q, &mut d.kin);
+        self.bodies_into(&d.kin, &mut d.bodies);
+        (d.h, d.bias) = self.rnea(&d.kin, &d.bodies, &mut d.wrench, qd, &SVector::zeros(), &self.gravity);
+        self.jacobian_into(&d.kin, &mut d.jacobian);
+        self.crba_into(&d.kin, &d.bodies, &mut d.mass);
     }
 
     /// G(q): the joint torques that hold the chain still under its gravity (3.5).

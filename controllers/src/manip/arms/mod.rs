@@ -54,6 +54,8 @@ struct Arm<const R: usize, const N: usize> {
     grasp_rot_t: Matrix3<f32>,
     dt: f32,
     kappa: f32,
+    /// The chain's model terms at the last reading, updated in place every step.
+    dy: Dynamics<f32, N>,
 }
 
 fn invalid(param: &'static str, lo: f32, hi: f32) -> ConfigError {
@@ -129,6 +131,7 @@ impl<const R: usize, const N: usize> Arm<R, N> {
             grasp_rot_t: rpy(o.grasp_rpy_rad).transpose(),
             dt: 1.0 / rate,
             kappa: (2.0 + r) / (1.0 + r * c_l),
+            dy: Dynamics::zeroed(),
         })
     }
 
@@ -163,10 +166,10 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     fn law(
         &self,
         s: &ArmSensors<R, N>,
-        dy: &Dynamics<f32, N>,
         o: &ObjectView<R>,
         d: &Desired<R>,
     ) -> Option<(SVector<f32, N>, SVector<f32, R>)> {
+        let dy = &self.dy;
         let (imp, obj) = (&self.p.impedance, &self.p.object);
         // p̈_cmd = p̈_d − D(ṗ_o − ṗ_d) − K(p_o − p_d), thesis (3.14).
         let a_cmd = d.a - (o.twist - d.v) * imp.damping_per_s - (o.pose - d.p) * imp.stiffness_per_s2;
@@ -224,11 +227,9 @@ impl<const R: usize, const N: usize> Arm<R, N> {
 
     /// The chain's model terms (frames, J, M, h, J̇q̇: one pass, nothing twice) and the object view
     /// for one reading (3.1)–(3.5).
-    #[inline(always)]
-    fn kinematics(&self, s: &ArmSensors<R, N>) -> (Dynamics<f32, N>, ObjectView<R>) {
-        let dy = self.chain.dynamics(&s.q, &s.qd);
-        let view = self.view(&dy, &s.qd);
-        (dy, view)
+    fn kinematics(&mut self, s: &ArmSensors<R, N>) -> ObjectView<R> {
+        self.chain.update_dynamics(&s.q, &s.qd, &mut self.dy);
+        self.view(&self.dy, &s.qd)
     }
 }
 
@@ -361,8 +362,8 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let (dy, view) = arm.kinematics(s);
-        finish(arm.law(s, &dy, &view, &d), &d.p, 0, 1.0)
+        let view = arm.kinematics(s);
+        finish(arm.law(s, &view, &d), &d.p, 0, 1.0)
     }
 }
 
@@ -443,13 +444,13 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
     }
 
     fn step(&mut self, s: &ArmSensors<R, N>) -> ArmCommand<R, N> {
-        let Some((arm, est)) = self.active.as_ref() else { return not_configured() };
+        let Some((arm, est)) = self.active.as_mut() else { return not_configured() };
         let t = tick_time(self.tick, arm.dt);
         self.tick = self.tick.saturating_add(1);
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let (dy, view) = arm.kinematics(s);
+        let view = arm.kinematics(s);
         if !self.started {
             // p_df(0) = p_o(0): the follower knows where the object starts (§3.3).
             self.p_df = view.pose;
@@ -480,7 +481,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
             }
         };
         let d = Desired { p: self.p_df, v: v_df, a: a_df };
-        let out = arm.law(s, &dy, &view, &d);
+        let out = arm.law(s, &view, &d);
         // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
         match est {
             ArmEstimator::Ppc { .. } => self.p_df += v_df * arm.dt,
