@@ -626,38 +626,46 @@ pub struct Cholesky<T: Scalar, const N: usize> {
 
 impl<T: Scalar, const N: usize> Cholesky<T, N> {
     /// L of `m` (its lower triangle is read), or `None` if `m` is not positive definite (a pivot
-    /// ≤ 0 or not finite). Factorises in place.
+    /// ≤ 0 or not finite).
     pub fn new(m: &SMatrix<T, N, N>) -> Option<Self> {
-        let mut l = *m;
-        let mut inv_diag = SVector::<T, N>::zeros();
+        let mut c = Self::zeroed();
+        c.factor(m).then_some(c)
+    }
+
+    /// All zeros: a work space for [`Self::factor`].
+    pub fn zeroed() -> Self {
+        Cholesky { l: SMatrix::zeros(), inv_diag: SVector::zeros() }
+    }
+
+    /// Factorises `m` (its lower triangle is read) into `self`, overwriting all of it; false if
+    /// `m` is not positive definite (a pivot ≤ 0 or not finite), and `self` is then unusable.
+    pub fn factor(&mut self, m: &SMatrix<T, N, N>) -> bool {
+        let l = &mut self.l;
         for j in 0..N {
-            let mut d = l[(j, j)];
+            let mut d = m[(j, j)];
             for k in 0..j {
                 d -= l[(j, k)] * l[(j, k)];
             }
             // `!(d > 0)` also refuses NaN.
             if !(d > T::zero()) {
-                return None;
+                return false;
             }
             let ljj = d.sqrt();
             let inv = T::one() / ljj;
             l[(j, j)] = ljj;
-            inv_diag[j] = inv;
+            self.inv_diag[j] = inv;
+            for i in 0..j {
+                l[(i, j)] = T::zero();
+            }
             for i in j + 1..N {
-                let mut s = l[(i, j)];
+                let mut s = m[(i, j)];
                 for k in 0..j {
                     s -= l[(i, k)] * l[(j, k)];
                 }
                 l[(i, j)] = s * inv;
             }
         }
-        // The strict upper triangle still holds m's: L is lower triangular.
-        for j in 1..N {
-            for i in 0..j {
-                l[(i, j)] = T::zero();
-            }
-        }
-        Some(Cholesky { l, inv_diag })
+        true
     }
 
     /// L, lower triangular.

@@ -35,7 +35,7 @@ use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX
 use crate::ppc::Performance;
 use crate::protocol::controller::{tick_time, Configure, Controller, Reply};
 use crate::protocol::status::{flags, Mode, Status};
-use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Matrix3, Matrix4, SVector, Vector2, Vector3};
 
 /// The planar B2 robot: a holonomic base (3 joints) with a 3-link arm.
 pub type PlanarLeader = TransportLeader<3, 6>;
@@ -56,6 +56,9 @@ struct Arm<const R: usize, const N: usize> {
     kappa: f32,
     /// The chain's model terms at the last reading, updated in place every step.
     dy: Dynamics<f32, N>,
+    /// M's Cholesky factor at the last reading, and whether M was positive definite there.
+    mass_chol: Cholesky<f32, N>,
+    mass_factored: bool,
 }
 
 fn invalid(param: &'static str, lo: f32, hi: f32) -> ConfigError {
@@ -132,6 +135,8 @@ impl<const R: usize, const N: usize> Arm<R, N> {
             dt: 1.0 / rate,
             kappa: (2.0 + r) / (1.0 + r * c_l),
             dy: Dynamics::zeroed(),
+            mass_chol: Cholesky::zeroed(),
+            mass_factored: false,
         })
     }
 
@@ -175,25 +180,18 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let a_cmd = d.a - (o.twist - d.v) * imp.damping_per_s - (o.pose - d.p) * imp.stiffness_per_s2;
         // The object's model in task rows: M_o, C_o ṗ_o, G_o (3.8).
         let i_world = o.rotation * Matrix3::from_diagonal(&Vector3::from(obj.inertia_kgm2)) * o.rotation.transpose();
-        let mut mo6 = SMatrix::<f32, 6, 6>::identity() * obj.mass_kg;
-        mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_world);
-        let m_o = select_square::<f32, R>(&mo6);
+        let m_o = block_diagonal_rows::<f32, R>(&(Matrix3::identity() * obj.mass_kg), &i_world);
         let gravity = Vector3::from(self.p.robot.gravity_mps2);
         let bias_o = select::<f32, R>(&stack(&(-gravity * obj.mass_kg), &o.omega.cross(&(i_world * o.omega))));
         // J_oi of (3.3) for this grasp and the other; J_oi⁻¹ is J_oi with the lever reversed.
         let lever = o.rotation * Vector3::from(obj.grasp_m);
         let other = o.rotation * Vector3::from(obj.other_grasp_m);
-        let j_oi = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&lever));
-        let j_oi_inv = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&(-lever)));
-        let j_oj = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&other));
+        let j_oi = object_jacobian_rows::<f32, R>(&lever);
+        let j_oi_inv = object_jacobian_rows::<f32, R>(&(-lever));
+        let j_oj = object_jacobian_rows::<f32, R>(&other);
         // Internal wrench: own part of (I − G^#G)[F_set; −F_set], G = [J_oiᵀ J_ojᵀ] (3.9):
         // F_int = F_set − J_oi (GGᵀ)⁻¹ (J_oiᵀ F_set − J_ojᵀ F_set), GGᵀ = J_oiᵀJ_oi + J_ojᵀJ_oj.
-        let rot_r = select_square::<f32, R>(&{
-            let mut m = SMatrix::<f32, 6, 6>::zeros();
-            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&o.rotation);
-            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&o.rotation);
-            m
-        });
+        let rot_r = block_diagonal_rows::<f32, R>(&o.rotation, &o.rotation);
         let f_set = rot_r * imp.internal_wrench;
         let ggt_inv = (j_oi.transpose() * j_oi + j_oj.transpose() * j_oj).try_inverse()?;
         let f_int = f_set - j_oi * (ggt_inv * (j_oi.transpose() * f_set - j_oj.transpose() * f_set));
@@ -209,7 +207,10 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let jac = select_rows::<f32, R, N>(&dy.jacobian);
         // M⁻¹Jᵀ by a Cholesky solve (M is symmetric positive definite), without forming M⁻¹, and
         // Λ = (J M⁻¹ Jᵀ)⁻¹ through the Cholesky factor of J M⁻¹ Jᵀ (also symmetric positive definite).
-        let m_inv_jt = Cholesky::new(&dy.mass)?.solve(&jac.transpose());
+        if !self.mass_factored {
+            return None;
+        }
+        let m_inv_jt = self.mass_chol.solve(&jac.transpose());
         let lambda = Cholesky::new(&(jac * m_inv_jt))?.inverse();
         let jbar = m_inv_jt * lambda;
         let h = dy.h;
@@ -229,6 +230,7 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     /// for one reading (3.1)–(3.5).
     fn kinematics(&mut self, s: &ArmSensors<R, N>) -> ObjectView<R> {
         self.chain.update_dynamics(&s.q, &s.qd, &mut self.dy);
+        self.mass_factored = self.mass_chol.factor(&self.dy.mass);
         self.view(&self.dy, &s.qd)
     }
 }

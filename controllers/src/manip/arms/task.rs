@@ -66,3 +66,34 @@ pub struct ObjectView<const R: usize> {
     /// ω in world axes.
     pub omega: Vector3<f32>,
 }
+
+/// The task rows and columns of J_oi = [[I, −[l]×], [0, I]] (3.3), entry by entry (the 6 × 6 is
+/// never formed).
+pub fn object_jacobian_rows<T: Scalar, const R: usize>(l: &Vector3<T>) -> SMatrix<T, R, R> {
+    let rows = task_rows::<R>();
+    // −[l]×, row-major.
+    let minus_skew = [[T::zero(), l.z, -l.y], [-l.z, T::zero(), l.x], [l.y, -l.x, T::zero()]];
+    SMatrix::from_fn(|a, b| {
+        let (i, j) = (rows[a], rows[b]);
+        if i == j {
+            T::one()
+        } else if i < 3 && j >= 3 {
+            minus_skew[i][j - 3]
+        } else {
+            T::zero()
+        }
+    })
+}
+
+/// The task rows and columns of the block diagonal diag(`top`, `bottom`) of two 3 × 3 blocks.
+pub fn block_diagonal_rows<T: Scalar, const R: usize>(top: &Matrix3<T>, bottom: &Matrix3<T>) -> SMatrix<T, R, R> {
+    let rows = task_rows::<R>();
+    SMatrix::from_fn(|a, b| {
+        let (i, j) = (rows[a], rows[b]);
+        match (i < 3, j < 3) {
+            (true, true) => top[(i, j)],
+            (false, false) => bottom[(i - 3, j - 3)],
+            _ => T::zero(),
+        }
+    })
+}
