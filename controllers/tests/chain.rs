@@ -241,24 +241,24 @@ fn one_pass_dynamics_matches_the_separate_terms() {
     }
 }
 
-/// The fixed-size Cholesky solves and inverts as nalgebra's does, and refuses what is not positive definite.
+/// The fixed-size LDLᵀ solves and inverts as nalgebra's Cholesky does, and refuses what is not positive definite.
 #[test]
-fn fixed_size_cholesky_matches_nalgebra() {
-    use tacit_controllers::manip::chain::Cholesky;
+fn fixed_size_ldlt_matches_nalgebra_cholesky() {
+    use tacit_controllers::manip::chain::Ldlt;
     let c = robot(9.81);
     for k in 0..20 {
         let (q, qd, qdd) = sample(k);
         let m = c.mass_matrix(&q);
         let b = nalgebra::SMatrix::<f64, N, 2>::from_columns(&[qd, qdd]);
-        let ours = Cholesky::new(&m).expect("positive definite").solve(&b);
+        let ours = Ldlt::new(&m).expect("positive definite").solve(&b);
         let theirs = m.cholesky().unwrap().solve(&b);
         assert!((ours - theirs).abs().max() < 1e-9 * theirs.abs().max(), "{ours} vs {theirs}");
-        let inv = Cholesky::new(&m).unwrap().inverse();
+        let inv = Ldlt::new(&m).unwrap().inverse();
         assert!((inv * m - nalgebra::SMatrix::<f64, N, N>::identity()).abs().max() < 1e-10);
     }
     let mut bad = nalgebra::Matrix3::<f64>::identity();
     bad[(2, 2)] = -1.0;
-    assert!(Cholesky::new(&bad).is_none());
+    assert!(Ldlt::new(&bad).is_none());
     bad[(2, 2)] = f64::NAN;
-    assert!(Cholesky::new(&bad).is_none());
+    assert!(Ldlt::new(&bad).is_none());
 }

@@ -615,18 +615,21 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
     }
 }
 
-/// The Cholesky factor L (M = L Lᵀ) of a symmetric positive definite matrix, written out for fixed
-/// sizes: solving with it replaces the general inverses of M and of J M⁻¹ Jᵀ (3.5).
+/// The LDLᵀ factorisation M = L D Lᵀ (L unit lower triangular, D diagonal) of a symmetric positive
+/// definite matrix, written out for fixed sizes and without square roots (which the Cortex-M4F's
+/// libm computes in software): solving with it replaces the general inverses of M and of J M⁻¹ Jᵀ
+/// (3.5).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Cholesky<T: Scalar, const N: usize> {
+pub struct Ldlt<T: Scalar, const N: usize> {
+    /// L below the diagonal; above it, row j's L_jk D_k (the factorisation's scratch).
     l: SMatrix<T, N, N>,
-    /// 1 / Lᵢᵢ.
-    inv_diag: SVector<T, N>,
+    /// 1 / D_i.
+    inv_d: SVector<T, N>,
 }
 
-impl<T: Scalar, const N: usize> Cholesky<T, N> {
-    /// L of `m` (its lower triangle is read), or `None` if `m` is not positive definite (a pivot
-    /// ≤ 0 or not finite).
+impl<T: Scalar, const N: usize> Ldlt<T, N> {
+    /// The factorisation of `m` (its lower triangle is read), or `None` if `m` is not positive
+    /// definite (a pivot ≤ 0 or not finite).
     pub fn new(m: &SMatrix<T, N, N>) -> Option<Self> {
         let mut c = Self::zeroed();
         c.factor(m).then_some(c)
@@ -634,7 +637,7 @@ impl<T: Scalar, const N: usize> Cholesky<T, N> {
 
     /// All zeros: a work space for [`Self::factor`].
     pub fn zeroed() -> Self {
-        Cholesky { l: SMatrix::zeros(), inv_diag: SVector::zeros() }
+        Ldlt { l: SMatrix::zeros(), inv_d: SVector::zeros() }
     }
 
     /// Factorises `m` (its lower triangle is read) into `self`, overwriting all of it; false if
@@ -642,25 +645,23 @@ impl<T: Scalar, const N: usize> Cholesky<T, N> {
     pub fn factor(&mut self, m: &SMatrix<T, N, N>) -> bool {
         let l = &mut self.l;
         for j in 0..N {
+            // t_k = L_jk D_k, kept above the diagonal at (k, j).
             let mut d = m[(j, j)];
             for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
+                let t = l[(j, k)] * (T::one() / self.inv_d[k]);
+                l[(k, j)] = t;
+                d -= l[(j, k)] * t;
             }
             // `!(d > 0)` also refuses NaN.
             if !(d > T::zero()) {
                 return false;
             }
-            let ljj = d.sqrt();
-            let inv = T::one() / ljj;
-            l[(j, j)] = ljj;
-            self.inv_diag[j] = inv;
-            for i in 0..j {
-                l[(i, j)] = T::zero();
-            }
+            let inv = T::one() / d;
+            self.inv_d[j] = inv;
             for i in j + 1..N {
                 let mut s = m[(i, j)];
                 for k in 0..j {
-                    s -= l[(i, k)] * l[(j, k)];
+                    s -= l[(i, k)] * l[(k, j)];
                 }
                 l[(i, j)] = s * inv;
             }
@@ -668,28 +669,23 @@ impl<T: Scalar, const N: usize> Cholesky<T, N> {
         true
     }
 
-    /// L, lower triangular.
-    pub fn l(&self) -> &SMatrix<T, N, N> {
-        &self.l
-    }
-
-    /// M⁻¹ B for B with C columns: forward then back substitution.
+    /// M⁻¹ B for B with C columns: L y = b, z = D⁻¹ y, Lᵀ x = z.
     pub fn solve<const C: usize>(&self, b: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
         let mut x = *b;
         for c in 0..C {
-            for i in 0..N {
+            for i in 1..N {
                 let mut s = x[(i, c)];
                 for k in 0..i {
                     s -= self.l[(i, k)] * x[(k, c)];
                 }
-                x[(i, c)] = s * self.inv_diag[i];
+                x[(i, c)] = s;
             }
             for i in (0..N).rev() {
-                let mut s = x[(i, c)];
+                let mut s = x[(i, c)] * self.inv_d[i];
                 for k in i + 1..N {
                     s -= self.l[(k, i)] * x[(k, c)];
                 }
-                x[(i, c)] = s * self.inv_diag[i];
+                x[(i, c)] = s;
             }
         }
         x
@@ -737,9 +733,9 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
             }
         }
         let m = self.crba(&kin, &self.bodies(&kin));
-        // Λ = (J M⁻¹ Jᵀ)⁻¹ and J̄ = M⁻¹ Jᵀ Λ through Cholesky solves of M and of J M⁻¹ Jᵀ.
-        let minv_jt = Cholesky::new(&m)?.solve(&j.transpose());
-        let inertia = Cholesky::new(&(j * minv_jt))?.inverse();
+        // Λ = (J M⁻¹ Jᵀ)⁻¹ and J̄ = M⁻¹ Jᵀ Λ through LDLᵀ solves of M and of J M⁻¹ Jᵀ.
+        let minv_jt = Ldlt::new(&m)?.solve(&j.transpose());
+        let inertia = Ldlt::new(&(j * minv_jt))?.inverse();
         let jbar = minv_jt * inertia;
         Some(TaskSpace { jacobian: j, inertia, jbar })
     }

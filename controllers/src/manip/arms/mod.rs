@@ -29,7 +29,7 @@ use task::rpy;
 pub use task::*;
 
 use crate::config::{self, ConfigError, Reason};
-use crate::manip::chain::{Chain, Cholesky, Dynamics, Joint, Link, MAX_JOINTS};
+use crate::manip::chain::{Chain, Dynamics, Joint, Ldlt, Link, MAX_JOINTS};
 use crate::manip::one_d::ppc_estimate;
 use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
 use crate::ppc::Performance;
@@ -56,8 +56,8 @@ struct Arm<const R: usize, const N: usize> {
     kappa: f32,
     /// The chain's model terms at the last reading, updated in place every step.
     dy: Dynamics<f32, N>,
-    /// M's Cholesky factor at the last reading, and whether M was positive definite there.
-    mass_chol: Cholesky<f32, N>,
+    /// M's LDLᵀ factorisation at the last reading, and whether M was positive definite there.
+    mass_chol: Ldlt<f32, N>,
     mass_factored: bool,
 }
 
@@ -135,7 +135,7 @@ impl<const R: usize, const N: usize> Arm<R, N> {
             dt: 1.0 / rate,
             kappa: (2.0 + r) / (1.0 + r * c_l),
             dy: Dynamics::zeroed(),
-            mass_chol: Cholesky::zeroed(),
+            mass_chol: Ldlt::zeroed(),
             mass_factored: false,
         })
     }
@@ -205,13 +205,13 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let a_ee = j_oi * v + select::<f32, R>(&stack(&lever_dot_dot, &Vector3::zeros()));
         // The robot in task space (3.5): Λ, J̄, h = C q̇ + G and the bias J̇ q̇.
         let jac = select_rows::<f32, R, N>(&dy.jacobian);
-        // M⁻¹Jᵀ by a Cholesky solve (M is symmetric positive definite), without forming M⁻¹, and
-        // Λ = (J M⁻¹ Jᵀ)⁻¹ through the Cholesky factor of J M⁻¹ Jᵀ (also symmetric positive definite).
+        // M⁻¹Jᵀ by an LDLᵀ solve (M is symmetric positive definite), without forming M⁻¹, and
+        // Λ = (J M⁻¹ Jᵀ)⁻¹ through the LDLᵀ factors of J M⁻¹ Jᵀ (also symmetric positive definite).
         if !self.mass_factored {
             return None;
         }
         let m_inv_jt = self.mass_chol.solve(&jac.transpose());
-        let lambda = Cholesky::new(&(jac * m_inv_jt))?.inverse();
+        let lambda = Ldlt::new(&(jac * m_inv_jt))?.inverse();
         let jbar = m_inv_jt * lambda;
         let h = dy.h;
         let jd_qd = select::<f32, R>(&dy.bias);
