@@ -15,8 +15,10 @@
 //! The object's orientation is a rotation matrix, integrated through the exponential map.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, SMatrix, SVector, Vector3};
-use tacit_controllers::manip::arms::{select, select_rows, select_square, stack, task_rows};
-use tacit_controllers::manip::chain::Chain;
+use tacit_controllers::manip::arms::{
+    block_diagonal_rows, object_jacobian_rows, select, select_rows, stack, task_rows,
+};
+use tacit_controllers::manip::chain::{Chain, Ldlt};
 
 /// One robot of the chain and where it holds the object.
 #[derive(Clone, Debug)]
@@ -82,7 +84,7 @@ pub struct ChainState<const N: usize> {
 /// One robot's part of a [`Factored`] state.
 #[derive(Clone, Debug)]
 struct FactoredRobot<const R: usize, const N: usize> {
-    chol: nalgebra::Cholesky<f64, nalgebra::Const<N>>,
+    chol: Ldlt<f64, N>,
     minv_jt: SMatrix<f64, N, R>,
     /// J_i M_i⁻¹ J_iᵀ.
     own: SMatrix<f64, R, R>,
@@ -100,10 +102,10 @@ pub struct Factored<const R: usize, const N: usize> {
     robots: [FactoredRobot<R, N>; 2],
     mo_inv: SMatrix<f64, R, R>,
     xo_free: SVector<f64, R>,
-    s11: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
+    s11: Ldlt<f64, R>,
     s11_inv_s12: SMatrix<f64, R, R>,
     s12: SMatrix<f64, R, R>,
-    schur: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
+    schur: Ldlt<f64, R>,
 }
 
 impl<const R: usize, const N: usize> Factored<R, N> {
@@ -159,13 +161,13 @@ pub fn task_jacobian<const R: usize, const N: usize>(full: &SMatrix<f64, 6, N>) 
 
 /// J_oi of (3.3) for the world-axes lever `l`, task rows and columns.
 pub fn object_jacobian<const R: usize>(l: &Vector3<f64>) -> SMatrix<f64, R, R> {
-    select_square(&tacit_controllers::manip::grasp::spatial_object_jacobian(l))
+    object_jacobian_rows(l)
 }
 
 /// An end effector's pose as (position; rotation vector) in world axes.
 pub fn ee_pose<const N: usize>(c: &Chain<f64, N>, q: &SVector<f64, N>) -> (Vector3<f64>, Matrix3<f64>) {
-    let t = c.forward(q);
-    (t.fixed_view::<3, 1>(0, 3).into_owned(), t.fixed_view::<3, 3>(0, 0).into_owned())
+    let f = c.kinematics(q).frames[N - 1];
+    (f.pos, f.rot)
 }
 
 /// The pose error (p − p_t; rotation vector of R R_tᵀ), task rows.
@@ -191,15 +193,14 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
 
     /// The grasp error e_i, task rows.
     pub fn grasp_error(&self, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
-        self.grasp_error_at(&self.robots[i].chain.forward(&s.q[i]), s, i)
+        let (p, r) = ee_pose(&self.robots[i].chain, &s.q[i]);
+        self.grasp_error_at(&p, &r, s, i)
     }
 
-    /// [`Self::grasp_error`] from robot i's end-effector frame, already computed.
-    fn grasp_error_at(&self, ee: &Matrix4<f64>, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
-        let p = ee.fixed_view::<3, 1>(0, 3).into_owned();
-        let r = ee.fixed_view::<3, 3>(0, 0).into_owned();
+    /// [`Self::grasp_error`] from robot i's end-effector position and orientation, already computed.
+    fn grasp_error_at(&self, p: &Vector3<f64>, r: &Matrix3<f64>, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
         let (pt, rt) = self.grasp_pose(i, &s.p, &s.rot);
-        pose_error(&p, &r, &pt, &rt)
+        pose_error(p, r, &pt, &rt)
     }
 
     /// The object's pose in task coordinates: planar (x, y, yaw), spatial (p; rotation vector).
@@ -247,24 +248,23 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     fn terms(&self, s: &ChainState<N>) -> (SMatrix<f64, R, R>, SVector<f64, R>, [RobotTerms<R, N>; 2]) {
         let alpha = self.baumgarte_per_s;
         let i_w = self.object_inertia_world(&s.rot);
-        let mut mo6 = SMatrix::<f64, 6, 6>::identity() * self.object_mass_kg;
-        mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_w);
-        let mo: SMatrix<f64, R, R> = select_square(&mo6);
+        let mo: SMatrix<f64, R, R> = block_diagonal_rows(&(Matrix3::identity() * self.object_mass_kg), &i_w);
         let bias_o = select::<f64, R>(&stack(&(-self.gravity * self.object_mass_kg), &s.w.cross(&(i_w * s.w))));
         let twist_o = self.object_twist(s);
         let robot = |i: usize| {
             let c = &self.robots[i].chain;
             let (q, qd) = (&s.q[i], &s.qd[i]);
-            let frames = c.frames(q);
-            let m = c.mass_matrix_at(&frames);
-            // One pass gives h = C q̇ + G and, with q̈ = 0, the bias J̇ q̇ (gravity taken back out).
-            let (h, bias) = c.newton_euler_at(&frames, qd, &SVector::zeros(), &c.gravity);
-            let ji = task_jacobian::<R, N>(&c.jacobian_at(&frames));
+            // One pass over the chain: its frames, J, M (composite rigid bodies), and from one
+            // Newton–Euler pass h = C q̇ + G and, with q̈ = 0, the bias J̇ q̇ (gravity taken back out).
+            let d = c.dynamics(q, qd);
+            let (m, h, bias) = (d.mass, d.h, d.bias);
+            let ji = task_jacobian::<R, N>(&d.jacobian);
             let l = self.lever(i, s);
             let joi = object_jacobian::<R>(&l);
             let jd_qd = select::<f64, R>(&bias);
             let joid_xd = select::<f64, R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
-            let e = self.grasp_error_at(&frames[N - 1], s, i);
+            let ee = &d.kin.frames[N - 1];
+            let e = self.grasp_error_at(&ee.pos, &ee.rot, s, i);
             let e_dot = ji * qd - joi * twist_o;
             let c = -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha);
             RobotTerms { m, h, ji, joi, c }
@@ -283,10 +283,10 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             return None;
         }
         let (mo, bo, robots) = self.terms(s);
-        let mo_inv = mo.cholesky()?.inverse();
+        let mo_inv = Ldlt::new(&mo)?.inverse();
         let xo_free = mo_inv * bo;
         let robot = |t: &RobotTerms<R, N>| -> Option<FactoredRobot<R, N>> {
-            let chol = t.m.clone_owned().cholesky()?;
+            let chol = Ldlt::new(&t.m)?;
             let minv_jt = chol.solve(&t.ji.transpose());
             Some(FactoredRobot {
                 own: t.ji * minv_jt,
@@ -305,9 +305,9 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
         let s22 = r1.own + coupling(&r1, &r1);
         // S is symmetric positive definite (M_i and M_o are, and the grasp Jacobians have full row
         // rank away from singular arms): F_1 through S11's Cholesky, F_2 from the Schur complement.
-        let s11 = s11.cholesky()?;
+        let s11 = Ldlt::new(&s11)?;
         let s11_inv_s12 = s11.solve(&s12);
-        let schur = (s22 - s12.transpose() * s11_inv_s12).cholesky()?;
+        let schur = Ldlt::new(&(s22 - s12.transpose() * s11_inv_s12))?;
         Some(Factored { robots: [r0, r1], mo_inv, xo_free, s11, s11_inv_s12, s12, schur })
     }
 
