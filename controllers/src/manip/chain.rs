@@ -1,6 +1,8 @@
 //! A serial chain from a Denavit–Hartenberg table: forward kinematics, the geometric Jacobian, the
-//! joint-space inertia M(q), and inverse dynamics by recursive Newton–Euler (which gives the
-//! Coriolis/centrifugal term C(q, q̇)q̇ and G(q)), for the manipulator model (3.1), (3.5).
+//! joint-space inertia M(q) by the composite-rigid-body algorithm, and inverse dynamics by recursive
+//! Newton–Euler (which gives the Coriolis/centrifugal term C(q, q̇)q̇ and G(q)), for the manipulator
+//! model (3.1), (3.5). [`Chain::update_dynamics`] computes all of them at once from one set of
+//! frames, into a work space the caller keeps; [`Ldlt`] solves with M without a square root.
 //!
 //! Fixed size (`N` joints, at most 9), no allocation, generic over the scalar: f32 on the robot, f64
 //! in the simulator's plant and the tests. A holonomic mobile base is two prismatic joints and one

@@ -48,7 +48,7 @@ pub struct ClosedChain<const R: usize, const N: usize> {
 /// The two ways to solve the constrained dynamics; both solve the same equations.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum KktSolver {
-    /// By their structure: each robot's M by Cholesky, the grasp wrenches from the 2R × 2R Schur
+    /// By their structure: each robot's M by LDLᵀ, the grasp wrenches from the 2R × 2R Schur
     /// complement (two R × R blocks), then back-substitution. Fixed-size, no allocation.
     #[default]
     Structured,
@@ -273,7 +273,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     }
 
     /// The structured factorisation of the constrained dynamics at `s` ([`KktSolver::Structured`]):
-    /// everything but the torques. `None` with [`KktSolver::Dense`], or where a Cholesky fails (a
+    /// everything but the torques. `None` with [`KktSolver::Dense`], or where an LDLᵀ fails (a
     /// singular arm; `solve` then takes the dense LU).
     ///
     /// With q̈_i = M_i⁻¹(τ_i − h_i + J_iᵀF_i) and ẍ_o = M_o⁻¹(b_o − Σ J_oiᵀF_i), the grasp rows become
@@ -304,7 +304,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
         let s12 = coupling(&r0, &r1);
         let s22 = r1.own + coupling(&r1, &r1);
         // S is symmetric positive definite (M_i and M_o are, and the grasp Jacobians have full row
-        // rank away from singular arms): F_1 through S11's Cholesky, F_2 from the Schur complement.
+        // rank away from singular arms): F_1 through S11's LDLᵀ, F_2 from the Schur complement.
         let s11 = Ldlt::new(&s11)?;
         let s11_inv_s12 = s11.solve(&s12);
         let schur = Ldlt::new(&(s22 - s12.transpose() * s11_inv_s12))?;
