@@ -90,7 +90,21 @@ impl<T: Scalar> Link<T> {
             && inertia[(1, 2)] == z
             && inertia[(2, 0)] == z
             && inertia[(2, 1)] == z;
-        Link { joint, a, alpha, d, theta, mass, com, inertia, sin_alpha, cos_alpha, sin_theta, cos_theta, diagonal_inertia }
+        Link {
+            joint,
+            a,
+            alpha,
+            d,
+            theta,
+            mass,
+            com,
+            inertia,
+            sin_alpha,
+            cos_alpha,
+            sin_theta,
+            cos_theta,
+            diagonal_inertia,
+        }
     }
 }
 
@@ -209,7 +223,8 @@ fn rotate_inertia<T: Scalar>(r: &Matrix3<T>, i: &Matrix3<T>, diagonal: bool) -> 
     if diagonal {
         // Σ_k I_kk r_k r_kᵀ over R's columns.
         let (d0, d1, d2) = (i[(0, 0)], i[(1, 1)], i[(2, 2)]);
-        let e = |a: usize, b: usize| d0 * r[(a, 0)] * r[(b, 0)] + d1 * r[(a, 1)] * r[(b, 1)] + d2 * r[(a, 2)] * r[(b, 2)];
+        let e =
+            |a: usize, b: usize| d0 * r[(a, 0)] * r[(b, 0)] + d1 * r[(a, 1)] * r[(b, 1)] + d2 * r[(a, 2)] * r[(b, 2)];
         let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
         return Matrix3::new(e(0, 0), xy, xz, xy, e(1, 1), yz, xz, yz, e(2, 2));
     }
@@ -239,7 +254,8 @@ fn parallel_axis<T: Scalar>(m: T, d: &Vector3<T>) -> Matrix3<T> {
 
 /// The rotation and translation of a homogeneous transform.
 fn split<T: Scalar>(m: &Matrix4<T>) -> (Matrix3<T>, Vector3<T>) {
-    let r = Matrix3::new(m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 0)], m[(1, 1)], m[(1, 2)], m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+    let r =
+        Matrix3::new(m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 0)], m[(1, 1)], m[(1, 2)], m[(2, 0)], m[(2, 1)], m[(2, 2)]);
     (r, v3(m[(0, 3)], m[(1, 3)], m[(2, 3)]))
 }
 

@@ -54,11 +54,21 @@ struct Arm<const R: usize, const N: usize> {
     grasp_rot_t: Matrix3<f32>,
     dt: f32,
     kappa: f32,
-    /// The chain's model terms at the last reading, updated in place every step.
+}
+
+/// The chain's model terms at the last reading and M's LDLᵀ factorisation, updated in place every
+/// step (nothing zero-filled or copied per step). Kept beside the configuration, not in it, and
+/// made once at `configure`, so that neither configuring nor moving the controller copies it.
+#[derive(Clone, Debug)]
+struct Work<const N: usize> {
     dy: Dynamics<f32, N>,
-    /// M's LDLᵀ factorisation at the last reading, and whether M was positive definite there.
-    mass_chol: Ldlt<f32, N>,
-    mass_factored: bool,
+    mass: Ldlt<f32, N>,
+}
+
+impl<const N: usize> Work<N> {
+    fn new() -> Self {
+        Work { dy: Dynamics::zeroed(), mass: Ldlt::zeroed() }
+    }
 }
 
 fn invalid(param: &'static str, lo: f32, hi: f32) -> ConfigError {
@@ -134,9 +144,6 @@ impl<const R: usize, const N: usize> Arm<R, N> {
             grasp_rot_t: rpy(o.grasp_rpy_rad).transpose(),
             dt: 1.0 / rate,
             kappa: (2.0 + r) / (1.0 + r * c_l),
-            dy: Dynamics::zeroed(),
-            mass_chol: Ldlt::zeroed(),
-            mass_factored: false,
         })
     }
 
@@ -171,10 +178,12 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     fn law(
         &self,
         s: &ArmSensors<R, N>,
+        work: &Work<N>,
+        factored: bool,
         o: &ObjectView<R>,
         d: &Desired<R>,
     ) -> Option<(SVector<f32, N>, SVector<f32, R>)> {
-        let dy = &self.dy;
+        let dy = &work.dy;
         let (imp, obj) = (&self.p.impedance, &self.p.object);
         // p̈_cmd = p̈_d − D(ṗ_o − ṗ_d) − K(p_o − p_d), thesis (3.14).
         let a_cmd = d.a - (o.twist - d.v) * imp.damping_per_s - (o.pose - d.p) * imp.stiffness_per_s2;
@@ -207,10 +216,10 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let jac = select_rows::<f32, R, N>(&dy.jacobian);
         // M⁻¹Jᵀ by an LDLᵀ solve (M is symmetric positive definite), without forming M⁻¹, and
         // Λ = (J M⁻¹ Jᵀ)⁻¹ through the LDLᵀ factors of J M⁻¹ Jᵀ (also symmetric positive definite).
-        if !self.mass_factored {
+        if !factored {
             return None;
         }
-        let m_inv_jt = self.mass_chol.solve(&jac.transpose());
+        let m_inv_jt = work.mass.solve(&jac.transpose());
         let lambda = Ldlt::new(&(jac * m_inv_jt))?.inverse();
         let jbar = m_inv_jt * lambda;
         let h = dy.h;
@@ -228,10 +237,11 @@ impl<const R: usize, const N: usize> Arm<R, N> {
 
     /// The chain's model terms (frames, J, M, h, J̇q̇: one pass, nothing twice) and the object view
     /// for one reading (3.1)–(3.5).
-    fn kinematics(&mut self, s: &ArmSensors<R, N>) -> ObjectView<R> {
-        self.chain.update_dynamics(&s.q, &s.qd, &mut self.dy);
-        self.mass_factored = self.mass_chol.factor(&self.dy.mass);
-        self.view(&self.dy, &s.qd)
+    /// Also factorises M into `work`; the flag says whether M was positive definite.
+    fn kinematics(&self, s: &ArmSensors<R, N>, work: &mut Work<N>) -> (ObjectView<R>, bool) {
+        self.chain.update_dynamics(&s.q, &s.qd, &mut work.dy);
+        let factored = work.mass.factor(&work.dy.mass);
+        (self.view(&work.dy, &s.qd), factored)
     }
 }
 
@@ -323,13 +333,14 @@ impl<const R: usize> PathState<R> {
 #[derive(Clone, Debug)]
 pub struct TransportLeader<const R: usize, const N: usize> {
     active: Option<(Arm<R, N>, PathState<R>)>,
+    work: Option<Work<N>>,
     tick: u32,
 }
 
 impl<const R: usize, const N: usize> TransportLeader<R, N> {
     /// A leader that waits for its configuration.
     pub const fn new() -> Self {
-        TransportLeader { active: None, tick: 0 }
+        TransportLeader { active: None, work: None, tick: 0 }
     }
 }
 
@@ -351,6 +362,7 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         let arm = Arm::new(cfg.control_rate_hz, &cfg.params.arm)?;
         let path = PathState::new(&cfg.params.path)?;
         self.active = Some((arm, path));
+        self.work.get_or_insert_with(Work::new);
         self.tick = 0;
         Ok(())
     }
@@ -364,8 +376,9 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let view = arm.kinematics(s);
-        finish(arm.law(s, &view, &d), &d.p, 0, 1.0)
+        let work = self.work.get_or_insert_with(Work::new);
+        let (view, factored) = arm.kinematics(s, work);
+        finish(arm.law(s, work, factored, &view, &d), &d.p, 0, 1.0)
     }
 }
 
@@ -373,6 +386,7 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
 #[derive(Clone, Debug)]
 pub struct TransportFollower<const R: usize, const N: usize> {
     active: Option<(Arm<R, N>, ArmEstimator<R>)>,
+    work: Option<Work<N>>,
     p_df: SVector<f32, R>,
     v_df: SVector<f32, R>,
     started: bool,
@@ -384,6 +398,7 @@ impl<const R: usize, const N: usize> TransportFollower<R, N> {
     pub const fn new() -> Self {
         TransportFollower {
             active: None,
+            work: None,
             p_df: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; R]; 1])),
             v_df: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; R]; 1])),
             started: false,
@@ -430,6 +445,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
             }
         }
         self.active = Some((arm, cfg.params.estimator));
+        self.work.get_or_insert_with(Work::new);
         self.p_df = SVector::zeros();
         self.v_df = SVector::zeros();
         self.started = false;
@@ -446,13 +462,14 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
     }
 
     fn step(&mut self, s: &ArmSensors<R, N>) -> ArmCommand<R, N> {
-        let Some((arm, est)) = self.active.as_mut() else { return not_configured() };
+        let Some((arm, est)) = self.active.as_ref() else { return not_configured() };
         let t = tick_time(self.tick, arm.dt);
         self.tick = self.tick.saturating_add(1);
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let view = arm.kinematics(s);
+        let work = self.work.get_or_insert_with(Work::new);
+        let (view, factored) = arm.kinematics(s, work);
         if !self.started {
             // p_df(0) = p_o(0): the follower knows where the object starts (§3.3).
             self.p_df = view.pose;
@@ -483,7 +500,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
             }
         };
         let d = Desired { p: self.p_df, v: v_df, a: a_df };
-        let out = arm.law(s, &view, &d);
+        let out = arm.law(s, work, factored, &view, &d);
         // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
         match est {
             ArmEstimator::Ppc { .. } => self.p_df += v_df * arm.dt,
