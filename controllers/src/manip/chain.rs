@@ -670,8 +670,8 @@ impl<T: Scalar, const N: usize> Ldlt<T, N> {
                 l[(k, j)] = t;
                 d -= l[(j, k)] * t;
             }
-            // `!(d > 0)` also refuses NaN.
-            if !(d > T::zero()) {
+            // Not greater than 0, or NaN.
+            if d.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
                 return false;
             }
             let inv = T::one() / d;
