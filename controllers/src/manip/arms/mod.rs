@@ -29,13 +29,13 @@ use task::rpy;
 pub use task::*;
 
 use crate::config::{self, ConfigError, Reason};
-use crate::manip::chain::{Chain, Joint, Link, MAX_JOINTS};
+use crate::manip::chain::{Chain, Dynamics, Joint, Ldlt, Link, MAX_JOINTS};
 use crate::manip::one_d::ppc_estimate;
 use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
 use crate::ppc::Performance;
 use crate::protocol::controller::{tick_time, Configure, Controller, Reply};
 use crate::protocol::status::{flags, Mode, Status};
-use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Matrix3, Matrix4, SVector, Vector2, Vector3};
 
 /// The planar B2 robot: a holonomic base (3 joints) with a 3-link arm.
 pub type PlanarLeader = TransportLeader<3, 6>;
@@ -54,6 +54,21 @@ struct Arm<const R: usize, const N: usize> {
     grasp_rot_t: Matrix3<f32>,
     dt: f32,
     kappa: f32,
+}
+
+/// The chain's model terms at the last reading and M's LDLᵀ factorisation, updated in place every
+/// step (nothing zero-filled or copied per step). Kept beside the configuration, not in it, and
+/// made once at `configure`, so that neither configuring nor moving the controller copies it.
+#[derive(Clone, Debug)]
+struct Work<const N: usize> {
+    dy: Dynamics<f32, N>,
+    mass: Ldlt<f32, N>,
+}
+
+impl<const N: usize> Work<N> {
+    fn new() -> Self {
+        Work { dy: Dynamics::zeroed(), mass: Ldlt::zeroed() }
+    }
 }
 
 fn invalid(param: &'static str, lo: f32, hi: f32) -> ConfigError {
@@ -142,13 +157,12 @@ impl<const R: usize, const N: usize> Arm<R, N> {
 
     /// Object pose and velocity from this robot's kinematics: R_o = R_e R_gᵀ, p_o = p_e − R_o l_i (3.2),
     /// v_o = v_e − ω × R_o l_i (3.3).
-    fn view(&self, frames: &[Matrix4<f32>; N], jac: &SMatrix<f32, 6, N>, qd: &SVector<f32, N>) -> ObjectView<R> {
-        let ee = &frames[N - 1];
-        let re: Matrix3<f32> = ee.fixed_view::<3, 3>(0, 0).into_owned();
+    fn view(&self, dy: &Dynamics<f32, N>, qd: &SVector<f32, N>) -> ObjectView<R> {
+        let re = &dy.kin.frames[N - 1].rot;
         let rotation = re * self.grasp_rot_t;
         let lever = rotation * Vector3::from(self.p.object.grasp_m);
-        let p = ee.fixed_view::<3, 1>(0, 3).into_owned() - lever;
-        let twist_ee = jac * qd;
+        let p = dy.kin.frames[N - 1].pos - lever;
+        let twist_ee = dy.jacobian * qd;
         let omega = Vector3::new(twist_ee[3], twist_ee[4], twist_ee[5]);
         let v = Vector3::new(twist_ee[0], twist_ee[1], twist_ee[2]) - omega.cross(&lever);
         let orient = if R == 3 {
@@ -164,35 +178,29 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     fn law(
         &self,
         s: &ArmSensors<R, N>,
-        frames: &[Matrix4<f32>; N],
-        jac_full: &SMatrix<f32, 6, N>,
+        work: &Work<N>,
+        factored: bool,
         o: &ObjectView<R>,
         d: &Desired<R>,
     ) -> Option<(SVector<f32, N>, SVector<f32, R>)> {
+        let dy = &work.dy;
         let (imp, obj) = (&self.p.impedance, &self.p.object);
         // p̈_cmd = p̈_d − D(ṗ_o − ṗ_d) − K(p_o − p_d), thesis (3.14).
         let a_cmd = d.a - (o.twist - d.v) * imp.damping_per_s - (o.pose - d.p) * imp.stiffness_per_s2;
         // The object's model in task rows: M_o, C_o ṗ_o, G_o (3.8).
         let i_world = o.rotation * Matrix3::from_diagonal(&Vector3::from(obj.inertia_kgm2)) * o.rotation.transpose();
-        let mut mo6 = SMatrix::<f32, 6, 6>::identity() * obj.mass_kg;
-        mo6.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_world);
-        let m_o = select_square::<f32, R>(&mo6);
+        let m_o = block_diagonal_rows::<f32, R>(&(Matrix3::identity() * obj.mass_kg), &i_world);
         let gravity = Vector3::from(self.p.robot.gravity_mps2);
         let bias_o = select::<f32, R>(&stack(&(-gravity * obj.mass_kg), &o.omega.cross(&(i_world * o.omega))));
         // J_oi of (3.3) for this grasp and the other; J_oi⁻¹ is J_oi with the lever reversed.
         let lever = o.rotation * Vector3::from(obj.grasp_m);
         let other = o.rotation * Vector3::from(obj.other_grasp_m);
-        let j_oi = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&lever));
-        let j_oi_inv = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&(-lever)));
-        let j_oj = select_square::<f32, R>(&crate::manip::grasp::spatial_object_jacobian(&other));
+        let j_oi = object_jacobian_rows::<f32, R>(&lever);
+        let j_oi_inv = object_jacobian_rows::<f32, R>(&(-lever));
+        let j_oj = object_jacobian_rows::<f32, R>(&other);
         // Internal wrench: own part of (I − G^#G)[F_set; −F_set], G = [J_oiᵀ J_ojᵀ] (3.9):
         // F_int = F_set − J_oi (GGᵀ)⁻¹ (J_oiᵀ F_set − J_ojᵀ F_set), GGᵀ = J_oiᵀJ_oi + J_ojᵀJ_oj.
-        let rot_r = select_square::<f32, R>(&{
-            let mut m = SMatrix::<f32, 6, 6>::zeros();
-            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&o.rotation);
-            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&o.rotation);
-            m
-        });
+        let rot_r = block_diagonal_rows::<f32, R>(&o.rotation, &o.rotation);
         let f_set = rot_r * imp.internal_wrench;
         let ggt_inv = (j_oi.transpose() * j_oi + j_oj.transpose() * j_oj).try_inverse()?;
         let f_int = f_set - j_oi * (ggt_inv * (j_oi.transpose() * f_set - j_oj.transpose() * f_set));
@@ -205,14 +213,17 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let lever_dot_dot = o.omega.cross(&o.omega.cross(&lever));
         let a_ee = j_oi * v + select::<f32, R>(&stack(&lever_dot_dot, &Vector3::zeros()));
         // The robot in task space (3.5): Λ, J̄, h = C q̇ + G and the bias J̇ q̇.
-        let jac = select_rows::<f32, R, N>(jac_full);
-        let m = self.chain.mass_matrix_at(frames);
-        // M⁻¹Jᵀ by a Cholesky solve (M is symmetric positive definite), without forming M⁻¹.
-        let m_inv_jt = m.cholesky()?.solve(&jac.transpose());
-        let lambda = (jac * m_inv_jt).try_inverse()?;
+        let jac = select_rows::<f32, R, N>(&dy.jacobian);
+        // M⁻¹Jᵀ by an LDLᵀ solve (M is symmetric positive definite), without forming M⁻¹, and
+        // Λ = (J M⁻¹ Jᵀ)⁻¹ through the LDLᵀ factors of J M⁻¹ Jᵀ (also symmetric positive definite).
+        if !factored {
+            return None;
+        }
+        let m_inv_jt = work.mass.solve(&jac.transpose());
+        let lambda = Ldlt::new(&(jac * m_inv_jt))?.inverse();
         let jbar = m_inv_jt * lambda;
-        let (h, bias_full) = self.chain.newton_euler_at(frames, &s.qd, &SVector::zeros(), &self.chain.gravity);
-        let jd_qd = select::<f32, R>(&bias_full);
+        let h = dy.h;
+        let jd_qd = select::<f32, R>(&dy.bias);
         // U = −F + Λ(a_ee − J̇q̇) + J̄ᵀh: (3.10) in the end effector's coordinates.
         let u = -s.wrench + lambda * (a_ee - jd_qd) + jbar.transpose() * h;
         // τ_in = −k∇V − d q̇ (3.6), and τ = JᵀU + (I − JᵀJ̄ᵀ)(τ_in + h).
@@ -224,12 +235,13 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         Some((tau, u))
     }
 
-    /// Frames, Jacobian and object view for one reading.
-    fn kinematics(&self, s: &ArmSensors<R, N>) -> ([Matrix4<f32>; N], SMatrix<f32, 6, N>, ObjectView<R>) {
-        let frames = self.chain.frames(&s.q);
-        let jac = self.chain.jacobian_at(&frames);
-        let view = self.view(&frames, &jac, &s.qd);
-        (frames, jac, view)
+    /// The chain's model terms (frames, J, M, h, J̇q̇: one pass, nothing twice) and the object view
+    /// for one reading (3.1)–(3.5).
+    /// Also factorises M into `work`; the flag says whether M was positive definite.
+    fn kinematics(&self, s: &ArmSensors<R, N>, work: &mut Work<N>) -> (ObjectView<R>, bool) {
+        self.chain.update_dynamics(&s.q, &s.qd, &mut work.dy);
+        let factored = work.mass.factor(&work.dy.mass);
+        (self.view(&work.dy, &s.qd), factored)
     }
 }
 
@@ -321,13 +333,14 @@ impl<const R: usize> PathState<R> {
 #[derive(Clone, Debug)]
 pub struct TransportLeader<const R: usize, const N: usize> {
     active: Option<(Arm<R, N>, PathState<R>)>,
+    work: Option<Work<N>>,
     tick: u32,
 }
 
 impl<const R: usize, const N: usize> TransportLeader<R, N> {
     /// A leader that waits for its configuration.
     pub const fn new() -> Self {
-        TransportLeader { active: None, tick: 0 }
+        TransportLeader { active: None, work: None, tick: 0 }
     }
 }
 
@@ -349,6 +362,7 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         let arm = Arm::new(cfg.control_rate_hz, &cfg.params.arm)?;
         let path = PathState::new(&cfg.params.path)?;
         self.active = Some((arm, path));
+        self.work.get_or_insert_with(Work::new);
         self.tick = 0;
         Ok(())
     }
@@ -362,8 +376,9 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let (frames, jac, view) = arm.kinematics(s);
-        finish(arm.law(s, &frames, &jac, &view, &d), &d.p, 0, 1.0)
+        let work = self.work.get_or_insert_with(Work::new);
+        let (view, factored) = arm.kinematics(s, work);
+        finish(arm.law(s, work, factored, &view, &d), &d.p, 0, 1.0)
     }
 }
 
@@ -371,6 +386,7 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
 #[derive(Clone, Debug)]
 pub struct TransportFollower<const R: usize, const N: usize> {
     active: Option<(Arm<R, N>, ArmEstimator<R>)>,
+    work: Option<Work<N>>,
     p_df: SVector<f32, R>,
     v_df: SVector<f32, R>,
     started: bool,
@@ -382,6 +398,7 @@ impl<const R: usize, const N: usize> TransportFollower<R, N> {
     pub const fn new() -> Self {
         TransportFollower {
             active: None,
+            work: None,
             p_df: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; R]; 1])),
             v_df: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; R]; 1])),
             started: false,
@@ -428,6 +445,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
             }
         }
         self.active = Some((arm, cfg.params.estimator));
+        self.work.get_or_insert_with(Work::new);
         self.p_df = SVector::zeros();
         self.v_df = SVector::zeros();
         self.started = false;
@@ -450,7 +468,8 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
-        let (frames, jac, view) = arm.kinematics(s);
+        let work = self.work.get_or_insert_with(Work::new);
+        let (view, factored) = arm.kinematics(s, work);
         if !self.started {
             // p_df(0) = p_o(0): the follower knows where the object starts (§3.3).
             self.p_df = view.pose;
@@ -481,7 +500,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
             }
         };
         let d = Desired { p: self.p_df, v: v_df, a: a_df };
-        let out = arm.law(s, &frames, &jac, &view, &d);
+        let out = arm.law(s, work, factored, &view, &d);
         // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
         match est {
             ArmEstimator::Ppc { .. } => self.p_df += v_df * arm.dt,
