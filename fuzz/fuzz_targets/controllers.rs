@@ -100,6 +100,7 @@ fn planar_arm(i: &mut Input) -> ArmParams<3, 6> {
             load_share: i.f32(),
             internal_wrench: SVector::from([i.f32(), i.f32(), i.f32()]),
             target_inertia_ratio: i.f32(),
+            team: None,
         },
         posture: Posture { rest: SVector::from([i.f32(); 6]), stiffness: SVector::from([5.0; 6]), damping: 10.0 },
         ranges: ArmRanges { joint_position: 20.0, joint_velocity: 10.0, wrench: 2000.0 },

@@ -28,7 +28,7 @@ pub use mobile::scenario::Scenario;
 pub use mobile::sim::{Record, Simulation};
 
 pub use commands::run::{
-    manip_points, progress_bar, run_arm_scenario, run_manip_scenario, run_scenario, run_team_scenario, ArmRunOutput,
-    ManipRunOutput, RunOptions, RunOutput, TeamRunOutput,
+    manip_points, progress_bar, run_arm_scenario, run_manip_scenario, run_scenario, run_team_arm_scenario,
+    run_team_scenario, ArmRunOutput, ManipRunOutput, RunOptions, RunOutput, TeamArmRunOutput, TeamRunOutput,
 };
 pub use input::{checkout_dir, default_scenario_dir, resolve_scenario, scenario_files, shipped_scenarios};

@@ -12,6 +12,7 @@ fn headers() -> Vec<(TraceKind, Vec<String>)> {
         (TraceKind::Manip1d, owned(&tacit_sim::manip_1d::pair::TRACE_COLUMNS)),
         (TraceKind::ArmsPlanar, tacit_sim::arms::trace_columns::<3>()),
         (TraceKind::ArmsSpatial, tacit_sim::arms::trace_columns::<6>()),
+        (TraceKind::ArmsTeam, tacit_sim::arms::team_trace_columns()),
     ];
     for n in 1..=12 {
         out.push((TraceKind::Team, tacit_sim::manip_1d::team::trace_columns(n)));

@@ -1,6 +1,6 @@
-//! The closed chain of Scenarios B2 and B3: two robots, each a holonomic base with an arm (N joints,
-//! from a DH table), rigidly grasping one rigid object, with the task in R coordinates (planar
-//! R = 3: x, y, yaw; spatial R = 6).
+//! The closed chain of Scenarios B2, B3 and B6: K robots (two in B2/B3, three in B6), each a
+//! holonomic base with an arm (N joints, from a DH table), rigidly grasping one rigid object, with
+//! the task in R coordinates (planar R = 3: x, y, yaw; spatial R = 6).
 //!
 //! Rigid grasps are enforced as constraints. At every evaluation the constrained dynamics are
 //! solved together for the joint and object accelerations and the two grasp wrenches:
@@ -28,10 +28,10 @@ pub struct Holder<const N: usize> {
     pub grasp_rot: Matrix3<f64>,
 }
 
-/// The whole closed chain.
+/// The whole closed chain: K robots (two unless said) holding one object.
 #[derive(Clone, Debug)]
-pub struct ClosedChain<const R: usize, const N: usize> {
-    pub robots: [Holder<N>; 2],
+pub struct ClosedChain<const R: usize, const N: usize, const K: usize = 2> {
+    pub robots: [Holder<N>; K],
     pub object_mass_kg: f64,
     /// Principal moments about the centre of mass, object axes.
     pub object_inertia_kgm2: Vector3<f64>,
@@ -46,12 +46,14 @@ pub struct ClosedChain<const R: usize, const N: usize> {
 /// The two ways to solve the constrained dynamics; both solve the same equations.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum KktSolver {
-    /// By their structure: each robot's M by Cholesky, the grasp wrenches from the 2R × 2R Schur
-    /// complement (two R × R blocks), then back-substitution. Fixed-size, no allocation.
+    /// By their structure: each robot's M by Cholesky, the grasp wrenches from the KR × KR grasp
+    /// system S (for two robots through its 2R × 2R Schur complement, two R × R blocks; for K ≠ 2
+    /// by the Woodbury identity, S = D + B M_o⁻¹ Bᵀ with D block-diagonal), then back-substitution.
+    /// Fixed-size, no allocation.
     #[default]
     Structured,
-    /// The whole (2N + 3R)-square system assembled and LU-factorised: the reference the structured
-    /// solve is checked and timed against.
+    /// The whole (KN + (K + 1)R)-square system assembled and LU-factorised: the reference the
+    /// structured solve is checked and timed against.
     Dense,
 }
 
@@ -68,9 +70,9 @@ struct RobotTerms<const R: usize, const N: usize> {
 
 /// Joint and object state. Object velocities outside the task rows stay zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ChainState<const N: usize> {
-    pub q: [SVector<f64, N>; 2],
-    pub qd: [SVector<f64, N>; 2],
+pub struct ChainState<const N: usize, const K: usize = 2> {
+    pub q: [SVector<f64, N>; K],
+    pub qd: [SVector<f64, N>; K],
     /// Object position (centre of mass) and orientation, world.
     pub p: Vector3<f64>,
     pub rot: Matrix3<f64>,
@@ -91,45 +93,78 @@ struct FactoredRobot<const R: usize, const N: usize> {
     joi: SMatrix<f64, R, R>,
     /// c_i + J_oi M_o⁻¹ b_o: the grasp row's right-hand side before the torques.
     r_free: SVector<f64, R>,
+    /// K ≠ 2 only: the Cholesky factor of J_i M_i⁻¹ J_iᵀ and (J_i M_i⁻¹ J_iᵀ)⁻¹ J_oi.
+    own_chol: Option<(nalgebra::Cholesky<f64, nalgebra::Const<R>>, SMatrix<f64, R, R>)>,
+}
+
+/// How the grasp system S F = r is solved: the pair's Schur complement, or Woodbury for K ≠ 2.
+#[derive(Clone, Debug)]
+enum Coupling<const R: usize> {
+    Pair {
+        s11: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
+        s11_inv_s12: SMatrix<f64, R, R>,
+        s12: SMatrix<f64, R, R>,
+        schur: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
+    },
+    /// The capacitance matrix M_o + Σ_i J_oiᵀ (J_i M_i⁻¹ J_iᵀ)⁻¹ J_oi, factorised.
+    Team { cap: nalgebra::Cholesky<f64, nalgebra::Const<R>> },
 }
 
 /// The constrained dynamics at one state, factorised ([`ClosedChain::factor`]): solving it for a
 /// torque is then a few back-substitutions ([`Factored::solve`]).
 #[derive(Clone, Debug)]
-pub struct Factored<const R: usize, const N: usize> {
-    robots: [FactoredRobot<R, N>; 2],
+pub struct Factored<const R: usize, const N: usize, const K: usize = 2> {
+    robots: [FactoredRobot<R, N>; K],
     mo_inv: SMatrix<f64, R, R>,
     xo_free: SVector<f64, R>,
-    s11: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
-    s11_inv_s12: SMatrix<f64, R, R>,
-    s12: SMatrix<f64, R, R>,
-    schur: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
+    coupling: Coupling<R>,
 }
 
-impl<const R: usize, const N: usize> Factored<R, N> {
+impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
     /// The accelerations and wrenches under joint torques `tau`.
-    pub fn solve(&self, tau: &[SVector<f64, N>; 2]) -> Option<Solved<R, N>> {
-        let [a, b] = &self.robots;
-        let minv_b = [a.chol.solve(&(tau[0] - a.h)), b.chol.solve(&(tau[1] - b.h))];
-        let r1 = a.r_free - a.ji * minv_b[0];
-        let r2 = b.r_free - b.ji * minv_b[1];
-        let s11_inv_r1 = self.s11.solve(&r1);
-        let f2 = self.schur.solve(&(r2 - self.s12.transpose() * s11_inv_r1));
-        let f1 = s11_inv_r1 - self.s11_inv_s12 * f2;
-        let qdd = [minv_b[0] + a.minv_jt * f1, minv_b[1] + b.minv_jt * f2];
-        let xdd = self.xo_free - self.mo_inv * (a.joi.transpose() * f1 + b.joi.transpose() * f2);
-        Some(Solved { qdd, xdd, wrench: [f1, f2] })
+    pub fn solve(&self, tau: &[SVector<f64, N>; K]) -> Option<Solved<R, N, K>> {
+        let rb = &self.robots;
+        let minv_b: [SVector<f64, N>; K] = std::array::from_fn(|i| rb[i].chol.solve(&(tau[i] - rb[i].h)));
+        let r: [SVector<f64, R>; K] = std::array::from_fn(|i| rb[i].r_free - rb[i].ji * minv_b[i]);
+        let wrench: [SVector<f64, R>; K] = match &self.coupling {
+            Coupling::Pair { s11, s11_inv_s12, s12, schur } => {
+                let (r1, r2) = (r[0], r[K - 1]);
+                let s11_inv_r1 = s11.solve(&r1);
+                let f2 = schur.solve(&(r2 - s12.transpose() * s11_inv_r1));
+                let f1 = s11_inv_r1 - s11_inv_s12 * f2;
+                std::array::from_fn(|i| if i == 0 { f1 } else { f2 })
+            }
+            // S⁻¹r = D⁻¹r − D⁻¹B C⁻¹ Bᵀ D⁻¹ r, C = M_o + Bᵀ D⁻¹ B, B = [J_o1; …; J_oK] (Woodbury).
+            Coupling::Team { cap } => {
+                let mut y: [SVector<f64, R>; K] = [SVector::zeros(); K];
+                let mut bt_y = SVector::<f64, R>::zeros();
+                for i in 0..K {
+                    let (chol, _) = rb[i].own_chol.as_ref()?;
+                    y[i] = chol.solve(&r[i]);
+                    bt_y += rb[i].joi.transpose() * y[i];
+                }
+                let z = cap.solve(&bt_y);
+                std::array::from_fn(|i| y[i] - rb[i].own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1) * z)
+            }
+        };
+        let qdd = std::array::from_fn(|i| minv_b[i] + rb[i].minv_jt * wrench[i]);
+        let mut pushed = SVector::<f64, R>::zeros();
+        for i in 0..K {
+            pushed += rb[i].joi.transpose() * wrench[i];
+        }
+        let xdd = self.xo_free - self.mo_inv * pushed;
+        Some(Solved { qdd, xdd, wrench })
     }
 }
 
 /// Accelerations and grasp wrenches at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Solved<const R: usize, const N: usize> {
-    pub qdd: [SVector<f64, N>; 2],
+pub struct Solved<const R: usize, const N: usize, const K: usize = 2> {
+    pub qdd: [SVector<f64, N>; K],
     /// Object acceleration in task rows.
     pub xdd: SVector<f64, R>,
     /// The wrench the object exerts on each robot's end effector, task rows, world axes.
-    pub wrench: [SVector<f64, R>; 2],
+    pub wrench: [SVector<f64, R>; K],
 }
 
 /// Puts task-row values back into a 6-vector (zeros elsewhere).
@@ -178,9 +213,9 @@ pub fn pose_error<const R: usize>(
     select(&stack(&(p - pt), &rotation_vector(&(r * rt.transpose()))))
 }
 
-impl<const R: usize, const N: usize> ClosedChain<R, N> {
+impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     /// l_i in world axes.
-    pub fn lever(&self, i: usize, s: &ChainState<N>) -> Vector3<f64> {
+    pub fn lever(&self, i: usize, s: &ChainState<N, K>) -> Vector3<f64> {
         s.rot * self.robots[i].grasp
     }
 
@@ -190,12 +225,12 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     }
 
     /// The grasp error e_i, task rows.
-    pub fn grasp_error(&self, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
+    pub fn grasp_error(&self, s: &ChainState<N, K>, i: usize) -> SVector<f64, R> {
         self.grasp_error_at(&self.robots[i].chain.forward(&s.q[i]), s, i)
     }
 
     /// [`Self::grasp_error`] from robot i's end-effector frame, already computed.
-    fn grasp_error_at(&self, ee: &Matrix4<f64>, s: &ChainState<N>, i: usize) -> SVector<f64, R> {
+    fn grasp_error_at(&self, ee: &Matrix4<f64>, s: &ChainState<N, K>, i: usize) -> SVector<f64, R> {
         let p = ee.fixed_view::<3, 1>(0, 3).into_owned();
         let r = ee.fixed_view::<3, 3>(0, 0).into_owned();
         let (pt, rt) = self.grasp_pose(i, &s.p, &s.rot);
@@ -203,14 +238,14 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     }
 
     /// The object's pose in task coordinates: planar (x, y, yaw), spatial (p; rotation vector).
-    pub fn object_pose(&self, s: &ChainState<N>) -> SVector<f64, R> {
+    pub fn object_pose(&self, s: &ChainState<N, K>) -> SVector<f64, R> {
         let orient =
             if R == 3 { Vector3::new(0.0, 0.0, s.rot[(1, 0)].atan2(s.rot[(0, 0)])) } else { rotation_vector(&s.rot) };
         select(&stack(&s.p, &orient))
     }
 
     /// The object's twist (v; ω), task rows.
-    pub fn object_twist(&self, s: &ChainState<N>) -> SVector<f64, R> {
+    pub fn object_twist(&self, s: &ChainState<N, K>) -> SVector<f64, R> {
         select(&stack(&s.v, &s.w))
     }
 
@@ -219,7 +254,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     }
 
     /// Solves the constrained dynamics for joint torques `tau`, with [`Self::solver`].
-    pub fn solve(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2]) -> Option<Solved<R, N>> {
+    pub fn solve(&self, s: &ChainState<N, K>, tau: &[SVector<f64, N>; K]) -> Option<Solved<R, N, K>> {
         self.solve_with(self.factor(s).as_ref(), s, tau)
     }
 
@@ -227,10 +262,10 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     /// depend on `tau` are computed. Without it (or with [`KktSolver::Dense`]) the dense solve.
     pub fn solve_with(
         &self,
-        factored: Option<&Factored<R, N>>,
-        s: &ChainState<N>,
-        tau: &[SVector<f64, N>; 2],
-    ) -> Option<Solved<R, N>> {
+        factored: Option<&Factored<R, N, K>>,
+        s: &ChainState<N, K>,
+        tau: &[SVector<f64, N>; K],
+    ) -> Option<Solved<R, N, K>> {
         let sol = match (self.solver, factored) {
             (KktSolver::Structured, Some(f)) => f.solve(tau),
             _ => self.solve_dense(s, tau),
@@ -244,7 +279,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
 
     /// The object's mass matrix and its right-hand side −(C_o ṗ_o + G_o) (3.8), task rows, and each
     /// robot's terms (3.5) with its grasp row.
-    fn terms(&self, s: &ChainState<N>) -> (SMatrix<f64, R, R>, SVector<f64, R>, [RobotTerms<R, N>; 2]) {
+    fn terms(&self, s: &ChainState<N, K>) -> (SMatrix<f64, R, R>, SVector<f64, R>, [RobotTerms<R, N>; K]) {
         let alpha = self.baumgarte_per_s;
         let i_w = self.object_inertia_world(&s.rot);
         let mut mo6 = SMatrix::<f64, 6, 6>::identity() * self.object_mass_kg;
@@ -269,7 +304,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             let c = -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha);
             RobotTerms { m, h, ji, joi, c }
         };
-        (mo, -bias_o, [robot(0), robot(1)])
+        (mo, -bias_o, std::array::from_fn(robot))
     }
 
     /// The structured factorisation of the constrained dynamics at `s` ([`KktSolver::Structured`]):
@@ -278,7 +313,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     ///
     /// With q̈_i = M_i⁻¹(τ_i − h_i + J_iᵀF_i) and ẍ_o = M_o⁻¹(b_o − Σ J_oiᵀF_i), the grasp rows become
     /// S F = r, S_ij = δ_ij J_i M_i⁻¹ J_iᵀ + J_oi M_o⁻¹ J_ojᵀ, r_i = c_i − J_i M_i⁻¹(τ_i − h_i) + J_oi M_o⁻¹ b_o.
-    pub fn factor(&self, s: &ChainState<N>) -> Option<Factored<R, N>> {
+    pub fn factor(&self, s: &ChainState<N, K>) -> Option<Factored<R, N, K>> {
         if self.solver == KktSolver::Dense {
             return None;
         }
@@ -288,36 +323,61 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
         let robot = |t: &RobotTerms<R, N>| -> Option<FactoredRobot<R, N>> {
             let chol = t.m.clone_owned().cholesky()?;
             let minv_jt = chol.solve(&t.ji.transpose());
+            let own = t.ji * minv_jt;
+            let own_chol = match K {
+                2 => None,
+                _ => {
+                    let c = own.cholesky()?;
+                    let d_inv_joi = c.solve(&t.joi);
+                    Some((c, d_inv_joi))
+                }
+            };
             Some(FactoredRobot {
-                own: t.ji * minv_jt,
+                own,
                 minv_jt,
                 chol,
                 h: t.h,
                 ji: t.ji,
                 joi: t.joi,
                 r_free: t.c + t.joi * xo_free,
+                own_chol,
             })
         };
-        let [r0, r1] = [robot(&robots[0])?, robot(&robots[1])?];
-        let coupling = |a: &FactoredRobot<R, N>, b: &FactoredRobot<R, N>| a.joi * mo_inv * b.joi.transpose();
-        let s11 = r0.own + coupling(&r0, &r0);
-        let s12 = coupling(&r0, &r1);
-        let s22 = r1.own + coupling(&r1, &r1);
-        // S is symmetric positive definite (M_i and M_o are, and the grasp Jacobians have full row
-        // rank away from singular arms): F_1 through S11's Cholesky, F_2 from the Schur complement.
-        let s11 = s11.cholesky()?;
-        let s11_inv_s12 = s11.solve(&s12);
-        let schur = (s22 - s12.transpose() * s11_inv_s12).cholesky()?;
-        Some(Factored { robots: [r0, r1], mo_inv, xo_free, s11, s11_inv_s12, s12, schur })
+        let mut made: [Option<FactoredRobot<R, N>>; K] = std::array::from_fn(|_| None);
+        for (slot, t) in made.iter_mut().zip(robots.iter()) {
+            *slot = Some(robot(t)?);
+        }
+        let rb: [FactoredRobot<R, N>; K] = made.map(|r| r.expect("every robot factorised above"));
+        let coupling = if K == 2 {
+            let (r0, r1) = (&rb[0], &rb[K - 1]);
+            let coupling = |a: &FactoredRobot<R, N>, b: &FactoredRobot<R, N>| a.joi * mo_inv * b.joi.transpose();
+            let s11 = r0.own + coupling(r0, r0);
+            let s12 = coupling(r0, r1);
+            let s22 = r1.own + coupling(r1, r1);
+            // S is symmetric positive definite (M_i and M_o are, and the grasp Jacobians have full row
+            // rank away from singular arms): F_1 through S11's Cholesky, F_2 from the Schur complement.
+            let s11 = s11.cholesky()?;
+            let s11_inv_s12 = s11.solve(&s12);
+            let schur = (s22 - s12.transpose() * s11_inv_s12).cholesky()?;
+            Coupling::Pair { s11, s11_inv_s12, s12, schur }
+        } else {
+            // C = M_o + Σ_i J_oiᵀ (J_i M_i⁻¹ J_iᵀ)⁻¹ J_oi: symmetric positive definite.
+            let mut cap = mo;
+            for r in &rb {
+                cap += r.joi.transpose() * r.own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1);
+            }
+            Coupling::Team { cap: cap.cholesky()? }
+        };
+        Some(Factored { robots: rb, mo_inv, xo_free, coupling })
     }
 
     /// [`KktSolver::Dense`]: the whole system, assembled and LU-factorised.
-    fn solve_dense(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2]) -> Option<Solved<R, N>> {
+    fn solve_dense(&self, s: &ChainState<N, K>, tau: &[SVector<f64, N>; K]) -> Option<Solved<R, N, K>> {
         let (mo, bo, robots) = self.terms(s);
-        let n = 2 * N + 3 * R;
+        let n = K * N + (K + 1) * R;
         let mut a = DMatrix::<f64>::zeros(n, n);
         let mut b = DVector::<f64>::zeros(n);
-        let xo = 2 * N;
+        let xo = K * N;
         a.view_mut((xo, xo), (R, R)).copy_from(&mo);
         b.rows_mut(xo, R).copy_from(&bo);
         for (i, t) in robots.iter().enumerate() {
@@ -333,11 +393,15 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
         let sol = a.lu().solve(&b)?;
         let part = |at: usize| SVector::<f64, N>::from_fn(|k, _| sol[at + k]);
         let task = |at: usize| SVector::<f64, R>::from_fn(|k, _| sol[at + k]);
-        Some(Solved { qdd: [part(0), part(N)], xdd: task(xo), wrench: [task(xo + R), task(xo + 2 * R)] })
+        Some(Solved {
+            qdd: std::array::from_fn(|i| part(i * N)),
+            xdd: task(xo),
+            wrench: std::array::from_fn(|i| task(xo + R + R * i)),
+        })
     }
 
     /// Kinetic energy of robots and object.
-    pub fn kinetic_energy(&self, s: &ChainState<N>) -> f64 {
+    pub fn kinetic_energy(&self, s: &ChainState<N, K>) -> f64 {
         let i_w = self.object_inertia_world(&s.rot);
         let mut e = 0.5 * (self.object_mass_kg * s.v.norm_squared() + s.w.dot(&(i_w * s.w)));
         for (i, holder) in self.robots.iter().enumerate() {
@@ -347,7 +411,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     }
 
     /// Potential energy of robots and object in gravity.
-    pub fn potential_energy(&self, s: &ChainState<N>) -> f64 {
+    pub fn potential_energy(&self, s: &ChainState<N, K>) -> f64 {
         let mut e = -self.object_mass_kg * self.gravity.dot(&s.p);
         for (i, holder) in self.robots.iter().enumerate() {
             e += holder.chain.potential_energy(&s.q[i]);
@@ -358,7 +422,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     /// One RK4 step of `h` seconds under constant joint torques. The orientation is carried as a
     /// rotation vector δ relative to the step's start, R = exp(δ) R₀ with δ̇ = ω (exact for a fixed
     /// rotation axis, second order otherwise).
-    pub fn step(&self, s: &ChainState<N>, tau: &[SVector<f64, N>; 2], h: f64) -> Option<ChainState<N>> {
+    pub fn step(&self, s: &ChainState<N, K>, tau: &[SVector<f64, N>; K], h: f64) -> Option<ChainState<N, K>> {
         self.step_from(s, tau, h, &self.solve(s, tau)?)
     }
 
@@ -366,22 +430,22 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
     /// a caller that needed it anyway does not solve the same system twice.
     pub fn step_from(
         &self,
-        s: &ChainState<N>,
-        tau: &[SVector<f64, N>; 2],
+        s: &ChainState<N, K>,
+        tau: &[SVector<f64, N>; K],
         h: f64,
-        start: &Solved<R, N>,
-    ) -> Option<ChainState<N>> {
+        start: &Solved<R, N, K>,
+    ) -> Option<ChainState<N, K>> {
         #[derive(Clone, Copy)]
-        struct Y<const N: usize> {
-            q: [SVector<f64, N>; 2],
-            qd: [SVector<f64, N>; 2],
+        struct Y<const N: usize, const K: usize> {
+            q: [SVector<f64, N>; K],
+            qd: [SVector<f64, N>; K],
             p: Vector3<f64>,
             delta: Vector3<f64>,
             v: Vector3<f64>,
             w: Vector3<f64>,
         }
         let r0 = s.rot;
-        let to_state = |y: &Y<N>| ChainState {
+        let to_state = |y: &Y<N, K>| ChainState {
             q: y.q,
             qd: y.qd,
             p: y.p,
@@ -389,7 +453,7 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
             v: y.v,
             w: y.w,
         };
-        let rate = |y: &Y<N>, d: &Solved<R, N>| -> Y<N> {
+        let rate = |y: &Y<N, K>, d: &Solved<R, N, K>| -> Y<N, K> {
             let acc = expand(&d.xdd);
             Y {
                 q: y.qd,
@@ -400,10 +464,10 @@ impl<const R: usize, const N: usize> ClosedChain<R, N> {
                 w: Vector3::new(acc[3], acc[4], acc[5]),
             }
         };
-        let deriv = |y: &Y<N>| -> Option<Y<N>> { Some(rate(y, &self.solve(&to_state(y), tau)?)) };
-        let add = |y: &Y<N>, d: &Y<N>, k: f64| Y {
-            q: [y.q[0] + d.q[0] * k, y.q[1] + d.q[1] * k],
-            qd: [y.qd[0] + d.qd[0] * k, y.qd[1] + d.qd[1] * k],
+        let deriv = |y: &Y<N, K>| -> Option<Y<N, K>> { Some(rate(y, &self.solve(&to_state(y), tau)?)) };
+        let add = |y: &Y<N, K>, d: &Y<N, K>, k: f64| Y {
+            q: std::array::from_fn(|i| y.q[i] + d.q[i] * k),
+            qd: std::array::from_fn(|i| y.qd[i] + d.qd[i] * k),
             p: y.p + d.p * k,
             delta: y.delta + d.delta * k,
             v: y.v + d.v * k,

@@ -1,5 +1,5 @@
 //! Scenarios B2 (planar) and B3 (spatial): two mobile manipulators carrying one rigid object on the
-//! closed-chain plant of [`crate::arms::closed_chain`].
+//! closed-chain plant of [`crate::arms::closed_chain`]; B6 ([`TeamArmScenario`]): three planar ones.
 //!
 //! Each robot's sensor frame is built from that robot's own joints and its own wrist only
 //! ([`ArmSim::sample`]); the object pose and velocity it needs it computes from its kinematics.
@@ -9,11 +9,13 @@
 pub mod closed_chain;
 mod scenario;
 mod sim;
+mod team;
 
 use crate::output::claim::Verdict;
 use crate::output::columns::Cell;
 pub use scenario::*;
 pub use sim::*;
+pub use team::*;
 
 use crate::arms::closed_chain::{base_transform, place, ChainState, ClosedChain, Holder};
 use crate::input::{invalid, parse_toml, ScenarioError, SimSection};

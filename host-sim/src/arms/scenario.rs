@@ -9,7 +9,7 @@ pub const SPATIAL_KIND: &str = "manipulator-spatial";
 
 /// A fixed-length vector from a TOML array, refusing a wrong length with a message that says
 /// what the length must be.
-fn vector<'de, D, T, const K: usize>(d: D) -> Result<SVector<T, K>, D::Error>
+pub(crate) fn vector<'de, D, T, const K: usize>(d: D) -> Result<SVector<T, K>, D::Error>
 where
     D: serde::Deserializer<'de>,
     T: nalgebra::Scalar + Deserialize<'de>,
@@ -28,10 +28,10 @@ where
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RobotToml {
-    base: [f32; 12],
-    gravity_mps2: [f32; 3],
-    links: Vec<ArmLink>,
+pub(crate) struct RobotToml {
+    pub(crate) base: [f32; 12],
+    pub(crate) gravity_mps2: [f32; 3],
+    pub(crate) links: Vec<ArmLink>,
 }
 
 /// `[object]`: the object and both grasps.
@@ -48,8 +48,8 @@ pub struct ObjectToml {
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct PlantToml {
-    baumgarte_per_s: f64,
+pub(crate) struct PlantToml {
+    pub(crate) baumgarte_per_s: f64,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -67,38 +67,38 @@ struct InitialToml<const R: usize, const N: usize> {
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ImpedanceToml {
-    damping_per_s: f32,
-    stiffness_per_s2: f32,
-    target_inertia_ratio: f32,
+pub(crate) struct ImpedanceToml {
+    pub(crate) damping_per_s: f32,
+    pub(crate) stiffness_per_s2: f32,
+    pub(crate) target_inertia_ratio: f32,
 }
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct PathToml<const R: usize> {
-    waypoints: Vec<WaypointToml<R>>,
-    field: Option<FieldToml>,
+pub(crate) struct PathToml<const R: usize> {
+    pub(crate) waypoints: Vec<WaypointToml<R>>,
+    pub(crate) field: Option<FieldToml>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct WaypointToml<const R: usize> {
-    t_s: f32,
+pub(crate) struct WaypointToml<const R: usize> {
+    pub(crate) t_s: f32,
     #[serde(deserialize_with = "vector")]
-    pose: SVector<f32, R>,
+    pub(crate) pose: SVector<f32, R>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct FieldToml {
-    goal_m: [f32; 2],
+pub(crate) struct FieldToml {
+    pub(crate) goal_m: [f32; 2],
     /// (x, y, radius) per obstacle (m).
-    obstacles: Vec<[f32; 3]>,
-    k_attract: f32,
-    k_repulse: f32,
-    influence_m: f32,
-    max_speed_mps: f32,
-    max_accel_mps2: f32,
+    pub(crate) obstacles: Vec<[f32; 3]>,
+    pub(crate) k_attract: f32,
+    pub(crate) k_repulse: f32,
+    pub(crate) influence_m: f32,
+    pub(crate) max_speed_mps: f32,
+    pub(crate) max_accel_mps2: f32,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -116,7 +116,7 @@ struct LeaderToml<const R: usize, const N: usize> {
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-enum EstimatorToml<const R: usize> {
+pub(crate) enum EstimatorToml<const R: usize> {
     Ppc {
         #[serde(deserialize_with = "vector")]
         rho0: SVector<f32, R>,
@@ -140,6 +140,43 @@ struct FollowerToml<const R: usize, const N: usize> {
     posture_stiffness: SVector<f32, N>,
     null_damping: f32,
     estimator: EstimatorToml<R>,
+}
+
+impl<const R: usize> PathToml<R> {
+    /// The leader's on-board path, or an error naming `key` (the table's place in the file).
+    pub(crate) fn params(&self, origin: &str, key: &str) -> Result<ArmPath<R>, ScenarioError> {
+        let field = match &self.field {
+            None => None,
+            Some(f) => Some(FieldParams {
+                goal_m: f.goal_m,
+                obstacles: heapless::Vec::from_slice(&f.obstacles)
+                    .map_err(|_| invalid(origin, &format!("{key}.field.obstacles"), "holds at most 4".into()))?,
+                k_attract: f.k_attract,
+                k_repulse: f.k_repulse,
+                influence_m: f.influence_m,
+                max_speed_mps: f.max_speed_mps,
+                max_accel_mps2: f.max_accel_mps2,
+            }),
+        };
+        let points: Vec<Waypoint<R>> = self.waypoints.iter().map(|w| Waypoint { t_s: w.t_s, pose: w.pose }).collect();
+        Ok(ArmPath {
+            waypoints: heapless::Vec::from_slice(&points)
+                .map_err(|_| invalid(origin, &format!("{key}.waypoints"), "holds at most 8".into()))?,
+            field,
+        })
+    }
+}
+
+impl<const R: usize> EstimatorToml<R> {
+    /// The follower's estimator parameters.
+    pub(crate) fn params(&self) -> ArmEstimator<R> {
+        match *self {
+            EstimatorToml::Ppc { rho0, rho_inf, decay_per_s, gain } => {
+                ArmEstimator::Ppc { rho0, rho_inf, decay_per_s, gain }
+            }
+            EstimatorToml::Baseline { kp_per_s2, kv_per_s } => ArmEstimator::Baseline { kp_per_s2, kv_per_s },
+        }
+    }
 }
 
 /// `[claims]`: the bounds the scenario states, checked by the tests and reported by `tacit run`.
@@ -197,11 +234,11 @@ pub type PlanarScenario = ArmScenario<3, 6>;
 /// B3.
 pub type SpatialScenario = ArmScenario<6, 9>;
 
-fn rpy(r: [f32; 3]) -> Matrix3<f64> {
+pub(crate) fn rpy(r: [f32; 3]) -> Matrix3<f64> {
     *Rotation3::from_euler_angles(r[0] as f64, r[1] as f64, r[2] as f64).matrix()
 }
 
-fn chain_f64<const N: usize>(m: &RobotModel) -> Chain<f64, N> {
+pub(crate) fn chain_f64<const N: usize>(m: &RobotModel) -> Chain<f64, N> {
     let links: [Link<f64>; N] = std::array::from_fn(|k| {
         let l = &m.links[k];
         let v3 = |a: [f32; 3]| Vector3::new(a[0] as f64, a[1] as f64, a[2] as f64);
@@ -255,6 +292,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             load_share: c,
             internal_wrench: w,
             target_inertia_ratio: raw.impedance.target_inertia_ratio,
+            team: None,
         };
         // The plant: the same make of robot, in f64, holding the object where each controller thinks.
         let chain = chain_f64::<N>(&model);
@@ -301,32 +339,8 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             ranges: raw.ranges,
         };
         let (lt, ft) = (&raw.leader, &raw.follower);
-        let field = match &lt.path.field {
-            None => None,
-            Some(f) => Some(FieldParams {
-                goal_m: f.goal_m,
-                obstacles: heapless::Vec::from_slice(&f.obstacles)
-                    .map_err(|_| invalid(origin, "leader.path.field.obstacles", "holds at most 4".into()))?,
-                k_attract: f.k_attract,
-                k_repulse: f.k_repulse,
-                influence_m: f.influence_m,
-                max_speed_mps: f.max_speed_mps,
-                max_accel_mps2: f.max_accel_mps2,
-            }),
-        };
-        let points: Vec<Waypoint<R>> =
-            lt.path.waypoints.iter().map(|w| Waypoint { t_s: w.t_s, pose: w.pose }).collect();
-        let path = ArmPath {
-            waypoints: heapless::Vec::from_slice(&points)
-                .map_err(|_| invalid(origin, "leader.path.waypoints", "holds at most 8".into()))?,
-            field,
-        };
-        let estimator = match ft.estimator {
-            EstimatorToml::Ppc { rho0, rho_inf, decay_per_s, gain } => {
-                ArmEstimator::Ppc { rho0, rho_inf, decay_per_s, gain }
-            }
-            EstimatorToml::Baseline { kp_per_s2, kv_per_s } => ArmEstimator::Baseline { kp_per_s2, kv_per_s },
-        };
+        let path = lt.path.params(origin, "leader.path")?;
+        let estimator = ft.estimator.params();
         let sc = ArmScenario {
             name: raw.name,
             description: raw.description,

@@ -587,6 +587,50 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
     Ok(ArmRunOutput { metrics, claims, wall_s, files, failures })
 }
 
+/// What a B6 run gives back.
+pub struct TeamArmRunOutput {
+    pub metrics: arms::TeamArmMetrics,
+    /// Each claim of the B6 kind, judged on this run.
+    pub claims: Vec<(String, crate::output::claim::Verdict)>,
+    pub wall_s: f64,
+    pub files: Vec<PathBuf>,
+    /// Why the run failed; empty if it did not.
+    pub failures: Vec<String>,
+}
+
+/// Runs a B6 scenario (three arms), writing `trace.csv` and `summary.json` (no figures: B6 draws
+/// none yet), with a progress bar.
+pub fn run_team_arm_scenario(sc: &arms::TeamArmScenario, opts: &RunOptions) -> Result<TeamArmRunOutput> {
+    let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
+        let steps = sc.steps();
+        let header = arms::team_trace_columns();
+        let kind = (columns::TraceKind::ArmsTeam, &header[..]);
+        let mut trace =
+            Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(arms::TeamArmTrace::new(f)?))?
+                .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?;
+        let bar = progress_bar(steps, &sc.name, opts.progress);
+        let start = Instant::now();
+        let metrics = arms::run_team_arms(sc, opts.link, |r, _| {
+            let log =
+                |m: &mut mcap_log::McapLog| m.row_with(mcap_log::nanos(r.t), |out| arms::team_trace_cells(r, out));
+            trace.offer(r.tick, r.t, |w| w.write(r), log)?;
+            if r.tick % 256 == 0 {
+                bar.set_position(r.tick);
+            }
+            Ok(())
+        })?;
+        bar.finish_and_clear();
+        let wall_s = start.elapsed().as_secs_f64();
+        trace.finish(|w| w.finish(), |m| m.finish())?;
+        let claims = arms::judge_team(sc, &metrics);
+        let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
+        let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
+        let failures = finish_judged(dir, files, &run, stop, &claims, &metrics, |_| Ok(Vec::new()))?;
+        Ok((metrics, claims, wall_s, failures))
+    })?;
+    Ok(TeamArmRunOutput { metrics, claims, wall_s, files, failures })
+}
+
 /// A B2/B3 sample as an animation frame: each arm's joint origins from its base (the yaw joint, whose
 /// heading turns the base), and κ(p_o − p_df) in x and y against ρ.
 fn arm_frame<const R: usize, const N: usize>(

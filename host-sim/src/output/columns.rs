@@ -63,6 +63,8 @@ pub enum TraceKind {
     ArmsPlanar,
     /// B3: spatial task rows (x, y, z, rx, ry, rz).
     ArmsSpatial,
+    /// B6: three planar arms, the followers' columns numbered (p_df1_x, F_f2_rz, status_f1).
+    ArmsTeam,
 }
 
 impl TraceKind {
@@ -74,6 +76,7 @@ impl TraceKind {
             TraceKind::Team => "manipulator-team",
             TraceKind::ArmsPlanar => "manipulator-planar",
             TraceKind::ArmsSpatial => "manipulator-spatial",
+            TraceKind::ArmsTeam => "manipulator-planar-team",
         }
     }
 }
@@ -101,6 +104,7 @@ pub fn column(kind: TraceKind, name: &str) -> Option<Column> {
         TraceKind::Mobile => mobile(name),
         TraceKind::Manip1d | TraceKind::Team => one_d(name),
         TraceKind::ArmsPlanar | TraceKind::ArmsSpatial => arms(kind, name),
+        TraceKind::ArmsTeam => arms_team(name),
     }
 }
 
@@ -202,6 +206,29 @@ fn arms(kind: TraceKind, name: &str) -> Option<Column> {
         _ => "the follower's commanded task-space wrench",
     };
     col(if rot { ang } else { lin }, format!("{meaning}, {what}"))
+}
+
+/// B6's columns: B2's, with each follower's numbered (p_df1_x is follower 1's estimate, x).
+fn arms_team(name: &str) -> Option<Column> {
+    if let Some(k) = name.strip_prefix("status_f") {
+        return (!k.is_empty() && k.chars().all(|c| c.is_ascii_digit()))
+            .then(|| Column { unit: "bits", meaning: format!("follower {k}'s {STATUS}") });
+    }
+    if name == "status_l" {
+        return col("bits", format!("the leader's {STATUS}"));
+    }
+    let (base, axis) = name.rsplit_once('_')?;
+    let (b, k) = numbered(base);
+    let c = arms(TraceKind::ArmsPlanar, &format!("{b}_{axis}"))?;
+    match k {
+        // Only the followers' columns are numbered.
+        Some(k) if matches!(b, "p_df" | "e_est" | "F_f" | "U_f") => {
+            Some(Column { unit: c.unit, meaning: c.meaning.replace("the follower", &format!("follower {k}")) })
+        }
+        Some(_) => None,
+        None if matches!(b, "p_df" | "e_est" | "F_f" | "U_f") => None,
+        None => Some(c),
+    }
 }
 
 /// The modes and flag bits of a status word, for `trace.columns.json`.

@@ -17,6 +17,11 @@
 //! The follower runs the estimator (3.18) with the exact derivative of (3.19) per coordinate, or the
 //! labelled linear baseline. With r = 1/ratio, e_j = κ(p_o,j − p_df,j), κ = (2 + r)/(1 + r c_l).
 //!
+//! n robots (B6, `ArmImpedance::team`): one leader and n − 1 followers, no messages. Each still knows
+//! only its own grasp, the object model and its own share, plus, off-line, n and c_l (the followers'
+//! κ = (n + r)/(1 + r c_l)) and its own internal-wrench set point, chosen so that the set points are
+//! internal (Σ_j J_ojᵀ F_set,j = 0): docs/n-followers.md §7.
+//!
 //! Orientation coordinates: planar tasks use the yaw φ (exact). Spatial tasks use the rotation
 //! vector of the object's orientation and treat it as Euclidean, with ω as its rate; this is exact
 //! for rotations about one fixed axis and good to second order for the small rotations B3 asks for.
@@ -54,6 +59,11 @@ struct Arm<const R: usize, const N: usize> {
     grasp_rot_t: Matrix3<f32>,
     dt: f32,
     kappa: f32,
+}
+
+/// κ of an n-robot team in R task coordinates, (n + r)/(1 + r c_l): docs/n-followers.md (T.5).
+pub fn team_kappa(robots: u8, leader_load_share: f32, r: f32) -> f32 {
+    (f32::from(robots) + r) / (1.0 + r * leader_load_share)
 }
 
 fn invalid(param: &'static str, lo: f32, hi: f32) -> ConfigError {
@@ -122,13 +132,24 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         config::positive("ranges.joint_velocity", p.ranges.joint_velocity)?;
         config::positive("ranges.wrench", p.ranges.wrench)?;
         let r = 1.0 / imp.target_inertia_ratio;
-        let c_l = 1.0 - imp.load_share;
+        let kappa = match imp.team {
+            // κ = (2 + r)/(1 + r c_l), the pair's w_l⁻¹ (docs/n-followers.md (N.5), N = 2), c_l = 1 − c_f.
+            None => (2.0 + r) / (1.0 + r * (1.0 - imp.load_share)),
+            Some(t) => {
+                config::in_range("impedance.team.robots", f32::from(t.robots), 2.0, 16.0)?;
+                config::positive("impedance.team.leader_load_share", t.leader_load_share)?;
+                if t.leader_load_share >= 1.0 {
+                    return Err(invalid("impedance.team.leader_load_share", 0.0, 1.0));
+                }
+                team_kappa(t.robots, t.leader_load_share, r)
+            }
+        };
         Ok(Arm {
             p: p.clone(),
             chain: Chain { base, links, gravity: Vector3::from(m.gravity_mps2) },
             grasp_rot_t: rpy(o.grasp_rpy_rad).transpose(),
             dt: 1.0 / rate,
-            kappa: (2.0 + r) / (1.0 + r * c_l),
+            kappa,
         })
     }
 
@@ -196,6 +217,8 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let f_set = rot_r * imp.internal_wrench;
         let ggt_inv = (j_oi.transpose() * j_oi + j_oj.transpose() * j_oj).try_inverse()?;
         let f_int = f_set - j_oi * (ggt_inv * (j_oi.transpose() * f_set - j_oj.transpose() * f_set));
+        // A team's set points are internal by construction (docs/n-followers.md (T.1)): used as given.
+        let f_int = if imp.team.is_some() { f_set } else { f_int };
         // F_d = F_int − J_oi⁻ᵀ c_i (C_o ṗ_o + G_o + M_o p̈_cmd), thesis (3.12).
         let f_d = f_int - j_oi_inv.transpose() * ((bias_o + m_o * a_cmd) * imp.load_share);
         // V = p̈_cmd + M_t⁻¹ J_oiᵀ (F − F_d), thesis (3.11), with M_t = ratio·M_o.

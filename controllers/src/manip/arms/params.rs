@@ -90,7 +90,8 @@ pub struct ObjectModel {
     pub grasp_m: [f32; 3],
     /// This robot's end-effector orientation in the object frame, roll-pitch-yaw (rad).
     pub grasp_rpy_rad: [f32; 3],
-    /// The other robot's grasp point in the object frame (m), for the grasp matrix (3.9).
+    /// The other robot's grasp point in the object frame (m), for the grasp matrix (3.9); unused in
+    /// a team (`ArmImpedance::team`), whose set points need no projection.
     pub other_grasp_m: [f32; 3],
 }
 
@@ -105,10 +106,24 @@ pub struct ArmImpedance<const R: usize> {
     /// c_i of (3.12)–(3.13).
     pub load_share: f32,
     /// This robot's internal-wrench set point in object axes; the other robot's is its negative.
-    /// Projected through I − G^#G (3.9) before use, so only its internal part acts.
+    /// Projected through I − G^#G (3.9) before use, so only its internal part acts. In a team
+    /// (`team`) it is used as given: the set points are internal by construction, Σ_j J_ojᵀ F_set,j = 0 (T.1).
     pub internal_wrench: SVector<f32, R>,
     /// M_t/M_o (≥ 1 recommended once the robots' task inertia exceeds twice the object's; 1 is the thesis).
     pub target_inertia_ratio: f32,
+    /// `None`: the thesis's pair. `Some`: one of n robots holding the object (docs/n-followers.md §7).
+    pub team: Option<ArmTeam>,
+}
+
+/// What a robot of an n-robot team knows off-line beyond its own grasp, the object and its share
+/// (docs/n-followers.md §7): no message ever carries it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmTeam {
+    /// n, the number of robots holding the object (2 ≤ n ≤ 16).
+    pub robots: u8,
+    /// c_l, the leader's load share: with n and r it sets κ = (n + r)/(1 + r c_l), (T.5).
+    pub leader_load_share: f32,
 }
 
 /// The null-space objective τ_in = −k∇V − d q̇, V = ½ Σ k_j (q_j − q_rest,j)² (3.6).

@@ -219,6 +219,39 @@ fn run_arm<const R: usize, const N: usize>(sc: &tacit_sim::arms::ArmScenario<R, 
     fail_if(&sc.name, &r.failures)
 }
 
+/// `tacit run` of a B6 scenario (three arms).
+fn run_team_arms(sc: &tacit_sim::arms::TeamArmScenario, args: RunArgs) -> Result<()> {
+    let opts = args.options(&sc.name, sc.steps(), sc.sim.control_rate_hz, false);
+    let r = tacit_sim::run_team_arm_scenario(sc, &opts)?;
+    let m = &r.metrics;
+    out!("{}: {} ticks in {:.2} s, κ = {:.4}, w_l = {:.4}", sc.name, m.steps, r.wall_s, m.kappa, m.leader_weight);
+    if let Some(t) = m.diverged_at_s {
+        out!("  DIVERGED at t = {t:.3} s");
+    }
+    for (j, f) in m.followers.iter().enumerate() {
+        out!("  follower {}: funnel violations {} (max |ξ| = {:.3})", j + 1, f.funnel_violations, f.max_abs_xi);
+    }
+    out!("  max |e_track| = {:.4?}; last quarter {:.4?}", m.max_abs_e_track, m.tail_max_abs_e_track);
+    out!(
+        "  load shares set {:.3?}, realised {:.4?}; internal-wrench error ≤ {:.3?} N",
+        m.load_shares,
+        m.realised_load_shares,
+        m.max_internal_wrench_error_n
+    );
+    out!(
+        "  max grasp force {:.2} N, moment {:.2} N·m; grasp constraint error ≤ {:.2e}; followers differ by ≤ {:.2e}",
+        m.max_grasp_force_n,
+        m.max_grasp_moment_nm,
+        m.max_grasp_constraint_error,
+        m.max_follower_disagreement
+    );
+    for (claim, verdict) in &r.claims {
+        out!("  [{}] {claim}", verdict.name());
+    }
+    print_files(&r.files)?;
+    fail_if(&sc.name, &r.failures)
+}
+
 /// One-coordinate runs (B1, the N-robot team) have no animation: `--animate` says so and the run goes on.
 fn warn_not_animated(args: &RunArgs) {
     if args.animate {
@@ -246,6 +279,13 @@ pub(crate) fn run(scenario: &Path, args: RunArgs) -> Result<()> {
             let sc = tacit_sim::manip_1d::team::TeamScenario::load(scenario)?;
             warn_not_animated(&args);
             run_team(&sc, args)
+        }
+        Some(tacit_sim::arms::TEAM_KIND) => {
+            let sc = tacit_sim::arms::TeamArmScenario::load(scenario)?;
+            if args.animate {
+                eprintln!("warning: --animate does not draw B6 (three arms) yet; the run goes on");
+            }
+            run_team_arms(&sc, args)
         }
         _ if tacit_sim::manip_1d::pair::is_manip_file(scenario) => {
             let sc = tacit_sim::manip_1d::pair::ManipScenario::load(scenario)?;

@@ -35,6 +35,10 @@ fn load_any(p: &Path) -> Result<Loaded, tacit_sim::ScenarioError> {
             let s = tacit_sim::manip_1d::team::TeamScenario::load(p)?;
             Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
         }
+        Some(tacit_sim::arms::TEAM_KIND) => {
+            let s = tacit_sim::arms::TeamArmScenario::load(p)?;
+            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: None }
+        }
         _ => {
             let s = Scenario::load(p)?;
             Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
