@@ -423,6 +423,8 @@ fn arm_leader<const R: usize, const N: usize>(
         max_speed_mps: 0.2,
         max_accel_mps2: 0.5,
     });
+    // One of a team (B6's n and c_l), for the schema's `team` field.
+    with_field.params.arm.impedance.team = Some(arms::ArmTeam { robots: 3, leader_load_share: 0.4 });
     let (sensors, nan) = arm_sensors::<R, N>();
     Subject { ctrl, cfgs: vec![cfg, with_field], bad, sensors, nan, extra: arm_extra() }
 }
@@ -435,6 +437,7 @@ fn arm_follower<const R: usize, const N: usize>(
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.follower.clone() };
     let mut baseline = cfg.clone();
     baseline.params.estimator = ArmEstimator::Baseline { kp_per_s2: 1.0, kv_per_s: 2.0 };
+    baseline.params.arm.impedance.team = Some(arms::ArmTeam { robots: 3, leader_load_share: 0.4 });
     let mut bad = cfg.clone();
     bad.params.arm.ranges.wrench = -1.0;
     let (sensors, nan) = arm_sensors::<R, N>();

@@ -58,13 +58,13 @@ pub mod schema {
     /// Scenario B, one coordinate, follower.
     pub const COORDINATE_FOLLOWER: u32 = 0xDF68_DE17;
     /// Scenario B2 (3-DOF task, 6 joints) leader.
-    pub const PLANAR_LEADER: u32 = 0x6216_4BEA;
+    pub const PLANAR_LEADER: u32 = 0xA73A_3376;
     /// Scenario B2 follower.
-    pub const PLANAR_FOLLOWER: u32 = 0x93E3_DD97;
+    pub const PLANAR_FOLLOWER: u32 = 0xC0E2_9D40;
     /// Scenario B3 (6-DOF task, 9 joints) leader.
-    pub const SPATIAL_LEADER: u32 = 0x284D_0F1B;
+    pub const SPATIAL_LEADER: u32 = 0x72D7_EA1F;
     /// Scenario B3 follower.
-    pub const SPATIAL_FOLLOWER: u32 = 0xA4EF_0523;
+    pub const SPATIAL_FOLLOWER: u32 = 0xFFD6_6B92;
 
     /// The task shape of an arm controller with an `r`-coordinate task.
     pub const fn arm_task(r: usize) -> Task {

@@ -188,3 +188,59 @@ pub fn teams(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section>
         vec![gallery::team_errors(&b4), gallery::mass_adaptation(&refs, b1_bound)],
     ))
 }
+
+/// The shares of B6's load-share sweep (leader, follower 1, follower 2), docs/n-followers.md §7.
+pub const B6_SHARE_SWEEP: [[f64; 3]; 5] =
+    [[0.25, 0.375, 0.375], [0.4, 0.4, 0.2], [0.55, 0.225, 0.225], [0.7, 0.15, 0.15], [0.2, 0.6, 0.2]];
+
+/// `text` (a B6 file) with its three `load_share` lines set to `c`, leader first.
+pub fn b6_with_shares(text: &str, c: [f64; 3]) -> String {
+    let mut parts = text.split("\nload_share = ");
+    let mut out = parts.next().unwrap_or_default().to_string();
+    for (k, p) in parts.enumerate() {
+        let rest = p.split_once('\n').map_or("", |r| r.1);
+        out += &format!("\nload_share = {}\n{rest}", c.get(k).copied().unwrap_or(0.0));
+    }
+    out
+}
+
+/// Three arms carrying one plate (B6): the shipped file, its horizontal variant and the share sweep,
+/// every claim of the B6 kind appended to the table.
+pub fn arm_team(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section> {
+    use crate::arms::{judge_team_measured, run_team_arms, TeamArmScenario};
+    use crate::output::claim::Verdict;
+    let judged = |sc: &TeamArmScenario| -> Result<Vec<Claim>> {
+        let m = run_team_arms(sc, crate::LinkKind::InProc, |_, _| Ok(()))?;
+        tick();
+        Ok(judge_team_measured(sc, &m)
+            .into_iter()
+            .map(|(text, v, measured)| Claim { text, holds: v == Verdict::Holds, measured })
+            .collect())
+    };
+    let (text, origin) = read("manipulator/b6-three-arms-planar.toml")?;
+    let b6 = TeamArmScenario::parse(&text, &origin)?;
+    claims.extend(rows(&b6.name, "B6", judged(&b6)?));
+    let (h_text, h_origin) = read("manipulator/b6-three-arms-horizontal.toml")?;
+    let horizontal = TeamArmScenario::parse(&h_text, &h_origin)?;
+    claims.extend(rows(&horizontal.name, "B6", judged(&horizontal)?));
+    let sweep: Vec<(String, TeamArmScenario)> = B6_SHARE_SWEEP
+        .iter()
+        .map(|c| Ok((format!("c = {c:?}"), TeamArmScenario::parse(&b6_with_shares(&text, *c), &origin)?)))
+        .collect::<Result<_>>()?;
+    let cells: Vec<(String, Vec<Claim>)> =
+        sweep.par_iter().map(|(label, sc)| Ok((label.clone(), judged(sc)?))).collect::<Result<_>>()?;
+    for (label, cs) in cells {
+        // The grasp bounds belong to the shipped point (the leader's grasp moment grows with c_l).
+        let kept = cs.into_iter().filter(|c| !c.text.starts_with("grasp forces")).collect::<Vec<_>>();
+        claims.extend(rows(&b6.name, &format!("share sweep, {label}"), kept));
+    }
+    Ok(section(
+        "Beyond the thesis: three arms carrying one plate (B6)",
+        "B2's robot three times over: one leader and two followers, no messages, one plate on B2's path \
+         (docs/n-followers.md §7: κ = (n + r)/(1 + r c_l) in every task coordinate, internal set points that \
+         sum to zero over the grasps). In a vertical plane the realised shares of the load, measured from the \
+         grasp wrenches, match c_i; in B2's horizontal plane the load is inertia only and its split is the \
+         leader's, by (T.11). The sweep varies the shares; every claim is judged per point.",
+        Vec::new(),
+    ))
+}

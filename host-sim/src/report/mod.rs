@@ -108,6 +108,7 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
     let mut sections = thesis::sections(&runs, &mut claims);
     sections.push(beyond_sections::tracking(&runs, &mut claims, tick)?);
     sections.push(beyond_sections::teams(&mut claims, tick)?);
+    sections.push(beyond_sections::arm_team(&mut claims, tick)?);
     sections.push(study_sections::studies(&runs, grids, &mut claims, tick)?);
     let a5 = (
         "a5".to_string(),
