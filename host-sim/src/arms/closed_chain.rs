@@ -138,10 +138,10 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
             Coupling::Team { cap } => {
                 let mut y: [SVector<f64, R>; K] = [SVector::zeros(); K];
                 let mut bt_y = SVector::<f64, R>::zeros();
-                for i in 0..K {
-                    let (chol, _) = rb[i].own_chol.as_ref()?;
-                    y[i] = chol.solve(&r[i]);
-                    bt_y += rb[i].joi.transpose() * y[i];
+                for ((yi, ri), rob) in y.iter_mut().zip(&r).zip(rb) {
+                    let (chol, _) = rob.own_chol.as_ref()?;
+                    *yi = chol.solve(ri);
+                    bt_y += rob.joi.transpose() * *yi;
                 }
                 let z = cap.solve(&bt_y);
                 std::array::from_fn(|i| y[i] - rb[i].own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1) * z)
@@ -149,8 +149,8 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
         };
         let qdd = std::array::from_fn(|i| minv_b[i] + rb[i].minv_jt * wrench[i]);
         let mut pushed = SVector::<f64, R>::zeros();
-        for i in 0..K {
-            pushed += rb[i].joi.transpose() * wrench[i];
+        for (rob, w) in rb.iter().zip(&wrench) {
+            pushed += rob.joi.transpose() * w;
         }
         let xdd = self.xo_free - self.mo_inv * pushed;
         Some(Solved { qdd, xdd, wrench })
