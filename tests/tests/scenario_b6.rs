@@ -58,8 +58,8 @@ fn b6_keeps_its_claims() {
     assert!((sc.kappa_f32() as f64 - m.kappa).abs() < 1e-6);
     // The last quarter's tracking keeps the ultimate bound (1 − w_l) ρ_∞ of (T.8).
     let bound = m.tracking_bound.clone().expect("PPC");
-    for k in 0..3 {
-        assert!(m.tail_max_abs_e_track[k] < bound[k], "coordinate {k}: {} ≥ {}", m.tail_max_abs_e_track[k], bound[k]);
+    for (k, (got, b)) in m.tail_max_abs_e_track.iter().zip(&bound).enumerate() {
+        assert!(got < b, "coordinate {k}: {got} ≥ {b}");
     }
     // Identical estimators from the same start stay in step (docs/n-followers.md §4): f32 rounding.
     assert!(m.max_follower_disagreement < 1e-5, "followers differ by {}", m.max_follower_disagreement);
@@ -123,9 +123,11 @@ fn b6_load_share_sweep_keeps_the_claims() {
         for f in &m.followers {
             assert_eq!(f.funnel_violations, 0, "{c:?}: max |ξ| = {}", f.max_abs_xi);
         }
-        for k in 0..3 {
-            assert!(m.max_abs_e_track[k] <= sc.claims.max_tracking_error[k], "{c:?}: {:?}", m.max_abs_e_track);
-            assert!(m.tail_max_abs_e_track[k] < (1.0 - 1.0 / kappa) * 0.01, "{c:?}: {:?}", m.tail_max_abs_e_track);
+        for (got, b) in m.max_abs_e_track.iter().zip(sc.claims.max_tracking_error.iter()) {
+            assert!(got <= b, "{c:?}: {:?}", m.max_abs_e_track);
+        }
+        for got in &m.tail_max_abs_e_track {
+            assert!(*got < (1.0 - 1.0 / kappa) * 0.01, "{c:?}: {:?}", m.tail_max_abs_e_track);
         }
         for (got, want) in m.realised_load_shares.iter().zip(c) {
             assert!((got - want).abs() <= 0.01, "{c:?}: ĉ = {:?}", m.realised_load_shares);
