@@ -430,6 +430,8 @@ fn arm_leader<const R: usize, const N: usize>(
         max_speed_mps: 0.2,
         max_accel_mps2: 0.5,
     });
+    // One of a team (B6's n and c_l), for the schema's `team` field.
+    with_field.params.arm.impedance.team = Some(arms::ArmTeam { robots: 3, leader_load_share: 0.4 });
     let (sensors, nan) = arm_sensors::<R, N>();
     Subject { ctrl, cfgs: vec![cfg, with_field], bad, sensors, nan, extra: arm_extra() }
 }
@@ -442,6 +444,7 @@ fn arm_follower<const R: usize, const N: usize>(
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.follower.clone() };
     let mut baseline = cfg.clone();
     baseline.params.estimator = ArmEstimator::Baseline { kp_per_s2: 1.0, kv_per_s: 2.0 };
+    baseline.params.arm.impedance.team = Some(arms::ArmTeam { robots: 3, leader_load_share: 0.4 });
     let mut bad = cfg.clone();
     bad.params.arm.ranges.wrench = -1.0;
     let (sensors, nan) = arm_sensors::<R, N>();
@@ -709,12 +712,12 @@ fn the_largest_spatial_configure_fits_the_frame_limit() {
         sizes.push(("follower", body + 4, n));
     }
     eprintln!("largest B3 Configure (body + CRC, encoded with delimiter): {sizes:?}");
-    // What docs/protocol.md says: a 966-byte payload for the leader (it depends only on the counts:
-    // every f32 is 4 bytes), so at most 971 bytes encoded with the delimiter whatever the values
+    // What docs/protocol.md says: a 967-byte payload for the leader (it depends only on the counts:
+    // every f32 is 4 bytes), so at most 972 bytes encoded with the delimiter whatever the values
     // (COBS adds a byte per 254), against 1024 and 1030.
-    assert_eq!(sizes[0].1, 966, "{sizes:?}");
-    assert_eq!(sizes[1].1, 740, "{sizes:?}");
-    assert_eq!(corncobs::max_encoded_len(sizes[0].1), 971);
+    assert_eq!(sizes[0].1, 967, "{sizes:?}");
+    assert_eq!(sizes[1].1, 741, "{sizes:?}");
+    assert_eq!(corncobs::max_encoded_len(sizes[0].1), 972);
     for (who, payload, frame) in sizes {
         assert!(frame <= corncobs::max_encoded_len(payload), "{who}: {frame} bytes encoded");
         assert!(payload <= MAX_PAYLOAD && corncobs::max_encoded_len(payload) <= MAX_FRAME, "{who}: {payload} bytes");
