@@ -386,29 +386,13 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
                 format!("c_l + c_f must be 1 (3.13); they are {cl} + {cf}"),
             ));
         }
-        let range = self.leader.arm.ranges.joint_position as f64;
-        for (i, key) in ["initial.leader_posture", "initial.follower_posture"].iter().enumerate() {
-            if self.initial.q[i].abs().max() > range {
-                return Err(invalid(
-                    origin,
-                    key,
-                    format!(
-                        "puts a joint at {:.3} on its grasp, outside ranges.joint_position = {range}",
-                        self.initial.q[i].abs().max()
-                    ),
-                ));
-            }
-        }
-        let first = self.leader.path.waypoints.first().map(|w| w.pose.map(|v| v as f64));
-        let pose0 = self.plant.object_pose(&self.initial);
-        if first.is_none_or(|p| (p - pose0).abs().max() > 1e-3) {
-            return Err(invalid(
-                origin,
-                "leader.path.waypoints",
-                format!("must start at the object's initial pose {:?}", pose0.as_slice()),
-            ));
-        }
-        Ok(())
+        check_start(
+            &self.plant,
+            &self.initial,
+            &self.leader,
+            &["initial.leader_posture".to_string(), "initial.follower_posture".to_string()],
+            origin,
+        )
     }
 
     pub fn steps(&self) -> u64 {
@@ -443,4 +427,35 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
 pub fn file_kind(path: &Path) -> Option<String> {
     let t = crate::input::read_text(path).ok()?.parse::<toml::Table>().ok()?;
     t.get("kind").and_then(|k| k.as_str().map(str::to_string))
+}
+
+/// Each robot's initial posture (keyed by `keys`, leader first) inside the joint range it
+/// senses, and the leader's path starting at the object's initial pose.
+pub(crate) fn check_start<const R: usize, const N: usize, const K: usize>(
+    plant: &ClosedChain<R, N, K>,
+    initial: &ChainState<N, K>,
+    leader: &ArmLeaderParams<R, N>,
+    keys: &[String],
+    origin: &str,
+) -> Result<(), ScenarioError> {
+    let range = leader.arm.ranges.joint_position as f64;
+    for (q, key) in initial.q.iter().zip(keys) {
+        if q.abs().max() > range {
+            return Err(invalid(
+                origin,
+                key,
+                format!("puts a joint at {:.3} on its grasp, outside ranges.joint_position = {range}", q.abs().max()),
+            ));
+        }
+    }
+    let first = leader.path.waypoints.first().map(|w| w.pose.map(|v| v as f64));
+    let pose0 = plant.object_pose(initial);
+    if first.is_none_or(|p| (p - pose0).abs().max() > 1e-3) {
+        return Err(invalid(
+            origin,
+            "leader.path.waypoints",
+            format!("must start at the object's initial pose {:?}", pose0.as_slice()),
+        ));
+    }
+    Ok(())
 }

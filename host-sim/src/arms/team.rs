@@ -280,29 +280,8 @@ impl TeamArmScenario {
             f.configure(&Configure { control_rate_hz: rate, hold_ticks: hold, params: p.clone() })
                 .map_err(|e| invalid(origin, &format!("follower[{k}].{}", e.param), e.to_string()))?;
         }
-        let range = self.leader.arm.ranges.joint_position as f64;
-        for (i, key) in keys.iter().enumerate() {
-            if self.initial.q[i].abs().max() > range {
-                return Err(invalid(
-                    origin,
-                    &format!("{key}.posture"),
-                    format!(
-                        "puts a joint at {:.3} on its grasp, outside ranges.joint_position = {range}",
-                        self.initial.q[i].abs().max()
-                    ),
-                ));
-            }
-        }
-        let first = self.leader.path.waypoints.first().map(|w| w.pose.map(|v| v as f64));
-        let pose0 = self.plant.object_pose(&self.initial);
-        if first.is_none_or(|p| (p - pose0).abs().max() > 1e-3) {
-            return Err(invalid(
-                origin,
-                "leader.path.waypoints",
-                format!("must start at the object's initial pose {:?}", pose0.as_slice()),
-            ));
-        }
-        Ok(())
+        let posture_keys: Vec<String> = keys.iter().map(|k| format!("{k}.posture")).collect();
+        super::scenario::check_start(&self.plant, &self.initial, &self.leader, &posture_keys, origin)
     }
 
     pub fn steps(&self) -> u64 {
