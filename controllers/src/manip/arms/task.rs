@@ -67,7 +67,7 @@ pub struct ObjectView<const R: usize> {
     pub omega: Vector3<f32>,
 }
 
-/// The task rows and columns of J_oi = [[I, −[l]×], [0, I]] (3.3), entry by entry (the 6 × 6 is
+/// The task rows and columns of J_oi = [[I, −\[l\]×], [0, I]] (3.3), entry by entry (the 6 × 6 is
 /// never formed).
 pub fn object_jacobian_rows<T: Scalar, const R: usize>(l: &Vector3<T>) -> SMatrix<T, R, R> {
     let rows = task_rows::<R>();
