@@ -62,6 +62,8 @@ pub struct ArmMetrics {
     /// The largest load (M_o a + C_o ṗ + G_o) magnitude over the last quarter, for scale.
     pub tail_max_load_n: f64,
     pub kappa: f64,
+    /// The leader's M̂_o over the run (constant without `[leader.mass_adaptation]`).
+    pub mass: crate::manip_1d::team::MassMetrics,
 }
 
 fn segment_clearance(a: [f64; 2], b: [f64; 2], c: [f64; 3]) -> f64 {
@@ -158,6 +160,10 @@ pub fn run_observed<const R: usize, const N: usize>(
         max_abs_e_track: vec![0.0; R],
         tail_max_abs_e_track: vec![0.0; R],
         tail_max_abs_e_est: vec![0.0; R],
+        mass: crate::manip_1d::team::MassMetrics::new(
+            sc.plant.object_mass_kg,
+            sc.leader.arm.object.mass_kg as f64,
+        ),
         ..Default::default()
     };
     // The previous sample's state and acceleration: a wrench at a sample was measured under them.
@@ -196,6 +202,8 @@ pub fn run_observed<const R: usize, const N: usize>(
             m.fault_ticks += 1;
             m.first_fault_s.get_or_insert(r.t);
         }
+        let projected = r.cmd_l.status().flags & tacit_controllers::flags::MASS_PROJECTED != 0;
+        m.mass.observe(r.t, r.cmd_l.object_mass_kg as f64, projected, r.tick >= tail_from);
         if r.tick >= tail_from {
             m.tail_samples += 1;
             for k in 0..R {
@@ -269,6 +277,32 @@ pub fn judge_measured<const R: usize, const N: usize>(
             format!("least clearance {} m", sig(cl, 3)),
         ));
     }
+    let tail = |kept: bool| match (end && m.tail_samples > 0, kept) {
+        (false, _) => Verdict::NotEvaluated,
+        (true, true) => Verdict::Holds,
+        (true, false) => Verdict::Fails,
+    };
+    if let Some(b) = &c.tail_max_tracking_error {
+        out.push((
+            format!("tracking |p_o − p_dl| within {:?} over the last quarter", b.as_slice()),
+            tail(m.tail_max_abs_e_track.iter().zip(b.iter()).all(|(v, b)| v <= b)),
+            format!("last quarter max |p_o − p_dl| = {} (m; rad for rotations)", list(&m.tail_max_abs_e_track)),
+        ));
+    }
+    if sc.leader.mass_adaptation.is_some() {
+        let ms = &m.mass;
+        out.push((
+            format!("M̂_o settles within 1% of M_o = {} kg over the last quarter (docs/adaptive-mass.md §5)", ms.true_kg),
+            tail(ms.tail_max_abs_error_kg < 0.01 * ms.true_kg),
+            format!(
+                "M̂_o {} → {} kg, last quarter max |M̂_o − M_o| = {} kg, projection active on {} ticks",
+                sig(ms.initial_kg, 4),
+                sig(ms.final_kg, 4),
+                sig(ms.tail_max_abs_error_kg, 2),
+                ms.projection_ticks
+            ),
+        ));
+    }
     if matches!(sc.follower.estimator, ArmEstimator::Ppc { .. }) {
         out.push((
             "estimation error inside ρ at every sample".into(),
@@ -307,6 +341,7 @@ pub fn trace_columns<const R: usize>() -> Vec<String> {
             cols.push(format!("{base}{s}"));
         }
     }
+    cols.push("m_hat".into());
     cols.push("status_l".into());
     cols.push("status_f".into());
     cols
@@ -334,6 +369,7 @@ pub fn trace_cells<const R: usize, const N: usize>(r: &ArmRecord<R, N>, out: &mu
     for g in groups {
         out.extend(g.iter().map(|v| Cell::F64(*v)));
     }
+    out.push(Cell::F64(r.cmd_l.object_mass_kg as f64));
     out.extend([r.cmd_l.status().word(), r.cmd_f.status().word()].map(Cell::Word));
 }
 

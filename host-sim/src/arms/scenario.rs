@@ -38,7 +38,12 @@ pub(crate) struct RobotToml {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectToml {
+    /// The plant's object mass M_o (kg).
     pub mass_kg: f32,
+    /// The object mass every controller is configured with (kg): M̂_o(0) of an adaptive leader and
+    /// the followers' M̂_F; `mass_kg` when absent (the thesis: the mass is known, Remark 3.4).
+    #[serde(default)]
+    pub assumed_mass_kg: Option<f32>,
     pub inertia_kgm2: [f32; 3],
     pub leader_grasp_m: [f32; 3],
     pub leader_grasp_rpy_rad: [f32; 3],
@@ -112,6 +117,9 @@ struct LeaderToml<const R: usize, const N: usize> {
     posture_stiffness: SVector<f32, N>,
     null_damping: f32,
     path: PathToml<R>,
+    /// `[leader.mass_adaptation]`: the leader adapts M̂_o (docs/adaptive-mass.md §5).
+    #[serde(default)]
+    mass_adaptation: Option<crate::manip_1d::input::MassAdaptationToml>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -192,6 +200,19 @@ pub struct ClaimsToml<const R: usize> {
     pub max_grasp_moment_nm: f64,
     /// The least clearance between the grasp segment and any obstacle (m); 0 without obstacles.
     pub min_obstacle_clearance_m: f64,
+    /// Over the last quarter, per coordinate: |p_o − p_dl| (m, rad); for a run whose transient the
+    /// whole-run bound cannot hold to (an adaptive leader that starts from a wrong mass).
+    #[serde(default, deserialize_with = "optional_vector", skip_serializing_if = "Option::is_none")]
+    pub tail_max_tracking_error: Option<SVector<f64, R>>,
+}
+
+/// [`vector`] for an optional key (absent: `None`; needs `#[serde(default)]`).
+fn optional_vector<'de, D, T, const K: usize>(d: D) -> Result<Option<SVector<T, K>>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: nalgebra::Scalar + Deserialize<'de>,
+{
+    vector(d).map(Some)
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -279,8 +300,9 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             .map_err(|_| invalid(origin, "robot.links", "has more than 9 rows".into()))?;
         let model = RobotModel { base: raw.robot.base, links, gravity_mps2: raw.robot.gravity_mps2 };
         let o = &raw.object;
+        let assumed = o.assumed_mass_kg.unwrap_or(o.mass_kg);
         let object = |leader: bool| ObjectModel {
-            mass_kg: o.mass_kg,
+            mass_kg: assumed,
             inertia_kgm2: o.inertia_kgm2,
             grasp_m: if leader { o.leader_grasp_m } else { o.follower_grasp_m },
             grasp_rpy_rad: if leader { o.leader_grasp_rpy_rad } else { o.follower_grasp_rpy_rad },
@@ -350,6 +372,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             leader: ArmLeaderParams {
                 arm: arm(0, lt.load_share, lt.internal_wrench, lt.posture_stiffness, lt.null_damping),
                 path,
+                mass_adaptation: lt.mass_adaptation.as_ref().map(|a| a.params(assumed)),
             },
             follower: ArmFollowerParams {
                 arm: arm(1, ft.load_share, -lt.internal_wrench, ft.posture_stiffness, ft.null_damping),
@@ -370,7 +393,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
         let rate = self.sim.control_rate_hz as f32;
         let mut l = TransportLeader::<R, N>::new();
         l.configure(&Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.leader.clone() })
-            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), e.to_string()))?;
+            .map_err(|e| invalid(origin, &leader_key(e.param), e.to_string()))?;
         let mut f = TransportFollower::<R, N>::new();
         f.configure(&Configure {
             control_rate_hz: rate,
@@ -399,6 +422,17 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
         (self.sim.duration_s * self.sim.control_rate_hz).round() as u64
     }
 
+    /// The same scenario with both robots configured with object mass `m_hat` (kg): the adaptive
+    /// leader's M̂_o(0) and the follower's M̂_F, as `object.assumed_mass_kg` sets them.
+    pub fn with_assumed_mass(mut self, m_hat: f32) -> Self {
+        self.leader.arm.object.mass_kg = m_hat;
+        self.follower.arm.object.mass_kg = m_hat;
+        if let Some(a) = self.leader.mass_adaptation.as_mut() {
+            a.followers_mass_kg = m_hat;
+        }
+        self
+    }
+
     /// The leader's obstacles as (x, y, radius), empty without a potential field.
     pub fn obstacles(&self) -> Vec<[f64; 3]> {
         let field = self.leader.path.field.as_ref();
@@ -420,6 +454,16 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             })),
             ArmEstimator::Baseline { .. } => None,
         }
+    }
+}
+
+/// Where a refusal of the leader's parameter `param` points in a B2/B3 file: the adaptation's keys
+/// under `leader.mass_adaptation`, its starting mass at `object.assumed_mass_kg`, the rest under `leader`.
+fn leader_key(param: &str) -> String {
+    match param {
+        "gain" | "min_kg" | "max_kg" => format!("leader.mass_adaptation.{param}"),
+        "object_mass_kg" | "followers_mass_kg" => "object.assumed_mass_kg".into(),
+        _ => format!("leader.{param}"),
     }
 }
 

@@ -261,7 +261,11 @@ impl TeamArmScenario {
             sim: raw.sim.clone(),
             plant,
             initial,
-            leader: ArmLeaderParams { arm: arm(0), path: leader_path.params(origin, "leader.path")? },
+            leader: ArmLeaderParams {
+                arm: arm(0),
+                path: leader_path.params(origin, "leader.path")?,
+                mass_adaptation: None,
+            },
             followers: (1..K).map(|i| ArmFollowerParams { arm: arm(i), estimator }).collect(),
             claims: raw.claims.clone(),
         };

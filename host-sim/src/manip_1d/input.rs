@@ -52,6 +52,13 @@ pub(crate) struct MassAdaptationToml {
     max_kg: f32,
 }
 
+impl MassAdaptationToml {
+    /// The law's parameters with M̂_F = `followers_mass_kg`.
+    pub(crate) fn params(&self, followers_mass_kg: f32) -> MassAdaptation {
+        MassAdaptation { gain: self.gain, min_kg: self.min_kg, max_kg: self.max_kg, followers_mass_kg }
+    }
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct LeaderToml {
@@ -67,12 +74,7 @@ impl LeaderToml {
         ManipLeaderParams {
             impedance: self.impedance,
             trajectory: self.trajectory,
-            mass_adaptation: self.mass_adaptation.as_ref().map(|a| MassAdaptation {
-                gain: a.gain,
-                min_kg: a.min_kg,
-                max_kg: a.max_kg,
-                followers_mass_kg,
-            }),
+            mass_adaptation: self.mass_adaptation.as_ref().map(|a| a.params(followers_mass_kg)),
         }
     }
 }

@@ -40,7 +40,7 @@ use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX
 use crate::ppc::Performance;
 use crate::protocol::controller::{tick_time, Configure, Controller, Reply};
 use crate::protocol::status::{flags, Mode, Status};
-use nalgebra::{Matrix3, Matrix4, SVector, Vector2, Vector3};
+use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3};
 
 /// The planar B2 robot: a holonomic base (3 joints) with a 3-link arm.
 pub type PlanarLeader = TransportLeader<3, 6>;
@@ -196,6 +196,8 @@ impl<const R: usize, const N: usize> Arm<R, N> {
 
     /// The impedance law (3.10)–(3.14) and the torques (3.6) for the desired object trajectory `d`.
     /// Returns (τ, U), or `None` at a singular configuration.
+    /// `load_kg`: the adaptive leader's c_l M̂_l of (A.4), in place of c_i M_o in the translational
+    /// rows of (3.12).
     fn law(
         &self,
         s: &ArmSensors<R, N>,
@@ -203,7 +205,8 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         factored: bool,
         o: &ObjectView<R>,
         d: &Desired<R>,
-    ) -> Option<(SVector<f32, N>, SVector<f32, R>)> {
+        load_kg: Option<f32>,
+    ) -> Option<LawOut<R, N>> {
         let dy = &work.dy;
         let (imp, obj) = (&self.p.impedance, &self.p.object);
         // p̈_cmd = p̈_d − D(ṗ_o − ṗ_d) − K(p_o − p_d), thesis (3.14).
@@ -228,7 +231,15 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         // A team's set points are internal by construction (docs/n-followers.md (T.1)): used as given.
         let f_int = if imp.team.is_some() { f_set } else { f_int };
         // F_d = F_int − J_oi⁻ᵀ c_i (C_o ṗ_o + G_o + M_o p̈_cmd), thesis (3.12).
-        let f_d = f_int - j_oi_inv.transpose() * ((bias_o + m_o * a_cmd) * imp.load_share);
+        let mut load = (bias_o + m_o * a_cmd) * imp.load_share;
+        if let Some(m) = load_kg {
+            // The translational rows with (M̂_o − (1 − c_l) M̂_F)(p̈_cmd − g) (A.4).
+            let phi = regressor(&a_cmd, &gravity);
+            for k in 0..translational_rows::<R>() {
+                load[k] = m * phi[k];
+            }
+        }
+        let f_d = f_int - j_oi_inv.transpose() * load;
         // V = p̈_cmd + M_t⁻¹ J_oiᵀ (F − F_d), thesis (3.11), with M_t = ratio·M_o.
         let m_o_inv = m_o.try_inverse()?;
         let v = a_cmd + m_o_inv * (j_oi.transpose() * (s.wrench - f_d)) / imp.target_inertia_ratio;
@@ -243,7 +254,8 @@ impl<const R: usize, const N: usize> Arm<R, N> {
             return None;
         }
         let m_inv_jt = work.mass.solve(&jac.transpose());
-        let lambda = Ldlt::new(&(jac * m_inv_jt))?.inverse();
+        let lambda_inv = jac * m_inv_jt;
+        let lambda = Ldlt::new(&lambda_inv)?.inverse();
         let jbar = m_inv_jt * lambda;
         let h = dy.h;
         let jd_qd = select::<f32, R>(&dy.bias);
@@ -255,7 +267,7 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         // (I − JᵀJ̄ᵀ)w = w − Jᵀ(J̄ᵀw), without forming the N × N projector.
         let w = tau_in + h;
         let tau = jac.transpose() * (u - jbar.transpose() * w) + w;
-        Some((tau, u))
+        Some(LawOut { tau, u, a_cmd, v, lambda_inv, j_oi_inv })
     }
 
     /// The chain's model terms (frames, J, M, h, J̇q̇: one pass, nothing twice) and the object view
@@ -268,22 +280,73 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     }
 }
 
+/// What the law computed for one tick: the torques and U, and what the adaptive leader keeps of it
+/// for the next tick's impedance error (A.2).
+#[derive(Clone, Copy, Debug)]
+struct LawOut<const R: usize, const N: usize> {
+    tau: SVector<f32, N>,
+    u: SVector<f32, R>,
+    a_cmd: SVector<f32, R>,
+    v: SVector<f32, R>,
+    /// Λ⁻¹ = J M⁻¹ Jᵀ.
+    lambda_inv: SMatrix<f32, R, R>,
+    j_oi_inv: SMatrix<f32, R, R>,
+}
+
+/// The translational task rows: x, y of a planar task, x, y, z of a spatial one.
+const fn translational_rows<const R: usize>() -> usize {
+    if R == 3 {
+        2
+    } else {
+        3
+    }
+}
+
+/// The mass's regressor in (3.12), φ = p̈_cmd − g in the translational rows (0 in the rotational
+/// ones): the object's translational load is M_o φ, (A.4).
+fn regressor<const R: usize>(a_cmd: &SVector<f32, R>, gravity: &Vector3<f32>) -> SVector<f32, R> {
+    let g = select::<f32, R>(&stack(gravity, &Vector3::zeros()));
+    SVector::from_fn(|k, _| if k < translational_rows::<R>() { a_cmd[k] - g[k] } else { 0.0 })
+}
+
+/// What the adaptive leader applied over the last period, for the impedance error (A.2).
+#[derive(Clone, Copy, Debug)]
+struct Applied<const R: usize> {
+    /// V − p̈_cmd: the impedance error the command asked for.
+    dv: SVector<f32, R>,
+    /// φ of the last tick ([`regressor`]).
+    phi: SVector<f32, R>,
+    /// The wrist wrench the command was computed with.
+    wrench: SVector<f32, R>,
+    /// J_oi⁻¹ Λ⁻¹: the object acceleration per unit change of the wrist wrench.
+    gain: SMatrix<f32, R, R>,
+}
+
+/// z = p̈_o − p̈_cmd over the last period (A.2) in R coordinates: under U_{k−1} the end effector
+/// accelerated by Λ⁻¹(U_{k−1} + F_k − J̄ᵀh) + J̇q̇ (3.5), that is by the acceleration U asked for plus
+/// Λ⁻¹(F_k − F_{k−1}); mapped to the object by J_oi⁻¹, z = (V − p̈_cmd) + J_oi⁻¹Λ⁻¹(F_k − F_{k−1}).
+fn impedance_error<const R: usize>(a: &Applied<R>, wrench: &SVector<f32, R>) -> SVector<f32, R> {
+    a.dv + a.gain * (wrench - a.wrench)
+}
+
 fn finish<const R: usize, const N: usize>(
-    out: Option<(SVector<f32, N>, SVector<f32, R>)>,
+    out: Option<&LawOut<R, N>>,
     desired: &SVector<f32, R>,
+    mass: f32,
     fl: u16,
     margin: f32,
 ) -> ArmCommand<R, N> {
     match out {
-        Some((tau, u))
-            if tau.iter().all(|v| v.is_finite())
-                && u.iter().all(|v| v.is_finite())
+        Some(o)
+            if o.tau.iter().all(|v| v.is_finite())
+                && o.u.iter().all(|v| v.is_finite())
                 && desired.iter().all(|v| v.is_finite()) =>
         {
             ArmCommand {
-                torque: tau,
-                task_force: u,
+                torque: o.tau,
+                task_force: o.u,
                 desired: *desired,
+                object_mass_kg: mass,
                 status: Status { mode: Mode::Running, flags: fl, funnel_margin: margin, frame_errors: 0 },
             }
         }
@@ -352,18 +415,28 @@ impl<const R: usize> PathState<R> {
     }
 }
 
-/// The Scenario B leader in R coordinates: tracks its own on-board path.
+/// The Scenario B leader in R coordinates: tracks its own on-board path, and optionally adapts the
+/// object mass (`docs/adaptive-mass.md` §5).
 #[derive(Clone, Debug)]
 pub struct TransportLeader<const R: usize, const N: usize> {
-    active: Option<(Arm<R, N>, PathState<R>)>,
+    active: Option<(Arm<R, N>, PathState<R>, Option<MassAdaptation>)>,
     work: Option<Work<N>>,
     tick: u32,
+    /// M̂_o (kg).
+    mass: f32,
+    /// What the law applied over the last period, when adapting and the last tick ran the law.
+    last: Option<Applied<R>>,
 }
 
 impl<const R: usize, const N: usize> TransportLeader<R, N> {
     /// A leader that waits for its configuration.
     pub const fn new() -> Self {
-        TransportLeader { active: None, work: None, tick: 0 }
+        TransportLeader { active: None, work: None, tick: 0, mass: 0.0, last: None }
+    }
+
+    /// M̂_o, the object mass the leader compensates with now (kg), or `None` before `configure`.
+    pub fn object_mass(&self) -> Option<f32> {
+        self.active.as_ref().map(|_| self.mass)
     }
 }
 
@@ -384,24 +457,62 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
     fn configure(&mut self, cfg: &Configure<Self::Params>) -> Result<(), ConfigError> {
         let arm = Arm::new(cfg.control_rate_hz, &cfg.params.arm)?;
         let path = PathState::new(&cfg.params.path)?;
-        self.active = Some((arm, path));
+        if let Some(a) = &cfg.params.mass_adaptation {
+            a.validate(cfg.params.arm.object.mass_kg)?;
+        }
+        self.mass = cfg.params.arm.object.mass_kg;
+        self.active = Some((arm, path, cfg.params.mass_adaptation));
         self.work.get_or_insert_with(Work::new);
         self.tick = 0;
+        self.last = None;
         Ok(())
     }
 
+    /// The commands during the outage were not this law's: the next impedance error is not (A.2)'s.
+    fn resume(&mut self) {
+        self.last = None;
+    }
+
     fn step(&mut self, s: &ArmSensors<R, N>) -> ArmCommand<R, N> {
-        let Some((arm, path)) = self.active.as_mut() else { return not_configured() };
+        let Some((arm, path, adaptation)) = self.active.as_mut() else { return not_configured() };
         let t = tick_time(self.tick, arm.dt);
         self.tick = self.tick.saturating_add(1);
         // The path advances every tick, faulty reading or not: it is a function of time only.
         let d = path.next(t, arm.dt);
+        let last = self.last.take();
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
         let work = self.work.get_or_insert_with(Work::new);
         let (view, factored) = arm.kinematics(s, work);
-        finish(arm.law(s, work, factored, &view, &d), &d.p, 0, 1.0)
+        let Some(ad) = *adaptation else {
+            let out = arm.law(s, work, factored, &view, &d, None);
+            return finish(out.as_ref(), &d.p, self.mass, 0, 1.0);
+        };
+        let mut fl = 0;
+        if let Some(a) = last {
+            // M̂⁺ = Proj[M̂ − γ Δt φᵀz] (A.3), z from (A.2).
+            let phi_z = a.phi.dot(&impedance_error(&a, &s.wrench));
+            let (m, projected) = crate::manip::one_d::adapt_mass(&ad, self.mass, arm.dt, 1.0, phi_z);
+            self.mass = m;
+            if projected {
+                fl |= flags::MASS_PROJECTED;
+            }
+        }
+        // c_l M̂_l = M̂_o − (1 − c_l) M̂_F (A.4).
+        let load = self.mass - (1.0 - arm.p.impedance.load_share) * ad.followers_mass_kg;
+        let out = arm.law(s, work, factored, &view, &d, Some(load));
+        let c = finish(out.as_ref(), &d.p, self.mass, fl, 1.0);
+        if let (Some(o), Mode::Running) = (out, c.status.mode) {
+            let gravity = Vector3::from(arm.p.robot.gravity_mps2);
+            self.last = Some(Applied {
+                dv: o.v - o.a_cmd,
+                phi: regressor(&o.a_cmd, &gravity),
+                wrench: s.wrench,
+                gain: o.j_oi_inv * o.lambda_inv,
+            });
+        }
+        c
     }
 }
 
@@ -523,7 +634,7 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
             }
         };
         let d = Desired { p: self.p_df, v: v_df, a: a_df };
-        let out = arm.law(s, work, factored, &view, &d);
+        let out = arm.law(s, work, factored, &view, &d, None);
         // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
         match est {
             ArmEstimator::Ppc { .. } => self.p_df += v_df * arm.dt,
@@ -532,6 +643,6 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
                 self.p_df += self.v_df * arm.dt;
             }
         }
-        finish(out, &d.p, fl, margin)
+        finish(out.as_ref(), &d.p, arm.p.object.mass_kg, fl, margin)
     }
 }

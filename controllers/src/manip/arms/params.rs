@@ -1,6 +1,7 @@
 //! What one arm senses and commands, and the parameters its leader and follower are configured with.
 
 use crate::manip::chain::{Joint, MAX_JOINTS};
+pub use crate::manip::one_d::MassAdaptation;
 use crate::manip::trajectory::{MAX_OBSTACLES, MAX_WAYPOINTS};
 use crate::protocol::controller::Reply;
 use crate::protocol::status::{Mode, Status};
@@ -29,6 +30,9 @@ pub struct ArmCommand<const R: usize, const N: usize> {
     pub task_force: SVector<f32, R>,
     /// p_dl, or the follower's estimate p_df.
     pub desired: SVector<f32, R>,
+    /// The object mass this robot compensates with (kg): the leader's estimate M̂_o when it adapts
+    /// (`ArmLeaderParams::mass_adaptation`), otherwise the configured `object.mass_kg`.
+    pub object_mass_kg: f32,
     /// Mode, flags and funnel margin of this tick.
     pub status: Status,
 }
@@ -45,6 +49,7 @@ impl<const R: usize, const N: usize> Reply for ArmCommand<R, N> {
             torque: SVector::zeros(),
             task_force: SVector::zeros(),
             desired: SVector::zeros(),
+            object_mass_kg: 0.0,
             status: Status { mode, flags: f, funnel_margin: 1.0, frame_errors: 0 },
         }
     }
@@ -213,6 +218,10 @@ pub struct ArmLeaderParams<const R: usize, const N: usize> {
     pub arm: ArmParams<R, N>,
     /// The on-board path p_dl.
     pub path: ArmPath<R>,
+    /// `Some`: the leader adapts the object mass M̂_o (from `arm.object.mass_kg`) by the projected
+    /// gradient law (A.3) on its translational impedance error, and compensates the team's share
+    /// (A.4) (`docs/adaptive-mass.md` §5). The rotational inertia stays the configured one.
+    pub mass_adaptation: Option<MassAdaptation>,
 }
 
 /// The follower's estimator of the leader's desired pose, per coordinate.

@@ -199,7 +199,7 @@ pub struct MassAdaptation {
 }
 
 impl MassAdaptation {
-    pub(super) fn validate(&self, initial_kg: f32) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self, initial_kg: f32) -> Result<(), ConfigError> {
         config::positive("gain", self.gain)?;
         config::positive("min_kg", self.min_kg)?;
         config::positive("max_kg", self.max_kg)?;

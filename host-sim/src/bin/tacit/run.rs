@@ -158,25 +158,32 @@ fn run_team(sc: &tacit_sim::manip_1d::team::TeamScenario, args: RunArgs) -> Resu
             ))
         );
     }
-    let ms = &m.mass;
-    if sc.leader.mass_adaptation.is_some() {
-        out!(
-            "  object mass: M̂_o {:.4} -> {:.4} kg (true {:.4} kg); last quarter {}; within 1% from {}; projection active on {} ticks",
-            ms.initial_kg,
-            ms.final_kg,
-            ms.true_kg,
-            tail(format!("max |M̂_o − M_o| = {:.4} kg", ms.tail_max_abs_error_kg)),
-            ms.within_1pct_from_s.map_or("never".to_string(), |t| format!("t = {t:.2} s")),
-            ms.projection_ticks
-        );
-    } else {
-        out!("  object mass: M̂_o = {:.4} kg fixed (true {:.4} kg)", ms.initial_kg, ms.true_kg);
-    }
+    out!("{}", mass_line(&m.mass, sc.leader.mass_adaptation.is_some(), reached));
     for (claim, verdict) in &r.claims {
         out!("  [{}] {claim}", verdict.name());
     }
     print_files(&r.files)?;
     fail_if(&sc.name, &r.failures)
+}
+
+/// The leader's object mass over a run; `reached`: the run reached its last quarter.
+fn mass_line(ms: &tacit_sim::manip_1d::team::MassMetrics, adapting: bool, reached: bool) -> String {
+    if !adapting {
+        return format!("  object mass: M̂_o = {:.4} kg fixed (true {:.4} kg)", ms.initial_kg, ms.true_kg);
+    }
+    format!(
+        "  object mass: M̂_o {:.4} -> {:.4} kg (true {:.4} kg); last quarter {}; within 1% from {}; projection active on {} ticks",
+        ms.initial_kg,
+        ms.final_kg,
+        ms.true_kg,
+        if reached {
+            format!("max |M̂_o − M_o| = {:.4} kg", ms.tail_max_abs_error_kg)
+        } else {
+            "not evaluated (never reached)".to_string()
+        },
+        ms.within_1pct_from_s.map_or("never".to_string(), |t| format!("t = {t:.2} s")),
+        ms.projection_ticks
+    )
 }
 
 /// `tacit run` of a B2/B3 scenario.
@@ -211,6 +218,9 @@ fn run_arm<const R: usize, const N: usize>(sc: &tacit_sim::arms::ArmScenario<R, 
     );
     if let Some(c) = m.min_obstacle_clearance_m {
         out!("  least obstacle clearance {c:.3} m");
+    }
+    if sc.leader.mass_adaptation.is_some() || m.mass.initial_kg != m.mass.true_kg {
+        out!("{}", mass_line(&m.mass, sc.leader.mass_adaptation.is_some(), m.tail_samples > 0));
     }
     for (claim, verdict) in &r.claims {
         out!("  [{}] {claim}", verdict.name());

@@ -35,6 +35,31 @@ pub struct MassMetrics {
     pub within_1pct_from_s: Option<f64>,
 }
 
+impl MassMetrics {
+    /// Before the first tick: M̂_o = `initial_kg`, the plant's M_o = `true_kg`.
+    pub fn new(true_kg: f64, initial_kg: f64) -> Self {
+        MassMetrics { true_kg, initial_kg, final_kg: initial_kg, ..Default::default() }
+    }
+
+    /// One tick at time `t`: the leader's M̂_o, whether it raised `MASS_PROJECTED`, and whether the
+    /// tick is in the last quarter.
+    pub fn observe(&mut self, t: f64, m_hat: f64, projected: bool, tail: bool) {
+        if projected {
+            self.projection_ticks += 1;
+        }
+        self.final_kg = m_hat;
+        let error = (m_hat - self.true_kg).abs();
+        if error <= 0.01 * self.true_kg {
+            self.within_1pct_from_s.get_or_insert(t);
+        } else {
+            self.within_1pct_from_s = None;
+        }
+        if tail {
+            self.tail_max_abs_error_kg = self.tail_max_abs_error_kg.max(error);
+        }
+    }
+}
+
 /// Metrics of an N-robot run.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct TeamMetrics {
@@ -98,7 +123,7 @@ pub fn run_checked(
         leader_weight: sc.leader_weight(),
         track_bound_m: sc.track_bound(),
         followers: vec![FollowerMetrics::default(); nf],
-        mass: MassMetrics { true_kg: m_o, initial_kg: m0, final_kg: m0, ..Default::default() },
+        mass: MassMetrics::new(m_o, m0),
         ..Default::default()
     };
     // What each robot should carry: c_i and F_int,i, leader first.
@@ -107,7 +132,6 @@ pub fn run_checked(
         .map(|i| (i.load_share as f64, i.internal_force_n as f64))
         .collect();
     let mut prev_a: Option<f64> = None;
-    let mut mass_ok_since: Option<f64> = None;
     while let Some(r) = sim.step()? {
         m.steps += 1;
         sink(r)?;
@@ -148,19 +172,9 @@ pub fn run_checked(
             m.first_fault_s.get_or_insert(r.t);
         }
         let lc = &r.commands[0];
-        if lc.status.flags & flags::MASS_PROJECTED != 0 {
-            m.mass.projection_ticks += 1;
-        }
-        let m_hat = lc.object_mass_kg as f64;
-        m.mass.final_kg = m_hat;
-        if (m_hat - m_o).abs() <= 0.01 * m_o {
-            mass_ok_since.get_or_insert(r.t);
-        } else {
-            mass_ok_since = None;
-        }
+        m.mass.observe(r.t, lc.object_mass_kg as f64, lc.status.flags & flags::MASS_PROJECTED != 0, tail);
         if tail {
             m.tail_max_abs_e_track_m = m.tail_max_abs_e_track_m.max((r.p_o - r.p_dl()).abs());
-            m.mass.tail_max_abs_error_kg = m.mass.tail_max_abs_error_kg.max((m_hat - m_o).abs());
             if let Some(a) = prev_a {
                 let load = m_o * (a + g);
                 for (i, (f, (c, fint))) in r.forces.iter().zip(&shares).enumerate() {
@@ -176,7 +190,6 @@ pub fn run_checked(
         }
         prev_a = Some(r.a_o);
     }
-    m.mass.within_1pct_from_s = mass_ok_since;
     Ok(m)
 }
 
