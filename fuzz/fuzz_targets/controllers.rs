@@ -46,6 +46,15 @@ fn finite<R: Reply>(c: &R, values: &[f32]) {
     assert!(values.iter().all(|v| v.is_finite()), "{c:?}");
 }
 
+/// `None` or a fuzzed (A.2)-(A.4) set-up, half and half.
+fn adaptation(i: &mut Input) -> Option<MassAdaptation> {
+    if i.byte() % 2 == 0 {
+        None
+    } else {
+        Some(MassAdaptation { gain: i.f32(), min_kg: i.f32(), max_kg: i.f32(), followers_mass_kg: i.f32() })
+    }
+}
+
 fn impedance(i: &mut Input) -> ImpedanceParams {
     ImpedanceParams {
         robot_mass_kg: i.f32(),
@@ -131,9 +140,10 @@ fuzz_target!(|data: &[u8]| {
                         .unwrap_or_default(),
                     field: None,
                 };
+                let mass_adaptation = adaptation(&mut i);
                 let mut c = PlanarLeader::new();
-                if c.configure(&Configure { control_rate_hz: rate, hold_ticks, params: ArmLeaderParams { arm, path } })
-                    .is_ok()
+                let params = ArmLeaderParams { arm, path, mass_adaptation };
+                if c.configure(&Configure { control_rate_hz: rate, hold_ticks, params }).is_ok()
                 {
                     while i.more() {
                         let s = sensors(&mut i);
@@ -243,11 +253,7 @@ fuzz_target!(|data: &[u8]| {
                     amplitude_m: i.f32(),
                     frequency_hz: i.f32(),
                 },
-                mass_adaptation: if i.byte() % 2 == 0 {
-                    None
-                } else {
-                    Some(MassAdaptation { gain: i.f32(), min_kg: i.f32(), max_kg: i.f32(), followers_mass_kg: i.f32() })
-                },
+                mass_adaptation: adaptation(&mut i),
             };
             let mut c = ManipLeader::new();
             if c.configure(&Configure { control_rate_hz: rate, hold_ticks, params: p }).is_ok() {

@@ -34,7 +34,18 @@ fn list_shows_every_shipped_scenario_on_one_line() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 20, "{text}");
+    // One line per shipped file, whatever their number.
+    let shipped: usize = ["mobile", "manipulator"]
+        .iter()
+        .map(|d| {
+            std::fs::read_dir(scenarios().join("..").join(d))
+                .unwrap()
+                .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "toml"))
+                .count()
+        })
+        .sum();
+    assert_eq!(lines.len(), shipped, "{text}");
+    assert!(shipped >= 23, "{shipped} files");
     for name in [
         "a1-follower-manoeuvres.toml",
         "a5-closed-loop-backward-pos-1khz.toml",
@@ -46,6 +57,11 @@ fn list_shows_every_shipped_scenario_on_one_line() {
         "b3-spatial-transport.toml",
         "b4-three-robots-1d.toml",
         "b5-unknown-mass-1d.toml",
+        "b2-unknown-mass-vertical.toml",
+        "b6-three-arms-planar.toml",
+        "b6-three-arms-horizontal.toml",
+        "a1-follower-manoeuvres-robot.toml",
+        "a5-closed-loop-backward-pos-robot-500hz.toml",
     ] {
         assert_eq!(lines.iter().filter(|l| l.contains(name)).count(), 1, "{name} in {text}");
     }

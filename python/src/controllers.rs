@@ -497,6 +497,12 @@ macro_rules! arm_classes {
             fn desired<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
                 array(py, &self.0.desired)
             }
+            /// The object mass compensated with (kg): the leader's estimate M̂_o, the follower's
+            /// configured mass, 0 when idle.
+            #[getter]
+            fn object_mass_kg(&self) -> f64 {
+                self.0.object_mass_kg as f64
+            }
             /// The mode's name.
             #[getter]
             fn mode(&self) -> &'static str {

@@ -432,6 +432,10 @@ fn arm_leader<const R: usize, const N: usize>(
     });
     // One of a team (B6's n and c_l), for the schema's `team` field.
     with_field.params.arm.impedance.team = Some(arms::ArmTeam { robots: 3, leader_load_share: 0.4 });
+    // The adaptive object mass (docs/adaptive-mass.md §5), for the schema's `mass_adaptation` field.
+    let m = with_field.params.arm.object.mass_kg;
+    with_field.params.mass_adaptation =
+        Some(arms::MassAdaptation { gain: 0.05, min_kg: 0.5 * m, max_kg: 2.0 * m, followers_mass_kg: m });
     let (sensors, nan) = arm_sensors::<R, N>();
     Subject { ctrl, cfgs: vec![cfg, with_field], bad, sensors, nan, extra: arm_extra() }
 }
@@ -665,7 +669,8 @@ fn varints_decode_as_documented() {
 }
 
 /// The largest `Configure` any image takes, B3's spatial leader at full capacity (9 links, 8
-/// waypoints, a potential field with 4 obstacles, the largest `hold_ticks` and sequence number),
+/// waypoints, a potential field with 4 obstacles, the mass adaptation, the largest `hold_ticks` and
+/// sequence number),
 /// fits `MAX_PAYLOAD` and `MAX_FRAME` with room to spare, and the leader's endpoint (the code the
 /// arm6-leader image runs) decodes and accepts it. The follower's, at its largest (9 links, the PPC
 /// estimator, which is larger than the baseline), is smaller. The sizes are those docs/protocol.md
@@ -684,6 +689,9 @@ fn the_largest_spatial_configure_fits_the_frame_limit() {
     while !field.obstacles.is_full() {
         field.obstacles.push([1.0, 2.0, 0.5]).unwrap();
     }
+    let m = leader.arm.object.mass_kg;
+    leader.mass_adaptation =
+        Some(arms::MassAdaptation { gain: 0.05, min_kg: 0.5 * m, max_kg: 2.0 * m, followers_mass_kg: m });
     let mut out = [0u8; MAX_FRAME];
     let mut sizes = Vec::new();
     {
@@ -712,12 +720,12 @@ fn the_largest_spatial_configure_fits_the_frame_limit() {
         sizes.push(("follower", body + 4, n));
     }
     eprintln!("largest B3 Configure (body + CRC, encoded with delimiter): {sizes:?}");
-    // What docs/protocol.md says: a 967-byte payload for the leader (it depends only on the counts:
-    // every f32 is 4 bytes), so at most 972 bytes encoded with the delimiter whatever the values
-    // (COBS adds a byte per 254), against 1024 and 1030.
-    assert_eq!(sizes[0].1, 967, "{sizes:?}");
+    // What docs/protocol.md says: a 984-byte payload for the leader with the mass adaptation (it
+    // depends only on the counts: every f32 is 4 bytes), so at most 989 bytes encoded with the
+    // delimiter whatever the values (COBS adds a byte per 254), against 1024 and 1030.
+    assert_eq!(sizes[0].1, 984, "{sizes:?}");
     assert_eq!(sizes[1].1, 741, "{sizes:?}");
-    assert_eq!(corncobs::max_encoded_len(sizes[0].1), 972);
+    assert_eq!(corncobs::max_encoded_len(sizes[0].1), 989);
     for (who, payload, frame) in sizes {
         assert!(frame <= corncobs::max_encoded_len(payload), "{who}: {frame} bytes encoded");
         assert!(payload <= MAX_PAYLOAD && corncobs::max_encoded_len(payload) <= MAX_FRAME, "{who}: {payload} bytes");

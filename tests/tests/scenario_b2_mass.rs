@@ -112,7 +112,8 @@ fn mass_projection_is_flagged_and_counted() {
     let m = run(&sc);
     assert_eq!(m.mass.final_kg, 3.5);
     assert!(m.mass.projection_ticks > sc.steps() * 9 / 10, "{} projection ticks", m.mass.projection_ticks);
-    let mass_claim = claims_hold(&sc, &m).into_iter().find(|(c, _)| c.starts_with("M̂_o settles")).expect("a mass claim");
+    let mass_claim =
+        claims_hold(&sc, &m).into_iter().find(|(c, _)| c.starts_with("M̂_o settles")).expect("a mass claim");
     assert!(!mass_claim.1, "{mass_claim:?}");
 }
 

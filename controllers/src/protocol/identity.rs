@@ -58,13 +58,13 @@ pub mod schema {
     /// Scenario B, one coordinate, follower.
     pub const COORDINATE_FOLLOWER: u32 = 0xD275_D7B3;
     /// Scenario B2 (3-DOF task, 6 joints) leader.
-    pub const PLANAR_LEADER: u32 = 0xA73A_3376;
+    pub const PLANAR_LEADER: u32 = 0xF5E3_AE10;
     /// Scenario B2 follower.
-    pub const PLANAR_FOLLOWER: u32 = 0xC0E2_9D40;
+    pub const PLANAR_FOLLOWER: u32 = 0xCA0F_8F98;
     /// Scenario B3 (6-DOF task, 9 joints) leader.
-    pub const SPATIAL_LEADER: u32 = 0x72D7_EA1F;
+    pub const SPATIAL_LEADER: u32 = 0x7F9F_D671;
     /// Scenario B3 follower.
-    pub const SPATIAL_FOLLOWER: u32 = 0xFFD6_6B92;
+    pub const SPATIAL_FOLLOWER: u32 = 0xDD22_6CB0;
 
     /// The task shape of an arm controller with an `r`-coordinate task.
     pub const fn arm_task(r: usize) -> Task {

@@ -160,10 +160,7 @@ pub fn run_observed<const R: usize, const N: usize>(
         max_abs_e_track: vec![0.0; R],
         tail_max_abs_e_track: vec![0.0; R],
         tail_max_abs_e_est: vec![0.0; R],
-        mass: crate::manip_1d::team::MassMetrics::new(
-            sc.plant.object_mass_kg,
-            sc.leader.arm.object.mass_kg as f64,
-        ),
+        mass: crate::manip_1d::team::MassMetrics::new(sc.plant.object_mass_kg, sc.leader.arm.object.mass_kg as f64),
         ..Default::default()
     };
     // The previous sample's state and acceleration: a wrench at a sample was measured under them.
@@ -292,7 +289,10 @@ pub fn judge_measured<const R: usize, const N: usize>(
     if sc.leader.mass_adaptation.is_some() {
         let ms = &m.mass;
         out.push((
-            format!("M̂_o settles within 1% of M_o = {} kg over the last quarter (docs/adaptive-mass.md §5)", ms.true_kg),
+            format!(
+                "M̂_o settles within 1% of M_o = {} kg over the last quarter (docs/adaptive-mass.md §5)",
+                ms.true_kg
+            ),
             tail(ms.tail_max_abs_error_kg < 0.01 * ms.true_kg),
             format!(
                 "M̂_o {} → {} kg, last quarter max |M̂_o − M_o| = {} kg, projection active on {} ticks",

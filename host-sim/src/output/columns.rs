@@ -168,7 +168,9 @@ fn arms(kind: TraceKind, name: &str) -> Option<Column> {
     match name {
         "status_l" => return col("bits", format!("the leader's {STATUS}")),
         "status_f" => return col("bits", format!("the follower's {STATUS}")),
-        "m_hat" => return col("kg", "the leader's object-mass estimate M̂_o (its configured mass when it does not adapt)"),
+        "m_hat" => {
+            return col("kg", "the leader's object-mass estimate M̂_o (its configured mass when it does not adapt)")
+        }
         _ => {}
     }
     let axes: &[&str] =

@@ -204,8 +204,12 @@ pub fn b6_with_shares(text: &str, c: [f64; 3]) -> String {
     out
 }
 
+/// The runs [`arm_team`] makes: B6, its horizontal variant, the share sweep and B2 with the adaptive
+/// mass.
+pub const ARM_TEAM_RUNS: usize = 3 + B6_SHARE_SWEEP.len();
+
 /// Three arms carrying one plate (B6): the shipped file, its horizontal variant and the share sweep,
-/// every claim of the B6 kind appended to the table.
+/// every claim of the B6 kind appended to the table; and B2's arm leader adapting the object mass.
 pub fn arm_team(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section> {
     use crate::arms::{judge_team_measured, run_team_arms, TeamArmScenario};
     use crate::output::claim::Verdict;
@@ -234,13 +238,20 @@ pub fn arm_team(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Secti
         let kept = cs.into_iter().filter(|c| !c.text.starts_with("grasp forces")).collect::<Vec<_>>();
         claims.extend(rows(&b6.name, &format!("share sweep, {label}"), kept));
     }
+    let (m_text, m_origin) = read("manipulator/b2-unknown-mass-vertical.toml")?;
+    let mass = super::gallery::run_arm(&crate::arms::PlanarScenario::parse(&m_text, &m_origin)?)?;
+    tick();
+    let mass_claims = mass.claims.into_iter().map(|(text, holds, measured)| Claim { text, holds, measured });
+    claims.extend(rows(&mass.name, "B2, adaptive mass", mass_claims.collect()));
     Ok(section(
-        "Beyond the thesis: three arms carrying one plate (B6)",
+        "Beyond the thesis: three arms carrying one plate (B6), and B2 with an unknown mass",
         "B2's robot three times over: one leader and two followers, no messages, one plate on B2's path \
          (docs/n-followers.md §7: κ = (n + r)/(1 + r c_l) in every task coordinate, internal set points that \
          sum to zero over the grasps). In a vertical plane the realised shares of the load, measured from the \
          grasp wrenches, match c_i; in B2's horizontal plane the load is inertia only and its split is the \
-         leader's, by (T.11). The sweep varies the shares; every claim is judged per point.",
+         leader's, by (T.11). The sweep varies the shares; every claim is judged per point. Below them, B2 in a \
+         vertical plane with both robots told 0.7 of the bar's mass: the arm leader adapts M̂_o by (A.2)–(A.4) in \
+         R coordinates (docs/adaptive-mass.md §5); the followers cannot see the error.",
         Vec::new(),
     ))
 }

@@ -323,7 +323,7 @@ const HIGH_RATE_FORMS: [tacit_controllers::manip::one_d::Integration; 3] = [
 ];
 
 fn mm(x: f64) -> String {
-    format!("{:.3} mm", x * 1e3)
+    format!("{} mm", sig(x * 1e3, 4))
 }
 
 /// Study 5's claims: the default is the form closest to the continuous law; with it the estimator
@@ -347,9 +347,10 @@ fn discretisation_claims(cells: &[discretisation::Cell], high: &[f64]) -> Vec<Cl
         Claim {
             text: format!(
                 "the default form (\"{}\") has the smallest worst error of p_df against the continuous law, over B1 \
-                 and {} unseen settings",
+                 and {} unseen setting{}",
                 discretisation::form_names()[k_default],
-                cells.len().saturating_sub(1)
+                cells.len().saturating_sub(1),
+                if cells.len() == 2 { "" } else { "s" }
             ),
             holds: best == default,
             measured: format!("worst |p_df − p_df,ref|: {}", worst.join(", ")),

@@ -33,8 +33,12 @@ pub(super) const PLANAR_FILE: &str = "manipulator/b2-planar-transport.toml";
 pub(super) const SPATIAL_FILE: &str = "manipulator/b3-spatial-transport.toml";
 
 /// The thesis-scenario runs [`build`] makes before the studies.
-pub const THESIS_RUNS: u64 = (MOBILE_FILES.len() + MOBILE_1KHZ.len() + TRACKING_FILES.len() + MANIP_FILES.len() + 2 + 5)
-    as u64
+pub const THESIS_RUNS: u64 = (MOBILE_FILES.len()
+    + MOBILE_1KHZ.len()
+    + TRACKING_FILES.len()
+    + MANIP_FILES.len()
+    + 2
+    + super::beyond_sections::ARM_TEAM_RUNS) as u64
     + super::beyond::RUNS;
 
 /// Every thesis run, by its scenario's name in the thesis.
