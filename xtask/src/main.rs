@@ -156,7 +156,7 @@ fn pip_install(packages: &[&str]) -> Result {
 /// The Python package (python/, its own cargo workspace): fmt and clippy, the wheel built by maturin
 /// and installed, then its pytest suite (which compares `tacit check`'s messages with the binary's).
 fn python_package() -> Result {
-    pip_install(&["maturin>=1.9.4,<2", "numpy", "pytest", "matplotlib", "pandas"])?;
+    pip_install(&["maturin>=1.9.4,<2", "numpy", "pytest", "matplotlib", "pandas", "mujoco>=3.2,<4"])?;
     let manifest = "python/Cargo.toml";
     let mut fmt = cargo();
     fmt.args(["fmt", "--manifest-path", manifest, "--", "--check"]);
@@ -183,8 +183,8 @@ fn python_package() -> Result {
     pip_install(&["--force-reinstall", "--no-deps", &wheel])?;
     let mut pytest = Command::new("python3");
     pytest.current_dir(root()).env("TACIT_BIN", target.join("release").join("tacit"));
-    pytest.env("MPLBACKEND", "Agg").args(["-m", "pytest", "python/tests", "-q"]);
-    run("python3 -m pytest python/tests -q", pytest)
+    pytest.env("MPLBACKEND", "Agg").args(["-m", "pytest", "python/tests", "sims/mujoco/tests", "-q"]);
+    run("python3 -m pytest python/tests sims/mujoco/tests -q", pytest)
 }
 
 /// `python3 -m pytest clients/python -q`, after installing pytest. Any non-zero exit fails, so

@@ -485,25 +485,24 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         }
         let work = self.work.get_or_insert_with(Work::new);
         let (view, factored) = arm.kinematics(s, work);
-        let Some(ad) = *adaptation else {
-            let out = arm.law(s, work, factored, &view, &d, None);
-            return finish(out.as_ref(), &d.p, self.mass, 0, 1.0);
-        };
         let mut fl = 0;
-        if let Some(a) = last {
-            // M̂⁺ = Proj[M̂ − γ Δt φᵀz] (A.3), z from (A.2).
-            let phi_z = a.phi.dot(&impedance_error(&a, &s.wrench));
-            let (m, projected) = crate::manip::one_d::adapt_mass(&ad, self.mass, arm.dt, 1.0, phi_z);
-            self.mass = m;
-            if projected {
-                fl |= flags::MASS_PROJECTED;
+        // One call of the law whether the leader adapts or not.
+        let load = adaptation.as_ref().map(|ad| {
+            if let Some(a) = last {
+                // M̂⁺ = Proj[M̂ − γ Δt φᵀz] (A.3), z from (A.2).
+                let phi_z = a.phi.dot(&impedance_error(&a, &s.wrench));
+                let (m, projected) = crate::manip::one_d::adapt_mass(ad, self.mass, arm.dt, 1.0, phi_z);
+                self.mass = m;
+                if projected {
+                    fl |= flags::MASS_PROJECTED;
+                }
             }
-        }
-        // c_l M̂_l = M̂_o − (1 − c_l) M̂_F (A.4).
-        let load = self.mass - (1.0 - arm.p.impedance.load_share) * ad.followers_mass_kg;
-        let out = arm.law(s, work, factored, &view, &d, Some(load));
+            // c_l M̂_l = M̂_o − (1 − c_l) M̂_F (A.4).
+            self.mass - (1.0 - arm.p.impedance.load_share) * ad.followers_mass_kg
+        });
+        let out = arm.law(s, work, factored, &view, &d, load);
         let c = finish(out.as_ref(), &d.p, self.mass, fl, 1.0);
-        if let (Some(o), Mode::Running) = (out, c.status.mode) {
+        if let (Some(o), Mode::Running, Some(_)) = (out, c.status.mode, adaptation.as_ref()) {
             let gravity = Vector3::from(arm.p.robot.gravity_mps2);
             self.last = Some(Applied {
                 dv: o.v - o.a_cmd,
