@@ -123,7 +123,7 @@ fuzz_target!(|data: &[u8]| {
     match i.byte() % 9 {
         k @ 6..=7 => {
             let arm = planar_arm(&mut i);
-            let mut sensors = |i: &mut Input| ArmSensors::<3, 6> {
+            let sensors = |i: &mut Input| ArmSensors::<3, 6> {
                 q: SVector::from([i.f32(), i.f32(), i.f32(), i.f32(), i.f32(), i.f32()]),
                 qd: SVector::from([i.f32(), i.f32(), i.f32(), i.f32(), i.f32(), i.f32()]),
                 wrench: SVector::from([i.f32(), i.f32(), i.f32()]),

@@ -6,7 +6,7 @@ use anyhow::Context;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
-use tacit_sim::arms::{PlanarScenario, SpatialScenario, PLANAR_KIND, SPATIAL_KIND};
+use tacit_sim::arms::{PlanarScenario, SpatialScenario, TeamArmScenario, PLANAR_KIND, SPATIAL_KIND, TEAM_KIND};
 use tacit_sim::manip_1d::{pair::ManipScenario, team::TeamScenario};
 use tacit_sim::{LinkKind, RunOptions};
 
@@ -21,6 +21,8 @@ pub(crate) enum Any {
     Team(TeamScenario),
     Planar(Box<PlanarScenario>),
     Spatial(Box<SpatialScenario>),
+    /// B6: three planar arms.
+    PlanarTeam(Box<TeamArmScenario>),
 }
 
 /// What every kind has: name, description, `[sim]`, ticks, `[faults]`.
@@ -38,6 +40,7 @@ impl Any {
         Ok(match tacit_sim::arms::file_kind(path).as_deref() {
             Some(PLANAR_KIND) => Any::Planar(Box::new(PlanarScenario::load(path)?)),
             Some(SPATIAL_KIND) => Any::Spatial(Box::new(SpatialScenario::load(path)?)),
+            Some(TEAM_KIND) => Any::PlanarTeam(Box::new(TeamArmScenario::load(path)?)),
             Some(tacit_sim::manip_1d::team::KIND) => Any::Team(TeamScenario::load(path)?),
             Some(tacit_sim::manip_1d::pair::KIND) => Any::Pair(ManipScenario::load(path)?),
             _ => Any::Mobile(tacit_sim::Scenario::load(path)?),
@@ -52,6 +55,7 @@ impl Any {
             Any::Team(_) => Any::Team(TeamScenario::parse(text, origin)?),
             Any::Planar(_) => Any::Planar(Box::new(PlanarScenario::parse(text, origin)?)),
             Any::Spatial(_) => Any::Spatial(Box::new(SpatialScenario::parse(text, origin)?)),
+            Any::PlanarTeam(_) => Any::PlanarTeam(Box::new(TeamArmScenario::parse(text, origin)?)),
         })
     }
 
@@ -62,6 +66,7 @@ impl Any {
             Any::Team(_) => tacit_sim::manip_1d::team::KIND,
             Any::Planar(_) => PLANAR_KIND,
             Any::Spatial(_) => SPATIAL_KIND,
+            Any::PlanarTeam(_) => TEAM_KIND,
         }
     }
 
@@ -83,6 +88,10 @@ impl Any {
             Any::Team(s) => facts!(s),
             Any::Planar(s) => facts!(s),
             Any::Spatial(s) => facts!(s),
+            // B6 takes no `[faults]` table.
+            Any::PlanarTeam(s) => {
+                Facts { name: &s.name, description: &s.description, sim: &s.sim, steps: s.steps(), faults: None }
+            }
         }
     }
 
@@ -103,6 +112,7 @@ impl Any {
             Any::Team(s) => tacit_sim::run_team_scenario(s, opts)?.files,
             Any::Planar(s) => tacit_sim::run_arm_scenario(&**s, opts)?.files,
             Any::Spatial(s) => tacit_sim::run_arm_scenario(&**s, opts)?.files,
+            Any::PlanarTeam(s) => tacit_sim::run_team_arm_scenario(s, opts)?.files,
         })
     }
 }
@@ -154,8 +164,8 @@ impl PyScenario {
         self.path.clone()
     }
 
-    /// `mobile` (Scenario A), `manipulator-1d`, `manipulator-1d-team`, `manipulator-planar` or
-    /// `manipulator-spatial`.
+    /// `mobile` (Scenario A), `manipulator-1d`, `manipulator-1d-team`, `manipulator-planar`,
+    /// `manipulator-spatial` or `manipulator-planar-team` (B6).
     #[getter]
     fn kind(&self) -> &'static str {
         self.sc.kind()

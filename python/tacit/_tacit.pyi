@@ -35,7 +35,7 @@ class Scenario:
     def path(self) -> Path: ...
     @property
     def kind(self) -> str:
-        """``mobile``, ``manipulator-1d``, ``manipulator-1d-team``, ``manipulator-planar`` or ``manipulator-spatial``."""
+        """``mobile``, ``manipulator-1d``, ``manipulator-1d-team``, ``manipulator-planar``, ``manipulator-spatial`` or ``manipulator-planar-team`` (B6)."""
     @property
     def name(self) -> str: ...
     @property

@@ -24,7 +24,14 @@ def test_every_shipped_file_loads_with_its_kind():
     files = sorted(SCENARIOS.rglob("*.toml"))
     assert len(files) >= 20
     kinds = {tacit.load(f).kind for f in files}
-    assert kinds == {"mobile", "manipulator-1d", "manipulator-1d-team", "manipulator-planar", "manipulator-spatial"}
+    assert kinds == {
+        "mobile",
+        "manipulator-1d",
+        "manipulator-1d-team",
+        "manipulator-planar",
+        "manipulator-spatial",
+        "manipulator-planar-team",
+    }
 
 
 def test_params_are_the_files_tables():
@@ -126,3 +133,16 @@ def test_the_ok_line_is_the_one_tacit_check_prints():
     for f in [A5, B1]:
         out = subprocess.run([tacit_binary(), "check", str(f)], capture_output=True, text=True, check=True)
         assert out.stdout.strip() == tacit.check(f)
+
+
+def test_a_b6_file_loads_and_runs():
+    """B6 (three arms) through the package as `tacit run` runs it; its controllers are not exposed."""
+    sc = tacit.load(ROOT / "scenarios/manipulator/b6-three-arms-planar.toml")
+    assert sc.kind == "manipulator-planar-team"
+    assert sc.steps == 12000
+    run = tacit.run(sc, duration_s=0.2)
+    assert run.summary["steps"] == 200, run.summary
+    assert len(run.trace["t"]) == 200  # one row per tick (t = 0 … 0.199 s)
+    assert run.status == "ok"
+    with pytest.raises(ValueError, match="one per follower"):
+        sc.follower_params

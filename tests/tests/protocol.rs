@@ -446,13 +446,18 @@ fn arm_follower<const R: usize, const N: usize>(
 ) -> Subject<arms::TransportFollower<R, N>> {
     let sc = ArmSc::<R, N>::load(&manip(file)).unwrap_or_else(|e| panic!("{e}"));
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.follower.clone() };
+    // One of a team, for the schema's `team` field: the PPC estimator's line and the baseline's (a
+    // sample with `team` absent shows no layout for it, and is left out of the schema).
+    let team = Some(arms::ArmTeam { robots: 3, leader_load_share: 0.4 });
+    let mut ppc_team = cfg.clone();
+    ppc_team.params.arm.impedance.team = team;
     let mut baseline = cfg.clone();
     baseline.params.estimator = ArmEstimator::Baseline { kp_per_s2: 1.0, kv_per_s: 2.0 };
-    baseline.params.arm.impedance.team = Some(arms::ArmTeam { robots: 3, leader_load_share: 0.4 });
+    baseline.params.arm.impedance.team = team;
     let mut bad = cfg.clone();
     bad.params.arm.ranges.wrench = -1.0;
     let (sensors, nan) = arm_sensors::<R, N>();
-    Subject { ctrl, cfgs: vec![cfg, baseline], bad, sensors, nan, extra: arm_extra() }
+    Subject { ctrl, cfgs: vec![cfg, ppc_team, baseline], bad, sensors, nan, extra: arm_extra() }
 }
 
 /// Checks one image's schema text and hash, and returns its vectors.

@@ -93,7 +93,14 @@ class Variant:
     payload: object = None  # type (newtype) or [(name, type)] (struct)
 
 
-_TOK = re.compile(r"\s*(::|[A-Za-z_][A-Za-z_0-9]*|\d+|[#{}()\[\];:,<>])")
+# Names are Rust identifiers, except that a variant may be spelled as the scenario files spell it,
+# in lower case with hyphens (`Integration::euler-previous#2`; docs/protocol.md, "notation").
+_TOK = re.compile(r"\s*(::|[A-Za-z_][A-Za-z_0-9]*(?:-[A-Za-z_0-9]+)*|\d+|[#{}()\[\];:,<>])")
+
+
+def _folded(name: str) -> str:
+    """A variant name without case or hyphens: `euler-previous` and `EulerPrevious` are one."""
+    return name.replace("-", "").lower()
 
 
 class _Parser:
@@ -252,9 +259,9 @@ class Schema:
 
     def variant_named(self, enum: str, name: str) -> Variant:
         for v in self.enums.get(enum, {}).values():
-            # The files spell some variants in lower case (`Integration::euler#0`) where `{:?}`
-            # writes `Euler`.
-            if v.name.lower() == name.lower():
+            # The files spell some variants as the scenario files do, in lower case with hyphens
+            # (`Integration::euler-previous#2`) where `{:?}` writes `EulerPrevious`.
+            if _folded(v.name) == _folded(name):
                 return v
         raise KeyError(f"the schema lists no variant {name} of {enum}")
 

@@ -60,11 +60,11 @@ pub mod schema {
     /// Scenario B2 (3-DOF task, 6 joints) leader.
     pub const PLANAR_LEADER: u32 = 0xF5E3_AE10;
     /// Scenario B2 follower.
-    pub const PLANAR_FOLLOWER: u32 = 0xCA0F_8F98;
+    pub const PLANAR_FOLLOWER: u32 = 0xEDA8_455D;
     /// Scenario B3 (6-DOF task, 9 joints) leader.
     pub const SPATIAL_LEADER: u32 = 0x7F9F_D671;
     /// Scenario B3 follower.
-    pub const SPATIAL_FOLLOWER: u32 = 0xDD22_6CB0;
+    pub const SPATIAL_FOLLOWER: u32 = 0xAE33_A873;
 
     /// The task shape of an arm controller with an `r`-coordinate task.
     pub const fn arm_task(r: usize) -> Task {
