@@ -41,6 +41,8 @@ CHASSIS_HALF = (0.22, 0.12, 0.04)
 BAR_MASS_KG = 0.5
 BAR_HEIGHT_M = 0.20
 TIMESTEP_S = 0.0005
+# A wheel counts as slipping when its rim slides faster than this over the floor (m/s).
+SLIP_MPS = 0.01
 
 
 @dataclass
@@ -216,7 +218,23 @@ def run(scenario_path: str, opts: Options) -> Result:
         return length, force, plant.k_torque * math.sin(phi_f), theta
 
     res = Result()
-    violations, max_compression, min_margin, max_phi_l = 0, 0.0, math.inf, 0.0
+    violations, max_compression, min_margin, max_phi_l, slip = 0, 0.0, math.inf, 0.0, 0.0
+    slipping, slip_after_1s = 0, 0.0
+    vel6 = np.zeros(6)
+
+    def wheel_slip() -> float:
+        """The largest speed (m/s) at which a wheel's rim slides over the floor along the robot's
+        heading: the chassis' speed there against ω R."""
+        worst = 0.0
+        for who, b in (("leader", b_leader), ("follower", b_follower)):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel6, 0)
+            th = yaw(d, b)
+            forward = vel6[3] * math.cos(th) + vel6[4] * math.sin(th)
+            for side, sign in (("wl", -1.0), ("wr", 1.0)):
+                ground = forward + sign * vel6[2] * TRACK_M / 2
+                rim = float(d.qvel[wheel_dofs[f"{who}_{side}"]]) * WHEEL_RADIUS_M
+                worst = max(worst, abs(ground - rim))
+        return worst
     for k in range(ticks + 1):
         t = k * dt
         length, force, torque, theta = contact()
@@ -236,6 +254,11 @@ def run(scenario_path: str, opts: Options) -> Result:
                 violations += 1
         max_compression = max(max_compression, plant.natural_length - length)
         max_phi_l = max(max_phi_l, abs(phi_l))
+        w = float(wheel_slip())
+        slip = max(slip, w)
+        slipping += int(w > SLIP_MPS)
+        if t >= 1.0:
+            slip_after_1s = max(slip_after_1s, w)
         res.rows.append(
             (t, xl, yl, th_l, xf, yf, th_f, theta, length, phi_l, phi_f, force, torque,
              cl.u_mps, cl.r_radps, cf.u_mps, cf.r_radps, xi_f, xi_t, rho_f, rho_t, cl.status_word, cf.status_word)
@@ -260,6 +283,11 @@ def run(scenario_path: str, opts: Options) -> Result:
             mujoco.mj_step(m, d)
 
     res.summary = summarise(sc, doc, plant, res.rows, violations, min_margin, max_compression, max_phi_l, opts)
+    res.summary["wheel_slip"] = {
+        "max_mps": slip,
+        "max_after_1s_mps": slip_after_1s,
+        f"ticks_over_{SLIP_MPS}_mps": slipping,
+    }
     return res
 
 

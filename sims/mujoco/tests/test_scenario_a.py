@@ -52,6 +52,10 @@ def test_the_closed_loop_converges_on_mujoco():
     assert not bad, bad
     names = " ".join(claims(r))
     assert "z₁ converges" in names and "θ and φ_l converge" in names
+    # The wheels slip only while the start's step command spins them up; after that they roll.
+    slip = r.summary["wheel_slip"]
+    assert slip["max_mps"] > 0.1, slip
+    assert slip["max_after_1s_mps"] < scenario_a.SLIP_MPS, slip
 
 
 def test_trace_has_tacit_runs_columns(tmp_path):
