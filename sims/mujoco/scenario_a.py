@@ -19,8 +19,6 @@ Run: ``python3 sims/mujoco/scenario_a.py scenarios/mobile/a5-closed-loop-backwar
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import sys
 import tomllib
@@ -31,6 +29,7 @@ import mujoco
 import numpy as np
 
 import tacit
+from common import configured, lockstep, wrap, write_run
 
 # The robots (not the thesis's: it has kinematic unicycles). A 10 kg base, wheels of 5 cm radius
 # 0.3 m apart, two frictionless casters.
@@ -61,10 +60,6 @@ class Options:
     friction: float = 1.0
     duration_s: float | None = None
 
-
-def wrap(a: float) -> float:
-    """`a` in (−π, π]."""
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 def initial_poses(ini: dict, plant: Plant) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
@@ -191,15 +186,8 @@ def run(scenario_path: str, opts: Options) -> Result:
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
 
-    rate = sc.control_rate_hz
-    dt = 1.0 / rate
-    sub = max(1, round(dt / TIMESTEP_S))
-    duration = opts.duration_s if opts.duration_s is not None else sc.duration_s
-    ticks = int(round(duration * rate))
-
-    fol, lea = tacit.Follower(), tacit.Leader()
-    fol.configure(rate, sc.follower_params, sc.hold_ticks)
-    lea.configure(rate, sc.leader_params, sc.hold_ticks)
+    rate, dt, sub, ticks = lockstep(sc, TIMESTEP_S, opts.duration_s)
+    lea, fol = configured(sc, tacit.Leader(), tacit.Follower())
     fp = sc.follower_params
 
     b_leader, b_follower, b_bar = (m.body(n).id for n in ("leader", "follower", "bar"))
@@ -349,18 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="folder for trace.csv and summary.json")
     a = ap.parse_args(argv)
     r = run(a.scenario, Options(a.motor_bandwidth_hz, a.friction, a.seconds))
-    out = a.out or Path("out") / (r.summary["scenario"] + "-mujoco")
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "trace.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(COLUMNS)
-        w.writerows(r.rows)
-    (out / "summary.json").write_text(json.dumps(r.summary, indent=2))
-    for c in r.summary["claims"]:
-        print(f"  [{'holds' if c['holds'] else 'FAILS'}] {c['claim']}: {c['measured']}")
-    print(f"  wrote {out / 'trace.csv'} and {out / 'summary.json'}")
-    return 0 if all(c["holds"] for c in r.summary["claims"]) else 1
-
+    return write_run(r.summary, r.rows, COLUMNS, a.out)
 
 if __name__ == "__main__":
     sys.exit(main())

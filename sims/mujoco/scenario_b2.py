@@ -15,8 +15,6 @@ Run: ``python3 sims/mujoco/scenario_b2.py scenarios/manipulator/b2-planar-transp
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import sys
 import tomllib
@@ -27,6 +25,7 @@ import mujoco
 import numpy as np
 
 import tacit
+from common import configured, lockstep, wrap, write_run
 
 # The grasp springs act as applied forces, held over each step: 0.1 ms keeps them well inside the
 # step's stability limit (ω h ≈ 0.1 at the hand for the default stiffness).
@@ -115,9 +114,6 @@ def model_xml(doc: dict, object_pose) -> str:
 """
 
 
-def wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
-
 
 @dataclass
 class Result:
@@ -147,14 +143,8 @@ def run(scenario_path: str, opts: Options) -> Result:
         d.qpos[o_q[k]] = v
     mujoco.mj_forward(m, d)
 
-    rate = sc.control_rate_hz
-    dt = 1.0 / rate
-    sub = max(1, round(dt / TIMESTEP_S))
-    duration = opts.duration_s if opts.duration_s is not None else sc.duration_s
-    ticks = int(round(duration * rate))
-    lead, fol = tacit.PlanarArmLeader(), tacit.PlanarArmFollower()
-    lead.configure(rate, sc.leader_params, sc.hold_ticks)
-    fol.configure(rate, sc.follower_params, sc.hold_ticks)
+    rate, dt, sub, ticks = lockstep(sc, TIMESTEP_S, opts.duration_s)
+    lead, fol = configured(sc, tacit.PlanarArmLeader(), tacit.PlanarArmFollower())
 
     hands = {w: m.body(f"{w}_6").id for w in ("leader", "follower")}
     b_obj = m.body("object").id
@@ -277,18 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     opts = Options(a.grasp_stiffness, a.grasp_stiffness / 10, duration_s=a.seconds)
     r = run(a.scenario, opts)
-    out = a.out or Path("out") / (r.summary["scenario"] + "-mujoco")
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "trace.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(COLUMNS)
-        w.writerows(r.rows)
-    (out / "summary.json").write_text(json.dumps(r.summary, indent=2))
-    for c in r.summary["claims"]:
-        print(f"  [{'holds' if c['holds'] else 'FAILS'}] {c['claim']}: {c['measured']}")
-    print(f"  wrote {out / 'trace.csv'} and {out / 'summary.json'}")
-    return 0 if all(c["holds"] for c in r.summary["claims"]) else 1
-
+    return write_run(r.summary, r.rows, COLUMNS, a.out)
 
 if __name__ == "__main__":
     sys.exit(main())
