@@ -257,12 +257,14 @@ def run(scenario_path: str, opts: Options) -> Result:
             half = c.r_radps * TRACK_M / 2
             target[f"{who}_wl"] = (c.u_mps - half) / WHEEL_RADIUS_M
             target[f"{who}_wr"] = (c.u_mps + half) / WHEEL_RADIUS_M
-        for _ in range(sub):
+        for k_sub in range(sub):
             for n, dof in wheel_dofs.items():
                 d.ctrl[act[n]] = drives[n].torque(target[n], float(d.qvel[dof]), TIMESTEP_S)
             d.qfrc_applied[:] = 0.0
             d.xfrc_applied[:] = 0.0
-            length, force, torque, _ = contact()
+            # The first substep starts from the state the sensors were read at.
+            if k_sub > 0:
+                length, force, torque, _ = contact()
             # F pushes the sleeve out along the bar (and the bar back on the leader); T turns the
             # follower towards the bar and the bar the other way.
             d.qfrc_applied[slide_dof] = force

@@ -147,6 +147,7 @@ def run(scenario_path: str, opts: Options) -> Result:
     lead, fol = configured(sc, tacit.PlanarArmLeader(), tacit.PlanarArmFollower())
 
     hands = {w: m.body(f"{w}_6").id for w in ("leader", "follower")}
+    motors = {w: [m.actuator(f"{w}_m{i + 1}").id for i in range(6)] for w in ("leader", "follower")}
     b_obj = m.body("object").id
     grasp = {
         "leader": (np.array(obj["leader_grasp_m"][:2]), obj["leader_grasp_rpy_rad"][2]),
@@ -214,11 +215,12 @@ def run(scenario_path: str, opts: Options) -> Result:
         if k == ticks:
             break
         for i in range(6):
-            d.ctrl[m.actuator(f"leader_m{i + 1}").id] = cl.torque[i]
-            d.ctrl[m.actuator(f"follower_m{i + 1}").id] = cf.torque[i]
-        for _ in range(sub):
+            d.ctrl[motors["leader"][i]] = cl.torque[i]
+            d.ctrl[motors["follower"][i]] = cf.torque[i]
+        for k_sub in range(sub):
             d.qfrc_applied[:] = 0.0
-            for w, (wrench, pg) in grasp_wrenches().items():
+            # The first substep starts from the state the wrist readings were taken at.
+            for w, (wrench, pg) in (wr if k_sub == 0 else grasp_wrenches()).items():
                 ph = d.xpos[hands[w]].copy()
                 f3 = np.array([wrench[0], wrench[1], 0.0])
                 # On the hand at its origin; the opposite on the bar at its grasp point.

@@ -274,11 +274,7 @@ pub fn judge_measured<const R: usize, const N: usize>(
             format!("least clearance {} m", sig(cl, 3)),
         ));
     }
-    let tail = |kept: bool| match (end && m.tail_samples > 0, kept) {
-        (false, _) => Verdict::NotEvaluated,
-        (true, true) => Verdict::Holds,
-        (true, false) => Verdict::Fails,
-    };
+    let tail = |kept: bool| Verdict::over_tail(kept, end && m.tail_samples > 0);
     if let Some(b) = &c.tail_max_tracking_error {
         out.push((
             format!("tracking |p_o − p_dl| within {:?} over the last quarter", b.as_slice()),

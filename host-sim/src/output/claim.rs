@@ -77,6 +77,16 @@ impl Verdict {
         }
     }
 
+    /// A claim over the run's last quarter: judged only if the run reached its end with samples
+    /// there (`judged`), otherwise not evaluated.
+    pub fn over_tail(kept: bool, judged: bool) -> Verdict {
+        match (judged, kept) {
+            (false, _) => Verdict::NotEvaluated,
+            (true, true) => Verdict::Holds,
+            (true, false) => Verdict::Fails,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Verdict::Holds => "holds",

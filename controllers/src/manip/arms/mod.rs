@@ -197,7 +197,7 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     /// The impedance law (3.10)–(3.14) and the torques (3.6) for the desired object trajectory `d`.
     /// Returns (τ, U), or `None` at a singular configuration.
     /// `load_kg`: the adaptive leader's c_l M̂_l of (A.4), in place of c_i M_o in the translational
-    /// rows of (3.12).
+    /// rows of (3.12); with it the result also keeps what the next tick's impedance error needs.
     fn law(
         &self,
         s: &ArmSensors<R, N>,
@@ -232,13 +232,14 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         let f_int = if imp.team.is_some() { f_set } else { f_int };
         // F_d = F_int − J_oi⁻ᵀ c_i (C_o ṗ_o + G_o + M_o p̈_cmd), thesis (3.12).
         let mut load = (bias_o + m_o * a_cmd) * imp.load_share;
-        if let Some(m) = load_kg {
+        let phi = load_kg.map(|m| {
             // The translational rows with (M̂_o − (1 − c_l) M̂_F)(p̈_cmd − g) (A.4).
             let phi = regressor(&a_cmd, &gravity);
             for k in 0..translational_rows::<R>() {
                 load[k] = m * phi[k];
             }
-        }
+            phi
+        });
         let f_d = f_int - j_oi_inv.transpose() * load;
         // V = p̈_cmd + M_t⁻¹ J_oiᵀ (F − F_d), thesis (3.11), with M_t = ratio·M_o.
         let m_o_inv = m_o.try_inverse()?;
@@ -267,7 +268,8 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         // (I − JᵀJ̄ᵀ)w = w − Jᵀ(J̄ᵀw), without forming the N × N projector.
         let w = tau_in + h;
         let tau = jac.transpose() * (u - jbar.transpose() * w) + w;
-        Some(LawOut { tau, u, a_cmd, v, lambda_inv, j_oi_inv })
+        let applied = phi.map(|phi| Applied { dv: v - a_cmd, phi, wrench: s.wrench, gain: j_oi_inv * lambda_inv });
+        Some(LawOut { tau, u, applied })
     }
 
     /// The chain's model terms (frames, J, M, h, J̇q̇: one pass, nothing twice) and the object view
@@ -280,17 +282,13 @@ impl<const R: usize, const N: usize> Arm<R, N> {
     }
 }
 
-/// What the law computed for one tick: the torques and U, and what the adaptive leader keeps of it
-/// for the next tick's impedance error (A.2).
+/// What the law computed for one tick: the torques and U, and, for the adaptive leader, what it
+/// keeps for the next tick's impedance error (A.2).
 #[derive(Clone, Copy, Debug)]
 struct LawOut<const R: usize, const N: usize> {
     tau: SVector<f32, N>,
     u: SVector<f32, R>,
-    a_cmd: SVector<f32, R>,
-    v: SVector<f32, R>,
-    /// Λ⁻¹ = J M⁻¹ Jᵀ.
-    lambda_inv: SMatrix<f32, R, R>,
-    j_oi_inv: SMatrix<f32, R, R>,
+    applied: Option<Applied<R>>,
 }
 
 /// The translational task rows: x, y of a planar task, x, y, z of a spatial one.
@@ -318,7 +316,7 @@ struct Applied<const R: usize> {
     phi: SVector<f32, R>,
     /// The wrist wrench the command was computed with.
     wrench: SVector<f32, R>,
-    /// J_oi⁻¹ Λ⁻¹: the object acceleration per unit change of the wrist wrench.
+    /// J_oi⁻¹ Λ⁻¹ (Λ⁻¹ = J M⁻¹ Jᵀ): the object acceleration per unit change of the wrist wrench.
     gain: SMatrix<f32, R, R>,
 }
 
@@ -502,14 +500,8 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         });
         let out = arm.law(s, work, factored, &view, &d, load);
         let c = finish(out.as_ref(), &d.p, self.mass, fl, 1.0);
-        if let (Some(o), Mode::Running, Some(_)) = (out, c.status.mode, adaptation.as_ref()) {
-            let gravity = Vector3::from(arm.p.robot.gravity_mps2);
-            self.last = Some(Applied {
-                dv: o.v - o.a_cmd,
-                phi: regressor(&o.a_cmd, &gravity),
-                wrench: s.wrench,
-                gain: o.j_oi_inv * o.lambda_inv,
-            });
+        if c.status.mode == Mode::Running {
+            self.last = out.and_then(|o| o.applied);
         }
         c
     }

@@ -203,11 +203,7 @@ pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::output::
     use crate::output::claim::Verdict;
     let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
     let every = |kept: bool| Verdict::every_sample(kept, end);
-    let tail = |holds: bool| match (end && m.tail_samples > 0, holds) {
-        (false, _) => Verdict::NotEvaluated,
-        (true, true) => Verdict::Holds,
-        (true, false) => Verdict::Fails,
-    };
+    let tail = |holds: bool| Verdict::over_tail(holds, end && m.tail_samples > 0);
     let mut out = vec![
         ("the closed chain stays bounded to the end".to_string(), if end { Verdict::Holds } else { Verdict::Fails }),
         ("no controller fault".to_string(), every(m.fault_ticks == 0)),
