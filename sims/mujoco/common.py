@@ -1,4 +1,5 @@
-"""What the MuJoCo runners share: angle wrapping and writing a run as `tacit run` does."""
+"""What the MuJoCo runners share: stepping with the derived state kept current, angle wrapping and
+writing a run as `tacit run` does."""
 
 from __future__ import annotations
 
@@ -6,6 +7,19 @@ import csv
 import json
 import math
 from pathlib import Path
+
+
+def step(mujoco, m, d) -> None:
+    """One physics step, then the position- and velocity-derived quantities (`xpos`, `xquat`, `xmat`,
+    `cvel`, what `mj_objectVelocity` reads) brought up to the new `qpos`/`qvel`.
+
+    `mj_step` computes them at the start of the step and then advances `qpos`, so after it the two
+    disagree by one step; a runner that read the bar from `qpos` and a hand from `xpos` would mix two
+    instants (a grasp spring of 2·10⁴ N/m turns that into a force error of about a newton)."""
+    mujoco.mj_step(m, d)
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    mujoco.mj_comVel(m, d)
 
 
 def wrap(a: float) -> float:

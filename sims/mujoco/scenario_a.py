@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 import tacit
-from common import configured, lockstep, wrap, write_run
+from common import configured, lockstep, step, wrap, write_run
 
 # The robots (not the thesis's: it has kinematic unicycles). A 10 kg base, wheels of 5 cm radius
 # 0.3 m apart, two frictionless casters.
@@ -270,7 +270,7 @@ def run(scenario_path: str, opts: Options) -> Result:
             d.qfrc_applied[slide_dof] = force
             d.xfrc_applied[b_follower, 5] = torque
             d.xfrc_applied[b_bar, 5] = -torque
-            mujoco.mj_step(m, d)
+            step(mujoco, m, d)
 
     res.summary = summarise(sc, doc, plant, res.rows, violations, min_margin, max_compression, max_phi_l, opts)
     res.summary["wheel_slip"] = {
@@ -281,9 +281,36 @@ def run(scenario_path: str, opts: Options) -> Result:
     return res
 
 
+def sine_reference(lp: dict, t: float) -> tuple[float, float, float]:
+    """The tracking leader's reference rear point and heading at `t` (`TrackingParams::reference` in
+    controllers/src/mobile/leader.rs): x_d = x₀ + u₁d t, y_d = y₀ + A sin(ω(x_d − x₀)), θ_d = atan f′."""
+    u1 = -lp["speed_x_mps"] if lp["reverse"] else lp["speed_x_mps"]
+    w = 2 * math.pi / lp["wavelength_m"]
+    s = u1 * t
+    return lp["start_x_m"] + s, lp["start_y_m"] + lp["amplitude_m"] * math.sin(w * s), math.atan(
+        lp["amplitude_m"] * w * math.cos(w * s))
+
+
+def tracking_errors(lp: dict, rows, rate: float) -> dict:
+    """How far the formation's rear point (the follower's reference point) and the bar's heading are
+    from the reference, as tacit's metrics measure them: at t = 0 and over the last half of the run."""
+    col = {c: i for i, c in enumerate(COLUMNS)}
+    tail_from = (len(rows) - 1) // 2
+    out = {"initial_position_error_m": 0.0, "tail_max_position_error_m": 0.0, "tail_max_abs_heading_error_rad": 0.0}
+    for k, r in enumerate(rows):
+        x_d, y_d, th_d = sine_reference(lp, k / rate)
+        e = math.hypot(r[col["x_f"]] - x_d, r[col["y_f"]] - y_d)
+        if k == 0:
+            out["initial_position_error_m"] = e
+        if k >= tail_from:
+            out["tail_max_position_error_m"] = max(out["tail_max_position_error_m"], e)
+            h = abs(wrap(r[col["theta"]] - th_d))
+            out["tail_max_abs_heading_error_rad"] = max(out["tail_max_abs_heading_error_rad"], h)
+    return out
+
+
 def summarise(sc, doc, plant: Plant, rows, violations, min_margin, max_compression, max_phi_l, opts) -> dict:
-    """Scenario A's claims on this run, with the bounds of tacit's own (host-sim/src/mobile/claims.rs).
-    A tracking leader's claim needs its reference and is not judged here."""
+    """Scenario A's claims on this run, with the bounds of tacit's own (host-sim/src/mobile/claims.rs)."""
     fp = sc.follower_params
     last = dict(zip(COLUMNS, rows[-1]))
     l_d = plant.natural_length - fp["force_desired_n"] / plant.k_force
@@ -311,6 +338,14 @@ def summarise(sc, doc, plant: Plant, rows, violations, min_margin, max_compressi
         claims.append(("θ and φ_l converge near 0 (within 0.05 rad)",
                        abs(last["theta"]) < 0.05 and abs(last["phi_l"]) < 0.05,
                        f"final θ = {last['theta']:.4f}, φ_l = {last['phi_l']:.4f} rad"))
+    tracking = None
+    if leader.get("law") == "tracking":
+        tracking = tracking_errors(sc.leader_params, rows, sc.control_rate_hz)
+        claims.append((
+            "over the last half the formation tracks its reference: position within 2 cm, heading within 0.03 rad",
+            tracking["tail_max_position_error_m"] < 0.02 and tracking["tail_max_abs_heading_error_rad"] < 0.03,
+            f"from {tracking['initial_position_error_m']:.3f} m off at t = 0: last half max "
+            f"{tracking['tail_max_position_error_m']:.4f} m, {tracking['tail_max_abs_heading_error_rad']:.4f} rad"))
     return {
         "scenario": sc.name,
         "plant": "mujoco " + mujoco.__version__,
@@ -321,6 +356,7 @@ def summarise(sc, doc, plant: Plant, rows, violations, min_margin, max_compressi
         "funnel_violations_after_first": violations,
         "max_abs_phi_l": max_phi_l,
         "max_compression_m": max_compression,
+        **({"tracking": tracking} if tracking else {}),
         "claims": [{"claim": c, "holds": h, "measured": m} for c, h, m in claims],
     }
 

@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 import tacit
-from common import configured, lockstep, wrap, write_run
+from common import configured, lockstep, step, wrap, write_run
 
 # The grasp springs act as applied forces, held over each step: 0.1 ms keeps them well inside the
 # step's stability limit (ω h ≈ 0.1 at the hand for the default stiffness).
@@ -206,7 +206,7 @@ def run(scenario_path: str, opts: Options) -> Result:
         for w in ("leader", "follower"):
             max_f = max(max_f, float(np.hypot(*wr[w][0][:2])))
             max_m = max(max_m, abs(float(wr[w][0][2])))
-        if k > 0:
+        if k < ticks:  # tacit's run judges its `ticks` samples; the last row is the state after them
             min_margin = min(min_margin, cf.funnel_margin)
             violations += cf.funnel_margin <= 0
         faults += cl.mode == "Fault" or cf.mode == "Fault"
@@ -227,20 +227,22 @@ def run(scenario_path: str, opts: Options) -> Result:
                 mujoco.mj_applyFT(m, d, f3, np.array([0, 0, wrench[2]]), ph, hands[w], d.qfrc_applied)
                 pg3 = np.array([pg[0], pg[1], d.xpos[b_obj][2]])
                 mujoco.mj_applyFT(m, d, -f3, np.array([0, 0, -wrench[2]]), pg3, b_obj, d.qfrc_applied)
-            mujoco.mj_step(m, d)
+            step(mujoco, m, d)
 
+    # The claims of tacit's own B2 run (host-sim/src/arms/mod.rs, judge_measured), worded alike so that
+    # `tacit report --mujoco` can set them side by side.
     c = doc.get("claims", {})
     bound = c.get("max_tracking_error", [0.02, 0.02, 0.04])
+    max_force, max_moment = c.get("max_grasp_force_n", 30.0), c.get("max_grasp_moment_nm", 5.0)
     claims = [
         (f"tracking |p_o − p_dl| within {bound} at every sample", bool(np.all(worst_track <= bound)),
          f"max |p_o − p_dl| = [{', '.join(f'{x:.2g}' for x in worst_track)}] (m; rad for rotations)"),
-        (f"grasp forces ≤ {c.get('max_grasp_force_n', 30.0)} N", max_f <= c.get("max_grasp_force_n", 30.0),
-         f"max {max_f:.3g} N"),
-        (f"grasp moments ≤ {c.get('max_grasp_moment_nm', 5.0)} N·m", max_m <= c.get("max_grasp_moment_nm", 5.0),
-         f"max {max_m:.3g} N·m"),
+        (f"grasp forces ≤ {max_force:g} N", max_f <= max_force, f"max {max_f:.3g} N"),
+        (f"grasp moments ≤ {max_moment:g} N·m", max_m <= max_moment, f"max {max_m:.3g} N·m"),
         ("no controller fault", faults == 0, f"{faults} fault ticks"),
-        ("the follower's estimator stays inside its funnels (3.18) at every sample after the first",
-         violations == 0, f"{violations} violations, min margin {min_margin:.3f}"),
+        ("estimation error inside ρ at every sample", violations == 0,
+         f"{violations} violations in {ticks} samples, max |ξ| = {1 - min_margin:.3g} "
+         "(the follower's own ξ, its hand taken for the bar)"),
     ]
     res.summary = {
         "scenario": sc.name,

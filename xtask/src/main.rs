@@ -130,10 +130,15 @@ fn ci() -> Result {
     python_client()?;
     mcap_readback()?;
     python_package()?;
+    // The MuJoCo side of the report's comparison, 3 s of each file (the whole runs take about a minute).
+    let mut mujoco = Command::new("python3");
+    mujoco.current_dir(root()).args(["sims/mujoco/compare.py", "--seconds", "3", "--out", "target/mujoco-ci"]);
+    run("python3 sims/mujoco/compare.py --seconds 3", mujoco)?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();
     report.args(["run", "--release", "-p", "tacit-sim", "--", "report", "--quick", "--out", "target/report-ci"]);
-    run("tacit report --quick", report)?;
+    report.args(["--mujoco", "target/mujoco-ci"]);
+    run("tacit report --quick --mujoco target/mujoco-ci", report)?;
     // A short fixed-seed fuzz pass over the frame codec, the endpoints and every controller.
     fuzz::fuzz(&["--runs".into(), "100000".into(), "--seed".into(), "1".into()])
 }

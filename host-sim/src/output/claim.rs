@@ -2,7 +2,7 @@
 //! report` print: its text, whether it holds, and what was measured.
 
 /// One claim, judged on one run.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Claim {
     #[serde(rename = "claim")]
     pub text: String,

@@ -6,6 +6,7 @@ mod beyond_sections;
 pub mod discretisation;
 pub mod gallery;
 mod html;
+pub mod mujoco;
 pub mod robot_study;
 pub mod studies;
 mod study_sections;
@@ -104,6 +105,12 @@ fn manip(rel: &str) -> Result<ManipRun> {
 
 /// Runs everything and builds the figures and the claims table; `tick` is called after each run.
 pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
+    build_with(grids, None, tick)
+}
+
+/// [`build`], with the MuJoCo comparison of [`mujoco`] when `mujoco_runs` names the folder
+/// `sims/mujoco/compare.py` wrote (its claims are a comparison, not rows of the claims table).
+pub fn build_with(grids: &Grids, mujoco_runs: Option<&std::path::Path>, tick: &(dyn Fn() + Sync)) -> Result<Report> {
     let runs = thesis::run_all(tick)?;
     let mut claims = Vec::new();
     let mut sections = thesis::sections(&runs, &mut claims);
@@ -111,6 +118,7 @@ pub fn build(grids: &Grids, tick: &(dyn Fn() + Sync)) -> Result<Report> {
     sections.push(beyond_sections::teams(&mut claims, tick)?);
     sections.push(beyond_sections::arm_team(&mut claims, tick)?);
     sections.push(study_sections::studies(&runs, grids, &mut claims, tick)?);
+    sections.push(mujoco::section_for(mujoco_runs, tick)?);
     let a5 = (
         "a5".to_string(),
         format!(

@@ -4,6 +4,7 @@
 
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -56,6 +57,30 @@ def test_the_closed_loop_converges_on_mujoco():
     slip = r.summary["wheel_slip"]
     assert slip["max_mps"] > 0.1, slip
     assert slip["max_after_1s_mps"] < scenario_a.SLIP_MPS, slip
+
+
+def test_a8_tracks_its_reference_on_mujoco():
+    """A8 over its whole 40 s: the tracking leader takes out the 0.738 m it starts off its reference (the
+    reference at t = 0 as tacit computes it) and keeps the formation within 2 cm and 0.03 rad over the
+    last half, on wheels."""
+    r = scenario_a.run(str(ROOT / "scenarios/mobile/a8-closed-loop-tracking.toml"), scenario_a.Options())
+    bad = [c for c in r.summary["claims"] if not c["holds"]]
+    assert not bad, bad
+    t = r.summary["tracking"]
+    assert abs(t["initial_position_error_m"] - 0.738) < 5e-4, t
+    assert 0 < t["tail_max_position_error_m"] < 0.02 and 0 < t["tail_max_abs_heading_error_rad"] < 0.03, t
+    assert any(c["claim"].startswith("over the last half the formation tracks") for c in r.summary["claims"])
+
+
+def test_the_reference_is_the_tracking_leaders():
+    """sine_reference against TrackingParams::reference's closed form at a few instants."""
+    lp = {"speed_x_mps": 0.2, "reverse": False, "start_x_m": -5.0, "start_y_m": 0.0, "amplitude_m": 0.5,
+          "wavelength_m": 6.0}
+    assert scenario_a.sine_reference(lp, 0.0) == pytest.approx((-5.0, 0.0, math.atan(0.5 * 2 * math.pi / 6)))
+    # A quarter wavelength on (7.5 s at 0.2 m/s): the crest, heading 0.
+    assert scenario_a.sine_reference(lp, 7.5) == pytest.approx((-3.5, 0.5, 0.0), abs=1e-12)
+    back = dict(lp, reverse=True)
+    assert scenario_a.sine_reference(back, 7.5) == pytest.approx((-6.5, -0.5, 0.0), abs=1e-12)
 
 
 def test_trace_has_tacit_runs_columns(tmp_path):

@@ -109,6 +109,10 @@ pub(crate) enum Cmd {
         /// Reduced study grids (what CI runs): the same figures and claims, coarser studies.
         #[arg(long)]
         quick: bool,
+        /// Set each claim of A1-1khz, A5-1khz, A8 and B2 beside MuJoCo's: the folder that
+        /// `python3 sims/mujoco/compare.py --out DIR` wrote.
+        #[arg(long, value_name = "DIR")]
+        mujoco: Option<PathBuf>,
     },
     /// A parameter study of one scenario file: the cartesian product of the grids, run in parallel.
     ///

@@ -113,7 +113,7 @@ fn real_main() -> Result<()> {
         Cmd::Robustness { scenarios, seed, out } => tools::robustness(scenarios, seed, out),
         Cmd::RateStudy { scenario, rates_hz } => tools::rate_study(&scenario, rates_hz),
         Cmd::Compare { first, second, out } => tools::compare(&first, &second, &out),
-        Cmd::Report { out, quick } => tools::report(&out, quick),
+        Cmd::Report { out, quick, mujoco } => tools::report(&out, quick, mujoco.as_deref()),
         Cmd::Sweep { scenario, params, seed, shard, metric, out } => {
             tools::sweep(&scenario, params, seed, shard, metric, out)
         }

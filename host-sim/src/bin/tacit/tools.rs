@@ -141,12 +141,13 @@ pub(crate) fn compare(first: &Path, second: &Path, out: &Path) -> Result<()> {
 }
 
 /// `tacit report`: every thesis figure and claim, and the studies, in one HTML page.
-pub(crate) fn report(out: &Path, quick: bool) -> Result<()> {
+pub(crate) fn report(out: &Path, quick: bool, mujoco: Option<&Path>) -> Result<()> {
     let grids =
         if quick { tacit_sim::report::studies::Grids::quick() } else { tacit_sim::report::studies::Grids::full() };
-    let bar = study_bar(tacit_sim::report::THESIS_RUNS + grids.runs(), "report");
+    let compared = if mujoco.is_some() { tacit_sim::report::mujoco::FILES.len() as u64 } else { 0 };
+    let bar = study_bar(tacit_sim::report::THESIS_RUNS + grids.runs() + compared, "report");
     let start = std::time::Instant::now();
-    let report = tacit_sim::report::build(&grids, &|| bar.inc(1))?;
+    let report = tacit_sim::report::build_with(&grids, mujoco, &|| bar.inc(1))?;
     bar.set_message("report: drawing");
     let files = tacit_sim::report::write(&report, out, start.elapsed().as_secs_f64())?;
     bar.finish_and_clear();
