@@ -85,9 +85,11 @@ pub enum Note {
     /// The mode changed.
     Mode { from: Mode, to: Mode },
     /// A tick ran on a fresh frame: the controller's step and the endpoint's work since the last
-    /// tick (decode, step, encode; the byte I/O is outside), in [`Cycles`] counts, and the tick's
-    /// number.
-    Ticked { step: u32, work: u32, count: u32 },
+    /// tick (decode, step, encode; the byte I/O is outside), in [`Cycles`] counts, the tick's
+    /// number, and how many frames that work decoded: 2 for a lockstep tick (its sensor frame and
+    /// its `Tick`), 1 for a timer period that got one sensor frame, more when several arrived in
+    /// one period (each is decoded as it completes; the period uses the newest).
+    Ticked { step: u32, work: u32, count: u32, frames: u32 },
 }
 
 /// The board's log back end.
@@ -143,6 +145,8 @@ pub struct Core<C: Controller, P, W, K: Cycles, G> {
     ticks: u32,
     /// Endpoint work since the last tick, in cycles.
     work: u32,
+    /// Frames the endpoint decoded since the last tick.
+    frames: u32,
     enable: P,
     watchdog: W,
     cycles: K,
@@ -171,6 +175,7 @@ where
             mode: Mode::Unconfigured,
             ticks: 0,
             work: 0,
+            frames: 0,
             enable,
             watchdog,
             cycles,
@@ -231,6 +236,7 @@ where
             self.work = self.work.wrapping_add(self.cycles.elapsed(t0, self.cycles.now()));
             used_total += used.max(1).min(rest.len());
             if let Some(r) = reply {
+                self.frames = self.frames.wrapping_add(1);
                 if r.len > 0 {
                     let _ = tx.write_all(self.out.get(..r.len).unwrap_or(&[]));
                 }
@@ -278,11 +284,13 @@ where
                 self.log.note(Note::Configured);
                 // The configuration's own work is not a control tick's.
                 self.work = 0;
+                self.frames = 0;
                 self.watchdog.start();
             }
             Some(Event::Configured(Err(e))) => {
                 self.log.note(Note::Refused(e));
                 self.work = 0;
+                self.frames = 0;
             }
             Some(Event::Identified) => {
                 let id = self.ep.identity();
@@ -302,10 +310,12 @@ where
                         step: self.ep.controller().last_step,
                         work: self.work,
                         count: self.ticks,
+                        frames: self.frames,
                     }),
                     _ => {}
                 }
                 self.work = 0;
+                self.frames = 0;
             }
             Some(Event::Received) | None => {}
         }

@@ -195,9 +195,12 @@ fn a_run_through_the_core_is_bit_exact_with_bytes() {
             let fresh = s
                 .notes
                 .iter()
-                .filter(|n| matches!(n, Note::Ticked { step, work, .. } if *step > 0 && work > step))
+                .filter(|n| matches!(n, Note::Ticked { step, work, frames: 2, .. } if *step > 0 && work > step))
                 .count();
-            assert_eq!(fresh as u32, ticks, "{rel}: every tick stepped on a fresh frame, timed");
+            assert_eq!(
+                fresh as u32, ticks,
+                "{rel}: every tick stepped on a fresh frame, timed, its sensor frame and its Tick decoded"
+            );
         }
     }
 }
@@ -262,6 +265,12 @@ fn timer_driven_periods_use_the_newest_frame_then_hold_then_brake() {
     c.period(&mut Sink(&mut out));
     let first = commands(&out);
     assert_eq!(first.len(), 1);
+    // Its work counts both decodes, and says so.
+    assert!(
+        seen.borrow().notes.iter().any(|n| matches!(n, Note::Ticked { frames: 2, work, .. } if *work > 0)),
+        "{:?}",
+        seen.borrow().notes
+    );
     assert_eq!(first[0].status.mode, Mode::Running);
     assert!(seen.borrow().line, "a period that ran the law raises the line");
     // The same step in lockstep, on the newer frame only, gives the same command.

@@ -78,9 +78,9 @@ impl Log for Semihosting {
             Note::Holding => log!("no sensor frame this tick: holding the last one"),
             Note::LinkLost => log!("no sensor frame for too long: braking"),
             Note::Mode { from, to } => log!("mode: {} -> {}", mode_name(from), mode_name(to)),
-            Note::Ticked { step, work, count } => {
+            Note::Ticked { step, work, count, frames } => {
                 if cfg!(feature = "bench") {
-                    hprintln!("B {} {}", step, work);
+                    hprintln!("B {} {} {}", step, work, frames);
                     if count % 1000 == 0 {
                         hprintln!("S {} {}", stack::high_water(), stack::static_ram());
                     }

@@ -64,8 +64,8 @@ impl Log for Defmt {
             Note::Holding => defmt::warn!("no sensor frame this tick: holding the last one"),
             Note::LinkLost => defmt::warn!("no sensor frame for too long: braking"),
             Note::Mode { from, to } => defmt::info!("mode: {} -> {}", mode_name(from), mode_name(to)),
-            Note::Ticked { step, work, count } => {
-                defmt::debug!("tick {}: step {} cycles, endpoint {}", count, step, work)
+            Note::Ticked { step, work, count, frames } => {
+                defmt::debug!("tick {}: step {} cycles, endpoint {} over {} frames", count, step, work, frames)
             }
         }
     }
