@@ -177,6 +177,26 @@ pub struct Endpoint<C: Controller> {
     error_since_reply: bool,
 }
 
+/// A `Configure` frame's payload decoded and applied. Never inlined: the decoded parameters (4–6 KB
+/// for the arms) then live in this function's frame, not in `feed`'s, so a tick, which goes through
+/// `feed` on every frame, does not carry them on its stack.
+#[inline(never)]
+fn configure<C: Controller>(
+    ctrl: &mut C,
+    policy: &mut FramePolicy<C::Sensors>,
+    rest: &[u8],
+) -> Result<Inbound<C::Sensors>, FrameError>
+where
+    C::Params: DeserializeOwned,
+{
+    let cfg: Configure<C::Params> = exact(rest)?;
+    let r = ctrl.configure(&cfg);
+    if r.is_ok() {
+        policy.configured(cfg.hold_ticks);
+    }
+    Ok(Inbound::Configured(r))
+}
+
 impl<C> Endpoint<C>
 where
     C: Controller,
@@ -240,14 +260,7 @@ where
             let (tag, rest): (u32, &[u8]) = postcard::take_from_bytes(msg).map_err(|_| FrameError::Decode)?;
             let tag = u8::try_from(tag).map_err(|_| FrameError::Decode)?;
             match tag {
-                tag::CONFIGURE => {
-                    let cfg: Configure<C::Params> = exact(rest)?;
-                    let r = ctrl.configure(&cfg);
-                    if r.is_ok() {
-                        policy.configured(cfg.hold_ticks);
-                    }
-                    Ok(Inbound::Configured(r))
-                }
+                tag::CONFIGURE => configure(ctrl, policy, rest),
                 tag::SENSORS => Ok(Inbound::Sensors(exact(rest)?)),
                 tag::TICK | tag::HELLO if !rest.is_empty() => {
                     Err(FrameError::TrailingBytes { extra: rest.len().min(255) as u8 })
