@@ -367,15 +367,18 @@ fn tables(rows: &[(String, &'static str, Samples)], stack: &BTreeMap<&str, u64>,
     }
     for (label, _, s) in rows.iter().filter(|(_, image, _)| is_timer(image)) {
         let (n, worst) = s.multi_frame();
-        let _ = writeln!(
-            md,
-            "\n{label}: the tick column is over the {} periods that got one sensor frame; {n} of {} got two or \
-             more (the free-running host's pacing put two frames in one period; each is decoded as it completes \
-             and the period uses the newer){}.",
-            s.judged(true).len(),
-            s.tick.len(),
-            if n > 0 { format!(", their work at most {worst:.0} instructions") } else { String::new() }
-        );
+        let _ = if n == 0 {
+            writeln!(md, "\n{label}: each of the {} periods got one sensor frame.", s.tick.len())
+        } else {
+            writeln!(
+                md,
+                "\n{label}: the tick column is over the {} periods that got one sensor frame; in {n} of {} the \
+                 free-running host's pacing put two or more in one period (each is decoded as it completes, and \
+                 the period uses the newest), their work at most {worst:.0} instructions.",
+                s.judged(true).len(),
+                s.tick.len()
+            )
+        };
     }
     let _ = writeln!(
         md,
