@@ -477,7 +477,8 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         self.tick = self.tick.saturating_add(1);
         // The path advances every tick, faulty reading or not: it is a function of time only.
         let d = path.next(t, arm.dt);
-        let last = self.last.take();
+        // Only an adaptive leader keeps the last tick's record; a fixed-mass one never touches it.
+        let last = if adaptation.is_some() { self.last.take() } else { None };
         if !arm.sensors_ok(s) {
             return ArmCommand::idle(Mode::Fault, flags::SENSOR_FAULT);
         }
@@ -500,7 +501,7 @@ impl<const R: usize, const N: usize> Controller for TransportLeader<R, N> {
         });
         let out = arm.law(s, work, factored, &view, &d, load);
         let c = finish(out.as_ref(), &d.p, self.mass, fl, 1.0);
-        if c.status.mode == Mode::Running {
+        if adaptation.is_some() && c.status.mode == Mode::Running {
             self.last = out.and_then(|o| o.applied);
         }
         c
