@@ -87,23 +87,20 @@ fn mujoco_summary(dir: &Path, scenario: &str) -> Result<MujocoSummary> {
     Ok(s)
 }
 
-/// tacit's claims on `rel`, run in-process over `steps` ticks; the scenario's name.
-fn tacit_claims(rel: &str, steps: u64) -> Result<(String, Vec<Claim>)> {
+/// tacit's claims on `rel`, run in-process over `steps` ticks.
+fn tacit_claims(rel: &str, steps: u64) -> Result<Vec<Claim>> {
     let (text, origin) = read(rel)?;
     if rel.starts_with("mobile/") {
         let mut sc = crate::Scenario::parse(&text, &origin)?;
         sc.sim.duration_s = steps as f64 / sc.sim.control_rate_hz;
         let run = super::gallery::run_mobile(&sc)?;
-        Ok((sc.name.clone(), crate::mobile::claims::all(&sc, &run.metrics)))
+        Ok(crate::mobile::claims::all(&sc, &run.metrics))
     } else {
         let mut sc = crate::arms::PlanarScenario::parse(&text, &origin)?;
         sc.sim.duration_s = steps as f64 / sc.sim.control_rate_hz;
         let m = crate::arms::run(&sc, crate::LinkKind::InProc, &crate::link::qemu::QemuOptions::default(), |_| {})?;
         let claims = crate::arms::claims(&sc, &m);
-        Ok((
-            sc.name.clone(),
-            claims.into_iter().map(|(text, holds, measured)| Claim { text, holds, measured }).collect(),
-        ))
+        Ok(claims.into_iter().map(|(text, holds, measured)| Claim { text, holds, measured }).collect())
     }
 }
 
@@ -121,7 +118,7 @@ pub fn compare(dir: &Path, tick: &(dyn Fn() + Sync)) -> Result<Vec<Comparison>> 
         .map(|rel| {
             let name = scenario_name(rel)?;
             let mj = mujoco_summary(dir, &name)?;
-            let (_, tacit) = tacit_claims(rel, mj.steps)?;
+            let tacit = tacit_claims(rel, mj.steps)?;
             tick();
             let claims = pair(tacit, mj.claims);
             // Only the contact's compression limit is MuJoCo's alone (tacit's plant counts a broken
