@@ -2,13 +2,18 @@
 //! `Running`, dropped on every stop, fault or loss of configuration.
 //!
 //! On mps2-an386 it drives LED0 of the FPGA I/O block (0x4002_8000), the board's only GPIO-like
-//! output that QEMU models; on a robot it would gate the motor drivers.
+//! output that QEMU models; on a robot it would gate the motor drivers. The `ast1030` images (PIL at
+//! speed) keep it in memory.
 
 use core::convert::Infallible;
+#[cfg(not(feature = "ast1030"))]
 use core::ptr::{read_volatile, write_volatile};
 use embedded_hal::digital::{ErrorType, OutputPin, StatefulOutputPin};
 
+#[cfg(not(feature = "ast1030"))]
 const FPGAIO_LED: usize = 0x4002_8000;
+#[cfg(feature = "ast1030")]
+static LINE: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(false);
 
 /// LED0 of the FPGA I/O block.
 #[derive(Debug)]
@@ -34,13 +39,26 @@ pub fn force_low() {
     write_line(false);
 }
 
+/// Whether the line is high now (the AST1030 image keeps it in memory: QEMU models no pin for it).
+#[cfg(feature = "ast1030")]
+pub fn is_high() -> bool {
+    LINE.load(core::sync::atomic::Ordering::Relaxed)
+}
+
+#[cfg(feature = "ast1030")]
+fn write_line(on: bool) {
+    LINE.store(on, core::sync::atomic::Ordering::Relaxed)
+}
+
 /// Whether the line is high now (whoever last drove it).
+#[cfg(not(feature = "ast1030"))]
 pub fn is_high() -> bool {
     // SAFETY: a read of the FPGA I/O LED register of mps2-an386.
     unsafe { read_volatile(FPGAIO_LED as *const u32) & 1 != 0 }
 }
 
 /// Sets or clears bit 0 of the FPGA I/O LED register by a read-modify-write.
+#[cfg(not(feature = "ast1030"))]
 fn write_line(on: bool) {
     // SAFETY: the FPGA I/O LED register of mps2-an386; bit 0 is the enable line (`EnableLine::new`'s
     // contract), and the NMI's write only ever clears it.

@@ -1,4 +1,5 @@
-//! The mps2-an386 board (QEMU's Cortex-M4F) for the tacit firmware core: start-up, the CMSDK UART,
+//! The mps2-an386 board (QEMU's Cortex-M4F; or, with the `ast1030` feature, QEMU's ast1030-evb,
+//! the same core model with a 16550 UART) for the tacit firmware core: start-up, the CMSDK UART,
 //! the CMSDK watchdog on the NMI, the enable line on the FPGA LED, SysTick instruction counting,
 //! stack painting, and logs over semihosting (plain text, or defmt frames with the `defmt` feature).
 //!
@@ -7,6 +8,11 @@
 //! core the board's parts and prints its notes.
 #![no_std]
 #![deny(unsafe_op_in_unsafe_fn)]
+
+// The `ast1030` images are the lockstep ones on QEMU's ast1030-evb, for PIL at speed: SysTick is
+// stopped there (no instruction counts) and the board has no timer-driven app.
+#[cfg(all(feature = "ast1030", any(feature = "timer", feature = "bench")))]
+compile_error!("the `ast1030` images are lockstep PIL images: build them without `timer` and `bench`");
 
 pub mod actuator;
 #[cfg(feature = "timer")]

@@ -5,7 +5,10 @@ use core::ptr::{addr_of, read_volatile, write_volatile};
 const PAINT: u32 = 0x5AC3_5AC3;
 /// Left unpainted below the stack pointer at the time of painting.
 const MARGIN: usize = 256;
+#[cfg(not(feature = "ast1030"))]
 const RAM_START: usize = 0x2000_0000;
+#[cfg(feature = "ast1030")]
+const RAM_START: usize = 0x0008_0000;
 
 extern "C" {
     // From cortex-m-rt's link.x: the end of .bss/.uninit (the stack's floor) and the initial SP.

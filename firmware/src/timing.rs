@@ -15,7 +15,11 @@ pub fn start(mut syst: SYST) {
     syst.set_reload(MASK);
     syst.clear_current();
     syst.disable_interrupt();
-    syst.enable_counter();
+    // On ast1030-evb (run under `-icount ...,sleep=off` for speed) a running SysTick is a timer
+    // deadline that an idle core warps to, wrap after wrap: it is left stopped there.
+    if !cfg!(feature = "ast1030") {
+        syst.enable_counter();
+    }
 }
 
 /// The current SysTick count (it counts down).

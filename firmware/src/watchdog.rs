@@ -4,6 +4,9 @@
 //! The control loop kicks it on every tick. If no tick comes for [`TIMEOUT_MS`] (a stalled loop, or
 //! a link gone silent so that no tick arrives at all), the NMI handler drops the actuator-enable
 //! line, so the motors are never left driven. The next tick that runs the law raises it again.
+//!
+//! The `ast1030` images (PIL at speed on QEMU's ast1030-evb) have no such block: their countdown is
+//! never started, so nothing drops the line there.
 
 use core::ptr::write_volatile;
 use core::sync::atomic::{AtomicU32, Ordering};
@@ -27,6 +30,9 @@ fn write(offset: usize, v: u32) {
 
 /// Starts the countdown, interrupt enabled, no reset.
 pub fn start() {
+    if cfg!(feature = "ast1030") {
+        return;
+    }
     write(LOCK, UNLOCK);
     write(LOAD, COUNTS);
     write(CTRL, 1);
@@ -35,6 +41,9 @@ pub fn start() {
 
 /// Reloads the countdown (clearing its interrupt): one tick ran.
 pub fn kick() {
+    if cfg!(feature = "ast1030") {
+        return;
+    }
     write(LOCK, UNLOCK);
     write(INTCLR, 1);
     write(LOCK, 0);

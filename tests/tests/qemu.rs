@@ -17,7 +17,19 @@ use tacit_sim::{Scenario, Simulation};
 use tacit_tests::{first_difference, load};
 
 fn options(log_dir: Option<PathBuf>) -> QemuOptions {
-    let o = QemuOptions { log_dir, ..Default::default() };
+    with_images(QemuOptions { log_dir, ..Default::default() })
+}
+
+/// The lockstep images on QEMU's `ast1030-evb` (16550 UART with a FIFO, `-icount shift=4`).
+fn ast1030() -> QemuOptions {
+    with_images(QemuOptions {
+        machine: qemu::Machine::Ast1030Evb,
+        images: qemu::default_ast1030_image_dir(),
+        ..Default::default()
+    })
+}
+
+fn with_images(o: QemuOptions) -> QemuOptions {
     for img in [
         "leader",
         "follower",
@@ -41,7 +53,11 @@ fn options(log_dir: Option<PathBuf>) -> QemuOptions {
 /// reply bytes from the firmware and from the host's endpoint. The callers run whole scenarios
 /// (A5-1khz and A8 40,000 ticks, A1-1khz 25,000).
 fn pil_matches_bytes(sc: &Scenario) {
-    let opts = options(None);
+    pil_matches_bytes_on(sc, &options(None));
+}
+
+fn pil_matches_bytes_on(sc: &Scenario, opts: &QemuOptions) {
+    let opts = opts.clone();
     let (ql, qf, bl, bf) = (Tap::default(), Tap::default(), Tap::default(), Tap::default());
     let mut on_chip = Simulation::with_links(
         sc,
@@ -75,6 +91,14 @@ fn pil_matches_bytes(sc: &Scenario) {
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_closed_loop_is_bit_exact_with_the_host() {
     pil_matches_bytes(&load("a5-closed-loop-backward-pos-1khz"));
+}
+
+/// The same whole A5-1khz run on the `ast1030-evb` images (PIL at speed): the same controllers on
+/// the same Cortex-M4 model behind another UART give the same bytes.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_on_ast1030_is_bit_exact_with_the_host() {
+    pil_matches_bytes_on(&load("a5-closed-loop-backward-pos-1khz"), &ast1030());
 }
 
 #[test]
@@ -499,14 +523,18 @@ fn pil_team_b4_b5_are_bit_exact_with_the_host() {
 /// Runs an arm scenario over QEMU and over `bytes` side by side for `seconds`: every record (the
 /// object's pose, both wrist wrenches, both commands and status words) bit-identical, tick by tick.
 /// Returns the number of ticks compared.
-fn pil_arms_match_bytes<const R: usize, const N: usize>(
+fn pil_arms_match_bytes<const R: usize, const N: usize>(sc: tacit_sim::arms::ArmScenario<R, N>, seconds: f64) -> u64 {
+    pil_arms_match_bytes_on(sc, seconds, &options(None))
+}
+
+fn pil_arms_match_bytes_on<const R: usize, const N: usize>(
     mut sc: tacit_sim::arms::ArmScenario<R, N>,
     seconds: f64,
+    opts: &QemuOptions,
 ) -> u64 {
     use tacit_sim::arms::{ArmRecord, ArmSim};
     sc.sim.duration_s = seconds;
-    let opts = options(None);
-    let mut on_chip = ArmSim::new_qemu(&sc, &opts).unwrap();
+    let mut on_chip = ArmSim::new_qemu(&sc, opts).unwrap();
     let mut on_host = ArmSim::new(&sc, tacit_sim::LinkKind::Bytes).unwrap();
     let bits = |r: &ArmRecord<R, N>| {
         let mut v: Vec<u64> =
@@ -539,6 +567,16 @@ fn pil_b2_is_bit_exact_with_the_host() {
     let p = tacit_sim::default_scenario_dir().join("manipulator/b2-planar-transport.toml");
     let sc = tacit_sim::arms::PlanarScenario::load(&p).unwrap();
     assert_eq!(pil_arms_match_bytes(sc, 3.0), 3000);
+}
+
+/// B2 on the `ast1030-evb` arm images for its whole 12 s: bit-identical to `bytes`.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_b2_on_ast1030_is_bit_exact_with_the_host() {
+    let p = tacit_sim::default_scenario_dir().join("manipulator/b2-planar-transport.toml");
+    let sc = tacit_sim::arms::PlanarScenario::load(&p).unwrap();
+    let whole = sc.sim.duration_s;
+    assert_eq!(pil_arms_match_bytes_on(sc, whole, &ast1030()), (whole * 1000.0).round() as u64);
 }
 
 /// Scenario B3 on the `arm6-leader`/`arm6-follower` images (9 joints, 6 task coordinates, each image

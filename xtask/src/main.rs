@@ -35,7 +35,9 @@ fn main() {
     let result = match args.first().map(String::as_str) {
         Some("ci") => ci(),
         Some("thumb") => thumb(),
-        Some("firmware") => firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer]),
+        Some("firmware") => {
+            firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer, Variant::Ast1030])
+        }
         Some("size") => size::check(args.iter().any(|a| a == "--update")),
         Some("nucleo") => nucleo::build(),
         Some("budget") => budget::only(&args[1..]).and_then(|o| budget::run(&o)),
@@ -110,7 +112,7 @@ fn ci() -> Result {
     ]);
     run("cargo doc -p tacit-controllers (missing docs, broken links)", doc)?;
     thumb()?;
-    firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer])?;
+    firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer, Variant::Ast1030])?;
     size::check(false)?;
     nucleo::build()?;
     let mut test = cargo();
@@ -400,6 +402,8 @@ pub(crate) enum Variant {
     Timer,
     /// The timer-driven images with the bench counts (`cargo xtask budget` only).
     TimerBench,
+    /// The lockstep images for QEMU's `ast1030-evb` (16550 UART with a FIFO): PIL at speed.
+    Ast1030,
 }
 
 impl Variant {
@@ -411,6 +415,7 @@ impl Variant {
             Variant::Defmt => fw.join("defmt"),
             Variant::Timer => fw.join("timer"),
             Variant::TimerBench => fw.join("timer-bench"),
+            Variant::Ast1030 => fw.join("ast1030"),
         }
     }
 
@@ -435,6 +440,9 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             }
             Variant::TimerBench => {
                 c.args(["--features", "timer bench"]);
+            }
+            Variant::Ast1030 => {
+                c.args(["--features", "ast1030"]);
             }
             Variant::Defmt => {
                 c.args(["--features", "defmt"]);

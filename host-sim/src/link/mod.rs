@@ -152,6 +152,9 @@ impl<C, T: std::fmt::Debug> std::fmt::Debug for Framed<C, T> {
     }
 }
 
+/// How often [`Framed::hello`] sends a `Hello` the robot could not read before it gives up.
+pub const HELLO_ATTEMPTS: u32 = 3;
+
 /// A shared record of every reply frame's bytes, as received (tests compare links with it).
 pub type Tap = std::rc::Rc<std::cell::RefCell<Vec<u8>>>;
 
@@ -230,24 +233,36 @@ where
 
     /// Asks the image what it is (`Hello`) and checks that it is `C`'s: same protocol version, role,
     /// task shape and schema hash. Fails at once, naming both sides, when it is not.
+    ///
+    /// A `Hello` the robot could not read (rejected without a sequence number: damaged on the wire)
+    /// is sent again, up to [`HELLO_ATTEMPTS`] in all, each such rejection counted in
+    /// [`Framed::rejections`]: a UART that comes up while the host's first bytes arrive may lose one
+    /// of them (the 16550's FIFO switch-on empties it).
     pub fn hello(&mut self) -> Result<Identity, LinkError> {
         let robot = self.robot;
-        self.send_msg(&ToRobot::Hello, false)?;
-        let sent = self.seq.wrapping_sub(1);
-        let found = match self.recv()? {
-            FromRobot::Identity(id) => id,
-            FromRobot::Rejected(r) => {
-                return Err(LinkError::Rejected { robot, seq: sent, what: "Hello", rejection: r })
-            }
-            FromRobot::Command(c) => {
-                return Err(LinkError::Unexpected {
-                    robot,
-                    seq: sent,
-                    got: format!(
-                        "a command ({:?}) where an identity was due: an image older than protocol 2?",
-                        c.status()
-                    ),
-                })
+        let mut attempt = 1;
+        let found = loop {
+            self.send_msg(&ToRobot::Hello, false)?;
+            let sent = self.seq.wrapping_sub(1);
+            match self.recv()? {
+                FromRobot::Identity(id) => break id,
+                FromRobot::Rejected(r) if r.seq.is_none() && attempt < HELLO_ATTEMPTS => {
+                    self.rejections = self.rejections.saturating_add(1);
+                    attempt += 1;
+                }
+                FromRobot::Rejected(r) => {
+                    return Err(LinkError::Rejected { robot, seq: sent, what: "Hello", rejection: r })
+                }
+                FromRobot::Command(c) => {
+                    return Err(LinkError::Unexpected {
+                        robot,
+                        seq: sent,
+                        got: format!(
+                            "a command ({:?}) where an identity was due: an image older than protocol 2?",
+                            c.status()
+                        ),
+                    })
+                }
             }
         };
         self.identity = Some(found);

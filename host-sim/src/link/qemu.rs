@@ -28,14 +28,50 @@ use std::sync::{Arc, Mutex, Once};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+/// The emulated board the images are built for. Both are QEMU's Cortex-M4 model (with its FPU), so
+/// an image's commands are the same bit for bit on either; they differ in the UART.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Machine {
+    /// `mps2-an386`: the CMSDK UART, one byte at a time (each a hand-over between QEMU's I/O and
+    /// vCPU threads). The budget's board: SysTick counts instructions, the CMSDK watchdog runs.
+    #[default]
+    Mps2An386,
+    /// `ast1030-evb`: a 16550 whose 16-byte receive FIFO takes up to 14 bytes per hand-over, run
+    /// under `-icount shift=4,sleep=off` so that an idle core warps through the FIFO's timeout.
+    /// PIL at speed: no watchdog, SysTick stopped (the images from `cargo xtask firmware`'s
+    /// `ast1030` variant).
+    Ast1030Evb,
+}
+
+impl Machine {
+    /// QEMU's name for the board.
+    pub fn qemu_name(self) -> &'static str {
+        match self {
+            Machine::Mps2An386 => "mps2-an386",
+            Machine::Ast1030Evb => "ast1030-evb",
+        }
+    }
+
+    /// The `-icount` shift used when none is asked for.
+    pub fn default_icount_shift(self) -> Option<u32> {
+        match self {
+            Machine::Mps2An386 => None,
+            Machine::Ast1030Evb => Some(4),
+        }
+    }
+}
+
 /// Where the images and QEMU are, and how to run them.
 #[derive(Clone, Debug)]
 pub struct QemuOptions {
     /// The emulator binary.
     pub qemu: PathBuf,
+    /// The board the images are built for.
+    pub machine: Machine,
     /// Directory holding the `leader` and `follower` ELF images.
     pub images: PathBuf,
-    /// `-icount shift=N`: deterministic virtual time (instruction counting); `None` runs free.
+    /// `-icount shift=N`: deterministic virtual time (instruction counting); `None` runs free, or
+    /// with the machine's [`Machine::default_icount_shift`].
     pub icount_shift: Option<u32>,
     /// Directory for each robot's semihosting log, named after its image (`leader.log`, `manip-follower.log`); `None` discards it.
     pub log_dir: Option<PathBuf>,
@@ -55,6 +91,7 @@ impl Default for QemuOptions {
     fn default() -> Self {
         QemuOptions {
             qemu: PathBuf::from("qemu-system-arm"),
+            machine: Machine::Mps2An386,
             images: default_image_dir(),
             icount_shift: None,
             log_dir: None,
@@ -69,10 +106,17 @@ impl Default for QemuOptions {
 pub fn default_image_dir() -> PathBuf {
     match std::env::var_os("TACIT_FIRMWARE_DIR") {
         Some(d) => PathBuf::from(d),
-        None => crate::input::checkout_dir()
-            .unwrap_or_else(|| PathBuf::from("."))
-            .join("firmware/target/thumbv7em-none-eabihf/release"),
+        None => checkout_firmware_target().join("thumbv7em-none-eabihf/release"),
     }
+}
+
+/// Where `cargo xtask firmware` puts the `ast1030-evb` images in a source checkout.
+pub fn default_ast1030_image_dir() -> PathBuf {
+    checkout_firmware_target().join("ast1030/thumbv7em-none-eabihf/release")
+}
+
+fn checkout_firmware_target() -> PathBuf {
+    crate::input::checkout_dir().unwrap_or_else(|| PathBuf::from(".")).join("firmware/target")
 }
 
 /// The QEMUs running now, by pid (0: a free slot). The signal handler reads it, so it is a fixed
@@ -482,7 +526,7 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
     install_interrupt_handler();
     let socket = SocketFile::new(robot).map_err(|e| err(format!("cannot listen on a Unix socket: {e}")))?;
     let mut cmd = Command::new(&opts.qemu);
-    cmd.args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-display", "none", "-monitor", "none"])
+    cmd.args(["-cpu", "cortex-m4", "-machine", opts.machine.qemu_name(), "-display", "none", "-monitor", "none"])
         .args(["-semihosting-config", "enable=on,target=native"])
         .arg("-chardev")
         .arg(socket.chardev())
@@ -490,7 +534,7 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
         .arg(&image)
         .stdin(Stdio::null())
         .stderr(Stdio::piped());
-    if let Some(n) = opts.icount_shift {
+    if let Some(n) = opts.icount_shift.or(opts.machine.default_icount_shift()) {
         cmd.arg("-icount").arg(format!("shift={n},align=off,sleep=off"));
     }
     tie_to_parent(&mut cmd, opts.pin_cpus);

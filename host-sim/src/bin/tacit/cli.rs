@@ -18,8 +18,27 @@ pub(crate) enum Link {
     Inproc,
     /// Every frame encoded and decoded, both ways, through the firmware's endpoint code.
     Bytes,
-    /// The firmware images in QEMU (mps2-an386), one per robot, over an emulated UART.
+    /// The firmware images in QEMU (mps2-an386, or --machine), one per robot, over an emulated UART.
     Qemu,
+}
+
+/// The emulated board for `--link qemu`.
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Board {
+    /// The CMSDK UART, a byte per hand-over; the images the budgets measure.
+    Mps2An386,
+    /// A 16550 UART with a 16-byte FIFO, under `-icount shift=4,sleep=off`: about twice the rate
+    /// (the `ast1030` images, firmware/target/ast1030/…).
+    Ast1030Evb,
+}
+
+impl Board {
+    pub(crate) fn machine(self) -> tacit_sim::link::qemu::Machine {
+        match self {
+            Board::Mps2An386 => tacit_sim::link::qemu::Machine::Mps2An386,
+            Board::Ast1030Evb => tacit_sim::link::qemu::Machine::Ast1030Evb,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -48,13 +67,18 @@ pub(crate) enum Cmd {
         #[arg(long)]
         animate: bool,
         /// With --link qemu: directory holding the `leader` and `follower` images
-        /// [default: firmware/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR].
+        /// [default: firmware/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR;
+        /// with --machine ast1030-evb, firmware/target/ast1030/thumbv7em-none-eabihf/release].
         #[arg(long)]
         images: Option<PathBuf>,
         /// With --link qemu: the emulator to run.
         #[arg(long, default_value = "qemu-system-arm")]
         qemu: PathBuf,
-        /// With --link qemu: run QEMU with `-icount shift=N` (deterministic instruction timing).
+        /// With --link qemu: the emulated board the images are built for.
+        #[arg(long, value_enum, default_value = "mps2-an386")]
+        machine: Board,
+        /// With --link qemu: run QEMU with `-icount shift=N` (deterministic instruction timing;
+        /// ast1030-evb runs with 4 unless told).
         #[arg(long)]
         icount_shift: Option<u32>,
     },

@@ -95,7 +95,7 @@ fn resolve_args(mut cmd: Cmd) -> Cmd {
 
 fn real_main() -> Result<()> {
     match resolve_args(Cli::parse().cmd) {
-        Cmd::Run { scenario, link, out, trace_every, mcap, no_plots, animate, images, qemu, icount_shift } => {
+        Cmd::Run { scenario, link, out, trace_every, mcap, no_plots, animate, images, qemu, machine, icount_shift } => {
             let args = run::RunArgs {
                 link: link.kind(),
                 out,
@@ -105,6 +105,7 @@ fn real_main() -> Result<()> {
                 animate,
                 images,
                 qemu,
+                machine: machine.machine(),
                 icount_shift,
             };
             run::run(&scenario, args)

@@ -19,6 +19,7 @@ pub(crate) struct RunArgs {
     pub(crate) animate: bool,
     pub(crate) images: Option<PathBuf>,
     pub(crate) qemu: PathBuf,
+    pub(crate) machine: tacit_sim::link::qemu::Machine,
     pub(crate) icount_shift: Option<u32>,
 }
 
@@ -54,12 +55,17 @@ impl RunArgs {
         });
         let mut qemu = tacit_sim::link::qemu::QemuOptions {
             qemu: self.qemu,
+            machine: self.machine,
             icount_shift: self.icount_shift,
             log_dir: Some(out.clone()),
             ..Default::default()
         };
-        if let Some(d) = self.images {
-            qemu.images = d;
+        match self.images {
+            Some(d) => qemu.images = d,
+            None if self.machine == tacit_sim::link::qemu::Machine::Ast1030Evb => {
+                qemu.images = tacit_sim::link::qemu::default_ast1030_image_dir();
+            }
+            None => {}
         }
         RunOptions {
             link: self.link,
