@@ -736,3 +736,57 @@ fn the_largest_spatial_configure_fits_the_frame_limit() {
         assert!(payload <= MAX_PAYLOAD && corncobs::max_encoded_len(payload) <= MAX_FRAME, "{who}: {payload} bytes");
     }
 }
+
+/// A wire that loses the first byte of each of the host's first `damaged` writes (a UART that came
+/// up mid-frame), then passes everything.
+struct LosesFirstBytes<C: Controller> {
+    inner: Loopback<C>,
+    damaged: usize,
+}
+
+impl<C: Controller> embedded_io::ErrorType for LosesFirstBytes<C> {
+    type Error = core::convert::Infallible;
+}
+
+impl<C> embedded_io::Write for LosesFirstBytes<C>
+where
+    C: Controller,
+    C::Params: DeserializeOwned,
+    C::Sensors: DeserializeOwned,
+    C::Command: Serialize,
+{
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
+        let skip = usize::from(self.damaged > 0).min(buf.len());
+        self.damaged = self.damaged.saturating_sub(1);
+        embedded_io::Write::write_all(&mut self.inner, &buf[skip..])?;
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+impl<C: Controller> embedded_io::Read for LosesFirstBytes<C> {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
+        embedded_io::Read::read(&mut self.inner, buf)
+    }
+}
+
+/// A `Hello` whose first byte was lost is rejected unread (no `seq`); the host sends it again,
+/// counts the rejection, and the session starts. A wire that loses the start of three `Hello`s in a
+/// row ends the link with the robot's rejection, named.
+#[test]
+fn a_hello_the_robot_could_not_read_is_sent_again_and_counted() {
+    let wire = LosesFirstBytes { inner: Loopback::new(Follower::new()), damaged: 1 };
+    let mut link: Framed<Follower, _> = Framed::new(wire, "follower");
+    let id = link.hello().expect("the second Hello is read");
+    assert_eq!(id.role.name(), "follower");
+    assert_eq!(link.rejections(), 1, "the rejected first Hello is counted");
+    assert_eq!(link.seq(), 2, "two Hellos sent");
+
+    let wire = LosesFirstBytes { inner: Loopback::new(Follower::new()), damaged: 3 };
+    let mut link: Framed<Follower, _> = Framed::new(wire, "follower");
+    let err = link.hello().expect_err("three damaged Hellos end the link").to_string();
+    assert!(err.contains("Hello") && err.contains("follower"), "{err}");
+    assert_eq!(link.rejections(), 2, "the first two are counted, the third is the error");
+}
