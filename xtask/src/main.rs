@@ -4,7 +4,7 @@
 //!   the Python client's tests (clients/python), the MCAP read-back (tests/python) and the Python
 //!   package's tests (python/).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
-//! - `firmware`: build the `leader` and `follower` images (plus the `bench` and `defmt` variants).
+//! - `firmware`: build the images (plus the `bench`, `defmt`, `timer` and `ast1030` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
 //! - `budget [--only WORD,...]`: instruction counts per step under QEMU `-icount`, into
 //!   `firmware/BUDGET.md` and the README (with `--only`, just the matching scenarios, printed).
@@ -48,7 +48,7 @@ fn main() {
             eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz|python>");
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
             eprintln!("  thumb     build tacit-controllers for {TARGET}");
-            eprintln!("  firmware  build the leader and follower images (release, bench and defmt variants)");
+            eprintln!("  firmware  build the images (release, bench, defmt, timer and ast1030 variants)");
             eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
             eprintln!("  nucleo    build the NUCLEO-F446RE images (boards/nucleo-f446re) and check their sizes");
             eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
