@@ -591,6 +591,17 @@ fn pil_b3_is_bit_exact_with_the_host() {
     assert_eq!(pil_arms_match_bytes(sc, 2.5), 2500);
 }
 
+/// B3 on the `ast1030-evb` `arm6-*` images for its whole 20 s (the lift, the obstacle, the goal):
+/// every command bit-identical to `bytes`.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_b3_on_ast1030_is_bit_exact_with_the_host() {
+    let p = tacit_sim::default_scenario_dir().join("manipulator/b3-spatial-transport.toml");
+    let sc = tacit_sim::arms::SpatialScenario::load(&p).unwrap();
+    let whole = sc.sim.duration_s;
+    assert_eq!(pil_arms_match_bytes_on(sc, whole, &ast1030()), (whole * 1000.0).round() as u64);
+}
+
 /// Corrupted UART bytes at 10⁻³ per byte on both robots' sensor frames, A5-1khz in full over QEMU:
 /// the firmware rejects every damaged frame (none gets through: each is counted, and the run equals
 /// the host's `bytes` run under the same faults bit for bit), and the claims hold at the end.
