@@ -229,7 +229,15 @@ where
         // Hello, a rejected frame or a lone delimiter leaves it as it is, so once the watchdog has
         // dropped it, the next tick that runs the law is what raises it again.
         let mut enable_to = None;
+        // A reply waits in `out` until the frame's notes are logged, so that a host which stops the
+        // emulator once it has the last reply (a PIL run's end) has every tick's log line too.
+        let mut unsent = 0;
         while used_total < self.n {
+            if unsent > 0 {
+                // Never with one frame per chunk; kept so that no reply is overwritten unsent.
+                let _ = tx.write_all(self.out.get(..unsent).unwrap_or(&[]));
+                unsent = 0;
+            }
             let rest = self.rx.get(used_total..self.n).unwrap_or(&[]);
             let t0 = self.cycles.now();
             let (used, reply) = self.ep.feed(rest, &mut self.out);
@@ -237,9 +245,7 @@ where
             used_total += used.max(1).min(rest.len());
             if let Some(r) = reply {
                 self.frames = self.frames.wrapping_add(1);
-                if r.len > 0 {
-                    let _ = tx.write_all(self.out.get(..r.len).unwrap_or(&[]));
-                }
+                unsent = r.len;
                 if matches!(r.event, Event::Configured(_) | Event::Ticked(_)) {
                     new_mode = self.ep.last_command().status().mode;
                 }
@@ -251,6 +257,9 @@ where
         }
         self.n = 0;
         self.after(event, enable_to, new_mode);
+        if unsent > 0 {
+            let _ = tx.write_all(self.out.get(..unsent).unwrap_or(&[]));
+        }
     }
 
     /// One timer-driven control period: steps on the newest sensor frame (or applies the
