@@ -152,7 +152,10 @@ fn parse_log(path: &Path) -> Result<Samples> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut s = Samples::default();
     let mut raw = Vec::new();
-    for line in text.lines() {
+    // A free-running run ends by stopping QEMU, which can cut the line being printed: only lines
+    // that reached their newline count.
+    let complete = text.rfind('\n').map_or("", |i| &text[..=i]);
+    for line in complete.lines() {
         let mut w = line.split_whitespace();
         match (w.next(), w.next(), w.next()) {
             (Some("C"), Some(c), None) => s.overhead = c.parse().map_err(|_| format!("bad line `{line}`"))?,
