@@ -1,7 +1,6 @@
 //! The 16550 of the AST1030 (QEMU `ast1030-evb`): UART5 at 0x7E78_4000, registers 4 bytes apart,
 //! receive FIFO of 16 bytes, its interrupt on external interrupt 8.
 
-use core::convert::Infallible;
 use core::ptr::{read_volatile, write_volatile};
 
 /// UART5's base address on the AST1030.
@@ -111,44 +110,11 @@ impl Uart {
     /// Nothing to acknowledge: the 16550's receive interrupt follows its FIFO.
     pub fn clear_rx_interrupt(&mut self) {}
 
+    /// Nothing to wait for: QEMU sends each byte as it is written.
+    pub fn flush_tx(&mut self) {}
+
     /// Receive overruns seen so far.
     pub fn rx_overruns(&self) -> u32 {
         self.rx_overruns
-    }
-}
-
-impl embedded_io::ErrorType for Uart {
-    type Error = Infallible;
-}
-
-impl embedded_io::Read for Uart {
-    /// Blocks for the first byte, then takes whatever else is already waiting.
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
-        let Some((first, rest)) = buf.split_first_mut() else { return Ok(0) };
-        *first = self.read_byte();
-        let mut n = 1;
-        for slot in rest {
-            match self.try_read_byte() {
-                Some(b) => {
-                    *slot = b;
-                    n += 1;
-                }
-                None => break,
-            }
-        }
-        Ok(n)
-    }
-}
-
-impl embedded_io::Write for Uart {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
-        for &b in buf {
-            self.write_byte(b);
-        }
-        Ok(buf.len())
-    }
-
-    fn flush(&mut self) -> Result<(), Infallible> {
-        Ok(())
     }
 }

@@ -3,7 +3,6 @@
 //! No crate exists for this board, so this is the whole driver: polled, one byte at a time,
 //! implementing `embedded-io`'s `Read`/`Write` so the main loop is not tied to the board.
 
-use core::convert::Infallible;
 use core::ptr::{read_volatile, write_volatile};
 
 /// UART0's base address on mps2-an386.
@@ -114,45 +113,13 @@ impl Uart {
         self.write_reg(INTSTATUS, INT_RX);
     }
 
+    /// Waits until the transmit buffer has taken the last byte.
+    pub fn flush_tx(&mut self) {
+        while self.read_reg(STATE) & STATE_TX_FULL != 0 {}
+    }
+
     /// Receive overruns seen so far.
     pub fn rx_overruns(&self) -> u32 {
         self.rx_overruns
-    }
-}
-
-impl embedded_io::ErrorType for Uart {
-    type Error = Infallible;
-}
-
-impl embedded_io::Read for Uart {
-    /// Blocks for the first byte, then takes whatever else is already waiting.
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
-        let Some((first, rest)) = buf.split_first_mut() else { return Ok(0) };
-        *first = self.read_byte();
-        let mut n = 1;
-        for slot in rest {
-            match self.try_read_byte() {
-                Some(b) => {
-                    *slot = b;
-                    n += 1;
-                }
-                None => break,
-            }
-        }
-        Ok(n)
-    }
-}
-
-impl embedded_io::Write for Uart {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
-        for &b in buf {
-            self.write_byte(b);
-        }
-        Ok(buf.len())
-    }
-
-    fn flush(&mut self) -> Result<(), Infallible> {
-        while self.read_reg(STATE) & STATE_TX_FULL != 0 {}
-        Ok(())
     }
 }
