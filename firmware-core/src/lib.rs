@@ -210,6 +210,20 @@ where
         }
     }
 
+    /// The lockstep loop over a link that hands over many bytes a read (an emulator's channel,
+    /// where each read is a host system call): up to `N` bytes a read, each through
+    /// [`Core::byte`], forever. A read error is skipped, as in [`Core::run_lockstep`].
+    pub fn run_lockstep_chunked<L: Read + Write, const N: usize>(mut self, mut link: L) -> ! {
+        let mut buf = [0u8; N];
+        loop {
+            if let Ok(n) = link.read(&mut buf) {
+                for &b in buf.get(..n).unwrap_or(&[]) {
+                    self.byte(b, &mut link);
+                }
+            }
+        }
+    }
+
     /// One received byte. Bytes are gathered up to each `0x00` delimiter (or a full buffer, which
     /// the decoder reports as an oversized frame) and handed to the endpoint, which answers every
     /// completed frame except a sensor frame with exactly one reply, written to `tx`. Nothing here

@@ -322,3 +322,70 @@ fn bad_frames_are_answered_and_never_raise_the_line() {
     assert!(rejected >= 2, "{:?}", s.notes);
     assert_eq!(c.endpoint().frame_errors() as usize, rejected);
 }
+
+/// A link that serves a script a few bytes a read (as a semihosting read hands over what has
+/// arrived), keeps what is written, and ends the endless loop with a panic once the script is out.
+struct Scripted {
+    script: Vec<u8>,
+    pos: usize,
+    chunk: usize,
+    written: Rc<RefCell<Vec<u8>>>,
+}
+impl embedded_io::ErrorType for Scripted {
+    type Error = Infallible;
+}
+impl embedded_io::Read for Scripted {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
+        let rest = &self.script[self.pos..];
+        if rest.is_empty() {
+            std::panic::panic_any(ScriptDone);
+        }
+        let n = rest.len().min(self.chunk).min(buf.len());
+        buf[..n].copy_from_slice(&rest[..n]);
+        self.pos += n;
+        Ok(n)
+    }
+}
+impl embedded_io::Write for Scripted {
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
+        self.written.borrow_mut().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> Result<(), Infallible> {
+        Ok(())
+    }
+}
+struct ScriptDone;
+
+/// The chunked lockstep loop (the semihosting images') answers a session with bad frames in it
+/// exactly as the same bytes fed one at a time do, whatever the chunks: reads shorter than, equal
+/// to and longer than the loop's buffer, and frames split across reads.
+#[test]
+fn the_chunked_lockstep_loop_answers_as_byte_by_byte() {
+    use tacit_controllers::{FollowerParams, FollowerSensors};
+    type Msg = ToRobot<FollowerParams, FollowerSensors>;
+    let sc = scenario("mobile/a1-follower-manoeuvres-1khz.toml");
+    let mut seq = 0;
+    let mut script =
+        frame(&Msg::Configure(Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: sc.follower }), &mut seq);
+    for i in 0..40 {
+        let s = FollowerSensors { force_n: 10.0 + i as f32, torque_nm: 0.1 * i as f32, ..Default::default() };
+        script.extend(frame(&Msg::Sensors(s), &mut seq));
+        if i == 17 {
+            script.extend([0x13, 0x37, 0x00]);
+        }
+        script.push(0);
+        script.extend(frame(&Msg::Tick, &mut seq));
+    }
+    let (mut reference, _) = core(Follower::new());
+    let want = feed(&mut reference, &script);
+    assert!(commands(&want).len() >= 40, "the session is answered");
+    for chunk in [1, 5, 16, 17, 64, 4096] {
+        let written = Rc::new(RefCell::new(Vec::new()));
+        let link = Scripted { script: script.clone(), pos: 0, chunk, written: written.clone() };
+        let (c, _) = core(Follower::new());
+        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| c.run_lockstep_chunked::<_, 16>(link)));
+        assert!(run.is_err_and(|e| e.is::<ScriptDone>()), "the loop ends only when the script does");
+        assert!(*written.borrow() == want, "reads of {chunk} bytes: the replies differ from byte-by-byte feeding");
+    }
+}

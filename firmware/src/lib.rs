@@ -13,10 +13,16 @@
 // stopped there (no instruction counts) and the board has no timer-driven app.
 #[cfg(all(feature = "ast1030", any(feature = "timer", feature = "bench")))]
 compile_error!("the `ast1030` images are lockstep PIL images: build them without `timer` and `bench`");
+#[cfg(all(feature = "semihosting-link", any(feature = "timer", feature = "ast1030")))]
+compile_error!(
+    "the `semihosting-link` images are lockstep mps2-an386 images: build them without `timer` and `ast1030`"
+);
 
 pub mod actuator;
 #[cfg(feature = "timer")]
 pub mod device;
+#[cfg(feature = "semihosting-link")]
+pub mod semihosting_link;
 pub mod stack;
 #[cfg(feature = "timer")]
 pub mod timer;
@@ -109,7 +115,12 @@ where
     timing::start(cp.SYST);
     let overhead = SysTick.elapsed(SysTick.now(), SysTick.now());
     // SAFETY: UART0 of mps2-an386, driven only from here.
-    let uart = unsafe { uart::Uart::new(uart::UART0_BASE) };
+    #[cfg(not(feature = "semihosting-link"))]
+    let link = unsafe { uart::Uart::new(uart::UART0_BASE) };
+    #[cfg(feature = "semihosting-link")]
+    let Some(link) = semihosting_link::Link::open() else {
+        fatal("the emulator refused the semihosting link")
+    };
     // SAFETY: the FPGA I/O LED register of mps2-an386, driven only from here.
     let enable = unsafe { actuator::EnableLine::new() };
     let core = Core::new(ctrl, enable, watchdog::Cmsdk::new(), SysTick, Semihosting);
@@ -117,7 +128,17 @@ where
     if cfg!(feature = "bench") {
         hprintln!("C {}", overhead);
     }
-    core.run_lockstep(uart)
+    // Over semihosting a read takes what has arrived, up to 512 bytes (a tick's sensor frame and
+    // `Tick` in one read; a longer `Configure` in two or three); a UART hands over what its FIFO
+    // holds.
+    #[cfg(feature = "semihosting-link")]
+    {
+        core.run_lockstep_chunked::<_, 512>(link)
+    }
+    #[cfg(not(feature = "semihosting-link"))]
+    {
+        core.run_lockstep(link)
+    }
 }
 
 /// The timer-driven image of one role: an RTIC 2 app with two hardware tasks over the same core.

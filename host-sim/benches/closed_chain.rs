@@ -1,7 +1,11 @@
 //! The B2/B3 plant's two solvers side by side in one run: wall time per simulated tick with the
 //! structured solve (each robot's M by Cholesky, the grasp wrenches through the Schur complement)
 //! and with the dense LU of the whole system, interleaved so that both see the same machine load;
-//! and how far apart their traces end up. Reported, never asserted (the tests check the traces).
+//! and how far apart their traces end up. Then the floor under the structured solve: what one
+//! robot's dynamics pass (frames, J, M, h and J̇q̇) costs, times the passes a tick makes (two robots
+//! at each of the four factorisations of an RK4 substep: three stages and the wrist reading at the
+//! end; the first stage reuses the last tick's). Reported, never asserted (the tests check the
+//! traces).
 //!
 //! `cargo bench -p tacit-sim --bench closed_chain`
 
@@ -48,8 +52,38 @@ fn compare<const R: usize, const N: usize>(name: &str, sc: &ArmScenario<R, N>) {
     );
 }
 
+/// The dynamics passes alone: µs per pass (best of 5 batches) and per tick.
+fn floor<const R: usize, const N: usize>(name: &str, sc: &ArmScenario<R, N>) {
+    let chain = &sc.plant.robots[0].chain;
+    let (q, qd) = (sc.initial.q[0], sc.initial.qd[0].add_scalar(0.1));
+    let calls = 20_000;
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let start = Instant::now();
+        let mut sink = 0.0;
+        for k in 0..calls {
+            let d = chain.dynamics(&std::hint::black_box(q.add_scalar(k as f64 * 1e-9)), &qd);
+            sink += d.mass[(0, 0)] + d.h[0];
+        }
+        std::hint::black_box(sink);
+        best = best.min(start.elapsed().as_secs_f64() / calls as f64);
+    }
+    let passes = 4 * 2 * sc.sim.substeps as usize;
+    println!(
+        "{name}: one robot's dynamics pass (N = {N}) {:.2} µs; {passes} a tick ({} substep(s) × 4 factorisations × \
+         2 robots) = {:.1} µs/tick before the grasp algebra, the controllers and the trace",
+        best * 1e6,
+        sc.sim.substeps,
+        best * 1e6 * passes as f64
+    );
+}
+
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/manipulator");
-    compare("B2", &PlanarScenario::load(&dir.join("b2-planar-transport.toml")).unwrap());
-    compare("B3", &SpatialScenario::load(&dir.join("b3-spatial-transport.toml")).unwrap());
+    let b2 = PlanarScenario::load(&dir.join("b2-planar-transport.toml")).unwrap();
+    let b3 = SpatialScenario::load(&dir.join("b3-spatial-transport.toml")).unwrap();
+    compare("B2", &b2);
+    compare("B3", &b3);
+    floor("B2", &b2);
+    floor("B3", &b3);
 }

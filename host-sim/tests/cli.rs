@@ -214,6 +214,22 @@ fn qemu_link_without_images_or_emulator_says_how_to_get_them() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("/nonexistent/qemu-system-arm") && err.contains("apt-get install qemu-system-arm"), "{err}");
+
+    // The semihosting channel on a board it has no images for: refused before anything starts,
+    // with no output folder left behind.
+    let o = tacit()
+        .arg("run")
+        .arg(&sc)
+        .args(["--link", "qemu", "--channel", "semihosting", "--machine", "ast1030-evb", "--images"])
+        .arg(&imgs)
+        .arg("--out")
+        .arg(dir.join("out-ast"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("semihosting channel's images are built for mps2-an386, not ast1030-evb"), "{err}");
+    assert!(!dir.join("out-ast").join("trace.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -29,6 +29,15 @@ fn ast1030() -> QemuOptions {
     })
 }
 
+/// The lockstep `mps2-an386` images with the link over semihosting (QEMU's standard input).
+fn semihosting() -> QemuOptions {
+    with_images(QemuOptions {
+        channel: qemu::Channel::Semihosting,
+        images: qemu::default_semihosting_image_dir(),
+        ..Default::default()
+    })
+}
+
 fn with_images(o: QemuOptions) -> QemuOptions {
     for img in [
         "leader",
@@ -99,6 +108,14 @@ fn pil_closed_loop_is_bit_exact_with_the_host() {
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_on_ast1030_is_bit_exact_with_the_host() {
     pil_matches_bytes_on(&load("a5-closed-loop-backward-pos-1khz"), &ast1030());
+}
+
+/// The whole of A5-1khz over the semihosting channel (mps2-an386, the same controllers, core and
+/// endpoint; a whole chunk of bytes per host system call).
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_over_semihosting_is_bit_exact_with_the_host() {
+    pil_matches_bytes_on(&load("a5-closed-loop-backward-pos-1khz"), &semihosting());
 }
 
 #[test]
@@ -203,8 +220,8 @@ where
 
 /// Boots `robot`, sends `stream` over its UART, reads `replies` frames back; returns them and the
 /// semihosting log as text, watchdog lines left out.
-fn exchange(robot: &'static str, stream: &[u8], replies: usize) -> (Vec<u8>, String) {
-    let (got, log) = exchange_raw(robot, stream, replies, None);
+fn exchange(robot: &'static str, stream: &[u8], replies: usize, set: &str, base: QemuOptions) -> (Vec<u8>, String) {
+    let (got, log) = exchange_raw(robot, stream, replies, set, base);
     (got, without_watchdog(&String::from_utf8_lossy(&log)))
 }
 
@@ -213,16 +230,18 @@ fn without_watchdog(log: &str) -> String {
     log.lines().filter(|l| !l.starts_with("watchdog:")).map(|l| format!("{l}\n")).collect()
 }
 
-/// [`exchange`] with the images of `images` (the release images by default), the log as bytes.
-fn exchange_raw(robot: &'static str, stream: &[u8], replies: usize, images: Option<PathBuf>) -> (Vec<u8>, Vec<u8>) {
-    // One folder per image set: the text and the defmt tests of one robot run side by side.
-    let set = if images.is_some() { "other" } else { "release" };
+/// [`exchange`] on the images and channel of `base` (named `set`), the log as bytes.
+fn exchange_raw(
+    robot: &'static str,
+    stream: &[u8],
+    replies: usize,
+    set: &str,
+    base: QemuOptions,
+) -> (Vec<u8>, Vec<u8>) {
+    // One folder per image set: the text, defmt and semihosting tests of one robot run side by side.
     let dir = std::env::temp_dir().join(format!("tacit-golden-{robot}-{set}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut opts = options(Some(dir.clone()));
-    if let Some(images) = images {
-        opts.images = images;
-    }
+    let opts = QemuOptions { log_dir: Some(dir.clone()), ..base };
     let mut t = qemu::spawn(&opts, robot).unwrap();
     let s = t.stream();
     s.write_all(stream).unwrap();
@@ -230,7 +249,7 @@ fn exchange_raw(robot: &'static str, stream: &[u8], replies: usize, images: Opti
     let mut buf = [0u8; 256];
     while got.iter().filter(|&&b| b == 0).count() < replies {
         let n = s.read(&mut buf).expect("reply from the firmware");
-        assert!(n > 0, "{robot}: UART closed");
+        assert!(n > 0, "{robot}: the link closed");
         got.extend_from_slice(&buf[..n]);
     }
     // The firmware logs an event after its reply is sent; wait until the log stops growing.
@@ -340,6 +359,7 @@ fn check_bad_input_replies(robot: &str, replies: &[Command]) {
 /// byte, count the bad frames, and its log must equal the golden file.
 fn golden_and_bad_bytes<C>(
     robot: &'static str,
+    (set, base): (&str, QemuOptions),
     ctrl: C,
     bad: Configure<C::Params>,
     cfg: Configure<C::Params>,
@@ -354,8 +374,8 @@ fn golden_and_bad_bytes<C>(
     let stream = script::<C::Params, C::Sensors>(bad, cfg, sensors, nan);
     let host = host_replies(ctrl, &stream);
     let replies = host.iter().filter(|&&b| b == 0).count();
-    let (chip, log) = exchange(robot, &stream, replies);
-    assert!(chip == host, "{robot}: firmware replies differ from the host endpoint's");
+    let (chip, log) = exchange(robot, &stream, replies, set, base);
+    assert!(chip == host, "{robot} ({set}): firmware replies differ from the host endpoint's");
     check_bad_input_replies(robot, &decode_all(&chip));
     assert_eq!(log, golden(robot, &log), "{robot} semihosting log differs from tests/golden/{robot}.out");
 }
@@ -379,7 +399,8 @@ fn defmt_golden<C>(
     let stream = script::<C::Params, C::Sensors>(bad, cfg, sensors, nan);
     let host = host_replies(ctrl, &stream);
     let replies = host.iter().filter(|&&b| b == 0).count();
-    let (chip, log) = exchange_raw(robot, &stream, replies, Some(images.clone()));
+    let base = QemuOptions { images: images.clone(), ..Default::default() };
+    let (chip, log) = exchange_raw(robot, &stream, replies, "defmt", base);
     assert!(chip == host, "{robot} (defmt): firmware replies differ from the host endpoint's");
     let lines = defmt_lines(&images.join(robot), &log);
     assert!(lines.lines().count() >= 8, "{robot}: the defmt image logged only {lines:?}");
@@ -410,14 +431,30 @@ fn follower_defmt_image_logs_the_golden_lines() {
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn follower_golden_log_and_bad_bytes() {
     let (bad, cfg, sensors, nan) = follower_session();
-    golden_and_bad_bytes("follower", Follower::new(), bad, cfg, &sensors, nan);
+    golden_and_bad_bytes("follower", ("release", options(None)), Follower::new(), bad, cfg, &sensors, nan);
+}
+
+/// The same scripted session with its bad bytes over the semihosting channel: the same replies
+/// byte for byte and the same log (the channel carries the bytes and decides nothing).
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn follower_over_semihosting_golden_log_and_bad_bytes() {
+    let (bad, cfg, sensors, nan) = follower_session();
+    golden_and_bad_bytes("follower", ("semihosting", semihosting()), Follower::new(), bad, cfg, &sensors, nan);
 }
 
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn leader_golden_log_and_bad_bytes() {
     let (bad, cfg, sensors, nan) = leader_session();
-    golden_and_bad_bytes("leader", Leader::new(), bad, cfg, &sensors, nan);
+    golden_and_bad_bytes("leader", ("release", options(None)), Leader::new(), bad, cfg, &sensors, nan);
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn leader_over_semihosting_golden_log_and_bad_bytes() {
+    let (bad, cfg, sensors, nan) = leader_session();
+    golden_and_bad_bytes("leader", ("semihosting", semihosting()), Leader::new(), bad, cfg, &sensors, nan);
 }
 
 type Session<P, S> = (Configure<P>, Configure<P>, Vec<S>, S);
@@ -600,6 +637,44 @@ fn pil_b3_on_ast1030_is_bit_exact_with_the_host() {
     let sc = tacit_sim::arms::SpatialScenario::load(&p).unwrap();
     let whole = sc.sim.duration_s;
     assert_eq!(pil_arms_match_bytes_on(sc, whole, &ast1030()), (whole * 1000.0).round() as u64);
+}
+
+/// Images and channel mismatched, either way, are named: a UART image never answers on the
+/// semihosting channel (the timeout says where the semihosting images are), and a semihosting
+/// image on the UART channel stops at once, its log saying why.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn images_on_the_wrong_channel_are_named() {
+    let hello = |opts: &QemuOptions| {
+        let opts = QemuOptions { timeout: Duration::from_secs(2), ..opts.clone() };
+        // QEMU may stop before or after the host connects: the error says so either way.
+        match qemu::link::<Follower>(&opts, "follower") {
+            Ok(mut link) => link.hello().unwrap_err().to_string(),
+            Err(e) => e.to_string(),
+        }
+    };
+    let uart_images = QemuOptions { channel: qemu::Channel::Semihosting, ..options(None) };
+    let e = hello(&uart_images);
+    assert!(e.contains("over the semihosting channel") && e.contains("firmware/target/semihosting"), "{e}");
+    let dir = std::env::temp_dir().join(format!("tacit-wrong-channel-{}", std::process::id()));
+    let semihosting_images = QemuOptions { channel: qemu::Channel::Uart, log_dir: Some(dir.clone()), ..semihosting() };
+    let e = hello(&semihosting_images);
+    assert!(e.contains("QEMU exited") && e.contains("the semihosting link closed"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// B2 and B3, whole (12,000 and 20,000 ticks), on the semihosting channel's `arm-*` and `arm6-*`
+/// images: every command bit-identical to `bytes`.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn pil_b2_b3_over_semihosting_are_bit_exact_with_the_host() {
+    let dir = tacit_sim::default_scenario_dir().join("manipulator");
+    let b2 = tacit_sim::arms::PlanarScenario::load(&dir.join("b2-planar-transport.toml")).unwrap();
+    let whole = b2.sim.duration_s;
+    assert_eq!(pil_arms_match_bytes_on(b2, whole, &semihosting()), (whole * 1000.0).round() as u64);
+    let b3 = tacit_sim::arms::SpatialScenario::load(&dir.join("b3-spatial-transport.toml")).unwrap();
+    let whole = b3.sim.duration_s;
+    assert_eq!(pil_arms_match_bytes_on(b3, whole, &semihosting()), (whole * 1000.0).round() as u64);
 }
 
 /// Corrupted UART bytes at 10⁻³ per byte on both robots' sensor frames, A5-1khz in full over QEMU:

@@ -4,7 +4,7 @@
 //!   the Python client's tests (clients/python), the MCAP read-back (tests/python) and the Python
 //!   package's tests (python/).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
-//! - `firmware`: build the images (plus the `bench`, `defmt`, `timer` and `ast1030` variants).
+//! - `firmware`: build the images (plus the `bench`, `defmt`, `timer`, `ast1030` and `semihosting` variants).
 //! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
 //! - `budget [--only WORD,...]`: instruction counts per step under QEMU `-icount`, into
 //!   `firmware/BUDGET.md` and the README (with `--only`, just the matching scenarios, printed).
@@ -35,9 +35,7 @@ fn main() {
     let result = match args.first().map(String::as_str) {
         Some("ci") => ci(),
         Some("thumb") => thumb(),
-        Some("firmware") => {
-            firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer, Variant::Ast1030])
-        }
+        Some("firmware") => firmware(&Variant::BUILT),
         Some("size") => size::check(args.iter().any(|a| a == "--update")),
         Some("nucleo") => nucleo::build(),
         Some("budget") => budget::only(&args[1..]).and_then(|o| budget::run(&o)),
@@ -48,7 +46,7 @@ fn main() {
             eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz|python>");
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
             eprintln!("  thumb     build tacit-controllers for {TARGET}");
-            eprintln!("  firmware  build the images (release, bench, defmt, timer and ast1030 variants)");
+            eprintln!("  firmware  build the images (release, bench, defmt, timer, ast1030 and semihosting variants)");
             eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
             eprintln!("  nucleo    build the NUCLEO-F446RE images (boards/nucleo-f446re) and check their sizes");
             eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
@@ -112,7 +110,7 @@ fn ci() -> Result {
     ]);
     run("cargo doc -p tacit-controllers (missing docs, broken links)", doc)?;
     thumb()?;
-    firmware(&[Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer, Variant::Ast1030])?;
+    firmware(&Variant::BUILT)?;
     size::check(false)?;
     nucleo::build()?;
     let mut test = cargo();
@@ -404,9 +402,15 @@ pub(crate) enum Variant {
     TimerBench,
     /// The lockstep images for QEMU's `ast1030-evb` (16550 UART with a FIFO): PIL at speed.
     Ast1030,
+    /// The lockstep `mps2-an386` images with the link over semihosting: PIL at speed.
+    Semihosting,
 }
 
 impl Variant {
+    /// What `cargo xtask firmware` (and so CI) builds; `TimerBench` is built by the budget only.
+    const BUILT: [Variant; 6] =
+        [Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer, Variant::Ast1030, Variant::Semihosting];
+
     fn target_dir(self) -> PathBuf {
         let fw = root().join("firmware/target");
         match self {
@@ -416,6 +420,7 @@ impl Variant {
             Variant::Timer => fw.join("timer"),
             Variant::TimerBench => fw.join("timer-bench"),
             Variant::Ast1030 => fw.join("ast1030"),
+            Variant::Semihosting => fw.join("semihosting"),
         }
     }
 
@@ -443,6 +448,9 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             }
             Variant::Ast1030 => {
                 c.args(["--features", "ast1030"]);
+            }
+            Variant::Semihosting => {
+                c.args(["--features", "semihosting-link"]);
             }
             Variant::Defmt => {
                 c.args(["--features", "defmt"]);

@@ -1,7 +1,9 @@
-//! `--link qemu`: each robot is its firmware image in its own `qemu-system-arm` (mps2-an386),
-//! its UART0 connected to the simulator through a Unix-domain socket chardev (a socket file in the
-//! temporary directory, removed once QEMU has connected). Semihosting stays free for the firmware's
-//! log. The simulator runs the same lockstep tick as over the other links.
+//! `--link qemu`: each robot is its firmware image in its own `qemu-system-arm` (mps2-an386, or
+//! ast1030-evb), its UART connected to the simulator through a Unix-domain socket chardev (a socket
+//! file in the temporary directory, removed once QEMU has connected); semihosting carries the
+//! firmware's log. With [`Channel::Semihosting`] the frames go over semihosting too: QEMU's
+//! standard input is one end of a socket pair, which the image opens as the console and reads and
+//! writes a chunk at a time. The simulator runs the same lockstep tick as over the other links.
 //!
 //! No QEMU outlives the simulator:
 //! - a QEMU is killed when its link is dropped (on success and on every error path);
@@ -61,6 +63,21 @@ impl Machine {
     }
 }
 
+/// How the frames reach the image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Channel {
+    /// The board's UART, through a Unix-domain socket chardev: what a robot has.
+    #[default]
+    Uart,
+    /// Semihosting (`mps2-an386` only, the images of `cargo xtask firmware`'s `semihosting`
+    /// variant): QEMU's standard input is one end of a Unix socket pair, which the image opens as
+    /// the semihosting console and reads and writes a whole chunk per call; the vCPU waits for a
+    /// frame inside QEMU's host `read`, with no hand-over between QEMU's threads. PIL at speed on
+    /// the budget's board; a debug probe's semihosting halts the core on every call, so a robot
+    /// cannot use it.
+    Semihosting,
+}
+
 /// Where the images and QEMU are, and how to run them.
 #[derive(Clone, Debug)]
 pub struct QemuOptions {
@@ -68,6 +85,8 @@ pub struct QemuOptions {
     pub qemu: PathBuf,
     /// The board the images are built for.
     pub machine: Machine,
+    /// How the frames reach the image (the images must be built for it).
+    pub channel: Channel,
     /// Directory holding the `leader` and `follower` ELF images.
     pub images: PathBuf,
     /// `-icount shift=N`: deterministic virtual time (instruction counting); `None` runs free, or
@@ -92,6 +111,7 @@ impl Default for QemuOptions {
         QemuOptions {
             qemu: PathBuf::from("qemu-system-arm"),
             machine: Machine::Mps2An386,
+            channel: Channel::Uart,
             images: default_image_dir(),
             icount_shift: None,
             log_dir: None,
@@ -110,9 +130,24 @@ pub fn default_image_dir() -> PathBuf {
     }
 }
 
+/// Where `cargo xtask firmware` puts the `mps2-an386` images with the semihosting link.
+pub fn default_semihosting_image_dir() -> PathBuf {
+    checkout_firmware_target().join("semihosting/thumbv7em-none-eabihf/release")
+}
+
 /// Where `cargo xtask firmware` puts the `ast1030-evb` images in a source checkout.
 pub fn default_ast1030_image_dir() -> PathBuf {
     checkout_firmware_target().join("ast1030/thumbv7em-none-eabihf/release")
+}
+
+/// Where `cargo xtask firmware` puts the images for `machine` and `channel` (the plain
+/// `mps2-an386` UART images: [`default_image_dir`], which honours `$TACIT_FIRMWARE_DIR`).
+pub fn image_dir_for(machine: Machine, channel: Channel) -> PathBuf {
+    match (machine, channel) {
+        (Machine::Mps2An386, Channel::Uart) => default_image_dir(),
+        (Machine::Mps2An386, Channel::Semihosting) => default_semihosting_image_dir(),
+        (Machine::Ast1030Evb, _) => default_ast1030_image_dir(),
+    }
 }
 
 fn checkout_firmware_target() -> PathBuf {
@@ -330,10 +365,22 @@ impl QemuProcess {
         let said = self.stderr.text(status.is_some());
         let said = if said.is_empty() { String::new() } else { format!("; its stderr: {said}") };
         match status {
-            Some(s) => format!("QEMU exited ({s}){said}"),
+            Some(s) => {
+                let last = self.log.as_deref().and_then(last_log_line);
+                let last = last.map(|l| format!("; the image's log ends {l:?}")).unwrap_or_default();
+                format!("QEMU exited ({s}){said}{last}")
+            }
             None => format!("QEMU is still running{said}"),
         }
     }
+}
+
+/// The last line of a text log (an image's own reason for stopping), if it is printable text; a
+/// defmt log is binary and gives `None`.
+fn last_log_line(log: &Path) -> Option<String> {
+    let text = String::from_utf8(std::fs::read(log).ok()?).ok()?;
+    let line = text.lines().rev().find(|l| !l.trim().is_empty())?.trim();
+    (!line.chars().any(char::is_control)).then(|| line.chars().take(200).collect())
 }
 
 impl Drop for QemuProcess {
@@ -381,6 +428,7 @@ pub struct QemuTransport {
     io: FromStd<UnixStream>,
     process: QemuProcess,
     timeout: Duration,
+    channel: Channel,
 }
 
 impl std::fmt::Debug for QemuTransport {
@@ -409,7 +457,16 @@ impl QemuTransport {
     fn io_failure(&mut self, e: std::io::Error) -> QemuIoError {
         match e.kind() {
             std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut => {
-                let what = format!("no reply within {:?}", self.timeout);
+                let what = match self.channel {
+                    Channel::Uart => format!("no reply within {:?}", self.timeout),
+                    // A UART image never reads the semihosting console: say where the right ones are.
+                    Channel::Semihosting => format!(
+                        "no reply within {:?} over the semihosting channel (an image built for the UART never \
+                         answers there; `cargo xtask firmware` puts the semihosting images in {})",
+                        self.timeout,
+                        default_semihosting_image_dir().display()
+                    ),
+                };
                 self.failure(embedded_io::ErrorKind::TimedOut, what)
             }
             _ => {
@@ -504,6 +561,14 @@ impl Drop for SocketFile {
     }
 }
 
+/// Our end of a robot's link while QEMU starts.
+enum End {
+    /// The UART's socket, until QEMU connects to it.
+    Listening(SocketFile),
+    /// Our end of the semihosting channel's socket pair (QEMU's standard input is the other).
+    Paired(UnixStream),
+}
+
 /// Boots `robot`'s image in QEMU and connects to its UART. On failure it leaves no empty log (nor a
 /// log directory it made and left empty) behind.
 pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, LinkError> {
@@ -521,19 +586,33 @@ pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, L
 }
 
 fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> Result<QemuTransport, LinkError> {
-    let image = image_path(opts, robot)?;
     let err = |detail: String| LinkError::Qemu { robot, detail };
+    if opts.channel == Channel::Semihosting && opts.machine != Machine::Mps2An386 {
+        return Err(err(format!(
+            "the semihosting channel's images are built for mps2-an386, not {}",
+            opts.machine.qemu_name()
+        )));
+    }
+    let image = image_path(opts, robot)?;
     install_interrupt_handler();
-    let socket = SocketFile::new(robot).map_err(|e| err(format!("cannot listen on a Unix socket: {e}")))?;
     let mut cmd = Command::new(&opts.qemu);
     cmd.args(["-cpu", "cortex-m4", "-machine", opts.machine.qemu_name(), "-display", "none", "-monitor", "none"])
         .args(["-semihosting-config", "enable=on,target=native"])
-        .arg("-chardev")
-        .arg(socket.chardev())
-        .args(["-serial", "chardev:u0", "-kernel"])
-        .arg(&image)
-        .stdin(Stdio::null())
         .stderr(Stdio::piped());
+    // The UART's listening socket (until QEMU connects), or our end of the semihosting pair.
+    let end = match opts.channel {
+        Channel::Uart => {
+            let socket = SocketFile::new(robot).map_err(|e| err(format!("cannot listen on a Unix socket: {e}")))?;
+            cmd.arg("-chardev").arg(socket.chardev()).args(["-serial", "chardev:u0"]).stdin(Stdio::null());
+            End::Listening(socket)
+        }
+        Channel::Semihosting => {
+            let (ours, theirs) = UnixStream::pair().map_err(|e| err(format!("cannot make a socket pair: {e}")))?;
+            cmd.args(["-serial", "null"]).stdin(Stdio::from(std::os::fd::OwnedFd::from(theirs)));
+            End::Paired(ours)
+        }
+    };
+    cmd.arg("-kernel").arg(&image);
     if let Some(n) = opts.icount_shift.or(opts.machine.default_icount_shift()) {
         cmd.arg("-icount").arg(format!("shift={n},align=off,sleep=off"));
     }
@@ -560,30 +639,39 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
             err(format!("cannot start {}: {e}", opts.qemu.display()))
         }
     })?;
+    // `cmd` still holds our copy of QEMU's end of the semihosting pair: close it, so that QEMU's
+    // exit ends the stream (a read sees it) instead of leaving it open.
+    drop(cmd);
     register(child.id());
     let stderr = Stderr::collect(&mut child);
     let mut process = QemuProcess { child, robot, stderr, log: log.clone() };
-    let start = Instant::now();
-    let stream = loop {
-        match socket.listener.accept() {
-            Ok((s, _)) => break s,
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                if let Ok(Some(_)) = process.child.try_wait() {
-                    return Err(err(format!("{} before connecting", process.reason(Duration::ZERO))));
+    let stream = match end {
+        End::Paired(ours) => ours,
+        End::Listening(socket) => {
+            let start = Instant::now();
+            let stream = loop {
+                match socket.listener.accept() {
+                    Ok((s, _)) => break s,
+                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                        if let Ok(Some(_)) = process.child.try_wait() {
+                            return Err(err(format!("{} before connecting", process.reason(Duration::ZERO))));
+                        }
+                        if start.elapsed() > opts.timeout {
+                            let why = process.reason(Duration::ZERO);
+                            return Err(err(format!("QEMU did not connect within {:?} ({why})", opts.timeout)));
+                        }
+                        std::thread::sleep(Duration::from_millis(2));
+                    }
+                    Err(e) => return Err(err(format!("accept failed: {e}"))),
                 }
-                if start.elapsed() > opts.timeout {
-                    let why = process.reason(Duration::ZERO);
-                    return Err(err(format!("QEMU did not connect within {:?} ({why})", opts.timeout)));
-                }
-                std::thread::sleep(Duration::from_millis(2));
-            }
-            Err(e) => return Err(err(format!("accept failed: {e}"))),
+            };
+            drop(socket);
+            stream.set_nonblocking(false).map_err(|e| err(e.to_string()))?;
+            stream
         }
     };
-    drop(socket);
-    stream.set_nonblocking(false).map_err(|e| err(e.to_string()))?;
     stream.set_read_timeout(Some(opts.timeout)).map_err(|e| err(e.to_string()))?;
-    Ok(QemuTransport { io: FromStd::new(stream), process, timeout: opts.timeout })
+    Ok(QemuTransport { io: FromStd::new(stream), process, timeout: opts.timeout, channel: opts.channel })
 }
 
 /// A `qemu` link to `robot`'s firmware.

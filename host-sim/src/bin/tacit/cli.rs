@@ -41,6 +41,25 @@ impl Board {
     }
 }
 
+/// How the frames reach the images for `--link qemu`.
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Wire {
+    /// The board's UART: what a robot has.
+    Uart,
+    /// Semihosting on mps2-an386: a whole frame per host system call, for PIL at speed (the
+    /// `semihosting` images, firmware/target/semihosting/…); a robot cannot use it.
+    Semihosting,
+}
+
+impl Wire {
+    pub(crate) fn channel(self) -> tacit_sim::link::qemu::Channel {
+        match self {
+            Wire::Uart => tacit_sim::link::qemu::Channel::Uart,
+            Wire::Semihosting => tacit_sim::link::qemu::Channel::Semihosting,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 pub(crate) enum Cmd {
     /// Run a scenario and write trace.csv, summary.json and plots.
@@ -68,7 +87,8 @@ pub(crate) enum Cmd {
         animate: bool,
         /// With --link qemu: directory holding the `leader` and `follower` images
         /// [default: firmware/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR;
-        /// with --machine ast1030-evb, firmware/target/ast1030/thumbv7em-none-eabihf/release].
+        /// with --machine ast1030-evb, firmware/target/ast1030/thumbv7em-none-eabihf/release; with
+        /// --channel semihosting, firmware/target/semihosting/thumbv7em-none-eabihf/release].
         #[arg(long)]
         images: Option<PathBuf>,
         /// With --link qemu: the emulator to run.
@@ -77,6 +97,9 @@ pub(crate) enum Cmd {
         /// With --link qemu: the emulated board the images are built for.
         #[arg(long, value_enum, default_value = "mps2-an386")]
         machine: Board,
+        /// With --link qemu: how the frames reach the images.
+        #[arg(long, value_enum, default_value = "uart")]
+        channel: Wire,
         /// With --link qemu: run QEMU with `-icount shift=N` (deterministic instruction timing;
         /// ast1030-evb runs with 4 unless told).
         #[arg(long)]

@@ -95,7 +95,20 @@ fn resolve_args(mut cmd: Cmd) -> Cmd {
 
 fn real_main() -> Result<()> {
     match resolve_args(Cli::parse().cmd) {
-        Cmd::Run { scenario, link, out, trace_every, mcap, no_plots, animate, images, qemu, machine, icount_shift } => {
+        Cmd::Run {
+            scenario,
+            link,
+            out,
+            trace_every,
+            mcap,
+            no_plots,
+            animate,
+            images,
+            qemu,
+            machine,
+            channel,
+            icount_shift,
+        } => {
             let args = run::RunArgs {
                 link: link.kind(),
                 out,
@@ -106,6 +119,7 @@ fn real_main() -> Result<()> {
                 images,
                 qemu,
                 machine: machine.machine(),
+                channel: channel.channel(),
                 icount_shift,
             };
             run::run(&scenario, args)

@@ -20,6 +20,7 @@ pub(crate) struct RunArgs {
     pub(crate) images: Option<PathBuf>,
     pub(crate) qemu: PathBuf,
     pub(crate) machine: tacit_sim::link::qemu::Machine,
+    pub(crate) channel: tacit_sim::link::qemu::Channel,
     pub(crate) icount_shift: Option<u32>,
 }
 
@@ -56,17 +57,12 @@ impl RunArgs {
         let mut qemu = tacit_sim::link::qemu::QemuOptions {
             qemu: self.qemu,
             machine: self.machine,
+            channel: self.channel,
             icount_shift: self.icount_shift,
             log_dir: Some(out.clone()),
             ..Default::default()
         };
-        match self.images {
-            Some(d) => qemu.images = d,
-            None if self.machine == tacit_sim::link::qemu::Machine::Ast1030Evb => {
-                qemu.images = tacit_sim::link::qemu::default_ast1030_image_dir();
-            }
-            None => {}
-        }
+        qemu.images = self.images.unwrap_or_else(|| tacit_sim::link::qemu::image_dir_for(self.machine, self.channel));
         RunOptions {
             link: self.link,
             out: Some(out),
