@@ -18,7 +18,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, SMatrix, SVector, 
 use tacit_controllers::manip::arms::{
     block_diagonal_rows, object_jacobian_rows, select, select_rows, stack, task_rows,
 };
-use tacit_controllers::manip::chain::{Chain, Ldlt};
+use tacit_controllers::manip::chain::{Chain, Dynamics, Ldlt};
 
 /// One robot of the chain and where it holds the object.
 #[derive(Clone, Debug)]
@@ -122,6 +122,37 @@ pub struct Factored<const R: usize, const N: usize, const K: usize = 2> {
     mo_inv: SMatrix<f64, R, R>,
     xo_free: SVector<f64, R>,
     coupling: Coupling<R>,
+    /// The chain's dynamics pass, one robot at a time ([`ClosedChain::factor_into`]'s work space).
+    work: Dynamics<f64, N>,
+}
+
+impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
+    /// All zeros: a work space for [`ClosedChain::factor_into`], which overwrites all of it. Boxed,
+    /// so that the callers that keep one move a pointer, not the few kilobytes of the factorisation.
+    pub fn zeroed() -> Box<Self> {
+        let robot = || FactoredRobot {
+            chol: Ldlt::zeroed(),
+            minv_jt: SMatrix::zeros(),
+            own: SMatrix::zeros(),
+            h: SVector::zeros(),
+            ji: SMatrix::zeros(),
+            joi: SMatrix::zeros(),
+            r_free: SVector::zeros(),
+            own_chol: None,
+        };
+        Box::new(Factored {
+            robots: std::array::from_fn(|_| robot()),
+            mo_inv: SMatrix::zeros(),
+            xo_free: SVector::zeros(),
+            coupling: Coupling::Pair {
+                s11: Ldlt::zeroed(),
+                s11_inv_s12: SMatrix::zeros(),
+                s12: SMatrix::zeros(),
+                schur: Ldlt::zeroed(),
+            },
+            work: Dynamics::zeroed(),
+        })
+    }
 }
 
 impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
@@ -258,7 +289,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
 
     /// Solves the constrained dynamics for joint torques `tau`, with [`Self::solver`].
     pub fn solve(&self, s: &ChainState<N, K>, tau: &[SVector<f64, N>; K]) -> Option<Solved<R, N, K>> {
-        self.solve_with(self.factor(s).as_ref(), s, tau)
+        self.solve_with(self.factor(s).as_deref(), s, tau)
     }
 
     /// [`Self::solve`] with the state's factorisation ([`Self::factor`]) at hand: only the parts that
@@ -280,33 +311,49 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         ok.then_some(sol)
     }
 
-    /// The object's mass matrix and its right-hand side −(C_o ṗ_o + G_o) (3.8), task rows, and each
-    /// robot's terms (3.5) with its grasp row.
-    fn terms(&self, s: &ChainState<N, K>) -> (SMatrix<f64, R, R>, SVector<f64, R>, [RobotTerms<R, N>; K]) {
-        let alpha = self.baumgarte_per_s;
+    /// The object's mass matrix and its right-hand side −(C_o ṗ_o + G_o) (3.8), task rows.
+    fn object_terms(&self, s: &ChainState<N, K>) -> (SMatrix<f64, R, R>, SVector<f64, R>) {
         let i_w = self.object_inertia_world(&s.rot);
         let mo: SMatrix<f64, R, R> = block_diagonal_rows(&(Matrix3::identity() * self.object_mass_kg), &i_w);
         let bias_o = select::<f64, R>(&stack(&(-self.gravity * self.object_mass_kg), &s.w.cross(&(i_w * s.w))));
+        (mo, -bias_o)
+    }
+
+    /// Robot i's grasp row from its dynamics pass `d` at `s`: J_i (task rows), J_oi, and the row's
+    /// right-hand side c_i = −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e.
+    fn grasp_row(
+        &self,
+        i: usize,
+        s: &ChainState<N, K>,
+        d: &Dynamics<f64, N>,
+        twist_o: &SVector<f64, R>,
+    ) -> (SMatrix<f64, R, N>, SMatrix<f64, R, R>, SVector<f64, R>) {
+        let alpha = self.baumgarte_per_s;
+        let ji = task_jacobian::<R, N>(&d.jacobian);
+        let l = self.lever(i, s);
+        let joi = object_jacobian::<R>(&l);
+        // From the Newton–Euler pass at q̈ = 0: the bias J̇ q̇ (gravity taken back out).
+        let jd_qd = select::<f64, R>(&d.bias);
+        let joid_xd = select::<f64, R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
+        let ee = &d.kin.frames[N - 1];
+        let e = self.grasp_error_at(&ee.pos, &ee.rot, s, i);
+        let e_dot = ji * s.qd[i] - joi * twist_o;
+        (ji, joi, -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha))
+    }
+
+    /// The object's terms ([`Self::object_terms`]) and each robot's terms (3.5) with its grasp row,
+    /// by value: the dense solve's.
+    fn terms(&self, s: &ChainState<N, K>) -> (SMatrix<f64, R, R>, SVector<f64, R>, [RobotTerms<R, N>; K]) {
+        let (mo, bo) = self.object_terms(s);
         let twist_o = self.object_twist(s);
         let robot = |i: usize| {
-            let c = &self.robots[i].chain;
-            let (q, qd) = (&s.q[i], &s.qd[i]);
             // One pass over the chain: its frames, J, M (composite rigid bodies), and from one
-            // Newton–Euler pass h = C q̇ + G and, with q̈ = 0, the bias J̇ q̇ (gravity taken back out).
-            let d = c.dynamics(q, qd);
-            let (m, h, bias) = (d.mass, d.h, d.bias);
-            let ji = task_jacobian::<R, N>(&d.jacobian);
-            let l = self.lever(i, s);
-            let joi = object_jacobian::<R>(&l);
-            let jd_qd = select::<f64, R>(&bias);
-            let joid_xd = select::<f64, R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
-            let ee = &d.kin.frames[N - 1];
-            let e = self.grasp_error_at(&ee.pos, &ee.rot, s, i);
-            let e_dot = ji * qd - joi * twist_o;
-            let c = -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha);
-            RobotTerms { m, h, ji, joi, c }
+            // Newton–Euler pass h = C q̇ + G and, with q̈ = 0, the bias J̇ q̇.
+            let d = self.robots[i].chain.dynamics(&s.q[i], &s.qd[i]);
+            let (ji, joi, c) = self.grasp_row(i, s, &d, &twist_o);
+            RobotTerms { m: d.mass, h: d.h, ji, joi, c }
         };
-        (mo, -bias_o, std::array::from_fn(robot))
+        (mo, bo, std::array::from_fn(robot))
     }
 
     /// The structured factorisation of the constrained dynamics at `s` ([`KktSolver::Structured`]):
@@ -315,62 +362,76 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     ///
     /// With q̈_i = M_i⁻¹(τ_i − h_i + J_iᵀF_i) and ẍ_o = M_o⁻¹(b_o − Σ J_oiᵀF_i), the grasp rows become
     /// S F = r, S_ij = δ_ij J_i M_i⁻¹ J_iᵀ + J_oi M_o⁻¹ J_ojᵀ, r_i = c_i − J_i M_i⁻¹(τ_i − h_i) + J_oi M_o⁻¹ b_o.
-    pub fn factor(&self, s: &ChainState<N, K>) -> Option<Factored<R, N, K>> {
+    pub fn factor(&self, s: &ChainState<N, K>) -> Option<Box<Factored<R, N, K>>> {
+        let mut f = Factored::zeroed();
+        self.factor_into(s, &mut f).then_some(f)
+    }
+
+    /// [`Self::factor`] into `f`, all of it overwritten, with nothing built on the stack and moved:
+    /// false where `factor` gives `None` (and `f` is then unusable).
+    pub fn factor_into(&self, s: &ChainState<N, K>, f: &mut Factored<R, N, K>) -> bool {
         if self.solver == KktSolver::Dense {
-            return None;
+            return false;
         }
-        let (mo, bo, robots) = self.terms(s);
-        let mo_inv = Ldlt::new(&mo)?.inverse();
-        let xo_free = mo_inv * bo;
-        let robot = |t: &RobotTerms<R, N>| -> Option<FactoredRobot<R, N>> {
-            let chol = Ldlt::new(&t.m)?;
-            let minv_jt = chol.solve(&t.ji.transpose());
-            let own = t.ji * minv_jt;
-            let own_chol = match K {
-                2 => None,
-                _ => {
-                    let c = own.cholesky()?;
-                    let d_inv_joi = c.solve(&t.joi);
-                    Some((c, d_inv_joi))
-                }
-            };
-            Some(FactoredRobot {
-                own,
-                minv_jt,
-                chol,
-                h: t.h,
-                ji: t.ji,
-                joi: t.joi,
-                r_free: t.c + t.joi * xo_free,
-                own_chol,
-            })
-        };
-        let mut made: [Option<FactoredRobot<R, N>>; K] = std::array::from_fn(|_| None);
-        for (slot, t) in made.iter_mut().zip(robots.iter()) {
-            *slot = Some(robot(t)?);
+        let (mo, bo) = self.object_terms(s);
+        let Some(mo_ldlt) = Ldlt::new(&mo) else { return false };
+        f.mo_inv = mo_ldlt.inverse();
+        f.xo_free = f.mo_inv * bo;
+        let twist_o = self.object_twist(s);
+        let Factored { robots, work, xo_free, .. } = f;
+        for (i, rob) in robots.iter_mut().enumerate() {
+            self.robots[i].chain.update_dynamics(&s.q[i], &s.qd[i], work);
+            let (ji, joi, c) = self.grasp_row(i, s, work, &twist_o);
+            if !rob.chol.factor(&work.mass) {
+                return false;
+            }
+            rob.minv_jt = rob.chol.solve(&ji.transpose());
+            rob.own = ji * rob.minv_jt;
+            rob.h = work.h;
+            rob.ji = ji;
+            rob.joi = joi;
+            rob.r_free = c + joi * *xo_free;
+            if K != 2 {
+                let Some(ch) = rob.own.cholesky() else { return false };
+                let d_inv_joi = ch.solve(&joi);
+                rob.own_chol = Some((ch, d_inv_joi));
+            }
         }
-        let rb: [FactoredRobot<R, N>; K] = made.map(|r| r.expect("every robot factorised above"));
-        let coupling = if K == 2 {
+        let rb = &f.robots;
+        if K == 2 {
             let (r0, r1) = (&rb[0], &rb[K - 1]);
-            let coupling = |a: &FactoredRobot<R, N>, b: &FactoredRobot<R, N>| a.joi * mo_inv * b.joi.transpose();
-            let s11 = r0.own + coupling(r0, r0);
-            let s12 = coupling(r0, r1);
-            let s22 = r1.own + coupling(r1, r1);
+            // J_oa M_o⁻¹ once per robot, then each pair's J_oa M_o⁻¹ J_obᵀ.
+            let (g0, g1) = (r0.joi * f.mo_inv, r1.joi * f.mo_inv);
+            let s11 = r0.own + g0 * r0.joi.transpose();
+            let s12 = g0 * r1.joi.transpose();
+            let s22 = r1.own + g1 * r1.joi.transpose();
             // S is symmetric positive definite (M_i and M_o are, and the grasp Jacobians have full row
             // rank away from singular arms): F_1 through S11's LDLᵀ, F_2 from the Schur complement.
-            let s11 = Ldlt::new(&s11)?;
+            let Some(s11) = Ldlt::new(&s11) else { return false };
             let s11_inv_s12 = s11.solve(&s12);
-            let schur = Ldlt::new(&(s22 - s12.transpose() * s11_inv_s12))?;
-            Coupling::Pair { s11, s11_inv_s12, s12, schur }
+            let Some(schur) = Ldlt::new(&(s22 - s12.transpose() * s11_inv_s12)) else { return false };
+            f.coupling = Coupling::Pair { s11, s11_inv_s12, s12, schur };
         } else {
             // C = M_o + Σ_i J_oiᵀ (J_i M_i⁻¹ J_iᵀ)⁻¹ J_oi: symmetric positive definite.
             let mut cap = mo;
-            for r in &rb {
+            for r in rb {
                 cap += r.joi.transpose() * r.own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1);
             }
-            Coupling::Team { cap: cap.cholesky()? }
-        };
-        Some(Factored { robots: rb, mo_inv, xo_free, coupling })
+            let Some(cap) = cap.cholesky() else { return false };
+            f.coupling = Coupling::Team { cap };
+        }
+        true
+    }
+
+    /// [`Self::solve`] with `scratch` as the factorisation's work space (see [`Self::factor_into`]).
+    pub fn solve_in(
+        &self,
+        s: &ChainState<N, K>,
+        tau: &[SVector<f64, N>; K],
+        scratch: &mut Factored<R, N, K>,
+    ) -> Option<Solved<R, N, K>> {
+        let ok = self.factor_into(s, scratch);
+        self.solve_with(ok.then_some(&*scratch), s, tau)
     }
 
     /// [`KktSolver::Dense`]: the whole system, assembled and LU-factorised.
@@ -425,17 +486,21 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     /// rotation vector δ relative to the step's start, R = exp(δ) R₀ with δ̇ = ω (exact for a fixed
     /// rotation axis, second order otherwise).
     pub fn step(&self, s: &ChainState<N, K>, tau: &[SVector<f64, N>; K], h: f64) -> Option<ChainState<N, K>> {
-        self.step_from(s, tau, h, &self.solve(s, tau)?)
+        let mut scratch = Factored::zeroed();
+        let start = self.solve_in(s, tau, &mut scratch)?;
+        self.step_from(s, tau, h, &start, &mut scratch)
     }
 
     /// [`Self::step`] with the solution at its start already at hand (its accelerations are k₁), so
-    /// a caller that needed it anyway does not solve the same system twice.
+    /// a caller that needed it anyway does not solve the same system twice; each stage's
+    /// factorisation is made in `scratch`.
     pub fn step_from(
         &self,
         s: &ChainState<N, K>,
         tau: &[SVector<f64, N>; K],
         h: f64,
         start: &Solved<R, N, K>,
+        scratch: &mut Factored<R, N, K>,
     ) -> Option<ChainState<N, K>> {
         #[derive(Clone, Copy)]
         struct Y<const N: usize, const K: usize> {
@@ -466,7 +531,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
                 w: Vector3::new(acc[3], acc[4], acc[5]),
             }
         };
-        let deriv = |y: &Y<N, K>| -> Option<Y<N, K>> { Some(rate(y, &self.solve(&to_state(y), tau)?)) };
+        let mut deriv = |y: &Y<N, K>| -> Option<Y<N, K>> { Some(rate(y, &self.solve_in(&to_state(y), tau, scratch)?)) };
         let add = |y: &Y<N, K>, d: &Y<N, K>, k: f64| Y {
             q: std::array::from_fn(|i| y.q[i] + d.q[i] * k),
             qd: std::array::from_fn(|i| y.qd[i] + d.qd[i] * k),
@@ -486,6 +551,64 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
             out = add(&out, k, h * w / 6.0);
         }
         Some(to_state(&out))
+    }
+}
+
+/// The plant over control periods under held commands: the factorisation at the last sample (which
+/// does not depend on the torques, so the period's first solve reuses it) and the work spaces of the
+/// RK4 stages, kept between periods.
+pub struct Periods<const R: usize, const N: usize, const K: usize = 2> {
+    /// The factorisation at the sample, when it was made (else the dense solve is taken).
+    at_sample: Option<Box<Factored<R, N, K>>>,
+    /// The next sample's factorisation, made before it is known that the period ended well.
+    spare: Box<Factored<R, N, K>>,
+    stage: Box<Factored<R, N, K>>,
+}
+
+impl<const R: usize, const N: usize, const K: usize> Periods<R, N, K> {
+    /// From the sample state `s`.
+    pub fn new(plant: &ClosedChain<R, N, K>, s: &ChainState<N, K>) -> Self {
+        Periods { at_sample: plant.factor(s), spare: Factored::zeroed(), stage: Factored::zeroed() }
+    }
+
+    /// The solution at the sample `s` under `tau`, from the sample's factorisation.
+    pub fn at_sample(
+        &self,
+        plant: &ClosedChain<R, N, K>,
+        s: &ChainState<N, K>,
+        tau: &[SVector<f64, N>; K],
+    ) -> Option<Solved<R, N, K>> {
+        plant.solve_with(self.at_sample.as_deref(), s, tau)
+    }
+
+    /// One period from the sample `s` under `tau` held, in `substeps` RK4 steps of `h`, from the
+    /// solution at the sample `start` ([`Self::at_sample`]): the next sample's state and its
+    /// solution under the same `tau` (what the wrists read there), whose factorisation the next
+    /// period's [`Self::at_sample`] reuses. `None` where a solve has no finite solution.
+    pub fn advance(
+        &mut self,
+        plant: &ClosedChain<R, N, K>,
+        s: &ChainState<N, K>,
+        tau: &[SVector<f64, N>; K],
+        (h, substeps): (f64, u32),
+        start: &Solved<R, N, K>,
+    ) -> Option<(ChainState<N, K>, Solved<R, N, K>)> {
+        let mut next = plant.step_from(s, tau, h, start, &mut self.stage)?;
+        for _ in 1..substeps {
+            let first = plant.solve_in(&next, tau, &mut self.stage)?;
+            next = plant.step_from(&next, tau, h, &first, &mut self.stage)?;
+        }
+        let ok = plant.factor_into(&next, &mut self.spare);
+        let read = plant.solve_with(ok.then_some(&*self.spare), &next, tau)?;
+        if ok {
+            match self.at_sample.as_mut() {
+                Some(f) => std::mem::swap(f, &mut self.spare),
+                None => self.at_sample = Some(std::mem::replace(&mut self.spare, Factored::zeroed())),
+            }
+        } else {
+            self.at_sample = None;
+        }
+        Some((next, read))
     }
 }
 

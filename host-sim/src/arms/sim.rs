@@ -45,8 +45,8 @@ pub struct ArmSim<const R: usize, const N: usize> {
     state: ChainState<N>,
     wrench: [SVector<f64, R>; 2],
     /// The plant's factorisation at `state` (it does not depend on the torques), from the solve that
-    /// read the wrists: the next tick's first solve reuses it.
-    factored: Option<crate::arms::closed_chain::Factored<R, N>>,
+    /// read the wrists: the next tick's first solve reuses it; and the RK4 stages' work spaces.
+    periods: crate::arms::closed_chain::Periods<R, N>,
     tick: u64,
     record: Option<ArmRecord<R, N>>,
     diverged_at: Option<f64>,
@@ -118,10 +118,9 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         // The run starts with the object held at rest: before t = 0 each robot held its share of the
         // object's weight and its internal wrench (3.12) against gravity, τ_i = G_i − J_iᵀ F_d,i,
         // and that is what the wrists read at the first sample.
-        let factored = sc.plant.factor(&sc.initial);
-        let wrench = sc
-            .plant
-            .solve_with(factored.as_ref(), &sc.initial, &holding_torques(sc))
+        let periods = crate::arms::closed_chain::Periods::new(&sc.plant, &sc.initial);
+        let wrench = periods
+            .at_sample(&sc.plant, &sc.initial, &holding_torques(sc))
             .map(|s| s.wrench)
             .unwrap_or([SVector::zeros(); 2]);
         Ok(ArmSim {
@@ -130,7 +129,7 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             follower,
             state: sc.initial,
             wrench,
-            factored,
+            periods,
             tick: 0,
             record: None,
             diverged_at: None,
@@ -172,7 +171,7 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         let cf = self.follower.receive()?;
         let tau = [cl.torque.map(|v| v as f64), cf.torque.map(|v| v as f64)];
         let plant = &self.sc.plant;
-        let start = plant.solve_with(self.factored.as_ref(), &self.state, &tau);
+        let start = self.periods.at_sample(plant, &self.state, &tau);
         let accel = start.map(|s| s.xdd).unwrap_or_else(|| SVector::repeat(f64::NAN));
         let lever = |i: usize| self.state.p + plant.lever(i, &self.state);
         let (g0, g1) = (lever(0), lever(1));
@@ -195,21 +194,14 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             q: self.state.q,
         };
         let h = 1.0 / self.sc.sim.control_rate_hz / self.sc.sim.substeps as f64;
-        // The first substep reuses the solution at the sample, already solved for `accel`.
-        let mut next = start.and_then(|d| plant.step_from(&self.state, &tau, h, &d));
-        for _ in 1..self.sc.sim.substeps {
-            next = next.and_then(|s| plant.step(&s, &tau, h));
-        }
-        // What the wrists will read at the next sample: the wrench under the command just held.
-        let read = next.and_then(|s| {
-            let f = plant.factor(&s);
-            plant.solve_with(f.as_ref(), &s, &tau).map(|d| (s, d.wrench, f))
-        });
+        // The first substep reuses the solution at the sample, already solved for `accel`; the
+        // period ends with what the wrists will read at the next sample: the wrench under the command
+        // just held.
+        let read = start.and_then(|d| self.periods.advance(plant, &self.state, &tau, (h, self.sc.sim.substeps), &d));
         match read {
-            Some((s, w, f)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
+            Some((s, d)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
                 self.state = s;
-                self.wrench = w;
-                self.factored = f;
+                self.wrench = d.wrench;
             }
             _ => self.diverged_at = Some(t),
         }

@@ -406,7 +406,7 @@ pub struct TeamArmSim {
     state: ChainState<6, K>,
     wrench: [SVector<f64, 3>; K],
     accel_read: SVector<f64, 3>,
-    factored: Option<crate::arms::closed_chain::Factored<3, 6, K>>,
+    periods: crate::arms::closed_chain::Periods<3, 6, K>,
     tick: u64,
     diverged_at: Option<f64>,
 }
@@ -469,8 +469,8 @@ impl TeamArmSim {
             f.configure(&Configure { control_rate_hz: rate as f32, hold_ticks: hold, params: p.clone() })?;
             followers.push(f);
         }
-        let factored = sc.plant.factor(&sc.initial);
-        let read = sc.plant.solve_with(factored.as_ref(), &sc.initial, &team_holding_torques(sc));
+        let periods = crate::arms::closed_chain::Periods::new(&sc.plant, &sc.initial);
+        let read = periods.at_sample(&sc.plant, &sc.initial, &team_holding_torques(sc));
         let (wrench, accel_read) = read.map_or(([SVector::zeros(); K], SVector::zeros()), |s| (s.wrench, s.xdd));
         Ok(TeamArmSim {
             sc: sc.clone(),
@@ -479,7 +479,7 @@ impl TeamArmSim {
             state: sc.initial,
             wrench,
             accel_read,
-            factored,
+            periods,
             tick: 0,
             diverged_at: None,
         })
@@ -531,21 +531,13 @@ impl TeamArmSim {
             rho: self.sc.rho(t),
         };
         let h = 1.0 / self.sc.sim.control_rate_hz / self.sc.sim.substeps as f64;
-        let start = plant.solve_with(self.factored.as_ref(), &self.state, &tau);
-        let mut next = start.and_then(|d| plant.step_from(&self.state, &tau, h, &d));
-        for _ in 1..self.sc.sim.substeps {
-            next = next.and_then(|s| plant.step(&s, &tau, h));
-        }
-        let read = next.and_then(|s| {
-            let f = plant.factor(&s);
-            plant.solve_with(f.as_ref(), &s, &tau).map(|d| (s, d, f))
-        });
+        let start = self.periods.at_sample(plant, &self.state, &tau);
+        let read = start.and_then(|d| self.periods.advance(plant, &self.state, &tau, (h, self.sc.sim.substeps), &d));
         match read {
-            Some((s, d, f)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
+            Some((s, d)) if s.q.iter().all(|q| q.iter().all(|v| v.abs() < 1e6)) => {
                 self.state = s;
                 self.wrench = d.wrench;
                 self.accel_read = d.xdd;
-                self.factored = f;
             }
             _ => self.diverged_at = Some(t),
         }
