@@ -188,3 +188,56 @@ fn the_structured_and_dense_solves_agree() {
     check(&PlanarScenario::load(&path("b2-planar-transport")).unwrap());
     check(&SpatialScenario::load(&path("b3-spatial-transport")).unwrap());
 }
+
+/// The integration step of the shipped B2 and B3 files is fine enough: under the torques a
+/// closed-loop run commanded, replayed open loop from the same start for `ticks`, the plant at the
+/// file's RK4 substeps stays where it is at eight times as many, to far less than the run-to-run
+/// spread the f32 controllers' rounding gives the closed loop (10⁻⁴ m, README "A plant three times
+/// faster"). Returns the worst object-position and joint differences.
+fn replay_against_fine<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, ticks: usize) -> (f64, f64) {
+    use tacit_sim::arms::closed_chain::Periods;
+    let mut sim = tacit_sim::arms::ArmSim::new(sc, tacit_sim::LinkKind::InProc).unwrap();
+    let mut torques = Vec::new();
+    while let Some(r) = sim.step().unwrap() {
+        if torques.len() == ticks {
+            break;
+        }
+        torques.push([r.cmd_l.torque.map(|v| v as f64), r.cmd_f.torque.map(|v| v as f64)]);
+    }
+    let plant = &sc.plant;
+    let run = |substeps: u32| {
+        let h = 1.0 / sc.sim.control_rate_hz / substeps as f64;
+        let mut periods = Periods::new(plant, &sc.initial);
+        let mut s = sc.initial;
+        let mut path = Vec::with_capacity(torques.len());
+        for tau in &torques {
+            let start = periods.at_sample(plant, &s, tau).expect("the replay stays solvable");
+            s = periods.advance(plant, &s, tau, (h, substeps), &start).expect("the replay stays solvable").0;
+            path.push(s);
+        }
+        path
+    };
+    let (coarse, fine) = (run(sc.sim.substeps), run(8 * sc.sim.substeps));
+    let mut worst = (0.0f64, 0.0f64);
+    for (a, b) in coarse.iter().zip(&fine) {
+        worst.0 = worst.0.max((a.p - b.p).abs().max());
+        for i in 0..2 {
+            worst.1 = worst.1.max((a.q[i] - b.q[i]).abs().max());
+        }
+    }
+    worst
+}
+
+#[test]
+fn the_shipped_integration_steps_match_eight_times_finer_ones() {
+    let b2 = PlanarScenario::load(&path("b2-planar-transport")).unwrap();
+    let b3 = SpatialScenario::load(&path("b3-spatial-transport")).unwrap();
+    // B2's plane is horizontal, so the whole 12 s replay stays near the run. B3's arms hang in gravity:
+    // open loop they fall apart from the run within a second or two (and 8× finer steps fall
+    // differently), so its replay is its first 0.5 s.
+    let (t2, t3) = (b2.steps() as usize, 500);
+    for (name, (dp, dq)) in [("B2", replay_against_fine(&b2, t2)), ("B3", replay_against_fine(&b3, t3))] {
+        println!("{name}: shipped step against 8× finer, open-loop replay: |Δp_o| ≤ {dp:.1e} m, |Δq| ≤ {dq:.1e}");
+        assert!(dp < 1e-7 && dq < 1e-7, "{name}: |Δp_o| {dp:.1e} m, |Δq| {dq:.1e}");
+    }
+}
