@@ -86,17 +86,47 @@ impl std::io::Write for Stopping {
     }
 }
 
-/// A run's `trace.csv` (and, with `--mcap`, `trace.mcap`) as it is written: every `every`-th tick
-/// and the last one. The first write error (a full disk) ends the run: [`Sampled::offer`] returns
-/// it, saying where the run stopped.
-struct Sampled<T, M> {
+/// A run's `trace.csv` (and, with `--mcap`, `trace.mcap`) before its writing starts: the files
+/// made, nothing written yet ([`Setup::start`] starts it).
+struct Setup<T, M> {
     writer: Option<T>,
     log: Option<M>,
     every: u64,
     steps: u64,
 }
 
-impl<T, M> Sampled<T, M> {
+/// How one kind of run writes a record into its trace and its MCAP log, and finishes both.
+struct Ops<Rec, T, M> {
+    write: fn(&mut T, &Rec) -> csv::Result<()>,
+    log: fn(&mut M, &Rec) -> Result<()>,
+    flush: fn(T) -> std::io::Result<()>,
+    close: fn(M) -> Result<()>,
+}
+
+/// Records handed to the writing thread at a time, and batches in flight at most (so a slow disk
+/// holds the run back instead of filling memory).
+const BATCH: usize = 256;
+const IN_FLIGHT: usize = 8;
+
+/// A run's `trace.csv` (and, with `--mcap`, `trace.mcap`) as it is written: every `every`-th tick
+/// and the last one, formatted and written on a thread of its own, so the run does not wait for
+/// the CSV formatting. The first write error (a full disk) ends the run: the thread stops, and the
+/// next [`Sampled::offer`] (or [`Sampled::finish`]) returns its error, saying which tick's write
+/// failed and where the run stopped.
+struct Sampled<Rec: Send + 'static> {
+    every: u64,
+    steps: u64,
+    batch: Batch<Rec>,
+    worker: Option<Worker<Rec>>,
+}
+
+/// The writing thread: where batches go, and its result once the channel is closed.
+type Worker<Rec> = (std::sync::mpsc::SyncSender<Batch<Rec>>, std::thread::JoinHandle<Result<()>>);
+
+/// Kept records with their tick and time, as handed to the writing thread.
+type Batch<Rec> = Vec<(u64, f64, Rec)>;
+
+impl<T, M> Setup<T, M> {
     /// Every `every`-th of `steps` ticks into `dir/trace.csv`, through the writer `make` puts around
     /// the file (noted in `files`), with `dir/trace.columns.json` for a `kind` trace with `header`
     /// beside it; nothing without `dir`.
@@ -115,7 +145,7 @@ impl<T, M> Sampled<T, M> {
             }
             None => None,
         };
-        Ok(Sampled { writer, log: None, every: every.max(1), steps })
+        Ok(Setup { writer, log: None, every: every.max(1), steps })
     }
 
     /// With `on` (and an output folder), also writes the kept ticks into the MCAP log `open` creates.
@@ -132,49 +162,94 @@ impl<T, M> Sampled<T, M> {
         Ok(self)
     }
 
-    /// Hands the writer to `write` (and the MCAP log to `log`) when `tick` (at time `t`) is one to
-    /// keep; on a write error both are dropped (nothing more is written) and the error is returned.
-    fn offer(
-        &mut self,
-        tick: u64,
-        t: f64,
-        write: impl FnOnce(&mut T) -> csv::Result<()>,
-        log: impl FnOnce(&mut M) -> Result<()>,
-    ) -> Result<()> {
-        if let Some(w) = self.writer.as_mut() {
-            if tick % self.every == 0 || tick + 1 == self.steps {
-                let steps = self.steps;
-                let stopped = |e: &dyn std::fmt::Display, file: &str| {
-                    anyhow::anyhow!("writing {file}: {e}; the run stopped at tick {tick} of {steps} (t = {t} s)")
-                };
-                if let Err(e) = write(w) {
-                    let e = stopped(&e, "trace.csv");
-                    self.writer = None;
-                    self.log = None;
-                    return Err(e);
-                }
-                if let Some(m) = self.log.as_mut() {
-                    if let Err(e) = log(m) {
-                        let e = stopped(&format!("{e:#}"), mcap_log::FILE);
-                        self.writer = None;
-                        self.log = None;
-                        return Err(e);
+    /// Starts the writing thread (none without an output folder), which writes and finishes with `ops`.
+    fn start<Rec: Send + 'static>(self, ops: Ops<Rec, T, M>) -> Result<Sampled<Rec>>
+    where
+        T: Send + 'static,
+        M: Send + 'static,
+    {
+        let (every, steps) = (self.every, self.steps);
+        let Some(mut writer) = self.writer else {
+            return Ok(Sampled { every, steps, batch: Vec::new(), worker: None });
+        };
+        let mut log = self.log;
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Batch<Rec>>(IN_FLIGHT);
+        let failed = move |e: &dyn std::fmt::Display, file: &str, tick: u64, t: f64| {
+            anyhow::anyhow!("writing {file}: {e}; the write of tick {tick} of {steps} (t = {t} s) failed")
+        };
+        let thread = std::thread::Builder::new()
+            .name("trace".into())
+            .spawn(move || -> Result<()> {
+                for batch in rx {
+                    for (tick, t, r) in &batch {
+                        (ops.write)(&mut writer, r).map_err(|e| failed(&e, "trace.csv", *tick, *t))?;
+                        if let Some(m) = log.as_mut() {
+                            (ops.log)(m, r).map_err(|e| failed(&format!("{e:#}"), mcap_log::FILE, *tick, *t))?;
+                        }
                     }
                 }
-            }
+                (ops.flush)(writer).context("writing trace.csv")?;
+                if let Some(m) = log {
+                    (ops.close)(m).context("writing trace.mcap")?;
+                }
+                Ok(())
+            })
+            .context("cannot start the thread that writes trace.csv")?;
+        Ok(Sampled { every, steps, batch: Vec::with_capacity(BATCH), worker: Some((tx, thread)) })
+    }
+}
+
+impl<Rec: Send + 'static> Sampled<Rec> {
+    /// Keeps `r`, the record of `tick` (at time `t`), when it is one to write. An error if the
+    /// writing thread has stopped on a write error (nothing more is written then).
+    fn offer(&mut self, tick: u64, t: f64, r: &Rec) -> Result<()>
+    where
+        Rec: Clone,
+    {
+        if self.worker.is_none() || !(tick % self.every == 0 || tick + 1 == self.steps) {
+            return Ok(());
         }
-        Ok(())
+        self.batch.push((tick, t, r.clone()));
+        if self.batch.len() < BATCH {
+            return Ok(());
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        let sent = self.worker.as_ref().is_some_and(|(tx, _)| tx.send(batch).is_ok());
+        if sent {
+            return Ok(());
+        }
+        // The thread ended early: only a write error ends it.
+        let e = self.join().err().unwrap_or_else(|| anyhow::anyhow!("the thread writing trace.csv ended early"));
+        Err(e.context(format!("the run stopped at tick {tick} of {}", self.steps)))
     }
 
-    /// Flushes the writer with `flush` and completes the MCAP log with `close`.
-    fn finish(self, flush: impl FnOnce(T) -> std::io::Result<()>, close: impl FnOnce(M) -> Result<()>) -> Result<()> {
-        if let Some(w) = self.writer {
-            flush(w).context("writing trace.csv")?;
+    /// Writes what is left and finishes the files.
+    fn finish(mut self) -> Result<()> {
+        if let Some((tx, _)) = self.worker.as_ref() {
+            let batch = std::mem::take(&mut self.batch);
+            // A send fails only when the thread has stopped on an error, which `join` returns.
+            let _ = tx.send(batch);
         }
-        if let Some(m) = self.log {
-            close(m).context("writing trace.mcap")?;
+        self.join()
+    }
+
+    /// Closes the channel and waits for the thread: its result.
+    fn join(&mut self) -> Result<()> {
+        match self.worker.take() {
+            Some((tx, thread)) => {
+                drop(tx);
+                thread.join().map_err(|_| anyhow::anyhow!("the thread writing trace.csv panicked"))?
+            }
+            None => Ok(()),
         }
-        Ok(())
+    }
+}
+
+impl<Rec: Send + 'static> Drop for Sampled<Rec> {
+    /// A run that ends on another error still waits for its files to be closed before the output
+    /// folder is cleaned up.
+    fn drop(&mut self) {
+        let _ = self.join();
     }
 }
 
@@ -237,8 +312,14 @@ fn run_mobile(
     let mut metrics = metrics::Metrics::new(sc);
     let header = metrics::TRACE_COLUMNS.map(String::from);
     let kind = (columns::TraceKind::Mobile, &header[..]);
-    let mut trace = Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(metrics::TraceWriter::new(f)?))?
-        .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::MobileMcap::create(d, f, sc))?;
+    let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(metrics::TraceWriter::new(f)?))?
+        .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::MobileMcap::create(d, f, sc))?
+        .start(Ops {
+            write: |w, r| w.write(r),
+            log: |m, r| m.write(r),
+            flush: |w| w.finish(),
+            close: |m| m.finish(),
+        })?;
     let mut plot = plot::PlotData::new(steps, 4000, sc.follower.force_desired_n as f64)
         .with_reference(metrics::TrackingReference::of(sc));
     let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));
@@ -247,7 +328,7 @@ fn run_mobile(
     let mut shown = false;
     while let Some(r) = sim.step()? {
         metrics.add(r);
-        trace.offer(r.tick, r.t, |w| w.write(r), |m| m.write(r))?;
+        trace.offer(r.tick, r.t, r)?;
         if let Some(a) = frames.as_mut() {
             a.offer(r.tick, || animation::mobile_frame(r, sc.follower.force_desired_n as f64));
         }
@@ -267,7 +348,7 @@ fn run_mobile(
         metrics.finish(last);
     }
     bar.finish_and_clear();
-    trace.finish(|w| w.finish(), |m| m.finish())?;
+    trace.finish()?;
     let claims = claims::all(sc, &metrics);
     let mut summary = metrics::Summary::new(sc, opts.link.name(), wall_s, metrics);
     summary.fault_counts = sim.fault_counts();
@@ -338,21 +419,26 @@ pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result
         let steps = sc.steps();
         let header = pair::TRACE_COLUMNS.map(String::from);
         let kind = (columns::TraceKind::Manip1d, &header[..]);
-        let mut trace = Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(pair::ManipTrace::new(f)?))?
-            .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?;
+        let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(pair::ManipTrace::new(f)?))?
+            .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?
+            .start(Ops {
+                write: |w, r| w.write(r),
+                log: |m, r: &pair::ManipRecord| m.row_with(mcap_log::nanos(r.t), |out| pair::trace_cells(r, out)),
+                flush: |w| w.finish(),
+                close: |m| m.finish(),
+            })?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
         let metrics = pair::run_checked(sc, opts.link, &opts.qemu, |r| {
-            let log = |m: &mut mcap_log::McapLog| m.row_with(mcap_log::nanos(r.t), |out| pair::trace_cells(r, out));
-            trace.offer(r.tick, r.t, |w| w.write(r), log)?;
+            trace.offer(r.tick, r.t, r)?;
             if r.tick % plot_every == 0 {
                 points.push(plot::ManipPoint::from(r));
             }
             Ok(())
         })?;
         let wall_s = start.elapsed().as_secs_f64();
-        trace.finish(|w| w.finish(), |m| m.finish())?;
+        trace.finish()?;
         let claims = crate::manip_1d::claims::manip(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(crate::output::claim::failures(&claims));
@@ -384,15 +470,19 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
         let steps = sc.steps();
         let header = team::trace_columns(sc.followers.len());
         let kind = (columns::TraceKind::Team, &header[..]);
-        let mut trace =
-            Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(team::TeamTrace::new(f, sc)?))?
-                .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?;
+        let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(team::TeamTrace::new(f, sc)?))?
+            .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?
+            .start(Ops {
+                write: |w, r| w.write(r),
+                log: |m, r: &team::TeamRecord| m.row_with(mcap_log::nanos(r.t), |out| team::trace_cells(r, out)),
+                flush: |w| w.finish(),
+                close: |m| m.finish(),
+            })?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
         let metrics = team::run_checked(sc, opts.link, &opts.qemu, |r| {
-            let log = |m: &mut mcap_log::McapLog| m.row_with(mcap_log::nanos(r.t), |out| team::trace_cells(r, out));
-            trace.offer(r.tick, r.t, |w| w.write(r), log)?;
+            trace.offer(r.tick, r.t, r)?;
             if r.tick % plot_every == 0 {
                 points.push(plot::ManipPoint {
                     t: r.t,
@@ -406,7 +496,7 @@ pub fn run_team_scenario(sc: &team::TeamScenario, opts: &RunOptions) -> Result<T
             Ok(())
         })?;
         let wall_s = start.elapsed().as_secs_f64();
-        trace.finish(|w| w.finish(), |m| m.finish())?;
+        trace.finish()?;
         let claims = team::judge(sc, &metrics);
         let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
@@ -548,15 +638,21 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let header = arms::trace_columns::<R>();
         let k = if R == 3 { columns::TraceKind::ArmsPlanar } else { columns::TraceKind::ArmsSpatial };
         let mut trace =
-            Sampled::create(dir, files, opts.trace_every, steps, (k, &header), |f| Ok(arms::ArmTrace::new::<R>(f)?))?
-                .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::ArmMcap::create(d, f, sc))?;
+            Setup::create(dir, files, opts.trace_every, steps, (k, &header), |f| Ok(arms::ArmTrace::new::<R>(f)?))?
+                .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::ArmMcap::create(d, f, sc))?
+                .start(Ops {
+                    write: |w, r| w.write(r),
+                    log: |m, r| m.write(r),
+                    flush: |w| w.finish(),
+                    close: |m| m.finish(),
+                })?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));
         let bar = progress_bar(steps, &sc.name, opts.progress);
         let start = Instant::now();
         let metrics = arms::run_observed(sc, opts.link, &opts.qemu, |r, state| {
-            trace.offer(r.tick, r.t, |w| w.write(r), |m| m.write(r))?;
+            trace.offer(r.tick, r.t, r)?;
             if let Some(a) = frames.as_mut() {
                 a.offer(r.tick, || arm_frame(sc, r, state));
             }
@@ -570,7 +666,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         })?;
         bar.finish_and_clear();
         let wall_s = start.elapsed().as_secs_f64();
-        trace.finish(|w| w.finish(), |m| m.finish())?;
+        trace.finish()?;
         let claims = arms::judge(sc, &metrics);
         let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
@@ -605,15 +701,20 @@ pub fn run_team_arm_scenario(sc: &arms::TeamArmScenario, opts: &RunOptions) -> R
         let steps = sc.steps();
         let header = arms::team_trace_columns();
         let kind = (columns::TraceKind::ArmsTeam, &header[..]);
-        let mut trace =
-            Sampled::create(dir, files, opts.trace_every, steps, kind, |f| Ok(arms::TeamArmTrace::new(f)?))?
-                .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?;
+        let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(arms::TeamArmTrace::new(f)?))?
+            .with_mcap(opts.mcap, dir, files, |d, f| mcap_log::McapLog::create(d, f, kind.0, kind.1))?
+            .start(Ops {
+                write: |w, r| w.write(r),
+                log: |m, r: &arms::TeamArmRecord| {
+                    m.row_with(mcap_log::nanos(r.t), |out| arms::team_trace_cells(r, out))
+                },
+                flush: |w| w.finish(),
+                close: |m| m.finish(),
+            })?;
         let bar = progress_bar(steps, &sc.name, opts.progress);
         let start = Instant::now();
         let metrics = arms::run_team_arms(sc, opts.link, |r, _| {
-            let log =
-                |m: &mut mcap_log::McapLog| m.row_with(mcap_log::nanos(r.t), |out| arms::team_trace_cells(r, out));
-            trace.offer(r.tick, r.t, |w| w.write(r), log)?;
+            trace.offer(r.tick, r.t, r)?;
             if r.tick % 256 == 0 {
                 bar.set_position(r.tick);
             }
@@ -621,7 +722,7 @@ pub fn run_team_arm_scenario(sc: &arms::TeamArmScenario, opts: &RunOptions) -> R
         })?;
         bar.finish_and_clear();
         let wall_s = start.elapsed().as_secs_f64();
-        trace.finish(|w| w.finish(), |m| m.finish())?;
+        trace.finish()?;
         let claims = arms::judge_team(sc, &metrics);
         let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);
         let stop = (metrics.diverged_at_s, metrics.tail_samples, steps);
