@@ -27,7 +27,7 @@ impl Scalar for f32 {
 
 impl Scalar for f64 {
     fn sin_cos_joint(self) -> (f64, f64) {
-        (libm::sin(self), libm::cos(self))
+        libm::sincos(self)
     }
 }
 
@@ -707,6 +707,53 @@ impl<T: Scalar, const N: usize> Ldlt<T, N> {
             }
         }
         x
+    }
+
+    /// Y = L⁻¹ B, the first half of [`Self::solve`]: with it, BᵀM⁻¹B = Yᵀ D⁻¹ Y
+    /// ([`Self::gram`]) and M⁻¹B = [`Self::finish`]`(Y)`, one forward substitution for both.
+    pub fn forward<const C: usize>(&self, b: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
+        let mut x = *b;
+        for c in 0..C {
+            for i in 1..N {
+                let mut s = x[(i, c)];
+                for k in 0..i {
+                    s -= self.l[(i, k)] * x[(k, c)];
+                }
+                x[(i, c)] = s;
+            }
+        }
+        x
+    }
+
+    /// M⁻¹B from Y = L⁻¹B ([`Self::forward`]): Lᵀ X = D⁻¹ Y.
+    pub fn finish<const C: usize>(&self, y: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
+        let mut x = *y;
+        for c in 0..C {
+            for i in (0..N).rev() {
+                let mut s = x[(i, c)] * self.inv_d[i];
+                for k in i + 1..N {
+                    s -= self.l[(k, i)] * x[(k, c)];
+                }
+                x[(i, c)] = s;
+            }
+        }
+        x
+    }
+
+    /// Bᵀ M⁻¹ B = Yᵀ D⁻¹ Y from Y = L⁻¹B ([`Self::forward`]), symmetric by construction.
+    pub fn gram<const C: usize>(&self, y: &SMatrix<T, N, C>) -> SMatrix<T, C, C> {
+        let mut g = SMatrix::<T, C, C>::zeros();
+        for a in 0..C {
+            for b in a..C {
+                let mut s = T::zero();
+                for k in 0..N {
+                    s += y[(k, a)] * y[(k, b)] * self.inv_d[k];
+                }
+                g[(a, b)] = s;
+                g[(b, a)] = s;
+            }
+        }
+        g
     }
 
     /// M⁻¹, symmetric.

@@ -83,23 +83,29 @@ pub struct ChainState<const N: usize, const K: usize = 2> {
     pub w: Vector3<f64>,
 }
 
-/// One robot's part of a [`Factored`] state.
+/// One robot's part of a [`Factored`] state, in the object-frame form of its grasp row: with
+/// P_i = J_oi⁻¹ (J_oi with the lever reversed), Ĵ_i = P_i J_i and F̂_i = J_oiᵀ F_i the grasp rows
+/// read Ĵ_i q̈_i − ẍ_o = P_i c_i, and J_iᵀF_i = Ĵ_iᵀF̂_i ([`ClosedChain::factor`]).
 #[derive(Clone, Debug)]
 struct FactoredRobot<const R: usize, const N: usize> {
     chol: Ldlt<f64, N>,
+    /// M_i⁻¹ Ĵ_iᵀ.
     minv_jt: SMatrix<f64, N, R>,
-    /// J_i M_i⁻¹ J_iᵀ.
+    /// A_i = Ĵ_i M_i⁻¹ Ĵ_iᵀ.
     own: SMatrix<f64, R, R>,
     h: SVector<f64, N>,
+    /// Ĵ_i.
     ji: SMatrix<f64, R, N>,
-    joi: SMatrix<f64, R, R>,
-    /// c_i + J_oi M_o⁻¹ b_o: the grasp row's right-hand side before the torques.
+    /// P_iᵀ, which turns F̂_i back into the wrench F_i.
+    pt: SMatrix<f64, R, R>,
+    /// P_i c_i + M_o⁻¹ b_o: the grasp row's right-hand side before the torques.
     r_free: SVector<f64, R>,
-    /// K ≠ 2 only: the Cholesky factor of J_i M_i⁻¹ J_iᵀ and (J_i M_i⁻¹ J_iᵀ)⁻¹ J_oi.
+    /// K ≠ 2 only: the Cholesky factor of A_i, and A_i⁻¹.
     own_chol: Option<(nalgebra::Cholesky<f64, nalgebra::Const<R>>, SMatrix<f64, R, R>)>,
 }
 
-/// How the grasp system S F = r is solved: the pair's Schur complement, or Woodbury for K ≠ 2.
+/// How the grasp system S F̂ = r̂ is solved (S_ij = δ_ij A_i + M_o⁻¹): the pair's Schur
+/// complement, or Woodbury for K ≠ 2.
 #[derive(Clone, Debug)]
 enum Coupling<const R: usize> {
     Pair {
@@ -108,7 +114,7 @@ enum Coupling<const R: usize> {
         s12: SMatrix<f64, R, R>,
         schur: Ldlt<f64, R>,
     },
-    /// The capacitance matrix M_o + Σ_i J_oiᵀ (J_i M_i⁻¹ J_iᵀ)⁻¹ J_oi, factorised.
+    /// The capacitance matrix M_o + Σ_i A_i⁻¹, factorised.
     Team {
         cap: nalgebra::Cholesky<f64, nalgebra::Const<R>>,
     },
@@ -136,7 +142,7 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
             own: SMatrix::zeros(),
             h: SVector::zeros(),
             ji: SMatrix::zeros(),
-            joi: SMatrix::zeros(),
+            pt: SMatrix::zeros(),
             r_free: SVector::zeros(),
             own_chol: None,
         };
@@ -161,7 +167,7 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
         let rb = &self.robots;
         let minv_b: [SVector<f64, N>; K] = std::array::from_fn(|i| rb[i].chol.solve(&(tau[i] - rb[i].h)));
         let r: [SVector<f64, R>; K] = std::array::from_fn(|i| rb[i].r_free - rb[i].ji * minv_b[i]);
-        let wrench: [SVector<f64, R>; K] = match &self.coupling {
+        let f_hat: [SVector<f64, R>; K] = match &self.coupling {
             Coupling::Pair { s11, s11_inv_s12, s12, schur } => {
                 let (r1, r2) = (r[0], r[K - 1]);
                 let s11_inv_r1 = s11.solve(&r1);
@@ -169,25 +175,24 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
                 let f1 = s11_inv_r1 - s11_inv_s12 * f2;
                 std::array::from_fn(|i| if i == 0 { f1 } else { f2 })
             }
-            // S⁻¹r = D⁻¹r − D⁻¹B C⁻¹ Bᵀ D⁻¹ r, C = M_o + Bᵀ D⁻¹ B, B = [J_o1; …; J_oK] (Woodbury).
+            // S⁻¹r = D⁻¹r − D⁻¹U C⁻¹ Uᵀ D⁻¹ r, D = diag(A_i), U = [1; …; 1], C = M_o + Σ A_i⁻¹
+            // (Woodbury).
             Coupling::Team { cap } => {
                 let mut y: [SVector<f64, R>; K] = [SVector::zeros(); K];
-                let mut bt_y = SVector::<f64, R>::zeros();
+                let mut sum_y = SVector::<f64, R>::zeros();
                 for ((yi, ri), rob) in y.iter_mut().zip(&r).zip(rb) {
                     let (chol, _) = rob.own_chol.as_ref()?;
                     *yi = chol.solve(ri);
-                    bt_y += rob.joi.transpose() * *yi;
+                    sum_y += *yi;
                 }
-                let z = cap.solve(&bt_y);
+                let z = cap.solve(&sum_y);
                 std::array::from_fn(|i| y[i] - rb[i].own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1) * z)
             }
         };
-        let qdd = std::array::from_fn(|i| minv_b[i] + rb[i].minv_jt * wrench[i]);
-        let mut pushed = SVector::<f64, R>::zeros();
-        for (rob, w) in rb.iter().zip(&wrench) {
-            pushed += rob.joi.transpose() * w;
-        }
+        let qdd = std::array::from_fn(|i| minv_b[i] + rb[i].minv_jt * f_hat[i]);
+        let pushed = f_hat.iter().fold(SVector::<f64, R>::zeros(), |acc, f| acc + f);
         let xdd = self.xo_free - self.mo_inv * pushed;
+        let wrench = std::array::from_fn(|i| rb[i].pt * f_hat[i]);
         Some(Solved { qdd, xdd, wrench })
     }
 }
@@ -360,8 +365,10 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     /// everything but the torques. `None` with [`KktSolver::Dense`], or where an LDLᵀ fails (a
     /// singular arm; `solve` then takes the dense LU).
     ///
-    /// With q̈_i = M_i⁻¹(τ_i − h_i + J_iᵀF_i) and ẍ_o = M_o⁻¹(b_o − Σ J_oiᵀF_i), the grasp rows become
-    /// S F = r, S_ij = δ_ij J_i M_i⁻¹ J_iᵀ + J_oi M_o⁻¹ J_ojᵀ, r_i = c_i − J_i M_i⁻¹(τ_i − h_i) + J_oi M_o⁻¹ b_o.
+    /// In the object-frame form (P_i = J_oi⁻¹, Ĵ_i = P_i J_i, F̂_i = J_oiᵀF_i, see [`FactoredRobot`]),
+    /// q̈_i = M_i⁻¹(τ_i − h_i + Ĵ_iᵀF̂_i) and ẍ_o = M_o⁻¹(b_o − Σ F̂_i), so the grasp rows become
+    /// S F̂ = r̂ with S_ij = δ_ij Ĵ_i M_i⁻¹ Ĵ_iᵀ + M_o⁻¹ (the object couples every pair through M_o⁻¹
+    /// alone) and r̂_i = P_i c_i + M_o⁻¹ b_o − Ĵ_i M_i⁻¹(τ_i − h_i); then F_i = P_iᵀ F̂_i.
     pub fn factor(&self, s: &ChainState<N, K>) -> Option<Box<Factored<R, N, K>>> {
         let mut f = Factored::zeroed();
         self.factor_into(s, &mut f).then_some(f)
@@ -374,48 +381,56 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
             return false;
         }
         let (mo, bo) = self.object_terms(s);
-        let Some(mo_ldlt) = Ldlt::new(&mo) else { return false };
-        f.mo_inv = mo_ldlt.inverse();
+        f.mo_inv = if R == 6 {
+            // M_o is block-diagonal, m 1 and R diag(I) Rᵀ: its inverse in closed form.
+            let inv_i = Matrix3::from_diagonal(&self.object_inertia_kgm2.map(|v| 1.0 / v));
+            block_diagonal_rows(&(Matrix3::identity() / self.object_mass_kg), &(s.rot * inv_i * s.rot.transpose()))
+        } else {
+            let Some(mo_ldlt) = Ldlt::new(&mo) else { return false };
+            mo_ldlt.inverse()
+        };
         f.xo_free = f.mo_inv * bo;
         let twist_o = self.object_twist(s);
         let Factored { robots, work, xo_free, .. } = f;
         for (i, rob) in robots.iter_mut().enumerate() {
             self.robots[i].chain.update_dynamics(&s.q[i], &s.qd[i], work);
-            let (ji, joi, c) = self.grasp_row(i, s, work, &twist_o);
+            let (ji, _, c) = self.grasp_row(i, s, work, &twist_o);
             if !rob.chol.factor(&work.mass) {
                 return false;
             }
-            rob.minv_jt = rob.chol.solve(&ji.transpose());
-            rob.own = ji * rob.minv_jt;
+            // P_i = J_oi⁻¹ is J_oi with the lever reversed.
+            let p = object_jacobian::<R>(&-self.lever(i, s));
+            let j_hat = p * ji;
+            // Y = L⁻¹Ĵᵀ gives both A_i = Yᵀ D⁻¹ Y and M⁻¹Ĵᵀ = L⁻ᵀ D⁻¹ Y.
+            let y = rob.chol.forward(&j_hat.transpose());
+            rob.own = rob.chol.gram(&y);
+            rob.minv_jt = rob.chol.finish(&y);
             rob.h = work.h;
-            rob.ji = ji;
-            rob.joi = joi;
-            rob.r_free = c + joi * *xo_free;
+            rob.ji = j_hat;
+            rob.pt = p.transpose();
+            rob.r_free = p * c + *xo_free;
             if K != 2 {
                 let Some(ch) = rob.own.cholesky() else { return false };
-                let d_inv_joi = ch.solve(&joi);
-                rob.own_chol = Some((ch, d_inv_joi));
+                let inv = ch.inverse();
+                rob.own_chol = Some((ch, inv));
             }
         }
         let rb = &f.robots;
         if K == 2 {
             let (r0, r1) = (&rb[0], &rb[K - 1]);
-            // J_oa M_o⁻¹ once per robot, then each pair's J_oa M_o⁻¹ J_obᵀ.
-            let (g0, g1) = (r0.joi * f.mo_inv, r1.joi * f.mo_inv);
-            let s11 = r0.own + g0 * r0.joi.transpose();
-            let s12 = g0 * r1.joi.transpose();
-            let s22 = r1.own + g1 * r1.joi.transpose();
-            // S is symmetric positive definite (M_i and M_o are, and the grasp Jacobians have full row
-            // rank away from singular arms): F_1 through S11's LDLᵀ, F_2 from the Schur complement.
-            let Some(s11) = Ldlt::new(&s11) else { return false };
+            // S11 = A_1 + M_o⁻¹, S12 = M_o⁻¹, S22 = A_2 + M_o⁻¹: symmetric positive definite (M_i and
+            // M_o are, and the grasp Jacobians have full row rank away from singular arms). F̂_1
+            // through S11's LDLᵀ, F̂_2 from the Schur complement.
+            let s12 = f.mo_inv;
+            let Some(s11) = Ldlt::new(&(r0.own + s12)) else { return false };
             let s11_inv_s12 = s11.solve(&s12);
-            let Some(schur) = Ldlt::new(&(s22 - s12.transpose() * s11_inv_s12)) else { return false };
+            let Some(schur) = Ldlt::new(&(r1.own + s12 - s12 * s11_inv_s12)) else { return false };
             f.coupling = Coupling::Pair { s11, s11_inv_s12, s12, schur };
         } else {
-            // C = M_o + Σ_i J_oiᵀ (J_i M_i⁻¹ J_iᵀ)⁻¹ J_oi: symmetric positive definite.
+            // C = M_o + Σ_i A_i⁻¹: symmetric positive definite.
             let mut cap = mo;
             for r in rb {
-                cap += r.joi.transpose() * r.own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1);
+                cap += r.own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1);
             }
             let Some(cap) = cap.cholesky() else { return false };
             f.coupling = Coupling::Team { cap };
