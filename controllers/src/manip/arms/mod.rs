@@ -226,8 +226,9 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         // F_int = F_set − J_oi (GGᵀ)⁻¹ (J_oiᵀ F_set − J_ojᵀ F_set), GGᵀ = J_oiᵀJ_oi + J_ojᵀJ_oj.
         let rot_r = block_diagonal_rows::<f32, R>(&o.rotation, &o.rotation);
         let f_set = rot_r * imp.internal_wrench;
-        let ggt_inv = (j_oi.transpose() * j_oi + j_oj.transpose() * j_oj).try_inverse()?;
-        let f_int = f_set - j_oi * (ggt_inv * (j_oi.transpose() * f_set - j_oj.transpose() * f_set));
+        // GGᵀ is symmetric positive definite (each J_o is invertible): solved by LDLᵀ, not inverted.
+        let ggt = Ldlt::new(&(j_oi.transpose() * j_oi + j_oj.transpose() * j_oj))?;
+        let f_int = f_set - j_oi * ggt.solve(&(j_oi.transpose() * f_set - j_oj.transpose() * f_set));
         // A team's set points are internal by construction (docs/n-followers.md (T.1)): used as given.
         let f_int = if imp.team.is_some() { f_set } else { f_int };
         // F_d = F_int − J_oi⁻ᵀ c_i (C_o ṗ_o + G_o + M_o p̈_cmd), thesis (3.12).
@@ -242,8 +243,8 @@ impl<const R: usize, const N: usize> Arm<R, N> {
         });
         let f_d = f_int - j_oi_inv.transpose() * load;
         // V = p̈_cmd + M_t⁻¹ J_oiᵀ (F − F_d), thesis (3.11), with M_t = ratio·M_o.
-        let m_o_inv = m_o.try_inverse()?;
-        let v = a_cmd + m_o_inv * (j_oi.transpose() * (s.wrench - f_d)) / imp.target_inertia_ratio;
+        // M_o is symmetric positive definite: solved by LDLᵀ, not inverted.
+        let v = a_cmd + Ldlt::new(&m_o)?.solve(&(j_oi.transpose() * (s.wrench - f_d))) / imp.target_inertia_ratio;
         // The end effector's acceleration for object acceleration V: J_oi V + J̇_oi ṗ_o (3.4).
         let lever_dot_dot = o.omega.cross(&o.omega.cross(&lever));
         let a_ee = j_oi * v + select::<f32, R>(&stack(&lever_dot_dot, &Vector3::zeros()));
