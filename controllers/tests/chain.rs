@@ -262,3 +262,23 @@ fn fixed_size_ldlt_matches_nalgebra_cholesky() {
     bad[(2, 2)] = f64::NAN;
     assert!(Ldlt::new(&bad).is_none());
 }
+
+/// The solve in halves: `finish(forward(B))` is `solve(B)` bit for bit, and `gram(forward(B))` is
+/// Bᵀ M⁻¹ B, symmetric.
+#[test]
+fn ldlt_halves_give_the_solve_and_the_gram_matrix() {
+    use tacit_controllers::manip::chain::Ldlt;
+    let c = robot(9.81);
+    for k in 0..20 {
+        let (q, qd, qdd) = sample(k);
+        let m = c.mass_matrix(&q);
+        let b = nalgebra::SMatrix::<f64, N, 3>::from_columns(&[qd, qdd, qd.component_mul(&qdd)]);
+        let f = Ldlt::new(&m).expect("positive definite");
+        let y = f.forward(&b);
+        assert_eq!(f.finish(&y), f.solve(&b));
+        let gram = f.gram(&y);
+        let want = b.transpose() * m.cholesky().unwrap().solve(&b);
+        assert!((gram - want).abs().max() < 1e-9 * want.abs().max(), "{gram} vs {want}");
+        assert_eq!(gram, gram.transpose());
+    }
+}
