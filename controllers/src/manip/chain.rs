@@ -687,26 +687,10 @@ impl<T: Scalar, const N: usize> Ldlt<T, N> {
         true
     }
 
-    /// M⁻¹ B for B with C columns: L y = b, z = D⁻¹ y, Lᵀ x = z.
+    /// M⁻¹ B for B with C columns: L y = b ([`Self::forward`]), z = D⁻¹ y, Lᵀ x = z
+    /// ([`Self::finish`]).
     pub fn solve<const C: usize>(&self, b: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
-        let mut x = *b;
-        for c in 0..C {
-            for i in 1..N {
-                let mut s = x[(i, c)];
-                for k in 0..i {
-                    s -= self.l[(i, k)] * x[(k, c)];
-                }
-                x[(i, c)] = s;
-            }
-            for i in (0..N).rev() {
-                let mut s = x[(i, c)] * self.inv_d[i];
-                for k in i + 1..N {
-                    s -= self.l[(k, i)] * x[(k, c)];
-                }
-                x[(i, c)] = s;
-            }
-        }
-        x
+        self.finish(&self.forward(b))
     }
 
     /// Y = L⁻¹ B, the first half of [`Self::solve`]: with it, BᵀM⁻¹B = Yᵀ D⁻¹ Y

@@ -70,6 +70,16 @@ struct RobotTerms<const R: usize, const N: usize> {
     c: SVector<f64, R>,
 }
 
+/// One robot's grasp row at an instant ([`ClosedChain::grasp_row`]).
+struct GraspRow<const R: usize, const N: usize> {
+    ji: SMatrix<f64, R, N>,
+    /// l_i in world axes.
+    lever: Vector3<f64>,
+    joi: SMatrix<f64, R, R>,
+    /// −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e.
+    c: SVector<f64, R>,
+}
+
 /// Joint and object state. Object velocities outside the task rows stay zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChainState<const N: usize, const K: usize = 2> {
@@ -159,9 +169,7 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
             work: Dynamics::zeroed(),
         })
     }
-}
 
-impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
     /// The accelerations and wrenches under joint torques `tau`.
     pub fn solve(&self, tau: &[SVector<f64, N>; K]) -> Option<Solved<R, N, K>> {
         let rb = &self.robots;
@@ -324,15 +332,15 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         (mo, -bias_o)
     }
 
-    /// Robot i's grasp row from its dynamics pass `d` at `s`: J_i (task rows), J_oi, and the row's
-    /// right-hand side c_i = −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e.
+    /// Robot i's grasp row from its dynamics pass `d` at `s`: J_i (task rows), the lever l_i (world
+    /// axes), J_oi, and the row's right-hand side c_i = −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e.
     fn grasp_row(
         &self,
         i: usize,
         s: &ChainState<N, K>,
         d: &Dynamics<f64, N>,
         twist_o: &SVector<f64, R>,
-    ) -> (SMatrix<f64, R, N>, SMatrix<f64, R, R>, SVector<f64, R>) {
+    ) -> GraspRow<R, N> {
         let alpha = self.baumgarte_per_s;
         let ji = task_jacobian::<R, N>(&d.jacobian);
         let l = self.lever(i, s);
@@ -343,7 +351,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         let ee = &d.kin.frames[N - 1];
         let e = self.grasp_error_at(&ee.pos, &ee.rot, s, i);
         let e_dot = ji * s.qd[i] - joi * twist_o;
-        (ji, joi, -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha))
+        GraspRow { ji, lever: l, joi, c: -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha) }
     }
 
     /// The object's terms ([`Self::object_terms`]) and each robot's terms (3.5) with its grasp row,
@@ -355,7 +363,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
             // One pass over the chain: its frames, J, M (composite rigid bodies), and from one
             // Newton–Euler pass h = C q̇ + G and, with q̈ = 0, the bias J̇ q̇.
             let d = self.robots[i].chain.dynamics(&s.q[i], &s.qd[i]);
-            let (ji, joi, c) = self.grasp_row(i, s, &d, &twist_o);
+            let GraspRow { ji, joi, c, .. } = self.grasp_row(i, s, &d, &twist_o);
             RobotTerms { m: d.mass, h: d.h, ji, joi, c }
         };
         (mo, bo, std::array::from_fn(robot))
@@ -394,12 +402,12 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         let Factored { robots, work, xo_free, .. } = f;
         for (i, rob) in robots.iter_mut().enumerate() {
             self.robots[i].chain.update_dynamics(&s.q[i], &s.qd[i], work);
-            let (ji, _, c) = self.grasp_row(i, s, work, &twist_o);
+            let GraspRow { ji, lever, c, .. } = self.grasp_row(i, s, work, &twist_o);
             if !rob.chol.factor(&work.mass) {
                 return false;
             }
             // P_i = J_oi⁻¹ is J_oi with the lever reversed.
-            let p = object_jacobian::<R>(&-self.lever(i, s));
+            let p = object_jacobian::<R>(&-lever);
             let j_hat = p * ji;
             // Y = L⁻¹Ĵᵀ gives both A_i = Yᵀ D⁻¹ Y and M⁻¹Ĵᵀ = L⁻ᵀ D⁻¹ Y.
             let y = rob.chol.forward(&j_hat.transpose());
