@@ -687,10 +687,28 @@ impl<T: Scalar, const N: usize> Ldlt<T, N> {
         true
     }
 
-    /// M⁻¹ B for B with C columns: L y = b ([`Self::forward`]), z = D⁻¹ y, Lᵀ x = z
-    /// ([`Self::finish`]).
+    /// M⁻¹ B for B with C columns: L y = b, z = D⁻¹ y, Lᵀ x = z. (The same two passes as
+    /// [`Self::forward`] then [`Self::finish`], written out as one: on the Cortex-M4F that saves
+    /// about 250 instructions per B3 step and 0.8 KB of flash, measured by `cargo xtask budget`.)
     pub fn solve<const C: usize>(&self, b: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
-        self.finish(&self.forward(b))
+        let mut x = *b;
+        for c in 0..C {
+            for i in 1..N {
+                let mut s = x[(i, c)];
+                for k in 0..i {
+                    s -= self.l[(i, k)] * x[(k, c)];
+                }
+                x[(i, c)] = s;
+            }
+            for i in (0..N).rev() {
+                let mut s = x[(i, c)] * self.inv_d[i];
+                for k in i + 1..N {
+                    s -= self.l[(k, i)] * x[(k, c)];
+                }
+                x[(i, c)] = s;
+            }
+        }
+        x
     }
 
     /// Y = L⁻¹ B, the first half of [`Self::solve`]: with it, BᵀM⁻¹B = Yᵀ D⁻¹ Y
