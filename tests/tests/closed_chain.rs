@@ -3,7 +3,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 use tacit_controllers::manip::arms::task_rows;
-use tacit_sim::arms::closed_chain::{ChainState, ClosedChain};
+use tacit_sim::arms::closed_chain::{ChainState, ClosedChain, Integrator};
 use tacit_sim::arms::{ArmScenario, PlanarScenario, SpatialScenario};
 
 fn path(name: &str) -> std::path::PathBuf {
@@ -191,7 +191,7 @@ fn the_structured_and_dense_solves_agree() {
 
 /// The integration step of the shipped B2 and B3 files is fine enough: under the torques a
 /// closed-loop run commanded, replayed open loop from the same start for `ticks`, the plant at the
-/// file's RK4 substeps stays where it is at eight times as many, to far less than the run-to-run
+/// file's integrator and substeps stays where it is at eight times as many, to far less than the run-to-run
 /// spread the f32 controllers' rounding gives the closed loop (10⁻⁴ m, README "A plant three times
 /// faster"). Returns the worst object-position and joint differences.
 fn replay_against_fine<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, ticks: usize) -> (f64, f64) {
@@ -240,4 +240,35 @@ fn the_shipped_integration_steps_match_eight_times_finer_ones() {
         println!("{name}: shipped step against 8× finer, open-loop replay: |Δp_o| ≤ {dp:.1e} m, |Δq| ≤ {dq:.1e}");
         assert!(dp < 1e-7 && dq < 1e-7, "{name}: |Δp_o| {dp:.1e} m, |Δq| {dq:.1e}");
     }
+}
+
+/// `[plant] integrator` is read from the file (B3 ships Ralston's RK3, the rest RK4, the default),
+/// and a method the plant does not have is refused by name, with the ones it has.
+#[test]
+fn the_integrator_is_the_files_choice_and_an_unknown_one_is_refused() {
+    let text = std::fs::read_to_string(path("b3-spatial-transport")).unwrap();
+    assert_eq!(SpatialScenario::parse(&text, "b3").unwrap().plant.integrator, Integrator::Rk3);
+    let b2 = PlanarScenario::load(&path("b2-planar-transport")).unwrap();
+    assert_eq!(b2.plant.integrator, Integrator::Rk4, "B2 sets none: the default");
+    let bad = text.replace("integrator = \"rk3\"", "integrator = \"euler\"");
+    assert_ne!(bad, text);
+    let Err(e) = SpatialScenario::parse(&bad, "b3") else { panic!("euler was accepted") };
+    let e = e.to_string();
+    assert!(e.contains("euler") && e.contains("rk4") && e.contains("rk3"), "{e}");
+}
+
+/// RK3 is a method of lower order than RK4, not RK4 under another name: on B3's replay its error
+/// against 8× finer steps is larger than RK4's, and both stay within the bound the shipped test sets.
+#[test]
+fn rk3_and_rk4_on_b3s_replay() {
+    let mut b3 = SpatialScenario::load(&path("b3-spatial-transport")).unwrap();
+    let rk3 = replay_against_fine(&b3, 500);
+    b3.plant.integrator = Integrator::Rk4;
+    let rk4 = replay_against_fine(&b3, 500);
+    println!(
+        "B3 replay against 8× finer steps: RK3 |Δp_o| {:.1e} m, |Δq| {:.1e}; RK4 {:.1e} m, {:.1e}",
+        rk3.0, rk3.1, rk4.0, rk4.1
+    );
+    assert!(rk4.0 < rk3.0 && rk4.1 < rk3.1, "RK4 {rk4:?} against RK3 {rk3:?}");
+    assert!(rk3.0 < 1e-7 && rk3.1 < 1e-7, "RK3 {rk3:?}");
 }

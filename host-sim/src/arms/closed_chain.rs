@@ -43,6 +43,23 @@ pub struct ClosedChain<const R: usize, const N: usize, const K: usize = 2> {
     pub baumgarte_per_s: f64,
     /// How [`ClosedChain::solve`] solves the constrained dynamics.
     pub solver: KktSolver,
+    /// How [`ClosedChain::step`] integrates them.
+    pub integrator: Integrator,
+}
+
+/// The explicit Runge–Kutta methods of [`ClosedChain::step`]. Each stage solves the constrained
+/// dynamics once; the first stage is the solution at the step's start, which a run has at hand
+/// (the wrist reading of the sample before), so a step costs one factorisation fewer than its stages.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// The classical fourth-order method: four stages, three new factorisations a step.
+    #[default]
+    Rk4,
+    /// Ralston's third-order method (k₂ at h/2, k₃ at 3h/4 along k₂, weights 2/9, 3/9, 4/9): three
+    /// stages, two new factorisations a step, and the smallest error bound of the three-stage
+    /// third-order methods.
+    Rk3,
 }
 
 /// The two ways to solve the constrained dynamics; both solve the same equations.
@@ -78,6 +95,8 @@ struct GraspRow<const R: usize, const N: usize> {
     joi: SMatrix<f64, R, R>,
     /// −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e.
     c: SVector<f64, R>,
+    /// The grasp error e_i ([`ClosedChain::grasp_error`]).
+    e: SVector<f64, R>,
 }
 
 /// Joint and object state. Object velocities outside the task rows stay zero.
@@ -138,11 +157,19 @@ pub struct Factored<const R: usize, const N: usize, const K: usize = 2> {
     mo_inv: SMatrix<f64, R, R>,
     xo_free: SVector<f64, R>,
     coupling: Coupling<R>,
+    /// The largest grasp error |e_i| (any robot, any task row) at the state.
+    grasp_error: f64,
     /// The chain's dynamics pass, one robot at a time ([`ClosedChain::factor_into`]'s work space).
     work: Dynamics<f64, N>,
 }
 
 impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
+    /// The largest grasp error |e_i| at the factorised state, what [`ClosedChain::grasp_error`]
+    /// gives there (the same kinematics, computed once).
+    pub fn grasp_error(&self) -> f64 {
+        self.grasp_error
+    }
+
     /// All zeros: a work space for [`ClosedChain::factor_into`], which overwrites all of it. Boxed,
     /// so that the callers that keep one move a pointer, not the few kilobytes of the factorisation.
     pub fn zeroed() -> Box<Self> {
@@ -166,6 +193,7 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
                 s12: SMatrix::zeros(),
                 schur: Ldlt::zeroed(),
             },
+            grasp_error: 0.0,
             work: Dynamics::zeroed(),
         })
     }
@@ -351,7 +379,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         let ee = &d.kin.frames[N - 1];
         let e = self.grasp_error_at(&ee.pos, &ee.rot, s, i);
         let e_dot = ji * s.qd[i] - joi * twist_o;
-        GraspRow { ji, lever: l, joi, c: -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha) }
+        GraspRow { ji, lever: l, joi, c: -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha), e }
     }
 
     /// The object's terms ([`Self::object_terms`]) and each robot's terms (3.5) with its grasp row,
@@ -399,16 +427,18 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         };
         f.xo_free = f.mo_inv * bo;
         let twist_o = self.object_twist(s);
-        let Factored { robots, work, xo_free, .. } = f;
+        let Factored { robots, work, xo_free, grasp_error, .. } = f;
+        *grasp_error = 0.0;
         for (i, rob) in robots.iter_mut().enumerate() {
             self.robots[i].chain.update_dynamics(&s.q[i], &s.qd[i], work);
-            let GraspRow { ji, lever, c, .. } = self.grasp_row(i, s, work, &twist_o);
+            let GraspRow { ji, lever, c, e, .. } = self.grasp_row(i, s, work, &twist_o);
+            *grasp_error = grasp_error.max(e.abs().max());
             if !rob.chol.factor(&work.mass) {
                 return false;
             }
             // P_i = J_oi⁻¹ is J_oi with the lever reversed.
             let p = object_jacobian::<R>(&-lever);
-            let j_hat = p * ji;
+            let j_hat = to_object_rows(&p, &ji);
             // Y = L⁻¹Ĵᵀ gives both A_i = Yᵀ D⁻¹ Y and M⁻¹Ĵᵀ = L⁻ᵀ D⁻¹ Y.
             let y = rob.chol.forward(&j_hat.transpose());
             rob.own = rob.chol.gram(&y);
@@ -429,11 +459,24 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
             // S11 = A_1 + M_o⁻¹, S12 = M_o⁻¹, S22 = A_2 + M_o⁻¹: symmetric positive definite (M_i and
             // M_o are, and the grasp Jacobians have full row rank away from singular arms). F̂_1
             // through S11's LDLᵀ, F̂_2 from the Schur complement.
-            let s12 = f.mo_inv;
-            let Some(s11) = Ldlt::new(&(r0.own + s12)) else { return false };
-            let s11_inv_s12 = s11.solve(&s12);
-            let Some(schur) = Ldlt::new(&(r1.own + s12 - s12 * s11_inv_s12)) else { return false };
-            f.coupling = Coupling::Pair { s11, s11_inv_s12, s12, schur };
+            if !matches!(f.coupling, Coupling::Pair { .. }) {
+                f.coupling = Coupling::Pair {
+                    s11: Ldlt::zeroed(),
+                    s11_inv_s12: SMatrix::zeros(),
+                    s12: SMatrix::zeros(),
+                    schur: Ldlt::zeroed(),
+                };
+            }
+            // Factorised in place: the pair's blocks are rewritten, not built and moved.
+            let Coupling::Pair { s11, s11_inv_s12, s12, schur } = &mut f.coupling else { return false };
+            *s12 = f.mo_inv;
+            if !s11.factor(&(r0.own + *s12)) {
+                return false;
+            }
+            *s11_inv_s12 = s11.solve(s12);
+            if !schur.factor(&(r1.own + *s12 - *s12 * *s11_inv_s12)) {
+                return false;
+            }
         } else {
             // C = M_o + Σ_i A_i⁻¹: symmetric positive definite.
             let mut cap = mo;
@@ -505,7 +548,8 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         e
     }
 
-    /// One RK4 step of `h` seconds under constant joint torques. The orientation is carried as a
+    /// One step of `h` seconds under constant joint torques, with [`Self::integrator`]. The
+    /// orientation is carried as a
     /// rotation vector δ relative to the step's start, R = exp(δ) R₀ with δ̇ = ω (exact for a fixed
     /// rotation axis, second order otherwise).
     pub fn step(&self, s: &ChainState<N, K>, tau: &[SVector<f64, N>; K], h: f64) -> Option<ChainState<N, K>> {
@@ -567,11 +611,21 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
         // At the start δ = 0, so to_state(y0) is `s` exactly: k₁ is `start`'s.
         let k1 = rate(&y0, start);
         let k2 = deriv(&add(&y0, &k1, h / 2.0))?;
-        let k3 = deriv(&add(&y0, &k2, h / 2.0))?;
-        let k4 = deriv(&add(&y0, &k3, h))?;
         let mut out = y0;
-        for (k, w) in [(&k1, 1.0), (&k2, 2.0), (&k3, 2.0), (&k4, 1.0)] {
-            out = add(&out, k, h * w / 6.0);
+        match self.integrator {
+            Integrator::Rk4 => {
+                let k3 = deriv(&add(&y0, &k2, h / 2.0))?;
+                let k4 = deriv(&add(&y0, &k3, h))?;
+                for (k, w) in [(&k1, 1.0), (&k2, 2.0), (&k3, 2.0), (&k4, 1.0)] {
+                    out = add(&out, k, h * w / 6.0);
+                }
+            }
+            Integrator::Rk3 => {
+                let k3 = deriv(&add(&y0, &k2, h * 0.75))?;
+                for (k, w) in [(&k1, 2.0), (&k2, 3.0), (&k3, 4.0)] {
+                    out = add(&out, k, h * w / 9.0);
+                }
+            }
         }
         Some(to_state(&out))
     }
@@ -579,7 +633,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
 
 /// The plant over control periods under held commands: the factorisation at the last sample (which
 /// does not depend on the torques, so the period's first solve reuses it) and the work spaces of the
-/// RK4 stages, kept between periods.
+/// integrator's stages, kept between periods.
 pub struct Periods<const R: usize, const N: usize, const K: usize = 2> {
     /// The factorisation at the sample, when it was made (else the dense solve is taken).
     at_sample: Option<Box<Factored<R, N, K>>>,
@@ -594,6 +648,15 @@ impl<const R: usize, const N: usize, const K: usize> Periods<R, N, K> {
         Periods { at_sample: plant.factor(s), spare: Factored::zeroed(), stage: Factored::zeroed() }
     }
 
+    /// The largest grasp error |e_i| at the sample `s` (any robot, any task row): the sample's
+    /// factorisation has it, else it is computed.
+    pub fn grasp_error(&self, plant: &ClosedChain<R, N, K>, s: &ChainState<N, K>) -> f64 {
+        match &self.at_sample {
+            Some(f) => f.grasp_error(),
+            None => (0..K).map(|i| plant.grasp_error(s, i).abs().max()).fold(0.0, f64::max),
+        }
+    }
+
     /// The solution at the sample `s` under `tau`, from the sample's factorisation.
     pub fn at_sample(
         &self,
@@ -604,7 +667,7 @@ impl<const R: usize, const N: usize, const K: usize> Periods<R, N, K> {
         plant.solve_with(self.at_sample.as_deref(), s, tau)
     }
 
-    /// One period from the sample `s` under `tau` held, in `substeps` RK4 steps of `h`, from the
+    /// One period from the sample `s` under `tau` held, in `substeps` steps of `h`, from the
     /// solution at the sample `start` ([`Self::at_sample`]): the next sample's state and its
     /// solution under the same `tau` (what the wrists read there), whose factorisation the next
     /// period's [`Self::at_sample`] reuses. `None` where a solve has no finite solution.
@@ -633,6 +696,25 @@ impl<const R: usize, const N: usize, const K: usize> Periods<R, N, K> {
         }
         Some((next, read))
     }
+}
+
+/// P J for P = J_oi⁻¹ ([`object_jacobian`] of the reversed lever): the identity plus a skew block
+/// that adds the angular rows into the translational ones, so only those products are taken.
+fn to_object_rows<const R: usize, const N: usize>(
+    p: &SMatrix<f64, R, R>,
+    j: &SMatrix<f64, R, N>,
+) -> SMatrix<f64, R, N> {
+    let rows = task_rows::<R>();
+    let mut out = *j;
+    for a in (0..R).filter(|&a| rows[a] < 3) {
+        for b in (0..R).filter(|&b| rows[b] >= 3) {
+            let k = p[(a, b)];
+            for c in 0..N {
+                out[(a, c)] += k * j[(b, c)];
+            }
+        }
+    }
+    out
 }
 
 /// Solves a chain's joints for an end-effector pose by damped least squares from `guess`, in the

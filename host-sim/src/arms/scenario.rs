@@ -55,6 +55,9 @@ pub struct ObjectToml {
 #[serde(deny_unknown_fields)]
 pub(crate) struct PlantToml {
     pub(crate) baumgarte_per_s: f64,
+    /// `"rk4"` (the default) or `"rk3"`.
+    #[serde(default)]
+    pub(crate) integrator: crate::arms::closed_chain::Integrator,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -330,6 +333,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             gravity: g,
             baumgarte_per_s: raw.plant.baumgarte_per_s,
             solver: Default::default(),
+            integrator: raw.plant.integrator,
         };
         if !(plant.baumgarte_per_s.is_finite() && plant.baumgarte_per_s > 0.0) {
             return Err(invalid(origin, "plant.baumgarte_per_s", "must be > 0".into()));

@@ -45,7 +45,7 @@ pub struct ArmSim<const R: usize, const N: usize> {
     state: ChainState<N>,
     wrench: [SVector<f64, R>; 2],
     /// The plant's factorisation at `state` (it does not depend on the torques), from the solve that
-    /// read the wrists: the next tick's first solve reuses it; and the RK4 stages' work spaces.
+    /// read the wrists: the next tick's first solve reuses it; and its integrator's stages' work spaces.
     periods: crate::arms::closed_chain::Periods<R, N>,
     tick: u64,
     record: Option<ArmRecord<R, N>>,
@@ -183,11 +183,7 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             accel,
             wrench: self.wrench,
             grasp_xy: [[g0.x, g0.y], [g1.x, g1.y]],
-            grasp_error: plant
-                .grasp_error(&self.state, 0)
-                .abs()
-                .max()
-                .max(plant.grasp_error(&self.state, 1).abs().max()),
+            grasp_error: self.periods.grasp_error(plant, &self.state),
             cmd_l: cl,
             cmd_f: cf,
             rho: self.sc.rho(t),

@@ -205,6 +205,7 @@ impl TeamArmScenario {
             gravity: v3(raw.robot.gravity_mps2),
             baumgarte_per_s: raw.plant.baumgarte_per_s,
             solver: Default::default(),
+            integrator: raw.plant.integrator,
         };
         if !(plant.baumgarte_per_s.is_finite() && plant.baumgarte_per_s > 0.0) {
             return Err(invalid(origin, "plant.baumgarte_per_s", "must be > 0".into()));
@@ -518,7 +519,7 @@ impl TeamArmSim {
         }
         let tau: [SVector<f64, 6>; K] = std::array::from_fn(|i| cmd[i].torque.map(|v| v as f64));
         let plant = &self.sc.plant;
-        let grasp_error = (0..K).map(|i| plant.grasp_error(&self.state, i).abs().max()).fold(0.0, f64::max);
+        let grasp_error = self.periods.grasp_error(plant, &self.state);
         let rec = TeamArmRecord {
             tick: self.tick,
             t,
