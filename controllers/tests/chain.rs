@@ -263,22 +263,34 @@ fn fixed_size_ldlt_matches_nalgebra_cholesky() {
     assert!(Ldlt::new(&bad).is_none());
 }
 
-/// The solve in halves: `finish(forward(B))` is `solve(B)` bit for bit, and `gram(forward(B))` is
-/// Bᵀ M⁻¹ B, symmetric.
+/// The solve in halves: `backward(forward(b))` is `solve(b)` bit for bit, and `gram(forward_rows(B))`
+/// is B M⁻¹ Bᵀ (against nalgebra's Cholesky), symmetric, for 3 and 6 rows.
 #[test]
-fn ldlt_halves_give_the_solve_and_the_gram_matrix() {
+fn ldlt_halves_give_the_solve_and_b_minv_bt() {
     use tacit_controllers::manip::chain::Ldlt;
     let c = robot(9.81);
     for k in 0..20 {
         let (q, qd, qdd) = sample(k);
         let m = c.mass_matrix(&q);
-        let b = nalgebra::SMatrix::<f64, N, 3>::from_columns(&[qd, qdd, qd.component_mul(&qdd)]);
         let f = Ldlt::new(&m).expect("positive definite");
-        let y = f.forward(&b);
-        assert_eq!(f.finish(&y), f.solve(&b));
-        let gram = f.gram(&y);
-        let want = b.transpose() * m.cholesky().unwrap().solve(&b);
-        assert!((gram - want).abs().max() < 1e-9 * want.abs().max(), "{gram} vs {want}");
-        assert_eq!(gram, gram.transpose());
+        assert_eq!(f.backward(&f.forward(&qdd)), f.solve(&qdd));
+        let b3 = nalgebra::SMatrix::<f64, 3, N>::from_rows(&[
+            qd.transpose(),
+            qdd.transpose(),
+            qd.component_mul(&qdd).transpose(),
+        ]);
+        let b6 = nalgebra::SMatrix::<f64, 6, N>::from_fn(|r, j| ((r * N + j) as f64 * 0.7 + k as f64).sin());
+        let chol = m.cholesky().unwrap();
+        let want3 = b3 * chol.solve(&b3.transpose());
+        let want6 = b6 * chol.solve(&b6.transpose());
+        let (got3, got6) = (f.gram(&f.forward_rows(&b3)), f.gram(&f.forward_rows(&b6)));
+        assert!((got3 - want3).abs().max() < 1e-9 * want3.abs().max(), "{got3} vs {want3}");
+        assert!((got6 - want6).abs().max() < 1e-9 * want6.abs().max(), "{got6} vs {want6}");
+        assert_eq!(got3, got3.transpose());
+        assert_eq!(got6, got6.transpose());
+        // B M⁻¹ b through the halves, as the plant takes it.
+        let via = f.forward_rows(&b6) * f.forward(&qdd).component_mul(f.inv_d());
+        let want = b6 * chol.solve(&qdd);
+        assert!((via - want).abs().max() < 1e-9 * want.abs().max(), "{via} vs {want}");
     }
 }

@@ -418,19 +418,19 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
     /// M(q) by the composite-rigid-body algorithm (3.5).
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
         let k = self.kinematics(q);
-        self.crba(&k, &self.bodies(&k))
+        self.crba(&k, &self.bodies(&k), &self.jacobian_of(&k))
     }
 
-    fn crba(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>) -> SMatrix<T, N, N> {
+    fn crba(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>, jac: &SMatrix<T, 6, N>) -> SMatrix<T, N, N> {
         let mut m = SMatrix::<T, N, N>::zeros();
-        self.crba_into(k, b, &mut m);
+        self.crba_into(k, b, jac, &mut m);
         m
     }
 
     /// [`Self::mass_matrix`] from frames already computed by [`Self::frames`].
     pub fn mass_matrix_at(&self, f: &[Matrix4<T>; N]) -> SMatrix<T, N, N> {
         let k = from_frames(f);
-        self.crba(&k, &self.bodies(&k))
+        self.crba(&k, &self.bodies(&k), &self.jacobian_of(&k))
     }
 
     /// M(q) = Σᵢ mᵢ J_vᵢᵀ J_vᵢ + J_ωᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_ωᵢ from each link's centre-of-mass Jacobian (3.5):
@@ -464,35 +464,40 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         m
     }
 
-    /// The composite-rigid-body algorithm (3.5): M_ab = S_a · (I^c_b S_b) for a ≤ b, where I^c_b is
-    /// the composite inertia of links b…N−1 (mass, centre of mass, inertia about it, world axes)
-    /// and S_j joint j's unit motion.
-    fn crba_into(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>, m: &mut SMatrix<T, N, N>) {
+    /// The composite-rigid-body algorithm (3.5): M_ai = J_aᵀ h_i for a ≤ i, where h_i = (P; L) is the
+    /// momentum of the composite of links i…N−1 under joint i's unit rate (P linear, L its moment
+    /// about the end effector) and J_a the end effector's Jacobian column of joint a, `jac`.
+    ///
+    /// (For a revolute joint a, J_a = (z_a × (p_e − o_a); z_a), and J_aᵀh = z_a · (L_c + (c − o_a) × P),
+    /// the torque about joint a's axis; for a prismatic one J_a = (z_a; 0) and J_aᵀh = z_a · P.)
+    fn crba_into(&self, k: &Kinematics<T, N>, b: &Bodies<T, N>, jac: &SMatrix<T, 6, N>, m: &mut SMatrix<T, N, N>) {
+        let pe = k.frames[N - 1].pos;
         let (mut mass, mut com, mut inertia) = (T::zero(), Vector3::zeros(), Matrix3::zeros());
         for i in (0..N).rev() {
             let l = &self.links[i];
-            // Add link i to the composite of links i+1…N−1.
+            // Add link i to the composite of links i+1…N−1. About the new centre the two parallel-axis
+            // terms are one, μ(|d|²1 − d dᵀ) with d = c − c_i and μ = m m_i / (m + m_i).
             let m_new = mass + l.mass;
             let bi = &b.links[i];
-            let c_new = scale(&add(&scale(&com, mass), &scale(&bi.com, l.mass)), T::one() / m_new);
-            inertia = inertia
-                + parallel_axis(mass, &sub(&com, &c_new))
-                + bi.inertia
-                + parallel_axis(l.mass, &sub(&bi.com, &c_new));
+            let inv = T::one() / m_new;
+            let c_new = scale(&add(&scale(&com, mass), &scale(&bi.com, l.mass)), inv);
+            inertia = inertia + bi.inertia + parallel_axis(mass * l.mass * inv, &sub(&com, &bi.com));
             (mass, com) = (m_new, c_new);
-            // The composite's momentum under joint i's unit rate: P (linear), L about its centre.
+            // The composite's momentum under joint i's unit rate: P (linear), L_c about its centre,
+            // then L about the end effector, L_c + (c − p_e) × P.
             let (z, o) = self.axis(k, i);
             let (p, lc) = match l.joint {
                 Joint::Revolute => (scale(&cross(&z, &sub(&com, &o)), mass), mat_vec(&inertia, &z)),
                 Joint::Prismatic => (scale(&z, mass), Vector3::zeros()),
             };
+            let lp = add(&lc, &cross(&sub(&com, &pe), &p));
+            let h = [p.x, p.y, p.z, lp.x, lp.y, lp.z];
             for a in 0..i + 1 {
-                let (za, oa) = self.axis(k, a);
-                let v = match self.links[a].joint {
-                    // z_a · (L + (c − o_a) × P)
-                    Joint::Revolute => dot(&za, &lc) + dot(&p, &cross(&za, &sub(&com, &oa))),
-                    Joint::Prismatic => dot(&za, &p),
-                };
+                let ja = jac.fixed_view::<6, 1>(0, a);
+                let mut v = T::zero();
+                for (r, hr) in h.iter().enumerate() {
+                    v += ja[r] * *hr;
+                }
                 m[(a, i)] = v;
                 m[(i, a)] = v;
             }
@@ -606,7 +611,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
         self.bodies_into(&d.kin, &mut d.bodies);
         (d.h, d.bias) = self.rnea(&d.kin, &d.bodies, &mut d.wrench, qd, &SVector::zeros(), &self.gravity);
         self.jacobian_into(&d.kin, &mut d.jacobian);
-        self.crba_into(&d.kin, &d.bodies, &mut d.mass);
+        self.crba_into(&d.kin, &d.bodies, &d.jacobian, &mut d.mass);
     }
 
     /// G(q): the joint torques that hold the chain still under its gravity (3.5).
@@ -687,9 +692,7 @@ impl<T: Scalar, const N: usize> Ldlt<T, N> {
         true
     }
 
-    /// M⁻¹ B for B with C columns: L y = b, z = D⁻¹ y, Lᵀ x = z. (The same two passes as
-    /// [`Self::forward`] then [`Self::finish`], written out as one: on the Cortex-M4F that saves
-    /// about 250 instructions per B3 step and 0.8 KB of flash, measured by `cargo xtask budget`.)
+    /// M⁻¹ B for B with C columns: L y = b, z = D⁻¹ y, Lᵀ x = z.
     pub fn solve<const C: usize>(&self, b: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
         let mut x = *b;
         for c in 0..C {
@@ -711,48 +714,66 @@ impl<T: Scalar, const N: usize> Ldlt<T, N> {
         x
     }
 
-    /// Y = L⁻¹ B, the first half of [`Self::solve`]: with it, BᵀM⁻¹B = Yᵀ D⁻¹ Y
-    /// ([`Self::gram`]) and M⁻¹B = [`Self::finish`]`(Y)`, one forward substitution for both.
-    pub fn forward<const C: usize>(&self, b: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
-        let mut x = *b;
-        for c in 0..C {
-            for i in 1..N {
-                let mut s = x[(i, c)];
-                for k in 0..i {
-                    s -= self.l[(i, k)] * x[(k, c)];
-                }
-                x[(i, c)] = s;
+    /// L⁻¹ b, the first half of [`Self::solve`]. (`solve` keeps both halves written out: on the
+    /// Cortex-M4F that saves about 250 instructions per B3 step and 0.8 KB of flash, measured by
+    /// `cargo xtask budget`.)
+    pub fn forward(&self, b: &SVector<T, N>) -> SVector<T, N> {
+        let mut y = *b;
+        for i in 1..N {
+            let mut s = y[i];
+            for k in 0..i {
+                s -= self.l[(i, k)] * y[k];
             }
+            y[i] = s;
         }
-        x
+        y
     }
 
-    /// M⁻¹B from Y = L⁻¹B ([`Self::forward`]): Lᵀ X = D⁻¹ Y.
-    pub fn finish<const C: usize>(&self, y: &SMatrix<T, N, C>) -> SMatrix<T, N, C> {
+    /// L⁻ᵀ D⁻¹ y, the second half of [`Self::solve`]: `backward(forward(b))` is M⁻¹ b.
+    pub fn backward(&self, y: &SVector<T, N>) -> SVector<T, N> {
         let mut x = *y;
-        for c in 0..C {
-            for i in (0..N).rev() {
-                let mut s = x[(i, c)] * self.inv_d[i];
-                for k in i + 1..N {
-                    s -= self.l[(k, i)] * x[(k, c)];
-                }
-                x[(i, c)] = s;
+        for i in (0..N).rev() {
+            let mut s = x[i] * self.inv_d[i];
+            for k in i + 1..N {
+                s -= self.l[(k, i)] * x[k];
             }
+            x[i] = s;
         }
         x
     }
 
-    /// Bᵀ M⁻¹ B = Yᵀ D⁻¹ Y from Y = L⁻¹B ([`Self::forward`]), symmetric by construction.
-    pub fn gram<const C: usize>(&self, y: &SMatrix<T, N, C>) -> SMatrix<T, C, C> {
+    /// D⁻¹ as a vector.
+    pub fn inv_d(&self) -> &SVector<T, N> {
+        &self.inv_d
+    }
+
+    /// W = B L⁻ᵀ for B with C rows (a Jacobian): the forward substitution on B's columns. With it
+    /// B M⁻¹ Bᵀ = W D⁻¹ Wᵀ ([`Self::gram`]) and B M⁻¹ b = W D⁻¹ L⁻¹ b ([`Self::forward`]).
+    pub fn forward_rows<const C: usize>(&self, b: &SMatrix<T, C, N>) -> SMatrix<T, C, N> {
+        let mut w = *b;
+        for i in 1..N {
+            for k in 0..i {
+                let wk = w.column(k).into_owned();
+                w.column_mut(i).axpy(-self.l[(i, k)], &wk, T::one());
+            }
+        }
+        w
+    }
+
+    /// W D⁻¹ Wᵀ = Σ_k W_k W_kᵀ / D_k over W's columns, the upper triangle mirrored so that it is
+    /// symmetric to the bit ([`Self::forward_rows`]).
+    pub fn gram<const C: usize>(&self, w: &SMatrix<T, C, N>) -> SMatrix<T, C, C> {
         let mut g = SMatrix::<T, C, C>::zeros();
-        for a in 0..C {
-            for b in a..C {
-                let mut s = T::zero();
-                for k in 0..N {
-                    s += y[(k, a)] * y[(k, b)] * self.inv_d[k];
-                }
-                g[(a, b)] = s;
-                g[(b, a)] = s;
+        for k in 0..N {
+            let wk = w.column(k).into_owned();
+            let scaled = wk * self.inv_d[k];
+            for c in 0..C {
+                g.column_mut(c).axpy(scaled[c], &wk, T::one());
+            }
+        }
+        for c in 0..C {
+            for r in c + 1..C {
+                g[(r, c)] = g[(c, r)];
             }
         }
         g
@@ -799,7 +820,7 @@ impl<T: Scalar, const N: usize> Chain<T, N> {
                 j[(k, c)] = full[(r, c)];
             }
         }
-        let m = self.crba(&kin, &self.bodies(&kin));
+        let m = self.crba(&kin, &self.bodies(&kin), &full);
         // Λ = (J M⁻¹ Jᵀ)⁻¹ and J̄ = M⁻¹ Jᵀ Λ through LDLᵀ solves of M and of J M⁻¹ Jᵀ.
         let minv_jt = Ldlt::new(&m)?.solve(&j.transpose());
         let inertia = Ldlt::new(&(j * minv_jt))?.inverse();

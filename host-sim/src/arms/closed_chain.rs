@@ -118,13 +118,12 @@ pub struct ChainState<const N: usize, const K: usize = 2> {
 #[derive(Clone, Debug)]
 struct FactoredRobot<const R: usize, const N: usize> {
     chol: Ldlt<f64, N>,
-    /// M_i⁻¹ Ĵ_iᵀ.
-    minv_jt: SMatrix<f64, N, R>,
     /// A_i = Ĵ_i M_i⁻¹ Ĵ_iᵀ.
     own: SMatrix<f64, R, R>,
     h: SVector<f64, N>,
-    /// Ĵ_i.
-    ji: SMatrix<f64, R, N>,
+    /// W_i = Ĵ_i L_i⁻ᵀ (M_i = L_i D_i L_iᵀ): Ĵ_i M_i⁻¹ b = W_i D_i⁻¹ L_i⁻¹ b and
+    /// M_i⁻¹ Ĵ_iᵀ F = L_i⁻ᵀ D_i⁻¹ W_iᵀ F.
+    w: SMatrix<f64, R, N>,
     /// P_iᵀ, which turns F̂_i back into the wrench F_i.
     pt: SMatrix<f64, R, R>,
     /// P_i c_i + M_o⁻¹ b_o: the grasp row's right-hand side before the torques.
@@ -175,10 +174,9 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
     pub fn zeroed() -> Box<Self> {
         let robot = || FactoredRobot {
             chol: Ldlt::zeroed(),
-            minv_jt: SMatrix::zeros(),
             own: SMatrix::zeros(),
             h: SVector::zeros(),
-            ji: SMatrix::zeros(),
+            w: SMatrix::zeros(),
             pt: SMatrix::zeros(),
             r_free: SVector::zeros(),
             own_chol: None,
@@ -201,8 +199,10 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
     /// The accelerations and wrenches under joint torques `tau`.
     pub fn solve(&self, tau: &[SVector<f64, N>; K]) -> Option<Solved<R, N, K>> {
         let rb = &self.robots;
-        let minv_b: [SVector<f64, N>; K] = std::array::from_fn(|i| rb[i].chol.solve(&(tau[i] - rb[i].h)));
-        let r: [SVector<f64, R>; K] = std::array::from_fn(|i| rb[i].r_free - rb[i].ji * minv_b[i]);
+        // y_i = L_i⁻¹(τ_i − h_i); Ĵ_i M_i⁻¹(τ_i − h_i) = W_i D_i⁻¹ y_i.
+        let y: [SVector<f64, N>; K] = std::array::from_fn(|i| rb[i].chol.forward(&(tau[i] - rb[i].h)));
+        let r: [SVector<f64, R>; K] =
+            std::array::from_fn(|i| rb[i].r_free - rb[i].w * y[i].component_mul(rb[i].chol.inv_d()));
         let f_hat: [SVector<f64, R>; K] = match &self.coupling {
             Coupling::Pair { s11, s11_inv_s12, s12, schur } => {
                 let (r1, r2) = (r[0], r[K - 1]);
@@ -225,7 +225,9 @@ impl<const R: usize, const N: usize, const K: usize> Factored<R, N, K> {
                 std::array::from_fn(|i| y[i] - rb[i].own_chol.as_ref().map_or(SMatrix::zeros(), |o| o.1) * z)
             }
         };
-        let qdd = std::array::from_fn(|i| minv_b[i] + rb[i].minv_jt * f_hat[i]);
+        // q̈_i = M_i⁻¹(τ_i − h_i + Ĵ_iᵀF̂_i) = L_i⁻ᵀ D_i⁻¹ (y_i + W_iᵀF̂_i): one backward substitution
+        // here costs less than keeping M_i⁻¹Ĵ_iᵀ (R of them at every factorisation).
+        let qdd = std::array::from_fn(|i| rb[i].chol.backward(&(y[i] + rb[i].w.transpose() * f_hat[i])));
         let pushed = f_hat.iter().fold(SVector::<f64, R>::zeros(), |acc, f| acc + f);
         let xdd = self.xo_free - self.mo_inv * pushed;
         let wrench = std::array::from_fn(|i| rb[i].pt * f_hat[i]);
@@ -438,13 +440,11 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
             }
             // P_i = J_oi⁻¹ is J_oi with the lever reversed.
             let p = object_jacobian::<R>(&-lever);
-            let j_hat = to_object_rows(&p, &ji);
-            // Y = L⁻¹Ĵᵀ gives both A_i = Yᵀ D⁻¹ Y and M⁻¹Ĵᵀ = L⁻ᵀ D⁻¹ Y.
-            let y = rob.chol.forward(&j_hat.transpose());
-            rob.own = rob.chol.gram(&y);
-            rob.minv_jt = rob.chol.finish(&y);
+            let j_hat = to_object_rows(&lever, &ji);
+            // A_i = Ĵ M⁻¹ Ĵᵀ = W D⁻¹ Wᵀ: one forward substitution.
+            rob.w = rob.chol.forward_rows(&j_hat);
+            rob.own = rob.chol.gram(&rob.w);
             rob.h = work.h;
-            rob.ji = j_hat;
             rob.pt = p.transpose();
             rob.r_free = p * c + *xo_free;
             if K != 2 {
@@ -698,21 +698,14 @@ impl<const R: usize, const N: usize, const K: usize> Periods<R, N, K> {
     }
 }
 
-/// P J for P = J_oi⁻¹ ([`object_jacobian`] of the reversed lever): the identity plus a skew block
-/// that adds the angular rows into the translational ones, so only those products are taken.
-fn to_object_rows<const R: usize, const N: usize>(
-    p: &SMatrix<f64, R, R>,
-    j: &SMatrix<f64, R, N>,
-) -> SMatrix<f64, R, N> {
-    let rows = task_rows::<R>();
+/// P J for P = J_oi⁻¹ (J_oi of the reversed lever, (3.3)): each column's translational rows gain
+/// l × ω of its angular rows, and nothing else changes.
+fn to_object_rows<const R: usize, const N: usize>(lever: &Vector3<f64>, j: &SMatrix<f64, R, N>) -> SMatrix<f64, R, N> {
     let mut out = *j;
-    for a in (0..R).filter(|&a| rows[a] < 3) {
-        for b in (0..R).filter(|&b| rows[b] >= 3) {
-            let k = p[(a, b)];
-            for c in 0..N {
-                out[(a, c)] += k * j[(b, c)];
-            }
-        }
+    for c in 0..N {
+        let full = expand(&j.fixed_view::<R, 1>(0, c).into_owned());
+        let (v, w) = (Vector3::new(full[0], full[1], full[2]), Vector3::new(full[3], full[4], full[5]));
+        out.set_column(c, &select(&stack(&(v + lever.cross(&w)), &w)));
     }
     out
 }
