@@ -92,7 +92,6 @@ struct GraspRow<const R: usize, const N: usize> {
     ji: SMatrix<f64, R, N>,
     /// l_i in world axes.
     lever: Vector3<f64>,
-    joi: SMatrix<f64, R, R>,
     /// −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e.
     c: SVector<f64, R>,
     /// The grasp error e_i ([`ClosedChain::grasp_error`]).
@@ -256,6 +255,10 @@ pub fn expand<const R: usize>(x: &SVector<f64, R>) -> SVector<f64, 6> {
 
 /// The rotation vector of `m` (log map), robust at the identity, where rounding can push the
 /// trace past 3 (angles near π, where the axis is ill-posed, do not occur in these scenarios).
+///
+/// (B3's follower starts where the inverse kinematics ([`place`]) ends from a guess far from any
+/// solution, and that end moves with the last bits of this function: an atan2 form tried here put
+/// the follower's base yaw at 1.53 rad instead of 3.07 rad. So it stays as it is.)
 pub fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
     let c = ((m.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let angle = c.acos();
@@ -363,38 +366,33 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     }
 
     /// Robot i's grasp row from its dynamics pass `d` at `s`: J_i (task rows), the lever l_i (world
-    /// axes), J_oi, and the row's right-hand side c_i = −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e.
-    fn grasp_row(
-        &self,
-        i: usize,
-        s: &ChainState<N, K>,
-        d: &Dynamics<f64, N>,
-        twist_o: &SVector<f64, R>,
-    ) -> GraspRow<R, N> {
+    /// axes), the right-hand side c_i = −J̇_i q̇_i + J̇_oi ṗ_o − 2αė − α²e and the grasp error e_i.
+    fn grasp_row(&self, i: usize, s: &ChainState<N, K>, d: &Dynamics<f64, N>) -> GraspRow<R, N> {
         let alpha = self.baumgarte_per_s;
         let ji = task_jacobian::<R, N>(&d.jacobian);
         let l = self.lever(i, s);
-        let joi = object_jacobian::<R>(&l);
         // From the Newton–Euler pass at q̈ = 0: the bias J̇ q̇ (gravity taken back out).
         let jd_qd = select::<f64, R>(&d.bias);
         let joid_xd = select::<f64, R>(&stack(&s.w.cross(&s.w.cross(&l)), &Vector3::zeros()));
         let ee = &d.kin.frames[N - 1];
         let e = self.grasp_error_at(&ee.pos, &ee.rot, s, i);
-        let e_dot = ji * s.qd[i] - joi * twist_o;
-        GraspRow { ji, lever: l, joi, c: -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha), e }
+        // J_oi ṗ_o: the grasp point's velocity v + ω × l, and ω.
+        let (v, w) = (s.v, s.w);
+        let grasp_twist = select::<f64, R>(&stack(&(v + w.cross(&l)), &w));
+        let e_dot = ji * s.qd[i] - grasp_twist;
+        GraspRow { ji, lever: l, c: -jd_qd + joid_xd - e_dot * (2.0 * alpha) - e * (alpha * alpha), e }
     }
 
     /// The object's terms ([`Self::object_terms`]) and each robot's terms (3.5) with its grasp row,
     /// by value: the dense solve's.
     fn terms(&self, s: &ChainState<N, K>) -> (SMatrix<f64, R, R>, SVector<f64, R>, [RobotTerms<R, N>; K]) {
         let (mo, bo) = self.object_terms(s);
-        let twist_o = self.object_twist(s);
         let robot = |i: usize| {
             // One pass over the chain: its frames, J, M (composite rigid bodies), and from one
             // Newton–Euler pass h = C q̇ + G and, with q̈ = 0, the bias J̇ q̇.
             let d = self.robots[i].chain.dynamics(&s.q[i], &s.qd[i]);
-            let GraspRow { ji, joi, c, .. } = self.grasp_row(i, s, &d, &twist_o);
-            RobotTerms { m: d.mass, h: d.h, ji, joi, c }
+            let GraspRow { ji, lever, c, .. } = self.grasp_row(i, s, &d);
+            RobotTerms { m: d.mass, h: d.h, ji, joi: object_jacobian::<R>(&lever), c }
         };
         (mo, bo, std::array::from_fn(robot))
     }
@@ -428,12 +426,11 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
             mo_ldlt.inverse()
         };
         f.xo_free = f.mo_inv * bo;
-        let twist_o = self.object_twist(s);
         let Factored { robots, work, xo_free, grasp_error, .. } = f;
         *grasp_error = 0.0;
         for (i, rob) in robots.iter_mut().enumerate() {
             self.robots[i].chain.update_dynamics(&s.q[i], &s.qd[i], work);
-            let GraspRow { ji, lever, c, e, .. } = self.grasp_row(i, s, work, &twist_o);
+            let GraspRow { ji, lever, c, e } = self.grasp_row(i, s, work);
             *grasp_error = grasp_error.max(e.abs().max());
             if !rob.chol.factor(&work.mass) {
                 return false;
