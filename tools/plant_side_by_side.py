@@ -11,6 +11,9 @@ each and the ratio of the minima. Used for the README's table against 273069c:
     python3 tools/plant_side_by_side.py --base /tmp/wt-base-target/release/tacit /tmp/wt-base
 
 `--same-file` runs both builds on this checkout's files instead (the code alone, not the files).
+`--checkout DIR` takes this build's files from another checkout (or any folder with
+`scenarios/manipulator/`), e.g. one whose B3 file sets RK4, to time the code alone on a file the base
+build can also read.
 """
 
 import argparse
@@ -30,12 +33,14 @@ def main() -> None:
     ap.add_argument("--bin", default=str(ROOT / "target/release/tacit"), help="this build's binary")
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--same-file", action="store_true", help="both builds on this checkout's files")
+    ap.add_argument("--checkout", type=pathlib.Path, default=ROOT,
+                    help="where this build's scenario files come from (default: this checkout)")
     ap.add_argument("--scenarios", nargs="+", default=["b2-planar-transport", "b3-spatial-transport"])
     a = ap.parse_args()
     base_bin, base_checkout = a.base
     builds = {
-        "base": (base_bin, ROOT if a.same_file else pathlib.Path(base_checkout)),
-        "now": (a.bin, ROOT),
+        "base": (base_bin, a.checkout if a.same_file else pathlib.Path(base_checkout)),
+        "now": (a.bin, a.checkout),
     }
     with tempfile.TemporaryDirectory() as tmp:
         for sc in a.scenarios:

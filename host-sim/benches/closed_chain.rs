@@ -3,9 +3,9 @@
 //! and with the dense LU of the whole system, interleaved so that both see the same machine load;
 //! and how far apart their traces end up. Then the floor under the structured solve: what one
 //! robot's dynamics pass (frames, J, M, h and J̇q̇) costs, times the passes a tick makes (two robots
-//! at each of the four factorisations of an RK4 substep: three stages and the wrist reading at the
-//! end; the first stage reuses the last tick's). Reported, never asserted (the tests check the
-//! traces).
+//! at each factorisation: per substep one a stage, the first stage's being the last one's, and the
+//! wrist reading at the end; four for RK4, three for B3's RK3). Reported, never asserted (the tests
+//! check the traces).
 //!
 //! `cargo bench -p tacit-sim --bench closed_chain`
 
@@ -68,12 +68,14 @@ fn floor<const R: usize, const N: usize>(name: &str, sc: &ArmScenario<R, N>) {
         std::hint::black_box(sink);
         best = best.min(start.elapsed().as_secs_f64() / calls as f64);
     }
-    let passes = 4 * 2 * sc.sim.substeps as usize;
+    let stages = sc.plant.integrator.stages();
+    let passes = (stages * 2 * sc.sim.substeps) as usize;
     println!(
-        "{name}: one robot's dynamics pass (N = {N}) {:.2} µs; {passes} a tick ({} substep(s) × 4 factorisations × \
-         2 robots) = {:.1} µs/tick before the grasp algebra, the controllers and the trace",
+        "{name}: one robot's dynamics pass (N = {N}) {:.2} µs; {passes} a tick ({} substep(s) × {stages} \
+         factorisations ({:?}) × 2 robots) = {:.1} µs/tick before the grasp algebra, the controllers and the trace",
         best * 1e6,
         sc.sim.substeps,
+        sc.plant.integrator,
         best * 1e6 * passes as f64
     );
 }

@@ -62,6 +62,17 @@ pub enum Integrator {
     Rk3,
 }
 
+impl Integrator {
+    /// Stages a step: with the first taken from the sample, also the factorisations a control period
+    /// makes per substep (the last one's is the wrist reading's at the next sample).
+    pub fn stages(self) -> u32 {
+        match self {
+            Integrator::Rk4 => 4,
+            Integrator::Rk3 => 3,
+        }
+    }
+}
+
 /// The two ways to solve the constrained dynamics; both solve the same equations.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum KktSolver {
