@@ -557,9 +557,8 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     }
 
     /// One step of `h` seconds under constant joint torques, with [`Self::integrator`]. The
-    /// orientation is carried as a
-    /// rotation vector δ relative to the step's start, R = exp(δ) R₀ with δ̇ = ω (exact for a fixed
-    /// rotation axis, second order otherwise).
+    /// orientation is carried as a rotation vector δ relative to the step's start, R = exp(δ) R₀
+    /// with δ̇ = ω (exact for a fixed rotation axis, second order otherwise).
     pub fn step(&self, s: &ChainState<N, K>, tau: &[SVector<f64, N>; K], h: f64) -> Option<ChainState<N, K>> {
         let mut scratch = Factored::zeroed();
         let start = self.solve_in(s, tau, &mut scratch)?;
