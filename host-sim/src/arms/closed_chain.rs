@@ -467,15 +467,8 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
             // S11 = A_1 + M_o⁻¹, S12 = M_o⁻¹, S22 = A_2 + M_o⁻¹: symmetric positive definite (M_i and
             // M_o are, and the grasp Jacobians have full row rank away from singular arms). F̂_1
             // through S11's LDLᵀ, F̂_2 from the Schur complement.
-            if !matches!(f.coupling, Coupling::Pair { .. }) {
-                f.coupling = Coupling::Pair {
-                    s11: Ldlt::zeroed(),
-                    s11_inv_s12: SMatrix::zeros(),
-                    s12: SMatrix::zeros(),
-                    schur: Ldlt::zeroed(),
-                };
-            }
-            // Factorised in place: the pair's blocks are rewritten, not built and moved.
+            // Factorised in place: the pair's blocks, which `Factored::zeroed` made (only K ≠ 2 sets
+            // `Team`), are rewritten, not built and moved.
             let Coupling::Pair { s11, s11_inv_s12, s12, schur } = &mut f.coupling else { return false };
             *s12 = f.mo_inv;
             if !s11.factor(&(r0.own + *s12)) {
