@@ -34,8 +34,8 @@ fn run(sc: &TeamArmScenario, link: LinkKind) -> (TeamArmMetrics, Vec<arms::TeamA
 }
 
 fn assert_claims(sc: &TeamArmScenario, m: &TeamArmMetrics) {
-    for (claim, verdict, measured) in arms::judge_team_measured(sc, m) {
-        assert_eq!(verdict, Verdict::Holds, "{}: `{claim}` does not hold ({measured})", sc.name);
+    for c in arms::judge_team(sc, m) {
+        assert_eq!(c.verdict, Verdict::Holds, "{}: `{}` does not hold ({})", sc.name, c.text, c.measured);
     }
 }
 
@@ -50,7 +50,7 @@ fn b6_keeps_its_claims() {
     assert_claims(&sc, &m);
     // Every claim the brief asks for is in the table: two funnels, tracking (run and last quarter),
     // the shares, the internal wrench.
-    let names: Vec<String> = arms::judge_team(&sc, &m).into_iter().map(|c| c.0).collect();
+    let names: Vec<String> = arms::judge_team(&sc, &m).into_iter().map(|c| c.text).collect();
     assert_eq!(names.iter().filter(|c| c.starts_with("follower")).count(), K - 1);
     assert!(names.iter().any(|c| c.contains("load shares")) && names.iter().any(|c| c.contains("internal wrench")));
     // κ = (n + r)/(1 + r c_l) = 4/1.4, and the followers compute the same in f32.

@@ -277,7 +277,7 @@ fn the_bound_holds_for_the_largest_team_and_failed_with_the_euler_step() {
     assert!(m.tail_max_abs_e_track_m < bound / 3.0, "N = 17: {} vs {bound}", m.tail_max_abs_e_track_m);
     assert!(m.max_follower_disagreement_m < 1e-6, "{}", m.max_follower_disagreement_m);
     let claims = team::judge(&sc, &m);
-    assert!(claims.iter().all(|(_, v)| *v == tacit_sim::output::claim::Verdict::Holds), "{claims:?}");
+    assert!(claims.iter().all(|c| c.verdict == tacit_sim::output::claim::Verdict::Holds), "{claims:?}");
 }
 
 /// (N.3)–(N.4): the object settles at Σ w_i p_di with w_i = (1 + r c_i)/(N + r). Over the last quarter

@@ -11,7 +11,7 @@ mod scenario;
 mod sim;
 mod team;
 
-use crate::output::claim::Verdict;
+use crate::output::claim::{Judged, Reach, Window};
 use crate::output::columns::Cell;
 pub use scenario::*;
 pub use sim::*;
@@ -224,72 +224,63 @@ pub fn run_observed<const R: usize, const N: usize>(
 
 /// The claims of the scenario's `[claims]` table, each judged on this run, with what was measured.
 /// Every claim is over the whole run, so a run that stopped early (diverged) holds none of them: each
-/// is failed by what the run reached, or not evaluated.
-pub fn judge_measured<const R: usize, const N: usize>(
-    sc: &ArmScenario<R, N>,
-    m: &ArmMetrics,
-) -> Vec<(String, Verdict, String)> {
+/// is failed by what the run reached, or not evaluated (and says why).
+pub fn judge<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<Judged> {
     use crate::output::claim::sig;
     let c = &sc.claims;
-    let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
-    let every = |kept: bool| Verdict::every_sample(kept, end);
+    let reach = Reach::of(m.diverged_at_s, m.steps, sc.steps());
     let list = |v: &[f64]| format!("[{}]", v.iter().map(|x| sig(*x, 2)).collect::<Vec<_>>().join(", "));
     let mut out = vec![
-        (
+        reach.every(
             format!("tracking |p_o − p_dl| within {:?} at every sample", c.max_tracking_error.as_slice()),
-            every(m.max_abs_e_track.iter().zip(c.max_tracking_error.iter()).all(|(v, b)| v <= b)),
+            m.max_abs_e_track.iter().zip(c.max_tracking_error.iter()).all(|(v, b)| v <= b),
             format!("max |p_o − p_dl| = {} (m; rad for rotations)", list(&m.max_abs_e_track)),
         ),
-        (
+        reach.every(
             format!("grasp forces ≤ {} N", c.max_grasp_force_n),
-            every(m.max_grasp_force_n <= c.max_grasp_force_n),
+            m.max_grasp_force_n <= c.max_grasp_force_n,
             format!("max {} N", sig(m.max_grasp_force_n, 3)),
         ),
-        (
+        reach.every(
             format!("grasp moments ≤ {} N·m", c.max_grasp_moment_nm),
-            every(m.max_grasp_moment_nm <= c.max_grasp_moment_nm),
+            m.max_grasp_moment_nm <= c.max_grasp_moment_nm,
             format!("max {} N·m", sig(m.max_grasp_moment_nm, 3)),
         ),
-        (
-            "no controller fault".into(),
-            every(m.fault_ticks == 0),
+        reach.every(
+            "no controller fault",
+            m.fault_ticks == 0,
             match m.first_fault_s {
                 Some(t) => format!("{} fault ticks, the first at t = {} s", m.fault_ticks, sig(t, 3)),
                 None => "0 fault ticks".into(),
             },
         ),
-        (
-            "the closed chain stays bounded to the end".into(),
-            if end { Verdict::Holds } else { Verdict::Fails },
-            match m.diverged_at_s {
-                Some(t) => format!("diverged at t = {} s", sig(t, 3)),
-                None => format!("ran all {} ticks", m.steps),
-            },
-        ),
+        reach.to_end("the closed chain stays bounded to the end", format!("ran all {} ticks", m.steps)),
     ];
     if let Some(cl) = m.min_obstacle_clearance_m {
-        out.push((
+        out.push(reach.every(
             format!("obstacle clearance ≥ {} m", c.min_obstacle_clearance_m),
-            every(cl >= c.min_obstacle_clearance_m),
+            cl >= c.min_obstacle_clearance_m,
             format!("least clearance {} m", sig(cl, 3)),
         ));
     }
-    let tail = |kept: bool| Verdict::over_tail(kept, end && m.tail_samples > 0);
+    let quarter = Window::last_quarter(m.tail_samples, (sc.steps() - sc.steps() / 4) as f64 / sc.sim.control_rate_hz);
     if let Some(b) = &c.tail_max_tracking_error {
-        out.push((
+        out.push(reach.over(
+            &quarter,
             format!("tracking |p_o − p_dl| within {:?} over the last quarter", b.as_slice()),
-            tail(m.tail_max_abs_e_track.iter().zip(b.iter()).all(|(v, b)| v <= b)),
+            m.tail_max_abs_e_track.iter().zip(b.iter()).all(|(v, b)| v <= b),
             format!("last quarter max |p_o − p_dl| = {} (m; rad for rotations)", list(&m.tail_max_abs_e_track)),
         ));
     }
     if sc.leader.mass_adaptation.is_some() {
         let ms = &m.mass;
-        out.push((
+        out.push(reach.over(
+            &quarter,
             format!(
                 "M̂_o settles within 1% of M_o = {} kg over the last quarter (docs/adaptive-mass.md §5)",
                 ms.true_kg
             ),
-            tail(ms.tail_max_abs_error_kg < 0.01 * ms.true_kg),
+            ms.tail_max_abs_error_kg < 0.01 * ms.true_kg,
             format!(
                 "M̂_o {} → {} kg, last quarter max |M̂_o − M_o| = {} kg, projection active on {} ticks",
                 sig(ms.initial_kg, 4),
@@ -300,24 +291,19 @@ pub fn judge_measured<const R: usize, const N: usize>(
         ));
     }
     if matches!(sc.follower.estimator, ArmEstimator::Ppc { .. }) {
-        out.push((
-            "estimation error inside ρ at every sample".into(),
-            every(m.funnel_violations == 0),
+        out.push(reach.every(
+            "estimation error inside ρ at every sample",
+            m.funnel_violations == 0,
             format!("{} violations in {} samples, max |ξ| = {}", m.funnel_violations, m.steps, sig(m.max_abs_xi, 3)),
         ));
     }
     out
 }
 
-/// [`judge_measured`] without the measured values.
-pub fn judge<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, Verdict)> {
-    judge_measured(sc, m).into_iter().map(|(c, v, _)| (c, v)).collect()
-}
-
 /// The claims, each with whether this run kept it (a claim not evaluated is not kept) and what was
 /// measured.
 pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, bool, String)> {
-    judge_measured(sc, m).into_iter().map(|(c, v, measured)| (c, v == Verdict::Holds, measured)).collect()
+    judge(sc, m).into_iter().map(|c| (c.text.clone(), c.holds(), c.measured)).collect()
 }
 
 /// The coordinate suffixes of the trace columns.

@@ -456,7 +456,7 @@ pub fn run_manip_scenario(sc: &pair::ManipScenario, opts: &RunOptions) -> Result
 pub struct TeamRunOutput {
     pub metrics: team::TeamMetrics,
     /// Every claim of the team kind ([`team::judge`]), judged on this run.
-    pub claims: Vec<(String, crate::output::claim::Verdict)>,
+    pub claims: Vec<crate::output::claim::Judged>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
@@ -559,7 +559,7 @@ fn finish_judged(
     files: &mut Vec<PathBuf>,
     run: &RunFacts<'_>,
     stop: (Option<f64>, u64, u64),
-    claims: &[(String, crate::output::claim::Verdict)],
+    claims: &[crate::output::claim::Judged],
     metrics: &impl serde::Serialize,
     draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>>,
 ) -> Result<Vec<String>> {
@@ -621,7 +621,7 @@ fn write_summary(dir: &Path, run: &RunFacts<'_>, failures: &[String], mut extra:
 pub struct ArmRunOutput {
     pub metrics: arms::ArmMetrics,
     /// Each claim of the scenario's `[claims]` table, judged on this run.
-    pub claims: Vec<(String, crate::output::claim::Verdict)>,
+    pub claims: Vec<crate::output::claim::Judged>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed (a claim failed or was not evaluated, the run stopped early); empty if not.
@@ -687,7 +687,7 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
 pub struct TeamArmRunOutput {
     pub metrics: arms::TeamArmMetrics,
     /// Each claim of the B6 kind, judged on this run.
-    pub claims: Vec<(String, crate::output::claim::Verdict)>,
+    pub claims: Vec<crate::output::claim::Judged>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
     /// Why the run failed; empty if it did not.

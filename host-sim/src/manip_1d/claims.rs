@@ -1,6 +1,6 @@
 //! The one-coordinate Scenario B claims (B1): Theorem 3.1 and Corollary 3.2 on a run's metrics.
 
-use crate::output::claim::{claim, Claim};
+use crate::output::claim::{Claim, Judged, Reach, Verdict};
 
 /// ρ_∞ of a PPC follower's estimator; `None` for the baseline.
 pub fn ppc_rho_inf(f: &tacit_controllers::manip::one_d::ManipFollowerParams) -> Option<f64> {
@@ -17,45 +17,55 @@ pub fn b1_track_bound(f: &tacit_controllers::manip::one_d::ManipFollowerParams) 
 }
 
 /// Theorem 3.1 and Corollary 3.2 on a one-coordinate Scenario B run (PPC estimator); a baseline run
-/// only has to stay bounded.
+/// only has to stay bounded. A run that stopped early (diverged) never reached the samples after it,
+/// and the bounds against ρ_∞ are judged only where ρ has settled ([`Settled`]): a claim over what
+/// the run did not reach is not evaluated, and so does not hold.
+///
+/// [`Settled`]: crate::manip_1d::settled::Settled
 pub fn manip(sc: &crate::manip_1d::pair::ManipScenario, m: &crate::manip_1d::pair::ManipMetrics) -> Vec<Claim> {
-    let bounded = claim(
-        "the run stays bounded (no divergence, no fault)",
-        m.diverged_at_s.is_none() && m.fault_ticks == 0,
-        match m.diverged_at_s {
-            Some(t) => format!("diverged at t = {t:.3} s"),
-            None => format!("{} fault ticks", m.fault_ticks),
-        },
-    );
+    let reach = Reach::of(m.diverged_at_s, m.steps, sc.steps());
+    let mut why = Vec::new();
+    if let Some(t) = m.diverged_at_s {
+        why.push(format!("diverged at t = {t:.3} s"));
+    }
+    why.push(match m.first_fault_s {
+        Some(t) => format!("{} fault ticks, the first at t = {t:.3} s", m.fault_ticks),
+        None => format!("{} fault ticks", m.fault_ticks),
+    });
+    let text = "the run stays bounded (no divergence, no fault)";
+    let bounded = match m.diverged_at_s {
+        Some(_) => Judged::new(text, Verdict::Fails, why.join("; ")),
+        None => reach.every(text, m.fault_ticks == 0, why.join("; ")),
+    };
     let (Some(ri), Some(track)) = (ppc_rho_inf(&sc.follower), b1_track_bound(&sc.follower)) else {
-        return vec![bounded];
+        return vec![bounded.to_claim()];
     };
-    // A run that stopped early (diverged) never reached the samples after it: a claim over them is
-    // not evaluated, and so does not hold.
-    let stopped = m.diverged_at_s.map(|t| format!("not evaluated: the run stopped at t = {t:.3} s"));
-    let tail = |text: String, holds: bool, value: f64| match &stopped {
-        Some(why) => claim(text, false, why.clone()),
-        None => claim(text, holds && m.tail_samples > 0, format!("{value:.5} m")),
-    };
-    vec![
+    let w = m.settled.window();
+    let at = |x: Option<f64>| format!("{:.5} m, {}", x.unwrap_or(f64::NAN), m.settled.describe());
+    let settled = |x: Option<f64>, bound: f64| x.is_some_and(|x| x < bound);
+    [
         bounded,
-        claim(
+        reach.every(
             "|e| < ρ at every sample (Theorem 3.1)",
-            m.funnel_violations == 0 && stopped.is_none(),
-            match (&stopped, m.funnel_violations) {
-                (Some(why), 0) => why.clone(),
-                _ => format!("{} violations, max |ξ| = {:.3}", m.funnel_violations, m.max_abs_xi),
-            },
+            m.funnel_violations == 0,
+            format!("{} violations in {} samples, max |ξ| = {:.3}", m.funnel_violations, m.steps, m.max_abs_xi),
         ),
-        tail(
-            format!("|p_dl − p_df| settles within ρ_∞ = {ri:.4} m (+5%), last quarter"),
-            m.tail_max_abs_e_est_m < 1.05 * ri,
-            m.tail_max_abs_e_est_m,
+        reach.over(
+            &w,
+            format!("|p_dl − p_df| settles within ρ_∞ = {ri:.4} m (+5%), last quarter once ρ has settled"),
+            settled(m.settled.max_abs_e_est_m, 1.05 * ri),
+            at(m.settled.max_abs_e_est_m),
         ),
-        tail(
-            format!("|p_o − p_dl| settles within ((c_f+1)/3)ρ_∞ = {track:.5} m (+10%), last quarter (Corollary 3.2)"),
-            m.tail_max_abs_e_track_m < 1.1 * track,
-            m.tail_max_abs_e_track_m,
+        reach.over(
+            &w,
+            format!(
+                "|p_o − p_dl| settles within ((c_f+1)/3)ρ_∞ = {track:.5} m (+10%), last quarter once ρ has settled (Corollary 3.2)"
+            ),
+            settled(m.settled.max_abs_e_track_m, 1.1 * track),
+            at(m.settled.max_abs_e_track_m),
         ),
     ]
+    .iter()
+    .map(Judged::to_claim)
+    .collect()
 }

@@ -313,6 +313,8 @@ pub struct ManipMetrics {
     pub first_fault_s: Option<f64>,
     pub final_rho_m: Option<f64>,
     pub kappa: f64,
+    /// The last quarter once ρ has settled, where the claims against ρ_∞ are judged.
+    pub settled: super::settled::Settled,
     /// What the scenario's faults did, leader then follower.
     pub fault_counts: [crate::link::faults::FaultCounts; 2],
 }
@@ -346,7 +348,8 @@ pub fn run_checked(
     let steps = sim.steps();
     let tail_from = steps - steps / 4;
     let kappa = sc.kappa();
-    let mut m = ManipMetrics { kappa, ..Default::default() };
+    let settled = super::settled::Settled::new(&sc.follower.estimator, steps, sc.sim.control_rate_hz);
+    let mut m = ManipMetrics { kappa, settled, ..Default::default() };
     while let Some(r) = sim.step()? {
         m.steps += 1;
         sink(r)?;
@@ -369,6 +372,7 @@ pub fn run_checked(
             m.fault_ticks += 1;
             m.first_fault_s.get_or_insert(r.t);
         }
+        m.settled.observe(r.tick, (r.p_dl() - r.p_df()).abs(), (r.p_o - r.p_dl()).abs());
         if r.tick >= tail_from {
             m.tail_samples += 1;
             m.tail_max_abs_e_est_m = m.tail_max_abs_e_est_m.max((r.p_dl() - r.p_df()).abs());

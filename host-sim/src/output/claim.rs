@@ -96,15 +96,17 @@ impl Verdict {
     }
 }
 
+pub use super::judged::{settled_from_s, Judged, Reach, Window, SETTLED_TOLERANCE};
+
 /// The failures of `tacit run` for judged claims: one line per claim that does not hold, with its
-/// verdict (`FAILS` or `not evaluated`).
-pub fn verdict_failures(claims: &[(String, Verdict)]) -> impl Iterator<Item = String> + '_ {
-    claims.iter().filter(|(_, v)| *v != Verdict::Holds).map(|(c, v)| format!("{}: {c}", v.name()))
+/// verdict (`FAILS` or `not evaluated`) and what was measured.
+pub fn verdict_failures(claims: &[Judged]) -> impl Iterator<Item = String> + '_ {
+    claims.iter().filter(|c| !c.holds()).map(|c| format!("{}: {} ({})", c.verdict.name(), c.text, c.measured))
 }
 
-/// Judged claims as `summary.json` holds them: `claim`, `holds` and `verdict`.
-pub fn verdicts_json(claims: &[(String, Verdict)]) -> Vec<serde_json::Value> {
-    claims.iter().map(|(c, v)| serde_json::json!({"claim": c, "holds": *v == Verdict::Holds, "verdict": v})).collect()
+/// Judged claims as `summary.json` holds them: `claim`, `holds`, `verdict` and `measured`.
+pub fn verdicts_json(claims: &[Judged]) -> Vec<serde_json::Value> {
+    claims.iter().map(Judged::json).collect()
 }
 
 #[cfg(test)]

@@ -48,6 +48,8 @@ pub struct Metrics {
     /// Smallest of 1 − |ξ_f| and 1 − |ξ_τ| after the first sample (from the true force and torque).
     pub min_funnel_margin: f64,
     pub contact_failure_ticks: u64,
+    /// First time the bar was compressed past its maximum (a contact failure).
+    pub first_contact_failure_s: Option<f64>,
     /// First time the leader reported `Stopped`.
     pub leader_stopped_at_s: Option<f64>,
     /// Ticks on which each status flag was raised, by robot.
@@ -93,8 +95,9 @@ pub struct TrackingMetrics {
     pub final_position_error_m: f64,
     #[serde(skip)]
     tail_sum_sq: f64,
+    /// Samples in the last half.
     #[serde(skip)]
-    tail_samples: u64,
+    pub tail_samples: u64,
 }
 
 impl TrackingMetrics {
@@ -231,6 +234,7 @@ impl Metrics {
         self.max_abs_phi_f_rad = self.max_abs_phi_f_rad.max(d.phi_f.abs());
         if d.contact_failure {
             self.contact_failure_ticks += 1;
+            self.first_contact_failure_s.get_or_insert(r.t);
         }
         if r.leader.status.mode == Mode::Stopped {
             self.leader_stopped_at_s.get_or_insert(r.t);

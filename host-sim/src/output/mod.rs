@@ -7,6 +7,7 @@ pub mod canvas;
 pub mod claim;
 pub mod columns;
 pub mod figure;
+pub mod judged;
 pub mod mcap_log;
 pub mod metrics;
 pub mod outdir;

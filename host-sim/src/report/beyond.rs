@@ -5,7 +5,7 @@
 use crate::commands::sweep;
 use crate::manip_1d::team::{self, TeamMetrics, TeamScenario};
 use crate::mobile::claims;
-use crate::output::claim::Verdict;
+use crate::output::claim::Judged;
 use crate::output::claim::{sig, Claim};
 use crate::output::figure::{Figure, Panel, Series, Style};
 use anyhow::{Context, Result};
@@ -253,12 +253,12 @@ pub fn tracking_figure(cells: &[TrackingCell], file: &str) -> Figure {
 pub struct TeamCell {
     pub sc: TeamScenario,
     pub metrics: TeamMetrics,
-    pub judged: Vec<(String, Verdict)>,
+    pub judged: Vec<Judged>,
 }
 
 impl TeamCell {
     pub fn failed(&self) -> Vec<&str> {
-        self.judged.iter().filter(|(_, v)| *v != Verdict::Holds).map(|(t, _)| t.as_str()).collect()
+        self.judged.iter().filter(|c| !c.holds()).map(|c| c.text.as_str()).collect()
     }
 }
 

@@ -211,15 +211,11 @@ pub const ARM_TEAM_RUNS: usize = 3 + B6_SHARE_SWEEP.len();
 /// Three arms carrying one plate (B6): the shipped file, its horizontal variant and the share sweep,
 /// every claim of the B6 kind appended to the table; and B2's arm leader adapting the object mass.
 pub fn arm_team(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section> {
-    use crate::arms::{judge_team_measured, run_team_arms, TeamArmScenario};
-    use crate::output::claim::Verdict;
+    use crate::arms::{judge_team, run_team_arms, TeamArmScenario};
     let judged = |sc: &TeamArmScenario| -> Result<Vec<Claim>> {
         let m = run_team_arms(sc, crate::LinkKind::InProc, |_, _| Ok(()))?;
         tick();
-        Ok(judge_team_measured(sc, &m)
-            .into_iter()
-            .map(|(text, v, measured)| Claim { text, holds: v == Verdict::Holds, measured })
-            .collect())
+        Ok(judge_team(sc, &m).iter().map(|c| c.to_claim()).collect())
     };
     let (text, origin) = read("manipulator/b6-three-arms-planar.toml")?;
     let b6 = TeamArmScenario::parse(&text, &origin)?;

@@ -161,8 +161,8 @@ fn run_team(sc: &tacit_sim::manip_1d::team::TeamScenario, args: RunArgs) -> Resu
         );
     }
     out!("{}", mass_line(&m.mass, sc.leader.mass_adaptation.is_some(), reached));
-    for (claim, verdict) in &r.claims {
-        out!("  [{}] {claim}", verdict.name());
+    for c in &r.claims {
+        out!("  [{}] {}: {}", c.verdict.name(), c.text, c.measured);
     }
     print_files(&r.files)?;
     fail_if(&sc.name, &r.failures)
@@ -224,8 +224,8 @@ fn run_arm<const R: usize, const N: usize>(sc: &tacit_sim::arms::ArmScenario<R, 
     if sc.leader.mass_adaptation.is_some() || m.mass.initial_kg != m.mass.true_kg {
         out!("{}", mass_line(&m.mass, sc.leader.mass_adaptation.is_some(), m.tail_samples > 0));
     }
-    for (claim, verdict) in &r.claims {
-        out!("  [{}] {claim}", verdict.name());
+    for c in &r.claims {
+        out!("  [{}] {}: {}", c.verdict.name(), c.text, c.measured);
     }
     print_files(&r.files)?;
     fail_if(&sc.name, &r.failures)
@@ -257,8 +257,8 @@ fn run_team_arms(sc: &tacit_sim::arms::TeamArmScenario, args: RunArgs) -> Result
         m.max_grasp_constraint_error,
         m.max_follower_disagreement
     );
-    for (claim, verdict) in &r.claims {
-        out!("  [{}] {claim}", verdict.name());
+    for c in &r.claims {
+        out!("  [{}] {}: {}", c.verdict.name(), c.text, c.measured);
     }
     print_files(&r.files)?;
     fail_if(&sc.name, &r.failures)

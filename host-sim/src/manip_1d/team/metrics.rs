@@ -1,6 +1,7 @@
 //! What an N-robot run measures, the claims judged on it, and its trace columns.
 
 use super::*;
+use crate::output::claim::{Judged, Reach, Window};
 use crate::output::columns::Cell;
 
 /// Per-follower metrics of an N-robot run.
@@ -82,6 +83,8 @@ pub struct TeamMetrics {
     /// Max over the run of |p_df,j − p_df,k| between any two followers (0 for one follower).
     pub max_follower_disagreement_m: f64,
     pub followers: Vec<FollowerMetrics>,
+    /// The last quarter once ρ has settled, where the claims against ρ_∞ (N.7), (N.8) are judged.
+    pub settled: crate::manip_1d::settled::Settled,
     pub mass: MassMetrics,
     /// The state left the physical range or went non-finite; the run was stopped there.
     pub diverged_at_s: Option<f64>,
@@ -123,6 +126,7 @@ pub fn run_checked(
         leader_weight: sc.leader_weight(),
         track_bound_m: sc.track_bound(),
         followers: vec![FollowerMetrics::default(); nf],
+        settled: crate::manip_1d::settled::Settled::new(&sc.followers[0].estimator, steps, sc.sim.control_rate_hz),
         mass: MassMetrics::new(m_o, m0),
         ..Default::default()
     };
@@ -161,6 +165,8 @@ pub fn run_checked(
                 fm.tail_max_abs_e_track_m = fm.tail_max_abs_e_track_m.max((r.p_o - r.p_df(k)).abs());
             }
         }
+        let e_est = (0..nf).map(|k| (r.p_dl() - r.p_df(k)).abs()).fold(0.0, f64::max);
+        m.settled.observe(r.tick, e_est, (r.p_o - r.p_dl()).abs());
         for j in 1..nf {
             m.max_follower_disagreement_m = m.max_follower_disagreement_m.max((r.p_df(j) - r.p_df(0)).abs());
         }
@@ -193,56 +199,67 @@ pub fn run_checked(
     Ok(m)
 }
 
-/// Every claim the team kind makes (docs/n-followers.md, docs/adaptive-mass.md), judged on one run:
-/// bounded to the end with no fault; with PPC estimators, every follower's funnel (Theorem 3.1 with κ
-/// of (N.5)), the estimate within ρ_∞ (+5%) (N.7) and the tracking bound (1 − w_l)ρ_∞ (N.8) over the
-/// last quarter (ρ there taken at the quarter's start, ρ_∞ for a long run); with N ≥ 3 the followers' agreement (§4); along gravity with the true mass, each
-/// robot's load share; with the leader's adaptation, M̂_o within 1% of M_o. A claim over samples the
-/// run never reached is not evaluated.
-pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::output::claim::Verdict)> {
-    use crate::output::claim::Verdict;
-    let end = m.diverged_at_s.is_none() && m.steps == sc.steps();
-    let every = |kept: bool| Verdict::every_sample(kept, end);
-    let tail = |holds: bool| Verdict::over_tail(holds, end && m.tail_samples > 0);
+/// Every claim the team kind makes (docs/n-followers.md, docs/adaptive-mass.md), judged on one run,
+/// each with what was measured: bounded to the end with no fault; with PPC estimators, every
+/// follower's funnel (Theorem 3.1 with κ of (N.5)), and the estimate within ρ_∞ (+5%) (N.7) and the
+/// tracking within the final bound (1 − w_l)ρ_∞ (N.8) over the last quarter once ρ is within
+/// [`SETTLED_TOLERANCE`] of ρ_∞ (not evaluated, "too short to settle", on a run that never gets
+/// there); with N ≥ 3 the followers' agreement (§4); along gravity with the true mass, each robot's
+/// load share; with the leader's adaptation, M̂_o within 1% of M_o. A claim over samples the run never
+/// reached is not evaluated.
+///
+/// [`SETTLED_TOLERANCE`]: crate::output::claim::SETTLED_TOLERANCE
+pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<Judged> {
+    let reach = Reach::of(m.diverged_at_s, m.steps, sc.steps());
+    let quarter = Window::last_quarter(m.tail_samples, tail_start_s(sc));
     let mut out = vec![
-        ("the closed chain stays bounded to the end".to_string(), if end { Verdict::Holds } else { Verdict::Fails }),
-        ("no controller fault".to_string(), every(m.fault_ticks == 0)),
+        reach.to_end("the closed chain stays bounded to the end", format!("ran all {} ticks", m.steps)),
+        reach.every(
+            "no controller fault",
+            m.fault_ticks == 0,
+            match m.first_fault_s {
+                Some(t) => format!("{} fault ticks, the first at t = {t:.3} s", m.fault_ticks),
+                None => "0 fault ticks".into(),
+            },
+        ),
     ];
     let nf = sc.followers.len();
-    if let (Some(rho_tail), Some(_)) = (sc.rho(0, tail_start_s(sc)), m.track_bound_m) {
-        // ρ is decreasing, so ρ at the last quarter's first sample bounds |e| over all of it (Theorem
-        // 3.1); for a run of tens of seconds it is ρ_∞ to many digits.
-        let bound = (1.0 - sc.leader_weight()) * rho_tail;
+    let rho_inf = match sc.followers[0].estimator {
+        Estimator::Ppc { rho_inf_m, .. } => Some(rho_inf_m as f64),
+        Estimator::Baseline { .. } => None,
+    };
+    if let (Some(rho_inf), Some(bound)) = (rho_inf, m.track_bound_m) {
         let violations: u64 = m.followers.iter().map(|f| f.funnel_violations).sum();
         let max_xi = m.followers.iter().map(|f| f.max_abs_xi).fold(0.0, f64::max);
-        let e_est = m.followers.iter().map(|f| f.tail_max_abs_e_est_m).fold(0.0, f64::max);
-        out.push((
+        let settled = &m.settled;
+        let w = settled.window();
+        let at = |x: Option<f64>| format!("{:.4} m, {}", x.unwrap_or(f64::NAN), settled.describe());
+        out.push(reach.every(
             format!(
-                "every follower keeps |e| < ρ at every sample, e = κ(p_o − p_df), κ = {:.4} (Theorem 3.1, (N.5)): \
-                 {violations} violations, max |ξ| = {max_xi:.3}",
+                "every follower keeps |e| < ρ at every sample, e = κ(p_o − p_df), κ = {:.4} (Theorem 3.1, (N.5))",
                 m.kappa
             ),
-            every(violations == 0),
+            violations == 0,
+            format!("{violations} violations in {} samples, max |ξ| = {max_xi:.3}", m.steps),
         ));
-        out.push((
-            format!("|p_dl − p_df| settles within ρ = {rho_tail:.4} m (+5%) over the last quarter (N.7): {e_est:.4} m"),
-            tail(e_est < 1.05 * rho_tail),
+        out.push(reach.over(
+            &w,
+            format!("|p_dl − p_df| settles within ρ_∞ = {rho_inf:.4} m (+5%) over the last quarter once ρ has settled (N.7)"),
+            settled.max_abs_e_est_m.is_some_and(|e| e < 1.05 * rho_inf),
+            at(settled.max_abs_e_est_m),
         ));
-        out.push((
-            format!(
-                "|p_o − p_dl| settles within (1 − w_l)ρ = {bound:.4} m over the last quarter (N.8): {:.4} m",
-                m.tail_max_abs_e_track_m
-            ),
-            tail(m.tail_max_abs_e_track_m < bound),
+        out.push(reach.over(
+            &w,
+            format!("|p_o − p_dl| settles within (1 − w_l)ρ_∞ = {bound:.4} m over the last quarter once ρ has settled (N.8)"),
+            settled.max_abs_e_track_m.is_some_and(|e| e < bound),
+            at(settled.max_abs_e_track_m),
         ));
     }
     if nf >= 2 {
-        out.push((
-            format!(
-                "the followers hold one estimate, |p_df,j − p_df,k| < 10⁻⁶ m at every sample (§4): {:.1e} m",
-                m.max_follower_disagreement_m
-            ),
-            every(m.max_follower_disagreement_m < 1e-6),
+        out.push(reach.every(
+            "the followers hold one estimate, |p_df,j − p_df,k| < 10⁻⁶ m at every sample (§4)",
+            m.max_follower_disagreement_m < 1e-6,
+            format!("max {:.1e} m", m.max_follower_disagreement_m),
         ));
     }
     let p = &sc.plant;
@@ -256,22 +273,23 @@ pub fn judge(sc: &TeamScenario, m: &TeamMetrics) -> Vec<(String, crate::output::
             .iter()
             .map(|f| f.tail_max_abs_load_residual_n)
             .fold(m.leader_tail_max_abs_load_residual_n, f64::max);
-        out.push((
+        out.push(reach.over(
+            &quarter,
             format!(
                 "each robot carries its share c_i of the load, residual < 1% of the weight {weight:.3} N over the \
-                 last quarter (3.12): {worst:.4} N"
+                 last quarter (3.12)"
             ),
-            tail(worst < 0.01 * weight),
+            worst < 0.01 * weight,
+            format!("max residual {worst:.4} N"),
         ));
     }
     if sc.leader.mass_adaptation.is_some() {
         let ms = &m.mass;
-        out.push((
-            format!(
-                "M̂_o settles within 1% of M_o = {} kg over the last quarter (docs/adaptive-mass.md): max |M̂_o − M_o| = {:.4} kg",
-                ms.true_kg, ms.tail_max_abs_error_kg
-            ),
-            tail(ms.tail_max_abs_error_kg < 0.01 * ms.true_kg),
+        out.push(reach.over(
+            &quarter,
+            format!("M̂_o settles within 1% of M_o = {} kg over the last quarter (docs/adaptive-mass.md)", ms.true_kg),
+            ms.tail_max_abs_error_kg < 0.01 * ms.true_kg,
+            format!("max |M̂_o − M_o| = {:.4} kg", ms.tail_max_abs_error_kg),
         ));
     }
     out
