@@ -101,7 +101,11 @@ pub use super::judged::{settled_from_s, Judged, Reach, Window, SETTLED_TOLERANCE
 /// The failures of `tacit run` for judged claims: one line per claim that does not hold, with its
 /// verdict (`FAILS` or `not evaluated`) and what was measured.
 pub fn verdict_failures(claims: &[Judged]) -> impl Iterator<Item = String> + '_ {
-    claims.iter().filter(|c| !c.holds()).map(|c| format!("{}: {} ({})", c.verdict.name(), c.text, c.measured))
+    claims.iter().filter(|c| !c.holds()).map(|c| match c.verdict {
+        // Its measured value starts with "not evaluated: " and why.
+        Verdict::NotEvaluated => format!("{} ({})", c.text, c.measured),
+        _ => format!("{}: {} ({})", c.verdict.name(), c.text, c.measured),
+    })
 }
 
 /// Judged claims as `summary.json` holds them: `claim`, `holds`, `verdict` and `measured`.
