@@ -18,6 +18,11 @@ pub enum Reason {
     AtMost(&'static str),
     /// Must be > the named other parameter.
     Above(&'static str),
+    /// Above the highest control rate this image sustains (a timer-driven board's measured limit).
+    AboveImageRate {
+        /// The image's maximum rate (Hz).
+        max_hz: f32,
+    },
     /// Outside the allowed interval [lo, hi].
     OutOfRange {
         /// Lower end of the interval.
@@ -39,16 +44,9 @@ pub struct ConfigError {
 
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "`{}` ", self.param)?;
-        match self.reason {
-            Reason::NotFinite => write!(f, "must be a finite number"),
-            Reason::NotPositive => write!(f, "must be > 0"),
-            Reason::NotNegative => write!(f, "must be < 0 (eigenvalues must lie in the open left half-plane)"),
-            Reason::AtLeast(o) => write!(f, "must be ≥ `{o}`"),
-            Reason::AtMost(o) => write!(f, "must be ≤ `{o}`"),
-            Reason::Above(o) => write!(f, "must be > `{o}`"),
-            Reason::OutOfRange { lo, hi } => write!(f, "must lie in [{lo}, {hi}]"),
-        }
+        // One sentence for both sides of the wire: the image's log and a host reading a `Refusal`.
+        let r = crate::protocol::refusal::Refusal::new(self, crate::protocol::status::Mode::Unconfigured, 0);
+        crate::protocol::refusal::describe(f, self.param, r.rule, r.other.as_str(), r.lo, r.hi)
     }
 }
 

@@ -25,6 +25,7 @@ use embedded_hal::digital::StatefulOutputPin;
 use embedded_io::{Read, Write};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
+use tacit_controllers::config::Reason;
 use tacit_controllers::protocol::endpoint::{Endpoint, Event, Tick};
 use tacit_controllers::protocol::wire::FrameError;
 use tacit_controllers::protocol::wire::MAX_FRAME;
@@ -33,14 +34,37 @@ use tacit_controllers::{ConfigError, Configure, Controller, Mode, Reply};
 /// The board's watchdog: it must drop the enable line on its own (from its interrupt) when no tick
 /// comes in time, so that a stalled loop never leaves the motors driven.
 pub trait Watchdog {
-    /// Starts the countdown; called once a `Configure` is accepted.
-    fn start(&mut self);
+    /// Starts (or restarts) the countdown with `timeout_ms`; called once a `Configure` is accepted,
+    /// with [`watchdog_timeout_ms`] of its control rate.
+    fn start(&mut self, timeout_ms: u32);
     /// One control tick ran: reload the countdown.
     fn kick(&mut self);
     /// How often it fired (and dropped the line) since the last call.
     fn take_fired(&mut self) -> u32;
-    /// Its timeout, for the log.
+    /// Its timeout in force, for the log.
     fn timeout_ms(&self) -> u32;
+}
+
+/// The shortest watchdog timeout, whatever the rate: a tick may come this late before the line drops.
+pub const WATCHDOG_FLOOR_MS: u32 = 100;
+/// The watchdog's timeout in control periods, above the floor: at any accepted rate a loop that
+/// misses fewer than this many periods in a row keeps the line up.
+pub const WATCHDOG_PERIODS: u32 = 3;
+
+/// The watchdog timeout for `rate_hz`: [`WATCHDOG_PERIODS`] periods, at least [`WATCHDOG_FLOOR_MS`]
+/// (100 ms at 30 Hz and above; 600 ms at 5 Hz; 3 s at 1 Hz, the slowest rate a controller accepts).
+/// A rate that is not positive and finite gets the floor (no such rate is ever accepted).
+pub fn watchdog_timeout_ms(rate_hz: f32) -> u32 {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        return WATCHDOG_FLOOR_MS;
+    }
+    // 3000 ms at 1 Hz, the slowest accepted rate; the cast saturates beyond. Rounded up.
+    let exact = WATCHDOG_PERIODS as f32 * 1000.0 / rate_hz;
+    let mut ms = exact as u32;
+    if (ms as f32) < exact {
+        ms = ms.saturating_add(1);
+    }
+    ms.max(WATCHDOG_FLOOR_MS)
 }
 
 /// A free-running counter for the timing logs (SysTick under QEMU's `-icount`, DWT CYCCNT on
@@ -80,6 +104,8 @@ pub enum Note {
     WatchdogFired { timeout_ms: u32, line_was_high: bool },
     /// The first tick with no new sensor frame: the last one is held.
     Holding,
+    /// The first of a run of timer periods flagged `OVERRUN`: the image is not keeping its rate.
+    Overrun,
     /// No sensor frame for longer than the hold: zero command, braking.
     LinkLost,
     /// The mode changed.
@@ -105,6 +131,9 @@ pub struct Timed<C, K> {
     last_step: u32,
     /// The rate of the configuration in force (for a board's period timer).
     rate_hz: Option<f32>,
+    /// The highest rate this image sustains ([`Core::with_max_rate_hz`]); a `Configure` above it
+    /// is refused before the controller sees it.
+    max_rate_hz: f32,
 }
 
 impl<C: Controller, K: Cycles> Controller for Timed<C, K> {
@@ -116,6 +145,13 @@ impl<C: Controller, K: Cycles> Controller for Timed<C, K> {
     type Command = C::Command;
 
     fn configure(&mut self, cfg: &Configure<C::Params>) -> Result<(), ConfigError> {
+        // NaN fails `<=` and goes on to the controller, which names it as not finite.
+        if cfg.control_rate_hz > self.max_rate_hz {
+            return Err(ConfigError {
+                param: "control_rate_hz",
+                reason: Reason::AboveImageRate { max_hz: self.max_rate_hz },
+            });
+        }
         let r = self.inner.configure(cfg);
         if r.is_ok() {
             self.rate_hz = Some(cfg.control_rate_hz);
@@ -147,6 +183,8 @@ pub struct Core<C: Controller, P, W, K: Cycles, G> {
     work: u32,
     /// Frames the endpoint decoded since the last tick.
     frames: u32,
+    /// The last period was flagged `OVERRUN` (so a run of them is noted once).
+    overrunning: bool,
     enable: P,
     watchdog: W,
     cycles: K,
@@ -168,7 +206,7 @@ where
     pub fn new(ctrl: C, mut enable: P, watchdog: W, cycles: K, log: G) -> Self {
         let _ = enable.set_low();
         Core {
-            ep: Endpoint::new(Timed { inner: ctrl, cycles, last_step: 0, rate_hz: None }),
+            ep: Endpoint::new(Timed { inner: ctrl, cycles, last_step: 0, rate_hz: None, max_rate_hz: f32::INFINITY }),
             rx: [0; MAX_FRAME],
             n: 0,
             out: [0; MAX_FRAME],
@@ -176,11 +214,21 @@ where
             ticks: 0,
             work: 0,
             frames: 0,
+            overrunning: false,
             enable,
             watchdog,
             cycles,
             log,
         }
+    }
+
+    /// The highest control rate this image sustains: a `Configure` above it is refused
+    /// (`control_rate_hz`, [`Reason::AboveImageRate`]) and the configuration in force stays. A
+    /// timer-driven board states its measured maximum here; a lockstep image, whose period is the
+    /// host's `Tick`, need not.
+    pub fn with_max_rate_hz(mut self, max_rate_hz: f32) -> Self {
+        self.ep.controller_mut().max_rate_hz = max_rate_hz;
+        self
     }
 
     /// The endpoint (its counters, the last command, the controller).
@@ -278,9 +326,19 @@ where
 
     /// One timer-driven control period: steps on the newest sensor frame (or applies the
     /// missing-frame policy) and sends the command to `tx`.
-    pub fn period<T: Write>(&mut self, tx: &mut T) {
+    ///
+    /// `overrun`: the board saw that it is not keeping its rate (the previous period ran into this
+    /// one, or no idle moment came between the two): the command carries
+    /// [`flags::OVERRUN`](tacit_controllers::flags::OVERRUN), since the frame it rests on may be older
+    /// than a period. A run of such periods is noted once, when it starts.
+    pub fn period<T: Write>(&mut self, tx: &mut T, overrun: bool) {
+        if overrun && !self.overrunning {
+            self.log.note(Note::Overrun);
+        }
+        self.overrunning = overrun;
         let t0 = self.cycles.now();
-        let t = self.ep.tick(&mut self.out);
+        let extra = if overrun { tacit_controllers::flags::OVERRUN } else { 0 };
+        let t = self.ep.tick_flagged(&mut self.out, extra);
         self.work = self.work.wrapping_add(self.cycles.elapsed(t0, self.cycles.now()));
         if t.len > 0 {
             let _ = tx.write_all(self.out.get(..t.len).unwrap_or(&[]));
@@ -308,7 +366,8 @@ where
                 // The configuration's own work is not a control tick's.
                 self.work = 0;
                 self.frames = 0;
-                self.watchdog.start();
+                let rate = self.ep.controller().rate_hz.unwrap_or(0.0);
+                self.watchdog.start(watchdog_timeout_ms(rate));
             }
             Some(Event::Configured(Err(e))) => {
                 self.log.note(Note::Refused(e));

@@ -18,6 +18,7 @@ struct Seen {
     line: bool,
     line_raised: u32,
     started: u32,
+    timeout_ms: u32,
     kicks: u32,
     fire_next: u32,
     notes: Vec<Note>,
@@ -52,8 +53,10 @@ impl embedded_hal::digital::StatefulOutputPin for Pin {
 
 struct Dog(Shared);
 impl Watchdog for Dog {
-    fn start(&mut self) {
-        self.0.borrow_mut().started += 1;
+    fn start(&mut self, timeout_ms: u32) {
+        let mut s = self.0.borrow_mut();
+        s.started += 1;
+        s.timeout_ms = timeout_ms;
     }
     fn kick(&mut self) {
         self.0.borrow_mut().kicks += 1;
@@ -62,7 +65,7 @@ impl Watchdog for Dog {
         std::mem::take(&mut self.0.borrow_mut().fire_next)
     }
     fn timeout_ms(&self) -> u32 {
-        100
+        self.0.borrow().timeout_ms
     }
 }
 
@@ -262,7 +265,7 @@ fn timer_driven_periods_use_the_newest_frame_then_hold_then_brake() {
         s.force_n = sc.follower.force_desired_n + f;
         assert!(feed(&mut c, &frame(&ToRobot::<tacit_controllers::FollowerParams, _>::Sensors(s), &mut seq)).is_empty());
     }
-    c.period(&mut Sink(&mut out));
+    c.period(&mut Sink(&mut out), false);
     let first = commands(&out);
     assert_eq!(first.len(), 1);
     // Its work counts both decodes, and says so.
@@ -280,7 +283,7 @@ fn timer_driven_periods_use_the_newest_frame_then_hold_then_brake() {
     // No more frames: 3 held periods (one `Holding` note), then LinkLost.
     seen.borrow_mut().fire_next = 1;
     for _ in 0..4 {
-        c.period(&mut Sink(&mut out));
+        c.period(&mut Sink(&mut out), false);
     }
     let cmds = commands(&out);
     assert_eq!(cmds.len(), 5);
@@ -313,7 +316,12 @@ fn bad_frames_are_answered_and_never_raise_the_line() {
     bad.k_f_mps = f32::NAN;
     let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: bad };
     let r = feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
-    assert_eq!(commands(&r)[0].status.mode, Mode::Unconfigured);
+    let refused = Decoder::new(SeqPolicy::Any).feed::<FromRobot<Command>>(&r).1.expect("an answer").expect("a frame");
+    assert!(
+        matches!(refused.msg, FromRobot::Refused(x) if x.param() == "k_f_mps" && x.mode == Mode::Unconfigured),
+        "{:?}",
+        refused.msg
+    );
     assert_eq!(c.control_rate_hz(), None, "a refused Configure sets no rate");
     let s = seen.borrow();
     assert!(!s.line && s.line_raised == 0 && s.started == 0);
@@ -388,4 +396,84 @@ fn the_chunked_lockstep_loop_answers_as_byte_by_byte() {
         assert!(run.is_err_and(|e| e.is::<ScriptDone>()), "the loop ends only when the script does");
         assert!(*written.borrow() == want, "reads of {chunk} bytes: the replies differ from byte-by-byte feeding");
     }
+}
+
+/// The watchdog's timeout follows the configured period: three periods, never under 100 ms, so at
+/// every rate a controller accepts (1 Hz to the image's maximum) a loop that keeps its rate keeps the
+/// line up. (At 5 Hz the old fixed 100 ms dropped the line between every two periods.)
+#[test]
+fn the_watchdog_timeout_follows_the_configured_rate() {
+    use tacit_firmware_core::{watchdog_timeout_ms, WATCHDOG_FLOOR_MS, WATCHDOG_PERIODS};
+    for (hz, ms) in [(20_000.0, 100), (1000.0, 100), (30.0, 100), (20.0, 150), (5.0, 600), (1.0, 3000), (0.7, 4286)] {
+        assert_eq!(watchdog_timeout_ms(hz), ms, "{hz} Hz");
+    }
+    for hz in [f32::NAN, 0.0, -5.0, f32::INFINITY] {
+        assert_eq!(watchdog_timeout_ms(hz), WATCHDOG_FLOOR_MS, "{hz}");
+    }
+    // Every accepted rate: the timeout covers WATCHDOG_PERIODS periods.
+    for k in 0..200 {
+        let hz = 1.0 * 1.05f32.powi(k);
+        let ms = watchdog_timeout_ms(hz);
+        assert!(
+            ms as f32 >= WATCHDOG_PERIODS as f32 * 1000.0 / hz - 1e-3 && ms >= WATCHDOG_FLOOR_MS,
+            "{hz} Hz: {ms} ms"
+        );
+    }
+    let sc = scenario("mobile/a1-follower-manoeuvres-1khz.toml");
+    for (hz, want) in [(5.0f32, 600), (1000.0, 100)] {
+        let (mut c, seen) = core(Follower::new());
+        let cfg = Configure { control_rate_hz: hz, hold_ticks: 3, params: sc.follower };
+        let mut seq = 0;
+        feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
+        assert_eq!((seen.borrow().started, seen.borrow().timeout_ms), (1, want), "{hz} Hz");
+    }
+}
+
+/// A board's stated maximum rate: a `Configure` above it is refused by name with the limit, and the
+/// configuration in force stays (its rate, its watchdog); at the limit it is accepted.
+#[test]
+fn a_rate_above_the_images_maximum_is_refused_and_the_old_configuration_stays() {
+    use tacit_controllers::config::Reason;
+    let sc = scenario("mobile/a1-follower-manoeuvres-1khz.toml");
+    let seen = Shared::default();
+    let mut c = Core::new(Follower::new(), Pin(seen.clone()), Dog(seen.clone()), Counter, Notes(seen.clone()))
+        .with_max_rate_hz(2000.0);
+    let mut seq = 0;
+    let mut cfg = Configure { control_rate_hz: 2000.0, hold_ticks: 3, params: sc.follower };
+    feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
+    assert_eq!(c.control_rate_hz(), Some(2000.0), "at the limit: accepted");
+    cfg.control_rate_hz = 5000.0;
+    feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
+    assert_eq!(c.control_rate_hz(), Some(2000.0), "above it: refused, the rate in force stays");
+    let s = seen.borrow();
+    let refused: Vec<_> =
+        s.notes.iter().filter_map(|n| if let Note::Refused(e) = n { Some(*e) } else { None }).collect();
+    assert_eq!(refused.len(), 1, "{:?}", s.notes);
+    assert_eq!(refused[0].param, "control_rate_hz");
+    assert_eq!(refused[0].reason, Reason::AboveImageRate { max_hz: 2000.0 });
+    assert_eq!(refused[0].to_string(), "`control_rate_hz` must be ≤ 2000 Hz, the most this image sustains");
+    assert_eq!(s.started, 1, "the refused Configure did not restart the watchdog");
+}
+
+/// A period the board reports as overrun carries `OVERRUN` (and only that one); a run of them is
+/// noted once; the law still runs (the command is the same as without the flag).
+#[test]
+fn an_overrun_period_is_flagged_in_the_status_word() {
+    use tacit_controllers::flags;
+    let sc = scenario("mobile/a1-follower-manoeuvres-1khz.toml");
+    let (mut c, seen) = core(Follower::new());
+    let mut seq = 0;
+    let cfg = Configure { control_rate_hz: 1000.0, hold_ticks: 10, params: sc.follower };
+    feed(&mut c, &frame(&ToRobot::<_, tacit_controllers::FollowerSensors>::Configure(cfg), &mut seq));
+    let s = tacit_controllers::FollowerSensors { force_n: sc.follower.force_desired_n + 0.5, ..Default::default() };
+    let mut out = Vec::new();
+    for overrun in [false, true, true, false, true] {
+        feed(&mut c, &frame(&ToRobot::<tacit_controllers::FollowerParams, _>::Sensors(s), &mut seq));
+        c.period(&mut Sink(&mut out), overrun);
+    }
+    let cmds = commands(&out);
+    let marked: Vec<bool> = cmds.iter().map(|c| c.status.flags & flags::OVERRUN != 0).collect();
+    assert_eq!(marked, [false, true, true, false, true]);
+    assert!(cmds.iter().all(|c| c.status.mode == Mode::Running && c.status.flags & flags::STALE == 0));
+    assert_eq!(seen.borrow().notes.iter().filter(|n| **n == Note::Overrun).count(), 2, "one note per run of overruns");
 }

@@ -88,6 +88,7 @@ impl Log for Semihosting {
                 log!("watchdog: no control tick for {} ms; outputs were off until this one", timeout_ms)
             }
             Note::Holding => log!("no sensor frame this tick: holding the last one"),
+            Note::Overrun => log!("overrun: the period is not kept (commands flagged OVERRUN)"),
             Note::LinkLost => log!("no sensor frame for too long: braking"),
             Note::Mode { from, to } => log!("mode: {} -> {}", mode_name(from), mode_name(to)),
             Note::Ticked { step, work, count, frames } => {
@@ -124,7 +125,7 @@ where
     // SAFETY: the FPGA I/O LED register of mps2-an386, driven only from here.
     let enable = unsafe { actuator::EnableLine::new() };
     let core = Core::new(ctrl, enable, watchdog::Cmsdk::new(), SysTick, Semihosting);
-    log!("tacit-firmware {}: up; waiting for a Configure frame", role);
+    log!("tacit-firmware {}: up; waiting for a Hello or a Configure frame", role);
     if cfg!(feature = "bench") {
         hprintln!("C {}", overhead);
     }
@@ -141,11 +142,27 @@ where
     }
 }
 
+/// The highest control rate the timer-driven images accept ([`Core::with_max_rate_hz`]): a
+/// `Configure` above it is refused (`control_rate_hz`, the reason on the wire). Measured in QEMU on
+/// mps2-an386 with `tacit free-run` (the guide's "Free-running SIL" gives the sweep): the images keep
+/// every sensor frame and report no `OVERRUN` up to about twice this rate; above 4 kHz they fall
+/// behind. The margin of two covers a slower or busier host.
+pub const TIMER_MAX_RATE_HZ: f32 = 2000.0;
+
+/// Set by the idle loop each time it runs: a period that finds it unset had no idle moment since
+/// the previous one, so the image is saturated (the receiver may be behind).
+#[cfg(feature = "timer")]
+pub static IDLE_SEEN: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(true);
+
 /// The timer-driven image of one role: an RTIC 2 app with two hardware tasks over the same core.
 /// - `UART0RX` (priority 1): every received byte into the core; the first accepted `Configure`
 ///   (and any later one with another rate) starts timer 0 at its control rate.
 /// - `TIMER0` (priority 2): one control period on the newest sensor frame ([`Core::period`]);
 ///   it preempts the receiver, which holds the core only for one byte at a time.
+///
+/// A period is flagged `OVERRUN` when the previous one ran into it (timer 0's interrupt was raised
+/// again before that period ended) or when no idle moment came between the two ([`IDLE_SEEN`]).
+/// Rates above [`TIMER_MAX_RATE_HZ`] are refused at `Configure`.
 ///
 /// The host sends sensor frames when it has them and no `Tick` frames.
 #[cfg(feature = "timer")]
@@ -166,6 +183,7 @@ macro_rules! timer_image {
             #[local]
             struct Local {
                 rate_hz: Option<f32>,
+                overran: bool,
             }
 
             #[init]
@@ -176,20 +194,26 @@ macro_rules! timer_image {
                 let uart = unsafe { uart::Uart::new(uart::UART0_BASE) };
                 // SAFETY: the FPGA I/O LED register of mps2-an386, driven only by the core.
                 let enable = unsafe { actuator::EnableLine::new() };
-                let core = Core::new(<$ctrl>::new(), enable, watchdog::Cmsdk::new(), SysTick, Semihosting);
-                tacit_firmware::log!("tacit-firmware {} (timer-driven): up; waiting for a Configure frame", $role);
+                let core = Core::new(<$ctrl>::new(), enable, watchdog::Cmsdk::new(), SysTick, Semihosting)
+                    .with_max_rate_hz(tacit_firmware::TIMER_MAX_RATE_HZ);
+                tacit_firmware::log!(
+                    "tacit-firmware {} (timer-driven, up to {} Hz): up; waiting for a Hello or a Configure frame",
+                    $role,
+                    tacit_firmware::TIMER_MAX_RATE_HZ
+                );
                 if cfg!(feature = "bench") {
                     use tacit_firmware_core::Cycles;
                     let t = SysTick;
                     cortex_m_semihosting::hprintln!("C {}", t.elapsed(t.now(), t.now()));
                 }
-                (Shared { core, uart }, Local { rate_hz: None })
+                (Shared { core, uart }, Local { rate_hz: None, overran: false })
             }
 
             #[idle]
             fn idle(_: idle::Context) -> ! {
                 loop {
                     cortex_m::asm::wfi();
+                    tacit_firmware::IDLE_SEEN.store(true, core::sync::atomic::Ordering::Relaxed);
                 }
             }
 
@@ -216,10 +240,13 @@ macro_rules! timer_image {
                 }
             }
 
-            #[task(binds = TIMER0, priority = 2, shared = [core, uart])]
+            #[task(binds = TIMER0, priority = 2, shared = [core, uart], local = [overran])]
             fn period(mut cx: period::Context) {
                 timer::clear();
-                (&mut cx.shared.core, &mut cx.shared.uart).lock(|c, u| c.period(u));
+                let saturated = !tacit_firmware::IDLE_SEEN.swap(false, core::sync::atomic::Ordering::Relaxed);
+                let overrun = *cx.local.overran || saturated;
+                (&mut cx.shared.core, &mut cx.shared.uart).lock(|c, u| c.period(u, overrun));
+                *cx.local.overran = timer::pending();
             }
         }
     };

@@ -1,12 +1,13 @@
 //! The CMSDK APB timer 0 (Arm DDI 0479) of mps2-an386: 0x4000_0000, on the 25 MHz APB clock, its
 //! interrupt on AN386's external interrupt 8. The timer-driven images' control period.
 
-use core::ptr::write_volatile;
+use core::ptr::{read_volatile, write_volatile};
 
 const BASE: usize = 0x4000_0000;
 const CTRL: usize = 0x00;
 const VALUE: usize = 0x04;
 const RELOAD: usize = 0x08;
+/// INTSTATUS on a read, INTCLEAR on a write.
 const INTCLEAR: usize = 0x0C;
 const CTRL_ENABLE: u32 = 1 << 0;
 const CTRL_IRQ_ENABLE: u32 = 1 << 3;
@@ -36,4 +37,11 @@ pub fn start(rate_hz: f32) -> bool {
 /// Acknowledges the period's interrupt.
 pub fn clear() {
     write(INTCLEAR, 1);
+}
+
+/// Whether the next period is already due (its interrupt raised while this one ran): the period
+/// overran.
+pub fn pending() -> bool {
+    // SAFETY: a read of timer 0's INTSTATUS, which only this module touches.
+    unsafe { read_volatile((BASE + INTCLEAR) as *const u32) & 1 != 0 }
 }

@@ -1,9 +1,11 @@
 //! The CMSDK APB watchdog (Arm DDI 0479) of the mps2-an386: 0x4000_8000, clocked at 25 MHz, its
 //! interrupt on the NMI.
 //!
-//! The control loop kicks it on every tick. If no tick comes for [`TIMEOUT_MS`] (a stalled loop, or
+//! The control loop kicks it on every tick. If no tick comes within its timeout (a stalled loop, or
 //! a link gone silent so that no tick arrives at all), the NMI handler drops the actuator-enable
-//! line, so the motors are never left driven. The next tick that runs the law raises it again.
+//! line, so the motors are never left driven. The next tick that runs the law raises it again. The
+//! timeout follows the configured rate (`tacit_firmware_core::watchdog_timeout_ms`: three periods,
+//! at least 100 ms), so the line stays up between the periods of a slow loop that keeps its rate.
 //!
 //! The `ast1030` images (PIL at speed on QEMU's ast1030-evb) have no such block: their countdown is
 //! never started, so nothing drops the line there.
@@ -17,24 +19,27 @@ const CTRL: usize = 0x008;
 const INTCLR: usize = 0x00C;
 const LOCK: usize = 0xC00;
 const UNLOCK: u32 = 0x1ACC_E551;
-/// How long the loop may go without a tick.
-pub const TIMEOUT_MS: u32 = 100;
-const COUNTS: u32 = 25_000 * TIMEOUT_MS;
+/// The watchdog's clock, in counts per millisecond (25 MHz).
+const COUNTS_PER_MS: u32 = 25_000;
 
 static FIRED: AtomicU32 = AtomicU32::new(0);
+/// The timeout in force, for the log.
+static TIMEOUT_MS: AtomicU32 = AtomicU32::new(tacit_firmware_core::WATCHDOG_FLOOR_MS);
 
 fn write(offset: usize, v: u32) {
     // SAFETY: a register of the watchdog block, which only this module touches.
     unsafe { write_volatile((BASE + offset) as *mut u32, v) }
 }
 
-/// Starts the countdown, interrupt enabled, no reset.
-pub fn start() {
+/// Starts (or restarts) the countdown at `timeout_ms` (up to 171 s, the 32-bit counter's reach at
+/// 25 MHz: longer saturates there), interrupt enabled, no reset.
+pub fn start(timeout_ms: u32) {
+    TIMEOUT_MS.store(timeout_ms, Ordering::Relaxed);
     if cfg!(feature = "ast1030") {
         return;
     }
     write(LOCK, UNLOCK);
-    write(LOAD, COUNTS);
+    write(LOAD, timeout_ms.saturating_mul(COUNTS_PER_MS));
     write(CTRL, 1);
     write(LOCK, 0);
 }
@@ -75,9 +80,9 @@ impl Default for Cmsdk {
 }
 
 impl tacit_firmware_core::Watchdog for Cmsdk {
-    fn start(&mut self) {
+    fn start(&mut self, timeout_ms: u32) {
         if !cfg!(feature = "bench") {
-            start();
+            start(timeout_ms);
         }
     }
     fn kick(&mut self) {
@@ -87,7 +92,7 @@ impl tacit_firmware_core::Watchdog for Cmsdk {
         take_fired()
     }
     fn timeout_ms(&self) -> u32 {
-        TIMEOUT_MS
+        TIMEOUT_MS.load(Ordering::Relaxed)
     }
 }
 

@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests in `tests/tests/`.
 
+pub mod qemu_io;
 pub mod schema;
 
 use std::path::PathBuf;

@@ -14,6 +14,7 @@ use tacit_controllers::manip::arms::{ArmEstimator, PlanarFollower, PlanarLeader,
 use tacit_controllers::manip::one_d::{Estimator, Integration, ManipFollower, ManipLeader};
 use tacit_controllers::manip::{arms, one_d};
 use tacit_controllers::protocol::endpoint::{Endpoint, Event};
+use tacit_controllers::protocol::refusal::rule;
 use tacit_controllers::protocol::wire;
 use tacit_controllers::protocol::wire::{
     encode, fnv1a32, Decoder, FrameError, FromRobot, SeqPolicy, ToRobot, MAX_FRAME, MAX_PAYLOAD, PROTOCOL_VERSION,
@@ -78,7 +79,7 @@ where
         type To<C> = ToRobot<<C as Controller>::Params, <C as Controller>::Sensors>;
 
         /// Every status flag, by name.
-        const FLAGS: [(&str, u16); 12] = [
+        const FLAGS: [(&str, u16); 13] = [
             ("SENSOR_FAULT", flags::SENSOR_FAULT),
             ("FUNNEL_EXIT_FORCE", flags::FUNNEL_EXIT_FORCE),
             ("FUNNEL_EXIT_TORQUE", flags::FUNNEL_EXIT_TORQUE),
@@ -91,6 +92,7 @@ where
             ("LINK_LOST", flags::LINK_LOST),
             ("NON_FINITE", flags::NON_FINITE),
             ("MASS_PROJECTED", flags::MASS_PROJECTED),
+            ("OVERRUN", flags::OVERRUN),
         ];
         let mut lines = vec![format!("tacit protocol {PROTOCOL_VERSION}: {} {}", C::TASK.name(), C::ROLE.name())];
         let mut push = |l: String| {
@@ -115,6 +117,30 @@ where
         push(shape(&FromRobot::<C::Command>::Identity(ep.identity())));
         let rej = wire::Rejection { error: 6, seq: Some(1), last_seq: Some(2), frame_errors: 1 };
         push(shape(&FromRobot::<C::Command>::Rejected(rej)));
+        let refused = wire::Refusal::new(
+            &tacit_controllers::ConfigError {
+                param: "k_f_mps",
+                reason: tacit_controllers::config::Reason::NotPositive,
+            },
+            Mode::Unconfigured,
+            0,
+        );
+        push(shape(&FromRobot::<C::Command>::Refused(refused)));
+        push(format!(
+            "Refusal.rule = {}",
+            [
+                ("NOT_FINITE", rule::NOT_FINITE),
+                ("NOT_POSITIVE", rule::NOT_POSITIVE),
+                ("NOT_NEGATIVE", rule::NOT_NEGATIVE),
+                ("AT_LEAST", rule::AT_LEAST),
+                ("AT_MOST", rule::AT_MOST),
+                ("ABOVE", rule::ABOVE),
+                ("OUT_OF_RANGE", rule::OUT_OF_RANGE),
+                ("ABOVE_IMAGE_RATE", rule::ABOVE_IMAGE_RATE),
+            ]
+            .map(|(n, v)| format!("{n} {v}"))
+            .join(" | ")
+        ));
         // The values of the enums and bit fields, which the shapes above show one of.
         let modes = [Mode::Unconfigured, Mode::Running, Mode::Stopped, Mode::Fault, Mode::Ready, Mode::LinkLost];
         push(format!("Mode = {}", modes.map(|m| shape(&m)).join(" | ")));
@@ -151,10 +177,12 @@ where
         v.send("tick (SENSOR_FAULT)", 8, &To::<C>::Tick);
         v.send("sensors", 9, &To::<C>::Sensors(s[1]));
         v.send("tick", 10, &To::<C>::Tick);
-        // Rejected frames, each with the error it gives.
-        let mut bad = enc(11, &To::<C>::Sensors(s[1]));
-        bad[2] ^= 0x01;
-        v.raw("sensors-crc-corrupted (byte 2 flipped)", &bad);
+        // Rejected frames, each with the error it gives. The CRC vector's payload is intact and its
+        // CRC wrong (the low byte's bits inverted, before COBS), so it is a CRC error and nothing else.
+        let body = postcard::to_allocvec(&wire::Frame { seq: 11, msg: To::<C>::Sensors(s[1]) }).expect("encodes");
+        let mut raw = body.clone();
+        raw.extend((crc32(&body) ^ 0xFF).to_le_bytes());
+        v.raw("sensors-crc-corrupted (the CRC's low byte inverted)", &cobs(&raw));
         v.send("sensors-replayed (seq 4 again)", 4, &To::<C>::Sensors(s[1]));
         v.raw("unknown-tag (tag 9)", &frame_of(&[12, 9]));
         v.raw("tick-with-trailing-byte", &frame_of(&[12, wire::tag::TICK, 0x55]));
@@ -171,9 +199,10 @@ where
         v.send("sensors (frames return)", 16, &To::<C>::Sensors(s[2]));
         v.send("tick (steps on it: Running again)", 17, &To::<C>::Tick);
         // Serial-number arithmetic: up to 2³¹ − 1 ahead follows (a gap); 2³¹ ahead counts as behind.
-        v.send("sensors (2^31 ahead of 12: not after it, rejected)", 0x8000_000C, &To::<C>::Sensors(s[2]));
-        v.send("sensors (2^31 - 12 ahead: a gap, accepted)", 0x8000_0000, &To::<C>::Sensors(s[2]));
-        v.send("tick", 0x8000_0001, &To::<C>::Tick);
+        // The last accepted frame is 17.
+        v.send("sensors (2^31 ahead of 17: not after it, rejected)", 17 + 0x8000_0000, &To::<C>::Sensors(s[2]));
+        v.send("sensors (2^31 - 1 ahead of 17: a gap, accepted)", 16 + 0x8000_0000, &To::<C>::Sensors(s[2]));
+        v.send("tick", 17 + 0x8000_0000, &To::<C>::Tick);
         // Sequence numbers wrap: 0xFFFF_FFFF is followed by 0.
         v.send("sensors", 0xFFFF_FFFE, &To::<C>::Sensors(s[3]));
         v.send("tick (seq 0xFFFF_FFFF)", 0xFFFF_FFFF, &To::<C>::Tick);
@@ -284,6 +313,7 @@ where
         let mut buf = vec![0u8; MAX_FRAME];
         let mut rest = bytes;
         let mut answered = false;
+        let mut rejected = Vec::new();
         while !rest.is_empty() {
             let (used, r) = self.ep.feed(rest, &mut buf);
             rest = &rest[used..];
@@ -297,7 +327,12 @@ where
             let f = d.feed::<FromRobot<C::Command>>(reply).1.expect("one frame").expect("a valid reply");
             let note = match (&f.msg, r.event) {
                 (FromRobot::Rejected(x), Event::Rejected(e)) => {
+                    rejected.push(x.error);
                     format!(" [{}: {e}]", FrameError::kind_name(x.error))
+                }
+                (FromRobot::Refused(x), Event::Configured(Err(e))) => {
+                    assert_eq!(x.to_string(), e.to_string(), "{what}: the wire's refusal reads as the image's");
+                    format!(" [{x}]")
                 }
                 _ => String::new(),
             };
@@ -305,6 +340,15 @@ where
         }
         if !answered {
             writeln!(self.out, "reply none").unwrap();
+        }
+        // A vector says what happens to it: its label is checked against the endpoint's answer.
+        if what.contains("rejected") {
+            assert_eq!(rejected.len(), 1, "{what}: labelled rejected, answered {rejected:?}");
+        } else if what.contains("accepted") {
+            assert!(rejected.is_empty(), "{what}: labelled accepted, rejected as {rejected:?}");
+        }
+        if what.contains("crc-corrupted") {
+            assert_eq!(rejected, [3], "{what}: a CRC error and nothing else");
         }
     }
 }

@@ -14,6 +14,7 @@ use tacit_controllers::{
 use tacit_sim::link::qemu::{self, QemuOptions};
 use tacit_sim::link::{bytes, Tap};
 use tacit_sim::{Scenario, Simulation};
+use tacit_tests::qemu_io::{decode_all, decode_replies, enc, read_replies};
 use tacit_tests::{first_difference, load};
 
 fn options(log_dir: Option<PathBuf>) -> QemuOptions {
@@ -128,12 +129,6 @@ fn pil_tracking_is_bit_exact_with_the_host() {
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_follower_only_is_bit_exact_with_the_host() {
     pil_matches_bytes(&load("a1-follower-manoeuvres-1khz"));
-}
-
-fn enc<M: serde::Serialize>(seq: u32, m: &M) -> Vec<u8> {
-    let mut b = [0u8; MAX_FRAME];
-    let n = encode(seq, m, &mut b).unwrap();
-    b[..n].to_vec()
 }
 
 /// A scripted exchange with bad input in it, each sensor frame followed by a tick (a lone
@@ -289,31 +284,6 @@ fn defmt_lines(image: &std::path::Path, log: &[u8]) -> String {
     without_watchdog(&out)
 }
 
-/// Reads `n` reply frames from the UART and returns the commands among them.
-fn read_replies(st: &mut std::os::unix::net::UnixStream, n: usize) -> Vec<Command> {
-    let mut got = Vec::new();
-    let mut buf = [0u8; 256];
-    while got.iter().filter(|&&b| b == 0).count() < n {
-        let k = st.read(&mut buf).expect("a reply");
-        assert!(k > 0, "UART closed");
-        got.extend_from_slice(&buf[..k]);
-    }
-    decode_all(&got)
-}
-
-/// The commands among the replies (`Rejected` answers to bad frames are left out).
-fn decode_all(bytes: &[u8]) -> Vec<Command> {
-    let mut d = Decoder::new(SeqPolicy::Any);
-    bytes
-        .iter()
-        .filter_map(|&b| d.push::<FromRobot<Command>>(b))
-        .filter_map(|r| match r.expect("a valid reply frame").msg {
-            FromRobot::Command(c) => Some(c),
-            _ => None,
-        })
-        .collect()
-}
-
 /// The checked-in expected log; `TACIT_BLESS=1` rewrites it from `actual` (then review the diff).
 fn golden(robot: &str, actual: &str) -> String {
     let p = tacit_sim::default_scenario_dir().join("../tests/golden").join(format!("{robot}.out"));
@@ -323,11 +293,17 @@ fn golden(robot: &str, actual: &str) -> String {
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-fn check_bad_input_replies(robot: &str, replies: &[Command]) {
+fn check_bad_input_replies(robot: &str, bytes: &[u8]) {
+    // Two configures: refused (answered with the key and the rule), then accepted; three fresh steps.
+    let first = decode_replies(bytes).into_iter().next();
+    assert!(
+        matches!(&first, Some(FromRobot::Refused(r)) if r.mode == Mode::Unconfigured && !r.param().is_empty()),
+        "{robot}: the refused Configure's answer: {first:?}"
+    );
+    let mut replies = vec![Command::default()];
+    replies.extend(decode_all(bytes));
     let st = |k: usize| replies[k].status;
     let has = |k: usize, f: u16| st(k).flags & f == f;
-    // Two configures: refused, then accepted; three fresh steps.
-    assert!(has(0, flags::CONFIG_REJECTED), "{robot}: {replies:?}");
     assert_eq!(st(1).mode, Mode::Ready, "{robot}");
     for k in 2..5 {
         assert!(st(k).mode == Mode::Running && st(k).flags == 0, "{robot}: tick {k}: {:?}", st(k));
@@ -376,7 +352,7 @@ fn golden_and_bad_bytes<C>(
     let replies = host.iter().filter(|&&b| b == 0).count();
     let (chip, log) = exchange(robot, &stream, replies, set, base);
     assert!(chip == host, "{robot} ({set}): firmware replies differ from the host endpoint's");
-    check_bad_input_replies(robot, &decode_all(&chip));
+    check_bad_input_replies(robot, &chip);
     assert_eq!(log, golden(robot, &log), "{robot} semihosting log differs from tests/golden/{robot}.out");
 }
 
@@ -772,7 +748,7 @@ fn watchdog_stops_outputs_when_ticks_stop() {
 }
 
 /// A refused `Configure` never raises the actuator-enable line: after the watchdog dropped it, refused
-/// configurations every 20 ms (each answered with `CONFIG_REJECTED`) leave it off until a tick runs
+/// configurations every 20 ms (each answered with a `Refused` reply) leave it off until a tick runs
 /// the law. On the old loop they raised it again with no control tick at all.
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
@@ -804,8 +780,8 @@ fn a_refused_configure_never_raises_the_enable_line() {
     for _ in 0..15 {
         st.write_all(&enc(seq, &Msg::Configure(refused))).unwrap();
         seq += 1;
-        let r = read_replies(st, 1);
-        assert!(r[0].status.flags & flags::CONFIG_REJECTED != 0, "{r:?}");
+        let r = decode_replies(&tacit_tests::qemu_io::read_frames(st, 1));
+        assert!(matches!(&r[0], FromRobot::Refused(x) if x.param() == "control_rate_hz"), "{r:?}");
         std::thread::sleep(Duration::from_millis(20));
     }
     let mut tick = vec![0];
@@ -845,65 +821,6 @@ fn images_identify_themselves_and_the_wrong_role_fails_at_once() {
         Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("a5-closed-loop-backward-pos-1khz").leader };
     let err = link.configure(&cfg).expect_err("a follower image is not a leader").to_string();
     assert!(err.contains("drives a mobile leader") && err.contains("as a mobile follower"), "{err}");
-}
-
-/// The timer-driven follower image (`cargo xtask firmware` builds it with `--features timer`): no
-/// `Tick` frame is ever sent, and it still answers every period on its own: on the one sensor frame
-/// it got (running), then holding it for `hold_ticks` periods (STALE), then braking (zero command,
-/// LinkLost) for as long as no frame comes. Its first command equals the host controller's step on
-/// that frame, bit for bit.
-#[test]
-#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
-fn the_timer_driven_image_runs_its_periods_without_tick_frames() {
-    let images = tacit_sim::default_scenario_dir().join("../firmware/target/timer/thumbv7em-none-eabihf/release");
-    let mut opts = options(None);
-    opts.images = images;
-    let (_, cfg, sensors, _) = follower_session();
-    let mut t = qemu::spawn(&opts, "follower-timer").unwrap();
-    let s = t.stream();
-    let mut stream = enc(0, &wire::ToRobot::<FollowerParams, FollowerSensors>::Hello);
-    stream.extend(enc(1, &wire::ToRobot::<FollowerParams, FollowerSensors>::Configure(cfg)));
-    stream.extend(enc(2, &wire::ToRobot::<FollowerParams, FollowerSensors>::Sensors(sensors[0])));
-    s.write_all(&stream).unwrap();
-    // The Identity, the Configure's acknowledgement, then 30 periods.
-    let want = 2 + 30;
-    let mut got = Vec::new();
-    let mut buf = [0u8; 256];
-    while got.iter().filter(|&&b| b == 0).count() < want {
-        let n = s.read(&mut buf).expect("replies from the timer-driven image");
-        assert!(n > 0, "UART closed");
-        got.extend_from_slice(&buf[..n]);
-    }
-    drop(t);
-    let cmds = decode_all(&got);
-    assert!(cmds.len() >= 21, "{} commands", cmds.len());
-    assert_eq!(cmds[0].status.mode, Mode::Ready, "the Configure's acknowledgement");
-    // Periods that came before the sensor frame did are idle (Ready, zero command).
-    let first_run = cmds[1..].iter().position(|c| c.status.mode != Mode::Ready).expect("a period that ran");
-    assert!(cmds[1..=first_run].iter().all(|c| c.u_mps == 0.0 && c.r_radps == 0.0));
-    let periods = &cmds[1 + first_run..];
-    assert!(periods.len() > cfg.hold_ticks as usize + 2, "{} periods after the frame", periods.len());
-    let mut host = Follower::new();
-    host.configure(&cfg).unwrap();
-    let first = host.step(&sensors[0]);
-    assert_eq!(
-        (periods[0].u_mps.to_bits(), periods[0].r_radps.to_bits()),
-        (first.u_mps.to_bits(), first.r_radps.to_bits())
-    );
-    assert!(periods[0].status.mode == Mode::Running && periods[0].status.flags & flags::STALE == 0);
-    let hold = cfg.hold_ticks as usize;
-    for (k, c) in periods[1..=hold].iter().enumerate() {
-        assert!(
-            c.status.mode == Mode::Running && c.status.flags & flags::STALE != 0,
-            "period {}: {:?}",
-            k + 1,
-            c.status
-        );
-    }
-    for c in &periods[hold + 1..] {
-        assert_eq!(c.status.mode, Mode::LinkLost, "{:?}", c.status);
-        assert!(c.u_mps == 0.0 && c.r_radps == 0.0);
-    }
 }
 
 /// Free-running SIL (`tacit free-run`): the robot-grade A5 at 1 kHz for 4 s against the

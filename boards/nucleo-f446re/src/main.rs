@@ -46,6 +46,9 @@ unsafe fn HardFault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
     }
 }
 
+/// Set by the idle loop each time it runs (see `app::idle`).
+static IDLE_SEEN: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(true);
+
 #[cfg(feature = "leader")]
 type Robot = tacit_controllers::Leader;
 #[cfg(not(feature = "leader"))]
@@ -77,6 +80,7 @@ mod app {
     struct Local {
         rx: Rx<USART2>,
         rate_hz: Option<f32>,
+        overran: bool,
     }
 
     #[init]
@@ -102,10 +106,23 @@ mod app {
         if by_watchdog {
             defmt::error!("reset by the watchdog: no control tick for {} ms", super::board::WATCHDOG_MS);
         }
-        let core = Core::new(Robot::new(), enable, Iwdg(dog), Dwt, Defmt);
+        let mut core = Core::new(Robot::new(), enable, Iwdg(dog, super::board::WATCHDOG_MS), Dwt, Defmt);
+        if !cfg!(feature = "lockstep") {
+            core = core.with_max_rate_hz(super::board::MAX_RATE_HZ);
+        }
         let clock = if cfg!(feature = "lockstep") { "lockstep (Tick frames)" } else { "TIM2" };
         defmt::info!("tacit on NUCLEO-F446RE: up, period from {}; waiting for a Configure frame", clock);
-        (Shared { core, tx, timer }, Local { rx, rate_hz: None })
+        (Shared { core, tx, timer }, Local { rx, rate_hz: None, overran: false })
+    }
+
+    /// Sleeps between interrupts; each wake-up that reaches here marks an idle moment, which a
+    /// period that finds none since the last one reports as `OVERRUN`.
+    #[idle]
+    fn idle(_: idle::Context) -> ! {
+        loop {
+            cortex_m::asm::wfi();
+            super::IDLE_SEEN.store(true, core::sync::atomic::Ordering::Relaxed);
+        }
     }
 
     /// Every received byte into the core; a newly configured rate restarts the period timer.
@@ -128,12 +145,16 @@ mod app {
         }
     }
 
-    /// One control period (timer-driven builds).
-    #[task(binds = TIM2, priority = 2, shared = [core, tx, timer])]
+    /// One control period (timer-driven builds), flagged `OVERRUN` when the previous one ran into
+    /// it (TIM2's update flag set again before it ended) or no idle moment came between the two.
+    #[task(binds = TIM2, priority = 2, shared = [core, tx, timer], local = [overran])]
     fn period(mut cx: period::Context) {
         cx.shared.timer.lock(|t| t.clear_flags(Flag::Update));
         if !cfg!(feature = "lockstep") {
-            (&mut cx.shared.core, &mut cx.shared.tx).lock(|core, tx| core.period(tx));
+            let saturated = !super::IDLE_SEEN.swap(false, core::sync::atomic::Ordering::Relaxed);
+            let overrun = *cx.local.overran || saturated;
+            (&mut cx.shared.core, &mut cx.shared.tx).lock(|core, tx| core.period(tx, overrun));
+            *cx.local.overran = cx.shared.timer.lock(|t| t.flags().contains(Flag::Update));
         }
     }
 }

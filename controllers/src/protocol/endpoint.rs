@@ -4,8 +4,8 @@ use crate::protocol::controller::Configure;
 use crate::protocol::controller::{Controller, Reply as _};
 use crate::protocol::status::{flags, Mode};
 use crate::protocol::wire::{
-    exact, tag, DecodeStats, Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, MAX_PAYLOAD,
-    PROTOCOL_VERSION,
+    exact, tag, DecodeStats, Decoder, Encoder, FrameError, FromRobot, Identity, Refusal, Rejection, SeqPolicy,
+    MAX_PAYLOAD, PROTOCOL_VERSION,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -157,7 +157,8 @@ pub fn identity_of<C: Controller>() -> Identity {
 /// [`Endpoint::tick`], once per period: on a `Tick` frame in the simulator's lockstep (a timer
 /// interrupt would call it on a robot). The semantics, identical on host and firmware:
 ///
-/// - a `Configure` frame is applied and answered at once (mode `Ready`, or `CONFIG_REJECTED`);
+/// - a `Configure` frame is applied and answered at once (a command in mode `Ready`), or refused and
+///   answered with [`FromRobot::Refused`] (the key and the rule; mode and configuration unchanged);
 /// - a `Sensors` frame is kept for the next tick; a tick steps on it and answers with the command;
 /// - a tick with no new frame steps on the last one again, for at most `hold_ticks` ticks in a row
 ///   (flag `STALE`); after that it answers zero with mode `LinkLost` (flag `LINK_LOST`) and pauses
@@ -222,6 +223,12 @@ where
         &self.ctrl
     }
 
+    /// The controller inside, to change what it is built with (a board's rate limit); its
+    /// configuration goes through `Configure` frames only.
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.ctrl
+    }
+
     /// The last command answered.
     pub fn last_command(&self) -> &C::Command {
         &self.last
@@ -275,15 +282,17 @@ where
 
     fn accept(&mut self, frame: Result<(u32, Inbound<C::Sensors>), FrameError>, out: &mut [u8]) -> Reply {
         match frame {
-            Ok((seq, Inbound::Configured(r))) => {
-                let cmd = match r {
-                    Ok(()) => C::Command::idle(Mode::Ready, 0),
-                    Err(_) => C::Command::idle(self.last.status().mode, flags::CONFIG_REJECTED),
-                };
-                let enable = if r.is_ok() { Some(false) } else { None };
+            Ok((seq, Inbound::Configured(Ok(())))) => {
+                let cmd = C::Command::idle(Mode::Ready, 0);
                 self.last = cmd;
                 let len = self.answer(seq, cmd, out);
-                Reply { len, event: Event::Configured(r), enable }
+                Reply { len, event: Event::Configured(Ok(())), enable: Some(false) }
+            }
+            Ok((seq, Inbound::Configured(Err(e)))) => {
+                // The mode and the configuration in force stay; so does a pending FRAME_ERROR.
+                let refusal = Refusal::new(&e, self.last.status().mode, self.frame_errors);
+                let len = self.encoder.encode(seq, &FromRobot::<C::Command>::Refused(refusal), out);
+                Reply { len: len.unwrap_or(0), event: Event::Configured(Err(e)), enable: None }
             }
             Ok((seq, Inbound::Sensors(s))) => {
                 self.policy.received(seq, s);
@@ -316,7 +325,15 @@ where
     /// One control tick: steps on the newest sensor frame, or applies the missing-frame policy, and
     /// writes the reply into `out` (at least [`MAX_FRAME`](crate::protocol::wire::MAX_FRAME) bytes).
     pub fn tick(&mut self, out: &mut [u8]) -> TickReply {
-        let (seq, cmd, tick) = self.policy.tick(&mut self.ctrl);
+        self.tick_flagged(out, 0)
+    }
+
+    /// [`Self::tick`], with `extra` flags ORed into the command's status word: what the board
+    /// knows of the period and the endpoint cannot (a timer image's
+    /// [`OVERRUN`](crate::protocol::status::flags::OVERRUN)).
+    pub fn tick_flagged(&mut self, out: &mut [u8], extra: u16) -> TickReply {
+        let (seq, mut cmd, tick) = self.policy.tick(&mut self.ctrl);
+        cmd.status_mut().flags |= extra;
         self.last = cmd;
         TickReply { len: self.answer(seq, cmd, out), tick }
     }

@@ -50,21 +50,21 @@ pub struct Identity {
 pub mod schema {
     use super::{Role, Task};
     /// Scenario A leader.
-    pub const MOBILE_LEADER: u32 = 0x44E4_F8C1;
+    pub const MOBILE_LEADER: u32 = 0xE35A_2497;
     /// Scenario A follower.
-    pub const MOBILE_FOLLOWER: u32 = 0x7951_E2B5;
+    pub const MOBILE_FOLLOWER: u32 = 0x8BB1_06DD;
     /// Scenario B, one coordinate, leader.
-    pub const COORDINATE_LEADER: u32 = 0x91B0_0B6E;
+    pub const COORDINATE_LEADER: u32 = 0x32A5_8C66;
     /// Scenario B, one coordinate, follower.
-    pub const COORDINATE_FOLLOWER: u32 = 0xD275_D7B3;
+    pub const COORDINATE_FOLLOWER: u32 = 0x7542_271F;
     /// Scenario B2 (3-DOF task, 6 joints) leader.
-    pub const PLANAR_LEADER: u32 = 0xF5E3_AE10;
+    pub const PLANAR_LEADER: u32 = 0x0D78_6FEA;
     /// Scenario B2 follower.
-    pub const PLANAR_FOLLOWER: u32 = 0xEDA8_455D;
+    pub const PLANAR_FOLLOWER: u32 = 0xD707_846F;
     /// Scenario B3 (6-DOF task, 9 joints) leader.
-    pub const SPATIAL_LEADER: u32 = 0x7F9F_D671;
+    pub const SPATIAL_LEADER: u32 = 0x4935_5CDF;
     /// Scenario B3 follower.
-    pub const SPATIAL_FOLLOWER: u32 = 0xAE33_A873;
+    pub const SPATIAL_FOLLOWER: u32 = 0x01A8_7EA5;
 
     /// The task shape of an arm controller with an `r`-coordinate task.
     pub const fn arm_task(r: usize) -> Task {

@@ -36,7 +36,9 @@ pub mod flags {
     pub const SINGULAR: u16 = 1 << 4;
     /// A frame addressed to this controller was rejected since the last command (see `frame_errors`).
     pub const FRAME_ERROR: u16 = 1 << 5;
-    /// A `Configure` frame was refused; the previous configuration (if any) stays.
+    /// Protocol 2's answer to a refused `Configure`. Since protocol 3 a refusal is answered with a
+    /// `Refused` reply (the key and the rule) and no command carries this bit; the bit stays
+    /// reserved so that no other meaning is ever given to it.
     pub const CONFIG_REJECTED: u16 = 1 << 6;
     /// Sensors arrived before any valid configuration.
     pub const NOT_CONFIGURED: u16 = 1 << 7;
@@ -51,6 +53,11 @@ pub mod flags {
     /// projection interval this tick: the gradient step would have left [min_kg, max_kg] and was cut
     /// to the bound. The run goes on; the host counts these ticks.
     pub const MASS_PROJECTED: u16 = 1 << 11;
+    /// A timer-driven image is not keeping its rate: the previous control period ran into this one,
+    /// or no idle moment came between the two (the receiver may be behind), so the frame this
+    /// command rests on may be older than a period. Set by the board (`Core::period`), never by a
+    /// lockstep tick. A host treats it as it treats `STALE`, and counts it.
+    pub const OVERRUN: u16 = 1 << 12;
 }
 
 /// Mode, flags and funnel margin: the status word carried in every `Command` frame.

@@ -30,8 +30,10 @@ const CRC: crc::Crc<u32, crc::Table<16>> = crc::Crc::<u32, crc::Table<16>>::new(
 const CRC_LEN: usize = 4;
 
 /// The protocol version an image reports in its [`Identity`]. Version 2 added `Hello`/`Identity`,
-/// the `Rejected` reply, the tagged reply enum and serial-number sequence arithmetic.
-pub const PROTOCOL_VERSION: u16 = 2;
+/// the `Rejected` reply, the tagged reply enum and serial-number sequence arithmetic; version 3
+/// answers a refused `Configure` with [`FromRobot::Refused`] (the key and the rule) instead of a
+/// command flagged `CONFIG_REJECTED`, and adds the `OVERRUN` flag.
+pub const PROTOCOL_VERSION: u16 = 3;
 
 /// One frame: a sequence number and a message.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -95,21 +97,25 @@ pub struct Rejection {
     pub frame_errors: u16,
 }
 
-/// Robot → host: a command, an identity, or a rejection.
+pub use super::refusal::Refusal;
+
+/// Robot → host: a command, an identity, a rejection, or a refused configuration.
 ///
 /// The frame's `seq` says which frame a reply answers: for a `Command`, the sensor frame the tick
 /// stepped on (0 before the first; an earlier one while a frame is held), for an `Identity` the
-/// `Hello`, for a `Configure`'s answer the `Configure`, for a `Rejected` the rejected frame when its
-/// sequence number could be read (else 0).
+/// `Hello`, for a `Configure`'s answer (`Command` or `Refused`) the `Configure`, for a `Rejected` the
+/// rejected frame when its sequence number could be read (else 0).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum FromRobot<C> {
-    /// Tag 0: the answer to a `Configure` or a `Tick`.
+    /// Tag 0: the answer to an accepted `Configure` (mode `Ready`) or a `Tick`.
     Command(C),
     /// Tag 1: the answer to a `Hello`.
     Identity(Identity),
     /// Tag 2: the answer to a frame that was rejected.
     Rejected(Rejection),
+    /// Tag 3: the answer to a `Configure` that decoded but was refused: which key, which rule.
+    Refused(Refusal),
 }
 
 /// Deserializes exactly `bytes`: a message followed by anything is refused with `TrailingBytes`.

@@ -15,7 +15,7 @@ use tacit_controllers::protocol::endpoint::{Endpoint, FramePolicy};
 use tacit_controllers::protocol::wire::{
     Decoder, Encoder, FrameError, FromRobot, Identity, Rejection, SeqPolicy, ToRobot, MAX_FRAME,
 };
-use tacit_controllers::{flags, Configure, Controller, Mode, Reply};
+use tacit_controllers::{Configure, Controller, Mode, Reply};
 
 /// Which link carries the frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -263,6 +263,13 @@ where
                         ),
                     })
                 }
+                FromRobot::Refused(r) => {
+                    return Err(LinkError::Unexpected {
+                        robot,
+                        seq: sent,
+                        got: format!("a configuration refusal ({r}) where an identity was due"),
+                    })
+                }
             }
         };
         self.identity = Some(found);
@@ -334,6 +341,8 @@ where
                     return Err(LinkError::Rejected { robot, seq: sent, what, rejection: r })
                 }
                 FromRobot::Rejected(_) => self.rejections = self.rejections.saturating_add(1),
+                // The image's own words for why: the key and the rule (protocol 3).
+                FromRobot::Refused(r) => return Err(LinkError::ConfigRejected { robot, detail: r.to_string() }),
                 FromRobot::Identity(id) => {
                     return Err(LinkError::Unexpected { robot, seq: sent, got: format!("an identity ({id})") })
                 }
@@ -384,10 +393,13 @@ where
         self.hello()?;
         let reply = self.exchange(&ToRobot::Configure(cfg.clone()), "Configure")?;
         let st = reply.status();
-        if st.mode == Mode::Ready && st.flags & flags::CONFIG_REJECTED == 0 {
+        if st.mode == Mode::Ready {
             Ok(())
         } else {
-            Err(LinkError::ConfigRejected { robot: self.robot, detail: format!("status {st:?}") })
+            Err(LinkError::ConfigRejected {
+                robot: self.robot,
+                detail: format!("answered a Configure with a command in mode {:?} instead of Ready", st.mode),
+            })
         }
     }
 
