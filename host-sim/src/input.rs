@@ -152,45 +152,95 @@ pub fn checkout_dir() -> Option<PathBuf> {
 }
 
 /// Where the shipped scenarios are read from: `$TACIT_SCENARIO_DIR`; else the checkout's
-/// `scenarios/`; else (an installed binary, its checkout gone) the built-in copy, unpacked once into
-/// `$XDG_DATA_HOME/tacit-<version>/scenarios` (by default `~/.local/share/…`).
+/// `scenarios/`; else (an installed binary, its checkout gone) the built-in copy, unpacked into
+/// `$XDG_DATA_HOME/tacit-<version>/scenarios` (by default `~/.local/share/…`) by [`scenario_dir`].
+/// When that cannot be done, the folder it would be (which then holds no scenario: nothing else is
+/// ever run in its place) after a warning; [`scenario_dir`] gives the error instead.
 pub fn default_scenario_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("TACIT_SCENARIO_DIR") {
-        return PathBuf::from(d);
-    }
-    if let Some(c) = checkout_dir() {
-        return c.join("scenarios");
-    }
-    match unpack_shipped() {
+    match scenario_dir() {
         Ok(d) => d,
         Err(e) => {
-            eprintln!("warning: cannot unpack the built-in scenarios ({e}); looking in ./scenarios");
-            PathBuf::from("scenarios")
+            eprintln!("warning: {e}");
+            data_dir().unwrap_or_else(|_| PathBuf::from("tacit-scenarios-unavailable"))
         }
     }
 }
 
-/// Writes the built-in scenarios into the data folder (the files that are missing or differ) and
-/// returns it.
-fn unpack_shipped() -> std::io::Result<PathBuf> {
+/// Why the built-in scenarios could not be unpacked: the path and the OS error.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "cannot unpack the built-in scenarios: {path}: {err} (set XDG_DATA_HOME, or TACIT_SCENARIO_DIR, to a writable \
+     folder)"
+)]
+pub struct UnpackError {
+    pub path: PathBuf,
+    pub err: std::io::Error,
+}
+
+/// [`default_scenario_dir`], or the error that kept it from unpacking the built-in scenarios.
+pub fn scenario_dir() -> Result<PathBuf, UnpackError> {
+    if let Some(d) = std::env::var_os("TACIT_SCENARIO_DIR") {
+        return Ok(PathBuf::from(d));
+    }
+    if let Some(c) = checkout_dir() {
+        return Ok(c.join("scenarios"));
+    }
+    unpack_shipped()
+}
+
+/// `$XDG_DATA_HOME/tacit-<version>/scenarios` (or `~/.local/share/…`).
+fn data_dir() -> Result<PathBuf, UnpackError> {
     let base = match std::env::var_os("XDG_DATA_HOME").filter(|v| !v.is_empty()) {
         Some(d) => PathBuf::from(d),
         None => match std::env::var_os("HOME") {
             Some(h) => PathBuf::from(h).join(".local/share"),
-            None => return Err(std::io::Error::other("neither XDG_DATA_HOME nor HOME is set")),
+            None => {
+                return Err(UnpackError {
+                    path: PathBuf::from("$HOME"),
+                    err: std::io::Error::other("neither XDG_DATA_HOME nor HOME is set"),
+                })
+            }
         },
     };
-    let dir = base.join(format!("tacit-{}", env!("CARGO_PKG_VERSION"))).join("scenarios");
+    Ok(base.join(format!("tacit-{}", env!("CARGO_PKG_VERSION"))).join("scenarios"))
+}
+
+/// Writes the built-in scenarios into the data folder and returns it. A file that is missing is
+/// written; one that differs from the built-in text (an edit) is first moved aside to
+/// `<file>.edited` (or `.edited-2`, …), said on stderr, so that an edit is never lost and a name
+/// always runs what was shipped.
+fn unpack_shipped() -> Result<PathBuf, UnpackError> {
+    let dir = data_dir()?;
+    fn at(path: &Path) -> impl FnOnce(std::io::Error) -> UnpackError + '_ {
+        move |err| UnpackError { path: path.to_path_buf(), err }
+    }
     let mut wrote = 0;
     for (rel, text) in shipped_scenarios() {
         let p = dir.join(rel);
-        if std::fs::read_to_string(&p).is_ok_and(|t| t == *text) {
-            continue;
+        match std::fs::read(&p) {
+            Ok(t) if t == text.as_bytes() => continue,
+            Ok(_) => {
+                let aside = (1..)
+                    .map(|i| {
+                        let suffix = if i == 1 { "edited".to_string() } else { format!("edited-{i}") };
+                        p.with_extension(format!("toml.{suffix}"))
+                    })
+                    .find(|q| !q.exists())
+                    .unwrap_or_else(|| p.with_extension("toml.edited"));
+                std::fs::rename(&p, &aside).map_err(at(&p))?;
+                eprintln!(
+                    "note: {} differed from the built-in scenario; your version is kept as {}",
+                    p.display(),
+                    aside.display()
+                );
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(at(&p)(e)),
         }
         if let Some(parent) = p.parent() {
-            std::fs::create_dir_all(parent)?;
+            std::fs::create_dir_all(parent).map_err(at(parent))?;
         }
-        std::fs::write(&p, text)?;
+        std::fs::write(&p, text).map_err(at(&p))?;
         wrote += 1;
     }
     if wrote > 0 {
@@ -199,21 +249,55 @@ fn unpack_shipped() -> std::io::Result<PathBuf> {
     Ok(dir)
 }
 
-/// A scenario named on the command line: the path if it exists, else a shipped scenario of that
-/// name ("a5-closed-loop-backward-pos", "mobile/a5-….toml" or "scenarios/mobile/a5-….toml") in
-/// [`default_scenario_dir`]. `None` when neither is there.
-pub fn resolve_scenario(arg: &Path) -> Option<PathBuf> {
-    if arg.exists() {
-        return Some(arg.to_path_buf());
-    }
+/// The shipped scenario a name stands for ("a5-closed-loop-backward-pos", "mobile/a5-….toml" or
+/// "scenarios/mobile/a5-….toml"): its path under `scenarios/`.
+fn shipped_name(arg: &Path) -> Option<&'static str> {
     let wanted = arg.to_string_lossy().replace('\\', "/");
     let wanted = wanted.strip_prefix("scenarios/").unwrap_or(&wanted);
     let stem = wanted.strip_suffix(".toml").unwrap_or(wanted);
-    let (rel, _) = shipped_scenarios().iter().find(|(rel, _)| {
-        let rel_stem = rel.strip_suffix(".toml").unwrap_or(rel);
-        *rel == wanted || rel_stem == stem || rel_stem.rsplit('/').next() == Some(stem)
-    })?;
-    Some(default_scenario_dir().join(rel))
+    shipped_scenarios()
+        .iter()
+        .find(|(rel, _)| {
+            let rel_stem = rel.strip_suffix(".toml").unwrap_or(rel);
+            *rel == wanted || rel_stem == stem || rel_stem.rsplit('/').next() == Some(stem)
+        })
+        .map(|(rel, _)| *rel)
+}
+
+/// The shipped scenario names nearest `arg` (by edit distance of the stems), best first.
+pub fn nearest_names(arg: &Path) -> Vec<&'static str> {
+    let stem = arg.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut scored: Vec<(usize, &'static str)> = shipped_scenarios()
+        .iter()
+        .filter_map(|(rel, _)| {
+            let name = rel.rsplit('/').next()?.strip_suffix(".toml")?;
+            Some((strsim::levenshtein(&stem, name), name))
+        })
+        .filter(|(d, name)| *d <= (name.len() / 3).max(2))
+        .collect();
+    scored.sort();
+    scored.into_iter().take(3).map(|(_, n)| n).collect()
+}
+
+/// A scenario named on the command line: the path if it exists, else a shipped scenario of that
+/// name in [`scenario_dir`]. A name that is neither is refused, with the nearest shipped names.
+pub fn resolve_scenario(arg: &Path) -> Result<PathBuf, ScenarioError> {
+    if arg.exists() {
+        return Ok(arg.to_path_buf());
+    }
+    let missing = |message: String| ScenarioError::Parse { path: arg.display().to_string(), message };
+    if let Some(rel) = shipped_name(arg) {
+        let dir = scenario_dir().map_err(|e| missing(format!("not a file here, and {e}")))?;
+        return Ok(dir.join(rel));
+    }
+    let near = nearest_names(arg);
+    let hint = if near.is_empty() {
+        String::new()
+    } else {
+        let quoted: Vec<String> = near.iter().map(|n| format!("`{n}`")).collect();
+        format!("; did you mean {}?", quoted.join(" or "))
+    };
+    Err(missing(format!("no such file, and no shipped scenario of that name{hint} (`tacit list` names them)")))
 }
 
 /// Every `.toml` under `dir`, sorted.

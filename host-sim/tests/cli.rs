@@ -63,7 +63,9 @@ fn list_shows_every_shipped_scenario_on_one_line() {
         "a1-follower-manoeuvres-robot.toml",
         "a5-closed-loop-backward-pos-robot-500hz.toml",
     ] {
-        assert_eq!(lines.iter().filter(|l| l.contains(name)).count(), 1, "{name} in {text}");
+        // Each line starts with the name `tacit run` takes: the file's stem.
+        let stem = name.strip_suffix(".toml").unwrap();
+        assert_eq!(lines.iter().filter(|l| l.split_whitespace().next() == Some(stem)).count(), 1, "{stem} in {text}");
     }
     assert!(!text.contains("INVALID"), "{text}");
 }

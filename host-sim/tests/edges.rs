@@ -391,7 +391,8 @@ fn a_missing_file_is_reported_once() {
         let o = tacit().arg(cmd).arg(dir.join("missing.toml")).output().unwrap();
         assert!(!o.status.success());
         let text = stdout(&o) + &stderr(&o);
-        assert_eq!(text.matches("No such file or directory").count(), 1, "{cmd}: {text}");
+        assert_eq!(text.matches("no such file").count(), 1, "{cmd}: {text}");
+        assert_eq!(o.status.code(), Some(2), "{cmd}: a missing path is bad input: {text}");
         assert!(text.contains("missing.toml"), "{text}");
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -42,8 +42,53 @@ pub fn default_images() -> std::path::PathBuf {
         .join("firmware/target/timer/thumbv7em-none-eabihf/release")
 }
 
-/// Runs `sc` free-running for `seconds` (at most its duration).
+/// The ticks a free run of `sc` for `seconds` has: `seconds` (at most the file's duration) at its rate.
+pub fn ticks(sc: &Scenario, seconds: f64) -> u64 {
+    (sc.sim.duration_s.min(seconds) * sc.sim.control_rate_hz).round() as u64
+}
+
+/// Refuses a free run that cannot be judged or started, before anything starts: fewer than one
+/// control tick (nothing would be measured or judged), or an images folder that is not there.
+pub fn check(sc: &Scenario, seconds: f64, qemu: &QemuOptions) -> Result<()> {
+    if ticks(sc, seconds) == 0 {
+        return Err(crate::commands::exit::BadInput(format!(
+            "--seconds {} at {} Hz is shorter than one control period ({} s): the run would have no tick, and no \
+             claim could be evaluated",
+            crate::input::num(seconds),
+            sc.sim.control_rate_hz,
+            crate::input::num(1.0 / sc.sim.control_rate_hz)
+        ))
+        .into());
+    }
+    if !qemu.images.is_dir() {
+        return Err(crate::commands::exit::BadInput(format!(
+            "the timer-driven images' folder {} is not found; build them with `cargo xtask firmware` (or give --images)",
+            qemu.images.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Why a free run failed: it ran no tick (nothing judged), or a claim did not hold.
+pub fn failures(r: &FreeRun) -> Vec<String> {
+    if r.ticks == 0 {
+        return vec!["the run ran 0 ticks: no claim is evaluated".into()];
+    }
+    crate::output::claim::failures(&r.claims)
+}
+
+/// Runs `sc` free-running for `seconds` (at most its duration); a run of no tick is refused
+/// ([`check`]).
 pub fn run(sc: &Scenario, qemu: &QemuOptions, seconds: f64) -> Result<FreeRun> {
+    if ticks(sc, seconds) == 0 {
+        return Err(crate::commands::exit::BadInput(format!(
+            "{} s at {} Hz is shorter than one control period: the run would have no tick",
+            crate::input::num(seconds),
+            sc.sim.control_rate_hz
+        ))
+        .into());
+    }
     let mut sc = sc.clone();
     sc.sim.duration_s = sc.sim.duration_s.min(seconds);
     let leader = FreeRunning::<Leader>::spawn(qemu, "leader-timer", "leader")?;
@@ -95,13 +140,14 @@ pub fn describe(r: &FreeRun, rate_hz: f64) -> String {
     let period_ms = 1e3 / rate_hz;
     let line = |name: &str, t: &Timing| {
         format!(
-            "  {name}: {} commands ({} fresh, {} on a held frame, {} link lost), {} periods without one; \
+            "  {name}: {} commands ({} fresh, {} on a held frame, {} link lost, {} flagged OVERRUN), {} periods without one; \
              interval {:.3}–{:.3} ms (jitter {:.3} ms, period {period_ms:.3} ms); sensor age {:.3} / {:.3} / {:.3} ms \
              (min / median / max); {} frames withheld ({} already unread); {} undecoded reply frames",
             t.commands,
             t.fresh,
             t.held,
             t.link_lost,
+            t.overrun,
             t.periods_without_command,
             t.min_interval_ms,
             t.max_interval_ms,

@@ -16,7 +16,7 @@
 use crate::link::faults::{Faults, RobotFaults, SensorFault};
 use crate::manip_1d::pair::ManipScenario;
 use crate::{LinkKind, RunOptions, Scenario};
-use anyhow::{bail, Result};
+use anyhow::Result;
 use plotters::prelude::Color;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -120,13 +120,18 @@ pub enum Subject {
 }
 
 impl Subject {
+    /// Loads a Scenario A or B1 file (read once, its kind checked first); any other kind is
+    /// refused with a sentence.
     pub fn load(path: &Path) -> Result<Subject> {
-        if crate::manip_1d::pair::is_manip_file(path) {
-            Ok(Subject::B1(ManipScenario::load(path)?))
-        } else if crate::arms::file_kind(path).is_some_and(|k| k.starts_with("manipulator")) {
-            bail!("{}: `tacit robustness` sweeps Scenario A and B1 files", path.display())
-        } else {
-            Ok(Subject::A(Scenario::load(path)?))
+        use crate::commands::load::{AnyScenario, Source};
+        match Source::read(path)?.parse()? {
+            AnyScenario::Mobile(s) => Ok(Subject::A(*s)),
+            AnyScenario::Pair(s) => Ok(Subject::B1(*s)),
+            _ => Err(crate::commands::exit::BadInput(format!(
+                "{}: `tacit robustness` sweeps Scenario A and B1 files",
+                path.display()
+            ))
+            .into()),
         }
     }
 

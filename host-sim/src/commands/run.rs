@@ -266,6 +266,11 @@ fn in_out_dir<T>(
         return Ok((body(None, &mut files)?, files));
     };
     let out = outdir::OutDir::claim(dir)?;
+    // The scenario and the link's setup (images, emulator) were checked by the caller: the run starts.
+    if let Err(e) = out.begin() {
+        out.fail(&e);
+        return Err(e);
+    }
     match body(Some(out.path()), &mut files) {
         Ok(t) => Ok((t, out.commit(&files)?)),
         Err(e) => {

@@ -210,6 +210,26 @@ extern "C" fn on_signal(sig: libc::c_int) {
     }
 }
 
+/// For a program that handles SIGINT, SIGTERM and SIGHUP itself (the `tacit` CLI, which also
+/// cleans up its output folders): this module then installs no handler of its own, and the
+/// program calls [`stop_all`] when a signal comes.
+pub fn handle_signals_elsewhere() {
+    HANDLER.call_once(|| {});
+}
+
+/// Kills every QEMU still running (SIGKILL) and records `sig` as caught ([`interrupted`]).
+pub fn stop_all(sig: i32) {
+    SIGNAL.store(sig, Ordering::SeqCst);
+    for slot in &CHILDREN {
+        let pid = slot.swap(0, Ordering::SeqCst);
+        if pid > 0 {
+            // SAFETY: kill(2) on a QEMU we started and have not reaped (a QemuProcess unregisters
+            // its pid before it waits for it).
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+        }
+    }
+}
+
 /// Installs (once) the handler for SIGINT, SIGTERM and SIGHUP.
 fn install_interrupt_handler() {
     HANDLER.call_once(|| {

@@ -72,9 +72,32 @@ pub fn replay(image: Image, input: &[u8]) -> Vec<u8> {
     }
 }
 
-/// `tacit replay`: reads `sent`, writes the endpoint's replies to `out`, and says how many bytes.
+/// The largest recorded byte stream `tacit replay` reads (64 MiB): a recorded session is a few
+/// hundred kilobytes (every test vector together is under one).
+pub const MAX_REPLAY_BYTES: u64 = 64 << 20;
+
+/// Reads `sent`, refusing one larger than [`MAX_REPLAY_BYTES`] (`/dev/zero`, a wrong file) before
+/// it fills memory; a file that is not there is bad input.
+pub fn read_capped(sent: &Path) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let bad = |m: String| anyhow::Error::from(crate::commands::exit::BadInput(m));
+    let f = std::fs::File::open(sent).map_err(|e| bad(format!("cannot read {}: {e}", sent.display())))?;
+    let mut input = Vec::new();
+    f.take(MAX_REPLAY_BYTES + 1).read_to_end(&mut input).with_context(|| format!("cannot read {}", sent.display()))?;
+    if input.len() as u64 > MAX_REPLAY_BYTES {
+        return Err(bad(format!(
+            "{}: larger than {} MiB; a recorded host byte stream is a few hundred kilobytes",
+            sent.display(),
+            MAX_REPLAY_BYTES >> 20
+        )));
+    }
+    Ok(input)
+}
+
+/// `tacit replay`: reads `sent` (within [`MAX_REPLAY_BYTES`]), writes the endpoint's replies to
+/// `out`, and says how many bytes.
 pub fn run(image: Image, sent: &Path, out: &Path) -> Result<String> {
-    let input = std::fs::read(sent).with_context(|| format!("cannot read {}", sent.display()))?;
+    let input = read_capped(sent)?;
     let replies = replay(image, &input);
     std::fs::write(out, &replies).with_context(|| format!("cannot write {}", out.display()))?;
     Ok(format!("{}: {} bytes in, {} bytes of replies -> {}", sent.display(), input.len(), replies.len(), out.display()))

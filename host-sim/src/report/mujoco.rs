@@ -66,25 +66,88 @@ pub fn pair(tacit: Vec<Claim>, mujoco: Vec<Claim>) -> Vec<Compared> {
     out
 }
 
-fn mujoco_summary(dir: &Path, scenario: &str) -> Result<MujocoSummary> {
+/// The largest `summary.json` of a MuJoCo run read (1 MiB); one is a few kilobytes.
+pub const MAX_SUMMARY_BYTES: u64 = 1 << 20;
+
+/// `dir/<scenario>/summary.json`, checked: within [`MAX_SUMMARY_BYTES`], the run of `scenario`, of
+/// 1 to `max_steps` ticks (the scenario file's own length: MuJoCo's run is of the same file,
+/// perhaps shortened), with at most 64 claims of sane length.
+fn mujoco_summary(dir: &Path, scenario: &str, max_steps: u64) -> Result<MujocoSummary> {
+    use std::io::Read;
     let p = dir.join(scenario).join("summary.json");
-    let text = std::fs::read_to_string(&p).with_context(|| {
+    let mut bytes = Vec::new();
+    std::fs::File::open(&p).and_then(|f| f.take(MAX_SUMMARY_BYTES + 1).read_to_end(&mut bytes)).with_context(|| {
         format!(
             "cannot read {}: run `python3 sims/mujoco/compare.py --out {}` first (it needs `pip install ./python \
-             \"mujoco>=3.2,<4\"`)",
+                 \"mujoco>=3.2,<4\"`)",
             p.display(),
             dir.display()
         )
     })?;
+    if bytes.len() as u64 > MAX_SUMMARY_BYTES {
+        bail!(
+            "{}: larger than {} MiB; a MuJoCo run's summary is a few kilobytes",
+            p.display(),
+            MAX_SUMMARY_BYTES >> 20
+        );
+    }
     let s: MujocoSummary =
-        serde_json::from_str(&text).with_context(|| format!("{}: not a MuJoCo run's summary", p.display()))?;
+        serde_json::from_slice(&bytes).with_context(|| format!("{}: not a MuJoCo run's summary", p.display()))?;
     if s.scenario != scenario {
         bail!("{}: the run of {:?}, expected {scenario:?}", p.display(), s.scenario);
     }
     if s.steps == 0 {
         bail!("{}: a run of 0 ticks has nothing to compare", p.display());
     }
+    if s.steps > max_steps {
+        bail!(
+            "{}: `steps` is {}, more than the {max_steps} ticks of the scenario file itself: not a run of it",
+            p.display(),
+            s.steps
+        );
+    }
+    if s.claims.len() > 64 || s.plant.len() > 200 {
+        bail!(
+            "{}: {} claims and a plant name of {} bytes: not a MuJoCo run's summary",
+            p.display(),
+            s.claims.len(),
+            s.plant.len()
+        );
+    }
+    if let Some(c) = s.claims.iter().find(|c| c.text.len() > 1000 || c.measured.len() > 1000) {
+        bail!("{}: a claim of {} bytes: not a MuJoCo run's summary", p.display(), c.text.len() + c.measured.len());
+    }
     Ok(s)
+}
+
+/// The scenario's name and its number of ticks, from its file.
+fn name_and_steps(rel: &str) -> Result<(String, u64)> {
+    let (text, origin) = read(rel)?;
+    if rel.starts_with("mobile/") {
+        let sc = crate::Scenario::parse(&text, &origin)?;
+        Ok((sc.name.clone(), sc.steps()))
+    } else {
+        let sc = crate::arms::PlanarScenario::parse(&text, &origin)?;
+        Ok((sc.name.clone(), sc.steps()))
+    }
+}
+
+/// Reads and checks every summary `tacit report --mujoco DIR` compares, before anything runs: a
+/// folder that is not there, a missing or malformed summary, or one whose `steps` is not a run of
+/// its scenario is refused at once.
+pub fn check(dir: &Path) -> Result<()> {
+    if !dir.is_dir() {
+        bail!(
+            "--mujoco {}: no such folder; run `python3 sims/mujoco/compare.py --out {}` first",
+            dir.display(),
+            dir.display()
+        );
+    }
+    for rel in FILES {
+        let (name, steps) = name_and_steps(rel)?;
+        mujoco_summary(dir, &name, steps)?;
+    }
+    Ok(())
 }
 
 /// tacit's claims on `rel`, run in-process over `steps` ticks.
@@ -104,20 +167,13 @@ fn tacit_claims(rel: &str, steps: u64) -> Result<Vec<Claim>> {
     }
 }
 
-/// The scenario's name, from its file.
-fn scenario_name(rel: &str) -> Result<String> {
-    let (text, _) = read(rel)?;
-    let doc: toml::Table = text.parse().with_context(|| format!("{rel}: not TOML"))?;
-    doc.get("name").and_then(|v| v.as_str()).map(str::to_string).with_context(|| format!("{rel}: no name"))
-}
-
 /// Every file of [`FILES`] on both plants, MuJoCo's read from `dir`.
 pub fn compare(dir: &Path, tick: &(dyn Fn() + Sync)) -> Result<Vec<Comparison>> {
     FILES
         .iter()
         .map(|rel| {
-            let name = scenario_name(rel)?;
-            let mj = mujoco_summary(dir, &name)?;
+            let (name, steps) = name_and_steps(rel)?;
+            let mj = mujoco_summary(dir, &name, steps)?;
             let tacit = tacit_claims(rel, mj.steps)?;
             tick();
             let claims = pair(tacit, mj.claims);
@@ -214,6 +270,27 @@ mod tests {
         assert!(msg.contains("a1-follower-manoeuvres-1khz"), "{msg}");
     }
 
+    /// `steps` beyond the scenario's own length (once: 2⁶⁴ − 1, which ran for minutes) is refused by
+    /// [`check`] before anything runs, as is a folder that is not there.
+    #[test]
+    fn a_summary_whose_steps_are_not_a_run_of_its_file_is_refused_before_anything_runs() {
+        let e = format!("{:#}", check(Path::new("/nonexistent-mujoco-dir")).unwrap_err());
+        assert!(e.contains("--mujoco /nonexistent-mujoco-dir: no such folder"), "{e}");
+        let dir = std::env::temp_dir().join(format!("tacit-mujoco-steps-{}", std::process::id()));
+        for rel in FILES {
+            let (name, _) = name_and_steps(rel).unwrap();
+            std::fs::create_dir_all(dir.join(&name)).unwrap();
+            let summary =
+                serde_json::json!({"scenario": name, "plant": "mujoco test", "steps": u64::MAX, "claims": []});
+            std::fs::write(dir.join(&name).join("summary.json"), summary.to_string()).unwrap();
+        }
+        let e = format!("{:#}", check(&dir).unwrap_err());
+        assert!(e.contains("`steps` is 18446744073709551615, more than the"), "{e}");
+        let e = format!("{:#}", compare(&dir, &|| {}).unwrap_err());
+        assert!(e.contains("`steps` is 18446744073709551615"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn a_short_mujoco_run_is_compared_with_an_equally_short_tacit_run() {
         // A summary as compare.py writes it, for 200 ticks of A5-1khz: tacit's side runs 200 ticks too,
@@ -221,7 +298,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("tacit-mujoco-short-{}", std::process::id()));
         let funnel = "0 < F − F_d < ρ_f and |T| < ρ_τ at every sample after the first (Theorem 2.1)";
         for rel in FILES {
-            let name = scenario_name(rel).unwrap();
+            let (name, _) = name_and_steps(rel).unwrap();
             std::fs::create_dir_all(dir.join(&name)).unwrap();
             let claims = if rel.starts_with("mobile/") {
                 serde_json::json!([{"claim": funnel, "holds": true, "measured": "0 violations"},

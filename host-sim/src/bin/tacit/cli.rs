@@ -6,7 +6,12 @@ use tacit_sim::link::replay;
 use tacit_sim::LinkKind;
 
 #[derive(Parser)]
-#[command(name = "tacit", version, about = "Two robots carry one object and never exchange a message: simulate it")]
+#[command(
+    name = "tacit",
+    version,
+    about = "Two robots carry one object and never exchange a message: simulate it",
+    after_help = tacit_sim::commands::exit::HELP
+)]
 pub(crate) struct Cli {
     #[command(subcommand)]
     pub(crate) cmd: Cmd,

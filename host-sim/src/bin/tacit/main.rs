@@ -10,6 +10,7 @@ macro_rules! out {
 
 mod cli;
 mod run;
+mod studies;
 mod tools;
 
 use anyhow::{anyhow, Result};
@@ -49,7 +50,46 @@ macro_rules! out {
     };
 }
 
+/// SIGINT, SIGTERM and SIGHUP, on a thread of their own: every QEMU is stopped, every claimed
+/// output folder loses its partial files and lock and says `FAILED` ([`tacit_sim::output::outdir::interrupt_all`]),
+/// and the process exits with 128 + the signal's number (130, 143, 129). A signal that was ignored
+/// when tacit started (nohup) stays ignored.
+fn handle_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let ignored = |sig: i32| {
+        // SAFETY: a zeroed sigaction is a valid place for sigaction(2) to write the current one.
+        unsafe {
+            let mut old: libc::sigaction = std::mem::zeroed();
+            libc::sigaction(sig, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
+        }
+    };
+    let caught: Vec<i32> = [SIGINT, SIGTERM, SIGHUP].into_iter().filter(|s| !ignored(*s)).collect();
+    let Ok(mut signals) = signal_hook::iterator::Signals::new(&caught) else {
+        return; // QEMU's own handler (link::qemu) stays in charge.
+    };
+    tacit_sim::link::qemu::handle_signals_elsewhere();
+    let _ = std::thread::Builder::new().name("signals".into()).spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            tacit_sim::link::qemu::stop_all(sig);
+            let name = match sig {
+                SIGINT => "SIGINT",
+                SIGTERM => "SIGTERM",
+                _ => "SIGHUP",
+            };
+            tacit_sim::output::outdir::interrupt_all(&format!("interrupted by {name}"));
+            // Not eprintln!, which panics when stderr has gone (a reader that stopped reading).
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "\ninterrupted by {name}: QEMU processes stopped, the run's output folder marked FAILED"
+            );
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
 fn main() -> ExitCode {
+    handle_signals();
     match real_main() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.chain().any(|c| c.is::<StdoutClosed>()) => ExitCode::SUCCESS,
@@ -59,42 +99,50 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            ExitCode::from(tacit_sim::commands::exit::code(&e))
         }
     }
 }
 
 /// A scenario argument that is not a file but names a shipped scenario ("a5-closed-loop-backward-pos",
-/// or a checkout-relative path typed elsewhere) becomes that file, said on stderr.
-fn shipped(p: &mut PathBuf) {
+/// or a checkout-relative path typed elsewhere) becomes that file, said on stderr; one that is
+/// neither is refused with the nearest names.
+fn shipped(p: &mut PathBuf) -> Result<()> {
     if p.exists() {
-        return;
+        return Ok(());
     }
-    if let Some(found) = tacit_sim::resolve_scenario(p) {
-        eprintln!("note: {} is not a file here; using the shipped {}", p.display(), found.display());
-        *p = found;
-    }
+    let found = tacit_sim::resolve_scenario(p)?;
+    eprintln!("note: {} is not a file here; using the shipped {}", p.display(), found.display());
+    *p = found;
+    Ok(())
 }
 
 /// Every scenario argument of `cmd` through [`shipped`].
-fn resolve_args(mut cmd: Cmd) -> Cmd {
+fn resolve_args(mut cmd: Cmd) -> Result<Cmd> {
     match &mut cmd {
         Cmd::Run { scenario, .. }
         | Cmd::RateStudy { scenario, .. }
         | Cmd::Sweep { scenario, .. }
-        | Cmd::FreeRun { scenario, .. } => shipped(scenario),
-        Cmd::Robustness { scenarios, .. } | Cmd::Check { scenarios, .. } => scenarios.iter_mut().for_each(shipped),
+        | Cmd::FreeRun { scenario, .. } => shipped(scenario)?,
+        Cmd::Robustness { scenarios, .. } | Cmd::Check { scenarios, .. } => {
+            scenarios.iter_mut().try_for_each(shipped)?
+        }
         Cmd::Compare { first, second, .. } => {
-            shipped(first);
-            shipped(second);
+            shipped(first)?;
+            shipped(second)?;
         }
         Cmd::List { .. } | Cmd::Report { .. } | Cmd::Replay { .. } | Cmd::SweepMerge { .. } => {}
     }
-    cmd
+    Ok(cmd)
+}
+
+/// A scenario file's stem, which names its default output folder in every command.
+pub(crate) fn stem(p: &std::path::Path) -> String {
+    p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into())
 }
 
 fn real_main() -> Result<()> {
-    match resolve_args(Cli::parse().cmd) {
+    match resolve_args(Cli::parse().cmd)? {
         Cmd::Run {
             scenario,
             link,
@@ -111,6 +159,7 @@ fn real_main() -> Result<()> {
         } => {
             let args = run::RunArgs {
                 link: link.kind(),
+                stem: stem(&scenario),
                 out,
                 trace_every,
                 mcap,
@@ -125,12 +174,12 @@ fn real_main() -> Result<()> {
             run::run(&scenario, args)
         }
         Cmd::List { dir } => tools::list(dir),
-        Cmd::Robustness { scenarios, seed, out } => tools::robustness(scenarios, seed, out),
-        Cmd::RateStudy { scenario, rates_hz } => tools::rate_study(&scenario, rates_hz),
+        Cmd::Robustness { scenarios, seed, out } => studies::robustness(scenarios, seed, out),
+        Cmd::RateStudy { scenario, rates_hz } => studies::rate_study(&scenario, rates_hz),
         Cmd::Compare { first, second, out } => tools::compare(&first, &second, &out),
-        Cmd::Report { out, quick, mujoco } => tools::report(&out, quick, mujoco.as_deref()),
+        Cmd::Report { out, quick, mujoco } => studies::report(&out, quick, mujoco.as_deref()),
         Cmd::Sweep { scenario, params, seed, shard, metric, out } => {
-            tools::sweep(&scenario, params, seed, shard, metric, out)
+            studies::sweep(&scenario, params, seed, shard, metric, out)
         }
         Cmd::Replay { image, sent, replies } => {
             out!("{}", tacit_sim::link::replay::run(image, &sent, &replies)?);
@@ -144,9 +193,9 @@ fn real_main() -> Result<()> {
                 icount_shift,
                 ..Default::default()
             };
-            tools::free_run(&scenario, seconds, rate_hz, &opts, out)
+            studies::free_run(&scenario, seconds, rate_hz, &opts, out)
         }
-        Cmd::SweepMerge { shards, metric, out } => tools::sweep_merge(&shards, metric, out),
+        Cmd::SweepMerge { shards, metric, out } => studies::sweep_merge(&shards, metric, out),
         Cmd::Check { scenarios, link } => tools::check(&scenarios, link),
     }
 }

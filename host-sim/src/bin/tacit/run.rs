@@ -1,7 +1,8 @@
 //! `tacit run`: one scenario file of any kind, its figures printed, its claims judged, its outputs listed.
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use std::path::{Path, PathBuf};
+use tacit_sim::commands::exit::{BadInput, NotStarted};
 use tacit_sim::{run_scenario, LinkKind, RunOptions, Scenario};
 
 fn announce(name: &str, steps: u64, rate_hz: f64, link: LinkKind) {
@@ -11,6 +12,8 @@ fn announce(name: &str, steps: u64, rate_hz: f64, link: LinkKind) {
 /// What `tacit run` was asked for, beyond the scenario file.
 pub(crate) struct RunArgs {
     pub(crate) link: LinkKind,
+    /// The scenario file's stem: the default output folder is `out/<stem>`.
+    pub(crate) stem: String,
     pub(crate) out: Option<PathBuf>,
     /// `None`: [`default_trace_every`].
     pub(crate) trace_every: Option<u64>,
@@ -39,10 +42,11 @@ pub(crate) fn default_trace_every(rate_hz: f64) -> u64 {
 }
 
 impl RunArgs {
-    /// The run's options, announced on stderr: output in `out/<name>` unless given, and the
-    /// firmware's semihosting logs next to the trace.
+    /// The run's options, announced on stderr: output in `out/<file stem>` unless given (so that an
+    /// edited copy of a file never overwrites the original's outputs), and the firmware's
+    /// semihosting logs next to the trace.
     fn options(self, name: &str, steps: u64, rate_hz: f64, progress: bool) -> RunOptions {
-        let out = self.out.unwrap_or_else(|| PathBuf::from("out").join(name));
+        let out = self.out.unwrap_or_else(|| PathBuf::from("out").join(&self.stem));
         announce(name, steps, rate_hz, self.link);
         let trace_every = self.trace_every.unwrap_or_else(|| {
             let every = default_trace_every(rate_hz);
@@ -114,11 +118,12 @@ fn fail_if(name: &str, failures: &[String]) -> Result<()> {
     for f in failures {
         out!("  FAILED: {f}");
     }
-    bail!(
+    Err(tacit_sim::commands::exit::ClaimsFailed(format!(
         "{name}: the run failed ({} reason{}; summary.json says \"status\": \"failed\")",
         failures.len(),
         if failures.len() == 1 { "" } else { "s" }
-    );
+    ))
+    .into())
 }
 
 /// `tacit run` of an N-robot one-coordinate scenario: the team's figures, then each follower's.
@@ -273,44 +278,79 @@ fn warn_not_animated(args: &RunArgs) {
     }
 }
 
-/// `tacit run`: loads the file by its kind and runs it on the asked link.
+/// `tacit run`: loads the file (read once, its kind checked first) and runs it on the asked link.
 pub(crate) fn run(scenario: &Path, args: RunArgs) -> Result<()> {
+    use tacit_sim::commands::load::AnyScenario;
     let kind = args.link;
-    match tacit_sim::arms::file_kind(scenario).as_deref() {
-        Some(tacit_sim::arms::PLANAR_KIND) => {
-            let sc = tacit_sim::arms::PlanarScenario::load(scenario)?;
+    match tacit_sim::commands::load::load(scenario)? {
+        AnyScenario::Planar(sc) => {
             check_faults(sc.faults.as_ref(), scenario, kind)?;
+            preflight(&args)?;
             run_arm(&sc, args)
         }
-        Some(tacit_sim::arms::SPATIAL_KIND) => {
-            let sc = tacit_sim::arms::SpatialScenario::load(scenario)?;
+        AnyScenario::Spatial(sc) => {
             check_faults(sc.faults.as_ref(), scenario, kind)?;
+            preflight(&args)?;
             run_arm(&sc, args)
         }
-        Some(tacit_sim::manip_1d::team::KIND) => {
-            let sc = tacit_sim::manip_1d::team::TeamScenario::load(scenario)?;
+        AnyScenario::Team(sc) => {
             warn_not_animated(&args);
+            preflight(&args)?;
             run_team(&sc, args)
         }
-        Some(tacit_sim::arms::TEAM_KIND) => {
-            let sc = tacit_sim::arms::TeamArmScenario::load(scenario)?;
+        AnyScenario::TeamArms(sc) => {
             if args.animate {
                 eprintln!("warning: --animate does not draw B6 (three arms) yet; the run goes on");
             }
+            preflight(&args)?;
             run_team_arms(&sc, args)
         }
-        _ if tacit_sim::manip_1d::pair::is_manip_file(scenario) => {
-            let sc = tacit_sim::manip_1d::pair::ManipScenario::load(scenario)?;
+        AnyScenario::Pair(sc) => {
             warn_not_animated(&args);
             check_faults(sc.faults.as_ref(), scenario, kind)?;
+            preflight(&args)?;
             run_pair(&sc, args)
         }
-        _ => {
-            let sc = Scenario::load(scenario)?;
+        AnyScenario::Mobile(sc) => {
             check_faults(sc.faults.as_ref(), scenario, kind)?;
+            preflight(&args)?;
             run_mobile(&sc, args)
         }
     }
+}
+
+/// With `--link qemu`, what must be there before a run starts (and before its output folder is
+/// touched): the images' folder (bad input when missing, exit 2) and the emulator (exit 3).
+fn preflight(args: &RunArgs) -> Result<()> {
+    if args.link != LinkKind::Qemu {
+        return Ok(());
+    }
+    let images =
+        args.images.clone().unwrap_or_else(|| tacit_sim::link::qemu::image_dir_for(args.machine, args.channel));
+    if !images.is_dir() {
+        return Err(BadInput(format!(
+            "the firmware image folder {} is not found; build the images with `cargo xtask firmware` (or point \
+             --images / TACIT_FIRMWARE_DIR at them)",
+            images.display()
+        ))
+        .into());
+    }
+    if !on_path(&args.qemu) {
+        return Err(NotStarted(anyhow::anyhow!(
+            "`{}` not found; install QEMU for Arm (Debian: `apt-get install qemu-system-arm`, or `cargo xtask setup`)",
+            args.qemu.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Whether `program` names a file: a path as given, or a name found on `$PATH`.
+fn on_path(program: &Path) -> bool {
+    if program.components().count() > 1 {
+        return program.is_file();
+    }
+    std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
 }
 
 /// `tacit run` of a B1 scenario (two robots, one coordinate).

@@ -13,6 +13,25 @@ pub fn header(spec: &Spec) -> Vec<String> {
     h
 }
 
+/// One row of a study's CSV, under [`header`] (`n_metrics`: the kind's metric columns).
+pub fn record(r: &Row, n_metrics: usize) -> Vec<String> {
+    let mut rec = vec![r.index.to_string()];
+    rec.extend(r.values.iter().map(|v| v.to_string()));
+    match &r.outcome {
+        Ok(o) => {
+            rec.extend(o.metrics.iter().map(|v| v.to_string()));
+            rec.push(o.claims_hold.to_string());
+            rec.push(String::new());
+        }
+        Err(e) => {
+            rec.extend(std::iter::repeat_n(String::new(), n_metrics));
+            rec.push(String::new());
+            rec.push(e.clone());
+        }
+    }
+    rec
+}
+
 /// File stem of a shard's CSV and JSON.
 pub fn shard_stem(shard: Shard) -> String {
     if shard.count == 1 {
@@ -31,23 +50,9 @@ pub fn write(dir: &Path, spec: &Spec, shard: Shard, rows: &[Row]) -> Result<Vec<
     let mut w = csv::Writer::from_path(&csv_path).with_context(|| format!("cannot create {}", csv_path.display()))?;
     w.write_record(header(spec))?;
     for r in rows {
-        let mut rec = vec![r.index.to_string()];
-        rec.extend(r.values.iter().map(|v| v.to_string()));
-        match &r.outcome {
-            Ok(o) => {
-                rec.extend(o.metrics.iter().map(|v| v.to_string()));
-                rec.push(o.claims_hold.to_string());
-                rec.push(String::new());
-            }
-            Err(e) => {
-                rec.extend(std::iter::repeat_n(String::new(), n_metrics));
-                rec.push(String::new());
-                rec.push(e.clone());
-            }
-        }
-        w.write_record(rec)?;
+        w.write_record(record(r, n_metrics))?;
     }
-    w.flush()?;
+    w.flush().with_context(|| format!("cannot write {}", csv_path.display()))?;
     let json_path = dir.join(format!("{stem}.json"));
     let meta = ShardFile { spec: spec.clone(), shard, points: rows.len() };
     std::fs::write(&json_path, serde_json::to_string_pretty(&meta)?)
@@ -159,6 +164,17 @@ pub fn figure(spec: &Spec, rows: &[Row], metric: &str) -> Result<crate::output::
             anyhow!("no metric `{m}` for this scenario; choose one of: {}, claims_hold", kind.metrics().join(", "))
         })?),
     };
+    // The first parameter is the figure's x axis: a value beyond what an axis can show is named here,
+    // before any point runs (`tacit sweep` asks for the figure of no rows first).
+    if let Some(v) = spec.params[0].values.iter().find(|v| v.abs() > crate::output::canvas::AXIS_LIMIT) {
+        bail!(
+            "--param {}: the first parameter is the figure's x axis, and {} is beyond the ±{} an axis can show; \
+             sweep it as a later --param, or over a smaller range",
+            spec.params[0].key,
+            crate::input::num(*v),
+            crate::input::num(crate::output::canvas::AXIS_LIMIT)
+        );
+    }
     // (the other parameters' values, the line's points)
     type Line = (Vec<f64>, Vec<(f64, f64)>);
     let mut groups: Vec<Line> = Vec::new();

@@ -46,10 +46,18 @@ impl std::str::FromStr for Param {
         }
         let num = |t: &str| -> Result<f64, String> {
             let v: f64 = t.trim().parse().map_err(|_| format!("`{s}`: `{}` is not a number", t.trim()))?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
+            if !v.is_finite() {
                 Err(format!("`{s}`: {v} is not finite"))
+            } else if v != 0.0 && v.abs() < f64::from(f32::MIN_POSITIVE) {
+                // The controllers' parameters are f32: a value this small is 0 (or a subnormal) there.
+                Err(format!(
+                    "`{s}`: {} is below {} in magnitude, which the controllers' single-precision parameters cannot \
+                     hold (it would become 0); give 0 or a larger value",
+                    crate::input::num(v),
+                    crate::input::num(f64::from(f32::MIN_POSITIVE))
+                ))
+            } else {
+                Ok(v)
             }
         };
         let values = if let Some((a, rest)) = spec.split_once("..") {
@@ -227,6 +235,13 @@ impl Spec {
                 sizes.join(" × ")
             );
         }
+        // The kind first: a misspelt one is named as such, and a kind a sweep cannot run is refused.
+        match crate::commands::load::Kind::of(&text, scenario)? {
+            crate::commands::load::Kind::Team | crate::commands::load::Kind::TeamArms => {
+                bail!("{scenario}: `tacit sweep` runs Scenario A, B1, B2 and B3 files; this one is a team file")
+            }
+            _ => {}
+        }
         let spec = Spec { scenario: scenario.to_string(), text, params, seed };
         let table: toml::Table = spec.text.parse().map_err(|e| anyhow!("{}: not valid TOML: {e}", spec.scenario))?;
         for p in &spec.params {
@@ -262,7 +277,7 @@ impl Spec {
         self.params
             .iter()
             .zip(self.point(index))
-            .map(|(p, v)| format!("{} = {v}", p.key))
+            .map(|(p, v)| format!("{} = {}", p.key, crate::input::num(v)))
             .collect::<Vec<_>>()
             .join(", ")
     }
@@ -332,6 +347,11 @@ pub struct Row {
 
 /// Runs the points of `shard` in parallel, calling `tick` after each.
 pub fn run(spec: &Spec, shard: Shard, tick: impl Fn() + Sync) -> Vec<Row> {
+    run_each(spec, shard, |_| tick())
+}
+
+/// [`run`], handing each point's row to `done` as it finishes (in the order they finish).
+pub fn run_each(spec: &Spec, shard: Shard, done: impl Fn(&Row) + Sync) -> Vec<Row> {
     let points: Vec<usize> = (0..spec.total()).filter(|i| shard.contains(*i)).collect();
     let mut rows: Vec<Row> = points
         .par_iter()
@@ -340,8 +360,9 @@ pub fn run(spec: &Spec, shard: Shard, tick: impl Fn() + Sync) -> Vec<Row> {
                 .point_text(index)
                 .and_then(|t| evaluate(&t, &format!("{} point {index}", spec.scenario)))
                 .map_err(|e| format!("{e:#}"));
-            tick();
-            Row { index, values: spec.point(index), outcome }
+            let row = Row { index, values: spec.point(index), outcome };
+            done(&row);
+            row
         })
         .collect();
     rows.sort_by_key(|r| r.index);
