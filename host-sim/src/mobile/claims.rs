@@ -71,9 +71,7 @@ pub fn follower(sc: &Scenario, m: &Metrics) -> Vec<Claim> {
     let funnel_text = "0 < F − F_d < ρ_f and |T| < ρ_τ at every sample after the first (Theorem 2.1)";
     let mut funnel = format!(
         "{} violations in {} samples, min margin {:.3}",
-        m.funnel_violations_after_first,
-        m.steps.saturating_sub(1),
-        m.min_funnel_margin
+        m.funnel_violations_after_first, m.steps, m.min_funnel_margin
     );
     if m.contact_failure_ticks > 0 {
         funnel.push_str(&format!(
