@@ -4,7 +4,7 @@
 //! Like tests/qemu.rs these need `qemu-system-arm` and the images (`cargo xtask firmware`), so a
 //! plain `cargo test` skips them (ignored); `cargo xtask ci` runs them with `--include-ignored`.
 
-use std::io::Write;
+use std::io::{Read, Write};
 use tacit_controllers::protocol::wire::{FromRobot, ToRobot};
 use tacit_controllers::{flags, Configure, Controller, Follower, FollowerParams, FollowerSensors, Mode};
 use tacit_sim::link::qemu::{self, QemuOptions};
@@ -112,7 +112,7 @@ fn at_5_hz_the_watchdog_keeps_the_line_up_between_periods() {
     s.set_nonblocking(true).unwrap();
     let mut got = Vec::new();
     let mut buf = [0u8; 4096];
-    while let Ok(n) = std::io::Read::read(s, &mut buf) {
+    while let Ok(n) = s.read(&mut buf) {
         if n == 0 {
             break;
         }
