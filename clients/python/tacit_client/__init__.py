@@ -1,4 +1,4 @@
-"""tacit_client: a host for the tacit wire protocol, version 2, written from docs/protocol.md alone.
+"""tacit_client: a host for the tacit wire protocol, version 3, written from docs/protocol.md alone.
 
 Modules:
 
@@ -6,7 +6,7 @@ Modules:
 - `frame`: whole frames, `COBS(postcard(seq, msg) || crc32_le) 0x00`, and a stream splitter that
   classifies rejected frames the way the document's table does.
 - `messages`: hand-written types for the mobile follower and mobile leader images, and the reply
-  layer (`Command`, `Identity`, `Rejected`) every image shares.
+  layer (`Command`, `Identity`, `Rejected`, `Refused`) every image shares.
 - `schema`: the FNV-1a hash of a schema file, and a generic codec driven by the schema text itself.
 - `debugfmt`: the `means` notation of docs/protocol-vectors.txt (Rust's `{:?}`), read and written.
 - `vectors`: a reader for docs/protocol-vectors.txt.
@@ -14,4 +14,4 @@ Modules:
 - `session`: the lockstep host that drives a firmware image in QEMU.
 """
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3

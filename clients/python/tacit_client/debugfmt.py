@@ -1,6 +1,7 @@
 """The notation of the `means` lines in docs/protocol-vectors.txt, which is Rust's `{:?}`:
 `Name { field: value, ... }`, `Variant(value)`, `[a, b]`, `Some(x)`, `None`, and f32 values as the
-shortest decimal that reads back as the same f32 (`0.73333335`, `1.0`, `NaN`, `inf`)."""
+shortest decimal that reads back as the same f32 (`0.73333335`, `1.0`, `NaN`, `inf`), and strings in
+double quotes with Rust's escapes (`"k_f_mps"`, `""`)."""
 
 import math
 import re
@@ -47,6 +48,49 @@ def fmt_f32(x: float) -> str:
     return f"{sign}{digits[:point]}.{digits[point:]}"
 
 
+def fmt_number(x: float) -> str:
+    """A number in a `Refusal` sentence (docs/protocol.md section 3): "the shortest decimal that reads
+    back as the same f32 (`2000`, `0.5`, `1e-6`)". The document gives three examples and no rule for
+    when the exponent form is used; this is `fmt_f32`'s rule (Rust's `{:?}`: below 1e-4 and from 1e16
+    up) without the `.0` of a whole number."""
+    text = fmt_f32(_to_f32(x))
+    return text[:-2] if text.endswith(".0") else text
+
+
+_STR_ESCAPES = {"\t": "\\t", "\r": "\\r", "\n": "\\n", "\\": "\\\\", '"': '\\"', "\0": "\\0"}
+
+
+def fmt_str(s: str) -> str:
+    r"""Rust's `{:?}` of a `str`: in double quotes, `\\`, `\"`, `\t`, `\r`, `\n`, `\0` escaped, other
+    unprintable characters as `\u{hex}`."""
+    out = []
+    for c in s:
+        if c in _STR_ESCAPES:
+            out.append(_STR_ESCAPES[c])
+        elif not c.isprintable():
+            out.append(f"\\u{{{ord(c):x}}}")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
+
+
+_UNESCAPE = re.compile(r'\\(u\{([0-9a-fA-F]{1,6})\}|.)')
+
+
+def unquote(literal: str) -> str:
+    r"""The text of a `{:?}` string literal (the inverse of `fmt_str`)."""
+    simple = {"t": "\t", "r": "\r", "n": "\n", "\\": "\\", '"': '"', "'": "'", "0": "\0"}
+
+    def one(m):
+        if m.group(2):
+            return chr(int(m.group(2), 16))
+        if m.group(1) not in simple:
+            raise ValueError(f"unknown escape \\{m.group(1)} in {literal}")
+        return simple[m.group(1)]
+
+    return _UNESCAPE.sub(one, literal[1:-1])
+
+
 # --- reading it back ------------------------------------------------------------------------------
 
 
@@ -59,6 +103,13 @@ class Num:
 
     def as_int(self) -> int:
         return int(self.text)
+
+
+@dataclass
+class Str:
+    """A string literal; `text` is its value (escapes resolved)."""
+
+    text: str
 
 
 @dataclass
@@ -93,7 +144,7 @@ class Seq:
     items: list
 
 
-_TOKEN = re.compile(r"\s*((?:-?inf|NaN)\b|-?\d+(?:\.\d+)?(?:e-?\d+)?|[A-Za-z_][A-Za-z_0-9]*|[{}()\[\]:,])")
+_TOKEN = re.compile(r"\s*(\"(?:[^\"\\]|\\.)*\"|(?:-?inf|NaN)\b|-?\d+(?:\.\d+)?(?:e-?\d+)?|[A-Za-z_][A-Za-z_0-9]*|[{}()\[\]:,])")
 
 
 def _tokens(text: str) -> list[str]:
@@ -119,6 +170,8 @@ def parse(text: str):
 
 def _value(t: list[str], i: int):
     tok = t[i]
+    if tok[0] == '"':
+        return Str(unquote(tok)), i + 1
     if tok == "[":
         items, i = _list(t, i + 1, "]")
         return Seq(items), i

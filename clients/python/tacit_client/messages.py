@@ -9,7 +9,7 @@ from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from typing import ClassVar
 
-from .debugfmt import fmt_f32
+from .debugfmt import fmt_f32, fmt_number, fmt_str
 from .postcard import DecodeError, Reader, Writer
 
 # --- wire kinds ---------------------------------------------------------------------------------
@@ -19,6 +19,7 @@ U8 = "u8"
 U16 = "u16"
 U32 = "u32"
 BOOL = "bool"
+STR = "str"
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,8 @@ def put(w: Writer, kind, v) -> None:
         w.u32(v)
     elif kind == BOOL:
         w.bool(v)
+    elif kind == STR:
+        w.str(v)
     elif isinstance(kind, Array):
         if len(v) != kind.n:
             raise ValueError(f"array of {len(v)}, expected {kind.n}")
@@ -100,6 +103,8 @@ def get(r: Reader, kind):
         return r.u32()
     if kind == BOOL:
         return r.bool()
+    if kind == STR:
+        return r.str()
     if isinstance(kind, Array):
         return [get(r, kind.kind) for _ in range(kind.n)]
     if isinstance(kind, Opt):
@@ -126,6 +131,8 @@ def debug(kind, v) -> str:
         return str(v)
     if kind == BOOL:
         return "true" if v else "false"
+    if kind == STR:
+        return fmt_str(v)
     if isinstance(kind, Array):
         return "[" + ", ".join(debug(kind.kind, x) for x in v) + "]"
     if isinstance(kind, Opt):
@@ -205,6 +212,9 @@ FLAGS = {
     "LINK_LOST": 0x0200,
     "NON_FINITE": 0x0400,
     "MASS_PROJECTED": 0x0800,
+    # Protocol 3: a timer-driven image did not keep its rate this period (section 3's table: treat the
+    # command as STALE and count it). Lockstep images, whose period is the host's Tick, never set it.
+    "OVERRUN": 0x1000,
 }
 globals().update(FLAGS)
 
@@ -239,6 +249,65 @@ class Rejection(Struct):
     seq: int | None = wire(Opt(U32))
     last_seq: int | None = wire(Opt(U32))
     frame_errors: int = wire(U16)
+
+
+class Rule(IntEnum):
+    """`Refusal.rule` (protocol 3; docs/protocol.md section 3, and each schema file's
+    `Refusal.rule = ...` line)."""
+
+    NOT_FINITE = 0
+    NOT_POSITIVE = 1
+    NOT_NEGATIVE = 2
+    AT_LEAST = 3
+    AT_MOST = 4
+    ABOVE = 5
+    OUT_OF_RANGE = 6
+    ABOVE_IMAGE_RATE = 7
+
+
+# The sentence tacit prints for each rule (section 3's table): p is `param`, o is `other`, lo and hi
+# the bounds, numbers as the shortest decimal that reads back as the same f32.
+_SENTENCES = {
+    Rule.NOT_FINITE: "`{p}` must be a finite number",
+    Rule.NOT_POSITIVE: "`{p}` must be > 0",
+    Rule.NOT_NEGATIVE: "`{p}` must be < 0 (eigenvalues must lie in the open left half-plane)",
+    Rule.AT_LEAST: "`{p}` must be ≥ `{o}`",
+    Rule.AT_MOST: "`{p}` must be ≤ `{o}`",
+    Rule.ABOVE: "`{p}` must be > `{o}`",
+    Rule.OUT_OF_RANGE: "`{p}` must lie in [{lo}, {hi}]",
+    Rule.ABOVE_IMAGE_RATE: "`{p}` must be ≤ {hi} Hz, the most this image sustains",
+}
+
+
+@dataclass
+class Refusal(Struct):
+    """Protocol 3's answer to a refused `Configure`: the key (`param`, as a scenario file spells it),
+    the rule it broke, the other key of a comparison (else empty), the rule's bounds (else 0), the
+    mode the robot keeps, and the count of rejected frames."""
+
+    param: str = wire(STR)
+    rule: int = wire(U8)
+    other: str = wire(STR)
+    lo: float = wire(F32)
+    hi: float = wire(F32)
+    mode: Mode = wire(Mode)
+    frame_errors: int = wire(U16)
+
+    @property
+    def rule_name(self) -> str | None:
+        try:
+            return Rule(self.rule).name
+        except ValueError:
+            return None
+
+    def describe(self) -> str:
+        """The sentence tacit prints for this refusal ("`k_f_mps` must be > 0"). A rule code this
+        package does not know is reported by its number, as section 3 asks."""
+        try:
+            rule = Rule(self.rule)
+        except ValueError:
+            return f"`{self.param}` breaks rule {self.rule} (unknown to this host)"
+        return _SENTENCES[rule].format(p=self.param, o=self.other, lo=fmt_number(self.lo), hi=fmt_number(self.hi))
 
 
 # --- the mobile images' payloads ----------------------------------------------------------------
@@ -384,6 +453,7 @@ class FromRobotTag(IntEnum):
     Command = 0
     Identity = 1
     Rejected = 2
+    Refused = 3
 
 
 @dataclass
@@ -476,6 +546,19 @@ class RejectedReply:
         return f"Rejected({self.rejection.debug()})"
 
 
+@dataclass
+class RefusedReply:
+    """`FromRobot::Refused` (protocol 3): the answer to a `Configure` whose parameters were refused."""
+
+    refusal: Refusal
+
+    def debug(self) -> str:
+        return f"Refused({self.refusal.debug()})"
+
+    def describe(self) -> str:
+        return self.refusal.describe()
+
+
 def decode_from_robot(r: Reader, decode_command):
     """A `FromRobot` message. `decode_command(reader) -> (command, status)` reads the image's command
     payload (it ends with the Status); `MobileCommand` for the mobile images."""
@@ -487,6 +570,8 @@ def decode_from_robot(r: Reader, decode_command):
         return IdentityReply(Identity.decode_from(r))
     if tag == FromRobotTag.Rejected:
         return RejectedReply(Rejection.decode_from(r))
+    if tag == FromRobotTag.Refused:
+        return RefusedReply(Refusal.decode_from(r))
     raise DecodeError(f"FromRobot: unknown tag {tag}")
 
 
@@ -510,6 +595,10 @@ def from_debug(kind, v):
         if v.name not in ("true", "false"):
             raise ValueError(f"bool expected, got {v}")
         return v.name == "true"
+    if kind == STR:
+        if not isinstance(v, dbg.Str):
+            raise ValueError(f"string expected, got {v}")
+        return v.text
     if isinstance(kind, Array):
         if not isinstance(v, dbg.Seq) or len(v.items) != kind.n:
             raise ValueError(f"[_; {kind.n}] expected, got {v}")

@@ -2,7 +2,8 @@
 
 u8 and bool are one byte; u16 and u32 are unsigned LEB128 varints; f32 is 4 bytes little-endian;
 Option is 00 or 01 + value; structs and fixed arrays are their elements in order; a bounded list is
-a varint length and its elements; an enum is its variant index as a varint, then its fields.
+a varint length and its elements; an enum is its variant index as a varint, then its fields; a `str`
+(protocol 3's `Refusal`, section 3) is a varint length, then that many bytes of UTF-8.
 """
 
 import struct
@@ -61,6 +62,12 @@ class Writer:
         self.buf += struct.pack("<f", v)
         return self
 
+    def str(self, v: str) -> "Writer":
+        data = v.encode("utf-8")
+        self.varint(len(data), 32)
+        self.buf += data
+        return self
+
     def option(self, v, put) -> "Writer":
         if v is None:
             self.buf.append(0)
@@ -113,6 +120,16 @@ class Reader:
 
     def f32(self) -> float:
         return struct.unpack("<f", self._take(4))[0]
+
+    def str(self) -> str:
+        # The length is a varint like a list's; the document gives no width for it, so it is read as
+        # a u32 (at most 5 bytes). Invalid UTF-8 does not decode.
+        n = self.varint(32)
+        data = self._take(n)
+        try:
+            return data.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise DecodeError(f"str of {n} bytes is not UTF-8: {e}") from None
 
     def option(self, get):
         tag = self.u8()

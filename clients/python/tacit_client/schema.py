@@ -8,7 +8,7 @@
 The notation, as the files use it (docs/protocol.md does not define it; see clients/python/README.md):
 
     line      := Root::Message#tag [ "(" type ")" ]   |   Name " = " alternatives   |   header lines
-    type      := u8 | u16 | u32 | f32 | bool
+    type      := u8 | u16 | u32 | f32 | bool | str   (str: a varint length, then UTF-8; protocol 3)
                | "[" type "; " N "]"      fixed array, N elements, no length
                | "[" type "]"             bounded list: varint length, then the elements
                | "Option<" type ">"
@@ -16,6 +16,9 @@ The notation, as the files use it (docs/protocol.md does not define it; see clie
                | Enum::Variant#tag [ "(" type ")" | " { " fields " }" ]
                                           an enum-typed value; the variant shown is one of the enum's
                                           (all of them are collected from every line of the file)
+    codes     := Struct.field " = " NAME " " n [" | " NAME " " n ...]
+                                          the named values of an integer field (protocol 3's
+                                          `Refusal.rule = NOT_FINITE 0 | ...`)
 """
 
 import re
@@ -47,7 +50,7 @@ def schema_hash(task: str, role: str, directory: Path | None = None) -> int:
 
 # --- the type grammar ---------------------------------------------------------------------------
 
-PRIMS = ("u8", "u16", "u32", "f32", "bool")
+PRIMS = ("u8", "u16", "u32", "f32", "bool", "str")
 
 
 @dataclass
@@ -194,12 +197,14 @@ class _Parser:
 @dataclass
 class Schema:
     text: str
+    protocol: int = 0  # the version on the file's first line
     task: str = ""
     role: str = ""
     enums: dict = field(default_factory=dict)  # enum name -> {tag: Variant}; includes ToRobot, FromRobot
     flags: dict = field(default_factory=dict)  # name -> bit
     frame_errors: dict = field(default_factory=dict)  # tag -> kind name
     capacities: dict = field(default_factory=dict)  # "Struct.field" -> most elements
+    codes: dict = field(default_factory=dict)  # "Struct.field" -> {value: name} (`Refusal.rule = ...`)
     header: list = field(default_factory=list)
 
     @property
@@ -217,7 +222,7 @@ class Schema:
         m = re.fullmatch(r"tacit protocol (\d+): (\w+) (\w+)", lines[0])
         if not m:
             raise ValueError(f"schema: unexpected first line {lines[0]!r}")
-        s.task, s.role = m.group(2), m.group(3)
+        s.protocol, s.task, s.role = int(m.group(1)), m.group(2), m.group(3)
         s.header = lines[:2]
         for line in lines[2:]:
             if not line:
@@ -240,6 +245,15 @@ class Schema:
                 for item in line[len("capacity: ") :].split(", "):
                     field, cap = item.split(" <= ")
                     s.capacities[field] = int(cap)
+            elif re.fullmatch(r"\w+\.\w+ = \w+ \d+( \| \w+ \d+)*", line):
+                # An integer field's named values: "Refusal.rule = NOT_FINITE 0 | NOT_POSITIVE 1 | ...".
+                name, alts = line.split(" = ", 1)
+                codes = s.codes.setdefault(name, {})
+                for alt in alts.split(" | "):
+                    code_name, value = alt.split()
+                    if int(value) in codes:
+                        raise ValueError(f"schema: {name} value {value} is named twice")
+                    codes[int(value)] = code_name
             elif " = " in line:
                 name, alts = line.split(" = ", 1)
                 for alt in alts.split(" | "):
@@ -330,6 +344,10 @@ class Schema:
         if isinstance(t, Prim):
             if t.name == "f32":
                 w.f32(value.as_float())
+            elif t.name == "str":
+                if not isinstance(value, dbg.Str):
+                    raise ValueError(f"string expected, got {value}")
+                w.str(value.text)
             elif t.name == "bool":
                 if value.name not in ("true", "false"):
                     raise ValueError(f"bool expected, got {value}")

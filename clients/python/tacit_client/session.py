@@ -3,9 +3,10 @@
     python3 -m tacit_client.session [--image PATH] [--scenario TOML] [--ticks N] [--out DIR]
 
 boots the mobile follower image in `qemu-system-arm` (mps2-an386, its UART0 on a TCP socket this
-host listens on), sends `Hello` and checks the `Identity` (protocol 2, follower, mobile, the hash of
+host listens on), sends `Hello` and checks the `Identity` (protocol 3, follower, mobile, the hash of
 docs/protocol-schema/mobile-follower.txt), sends `Configure` (the scenario's `[follower]` table,
-`[sim] control_rate_hz`, and `[sim] hold_ticks` or its default 20), then per control period
+`[sim] control_rate_hz`, and `[sim] hold_ticks` or its default 20; a refused one raises
+`ConfigureRefused`, which prints the robot's reason as tacit does), then per control period
 `Sensors(seq n) 0x00 Tick(seq n+1)` with the readings of its own Scenario A plant (`plant.PlantA`),
 and applies each `Command` to the plant. Every byte sent and received is recorded, so another
 implementation (`tacit replay`) can be fed the same stream."""
@@ -28,6 +29,7 @@ from .messages import (
     FUNNEL_EXIT_FORCE,
     FUNNEL_EXIT_TORQUE,
     MOBILE_FOLLOWER,
+    OVERRUN,
     CommandReply,
     Configure,
     FollowerParams,
@@ -36,10 +38,11 @@ from .messages import (
     IdentityReply,
     Image,
     Mode,
+    RefusedReply,
+    Refusal,
     RejectedReply,
     Sensors,
     Tick,
-    CONFIG_REJECTED,
     decode_from_robot,
     mobile_command,
 )
@@ -57,6 +60,31 @@ DEFAULT_TIMEOUT_S = 20.0
 
 class SessionError(RuntimeError):
     pass
+
+
+class ConfigureRefused(SessionError):
+    """The robot answered a `Configure` with `Refused` (protocol 3): its parameters broke a rule. The
+    image keeps its mode (`refusal.mode`) and its previous configuration, if any.
+
+    `str(e)` is the sentence tacit prints for the refusal ("`k_f_mps` must be > 0",
+    docs/protocol.md section 3); `param`, `rule` (the code) and `rule_name` say it for a program."""
+
+    def __init__(self, refusal: Refusal, seq: int) -> None:
+        super().__init__(refusal.describe())
+        self.refusal = refusal
+        self.seq = seq
+
+    @property
+    def param(self) -> str:
+        return self.refusal.param
+
+    @property
+    def rule(self) -> int:
+        return self.refusal.rule
+
+    @property
+    def rule_name(self) -> str | None:
+        return self.refusal.rule_name
 
 
 class Qemu:
@@ -188,6 +216,17 @@ class Link:
                 continue
             return reply
 
+    def configure(self, cfg: Configure) -> tuple[int, CommandReply]:
+        """Sends `cfg` and returns (its seq, the `Command` accepting it: mode `Ready`). A `Refused`
+        answer raises `ConfigureRefused`, which carries the key and the rule and prints tacit's
+        sentence; any other answer is a `SessionError`."""
+        seq, reply = self.request(cfg)
+        if isinstance(reply, RefusedReply):
+            raise ConfigureRefused(reply.refusal, seq)
+        if not isinstance(reply, CommandReply) or reply.status.mode != Mode.Ready:
+            raise SessionError(f"Configure {seq} answered with {reply.debug()}")
+        return seq, reply
+
     def drain(self, quiet_s: float = 0.2) -> bytes:
         """Whatever else arrives within `quiet_s` (nothing, on a correct robot)."""
         self.sock.settimeout(quiet_s)
@@ -246,11 +285,9 @@ def run_follower(sock: socket.socket, scenario: dict, ticks: int, schema_dir: Pa
     want = (PROTOCOL_VERSION, "Follower", "Mobile", want_schema, MAX_PAYLOAD)
     if got != want:
         raise SessionError(f"wrong image: expected {want}, the image answered Hello with {reply.debug()}")
-    # Configure: answered at once, mode Ready.
+    # Configure: answered at once, mode Ready (or Refused, raised as ConfigureRefused).
     cfg = follower_configure(scenario)
-    cseq, creply = link.request(cfg)
-    if not isinstance(creply, CommandReply) or creply.status.flags & CONFIG_REJECTED or creply.status.mode != Mode.Ready:
-        raise SessionError(f"Configure {cseq} answered with {creply.debug()}")
+    cseq, creply = link.configure(cfg)
     result = SessionResult(ident, creply)
     plant = PlantA.from_scenario(scenario)
     dt = 1.0 / cfg.control_rate_hz
@@ -288,18 +325,23 @@ def run_in_qemu(image: Path = DEFAULT_IMAGE, scenario_path: Path = DEFAULT_SCENA
     with Qemu(Path(image), qemu, timeout, log) as q:
         try:
             return run_follower(q.sock, scenario, ticks)
+        except ConfigureRefused:
+            raise  # the robot's own reason, whole: QEMU is fine
         except (SessionError, OSError) as e:
             raise SessionError(f"{e}; QEMU: {q.why() or 'no stderr'}") from e
 
 
 def funnel_kept(result: SessionResult) -> list[str]:
-    """What breaks the sanity claim: every tick Running, no FUNNEL_EXIT flag after the first tick."""
+    """What breaks the sanity claim: every tick Running, no FUNNEL_EXIT flag after the first tick, and
+    no OVERRUN (a lockstep image's period is the host's Tick: it cannot fall behind it)."""
     bad = []
     for k, c in enumerate(result.commands):
         if c.status.mode != Mode.Running:
             bad.append(f"tick {k}: mode {c.status.mode.name}")
         if k > 0 and c.status.flags & (FUNNEL_EXIT_FORCE | FUNNEL_EXIT_TORQUE):
             bad.append(f"tick {k}: flags {c.status.flags:#06x}")
+        if c.status.flags & OVERRUN:
+            bad.append(f"tick {k}: OVERRUN, flags {c.status.flags:#06x}")
     return bad
 
 
@@ -326,6 +368,9 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     try:
         r = run_in_qemu(a.image, a.scenario, a.ticks, a.qemu, log=a.log)
+    except ConfigureRefused as e:
+        print(f"error: the robot refused the configuration: {e}", file=sys.stderr)
+        return 1
     except SessionError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1

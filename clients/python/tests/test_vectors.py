@@ -3,8 +3,9 @@ schema files alone.
 
 - mobile sections: every `send` frame is rebuilt from its `means` text with the hand-written message
   types and must equal the vector's hex; decoding the hex must print the `means` text exactly.
-- every section: every `reply` decodes (COBS, CRC, seq, tag; Identity and Rejected fully; Command
-  fully for the mobile images, through the schema file for the others) and agrees with its `means`.
+- every section: every `reply` decodes (COBS, CRC, seq, tag; Identity, Rejected and Refused fully;
+  Command fully for the mobile images, through the schema file for the others) and agrees with its
+  `means`, including the sentence a `Refused` reply's `means` ends with.
 - every section: every frame, both directions, re-encoded from its `means` text through the schema
   file alone equals the wire bytes (see SCHEMA_GUESSES for what the files leave out).
 - every section: frames the vectors call invalid are rejected by this decoder with the robot's kind,
@@ -21,6 +22,7 @@ import warnings
 import pytest
 
 from conftest import IMAGE_OF_SECTION, SCHEMAS, VECTORS, need_tacit
+from tacit_client import PROTOCOL_VERSION
 from tacit_client import debugfmt as dbg
 from tacit_client import vectors
 from tacit_client.frame import FrameError, FrameErrorKind, Oversized, Splitter, decode_frame, encode_frame, open_frame
@@ -29,8 +31,11 @@ from tacit_client.messages import (
     MOBILE_FOLLOWER,
     MOBILE_LEADER,
     CommandReply,
+    FLAGS,
     IdentityReply,
+    RefusedReply,
     RejectedReply,
+    Rule,
     Status,
     Mode,
     decode_from_robot,
@@ -45,7 +50,7 @@ SECTIONS = vectors.load(VECTORS)
 BY_NAME = {s.name: s for s in SECTIONS}
 MOBILE = {"mobile-follower": MOBILE_FOLLOWER, "mobile-leader": MOBILE_LEADER}
 INVALID = "(not a valid frame)"
-MEANS = re.compile(r"seq=(\d+) (.*?)(?: \[([^:\]]+): [^\]]*\])?")
+MEANS = re.compile(r"seq=(\d+) (.*)")
 
 # What the schema files leave out, and this package had to guess (each guess is checked by the
 # vectors: with it, every frame re-encodes to the published bytes). Reported as warnings.
@@ -79,11 +84,39 @@ def load_schema(name: str) -> Schema:
     return s
 
 
-def parse_means(text: str):
-    """(seq, message tree, rejection kind name or None) of a `means` line."""
+def split_means(text: str) -> tuple[int, str, str | None]:
+    """(seq, message text, note) of a `means` line. The note is the bracketed text after the message,
+    if any: `[kind: reason]` for a `Rejected`, `[sentence]` for a `Refused` (protocol 3). The message
+    is the longest prefix that reads as one `{:?}` value; the note may itself hold brackets."""
     m = MEANS.fullmatch(text)
     assert m, f"cannot read means {text!r}"
-    return int(m.group(1)), dbg.parse(m.group(2)), m.group(3)
+    seq, rest = int(m.group(1)), m.group(2)
+    try:
+        dbg.parse(rest)
+        return seq, rest, None
+    except (ValueError, IndexError):
+        pass
+    for i in (i for i in range(len(rest)) if rest.startswith(" [", i)):
+        head, tail = rest[:i], rest[i + 1 :]
+        if not tail.endswith("]"):
+            continue
+        try:
+            dbg.parse(head)
+        except (ValueError, IndexError):
+            continue
+        return seq, head, tail[1:-1]
+    raise AssertionError(f"cannot read means {text!r}")
+
+
+def parse_means(text: str):
+    """(seq, message tree, note) of a `means` line (see `split_means`)."""
+    seq, msg, note = split_means(text)
+    return seq, dbg.parse(msg), note
+
+
+def rejection_kind(note: str | None) -> str | None:
+    """The kind a `Rejected` reply's note names: `[CRC: CRC mismatch ...]` -> `CRC`."""
+    return None if note is None else note.split(": ", 1)[0]
 
 
 def one_frame(block) -> bytes:
@@ -123,6 +156,11 @@ def test_the_file_has_every_image():
 def test_schema_hash_is_what_the_image_reports(section):
     raw = (SCHEMAS / f"{section.name}.txt").read_bytes()
     assert raw.endswith(b"\n") and b"\r" not in raw
+    schema = Schema.parse(raw.decode())
+    assert schema.protocol == PROTOCOL_VERSION, f"{section.name}.txt is for protocol {schema.protocol}"
+    # Protocol 3's additions are in every file: the Refused reply, its rule codes, the OVERRUN flag.
+    assert schema.variant("FromRobot", 3).name == "Refused"
+    assert schema.flags == FLAGS, f"{section.name}.txt flags {schema.flags}"
     idents = []
     for send in section.sends:
         for rep in send.replies:
@@ -133,7 +171,7 @@ def test_schema_hash_is_what_the_image_reports(section):
     for ident in idents:
         assert ident.schema == fnv1a32(raw), f"{section.name}: {ident.schema:#x} != {fnv1a32(raw):#x}"
         assert (ident.task.name.lower(), ident.role.name.lower()) == tuple(section.name.split("-"))
-        assert ident.protocol == 2 and ident.max_payload == 1024
+        assert ident.protocol == PROTOCOL_VERSION == 3 and ident.max_payload == 1024
 
 
 # --- the mobile images, with the hand-written types -----------------------------------------------
@@ -164,9 +202,12 @@ def test_mobile_replies_print_as_means(section):
             seq, msg = decode_frame(one_frame(rep), lambda r: decode_from_robot(r, mobile_command))
             text = f"seq={seq} {msg.debug()}"
             if isinstance(msg, RejectedReply):
-                _, _, kind = parse_means(rep.means)
-                assert kind == FrameErrorKind(msg.rejection.error).doc_name
-                text += rep.means[len(text) :] if rep.means.startswith(text + " [") else ""
+                _, _, note = split_means(rep.means)
+                assert rejection_kind(note) == FrameErrorKind(msg.rejection.error).doc_name
+                text += f" [{note}]"
+            elif isinstance(msg, RefusedReply):
+                # Protocol 3: the note is the sentence tacit prints, which this package writes itself.
+                text += f" [{msg.describe()}]"
             assert text == rep.means, send.label
             n += 1
     assert n >= 20
@@ -180,9 +221,13 @@ def test_replies_decode_and_agree_with_means(section):
     schema = load_schema(section.name)
     decode_command = mobile_command if section.name in MOBILE else schema_command(schema)
     kinds = {int(t): n for t, n in schema.frame_errors.items()}
+    rules = schema.codes["Refusal.rule"]
+    assert rules == {r.value: r.name for r in Rule}, f"{section.name}: Refusal.rule codes {rules}"
+    refused = 0
     for send in section.sends:
         for rep in send.replies:
-            mseq, tree, kind = parse_means(rep.means)
+            mseq, tree, note = parse_means(rep.means)
+            kind = rejection_kind(note)
             seq, msg = decode_frame(one_frame(rep), lambda r: decode_from_robot(r, decode_command))
             assert seq == mseq, send.label
             assert isinstance(tree, dbg.Call) and len(tree.args) == 1
@@ -199,6 +244,14 @@ def test_replies_decode_and_agree_with_means(section):
                 assert (rj.seq is not None) == (rj.error in (4, 5, 6))
                 assert (rj.last_seq is not None) == (rj.error == 6)
                 assert seq == (rj.seq if rj.seq is not None else 0)
+            elif isinstance(msg, RefusedReply):
+                assert tree.name == "Refused"
+                rf = msg.refusal
+                assert f"Refused({rf.debug()})" == dbg_text(rep.means)
+                assert rf.rule in rules, f"{send.label}: rule {rf.rule} is not in the schema file"
+                assert note == rf.describe(), f"{send.label}: means says [{note}], this package [{rf.describe()}]"
+                assert len(rf.param.encode()) <= 40 and rf.param, send.label
+                refused += 1
             else:
                 assert isinstance(msg, CommandReply) and tree.name == "Command"
                 st = body.get("status")
@@ -206,14 +259,16 @@ def test_replies_decode_and_agree_with_means(section):
                 assert st.get("flags").as_int() == msg.status.flags, send.label
                 assert st.get("frame_errors").as_int() == msg.status.frame_errors
                 assert dbg.fmt_f32(msg.status.funnel_margin) == st.get("funnel_margin").text
+                # Protocol 3: a refusal is a Refused reply, and no command sets CONFIG_REJECTED.
+                assert not msg.status.flags & FLAGS["CONFIG_REJECTED"], send.label
                 if section.name in MOBILE:
                     assert f"Command({msg.command.debug()})" == dbg_text(rep.means)
+    assert refused >= 1, f"{section.name}: no Refused reply in the section"
 
 
 def dbg_text(means: str) -> str:
-    """The message part of a `means` line: no `seq=`, no `[kind: reason]`."""
-    text = means.split(" ", 1)[1]
-    return re.sub(r" \[[^\]]*\]$", "", text)
+    """The message part of a `means` line: no `seq=`, no `[note]`."""
+    return split_means(means)[1]
 
 
 # --- every image, every frame, through the schema file alone --------------------------------------
@@ -316,59 +371,80 @@ SERIAL_HALF = 1 << 31
 @section_ids(ALL)
 def test_session_model_predicts_every_reply(section):
     """Sections 3-5 as a model: the robot's sequence rule, its frame_errors count, FRAME_ERROR on the
-    next command, and the seq each reply carries."""
+    next command, the seq each reply carries, and (protocol 3) what a `Refused` reply keeps: the
+    robot's mode, its configuration, and a pending FRAME_ERROR, which stays for the next command."""
     last = None  # the robot's last accepted seq
     errors = 0
     errored = False  # a frame was rejected since the last Command
     configured = False
     stepped_on = None  # the Sensors frame the next tick steps on
+    mode = Mode.Unconfigured  # the mode of the last command the robot answered
+    refusals = 0
     for send in section.sends:
-        expected = []  # (kind, predicate) per reply
-        for seq, msg in classify(section.name, send.data):
+        replies = [decode_reply(section.name, r) for r in send.replies]
+        frames = classify(section.name, send.data)
+        what = f"{section.name} {send.label}"
+
+        def reply(kind):
+            assert replies, f"{what}: no reply left for the model's {kind}"
+            return replies.pop(0)
+
+        for seq, msg in frames:
             if isinstance(msg, FrameError):
                 errors += 1
                 errored = True
-                expected.append(("Rejected", msg.kind, msg.seq, None, errors))
+                _, r = reply("Rejected")
+                assert isinstance(r, RejectedReply), what
+                rj = r.rejection
+                assert (rj.error, rj.seq, rj.last_seq, rj.frame_errors) == (msg.kind, msg.seq, None, errors), what
                 continue
             name = msg_name(msg)
             session_start = name in ("Hello", "Configure") or last is None
             if not session_start and not 1 <= (seq - last) % (1 << 32) <= SERIAL_HALF - 1:
                 errors += 1
                 errored = True
-                expected.append(("Rejected", FrameErrorKind.OUT_OF_ORDER, seq, last, errors))
+                _, r = reply("Rejected")
+                assert isinstance(r, RejectedReply), what
+                rj = r.rejection
+                assert (rj.error, rj.seq, rj.last_seq, rj.frame_errors) == (FrameErrorKind.OUT_OF_ORDER, seq, last, errors), what
                 continue
+            # Accepted, refused Configures included: both restart the sequence (section 4).
             last = seq
             if name == "Hello":
-                expected.append(("Identity", seq))
+                rseq, r = reply("Identity")
+                assert isinstance(r, IdentityReply) and rseq == seq, what
             elif name == "Configure":
-                expected.append(("Configure", seq, errored, errors))
-                errored = False
+                rseq, r = reply("Configure")
+                assert rseq == seq, f"{what}: reply seq {rseq}, the Configure's {seq}"
+                if isinstance(r, RefusedReply):
+                    rf = r.refusal
+                    assert rf.mode == mode, f"{what}: Refused keeps mode {rf.mode.name}, model {mode.name}"
+                    assert rf.frame_errors == errors, what
+                    refusals += 1  # configured, stepped_on, errored: all unchanged
+                else:
+                    assert isinstance(r, CommandReply), what
+                    st = r.status
+                    assert bool(st.flags & FRAME_ERROR) == errored, f"{what}: flags {st.flags:#x}"
+                    assert st.frame_errors == errors, what
+                    assert st.mode == Mode.Ready and st.flags & ~FRAME_ERROR == 0, what
+                    errored = False
+                    configured, stepped_on, mode = True, None, st.mode
             elif name == "Sensors":
                 stepped_on = seq if configured else stepped_on
             elif name == "Tick":
+                rseq, r = reply("Tick")
+                assert isinstance(r, CommandReply), what
+                st = r.status
                 want = stepped_on if (configured and stepped_on is not None) else 0
-                expected.append(("Tick", want, errored, errors))
+                assert rseq == want, f"{what}: reply seq {rseq}, model {want}"
+                assert bool(st.flags & FRAME_ERROR) == errored, f"{what}: flags {st.flags:#x}"
+                assert st.frame_errors == errors, what
+                # A lockstep image keeps its period by definition: the host's Tick is the period.
+                assert not st.flags & FLAGS["OVERRUN"], what
                 errored = False
-        replies = [decode_reply(section.name, r) for r in send.replies]
-        assert len(replies) == len(expected), f"{send.label}: {len(replies)} replies, model says {expected}"
-        for (rseq, reply), exp in zip(replies, expected):
-            what = f"{section.name} {send.label}"
-            if exp[0] == "Rejected":
-                rj = reply.rejection
-                assert (rj.error, rj.seq, rj.last_seq, rj.frame_errors) == exp[1:], what
-            elif exp[0] == "Identity":
-                assert isinstance(reply, IdentityReply) and rseq == exp[1], what
-            else:
-                assert isinstance(reply, CommandReply), what
-                st = reply.status
-                assert rseq == exp[1], f"{what}: reply seq {rseq}, model {exp[1]}"
-                assert bool(st.flags & FRAME_ERROR) == exp[2], f"{what}: flags {st.flags:#x}"
-                assert st.frame_errors == exp[3], what
-                if exp[0] == "Configure":
-                    refused = bool(st.flags & 0x0040)
-                    if not refused:
-                        configured, stepped_on = True, None
-                        assert st.mode == Mode.Ready, what
+                mode = st.mode
+        assert not replies, f"{what}: {len(replies)} replies the model did not expect"
+    assert refusals >= 1
 
 
 # --- tacit's in-process endpoint against the vectors -------------------------------------------------
