@@ -49,11 +49,27 @@ def fmt_f32(x: float) -> str:
 
 
 def fmt_number(x: float) -> str:
-    """A number in a `Refusal` sentence (docs/protocol.md section 3): "the shortest decimal that reads
-    back as the same f32 (`2000`, `0.5`, `1e-6`)". The document gives three examples and no rule for
-    when the exponent form is used; this is `fmt_f32`'s rule (Rust's `{:?}`: below 1e-4 and from 1e16
-    up) without the `.0` of a whole number."""
-    text = fmt_f32(_to_f32(x))
+    """A number in a `Refusal` sentence. docs/protocol.md section 3: "the shortest decimal that reads
+    back as the same f32 (`2000`, `0.5`, `1e-6`)", with no rule for when the exponent form is used.
+    tacit itself prints the mobile follower's gain bound 2e37 as `20000000000000000000000000000000000000`
+    (tests/test_refusal.py, against `tacit check`), so large numbers are written out in full; below
+    1e-4 (Rust's `{:?}` threshold, a guess: no refusal tacit sends has so small a bound) the exponent
+    form of the document's `1e-6`. Whole numbers have no `.0`."""
+    x = _to_f32(x)
+    if math.isnan(x) or math.isinf(x) or x == 0.0:
+        text = fmt_f32(x)
+    elif abs(x) < _to_f32(1e-4):
+        text = fmt_f32(x)  # `1e-6`
+    else:
+        digits, exp = shortest_f32_digits(abs(x))
+        sign = "-" if x < 0 else ""
+        point = exp + 1
+        if point <= 0:
+            text = f"{sign}0.{'0' * -point}{digits}"
+        elif point >= len(digits):
+            text = f"{sign}{digits}{'0' * (point - len(digits))}"
+        else:
+            text = f"{sign}{digits[:point]}.{digits[point:]}"
     return text[:-2] if text.endswith(".0") else text
 
 

@@ -6,10 +6,14 @@
   The follower must keep its funnel (mode Running every tick, no FUNNEL_EXIT flag after the first).
 - The vectors: each firmware image is fed its section of docs/protocol-vectors.txt, send by send,
   and must answer exactly the published replies.
+- Refusals (protocol 3): the follower image refuses a Configure before and while it runs with a
+  `Refused` reply, which this package raises as `ConfigureRefused` with tacit's sentence; the image
+  keeps its mode and its running configuration, and `tacit replay` answers the same bytes alike.
 
 Skipped, with the reason, when qemu-system-arm, an image or target/release/tacit is missing.
 """
 
+import dataclasses
 import socket
 import subprocess
 import tomllib
@@ -19,8 +23,28 @@ import pytest
 from conftest import FILE_OF_SECTION, VECTORS, need_image, need_qemu, need_tacit
 from tacit_client import vectors
 from tacit_client.frame import Splitter, decode_frame
-from tacit_client.messages import CommandReply, IdentityReply, Mode, decode_from_robot, mobile_command
-from tacit_client.session import DEFAULT_SCENARIO, Qemu, funnel_kept, run_in_qemu, write_outputs
+from tacit_client.messages import (
+    MOBILE_FOLLOWER,
+    CommandReply,
+    FollowerSensors,
+    Hello,
+    IdentityReply,
+    Mode,
+    Sensors,
+    Tick,
+    decode_from_robot,
+    mobile_command,
+)
+from tacit_client.session import (
+    DEFAULT_SCENARIO,
+    ConfigureRefused,
+    Link,
+    Qemu,
+    follower_configure,
+    funnel_kept,
+    run_in_qemu,
+    write_outputs,
+)
 
 TICKS = 5000
 
@@ -93,3 +117,44 @@ def test_firmware_answers_the_vectors(section, tmp_path):
             extra = b""
         assert extra == b"", f"unexpected bytes after the last send: {extra.hex()}"
         assert bytes(received) == b"".join(r.data for s in section.sends for r in s.replies)
+
+
+def test_follower_image_refuses_a_configure_and_keeps_running(tmp_path):
+    qemu = need_qemu()
+    image = need_image("follower")
+    good = follower_configure(tomllib.loads(DEFAULT_SCENARIO.read_text()))
+    no_gain = dataclasses.replace(good, params=dataclasses.replace(good.params, k_f_mps=0.0))
+    too_fast = dataclasses.replace(good, control_rate_hz=2e6)
+    sensors = Sensors(FollowerSensors(40.0, 8.0, 0.0, 0.0, 0.0))
+    with Qemu(image, qemu, log=tmp_path / "follower.log") as q:
+        link = Link(q.sock, MOBILE_FOLLOWER)
+        _, ident = link.request(Hello())
+        assert isinstance(ident, IdentityReply) and ident.identity.protocol == 3
+        # Before any configuration: refused, the image stays Unconfigured.
+        with pytest.raises(ConfigureRefused) as e:
+            link.configure(no_gain)
+        assert str(e.value) == "`k_f_mps` must be > 0"
+        assert (e.value.param, e.value.rule_name, e.value.refusal.mode) == ("k_f_mps", "NOT_POSITIVE", Mode.Unconfigured)
+        _, r = link.request(Tick())
+        assert isinstance(r, CommandReply) and r.status.mode == Mode.Unconfigured
+        # Configured and running ...
+        link.configure(good)
+        link.write(link.frame(sensors)[1])
+        _, before = link.request(Tick())
+        assert before.status.mode == Mode.Running, before.debug()
+        # ... a refused Configure leaves it running on its configuration.
+        with pytest.raises(ConfigureRefused) as e:
+            link.configure(too_fast)
+        assert str(e.value) == "`control_rate_hz` must lie in [1, 1000000]"
+        assert e.value.refusal.mode == Mode.Running
+        link.write(link.frame(sensors)[1])
+        _, after = link.request(Tick())
+        assert after.status.mode == Mode.Running and after.status.flags == 0, after.debug()
+        assert link.skipped_rejections == [] and link.drain() == b""
+        sent, received = bytes(link.sent), bytes(link.received)
+    # tacit's in-process endpoint answers the same bytes with the same bytes.
+    tacit = need_tacit()
+    (tmp_path / "sent.bin").write_bytes(sent)
+    subprocess.run([tacit, "replay", "--image", "follower", tmp_path / "sent.bin", tmp_path / "replay.bin"],
+                   check=True, capture_output=True)
+    assert (tmp_path / "replay.bin").read_bytes() == received
