@@ -14,6 +14,8 @@ VECTORS = DOCS / "protocol-vectors.txt"
 SCHEMAS = DOCS / "protocol-schema"
 # $TACIT_FIRMWARE_DIR as tacit itself reads it; $TACIT_BIN for another build of the CLI.
 IMAGES = Path(os.environ.get("TACIT_FIRMWARE_DIR") or REPO / "firmware/target/thumbv7em-none-eabihf/release")
+# The timer-driven images (`cargo xtask firmware` builds them beside the lockstep ones).
+TIMER_IMAGES = REPO / "firmware/target/timer/thumbv7em-none-eabihf/release"
 TACIT = Path(os.environ.get("TACIT_BIN") or REPO / "target/release/tacit")
 
 # Which firmware image (file name, and `tacit replay --image` value) speaks which section's protocol.
@@ -45,8 +47,8 @@ def need_qemu():
     return q
 
 
-def need_image(name: str) -> Path:
-    p = IMAGES / name
+def need_image(name: str, directory: Path | None = None) -> Path:
+    p = (directory or IMAGES) / name
     if not p.is_file():
         pytest.skip(f"firmware image {p} is missing: build the images with `cargo xtask firmware`")
     return p

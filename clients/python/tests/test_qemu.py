@@ -9,6 +9,8 @@
 - Refusals (protocol 3): the follower image refuses a Configure before and while it runs with a
   `Refused` reply, which this package raises as `ConfigureRefused` with tacit's sentence; the image
   keeps its mode and its running configuration, and `tacit replay` answers the same bytes alike.
+  The timer-driven follower refuses a rate above the most it sustains (2000 Hz) with
+  `ABOVE_IMAGE_RATE`, in the words `tacit free-run` prints, and takes 2000 Hz.
 
 Skipped, with the reason, when qemu-system-arm, an image or target/release/tacit is missing.
 """
@@ -20,7 +22,7 @@ import tomllib
 
 import pytest
 
-from conftest import FILE_OF_SECTION, VECTORS, need_image, need_qemu, need_tacit
+from conftest import FILE_OF_SECTION, TIMER_IMAGES, VECTORS, need_image, need_qemu, need_tacit
 from tacit_client import vectors
 from tacit_client.frame import Splitter, decode_frame
 from tacit_client.messages import (
@@ -158,3 +160,22 @@ def test_follower_image_refuses_a_configure_and_keeps_running(tmp_path):
     subprocess.run([tacit, "replay", "--image", "follower", tmp_path / "sent.bin", tmp_path / "replay.bin"],
                    check=True, capture_output=True)
     assert (tmp_path / "replay.bin").read_bytes() == received
+
+
+def test_timer_follower_refuses_a_rate_it_cannot_sustain(tmp_path):
+    """Section 3: a timer-driven image refuses a rate above its maximum, 2000 Hz on mps2-an386, with
+    ABOVE_IMAGE_RATE. The sentence is the one `tacit free-run --rate-hz 5000` prints for it."""
+    qemu = need_qemu()
+    image = need_image("follower-timer", TIMER_IMAGES)
+    cfg = follower_configure(tomllib.loads(DEFAULT_SCENARIO.read_text()))
+    with Qemu(image, qemu, log=tmp_path / "follower-timer.log") as q:
+        link = Link(q.sock, MOBILE_FOLLOWER)
+        _, ident = link.request(Hello())
+        assert isinstance(ident, IdentityReply) and ident.identity.protocol == 3, ident.debug()
+        with pytest.raises(ConfigureRefused) as e:
+            link.configure(dataclasses.replace(cfg, control_rate_hz=5000.0))
+        assert str(e.value) == "`control_rate_hz` must be ≤ 2000 Hz, the most this image sustains"
+        rf = e.value.refusal
+        assert (rf.param, rf.rule_name, rf.hi, rf.mode) == ("control_rate_hz", "ABOVE_IMAGE_RATE", 2000.0, Mode.Unconfigured)
+        _, ready = link.configure(dataclasses.replace(cfg, control_rate_hz=2000.0))
+        assert ready.status.mode == Mode.Ready and ready.status.flags == 0, ready.debug()
