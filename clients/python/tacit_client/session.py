@@ -305,6 +305,8 @@ def run_follower(sock: socket.socket, scenario: dict, ticks: int, schema_dir: Pa
         u, r = reply.command.u_mps, reply.command.r_radps
         if not (math.isfinite(u) and math.isfinite(r)):
             raise SessionError(f"tick {k}: non-finite command {reply.debug()}")
+        if not math.isfinite(reply.status.funnel_margin):  # section 3: "Always finite"
+            raise SessionError(f"tick {k}: non-finite funnel_margin {reply.debug()}")
         g = plant.geometry()
         result.trace.append({"t": plant.t, **s, "L": g["L"], "phi_l": g["phi_l"], "phi_f": g["phi_f"],
                              "u_f": u, "r_f": r, "mode": reply.status.mode.name, "flags": reply.status.flags,

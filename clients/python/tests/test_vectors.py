@@ -15,6 +15,7 @@ schema files alone.
 """
 
 import functools
+import math
 import re
 import subprocess
 import warnings
@@ -259,6 +260,7 @@ def test_replies_decode_and_agree_with_means(section):
                 assert st.get("flags").as_int() == msg.status.flags, send.label
                 assert st.get("frame_errors").as_int() == msg.status.frame_errors
                 assert dbg.fmt_f32(msg.status.funnel_margin) == st.get("funnel_margin").text
+                assert math.isfinite(msg.status.funnel_margin), send.label  # section 3: always finite
                 # Protocol 3: a refusal is a Refused reply, and no command sets CONFIG_REJECTED.
                 assert not msg.status.flags & FLAGS["CONFIG_REJECTED"], send.label
                 if section.name in MOBILE:
