@@ -379,7 +379,7 @@ fn an_endless_scenario_file_is_refused_at_the_size_cap() {
         .unwrap();
     let o = wait_at_most(child, Duration::from_secs(60), "tacit check /dev/zero");
     let text = stdout(&o) + &stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert_eq!(o.status.code(), Some(2), "bad input exits 2: {text}");
     assert!(text.contains("/dev/zero") && text.contains("1 MiB"), "{text}");
 }
 

@@ -257,7 +257,7 @@ fn qemu_refusing_its_options_reports_why() {
     let _ = std::fs::remove_dir_all(&out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(empty_logs.is_empty(), "QEMUs that never ran left empty logs {empty_logs:?}");
-    assert_eq!(o.status.code(), Some(1), "{}; stderr:\n{err}", o.status);
+    assert_eq!(o.status.code(), Some(3), "an emulator failure exits 3: {}; stderr:\n{err}", o.status);
     assert!(err.contains("QEMU exited"), "stderr does not say QEMU exited:\n{err}");
     assert!(err.to_lowercase().contains("shift"), "stderr does not carry QEMU's reason (about the shift):\n{err}");
 }
