@@ -232,7 +232,18 @@ where
         let msg = ToRobot::<C::Params, C::Sensors>::Sensors(*sensors);
         let n = self.encoder.encode(self.seq, &msg, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })?;
         let r = self.link.transport_mut().stream().write_all(&self.out[..n]);
-        r.map_err(|e| self.io_err(e))?;
+        r.map_err(|e| match e.kind() {
+            // The socket is non-blocking: a full send buffer means the image reads its UART slower
+            // than the host sends.
+            std::io::ErrorKind::WouldBlock => LinkError::Io {
+                robot,
+                detail: "the image does not read its UART as fast as the host sends sensor frames (the socket's \
+                         send buffer is full): this control rate is more than the emulated link carries; give a \
+                         lower --rate-hz"
+                    .into(),
+            },
+            _ => self.io_err(e),
+        })?;
         if self.sent.len() == SENT_KEPT {
             self.sent.pop_front();
         }
