@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tacit_controllers::protocol::endpoint::Endpoint;
-use tacit_controllers::protocol::wire::{self, encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
+use tacit_controllers::protocol::wire::{FromRobot, MAX_FRAME};
 use tacit_controllers::{
     flags, Command, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderSensors, Mode,
 };
