@@ -3,6 +3,7 @@
 //! It feels the bar force F and torque T at its compliant joint. It never sees the leader.
 
 use crate::config::{self, ConfigError, Reason};
+use crate::mobile::ANGLE_RANGE_RAD;
 use crate::ppc::{transform, Performance, PerformanceClock, TRANSFORM_LIMIT};
 use crate::protocol::controller::{Configure, Controller};
 use crate::protocol::status::{flags, Command, Mode, Status};
@@ -17,8 +18,8 @@ const _: () = assert!(GAIN_LIMIT * TRANSFORM_LIMIT < f32::MAX);
 /// What the follower's own sensors report: the contact's force and torque, and its own odometry.
 ///
 /// The law (2.25)–(2.26) uses `force_n` and `torque_nm` only. The odometry fields are checked on
-/// every step (`odom_x_m`, `odom_y_m` against `position_range_m`, `odom_theta_rad` for finiteness; a
-/// bad one is a `SENSOR_FAULT` with a zero command) but the law never reads them: they are in the
+/// every step (`odom_x_m`, `odom_y_m` against `position_range_m`, `odom_theta_rad` against
+/// [`ANGLE_RANGE_RAD`]; a bad one is a `SENSOR_FAULT` with a zero command) but the law never reads them: they are in the
 /// frame because a follower robot has odometry and a host logs it (`docs/protocol.md`).
 ///
 /// There is deliberately no field that could carry anything of the leader's.
@@ -33,7 +34,7 @@ pub struct FollowerSensors {
     pub odom_x_m: f32,
     /// Own odometry: y (m). Range-checked, not used by the law.
     pub odom_y_m: f32,
-    /// Own odometry: heading (rad). Checked finite, not used by the law.
+    /// Own odometry: heading (rad). Range-checked against [`ANGLE_RANGE_RAD`], not used by the law.
     pub odom_theta_rad: f32,
 }
 
@@ -218,7 +219,7 @@ impl Controller for Follower {
         let rho_f = a.rho_f.advance();
         let rho_tau = a.rho_tau.advance();
         // `|v| <= range` is false for NaN and ±∞ (the ranges are finite), so it is the finiteness check too.
-        let in_range = s.odom_theta_rad.is_finite()
+        let in_range = s.odom_theta_rad.abs() <= ANGLE_RANGE_RAD
             && s.force_n.abs() <= a.p.force_range_n
             && s.torque_nm.abs() <= a.p.torque_range_nm
             && s.odom_x_m.abs() <= a.p.position_range_m

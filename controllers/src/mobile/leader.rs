@@ -8,6 +8,7 @@
 use crate::config::{self, ConfigError, Reason};
 use crate::math::{sincos, wrap_angle};
 use crate::mobile::chained::{design3, design4, design_tracking, Gains3, Gains4, TrackingGains};
+use crate::mobile::ANGLE_RANGE_RAD;
 use crate::protocol::controller::{tick_time, Configure, Controller};
 use crate::protocol::status::{flags, Command, Mode, Status};
 use core::f32::consts::{PI, TAU};
@@ -27,9 +28,10 @@ pub struct LeaderSensors {
     pub x_m: f32,
     /// Own position y (m).
     pub y_m: f32,
-    /// Own heading θ_l (rad).
+    /// Own heading θ_l (rad); |θ_l| > [`ANGLE_RANGE_RAD`] is a sensor fault.
     pub theta_rad: f32,
-    /// Free-joint angle φ_l = θ_l − θ (rad), from the joint encoder.
+    /// Free-joint angle φ_l = θ_l − θ (rad), from the joint encoder; |φ_l| > [`ANGLE_RANGE_RAD`] is a
+    /// sensor fault.
     pub phi_l_rad: f32,
 }
 
@@ -463,9 +465,9 @@ impl Controller for Leader {
         };
         let t = tick_time(self.tick, a.dt_s);
         self.tick = self.tick.saturating_add(1);
-        // `|v| <= range` is false for NaN and ±∞ (the range is finite), so it checks finiteness too.
-        let ok = s.theta_rad.is_finite()
-            && s.phi_l_rad.is_finite()
+        // `|v| <= range` is false for NaN and ±∞ (the ranges are finite), so it checks finiteness too.
+        let ok = s.theta_rad.abs() <= ANGLE_RANGE_RAD
+            && s.phi_l_rad.abs() <= ANGLE_RANGE_RAD
             && s.x_m.abs() <= a.position_range_m
             && s.y_m.abs() <= a.position_range_m;
         if !ok {

@@ -69,6 +69,9 @@ pub struct Status {
     /// Bitwise OR of [`flags`].
     pub flags: u16,
     /// Follower: 1 − max(|ξ_f|, |ξ_τ|), in (0, 1] inside both funnels, ≤ 0 outside. Leaders: 1.
+    /// Always finite. A reply in which the law did not run (every mode but `Running`: `Fault`,
+    /// whatever its flags, `Stopped`, `Ready`, `LinkLost`, `Unconfigured`) carries exactly 1: no
+    /// margin was measured, and the mode and flags say why.
     pub funnel_margin: f32,
     /// Rejected frames since boot (saturating).
     pub frame_errors: u16,

@@ -35,7 +35,7 @@ pub use task::*;
 
 use crate::config::{self, ConfigError, Reason};
 use crate::manip::chain::{Chain, Dynamics, Joint, Ldlt, Link, MAX_JOINTS};
-use crate::manip::one_d::ppc_estimate;
+use crate::manip::one_d::{ppc_estimate, ESTIMATOR_GAIN_MAX};
 use crate::manip::trajectory::{Desired, Obstacle, PotentialField, Waypoints, MAX_OBSTACLES, MAX_WAYPOINTS};
 use crate::ppc::Performance;
 use crate::protocol::controller::{tick_time, Configure, Controller, Reply};
@@ -339,7 +339,9 @@ fn finish<const R: usize, const N: usize>(
         Some(o)
             if o.tau.iter().all(|v| v.is_finite())
                 && o.u.iter().all(|v| v.is_finite())
-                && desired.iter().all(|v| v.is_finite()) =>
+                && desired.iter().all(|v| v.is_finite())
+                && mass.is_finite()
+                && margin.is_finite() =>
         {
             ArmCommand {
                 torque: o.tau,
@@ -564,11 +566,14 @@ impl<const R: usize, const N: usize> Controller for TransportFollower<R, N> {
                         "estimator.decay_per_s",
                     ])?;
                     config::positive("estimator.gain", gain[k])?;
+                    config::in_range("estimator.gain", gain[k], 0.0, ESTIMATOR_GAIN_MAX)?;
                 }
             }
             ArmEstimator::Baseline { kp_per_s2, kv_per_s } => {
                 config::positive("estimator.kp_per_s2", kp_per_s2)?;
+                config::in_range("estimator.kp_per_s2", kp_per_s2, 0.0, ESTIMATOR_GAIN_MAX)?;
                 config::positive("estimator.kv_per_s", kv_per_s)?;
+                config::in_range("estimator.kv_per_s", kv_per_s, 0.0, ESTIMATOR_GAIN_MAX)?;
             }
         }
         self.active = Some((arm, cfg.params.estimator));

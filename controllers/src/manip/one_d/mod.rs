@@ -92,16 +92,19 @@ fn sensors_ok(p: &ImpedanceParams, s: &ManipSensors) -> bool {
         && s.force_n.abs() <= p.force_range_n
 }
 
-fn command(u: f32, desired: f32, mass: f32, flags: u16, margin: f32) -> ManipCommand {
-    let ok = u.is_finite() && desired.is_finite();
+/// The reply to a tick that ran the law: `Running` if every field is finite, else a `Fault` with
+/// `NON_FINITE`, a zero command and the margin 1 that every reply carries when the law did not run
+/// (`bad`: the law's state went non-finite this tick, with the same answer).
+fn command(u: f32, desired: f32, mass: f32, flags: u16, margin: f32, bad: bool) -> ManipCommand {
+    let ok = !bad && u.is_finite() && desired.is_finite() && mass.is_finite() && margin.is_finite();
     ManipCommand {
         force_n: if ok { u } else { 0.0 },
         desired_m: if ok { desired } else { 0.0 },
-        object_mass_kg: mass,
+        object_mass_kg: if mass.is_finite() { mass } else { 0.0 },
         status: crate::protocol::status::Status {
             mode: if ok { Mode::Running } else { Mode::Fault },
             flags: if ok { flags } else { flags | flags::NON_FINITE },
-            funnel_margin: margin,
+            funnel_margin: if ok { margin } else { 1.0 },
             frame_errors: 0,
         },
     }
@@ -173,7 +176,14 @@ impl Controller for ManipLeader {
         let imp = &p.impedance;
         let po = s.position_m - imp.grasp_offset_m;
         let Some(ad) = p.mass_adaptation else {
-            return command(impedance_law(imp, po, s.velocity_mps, d, s.force_n), d.0, imp.object_mass_kg, 0, 1.0);
+            return command(
+                impedance_law(imp, po, s.velocity_mps, d, s.force_n),
+                d.0,
+                imp.object_mass_kg,
+                0,
+                1.0,
+                false,
+            );
         };
         let mut fl = 0;
         if let Some((u_last, a_last)) = self.last {
@@ -189,7 +199,7 @@ impl Controller for ManipLeader {
         // c_l M̂_l = M̂_o − (1 − c_l) M̂_F (A.4).
         let load = self.mass - (1.0 - imp.load_share) * ad.followers_mass_kg;
         let (u, a_cmd) = impedance_terms(imp, po, s.velocity_mps, d, s.force_n, Some(load));
-        let c = command(u, d.0, self.mass, fl, 1.0);
+        let c = command(u, d.0, self.mass, fl, 1.0, false);
         self.last = if c.status.mode == Mode::Running { Some((c.force_n, a_cmd)) } else { None };
         c
     }
@@ -305,10 +315,13 @@ impl Controller for ManipFollower {
                     "decay_per_s",
                 ])?;
                 config::positive("gain_mps", gain_mps)?;
+                config::in_range("gain_mps", gain_mps, 0.0, ESTIMATOR_GAIN_MAX)?;
             }
             Estimator::Baseline { kp_per_s2, kv_per_s } => {
                 config::positive("kp_per_s2", kp_per_s2)?;
+                config::in_range("kp_per_s2", kp_per_s2, 0.0, ESTIMATOR_GAIN_MAX)?;
                 config::positive("kv_per_s", kv_per_s)?;
+                config::in_range("kv_per_s", kv_per_s, 0.0, ESTIMATOR_GAIN_MAX)?;
             }
         }
         let team = &cfg.params.team;
@@ -385,25 +398,31 @@ impl Controller for ManipFollower {
         let d = (st.p_df, v_df, a_df);
         let u = impedance_law(&imp, po, s.velocity_mps, d, s.force_n);
         // Integrate the estimate over the period (semi-implicit Euler for the baseline's velocity).
+        let mut next = *st;
         match st.p.estimator {
             Estimator::Ppc { integration, .. } if integration.compensated() => {
                 // Kahan: the increment (≈ 3·10⁻⁴ m) loses its low bits against p_df (≈ 0.5 m) every
                 // period, a drift that κ² turns into centimetres at N ≈ 14 (docs/n-followers.md §5).
                 let y = step + st.p_df_lo;
                 let s = st.p_df + y;
-                st.p_df_lo = y - (s - st.p_df);
-                st.p_df = s;
+                next.p_df_lo = y - (s - st.p_df);
+                next.p_df = s;
             }
             Estimator::Ppc { .. } => {
-                st.p_df += step;
-                st.v_df = v_df;
-                st.v_valid = true;
+                next.p_df += step;
+                next.v_df = v_df;
+                next.v_valid = true;
             }
             Estimator::Baseline { .. } => {
-                st.v_df += st.dt * a_df;
-                st.p_df += st.dt * st.v_df;
+                next.v_df += st.dt * a_df;
+                next.p_df += st.dt * next.v_df;
             }
         }
-        command(u, d.0, imp.object_mass_kg, fl, margin)
+        // A non-finite estimate would never come back: keep the last one and fault this tick.
+        let bad = !(next.p_df.is_finite() && next.p_df_lo.is_finite() && next.v_df.is_finite());
+        if !bad {
+            *st = next;
+        }
+        command(u, d.0, imp.object_mass_kg, fl, margin, bad)
     }
 }

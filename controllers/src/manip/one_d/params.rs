@@ -34,6 +34,22 @@ pub struct ManipCommand {
     pub status: crate::protocol::status::Status,
 }
 
+/// The interval of M_t/M_o a coordinate image accepts (`target_inertia_kg` must lie in
+/// [0.1·M_o, 1000·M_o]), the interval of the planar and spatial images' `target_inertia_ratio`.
+pub const TARGET_INERTIA_RATIO: (f32, f32) = (0.1, 1000.0);
+
+/// The largest estimator gain a coordinate follower accepts, in its unit: `gain_mps` (k of (3.18),
+/// m/s), `kp_per_s2` and `kv_per_s` of the baseline (and a planar or spatial follower: its
+/// `estimator.gain`, `estimator.kp_per_s2`, `estimator.kv_per_s`); above it the refusal is `OUT_OF_RANGE` (0, 10⁶]
+/// naming the key. B1 uses k = 0.5 m/s.
+///
+/// A gain of 10³⁰ (accepted before) overflowed p̈_df, whose slope 2k/(1 − ξ²) reaches k·2²⁰ at the
+/// transform's clip, on the first tick, and the estimate never came back. 10⁶ is orders of
+/// magnitude above any gain that tracks (ṗ_df ≤ 14.556·k m/s); what still overflows at accepted
+/// values (extreme masses with extreme readings) is caught by the reply's own check: a `Fault` with
+/// `NON_FINITE`, zero command, margin 1, and the estimate kept as it was.
+pub const ESTIMATOR_GAIN_MAX: f32 = 1.0e6;
+
 /// The impedance law's parameters, set off-line (Remark 3.3). Keys of `[leader]`/`[follower]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -78,6 +94,11 @@ impl ImpedanceParams {
         config::positive("damping_per_s", self.damping_per_s)?;
         config::positive("stiffness_per_s2", self.stiffness_per_s2)?;
         config::positive("target_inertia_kg", self.target_inertia_kg)?;
+        // M_t/M_o in [0.1, 1000], the interval B2/B3 give `impedance.target_inertia_ratio`: r = M_o/M_t
+        // then lies in [10⁻³, 10], so κ (N.5) and (3.11)'s M_t⁻¹ stay finite (M_t = 10⁻⁴⁵ made r = ∞
+        // and κ = ∞/∞ = NaN).
+        let (lo, hi) = (TARGET_INERTIA_RATIO.0 * self.object_mass_kg, TARGET_INERTIA_RATIO.1 * self.object_mass_kg);
+        config::in_range("target_inertia_kg", self.target_inertia_kg, lo, hi)?;
         config::finite("grasp_offset_m", self.grasp_offset_m)?;
         config::positive("force_range_n", self.force_range_n)?;
         config::positive("position_range_m", self.position_range_m)?;

@@ -1,0 +1,3 @@
+//! Helpers shared by some test files (not a test target: it is in a folder).
+
+pub mod images;
