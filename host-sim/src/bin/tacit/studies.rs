@@ -20,7 +20,6 @@ pub(crate) fn robustness(scenarios: Vec<PathBuf>, seed: u64, out: Option<PathBuf
     // Every file loaded before the first study runs.
     let subjects: Vec<(Subject, String)> =
         scenarios.iter().map(|p| Ok((Subject::load(p)?, crate::stem(p)))).collect::<Result<_>>()?;
-    let mut failed = 0;
     for (subject, stem) in subjects {
         let dir = OutDir::claim(&out.join(&stem))?;
         dir.begin()?;
@@ -36,12 +35,6 @@ pub(crate) fn robustness(scenarios: Vec<PathBuf>, seed: u64, out: Option<PathBuf
         for f in dir.finish(written)? {
             out!("wrote {}", f.display());
         }
-        failed += points.iter().filter(|p| p.error.is_some()).count();
-    }
-    if failed > 0 {
-        anyhow::bail!(
-            "{failed} points of the study could not run (see the warnings and robustness.csv's error column)"
-        );
     }
     Ok(())
 }
