@@ -44,6 +44,9 @@ pub struct Timing {
     pub fresh: u64,
     pub held: u64,
     pub link_lost: u64,
+    /// Commands the image flagged `OVERRUN`: it was not keeping its rate, so their frames may be
+    /// older than a period (counted whatever their mode).
+    pub overrun: u64,
     /// Smallest and largest time between two arrivals, in ms (the jitter is their difference, and
     /// includes the host's own scheduling and the emulated UART).
     pub min_interval_ms: f64,
@@ -168,6 +171,9 @@ where
         let mut seen = self.seen.borrow_mut();
         let t = &mut seen.timing;
         t.commands += 1;
+        if st.flags & tacit_controllers::flags::OVERRUN != 0 {
+            t.overrun += 1;
+        }
         match st.mode {
             Mode::Running if st.flags & tacit_controllers::flags::STALE == 0 => t.fresh += 1,
             Mode::Running => t.held += 1,
