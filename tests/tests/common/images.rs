@@ -188,7 +188,24 @@ pub fn images() -> Vec<Image> {
         add("planar follower", name, cfg(sc.sim.control_rate_hz, sc.sim.hold_ticks, &sc.followers[0]));
     }
     let sc = SpatialScenario::load(&manip("b3-spatial-transport")).unwrap();
-    add("spatial leader", "b3-spatial-transport", cfg(sc.sim.control_rate_hz, sc.sim.hold_ticks, &sc.leader));
+    let l = cfg(sc.sim.control_rate_hz, sc.sim.hold_ticks, &sc.leader);
+    // B2's leader on B3's potential field, and B3's robots as a team of two: what no file ships.
+    let b2 = PlanarScenario::load(&manip("b2-planar-transport")).unwrap();
+    let mut fielded = cfg(b2.sim.control_rate_hz, b2.sim.hold_ticks, &b2.leader);
+    fielded["params"]["path"]["field"] = l["params"]["path"]["field"].clone();
+    add("planar leader", "b2-planar-transport (B3's field)", fielded);
+    let team = json!({ "robots": 2, "leader_load_share": sc.leader.arm.impedance.load_share });
+    let mut teamed = l.clone();
+    teamed["params"]["arm"]["impedance"]["team"] = team.clone();
+    add("spatial leader", "b3-spatial-transport (a team of two)", teamed);
+    let b2u = PlanarScenario::load(&manip("b2-unknown-mass-vertical")).unwrap();
+    let mut adaptive = l.clone();
+    adaptive["params"]["mass_adaptation"] = serde_json::to_value(b2u.leader.mass_adaptation).unwrap();
+    add("spatial leader", "b3-spatial-transport (B2's adaptive mass)", adaptive);
+    let mut teamed = cfg(sc.sim.control_rate_hz, sc.sim.hold_ticks, &sc.follower);
+    teamed["params"]["arm"]["impedance"]["team"] = team;
+    add("spatial follower", "b3-spatial-transport (a team of two)", teamed);
+    add("spatial leader", "b3-spatial-transport", l);
     let f = cfg(sc.sim.control_rate_hz, sc.sim.hold_ticks, &sc.follower);
     let mut baseline = f.clone();
     baseline["params"]["estimator"] = json!({ "Baseline": { "kp_per_s2": 1.0, "kv_per_s": 2.0 } });
