@@ -249,3 +249,57 @@ def test_refused_keeps_the_mode_and_a_pending_frame_error(tmp_path):
     last_refusal, last = replies[-2], replies[-1]
     assert isinstance(last_refusal, RefusedReply) and last_refusal.refusal.frame_errors == 1
     assert last.status.flags & 0x0020 and last.status.frame_errors == 1, last.debug()
+
+
+def f32(x: float) -> float:
+    from tacit_client.postcard import f32 as round_f32
+
+    return round_f32(x)
+
+
+# The coordinate follower, from docs/protocol.md section 3's table of rules: (edits of the vectors'
+# accepted Configure, the Refusal expected: param, rule, other, lo, hi, and its sentence).
+COORDINATE_FOLLOWER = [
+    ({"damping_per_s": "NaN"}, ("damping_per_s", Rule.NOT_FINITE, "", None, None), "`damping_per_s` must be a finite number"),
+    ({"rho0_m": "0.001"}, ("rho0_m", Rule.AT_LEAST, "rho_inf_m", None, None), "`rho0_m` must be ≥ `rho_inf_m`"),
+    ({"load_share": "1.5"}, ("load_share", Rule.OUT_OF_RANGE, "", 0.0, 1.0), "`load_share` must lie in [0, 1]"),
+    # M_t in [0.1, 1000]·object_mass_kg, the bounds computed (in f32) from M_o = 0.3.
+    (
+        {"object_mass_kg": "0.3", "target_inertia_kg": "0.0001"},
+        ("target_inertia_kg", Rule.OUT_OF_RANGE, "", f32(f32(0.1) * f32(0.3)), f32(1000.0 * f32(0.3))),
+        "`target_inertia_kg` must lie in [0.030000001, 300]",
+    ),
+    ({"gain_mps": "2000000.0"}, ("gain_mps", Rule.OUT_OF_RANGE, "", None, 1e6), "`gain_mps` must lie in [0, 1000000]"),
+    ({"robots": "1"}, ("robots", Rule.OUT_OF_RANGE, "", 2.0, 64.0), "`robots` must lie in [2, 64]"),
+    # N = 2: c_l = 1 − c_f exactly, [1 − c_f, 1 − c_f] with c_f = load_share = 0.5.
+    ({"leader_load_share": "0.3"}, ("leader_load_share", Rule.OUT_OF_RANGE, "", 0.5, 0.5), "`leader_load_share` must lie in [0.5, 0.5]"),
+]
+
+
+@pytest.mark.parametrize("edits,want,sentence", COORDINATE_FOLLOWER, ids=[w[0] for _, w, _ in COORDINATE_FOLLOWER])
+def test_coordinate_follower_refusals_follow_the_table(edits, want, sentence, tmp_path):
+    """Configures built through the schema file alone (the vectors' accepted Configure, one rule
+    broken) fed to `tacit replay --image manip-follower`: each answer is the Refused section 3's
+    table says, and prints as the sentence its rule's row gives."""
+    from test_vectors import load_schema, parse_means
+
+    tacit = need_tacit()
+    template = vector_exchange("coordinate-follower", "configure").means
+    text = template
+    for key, value in edits.items():
+        text, n = re.subn(rf"\b{key}: [^,}}]+", f"{key}: {value}", text, count=1)
+        assert n == 1, key
+    _, tree, _ = parse_means(text)
+    schema = load_schema("coordinate-follower")
+    (tmp_path / "sent.bin").write_bytes(encode_frame(0, schema.encode_message("ToRobot", tree)))
+    subprocess.run([tacit, "replay", "--image", "manip-follower", tmp_path / "sent.bin", tmp_path / "out.bin"],
+                   check=True, capture_output=True)
+    (frame,) = Splitter().feed((tmp_path / "out.bin").read_bytes())
+    _, reply = decode_frame(frame, lambda r: decode_from_robot(r, None))
+    assert isinstance(reply, RefusedReply), reply
+    rf = reply.refusal
+    param, rule, other, lo, hi = want
+    assert (rf.param, rf.rule_name, rf.other) == (param, rule.name, other), rf.debug()
+    assert lo is None or rf.lo == lo, rf.debug()
+    assert hi is None or rf.hi == hi, rf.debug()
+    assert rf.describe() == sentence
