@@ -15,6 +15,7 @@
 
 pub mod arms;
 pub mod commands;
+pub mod exit;
 pub mod input;
 pub mod link;
 pub mod manip_1d;

@@ -51,7 +51,7 @@ pub fn ticks(sc: &Scenario, seconds: f64) -> u64 {
 /// control tick (nothing would be measured or judged), or an images folder that is not there.
 pub fn check(sc: &Scenario, seconds: f64, qemu: &QemuOptions) -> Result<()> {
     if ticks(sc, seconds) == 0 {
-        return Err(crate::commands::exit::BadInput(format!(
+        return Err(crate::exit::BadInput(format!(
             "--seconds {} at {} Hz is shorter than one control period ({} s): the run would have no tick, and no \
              claim could be evaluated",
             crate::input::num(seconds),
@@ -61,7 +61,7 @@ pub fn check(sc: &Scenario, seconds: f64, qemu: &QemuOptions) -> Result<()> {
         .into());
     }
     if !qemu.images.is_dir() {
-        return Err(crate::commands::exit::BadInput(format!(
+        return Err(crate::exit::BadInput(format!(
             "the timer-driven images' folder {} is not found; build them with `cargo xtask firmware` (or give --images)",
             qemu.images.display()
         ))
@@ -82,7 +82,7 @@ pub fn failures(r: &FreeRun) -> Vec<String> {
 /// ([`check`]).
 pub fn run(sc: &Scenario, qemu: &QemuOptions, seconds: f64) -> Result<FreeRun> {
     if ticks(sc, seconds) == 0 {
-        return Err(crate::commands::exit::BadInput(format!(
+        return Err(crate::exit::BadInput(format!(
             "{} s at {} Hz is shorter than one control period: the run would have no tick",
             crate::input::num(seconds),
             sc.sim.control_rate_hz

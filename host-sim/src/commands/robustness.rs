@@ -127,7 +127,7 @@ impl Subject {
         match Source::read(path)?.parse()? {
             AnyScenario::Mobile(s) => Ok(Subject::A(*s)),
             AnyScenario::Pair(s) => Ok(Subject::B1(*s)),
-            _ => Err(crate::commands::exit::BadInput(format!(
+            _ => Err(crate::exit::BadInput(format!(
                 "{}: `tacit robustness` sweeps Scenario A and B1 files",
                 path.display()
             ))

@@ -80,7 +80,7 @@ pub const MAX_REPLAY_BYTES: u64 = 64 << 20;
 /// it fills memory; a file that is not there is bad input.
 pub fn read_capped(sent: &Path) -> Result<Vec<u8>> {
     use std::io::Read;
-    let bad = |m: String| anyhow::Error::from(crate::commands::exit::BadInput(m));
+    let bad = |m: String| anyhow::Error::from(crate::exit::BadInput(m));
     let f = std::fs::File::open(sent).map_err(|e| bad(format!("cannot read {}: {e}", sent.display())))?;
     let mut input = Vec::new();
     f.take(MAX_REPLAY_BYTES + 1).read_to_end(&mut input).with_context(|| format!("cannot read {}", sent.display()))?;

@@ -12,7 +12,7 @@
 //! previous run left (the files its manifest `.tacit-outputs` lists, the fixed names a run writes,
 //! a `FAILED` marker). [`OutDir::commit`] moves the run's files into the folder and writes the
 //! manifest. [`OutDir::fail`] of a run that began drops the partial files and writes `FAILED` with
-//! the error; of one refused before it began ([`crate::commands::exit::nothing_ran`]) it leaves
+//! the error; of one refused before it began ([`crate::exit::nothing_ran`]) it leaves
 //! the folder as it was. A signal (SIGINT,
 //! SIGTERM, SIGHUP; the CLI calls [`interrupt_all`]) ends every claimed folder as a failed run. So
 //! the folder holds either one complete run, or a `FAILED` file and no outputs, or the previous
@@ -233,12 +233,12 @@ impl OutDir {
     }
 
     /// Ends a failed run: one refused before it started
-    /// ([`crate::commands::exit::nothing_ran`]) leaves the folder as it was; any other removes the
+    /// ([`crate::exit::nothing_ran`]) leaves the folder as it was; any other removes the
     /// previous run's outputs and its own partial files and writes `FAILED` with `err`. Either way
     /// the folder is released.
     pub fn fail(self, err: &anyhow::Error) {
         let _ = std::fs::remove_dir_all(&self.partial);
-        if !self.begun.get() && crate::commands::exit::nothing_ran(err) {
+        if !self.begun.get() && crate::exit::nothing_ran(err) {
             return;
         }
         let _ = self.begin();

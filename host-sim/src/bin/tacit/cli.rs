@@ -10,7 +10,7 @@ use tacit_sim::LinkKind;
     name = "tacit",
     version,
     about = "Two robots carry one object and never exchange a message: simulate it",
-    after_help = tacit_sim::commands::exit::HELP
+    after_help = tacit_sim::exit::HELP
 )]
 pub(crate) struct Cli {
     #[command(subcommand)]

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use std::path::{Path, PathBuf};
-use tacit_sim::commands::exit::{BadInput, NotStarted};
+use tacit_sim::exit::{BadInput, NotStarted};
 use tacit_sim::{run_scenario, LinkKind, RunOptions, Scenario};
 
 fn announce(name: &str, steps: u64, rate_hz: f64, link: LinkKind) {
@@ -118,7 +118,7 @@ fn fail_if(name: &str, failures: &[String]) -> Result<()> {
     for f in failures {
         out!("  FAILED: {f}");
     }
-    Err(tacit_sim::commands::exit::ClaimsFailed(format!(
+    Err(tacit_sim::exit::ClaimsFailed(format!(
         "{name}: the run failed ({} reason{}; summary.json says \"status\": \"failed\")",
         failures.len(),
         if failures.len() == 1 { "" } else { "s" }

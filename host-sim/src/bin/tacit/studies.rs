@@ -5,7 +5,7 @@
 
 use anyhow::Result;
 use std::path::{Path, PathBuf};
-use tacit_sim::commands::exit::{BadInput, ClaimsFailed};
+use tacit_sim::exit::{BadInput, ClaimsFailed};
 use tacit_sim::output::outdir::OutDir;
 
 /// An error of a command's input, as bad input (exit 2), its whole message kept.

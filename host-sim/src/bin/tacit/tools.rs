@@ -4,7 +4,7 @@ use crate::cli::Link;
 use crate::run::check_faults;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
-use tacit_sim::commands::exit::BadInput;
+use tacit_sim::exit::BadInput;
 use tacit_sim::{scenario_files, LinkKind};
 
 /// What `list` and `check` show of any scenario file.

@@ -10,6 +10,9 @@
 //! A command marks its errors with [`ClaimsFailed`] and [`BadInput`]; scenario refusals
 //! ([`crate::ScenarioError`]) are bad input; anything else (a link error, an I/O error, a write that
 //! failed) is a failure during the run.
+//!
+//! It sits below the commands, the links and the outputs (it knows only the scenario loader's
+//! error), so that each of them can mark its errors without importing the others.
 
 /// A run that ended but whose claims did not all hold (exit 1).
 #[derive(Debug, thiserror::Error)]
@@ -62,9 +65,6 @@ pub fn code(e: &anyhow::Error) -> u8 {
         if let Some(n) = c.downcast_ref::<NotStarted>() {
             return code(&n.0);
         }
-        if c.is::<crate::link::LinkError>() || c.is::<std::io::Error>() {
-            return RUN_FAILED;
-        }
     }
     RUN_FAILED
 }
@@ -85,7 +85,7 @@ mod tests {
         assert_eq!(code(&anyhow::Error::from(BadInput("x".into())).context("while loading")), BAD_INPUT);
         let refused = crate::input::ScenarioError::Parse { path: "a.toml".into(), message: "m".into() };
         assert_eq!(code(&refused.into()), BAD_INPUT);
-        let link = crate::link::LinkError::Closed { robot: "leader" };
+        let link = std::io::Error::other("leader: link closed before the reply");
         assert_eq!(code(&NotStarted(link.into()).into()), RUN_FAILED);
         assert_eq!(code(&NotStarted(BadInput("no images".into()).into()).into()), BAD_INPUT);
         assert_eq!(code(&std::io::Error::other("disk full").into()), RUN_FAILED);
