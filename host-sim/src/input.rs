@@ -50,6 +50,14 @@ pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
     })
 }
 
+/// A controller's refusal as the loader words it after the file's own key: the rule alone, without
+/// the controller's key (`must be > 0`), since the loader names the key with its table path.
+pub fn refusal_reason(e: &tacit_controllers::ConfigError) -> String {
+    let full = e.to_string();
+    let prefix = format!("`{}` ", e.param);
+    full.strip_prefix(&prefix).unwrap_or(&full).to_string()
+}
+
 /// A number for a message: plain when it is of an everyday size, else in exponent form, so that
 /// 1e-320 does not print as hundreds of digits.
 pub fn num(v: f64) -> String {

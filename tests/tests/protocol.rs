@@ -192,7 +192,7 @@ where
         long.push(0);
         v.raw(&format!("oversized ({} bytes of 0x01, then 0x00)", MAX_FRAME + 1), &long);
         v.raw("lone-delimiter (not a frame: no answer)", &[0x00]);
-        v.send("tick (FRAME_ERROR, frame_errors 8, still held)", 12, &To::<C>::Tick);
+        v.send("tick (FRAME_ERROR, frame_errors 7, still held)", 12, &To::<C>::Tick);
         v.send("tick-without-sensors (held)", 13, &To::<C>::Tick);
         v.send("tick-without-sensors (held: the third, hold_ticks = 3)", 14, &To::<C>::Tick);
         v.send("tick-without-sensors (LinkLost: zero command, seq of the held frame)", 15, &To::<C>::Tick);
@@ -346,6 +346,15 @@ where
             assert_eq!(rejected.len(), 1, "{what}: labelled rejected, answered {rejected:?}");
         } else if what.contains("accepted") {
             assert!(rejected.is_empty(), "{what}: labelled accepted, rejected as {rejected:?}");
+        }
+        if let Some(n) = what.split("frame_errors ").nth(1).and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next())
+        {
+            assert_eq!(
+                self.ep.frame_errors().to_string(),
+                n,
+                "{what}: labelled frame_errors {n}, the endpoint counts {}",
+                self.ep.frame_errors()
+            );
         }
         if what.contains("crc-corrupted") {
             assert_eq!(rejected, [3], "{what}: a CRC error and nothing else");
@@ -534,7 +543,9 @@ fn schema_hashes_and_test_vectors_match_the_code() {
          # Each section is one continuous exchange with one freshly booted image, in order (its second\n\
          # Hello is a host restart, not a reboot). `means` is Rust's debug notation: f32 values as the\n\
          # shortest decimal that round-trips, nalgebra vectors as [[a, b, c]] (one column), enum\n\
-         # variants by their Rust names (the schema files give their tags).\n",
+         # variants by their Rust names (the schema files give their tags). A bracket after a reply is a\n\
+         # note, not part of it: `[kind: reason]` for a `Rejected` reply, `[sentence]` (protocol.md section 3)\n\
+         # for a `Refused` one; the sentence may itself hold brackets (`[0, 1]`).\n",
     );
     vectors += &check(mobile_follower(), &mut failures);
     vectors += &check(mobile_leader(), &mut failures);

@@ -397,14 +397,14 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
         let rate = self.sim.control_rate_hz as f32;
         let mut l = TransportLeader::<R, N>::new();
         l.configure(&Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.leader.clone() })
-            .map_err(|e| invalid(origin, &leader_key(e.param), e.to_string()))?;
+            .map_err(|e| invalid(origin, &leader_key(e.param), crate::input::refusal_reason(&e)))?;
         let mut f = TransportFollower::<R, N>::new();
         f.configure(&Configure {
             control_rate_hz: rate,
             hold_ticks: self.sim.hold_ticks,
             params: self.follower.clone(),
         })
-        .map_err(|e| invalid(origin, &format!("follower.{}", e.param), e.to_string()))?;
+        .map_err(|e| invalid(origin, &format!("follower.{}", e.param), crate::input::refusal_reason(&e)))?;
         let (cl, cf) = (self.leader.arm.impedance.load_share, self.follower.arm.impedance.load_share);
         if ((cl + cf) - 1.0).abs() > 1e-6 {
             return Err(invalid(

@@ -279,11 +279,12 @@ impl TeamArmScenario {
         let hold = self.sim.hold_ticks;
         let mut l = TransportLeader::<3, 6>::new();
         l.configure(&Configure { control_rate_hz: rate, hold_ticks: hold, params: self.leader.clone() })
-            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), e.to_string()))?;
+            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), crate::input::refusal_reason(&e)))?;
         for (k, p) in self.followers.iter().enumerate() {
             let mut f = TransportFollower::<3, 6>::new();
-            f.configure(&Configure { control_rate_hz: rate, hold_ticks: hold, params: p.clone() })
-                .map_err(|e| invalid(origin, &format!("follower[{k}].{}", e.param), e.to_string()))?;
+            f.configure(&Configure { control_rate_hz: rate, hold_ticks: hold, params: p.clone() }).map_err(|e| {
+                invalid(origin, &format!("follower[{k}].{}", e.param), crate::input::refusal_reason(&e))
+            })?;
         }
         let posture_keys: Vec<String> = keys.iter().map(|k| format!("{k}.posture")).collect();
         super::scenario::check_start(&self.plant, &self.initial, &self.leader, &posture_keys, origin)

@@ -131,13 +131,15 @@ impl ManipScenario {
             &mut l,
             &Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.leader },
         )
-        .map_err(|e| invalid(origin, &crate::manip_1d::team::leader_key(e.param, "follower"), e.to_string()))?;
+        .map_err(|e| {
+            invalid(origin, &crate::manip_1d::team::leader_key(e.param, "follower"), crate::input::refusal_reason(&e))
+        })?;
         let mut f = ManipFollower::new();
         tacit_controllers::Controller::configure(
             &mut f,
             &Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.follower },
         )
-        .map_err(|e| invalid(origin, &format!("follower.{}", e.param), e.to_string()))?;
+        .map_err(|e| invalid(origin, &format!("follower.{}", e.param), crate::input::refusal_reason(&e)))?;
         let (li, fi) = (&self.leader.impedance, &self.follower.impedance);
         if ((li.load_share + fi.load_share) - 1.0).abs() > 1e-6 {
             return Err(invalid(

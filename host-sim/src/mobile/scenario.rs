@@ -313,7 +313,8 @@ impl Scenario {
 
         // Follower: the controller's own checks, then the assumptions that tie it to the initial state.
         let fp = &self.follower;
-        fp.validate().map_err(|e| invalid(origin, &format!("follower.{}", e.param), reason_of(&e)))?;
+        fp.validate()
+            .map_err(|e| invalid(origin, &format!("follower.{}", e.param), crate::input::refusal_reason(&e)))?;
         let e0 = i.force_n - fp.force_desired_n as f64;
         if !(e0 > 0.0 && e0 < fp.rho_f0_n as f64) {
             return bad(
@@ -349,7 +350,9 @@ impl Scenario {
         }
 
         // Leader: the controller's own checks, then the start it needs.
-        self.leader.validate().map_err(|e| invalid(origin, &format!("leader.{}", e.param), reason_of(&e)))?;
+        self.leader
+            .validate()
+            .map_err(|e| invalid(origin, &format!("leader.{}", e.param), crate::input::refusal_reason(&e)))?;
         match &self.leader {
             LeaderParams::OpenLoop(lp) => {
                 if (lp.k_per_s as f64 * i.x_l_m).abs() <= lp.stop_epsilon_mps as f64 {
@@ -406,11 +409,4 @@ impl Scenario {
         }
         Ok(())
     }
-}
-
-/// The controller's refusal, reworded without its own key prefix.
-fn reason_of(e: &tacit_controllers::ConfigError) -> String {
-    let full = e.to_string();
-    let prefix = format!("`{}` ", e.param);
-    full.strip_prefix(&prefix).unwrap_or(&full).to_string()
 }

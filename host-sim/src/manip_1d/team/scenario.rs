@@ -224,14 +224,14 @@ impl TeamScenario {
             &mut l,
             &Configure { control_rate_hz: rate, hold_ticks: hold, params: self.leader },
         )
-        .map_err(|e| invalid(origin, &leader_key(e.param, &prefix(0)), e.to_string()))?;
+        .map_err(|e| invalid(origin, &leader_key(e.param, &prefix(0)), crate::input::refusal_reason(&e)))?;
         for (k, fp) in self.followers.iter().enumerate() {
             let mut f = ManipFollower::new();
             tacit_controllers::Controller::configure(
                 &mut f,
                 &Configure { control_rate_hz: rate, hold_ticks: hold, params: *fp },
             )
-            .map_err(|e| invalid(origin, &format!("{}.{}", prefix(k), e.param), e.to_string()))?;
+            .map_err(|e| invalid(origin, &format!("{}.{}", prefix(k), e.param), crate::input::refusal_reason(&e)))?;
         }
         Ok(())
     }
