@@ -4,7 +4,7 @@
 //! | --- | --- |
 //! | 0 | every claim holds |
 //! | 1 | a claim failed (or was not evaluated) |
-//! | 2 | bad input or usage: the file, a key, a value, a missing path (clap's usage errors too) |
+//! | 2 | bad input or usage: the file, a key, a value, a missing path (clap's usage errors too), a configuration a robot image refused |
 //! | 3 | a link, emulator, port or I/O failure during the run |
 //!
 //! A command marks its errors with [`ClaimsFailed`] and [`BadInput`]; scenario refusals
@@ -12,7 +12,8 @@
 //! failed) is a failure during the run.
 //!
 //! It sits below the commands, the links and the outputs (it knows only the scenario loader's
-//! error), so that each of them can mark its errors without importing the others.
+//! error), so that each of them can mark its errors without importing the others; the one function
+//! that reads an error for its code, [`crate::commands::exit_code`], sits above them all.
 
 /// A run that ended but whose claims did not all hold (exit 1).
 #[derive(Debug, thiserror::Error)]
@@ -50,24 +51,9 @@ pub const RUN_FAILED: u8 = 3;
 pub const HELP: &str = "Exit codes (the same in every command):
   0  every claim holds
   1  a claim failed, or was not evaluated (the run was too short to judge it)
-  2  bad input or usage: the file, a key, a value, a missing path
+  2  bad input or usage: the file, a key, a value, a missing path, a configuration
+     a robot image refused (its reason is printed)
   3  a link, emulator, port or I/O failure during the run";
-
-/// The exit code for `e` (see the module docs).
-pub fn code(e: &anyhow::Error) -> u8 {
-    for c in e.chain() {
-        if c.is::<ClaimsFailed>() {
-            return CLAIM_FAILED;
-        }
-        if c.is::<BadInput>() || c.is::<crate::ScenarioError>() {
-            return BAD_INPUT;
-        }
-        if let Some(n) = c.downcast_ref::<NotStarted>() {
-            return code(&n.0);
-        }
-    }
-    RUN_FAILED
-}
 
 /// Whether `e` is a run refused before it started (see [`NotStarted`]) or bad input: either way
 /// nothing ran, and an output folder keeps what it held.
@@ -78,6 +64,7 @@ pub fn nothing_ran(e: &anyhow::Error) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::commands::exit_code as code;
 
     #[test]
     fn each_class_has_its_code() {
@@ -90,5 +77,10 @@ mod tests {
         assert_eq!(code(&NotStarted(BadInput("no images".into()).into()).into()), BAD_INPUT);
         assert_eq!(code(&std::io::Error::other("disk full").into()), RUN_FAILED);
         assert_eq!(code(&anyhow::anyhow!("anything else")), RUN_FAILED);
+        let refused =
+            crate::link::LinkError::ConfigRejected { robot: "follower", detail: "`k_f_mps` must be > 0".into() };
+        assert_eq!(code(&anyhow::Error::from(refused).context("configuring")), BAD_INPUT);
+        let closed = crate::link::LinkError::Closed { robot: "leader" };
+        assert_eq!(code(&closed.into()), RUN_FAILED);
     }
 }

@@ -339,3 +339,26 @@ fn b3_over_qemu_without_its_images_names_them() {
     assert!(e.contains("arm6-leader") && e.contains("not found"), "{e}");
     assert!(e.contains("cargo xtask firmware"), "{e}");
 }
+
+/// `free-run` at a rate above what the timer images sustain: the image refuses the `Configure`, and
+/// `tacit` says why in the image's words (the key, the rule, the limit) and exits 2 (a value it cannot
+/// take), with nothing run. (It used to run and fail with a raw `os error 11`.)
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn free_run_above_the_timer_images_rate_is_refused_in_their_words() {
+    let _ = images_present();
+    let out = temp_dir("free-run-rate");
+    let scenario = tacit_tests::scenario_path("a5-closed-loop-backward-pos-robot");
+    let o = Command::new(tacit())
+        .arg("free-run")
+        .arg(&scenario)
+        .args(["--seconds", "0.5", "--rate-hz", "5000", "--out"])
+        .arg(&out)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "a refused rate is bad input: {}; stderr:\n{err}", o.status);
+    assert!(err.contains("`control_rate_hz` must be ≤ 2000 Hz, the most this image sustains"), "stderr:\n{err}");
+}

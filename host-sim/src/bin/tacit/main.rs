@@ -99,7 +99,7 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(tacit_sim::exit::code(&e))
+            ExitCode::from(tacit_sim::commands::exit_code(&e))
         }
     }
 }
