@@ -50,6 +50,8 @@ impl fmt::Display for ConfigError {
     }
 }
 
+impl core::error::Error for ConfigError {}
+
 /// Checks that `v` is finite and > 0.
 pub fn positive(param: &'static str, v: f32) -> Result<(), ConfigError> {
     finite(param, v)?;

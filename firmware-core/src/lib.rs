@@ -408,14 +408,7 @@ where
     }
 }
 
-/// The name of a mode, for logs.
+/// The name of a mode, for logs: the controllers' [`Mode::log_name`] (`"link lost"`).
 pub fn mode_name(m: Mode) -> &'static str {
-    match m {
-        Mode::Unconfigured => "unconfigured",
-        Mode::Running => "running",
-        Mode::Stopped => "stopped",
-        Mode::Fault => "fault",
-        Mode::Ready => "ready",
-        Mode::LinkLost => "link lost",
-    }
+    m.log_name()
 }

@@ -21,34 +21,11 @@ use tacit_controllers::{
     LeaderParams, LeaderSensors, Mode, OpenLoopParams, ScriptedParams, Status, TrackingParams, Turn,
 };
 
-/// Every flag bit by its name, as `tacit_controllers::flags` spells it.
-const FLAGS: [(&str, u16); 12] = [
-    ("SENSOR_FAULT", flags::SENSOR_FAULT),
-    ("FUNNEL_EXIT_FORCE", flags::FUNNEL_EXIT_FORCE),
-    ("FUNNEL_EXIT_TORQUE", flags::FUNNEL_EXIT_TORQUE),
-    ("SATURATED", flags::SATURATED),
-    ("SINGULAR", flags::SINGULAR),
-    ("FRAME_ERROR", flags::FRAME_ERROR),
-    ("CONFIG_REJECTED", flags::CONFIG_REJECTED),
-    ("NOT_CONFIGURED", flags::NOT_CONFIGURED),
-    ("STALE", flags::STALE),
-    ("LINK_LOST", flags::LINK_LOST),
-    ("NON_FINITE", flags::NON_FINITE),
-    ("MASS_PROJECTED", flags::MASS_PROJECTED),
-];
-
-/// Every mode by its name, with its code (the high half of a trace's status word).
-const MODES: [(&str, Mode); 6] = [
-    ("Unconfigured", Mode::Unconfigured),
-    ("Running", Mode::Running),
-    ("Stopped", Mode::Stopped),
-    ("Fault", Mode::Fault),
-    ("Ready", Mode::Ready),
-    ("LinkLost", Mode::LinkLost),
-];
-
-fn mode_name(m: Mode) -> &'static str {
-    MODES.iter().find(|(_, x)| *x == m).map_or("?", |(n, _)| n)
+/// Every flag bit by its name, as `tacit_controllers::flags` spells it. `OVERRUN` (bit 12, set by
+/// timer-driven images only, never by an in-process controller) has never been in `tacit.FLAGS`:
+/// left out so that the package's tables stay as they were.
+fn flag_table() -> impl Iterator<Item = &'static (&'static str, u16)> {
+    flags::ALL.iter().filter(|(_, b)| *b != flags::OVERRUN)
 }
 
 /// A controller's refusal as the Python `ConfigError`, with `param` (None: the dict's shape was wrong).
@@ -84,7 +61,7 @@ struct StatusOut(Status);
 
 impl StatusOut {
     fn flag_names(&self) -> Vec<&'static str> {
-        FLAGS.iter().filter(|(_, b)| self.0.flags & b != 0).map(|(n, _)| *n).collect()
+        flag_table().filter(|(_, b)| self.0.flags & b != 0).map(|(n, _)| *n).collect()
     }
 }
 
@@ -108,7 +85,7 @@ impl PyCommand {
     /// The mode's name: `Running`, `Stopped`, `Fault`, `Unconfigured` (actuators on only while `Running`).
     #[getter]
     fn mode(&self) -> &'static str {
-        mode_name(self.0.status.mode)
+        self.0.status.mode.name()
     }
     /// The flag bits (see `tacit.FLAGS`).
     #[getter]
@@ -166,7 +143,7 @@ impl PyManipCommand {
     /// The mode's name.
     #[getter]
     fn mode(&self) -> &'static str {
-        mode_name(self.0.status.mode)
+        self.0.status.mode.name()
     }
     /// The flag bits (see `tacit.FLAGS`).
     #[getter]
@@ -506,7 +483,7 @@ macro_rules! arm_classes {
             /// The mode's name.
             #[getter]
             fn mode(&self) -> &'static str {
-                mode_name(self.0.status.mode)
+                self.0.status.mode.name()
             }
             /// The flag bits (see `tacit.FLAGS`).
             #[getter]
@@ -696,13 +673,13 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySpatialLeader>()?;
     m.add_class::<PySpatialFollower>()?;
     let f = PyDict::new(m.py());
-    for (n, b) in FLAGS {
+    for &(n, b) in flag_table() {
         f.set_item(n, b)?;
     }
     m.add("FLAGS", f)?;
     let md = PyDict::new(m.py());
-    for (n, c) in MODES {
-        md.set_item(n, c as u8)?;
+    for mode in Mode::ALL {
+        md.set_item(mode.name(), mode as u8)?;
     }
     m.add("MODES", md)?;
     Ok(())

@@ -78,22 +78,6 @@ where
     fn schema(&self) -> String {
         type To<C> = ToRobot<<C as Controller>::Params, <C as Controller>::Sensors>;
 
-        /// Every status flag, by name.
-        const FLAGS: [(&str, u16); 13] = [
-            ("SENSOR_FAULT", flags::SENSOR_FAULT),
-            ("FUNNEL_EXIT_FORCE", flags::FUNNEL_EXIT_FORCE),
-            ("FUNNEL_EXIT_TORQUE", flags::FUNNEL_EXIT_TORQUE),
-            ("SATURATED", flags::SATURATED),
-            ("SINGULAR", flags::SINGULAR),
-            ("FRAME_ERROR", flags::FRAME_ERROR),
-            ("CONFIG_REJECTED", flags::CONFIG_REJECTED),
-            ("NOT_CONFIGURED", flags::NOT_CONFIGURED),
-            ("STALE", flags::STALE),
-            ("LINK_LOST", flags::LINK_LOST),
-            ("NON_FINITE", flags::NON_FINITE),
-            ("MASS_PROJECTED", flags::MASS_PROJECTED),
-            ("OVERRUN", flags::OVERRUN),
-        ];
         let mut lines = vec![format!("tacit protocol {PROTOCOL_VERSION}: {} {}", C::TASK.name(), C::ROLE.name())];
         let mut push = |l: String| {
             if !lines.contains(&l) {
@@ -142,12 +126,11 @@ where
             .join(" | ")
         ));
         // The values of the enums and bit fields, which the shapes above show one of.
-        let modes = [Mode::Unconfigured, Mode::Running, Mode::Stopped, Mode::Fault, Mode::Ready, Mode::LinkLost];
-        push(format!("Mode = {}", modes.map(|m| shape(&m)).join(" | ")));
+        push(format!("Mode = {}", Mode::ALL.map(|m| shape(&m)).join(" | ")));
         push(format!("Role = {}", [wire::Role::Leader, wire::Role::Follower].map(|m| shape(&m)).join(" | ")));
         let tasks = [wire::Task::Mobile, wire::Task::Coordinate, wire::Task::Planar, wire::Task::Spatial];
         push(format!("Task = {}", tasks.map(|m| shape(&m)).join(" | ")));
-        push(format!("flags = {}", FLAGS.map(|(n, v)| format!("{n} {v:#06x}")).join(" | ")));
+        push(format!("flags = {}", flags::ALL.map(|(n, v)| format!("{n} {v:#06x}")).join(" | ")));
         push(format!(
             "FrameError = {}",
             (0..FrameError::KINDS as u8)

@@ -22,6 +22,39 @@ pub enum Mode {
     LinkLost = 5,
 }
 
+impl Mode {
+    /// Every mode, in code order (`Mode::ALL[m as usize] == m`).
+    pub const ALL: [Mode; 6] =
+        [Mode::Unconfigured, Mode::Running, Mode::Stopped, Mode::Fault, Mode::Ready, Mode::LinkLost];
+
+    /// The mode's name as the protocol document, the traces' `trace.columns.json` and the Python
+    /// package spell it: `"Unconfigured"`, `"Running"`, `"Stopped"`, `"Fault"`, `"Ready"`, `"LinkLost"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Mode::Unconfigured => "Unconfigured",
+            Mode::Running => "Running",
+            Mode::Stopped => "Stopped",
+            Mode::Fault => "Fault",
+            Mode::Ready => "Ready",
+            Mode::LinkLost => "LinkLost",
+        }
+    }
+
+    /// The mode in lower-case words, as the firmware's logs print it (`mode: running -> link lost`,
+    /// `tests/golden/*.out`): `"unconfigured"`, `"running"`, `"stopped"`, `"fault"`, `"ready"`,
+    /// `"link lost"`.
+    pub const fn log_name(self) -> &'static str {
+        match self {
+            Mode::Unconfigured => "unconfigured",
+            Mode::Running => "running",
+            Mode::Stopped => "stopped",
+            Mode::Fault => "fault",
+            Mode::Ready => "ready",
+            Mode::LinkLost => "link lost",
+        }
+    }
+}
+
 /// Fault and event flags, one bit each.
 pub mod flags {
     /// A sensor reading was NaN, infinite or outside the configured sensor range: commands are zero.
@@ -58,6 +91,23 @@ pub mod flags {
     /// command rests on may be older than a period. Set by the board (`Core::period`), never by a
     /// lockstep tick. A host treats it as it treats `STALE`, and counts it.
     pub const OVERRUN: u16 = 1 << 12;
+
+    /// Every flag with its name, in bit order (`ALL[i].1 == 1 << i`).
+    pub const ALL: [(&str, u16); 13] = [
+        ("SENSOR_FAULT", SENSOR_FAULT),
+        ("FUNNEL_EXIT_FORCE", FUNNEL_EXIT_FORCE),
+        ("FUNNEL_EXIT_TORQUE", FUNNEL_EXIT_TORQUE),
+        ("SATURATED", SATURATED),
+        ("SINGULAR", SINGULAR),
+        ("FRAME_ERROR", FRAME_ERROR),
+        ("CONFIG_REJECTED", CONFIG_REJECTED),
+        ("NOT_CONFIGURED", NOT_CONFIGURED),
+        ("STALE", STALE),
+        ("LINK_LOST", LINK_LOST),
+        ("NON_FINITE", NON_FINITE),
+        ("MASS_PROJECTED", MASS_PROJECTED),
+        ("OVERRUN", OVERRUN),
+    ];
 }
 
 /// Mode, flags and funnel margin: the status word carried in every `Command` frame.
@@ -100,5 +150,20 @@ impl Command {
     /// Zero velocity with the given mode and flags.
     pub fn zero(mode: Mode, flags: u16) -> Self {
         Command { u_mps: 0.0, r_radps: 0.0, status: Status { mode, flags, funnel_margin: 1.0, frame_errors: 0 } }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tables_are_in_code_and_bit_order() {
+        for (i, (_, bit)) in flags::ALL.iter().enumerate() {
+            assert_eq!(*bit, 1 << i, "flags::ALL[{i}]");
+        }
+        for (i, m) in Mode::ALL.iter().enumerate() {
+            assert_eq!(*m as usize, i, "Mode::ALL[{i}]");
+        }
     }
 }

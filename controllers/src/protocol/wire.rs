@@ -250,6 +250,8 @@ impl fmt::Display for FrameError {
     }
 }
 
+impl core::error::Error for FrameError {}
+
 /// Why a frame could not be encoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -257,6 +259,18 @@ pub enum EncodeError {
     /// The message is larger than [`MAX_PAYLOAD`] or the output buffer is too small.
     TooLarge,
 }
+
+impl fmt::Display for EncodeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EncodeError::TooLarge => {
+                write!(f, "message larger than {MAX_PAYLOAD} bytes, or the output buffer is too small")
+            }
+        }
+    }
+}
+
+impl core::error::Error for EncodeError {}
 
 /// Encodes `Frame { seq, msg }` into `out`, delimiter included; returns the byte count.
 ///

@@ -236,25 +236,15 @@ fn arms_team(name: &str) -> Option<Column> {
 
 /// The modes and flag bits of a status word, for `trace.columns.json`.
 fn status_word() -> serde_json::Value {
-    use tacit_controllers::flags as f;
-    let bits = [
-        ("SENSOR_FAULT", f::SENSOR_FAULT),
-        ("FUNNEL_EXIT_FORCE", f::FUNNEL_EXIT_FORCE),
-        ("FUNNEL_EXIT_TORQUE", f::FUNNEL_EXIT_TORQUE),
-        ("SATURATED", f::SATURATED),
-        ("SINGULAR", f::SINGULAR),
-        ("FRAME_ERROR", f::FRAME_ERROR),
-        ("CONFIG_REJECTED", f::CONFIG_REJECTED),
-        ("NOT_CONFIGURED", f::NOT_CONFIGURED),
-        ("STALE", f::STALE),
-        ("LINK_LOST", f::LINK_LOST),
-        ("NON_FINITE", f::NON_FINITE),
-        ("MASS_PROJECTED", f::MASS_PROJECTED),
-    ];
+    use tacit_controllers::{flags, Mode};
+    // `OVERRUN` (bit 12, set by timer-driven images only) has never been listed here: left out so
+    // that the sidecar stays byte-identical.
+    let bits = flags::ALL.iter().filter(|(_, b)| *b != flags::OVERRUN);
     serde_json::json!({
         "layout": "mode << 16 | flags",
-        "modes": {"0": "Unconfigured", "1": "Running", "2": "Stopped", "3": "Fault", "4": "Ready", "5": "LinkLost"},
-        "flags": bits.iter().map(|(n, b)| (b.trailing_zeros().to_string(), serde_json::Value::from(*n)))
+        "modes": Mode::ALL.iter().map(|m| ((*m as u8).to_string(), serde_json::Value::from(m.name())))
+            .collect::<serde_json::Map<_, _>>(),
+        "flags": bits.map(|(n, b)| (b.trailing_zeros().to_string(), serde_json::Value::from(*n)))
             .collect::<serde_json::Map<_, _>>(),
     })
 }
