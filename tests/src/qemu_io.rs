@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use tacit_controllers::protocol::wire::{encode, Decoder, FromRobot, SeqPolicy, MAX_FRAME};
 use tacit_controllers::Command;
+use tacit_sim::link::qemu::{self, QemuOptions};
 
 /// `Frame { seq, msg }` encoded, delimiter included.
 pub fn enc<M: serde::Serialize>(seq: u32, m: &M) -> Vec<u8> {
@@ -64,4 +65,47 @@ pub fn wait_for_log(path: &Path, done: impl Fn(&str) -> bool) -> String {
         log = std::fs::read_to_string(path).unwrap_or_default();
     }
     log
+}
+
+/// The lockstep images on mps2-an386 over its UART (QEMU's default machine), logs into `log_dir`.
+pub fn options(log_dir: Option<PathBuf>) -> QemuOptions {
+    with_images(QemuOptions { log_dir, ..Default::default() })
+}
+
+/// The lockstep images on QEMU's `ast1030-evb` (16550 UART with a FIFO, `-icount shift=4`).
+pub fn ast1030() -> QemuOptions {
+    with_images(QemuOptions {
+        machine: qemu::Machine::Ast1030Evb,
+        images: qemu::default_ast1030_image_dir(),
+        ..Default::default()
+    })
+}
+
+/// The lockstep `mps2-an386` images with the link over semihosting (QEMU's standard input).
+pub fn semihosting() -> QemuOptions {
+    with_images(QemuOptions {
+        channel: qemu::Channel::Semihosting,
+        images: qemu::default_semihosting_image_dir(),
+        ..Default::default()
+    })
+}
+
+pub fn with_images(o: QemuOptions) -> QemuOptions {
+    for img in [
+        "leader",
+        "follower",
+        "manip-leader",
+        "manip-follower",
+        "arm-leader",
+        "arm-follower",
+        "arm6-leader",
+        "arm6-follower",
+    ] {
+        assert!(
+            o.images.join(img).is_file(),
+            "firmware image {} missing: build it with `cargo xtask firmware`",
+            o.images.join(img).display()
+        );
+    }
+    o
 }

@@ -1,7 +1,7 @@
 //! The timer-driven images in QEMU: their own period (no `Tick` frames), the rate they refuse, the
 //! watchdog that follows their rate, and the `OVERRUN` flag of a period they cannot keep.
 //!
-//! Like tests/qemu.rs these need `qemu-system-arm` and the images (`cargo xtask firmware`), so a
+//! Like the other qemu_*.rs tests these need `qemu-system-arm` and the images (`cargo xtask firmware`), so a
 //! plain `cargo test` skips them (ignored); `cargo xtask ci` runs them with `--include-ignored`.
 
 use std::io::{Read, Write};
@@ -212,5 +212,54 @@ fn a_period_the_image_cannot_keep_is_flagged_overrun() {
             assert_eq!(flagged, 0, "{rate} Hz keeps up: {periods:?}");
             assert!(!log.contains("overrun:"), "{log}");
         }
+    }
+}
+
+/// Free-running SIL (`tacit free-run`): the robot-grade A5 at 1 kHz for 4 s against the
+/// timer-driven images, the host pacing the plant in real time (the file's noise applied, its
+/// simulated latency replaced by the link's own). Both loops must run on their own clocks (commands
+/// on fresh frames from both, every reply decoded) and every period must send its frame or withhold
+/// it (at most `IN_FLIGHT` unread).
+///
+/// The funnel (Theorem 2.1) is judged against the measured timing, not hoped for: the tuning keeps it
+/// with σ = 1 N at 5 ticks of latency (`tacit robustness`, README "How much it survives"), so when
+/// both robots' median sensor age is within 5 periods the funnel must hold at every sample. A run
+/// whose link was slower than that (a loaded machine) is outside what the tuning claims: it is
+/// printed as not judged, with its ages. Six 25–40 s runs of A5 and A1 on an idle machine had median
+/// ages of 2.0–3.2 ms and all held (README, "Free-running SIL").
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn free_running_sil_reports_jitter_and_sensor_age() {
+    use tacit_sim::commands::free_run;
+    let sc = load("a5-closed-loop-backward-pos-robot");
+    let rate = sc.sim.control_rate_hz;
+    assert_eq!(rate, 1000.0);
+    let mut opts = tacit_tests::qemu_io::options(None);
+    opts.images = free_run::default_images();
+    let r = free_run::run(&sc, &opts, 4.0).unwrap();
+    println!("{}", free_run::describe(&r, rate));
+    assert_eq!(r.ticks, 4000);
+    assert!(r.sensor_faults.as_ref().is_some_and(|f| !f.follower.sensor.is_empty() && f.follower.latency_ticks == 0));
+    for (robot, t) in [("leader", &r.leader), ("follower", &r.follower)] {
+        assert!(t.fresh > 0, "{robot}: no command on a fresh frame: {t:?}");
+        // At most the one partial frame the configuration's reader may have left behind.
+        assert!(t.undecoded_frames <= 1, "{robot}: {t:?}");
+        assert!(t.commands >= t.fresh + t.held + t.link_lost, "{robot}: {t:?}");
+        assert!(t.min_age_ms.is_finite() && t.max_age_ms >= t.median_age_ms, "{robot}: {t:?}");
+        assert_eq!(t.frames_sent + t.withheld_frames, r.ticks, "{robot}: {t:?}");
+    }
+    // The latency the tuning keeps the funnel at, in ms at this rate.
+    let tolerated_ms = 5.0 * 1e3 / rate;
+    let worst_median = r.leader.median_age_ms.max(r.follower.median_age_ms);
+    let funnel = r.claims.iter().find(|c| c.text.contains("Theorem 2.1")).expect("the funnel claim");
+    if worst_median <= tolerated_ms {
+        assert!(funnel.holds, "median sensor age {worst_median:.2} ms ≤ {tolerated_ms} ms, yet: {funnel:?}");
+        println!("funnel judged (median age {worst_median:.2} ms ≤ {tolerated_ms} ms): {}", funnel.measured);
+    } else {
+        println!(
+            "funnel not judged: median sensor age {worst_median:.2} ms exceeds the {tolerated_ms} ms the tuning \
+             claims (a loaded machine); {}",
+            funnel.measured
+        );
     }
 }
