@@ -13,7 +13,7 @@
 //!
 //! It sits below the commands, the links and the outputs (it knows only the scenario loader's
 //! error), so that each of them can mark its errors without importing the others; the one function
-//! that reads an error for its code, [`crate::commands::exit_code`], sits above them all.
+//! that reads an error for its code, `commands::exit_code`, sits above them all.
 
 /// A run that ended but whose claims did not all hold (exit 1).
 #[derive(Debug, thiserror::Error)]
@@ -59,28 +59,4 @@ pub const HELP: &str = "Exit codes (the same in every command):
 /// nothing ran, and an output folder keeps what it held.
 pub fn nothing_ran(e: &anyhow::Error) -> bool {
     e.chain().any(|c| c.is::<NotStarted>() || c.is::<BadInput>() || c.is::<crate::ScenarioError>())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::commands::exit_code as code;
-
-    #[test]
-    fn each_class_has_its_code() {
-        assert_eq!(code(&ClaimsFailed("x".into()).into()), CLAIM_FAILED);
-        assert_eq!(code(&anyhow::Error::from(BadInput("x".into())).context("while loading")), BAD_INPUT);
-        let refused = crate::input::ScenarioError::Parse { path: "a.toml".into(), message: "m".into() };
-        assert_eq!(code(&refused.into()), BAD_INPUT);
-        let link = std::io::Error::other("leader: link closed before the reply");
-        assert_eq!(code(&NotStarted(link.into()).into()), RUN_FAILED);
-        assert_eq!(code(&NotStarted(BadInput("no images".into()).into()).into()), BAD_INPUT);
-        assert_eq!(code(&std::io::Error::other("disk full").into()), RUN_FAILED);
-        assert_eq!(code(&anyhow::anyhow!("anything else")), RUN_FAILED);
-        let refused =
-            crate::link::LinkError::ConfigRejected { robot: "follower", detail: "`k_f_mps` must be > 0".into() };
-        assert_eq!(code(&anyhow::Error::from(refused).context("configuring")), BAD_INPUT);
-        let closed = crate::link::LinkError::Closed { robot: "leader" };
-        assert_eq!(code(&closed.into()), RUN_FAILED);
-    }
 }

@@ -9,11 +9,14 @@
 //! - `budget [--only WORD,...]`: instruction counts per step under QEMU `-icount`, into
 //!   `firmware/BUDGET.md` and the README (with `--only`, just the matching scenarios, printed).
 //! - `python`: the Python package's part of `ci` (fmt, clippy, the wheel built and installed, pytest).
+//! - `layout`: no source file over 600 lines and no import cycle between a crate's top-level modules,
+//!   beyond the known ones in `xtask/layout-known.txt` (which may only shrink).
 //! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots, pip,
 //!   chromium for the HTML player's test, GNU parallel for the sharded-sweep example).
 
 mod budget;
 mod fuzz;
+mod layout;
 mod nucleo;
 mod size;
 
@@ -42,6 +45,7 @@ fn main() {
         Some("setup") => setup(),
         Some("fuzz") => fuzz::fuzz(&args[1..]),
         Some("python") => python_package(),
+        Some("layout") => layout::check(),
         _ => {
             eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz|python>");
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
@@ -54,6 +58,8 @@ fn main() {
             eprintln!("  setup     install the Debian cross toolchain pieces, QEMU, a font and chromium (needs root)");
             eprintln!("  fuzz      the fuzz targets: --runs N (default 200000) or --seconds S, --seed K (default 1)");
             eprintln!("  python    the Python package (python/): fmt, clippy, its wheel built and installed, pytest");
+            eprintln!("  layout    no source file over 600 lines, no import cycle between a crate's modules");
+            eprintln!("            (beyond the known ones in xtask/layout-known.txt, which may only shrink)");
             exit(2);
         }
     };
@@ -96,6 +102,8 @@ fn ci() -> Result {
     let mut fmt = cargo();
     fmt.args(["fmt", "--all", "--manifest-path", "boards/nucleo-f446re/Cargo.toml", "--", "--check"]);
     run("cargo fmt --check (boards/nucleo-f446re)", fmt)?;
+    eprintln!("\n==> cargo xtask layout");
+    layout::check()?;
     let mut clippy = cargo();
     clippy.args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]);
     run("cargo clippy --all-targets -- -D warnings", clippy)?;

@@ -1,7 +1,7 @@
 //! Why a `Configure` was refused, as it goes on the wire (protocol 3): the refused key, the rule it
 //! broke and the rule's bounds, so that a host can report it without the image's log.
 
-use crate::config::{ConfigError, Reason};
+use crate::config::ConfigError;
 use crate::protocol::status::Mode;
 use core::fmt;
 use serde::de::{self, Deserializer, Visitor};
@@ -78,25 +78,7 @@ impl<'de> Deserialize<'de> for Key {
     }
 }
 
-/// The rule a refused parameter broke: [`Refusal::rule`]'s values, one per [`Reason`].
-pub mod rule {
-    /// NaN or infinite.
-    pub const NOT_FINITE: u8 = 0;
-    /// Must be > 0.
-    pub const NOT_POSITIVE: u8 = 1;
-    /// Must be < 0.
-    pub const NOT_NEGATIVE: u8 = 2;
-    /// Must be ≥ the parameter named in `other`.
-    pub const AT_LEAST: u8 = 3;
-    /// Must be ≤ the parameter named in `other`.
-    pub const AT_MOST: u8 = 4;
-    /// Must be > the parameter named in `other`.
-    pub const ABOVE: u8 = 5;
-    /// Must lie in [`lo`, `hi`].
-    pub const OUT_OF_RANGE: u8 = 6;
-    /// Above `hi`, the highest control rate this image sustains.
-    pub const ABOVE_IMAGE_RATE: u8 = 7;
-}
+pub use crate::config::rule;
 
 /// The answer to a refused `Configure` (tag 3 of `FromRobot`): the image keeps its mode and the
 /// configuration in force, if any.
@@ -123,16 +105,7 @@ pub struct Refusal {
 impl Refusal {
     /// The wire form of `e`, sent by an image in `mode` with `frame_errors` rejected frames.
     pub fn new(e: &ConfigError, mode: Mode, frame_errors: u16) -> Self {
-        let (rule, other, lo, hi) = match e.reason {
-            Reason::NotFinite => (rule::NOT_FINITE, "", 0.0, 0.0),
-            Reason::NotPositive => (rule::NOT_POSITIVE, "", 0.0, 0.0),
-            Reason::NotNegative => (rule::NOT_NEGATIVE, "", 0.0, 0.0),
-            Reason::AtLeast(o) => (rule::AT_LEAST, o, 0.0, 0.0),
-            Reason::AtMost(o) => (rule::AT_MOST, o, 0.0, 0.0),
-            Reason::Above(o) => (rule::ABOVE, o, 0.0, 0.0),
-            Reason::OutOfRange { lo, hi } => (rule::OUT_OF_RANGE, "", lo, hi),
-            Reason::AboveImageRate { max_hz } => (rule::ABOVE_IMAGE_RATE, "", 0.0, max_hz),
-        };
+        let (rule, other, lo, hi) = e.reason.wire();
         Refusal { param: Key::new(e.param), rule, other: Key::new(other), lo, hi, mode, frame_errors }
     }
 
@@ -142,31 +115,8 @@ impl Refusal {
     }
 }
 
-/// The sentence for a refusal: the same words as [`ConfigError`]'s, from either side of the wire.
-pub(crate) fn describe(
-    f: &mut fmt::Formatter<'_>,
-    param: &str,
-    rule: u8,
-    other: &str,
-    lo: f32,
-    hi: f32,
-) -> fmt::Result {
-    write!(f, "`{param}` ")?;
-    match rule {
-        rule::NOT_FINITE => write!(f, "must be a finite number"),
-        rule::NOT_POSITIVE => write!(f, "must be > 0"),
-        rule::NOT_NEGATIVE => write!(f, "must be < 0 (eigenvalues must lie in the open left half-plane)"),
-        rule::AT_LEAST => write!(f, "must be ≥ `{other}`"),
-        rule::AT_MOST => write!(f, "must be ≤ `{other}`"),
-        rule::ABOVE => write!(f, "must be > `{other}`"),
-        rule::OUT_OF_RANGE => write!(f, "must lie in [{lo}, {hi}]"),
-        rule::ABOVE_IMAGE_RATE => write!(f, "must be ≤ {hi} Hz, the most this image sustains"),
-        r => write!(f, "was refused (rule {r}, unknown to this host)"),
-    }
-}
-
 impl fmt::Display for Refusal {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        describe(f, self.param(), self.rule, self.other.as_str(), self.lo, self.hi)
+        crate::config::describe(f, self.param(), self.rule, self.other.as_str(), self.lo, self.hi)
     }
 }

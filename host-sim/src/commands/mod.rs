@@ -29,3 +29,27 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     }
     RUN_FAILED
 }
+
+#[cfg(test)]
+mod tests {
+    use super::exit_code as code;
+    use crate::exit::*;
+
+    #[test]
+    fn each_class_has_its_code() {
+        assert_eq!(code(&ClaimsFailed("x".into()).into()), CLAIM_FAILED);
+        assert_eq!(code(&anyhow::Error::from(BadInput("x".into())).context("while loading")), BAD_INPUT);
+        let refused = crate::input::ScenarioError::Parse { path: "a.toml".into(), message: "m".into() };
+        assert_eq!(code(&refused.into()), BAD_INPUT);
+        let link = std::io::Error::other("leader: link closed before the reply");
+        assert_eq!(code(&NotStarted(link.into()).into()), RUN_FAILED);
+        assert_eq!(code(&NotStarted(BadInput("no images".into()).into()).into()), BAD_INPUT);
+        assert_eq!(code(&std::io::Error::other("disk full").into()), RUN_FAILED);
+        assert_eq!(code(&anyhow::anyhow!("anything else")), RUN_FAILED);
+        let refused =
+            crate::link::LinkError::ConfigRejected { robot: "follower", detail: "`k_f_mps` must be > 0".into() };
+        assert_eq!(code(&anyhow::Error::from(refused).context("configuring")), BAD_INPUT);
+        let closed = crate::link::LinkError::Closed { robot: "leader" };
+        assert_eq!(code(&closed.into()), RUN_FAILED);
+    }
+}
