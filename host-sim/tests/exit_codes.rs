@@ -1,42 +1,17 @@
 //! The exit codes, one class at a time and the same in every command (issue 30): 0 every claim
 //! holds, 1 a claim failed, 2 bad input or usage, 3 a link, emulator or I/O failure during the run.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn tacit() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tacit"))
-}
-
-fn scenarios() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
-}
+use std::path::PathBuf;
+use std::process::Output;
+mod common;
+use common::{edited, said, scenarios, tacit};
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tacit-exit-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// A shipped file with each `(from, to)` replaced once, written into `dir` as `name`.
-fn edited(dir: &Path, shipped: &str, name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(scenarios().join(shipped)).unwrap();
-    for (from, to) in edits {
-        assert!(text.contains(from), "{shipped} lacks `{from}`");
-        text = text.replacen(from, to, 1);
-    }
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
+    common::temp_dir("exit", name)
 }
 
 fn code(o: &Output) -> Option<i32> {
     o.status.code()
-}
-
-fn said(o: &Output) -> String {
-    format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
 #[test]

@@ -7,36 +7,11 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
-
-fn tacit() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tacit"))
-}
-
-fn scenarios() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
-}
+mod common;
+use common::{edited, said, scenarios, tacit};
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tacit-outputs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// A shipped file with each `(from, to)` replaced once, written into `dir` as `name`.
-fn edited(dir: &Path, shipped: &str, name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(scenarios().join(shipped)).unwrap();
-    for (from, to) in edits {
-        assert!(text.contains(from), "{shipped} lacks `{from}`");
-        text = text.replacen(from, to, 1);
-    }
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn said(o: &Output) -> String {
-    format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    common::temp_dir("outputs", name)
 }
 
 /// The run went to its end (its claims may fail on a shortened file: exit 1).
