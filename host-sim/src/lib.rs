@@ -2,20 +2,26 @@
 //!
 //! The data flows one way: sensor models → frame bytes → controller → command bytes → zero-order
 //! hold → plant integration → trace and report. The modules, bottom up (each uses only those
-//! before it):
-//! - [`input`]: what every scenario loader shares (the typed refusal, the `[sim]` table);
+//! before it, a rule `cargo xtask layout` checks):
+//! - [`input`] and [`exit`]: what every scenario loader shares (the typed refusal, the `[sim]`
+//!   table) and the exit-code classes;
 //! - [`link`]: the links between a plant and its controllers (in-process, bytes, QEMU), the fault
 //!   injection on them, and the replay of a recorded byte stream;
-//! - the scenario families, each with its loader, plant and lockstep runner: [`mobile`] (Scenario A),
-//!   [`manip_1d`] (Scenario B in one coordinate: B1 and the N-robot team), [`arms`] (B2, B3);
-//! - [`output`]: metrics, the trace, claims, plots and figures, the output folder;
+//! - [`output`]: the family-independent writers (the output folder, `trace.csv` and its columns,
+//!   `trace.mcap`, claims, plots, figures, the animation player);
+//! - [`family`]: the [`family::Family`] trait each scenario family implements once;
+//! - the scenario families, each with its loader, plant, lockstep runner, metrics, claims, trace
+//!   columns and figures: [`mobile`] (Scenario A), [`manip_1d`] (Scenario B in one coordinate: B1
+//!   and the N-robot team), [`arms`] (B2, B3, B6);
+//! - [`dispatch`]: the one dispatcher over every family ([`dispatch::AnyScenario`]);
 //! - [`report`]: `tacit report` (the thesis figures, the gallery, the studies);
-//! - [`commands`]: what the CLI's commands run: `tacit run` ([`commands::run`]), `tacit sweep`
-//!   and `tacit robustness`.
+//! - [`commands`]: the CLI's studies (`tacit sweep`, `tacit robustness`, `tacit free-run`).
 
 pub mod arms;
 pub mod commands;
+pub mod dispatch;
 pub mod exit;
+pub mod family;
 pub mod input;
 pub mod link;
 pub mod manip_1d;
@@ -28,8 +34,9 @@ pub use link::LinkKind;
 pub use mobile::scenario::Scenario;
 pub use mobile::sim::{Record, Simulation};
 
-pub use commands::run::{
-    manip_points, progress_bar, run_arm_scenario, run_manip_scenario, run_scenario, run_team_arm_scenario,
-    run_team_scenario, ArmRunOutput, ManipRunOutput, RunOptions, RunOutput, TeamArmRunOutput, TeamRunOutput,
-};
+pub use arms::{run_arm_scenario, run_team_arm_scenario, ArmRunOutput, TeamArmRunOutput};
 pub use input::{checkout_dir, default_scenario_dir, resolve_scenario, scenario_files, shipped_scenarios};
+pub use manip_1d::pair::{manip_points, run_manip_scenario, ManipRunOutput};
+pub use manip_1d::team::{run_team_scenario, TeamRunOutput};
+pub use mobile::run::{run_scenario, RunOutput};
+pub use output::run::{progress_bar, RunOptions};

@@ -637,7 +637,7 @@ pub(crate) fn follower_params<'py>(py: Python<'py>, sc: &Any) -> PyResult<Bound<
         Any::Pair(s) => pythonize::pythonize(py, &s.follower),
         Any::Planar(s) => pythonize::pythonize(py, &s.follower),
         Any::Spatial(s) => pythonize::pythonize(py, &s.follower),
-        Any::Team(_) | Any::PlanarTeam(_) => {
+        Any::Team(_) | Any::TeamArms(_) => {
             return Err(PyValueError::new_err("follower_params: a team file has one per follower"))
         }
     };
@@ -651,7 +651,7 @@ pub(crate) fn leader_params<'py>(py: Python<'py>, sc: &Any) -> PyResult<Bound<'p
         Any::Pair(s) => pythonize::pythonize(py, &s.leader),
         Any::Planar(s) => pythonize::pythonize(py, &s.leader),
         Any::Spatial(s) => pythonize::pythonize(py, &s.leader),
-        Any::Team(_) | Any::PlanarTeam(_) => {
+        Any::Team(_) | Any::TeamArms(_) => {
             return Err(PyValueError::new_err("leader_params: the team's controllers are not exposed"))
         }
     };

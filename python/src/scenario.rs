@@ -1,119 +1,21 @@
-//! Scenario files from Python: `load`, `check` and `run`, dispatched on the file's kind as `tacit run`
-//! does (host-sim/src/bin/tacit/run.rs).
+//! Scenario files from Python: `load`, `check` and `run`, through the simulator's one dispatcher
+//! (`tacit_sim::dispatch`), as `tacit check` and `tacit run` do.
 
 use crate::{RunError, ScenarioError};
 use anyhow::Context;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
-use tacit_sim::arms::{PlanarScenario, SpatialScenario, TeamArmScenario, PLANAR_KIND, SPATIAL_KIND, TEAM_KIND};
-use tacit_sim::manip_1d::{pair::ManipScenario, team::TeamScenario};
 use tacit_sim::{LinkKind, RunOptions};
 
-/// The kind Scenario A files report (they declare none).
-const MOBILE_KIND: &str = "mobile";
+/// A loaded scenario file of any family, through the simulator's one dispatcher.
+pub(crate) use tacit_sim::dispatch::AnyScenario as Any;
 
-/// A loaded scenario file of any kind.
-#[derive(Clone, Debug)]
-pub(crate) enum Any {
-    Mobile(tacit_sim::Scenario),
-    Pair(ManipScenario),
-    Team(TeamScenario),
-    Planar(Box<PlanarScenario>),
-    Spatial(Box<SpatialScenario>),
-    /// B6: three planar arms.
-    PlanarTeam(Box<TeamArmScenario>),
-}
-
-/// What every kind has: name, description, `[sim]`, ticks, `[faults]`.
-struct Facts<'a> {
-    name: &'a str,
-    description: &'a str,
-    sim: &'a tacit_sim::input::SimSection,
-    steps: u64,
-    faults: Option<&'a tacit_sim::link::faults::Faults>,
-}
-
-impl Any {
-    /// Loads `path` by its declared kind, as `tacit check` and `tacit run` do.
-    fn load(path: &Path) -> Result<Any, tacit_sim::ScenarioError> {
-        Ok(match tacit_sim::arms::file_kind(path).as_deref() {
-            Some(PLANAR_KIND) => Any::Planar(Box::new(PlanarScenario::load(path)?)),
-            Some(SPATIAL_KIND) => Any::Spatial(Box::new(SpatialScenario::load(path)?)),
-            Some(TEAM_KIND) => Any::PlanarTeam(Box::new(TeamArmScenario::load(path)?)),
-            Some(tacit_sim::manip_1d::team::KIND) => Any::Team(TeamScenario::load(path)?),
-            Some(tacit_sim::manip_1d::pair::KIND) => Any::Pair(ManipScenario::load(path)?),
-            _ => Any::Mobile(tacit_sim::Scenario::load(path)?),
-        })
-    }
-
-    /// Parses `text` (named `origin` in errors) as the same kind as `self`.
-    fn parse_like(&self, text: &str, origin: &str) -> Result<Any, tacit_sim::ScenarioError> {
-        Ok(match self {
-            Any::Mobile(_) => Any::Mobile(tacit_sim::Scenario::parse(text, origin)?),
-            Any::Pair(_) => Any::Pair(ManipScenario::parse(text, origin)?),
-            Any::Team(_) => Any::Team(TeamScenario::parse(text, origin)?),
-            Any::Planar(_) => Any::Planar(Box::new(PlanarScenario::parse(text, origin)?)),
-            Any::Spatial(_) => Any::Spatial(Box::new(SpatialScenario::parse(text, origin)?)),
-            Any::PlanarTeam(_) => Any::PlanarTeam(Box::new(TeamArmScenario::parse(text, origin)?)),
-        })
-    }
-
-    fn kind(&self) -> &'static str {
-        match self {
-            Any::Mobile(_) => MOBILE_KIND,
-            Any::Pair(_) => tacit_sim::manip_1d::pair::KIND,
-            Any::Team(_) => tacit_sim::manip_1d::team::KIND,
-            Any::Planar(_) => PLANAR_KIND,
-            Any::Spatial(_) => SPATIAL_KIND,
-            Any::PlanarTeam(_) => TEAM_KIND,
-        }
-    }
-
-    fn facts(&self) -> Facts<'_> {
-        macro_rules! facts {
-            ($s:expr) => {
-                Facts {
-                    name: &$s.name,
-                    description: &$s.description,
-                    sim: &$s.sim,
-                    steps: $s.steps(),
-                    faults: $s.faults.as_ref(),
-                }
-            };
-        }
-        match self {
-            Any::Mobile(s) => facts!(s),
-            Any::Pair(s) => facts!(s),
-            Any::Team(s) => facts!(s),
-            Any::Planar(s) => facts!(s),
-            Any::Spatial(s) => facts!(s),
-            // B6 takes no `[faults]` table.
-            Any::PlanarTeam(s) => {
-                Facts { name: &s.name, description: &s.description, sim: &s.sim, steps: s.steps(), faults: None }
-            }
-        }
-    }
-
-    /// Refuses a `[faults]` table the link cannot carry out, with `tacit check`'s message.
-    fn check_link(&self, path: &Path, link: LinkKind) -> Result<(), tacit_sim::ScenarioError> {
-        match self.facts().faults {
-            Some(f) => f.check_link(&path.display().to_string(), link),
-            None => Ok(()),
-        }
-    }
-
-    /// Runs to the end with `opts` (which must name an output folder: summary.json is read back);
-    /// returns the files it wrote.
-    fn run(&self, opts: &RunOptions) -> anyhow::Result<Vec<PathBuf>> {
-        Ok(match self {
-            Any::Mobile(s) => tacit_sim::run_scenario(s, opts)?.files,
-            Any::Pair(s) => tacit_sim::run_manip_scenario(s, opts)?.files,
-            Any::Team(s) => tacit_sim::run_team_scenario(s, opts)?.files,
-            Any::Planar(s) => tacit_sim::run_arm_scenario(&**s, opts)?.files,
-            Any::Spatial(s) => tacit_sim::run_arm_scenario(&**s, opts)?.files,
-            Any::PlanarTeam(s) => tacit_sim::run_team_arm_scenario(s, opts)?.files,
-        })
+/// Refuses a `[faults]` table the link cannot carry out, with `tacit check`'s message.
+fn check_link(sc: &Any, path: &Path, link: LinkKind) -> Result<(), tacit_sim::ScenarioError> {
+    match sc.facts().faults {
+        Some(f) => f.check_link(&path.display().to_string(), link),
+        None => Ok(()),
     }
 }
 
@@ -168,7 +70,7 @@ impl PyScenario {
     /// `manipulator-spatial` or `manipulator-planar-team` (B6).
     #[getter]
     fn kind(&self) -> &'static str {
-        self.sc.kind()
+        self.sc.kind().name()
     }
 
     /// The file's `name`.
@@ -234,14 +136,14 @@ impl PyScenario {
 
     fn __repr__(&self) -> String {
         let f = self.sc.facts();
-        format!("Scenario({:?}, kind={:?}, {} ticks at {} Hz)", f.name, self.sc.kind(), f.steps, f.sim.control_rate_hz)
+        format!("Scenario({:?}, kind={:?}, {} ticks at {} Hz)", f.name, self.sc.kind().name(), f.steps, f.sim.control_rate_hz)
     }
 }
 
 /// Loads and validates a scenario file of any kind; raises `ScenarioError` with `tacit check`'s message.
 #[pyfunction]
 fn load(path: PathBuf) -> PyResult<PyScenario> {
-    let sc = Any::load(&path).map_err(|e| scenario_err(&e))?;
+    let sc = tacit_sim::dispatch::load(&path).map_err(|e| scenario_err(&e))?;
     Ok(PyScenario { sc, path })
 }
 
@@ -250,8 +152,8 @@ fn load(path: PathBuf) -> PyResult<PyScenario> {
 #[pyo3(signature = (path, link = "inproc"))]
 fn check(path: PathBuf, link: &str) -> PyResult<String> {
     let kind = link_kind(link)?;
-    let sc = Any::load(&path).map_err(|e| scenario_err(&e))?;
-    sc.check_link(&path, kind).map_err(|e| scenario_err(&e))?;
+    let sc = tacit_sim::dispatch::load(&path).map_err(|e| scenario_err(&e))?;
+    check_link(&sc, &path, kind).map_err(|e| scenario_err(&e))?;
     let f = sc.facts();
     Ok(format!("{}: ok ({}, {} ticks)", path.display(), f.name, f.steps))
 }
@@ -270,7 +172,7 @@ fn with_duration(sc: &Any, path: &Path, duration_s: f64) -> Result<Any, tacit_si
         _ => return Err(bad("has no [sim] table".into())),
     }
     let text = toml::to_string(&table).map_err(|e| bad(e.to_string()))?;
-    sc.parse_like(&text, &origin)
+    sc.kind().parse(&text, &origin)
 }
 
 /// What a run hands to the Python `Run`: summary.json's text, the trace's column names and columns,
@@ -305,7 +207,7 @@ fn run<'py>(
     if let Some(d) = duration_s {
         sc = with_duration(&sc, &loaded.path, d).map_err(|e| scenario_err(&e))?;
     }
-    sc.check_link(&loaded.path, kind).map_err(|e| scenario_err(&e))?;
+    check_link(&sc, &loaded.path, kind).map_err(|e| scenario_err(&e))?;
     // A temporary folder, removed once read back, unless the run is to be kept in `out`.
     let (dir, tmp) = match out {
         Some(o) => (o, None),
@@ -327,7 +229,7 @@ fn run<'py>(
         qemu: Default::default(),
     };
     let read = py.detach(move || -> anyhow::Result<_> {
-        let written = sc.run(&opts)?;
+        let written = sc.run(&opts)?.files;
         let summary = std::fs::read_to_string(dir.join("summary.json")).context("reading summary.json back")?;
         let (names, columns) = read_trace(&dir.join("trace.csv"))?;
         let sidecar = std::fs::read_to_string(dir.join("trace.columns.json")).ok();

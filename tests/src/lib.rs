@@ -5,7 +5,7 @@ pub mod schema;
 
 use std::path::PathBuf;
 use tacit_sim::manip_1d::team::TeamRecord;
-use tacit_sim::output::metrics::Metrics;
+use tacit_sim::mobile::metrics::Metrics;
 use tacit_sim::{LinkKind, Record, RunOptions, Scenario, Simulation};
 
 /// Every shipped Scenario A file name, without the extension.

@@ -65,7 +65,7 @@ fn the_run_plots_of_scenario_b_keep_their_legends_off_the_data() {
 /// "1000.0000"), a rate-independent measure by default, and its legend off the data.
 #[test]
 fn the_sweep_figure_is_labelled_with_names_and_units_and_compares_across_rates() {
-    use tacit_sim::commands::sweep::{self, Kind, Param, Shard, Spec};
+    use tacit_sim::commands::sweep::{self, Param, Shard, Spec};
     let path = tacit_tests::scenario_path("a1-follower-manoeuvres");
     let params = vec![
         Param { key: "follower.k_f_mps".into(), values: vec![0.1, 0.55, 1.0] },
@@ -73,7 +73,7 @@ fn the_sweep_figure_is_labelled_with_names_and_units_and_compares_across_rates()
     ];
     let spec = Spec::new(&path, params, 1).unwrap();
     let rows = sweep::run(&spec, Shard::ALL, || {});
-    let fig = sweep::figure(&spec, &rows, Kind::DEFAULT_METRIC).unwrap();
+    let fig = sweep::figure(&spec, &rows, sweep::DEFAULT_METRIC).unwrap();
     let panel = &fig.panels[0];
     assert_eq!(panel.x_label, "k_f (m/s)");
     assert_eq!(panel.y_label, "funnel violations (fraction of ticks)");
@@ -81,7 +81,7 @@ fn the_sweep_figure_is_labelled_with_names_and_units_and_compares_across_rates()
     assert_eq!(labels, ["control_rate = 1000 Hz", "control_rate = 20000 Hz"]);
     // A fraction of the ticks: within [0, 1] whatever the rate, and equal to the count over the
     // ticks of the same run.
-    let names = Kind::Mobile.metrics();
+    let names = spec.metrics().unwrap();
     let col = |n: &str| names.iter().position(|m| *m == n).unwrap();
     for r in &rows {
         let o = r.outcome.as_ref().unwrap();

@@ -65,7 +65,7 @@ fn the_readmes_rate_study_table_is_what_rate_study_prints() {
         for name in *names {
             let sc = tacit_tests::load(name);
             let at =
-                |rate: f64| tacit_sim::commands::sweep::mobile_metrics(&sc.with_control_rate(rate).unwrap()).unwrap();
+                |rate: f64| tacit_sim::mobile::run::metrics_in_memory(&sc.with_control_rate(rate).unwrap()).unwrap();
             let broken = at(rate_hz(cells[1]));
             assert!(broken.funnel_violations_after_first > 0, "{name} at {}: the funnel held", cells[1]);
             if let Some(n) = count_before(cells[1], "samples") {

@@ -4,7 +4,7 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 use tacit_controllers::LeaderParams;
-use tacit_sim::output::metrics::{Metrics, TrackingMetrics};
+use tacit_sim::mobile::metrics::{Metrics, TrackingMetrics};
 use tacit_sim::LinkKind;
 use tacit_tests::{load, run};
 

@@ -171,7 +171,7 @@ fn team_tracking_is_judged_against_the_final_bound_once_settled() {
 #[test]
 fn zero_tick_runs_evaluate_no_claim() {
     let sc = tacit_tests::load("a1-follower-manoeuvres");
-    let m = tacit_sim::output::metrics::Metrics::new(&sc);
+    let m = tacit_sim::mobile::metrics::Metrics::new(&sc);
     for c in tacit_sim::mobile::claims::all(&sc, &m) {
         assert!(!c.holds && c.measured.starts_with("not evaluated"), "A: {c:?}");
     }

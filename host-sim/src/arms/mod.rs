@@ -7,12 +7,17 @@
 //! command held over the last period.
 
 pub mod closed_chain;
+pub mod columns;
+mod family;
+pub mod mcap;
+mod run;
 mod scenario;
 mod sim;
 mod team;
 
 use crate::output::claim::{Judged, Reach, Window};
 use crate::output::columns::Cell;
+pub use run::*;
 pub use scenario::*;
 pub use sim::*;
 pub use team::*;
@@ -376,5 +381,25 @@ impl<W: std::io::Write> ArmTrace<W> {
 
     pub fn finish(mut self) -> std::io::Result<()> {
         self.w.flush()
+    }
+}
+
+impl<const R: usize, const N: usize> From<&ArmRecord<R, N>> for crate::output::plot::ArmPoint {
+    fn from(r: &ArmRecord<R, N>) -> Self {
+        let (dl, df) = (r.p_dl(), r.p_df());
+        let rho = r.rho.map_or(vec![f64::NAN; R], |v| v.iter().copied().collect());
+        let force = |w: &nalgebra::SVector<f64, R>| if R == 3 { w.rows(0, 2).norm() } else { w.rows(0, 3).norm() };
+        crate::output::plot::ArmPoint {
+            t: r.t,
+            e_est: (dl - df).iter().copied().collect(),
+            e_track: (r.pose - dl).iter().copied().collect(),
+            rho,
+            f_l: force(&r.wrench[0]),
+            f_f: force(&r.wrench[1]),
+            p_o: [r.pose[0], r.pose[1]],
+            p_dl: [dl[0], dl[1]],
+            p_df: [df[0], df[1]],
+            grasps: r.grasp_xy,
+        }
     }
 }

@@ -471,12 +471,6 @@ fn leader_key(param: &str) -> String {
     }
 }
 
-/// The `kind` a scenario file declares, if it is readable (within the size cap) and parses as TOML.
-pub fn file_kind(path: &Path) -> Option<String> {
-    let t = crate::input::read_text(path).ok()?.parse::<toml::Table>().ok()?;
-    t.get("kind").and_then(|k| k.as_str().map(str::to_string))
-}
-
 /// Each robot's initial posture (keyed by `keys`, leader first) inside the joint range it
 /// senses, and the leader's path starting at the object's initial pose.
 pub(crate) fn check_start<const R: usize, const N: usize, const K: usize>(

@@ -7,8 +7,8 @@
 use crate::link::faults::{Faults, RobotFaults};
 use crate::link::free::{FreeRunning, Timing};
 use crate::link::qemu::QemuOptions;
+use crate::mobile::metrics::Metrics;
 use crate::output::claim::Claim;
-use crate::output::metrics::Metrics;
 use crate::{Scenario, Simulation};
 use anyhow::Result;
 use std::time::{Duration, Instant};

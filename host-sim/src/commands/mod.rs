@@ -1,10 +1,9 @@
-//! What the CLI's commands run: one scenario ([`run`]), and the studies over many runs: [`sweep`] (a
-//! parameter grid) and [`robustness`] (fault intensity against the claims).
+//! What the CLI's commands run beyond one scenario (which [`crate::dispatch`] runs): the studies over
+//! many runs, [`sweep`] (a parameter grid) and [`robustness`] (fault intensity against the claims),
+//! and [`free_run`] (the timer-driven images); and the exit code of every command's error.
 
 pub mod free_run;
-pub mod load;
 pub mod robustness;
-pub mod run;
 pub mod sweep;
 
 use crate::exit::{BadInput, ClaimsFailed, NotStarted, BAD_INPUT, CLAIM_FAILED, RUN_FAILED};

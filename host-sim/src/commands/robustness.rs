@@ -13,9 +13,9 @@
 //!
 //! The file's own `[faults]` are replaced by each point's; its `[plant]` (a motor lag, say) stays.
 
+use crate::dispatch::AnyScenario;
 use crate::link::faults::{Faults, RobotFaults, SensorFault};
-use crate::manip_1d::pair::ManipScenario;
-use crate::{LinkKind, RunOptions, Scenario};
+use crate::LinkKind;
 use anyhow::Result;
 use plotters::prelude::Color;
 use rayon::prelude::*;
@@ -72,13 +72,10 @@ fn noise(channels: Channels, sigma: f64) -> Vec<SensorFault> {
     channels.iter().map(|&(c, scale)| SensorFault { noise_sigma: sigma * scale, ..SensorFault::on(c) }).collect()
 }
 
-/// Scenario A's noise channels, (leader, follower): σ on the follower's force, σ/2 on its torque.
-const A_CHANNELS: (Channels<'static>, Channels<'static>) = (&[], &[("force_n", 1.0), ("torque_nm", 0.5)]);
-
 /// Scenario A's faults at one point of the noise-with-latency axis: white noise of σ N on the
 /// follower's force and σ/2 N·m on its torque, both robots' sensor frames `latency` ticks late.
 pub fn scenario_a_faults(sigma: f64, latency: u32, seed: u64) -> Faults {
-    faults(Axis::NoiseAtLatency(latency), sigma, seed, A_CHANNELS)
+    faults(Axis::NoiseAtLatency(latency), sigma, seed, crate::mobile::ROBUST_CHANNELS)
 }
 
 /// Both robots' faults for one grid point; `channels` are (leader, follower) force channels with
@@ -112,63 +109,40 @@ pub struct Point {
     pub error: Option<String>,
 }
 
-/// A scenario the study can sweep.
+/// A scenario the study can sweep: a file of a family that names the claims a robustness study
+/// follows (Scenario A and B1; see [`crate::family::Family::robust_claims`]).
 #[derive(Clone, Debug)]
-pub enum Subject {
-    A(Scenario),
-    B1(ManipScenario),
-}
+pub struct Subject(AnyScenario);
 
 impl Subject {
-    /// Loads a Scenario A or B1 file (read once, its kind checked first); any other kind is
-    /// refused with a sentence.
+    /// Loads a file of any family (read once, its kind checked first); a family without
+    /// robustness claims is refused with a sentence.
     pub fn load(path: &Path) -> Result<Subject> {
-        use crate::commands::load::{AnyScenario, Source};
-        match Source::read(path)?.parse()? {
-            AnyScenario::Mobile(s) => Ok(Subject::A(*s)),
-            AnyScenario::Pair(s) => Ok(Subject::B1(*s)),
-            _ => Err(crate::exit::BadInput(format!(
-                "{}: `tacit robustness` sweeps Scenario A and B1 files",
-                path.display()
+        let any = crate::dispatch::load(path)?;
+        if any.robust_claims().is_empty() {
+            return Err(crate::exit::BadInput(format!(
+                "{}: `tacit robustness` sweeps Scenario A and B1 files; this one is a {} file",
+                path.display(),
+                any.kind().describe()
             ))
-            .into()),
+            .into());
         }
+        Ok(Subject(any))
     }
 
     pub fn name(&self) -> &str {
-        match self {
-            Subject::A(s) => &s.name,
-            Subject::B1(s) => &s.name,
-        }
+        self.0.facts().name
     }
 
     /// The claims this family reports, in order.
     pub fn claim_names(&self) -> Vec<&'static str> {
-        match self {
-            // A scripted leader has no goal to converge to: its third claim is the contact's.
-            Subject::A(s) if matches!(s.leader, tacit_controllers::LeaderParams::Scripted(_)) => {
-                vec!["funnel kept", "φ_l bounded", "contact intact"]
-            }
-            Subject::A(_) => vec!["funnel kept", "φ_l bounded", "converged"],
-            Subject::B1(_) => vec!["estimation within ρ", "bounded", "tracking converged"],
-        }
+        self.0.robust_claims()
     }
 
     /// Runs one grid point.
     pub fn run(&self, axis: Axis, v: f64, seed: u64) -> Point {
         let link = if axis == Axis::Corruption { LinkKind::Bytes } else { LinkKind::InProc };
-        let result = match self {
-            Subject::A(sc) => {
-                let mut sc = sc.clone();
-                sc.faults = Some(faults(axis, v, seed, A_CHANNELS));
-                run_a(&sc, link)
-            }
-            Subject::B1(sc) => {
-                let mut sc = sc.clone();
-                sc.faults = Some(faults(axis, v, seed, (&[("force_n", 1.0)], &[("force_n", 1.0)])));
-                run_b1(&sc, link)
-            }
-        };
+        let result = self.0.robust_point(faults(axis, v, seed, self.0.robust_channels()), link);
         let names = self.claim_names();
         match result {
             Ok(holds) => {
@@ -182,36 +156,6 @@ impl Subject {
             },
         }
     }
-}
-
-fn run_a(sc: &Scenario, link: LinkKind) -> Result<Vec<bool>> {
-    let opts = RunOptions::in_memory(link);
-    let m = crate::run_scenario(sc, &opts)?.summary.metrics;
-    let f = &m.final_state;
-    let converged = match sc.leader {
-        tacit_controllers::LeaderParams::ClosedLoop(p) => {
-            let tol = crate::mobile::claims::z1_tolerance(sc, p.stop_bound_m);
-            f.z1_m.abs() <= tol && f.theta_rad.abs() < 0.05 && f.phi_l_rad.abs() < 0.05
-        }
-        tacit_controllers::LeaderParams::Tracking(_) => m.tracking.as_ref().is_some_and(|t| t.settled()),
-        tacit_controllers::LeaderParams::OpenLoop(_) => f.leader_distance_m < 0.1,
-        // No goal: the claim is the contact's alone (see `claim_names`).
-        tacit_controllers::LeaderParams::Scripted(_) => true,
-    };
-    Ok(vec![
-        m.funnel_violations_after_first == 0,
-        m.max_abs_phi_l_rad < std::f64::consts::FRAC_PI_2,
-        converged && m.contact_failure_ticks == 0,
-    ])
-}
-
-fn run_b1(sc: &ManipScenario, link: LinkKind) -> Result<Vec<bool>> {
-    let m = crate::manip_1d::pair::run(sc, link, |_| {})?;
-    let bound = crate::manip_1d::claims::b1_track_bound(&sc.follower).unwrap_or(f64::INFINITY);
-    let bounded = m.diverged_at_s.is_none() && m.fault_ticks == 0;
-    // (3.17)/(3.27): |e_track| → ((c_f + 1)/3)ρ_∞; allow twice that (the baseline has no bound).
-    let tracking = bounded && m.tail_max_abs_e_track_m <= 2.0 * bound;
-    Ok(vec![m.funnel_violations == 0 && bounded, bounded, tracking])
 }
 
 /// Runs the whole study in parallel; `tick` is called after each point.

@@ -3,6 +3,7 @@
 //! claims against ρ_∞ are judged over, and the tables both loaders share ([`input`]).
 
 pub mod claims;
+pub mod columns;
 pub mod input;
 pub mod pair;
 pub mod settled;

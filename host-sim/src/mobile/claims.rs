@@ -1,9 +1,9 @@
 //! The thesis's Scenario A claims, judged on a run's [`Metrics`]: one place that the report, the
 //! parameter sweep and the region-of-attraction study share.
 
+use crate::mobile::metrics::Metrics;
 use crate::mobile::scenario::Scenario;
 use crate::output::claim::{fixed, settled_from_s, sig, Claim, Judged, Reach, Verdict, Window, SETTLED_TOLERANCE};
-use crate::output::metrics::Metrics;
 use std::f64::consts::FRAC_PI_2;
 use tacit_controllers::LeaderParams;
 

@@ -2,7 +2,18 @@
 //! the kinematic [`plant`] with the contact, the lockstep runner [`sim`], and the thesis's
 //! [`claims`] judged on a run.
 
+pub mod animation;
 pub mod claims;
+mod family;
+pub use family::ROBUST_CHANNELS;
+pub mod mcap;
+pub mod metrics;
 pub mod plant;
+pub mod plot;
+pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod trace;
+
+/// The family's one name: its trace kind and what Python calls it (its files declare no `kind`).
+pub const KIND: &str = "mobile";

@@ -1,6 +1,8 @@
-//! What a run leaves behind: its [`metrics`] with `trace.csv` and `summary.json`, the [`claim`]s
-//! judged on it, its [`plot`]s, its [`animation`] and the report's [`figure`] renderer, and the [`outdir`] it writes
-//! into atomically.
+//! The family-independent machinery every run writes with: the [`run`]'s options and its output
+//! folder ([`outdir`], all or nothing), the [`trace`] writer and its [`columns`] (`trace.csv`,
+//! `trace.columns.json`), the [`mcap`] log, the [`claim`]s judged on a run, [`plot`]s, the
+//! [`animation`] player and the report's [`figure`] renderer. Nothing here knows a scenario family:
+//! each family gives its own columns, records and figures' samples to these writers.
 
 pub mod animation;
 pub mod canvas;
@@ -8,7 +10,8 @@ pub mod claim;
 pub mod columns;
 pub mod figure;
 pub mod judged;
-pub mod mcap_log;
-pub mod metrics;
+pub mod mcap;
 pub mod outdir;
 pub mod plot;
+pub mod run;
+pub mod trace;

@@ -188,7 +188,7 @@ pub fn tracking_study(files: &[(&'static str, &str)], tick: impl Fn() + Sync) ->
             let duration_s = (TRACKING_TRAVEL_M / speed).round();
             sweep::set_key(&mut t, "sim.duration_s", duration_s)?;
             let sc = crate::Scenario::parse(&toml::to_string(&t)?, &origin)?;
-            let m = sweep::mobile_metrics(&sc)?;
+            let m = crate::mobile::run::metrics_in_memory(&sc)?;
             tick();
             let tr = m.tracking.clone().unwrap_or_default();
             Ok(TrackingCell {

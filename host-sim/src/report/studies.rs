@@ -286,7 +286,7 @@ pub fn attraction(
         ];
         let spec = Spec::from_text(law, toml::to_string(&table)?, params, 1)?;
         let rows = sweep::run(&spec, Shard::ALL, &tick);
-        let names = sweep::Kind::Mobile.metrics();
+        let names = <crate::Scenario as crate::family::Family>::SWEEP_METRICS;
         let col = |n: &str| names.iter().position(|m| *m == n).unwrap_or(0);
         let (goal_col, settled_col, phi_col) = (col("reached_goal"), col("converged"), col("max_abs_phi_l_rad"));
         let contact_col = col("contact_failure_ticks");
@@ -383,7 +383,7 @@ pub fn estimator_study(ppc_text: &str, grids: &Grids, tick: impl Fn() + Sync) ->
     let (kappa, dt) = (sc.kappa(), 1.0 / sc.sim.control_rate_hz);
     let spec = Spec::from_text("B1", ppc_text.to_string(), params, 1)?;
     let rows = sweep::run(&spec, Shard::ALL, &tick);
-    let names = sweep::Kind::Manip.metrics();
+    let names = <crate::manip_1d::pair::ManipScenario as crate::family::Family>::SWEEP_METRICS;
     let col = |n: &str| names.iter().position(|m| *m == n).unwrap_or(0);
     let mut cells = Vec::new();
     for r in rows {

@@ -42,13 +42,13 @@ pub(crate) fn robustness(scenarios: Vec<PathBuf>, seed: u64, out: Option<PathBuf
 /// `tacit rate-study`: the funnel at each control rate (printed; it writes no folder). Every rate is
 /// checked before the first run.
 pub(crate) fn rate_study(scenario: &Path, rates_hz: Vec<f64>) -> Result<()> {
-    let sc = tacit_sim::commands::load::load_mobile(scenario, "rate-study")?;
+    let sc = tacit_sim::dispatch::load_as::<tacit_sim::Scenario>(scenario, "rate-study")?;
     let runs: Vec<(f64, tacit_sim::Scenario)> =
         rates_hz.iter().map(|&r| Ok((r, sc.with_control_rate(r)?))).collect::<Result<_>>()?;
     out!("{}: funnel violations after the first sample, by control rate", sc.name);
     out!("{:>10} {:>10} {:>12} {:>10} {:>12}", "rate_hz", "ticks", "violations", "first_s", "min_margin");
     for (rate, sc) in runs {
-        let m = tacit_sim::commands::sweep::mobile_metrics(&sc)?;
+        let m = tacit_sim::mobile::run::metrics_in_memory(&sc)?;
         out!(
             "{:>10} {:>10} {:>12} {:>10} {:>12.4}",
             rate,
@@ -117,7 +117,7 @@ pub(crate) fn sweep(
     use tacit_sim::commands::sweep;
     let spec = sweep::Spec::new(scenario, params, seed).map_err(bad)?;
     let shard = shard.unwrap_or(sweep::Shard::ALL);
-    let metric = metric.unwrap_or_else(|| sweep::Kind::DEFAULT_METRIC.to_string());
+    let metric = metric.unwrap_or_else(|| sweep::DEFAULT_METRIC.to_string());
     if shard.count == 1 {
         // The metric is checked against the study's kind before anything runs.
         sweep::figure(&spec, &[], &metric).map_err(bad)?;
@@ -148,7 +148,7 @@ fn run_points(
     let progress = partial.join("sweep.incomplete.csv");
     let mut w =
         csv::Writer::from_path(&progress).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", progress.display()))?;
-    w.write_record(sweep::header(spec))?;
+    w.write_record(sweep::header(spec)?)?;
     w.flush().map_err(|e| anyhow::anyhow!("cannot write {}: {e}", progress.display()))?;
     let writer = std::sync::Mutex::new(w);
     if let Some(d) = claimed {
@@ -156,7 +156,7 @@ fn run_points(
     }
     let n = (0..spec.total()).filter(|i| shard.contains(*i)).count();
     let bar = study_bar(n as u64, &format!("sweep {shard}"));
-    let n_metrics = sweep::Kind::of_text(&spec.text).metrics().len();
+    let n_metrics = spec.metrics()?.len();
     let rows = sweep::run_each(spec, shard, |row| {
         let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
         // What a signal keeps; the study's own files are written at the end.
@@ -207,7 +207,7 @@ fn sweep_shard(
 /// `tacit sweep-merge`: joins the shards of one sweep.
 pub(crate) fn sweep_merge(shards: &[PathBuf], metric: Option<String>, out: Option<PathBuf>) -> Result<()> {
     let (spec, rows) = tacit_sim::commands::sweep::merge(shards).map_err(bad)?;
-    let metric = metric.unwrap_or_else(|| tacit_sim::commands::sweep::Kind::DEFAULT_METRIC.to_string());
+    let metric = metric.unwrap_or_else(|| tacit_sim::commands::sweep::DEFAULT_METRIC.to_string());
     tacit_sim::commands::sweep::figure(&spec, &[], &metric).map_err(bad)?;
     let dir = out.unwrap_or_else(|| shards[0].parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from(".")));
     finish_sweep(OutDir::claim(&dir)?, &spec, &rows, &metric)
@@ -278,7 +278,7 @@ pub(crate) fn free_run(
         ))
         .into());
     }
-    let mut sc = tacit_sim::commands::load::load_mobile(scenario, "free-run")?;
+    let mut sc = tacit_sim::dispatch::load_as::<tacit_sim::Scenario>(scenario, "free-run")?;
     if let Some(hz) = rate_hz {
         sc = sc.with_control_rate(hz)?;
     }

@@ -7,40 +7,6 @@ use std::path::{Path, PathBuf};
 use tacit_sim::exit::BadInput;
 use tacit_sim::{scenario_files, LinkKind};
 
-/// What `list` and `check` show of any scenario file.
-struct Loaded {
-    name: String,
-    description: String,
-    sim: tacit_sim::input::SimSection,
-    steps: u64,
-    faults: Option<tacit_sim::link::faults::Faults>,
-}
-
-/// Loads a scenario file of any kind: read once, its kind checked first.
-fn load_any(p: &Path) -> Result<Loaded, tacit_sim::ScenarioError> {
-    use tacit_sim::commands::load::AnyScenario;
-    Ok(match tacit_sim::commands::load::load(p)? {
-        AnyScenario::Planar(s) => {
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
-        }
-        AnyScenario::Spatial(s) => {
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
-        }
-        AnyScenario::Pair(s) => {
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
-        }
-        AnyScenario::Team(s) => {
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
-        }
-        AnyScenario::TeamArms(s) => {
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: None }
-        }
-        AnyScenario::Mobile(s) => {
-            Loaded { steps: s.steps(), name: s.name, description: s.description, sim: s.sim, faults: s.faults }
-        }
-    })
-}
-
 /// `tacit list`: every scenario file under `dir`, one line each, by the name `tacit run` takes
 /// (the file's stem; the path relative to `dir` for a file outside the shipped set).
 pub(crate) fn list(dir: Option<PathBuf>) -> Result<()> {
@@ -54,7 +20,7 @@ pub(crate) fn list(dir: Option<PathBuf>) -> Result<()> {
     }
     for f in files {
         let shown = f.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let loaded = load_any(&f).map(|s| (s.sim, s.description));
+        let loaded = tacit_sim::dispatch::load(&f).map(|s| (s.facts().sim.clone(), s.facts().description.to_string()));
         match loaded {
             Ok((sim, description)) => {
                 out!("{:<44} {:>7} Hz {:>5} s  {}", shown, sim.control_rate_hz, sim.duration_s, description)
@@ -69,9 +35,10 @@ pub(crate) fn list(dir: Option<PathBuf>) -> Result<()> {
 pub(crate) fn check(scenarios: &[PathBuf], link: Link) -> Result<()> {
     let mut bad = 0;
     for p in scenarios {
-        let loaded = load_any(p).and_then(|s| {
-            check_faults(s.faults.as_ref(), p, link.kind())?;
-            Ok((s.name, s.steps))
+        let loaded = tacit_sim::dispatch::load(p).and_then(|s| {
+            let facts = s.facts();
+            check_faults(facts.faults, p, link.kind())?;
+            Ok((facts.name.to_string(), facts.steps))
         });
         match loaded {
             Ok((name, steps)) => out!("{}: ok ({name}, {steps} ticks)", p.display()),
@@ -89,8 +56,9 @@ pub(crate) fn check(scenarios: &[PathBuf], link: Link) -> Result<()> {
 
 /// `tacit compare`: two B1 files' estimation errors in one figure.
 pub(crate) fn compare(first: &Path, second: &Path, out: &Path) -> Result<()> {
-    let a = tacit_sim::manip_1d::pair::ManipScenario::load(first)?;
-    let b = tacit_sim::manip_1d::pair::ManipScenario::load(second)?;
+    use tacit_sim::manip_1d::pair::ManipScenario;
+    let a: ManipScenario = tacit_sim::dispatch::load_as(first, "compare")?;
+    let b: ManipScenario = tacit_sim::dispatch::load_as(second, "compare")?;
     let pa = tacit_sim::manip_points(&a, LinkKind::InProc)?;
     let pb = tacit_sim::manip_points(&b, LinkKind::InProc)?;
     tacit_sim::output::plot::write_comparison(out, (&a.name, &pa), (&b.name, &pb))?;

@@ -4,13 +4,13 @@ use super::evaluate::flag;
 use super::*;
 
 /// The CSV header of a study.
-pub fn header(spec: &Spec) -> Vec<String> {
+pub fn header(spec: &Spec) -> Result<Vec<String>> {
     let mut h = vec!["index".to_string()];
     h.extend(spec.params.iter().map(|p| p.key.clone()));
-    h.extend(Kind::of_text(&spec.text).metrics().iter().map(|s| s.to_string()));
+    h.extend(spec.metrics()?.iter().map(|s| s.to_string()));
     h.push("claims_hold".into());
     h.push("error".into());
-    h
+    Ok(h)
 }
 
 /// One row of a study's CSV, under [`header`] (`n_metrics`: the kind's metric columns).
@@ -46,9 +46,9 @@ pub fn write(dir: &Path, spec: &Spec, shard: Shard, rows: &[Row]) -> Result<Vec<
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let stem = shard_stem(shard);
     let csv_path = dir.join(format!("{stem}.csv"));
-    let n_metrics = Kind::of_text(&spec.text).metrics().len();
+    let n_metrics = spec.metrics()?.len();
     let mut w = csv::Writer::from_path(&csv_path).with_context(|| format!("cannot create {}", csv_path.display()))?;
-    w.write_record(header(spec))?;
+    w.write_record(header(spec)?)?;
     for r in rows {
         w.write_record(record(r, n_metrics))?;
     }
@@ -71,13 +71,13 @@ pub struct ShardFile {
 /// Reads rows back from a study CSV.
 pub fn read(csv_path: &Path, spec: &Spec) -> Result<Vec<Row>> {
     let mut rd = csv::Reader::from_path(csv_path).with_context(|| format!("cannot read {}", csv_path.display()))?;
-    let want = header(spec);
+    let want = header(spec)?;
     let got: Vec<String> = rd.headers()?.iter().map(str::to_string).collect();
     if got != want {
         bail!("{}: its columns {:?} are not this study's {:?}", csv_path.display(), got, want);
     }
     let np = spec.params.len();
-    let nm = Kind::of_text(&spec.text).metrics().len();
+    let nm = spec.metrics()?.len();
     let mut rows = Vec::new();
     for (line, rec) in rd.records().enumerate() {
         let rec = rec?;
@@ -157,11 +157,11 @@ pub fn merge(csvs: &[PathBuf]) -> Result<(Spec, Vec<Row>)> {
 /// A plot of `metric` against the first parameter, one line per combination of the others (at most 8).
 pub fn figure(spec: &Spec, rows: &[Row], metric: &str) -> Result<crate::output::figure::Figure> {
     use crate::output::figure::{Figure, Panel, Series, Style};
-    let kind = Kind::of_text(&spec.text);
+    let names = spec.metrics()?;
     let col = match metric {
         "claims_hold" => None,
-        m => Some(kind.metrics().iter().position(|x| *x == m).ok_or_else(|| {
-            anyhow!("no metric `{m}` for this scenario; choose one of: {}, claims_hold", kind.metrics().join(", "))
+        m => Some(names.iter().position(|x| *x == m).ok_or_else(|| {
+            anyhow!("no metric `{m}` for this scenario; choose one of: {}, claims_hold", names.join(", "))
         })?),
     };
     // The first parameter is the figure's x axis: a value beyond what an axis can show is named here,

@@ -14,8 +14,6 @@ mod files;
 pub use evaluate::*;
 pub use files::*;
 
-use crate::mobile::claims;
-use crate::LinkKind;
 use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -236,11 +234,12 @@ impl Spec {
             );
         }
         // The kind first: a misspelt one is named as such, and a kind a sweep cannot run is refused.
-        match crate::commands::load::Kind::of(&text, scenario)? {
-            crate::commands::load::Kind::Team | crate::commands::load::Kind::TeamArms => {
-                bail!("{scenario}: `tacit sweep` runs Scenario A, B1, B2 and B3 files; this one is a team file")
-            }
-            _ => {}
+        let kind = crate::dispatch::Kind::of(&text, scenario)?;
+        if kind.sweep_metrics().is_empty() {
+            bail!(
+                "{scenario}: `tacit sweep` runs Scenario A, B1, B2 and B3 files; this one is a {} file",
+                kind.describe()
+            )
         }
         let spec = Spec { scenario: scenario.to_string(), text, params, seed };
         let table: toml::Table = spec.text.parse().map_err(|e| anyhow!("{}: not valid TOML: {e}", spec.scenario))?;

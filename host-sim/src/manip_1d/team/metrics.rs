@@ -353,3 +353,26 @@ impl<W: std::io::Write> TeamTrace<W> {
         self.w.flush()
     }
 }
+
+impl MassMetrics {
+    /// The line `tacit run` prints of the leader's object mass over a run (`adapting`: it adapts M̂_o); `reached`: the run reached its last quarter.
+    pub fn line(&self, adapting: bool, reached: bool) -> String {
+        let ms = self;
+        if !adapting {
+            return format!("  object mass: M̂_o = {:.4} kg fixed (true {:.4} kg)", ms.initial_kg, ms.true_kg);
+        }
+        format!(
+            "  object mass: M̂_o {:.4} -> {:.4} kg (true {:.4} kg); last quarter {}; within 1% from {}; projection active on {} ticks",
+            ms.initial_kg,
+            ms.final_kg,
+            ms.true_kg,
+            if reached {
+                format!("max |M̂_o − M_o| = {:.4} kg", ms.tail_max_abs_error_kg)
+            } else {
+                "not evaluated (never reached)".to_string()
+            },
+            ms.within_1pct_from_s.map_or("never".to_string(), |t| format!("t = {t:.2} s")),
+            ms.projection_ticks
+        )
+    }
+}

@@ -6,11 +6,14 @@
 //! reports its grasp force at the sample, under the command held over the last period. The
 //! two-robot [`crate::manip_1d::pair::ManipSim`] runs on this plant, so B1 and an N = 2 team are one code path.
 
+mod family;
 mod metrics;
+mod run;
 mod scenario;
 mod sim;
 
 pub use metrics::*;
+pub use run::*;
 pub use scenario::*;
 pub use sim::*;
 

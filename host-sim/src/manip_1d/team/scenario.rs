@@ -350,11 +350,6 @@ pub(crate) fn rho_of(e: &Estimator, t: f64) -> Option<f64> {
     }
 }
 
-/// True for a file that declares `kind = "manipulator-1d-team"`.
-pub fn is_team_file(path: &Path) -> bool {
-    crate::arms::file_kind(path).is_some_and(|k| k == KIND)
-}
-
 /// The TOML name of an integration form.
 pub fn integration_name(i: Integration) -> &'static str {
     match i {

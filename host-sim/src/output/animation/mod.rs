@@ -49,7 +49,7 @@ pub struct Item {
 }
 
 impl Item {
-    fn new(name: &str, color: &str) -> Self {
+    pub fn new(name: &str, color: &str) -> Self {
         Item { name: name.into(), color: color.into() }
     }
 }
@@ -85,8 +85,8 @@ pub struct Scene {
     pub frame_dt_s: f64,
 }
 
-const LEADER: &str = "#1f77b4";
-const FOLLOWER: &str = "#d62728";
+pub const LEADER: &str = "#1f77b4";
+pub const FOLLOWER: &str = "#d62728";
 
 /// Keeps every n-th of a run's ticks, and the last, as frames.
 #[derive(Debug)]
@@ -117,46 +117,6 @@ impl Recorder {
     /// The seconds between kept frames at `rate_hz`.
     pub fn frame_dt_s(&self, rate_hz: f64) -> f64 {
         self.every as f64 / rate_hz
-    }
-}
-
-/// A Scenario A record as a frame: both unicycles, the bar between them, their paths, and the
-/// follower's two funnels.
-pub fn mobile_frame(r: &crate::Record, force_desired_n: f64) -> Frame {
-    let s = &r.state;
-    Frame {
-        t: r.t,
-        poses: vec![[s.x_l, s.y_l, s.theta_l], [s.x_f, s.y_f, s.theta_f]],
-        lines: vec![vec![[s.x_f, s.y_f], [s.x_l, s.y_l]]],
-        trails: vec![[s.x_l, s.y_l], [s.x_f, s.y_f]],
-        signals: vec![[r.derived.force - force_desired_n, r.rho_f], [r.derived.torque, r.rho_tau]],
-    }
-}
-
-/// The Scenario A scene of `frames` (from [`mobile_frame`]).
-pub fn mobile_scene(sc: &crate::Scenario, frames: Vec<Frame>, frame_dt_s: f64) -> Scene {
-    Scene {
-        name: sc.name.clone(),
-        description: sc.description.clone(),
-        body: Body::Triangle(0.35),
-        robots: vec![Item::new("leader", LEADER), Item::new("follower", FOLLOWER)],
-        lines: vec![Item::new("bar", "#222222")],
-        trails: vec![Item::new("leader's path", LEADER), Item::new("follower's path", FOLLOWER)],
-        plots: vec![
-            FunnelPlot {
-                title: "F − F_d (N) in (0, ρ_f)".into(),
-                log_title: "F − F_d under ρ_f (N, log scale)".into(),
-                one_sided: true,
-            },
-            FunnelPlot {
-                title: "T (N·m) in ±ρ_τ".into(),
-                log_title: "|T| under ρ_τ (N·m, log scale)".into(),
-                one_sided: false,
-            },
-        ],
-        obstacles: Vec::new(),
-        frames,
-        frame_dt_s,
     }
 }
 

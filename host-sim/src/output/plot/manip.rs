@@ -13,19 +13,6 @@ pub struct ManipPoint {
     pub f_f: f64,
 }
 
-impl From<&crate::manip_1d::pair::ManipRecord> for ManipPoint {
-    fn from(r: &crate::manip_1d::pair::ManipRecord) -> Self {
-        ManipPoint {
-            t: r.t,
-            e_est: r.p_dl() - r.p_df(),
-            e_track: r.p_o - r.p_dl(),
-            rho: r.rho.unwrap_or(f64::NAN),
-            f_l: r.f_l,
-            f_f: r.f_f,
-        }
-    }
-}
-
 impl Timed for ManipPoint {
     fn t(&self) -> f64 {
         self.t
@@ -114,26 +101,6 @@ pub struct ArmPoint {
     pub p_dl: [f64; 2],
     pub p_df: [f64; 2],
     pub grasps: [[f64; 2]; 2],
-}
-
-impl<const R: usize, const N: usize> From<&crate::arms::ArmRecord<R, N>> for ArmPoint {
-    fn from(r: &crate::arms::ArmRecord<R, N>) -> Self {
-        let (dl, df) = (r.p_dl(), r.p_df());
-        let rho = r.rho.map_or(vec![f64::NAN; R], |v| v.iter().copied().collect());
-        let force = |w: &nalgebra::SVector<f64, R>| if R == 3 { w.rows(0, 2).norm() } else { w.rows(0, 3).norm() };
-        ArmPoint {
-            t: r.t,
-            e_est: (dl - df).iter().copied().collect(),
-            e_track: (r.pose - dl).iter().copied().collect(),
-            rho,
-            f_l: force(&r.wrench[0]),
-            f_f: force(&r.wrench[1]),
-            p_o: [r.pose[0], r.pose[1]],
-            p_dl: [dl[0], dl[1]],
-            p_df: [df[0], df[1]],
-            grasps: r.grasp_xy,
-        }
-    }
 }
 
 impl Timed for ArmPoint {

@@ -9,8 +9,8 @@ mod frames;
 pub use frames::*;
 
 use crate::manip_1d::pair::{ManipMetrics, ManipRecord, ManipScenario};
+use crate::mobile::metrics::Metrics;
 use crate::output::figure::{decimate, Figure, Panel, Series, Shape, Style};
-use crate::output::metrics::Metrics;
 use crate::{LinkKind, Record, Scenario, Simulation};
 use anyhow::Result;
 use std::f64::consts::FRAC_PI_2;
@@ -52,10 +52,10 @@ pub fn animation(run: &MobileRun) -> crate::output::animation::Scene {
     let mut rec = crate::output::animation::Recorder::new(rs.len() as u64);
     let f_d = run.sc.follower.force_desired_n as f64;
     for (k, r) in rs.iter().enumerate() {
-        rec.offer(k as u64, || crate::output::animation::mobile_frame(r, f_d));
+        rec.offer(k as u64, || crate::mobile::animation::mobile_frame(r, f_d));
     }
     let dt = rec.frames.windows(2).map(|w| w[1].t - w[0].t).fold(0.0, f64::max);
-    crate::output::animation::mobile_scene(&run.sc, rec.frames, dt)
+    crate::mobile::animation::mobile_scene(&run.sc, rec.frames, dt)
 }
 
 /// A one-coordinate Scenario B run.
@@ -333,7 +333,7 @@ pub fn tracking_paths(run: &MobileRun) -> Figure {
     let mut f = paths(run, "", "");
     f.thesis = None;
     f.slug = format!("tracking-{}", run.sc.name);
-    let reference = crate::output::metrics::TrackingReference::of(&run.sc);
+    let reference = crate::mobile::metrics::TrackingReference::of(&run.sc);
     if let Some(rf) = reference {
         let pts = run.records.iter().map(|r| rf.at(r.tick)).map(|(x, y, _)| (x, y)).collect();
         f.panels[0].series.insert(0, Series::new("reference (rear point)", Style::Reference, pts));
@@ -353,7 +353,7 @@ pub fn tracking_errors(runs: &[&MobileRun]) -> Figure {
     let mut pos = Panel::new("position error |p_f − p_d|", TIME, "m");
     let mut head = Panel::new("heading error θ − θ_d", TIME, "rad");
     for run in runs {
-        let Some(rf) = crate::output::metrics::TrackingReference::of(&run.sc) else { continue };
+        let Some(rf) = crate::mobile::metrics::TrackingReference::of(&run.sc) else { continue };
         let (mut p, mut h) = (Vec::new(), Vec::new());
         for r in &run.records {
             let (x, y, th) = rf.at(r.tick);

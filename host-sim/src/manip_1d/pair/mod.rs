@@ -5,6 +5,10 @@
 //! grasp forces (no spring stands in for the grasp). The wrist sensors report the grasp force as a
 //! real sensor would: at the sample instant, under the command held over the last period.
 
+mod family;
+mod run;
+pub use run::*;
+
 use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
 use crate::output::columns::Cell;
@@ -186,11 +190,6 @@ impl ManipScenario {
     pub fn team(&self) -> crate::manip_1d::team::TeamScenario {
         crate::manip_1d::team::TeamScenario::from(self)
     }
-}
-
-/// True for a file that declares `kind = "manipulator-1d"`.
-pub fn is_manip_file(path: &Path) -> bool {
-    crate::arms::file_kind(path).is_some_and(|k| k == KIND)
 }
 
 /// One tick of a manipulator run.
@@ -479,6 +478,19 @@ impl From<&ManipScenario> for TeamScenario {
                 ..sc.follower
             }],
             faults: sc.faults.clone(),
+        }
+    }
+}
+
+impl From<&ManipRecord> for crate::output::plot::ManipPoint {
+    fn from(r: &ManipRecord) -> Self {
+        crate::output::plot::ManipPoint {
+            t: r.t,
+            e_est: r.p_dl() - r.p_df(),
+            e_track: r.p_o - r.p_dl(),
+            rho: r.rho.unwrap_or(f64::NAN),
+            f_l: r.f_l,
+            f_f: r.f_f,
         }
     }
 }

@@ -1,10 +1,8 @@
-//! What a run leaves behind: metrics accumulated tick by tick, `summary.json` and `trace.csv`.
+//! What a Scenario A run leaves behind: metrics accumulated tick by tick and `summary.json`.
 
 use crate::mobile::scenario::Scenario;
 use crate::mobile::sim::Record;
-use crate::output::columns::Cell;
 use serde::Serialize;
-use std::io::Write;
 use tacit_controllers::{flags, LeaderParams, Mode, TrackingParams};
 
 /// The true state at the last sample of a run: tick steps − 1, at t_s = (steps − 1)/rate, as the
@@ -319,50 +317,5 @@ impl Summary {
             faults: sc.faults.clone(),
             fault_counts: Default::default(),
         }
-    }
-}
-
-/// The exact `trace.csv` header.
-pub const TRACE_COLUMNS: [&str; 23] = [
-    "t", "x_l", "y_l", "theta_l", "x_f", "y_f", "theta_f", "theta", "L", "phi_l", "phi_f", "F", "T", "u_l", "r_l",
-    "u_f", "r_f", "xi_f", "xi_tau", "rho_f", "rho_tau", "status_l", "status_f",
-];
-
-/// One `trace.csv` row of `r`, in [`TRACE_COLUMNS`] order, into `out` (cleared first).
-pub fn trace_cells(r: &Record, out: &mut Vec<Cell>) {
-    let s = &r.state;
-    let d = &r.derived;
-    let wrap = crate::mobile::plant::wrap;
-    out.clear();
-    out.extend(
-        [r.t, s.x_l, s.y_l, wrap(s.theta_l), s.x_f, s.y_f, wrap(s.theta_f), d.theta, d.length, d.phi_l, d.phi_f]
-            .map(Cell::F64),
-    );
-    out.extend([d.force, d.torque].map(Cell::F64));
-    out.extend([r.leader.u_mps, r.leader.r_radps, r.follower.u_mps, r.follower.r_radps].map(Cell::F32));
-    out.extend([r.xi_f, r.xi_tau, r.rho_f, r.rho_tau].map(Cell::F64));
-    out.extend([r.leader.status.word(), r.follower.status.word()].map(Cell::Word));
-}
-
-/// Streams `trace.csv`, one row per control tick.
-pub struct TraceWriter<W: Write> {
-    w: csv::Writer<W>,
-    row: Vec<Cell>,
-}
-
-impl<W: Write> TraceWriter<W> {
-    pub fn new(out: W) -> csv::Result<Self> {
-        let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(out);
-        w.write_record(TRACE_COLUMNS)?;
-        Ok(TraceWriter { w, row: Vec::with_capacity(TRACE_COLUMNS.len()) })
-    }
-
-    pub fn write(&mut self, r: &Record) -> csv::Result<()> {
-        trace_cells(r, &mut self.row);
-        crate::output::columns::write_row(&mut self.w, &self.row)
-    }
-
-    pub fn finish(mut self) -> std::io::Result<()> {
-        self.w.flush()
     }
 }
