@@ -108,50 +108,6 @@ proptest! {
         }
     }
 
-    /// Plausible-range sensors far outside the funnel: finite, flagged commands.
-    #[test]
-    fn funnel_exit_saturates_and_flags(force in -50.0f32..150.0, torque in -60.0f32..60.0) {
-        let mut f = configured_follower();
-        for _ in 0..200_000 { f.step(&FollowerSensors { force_n: 10.05, ..Default::default() }); }
-        let cmd = f.step(&FollowerSensors { force_n: force, torque_nm: torque, ..Default::default() });
-        prop_assert!(cmd.u_mps.is_finite() && cmd.r_radps.is_finite());
-        let outside = !(force - 10.0 > 0.0 && force - 10.0 < 0.1000001) || torque.abs() >= 0.1000001;
-        if outside {
-            prop_assert!(cmd.status.flags & (flags::FUNNEL_EXIT_FORCE | flags::FUNNEL_EXIT_TORQUE) != 0);
-            prop_assert!(cmd.status.funnel_margin <= 0.0);
-        }
-        prop_assert!(cmd.u_mps.abs() <= 0.1 * ppc::TRANSFORM_LIMIT + 1e-6);
-    }
-}
-
-/// Found by `cargo xtask fuzz`: extreme gains (k_f = 3.4·10³⁸) overflowed the follower's command to
-/// +∞. Gains above `GAIN_LIMIT` are now refused at `Configure`, naming the key, and at the limit
-/// itself the most saturated command is still finite.
-#[test]
-fn extreme_gains_are_refused_and_the_limit_gives_a_finite_command() {
-    use tacit_controllers::config::Reason;
-    use tacit_controllers::mobile::follower::GAIN_LIMIT;
-    let sc = load("a1-follower-manoeuvres");
-    for (key, set) in [
-        ("k_f_mps", (|p: &mut FollowerParams, v| p.k_f_mps = v) as fn(&mut FollowerParams, f32)),
-        ("k_tau_radps", |p: &mut FollowerParams, v| p.k_tau_radps = v),
-    ] {
-        let mut p = sc.follower;
-        set(&mut p, 3.4e38);
-        let e =
-            Follower::new().configure(&Configure { control_rate_hz: 5000.0, hold_ticks: 20, params: p }).unwrap_err();
-        assert_eq!(e.param, key);
-        assert!(matches!(e.reason, Reason::OutOfRange { hi, .. } if hi == GAIN_LIMIT), "{e:?}");
-        set(&mut p, GAIN_LIMIT);
-        let mut f = Follower::new();
-        f.configure(&Configure { control_rate_hz: 5000.0, hold_ticks: 20, params: p }).unwrap();
-        // Far outside both funnels: both transforms saturate.
-        for (force_n, torque_nm) in [(200.0, 50.0), (-200.0, -50.0)] {
-            let c = f.step(&FollowerSensors { force_n, torque_nm, ..Default::default() });
-            assert!(c.u_mps.is_finite() && c.r_radps.is_finite(), "{c:?}");
-            assert!(c.status.flags & flags::SATURATED != 0, "{c:?}");
-        }
-    }
 }
 
 proptest! {

@@ -1,13 +1,11 @@
 //! No reply field is ever NaN or infinite (issue 30): the headings the Scenario A images range-check,
-//! the B1 follower's bounded estimator gain and target inertia, and a sweep of every image over
-//! extreme-but-accepted parameters and readings.
+//! and a sweep of every image over extreme-but-accepted parameters and readings. (The B1 follower's
+//! bounded estimator gain and target inertia are checked beside the law, in `controllers/tests/one_d.rs`.)
 
 mod common;
 
 use common::images::{self, Image};
 use serde_json::Value;
-use tacit_controllers::config::Reason;
-use tacit_controllers::manip::one_d::{Estimator, ManipFollower, ManipSensors};
 use tacit_controllers::*;
 
 fn leaders() -> Vec<(String, Leader)> {
@@ -53,49 +51,6 @@ fn headings_beyond_their_range_are_sensor_faults() {
     }
     let c = f.step(&FollowerSensors { odom_theta_rad: -4096.0, ..good });
     assert_eq!(c.status.mode, Mode::Running, "{c:?}");
-}
-
-fn b1_follower() -> manip::one_d::ManipFollowerParams {
-    let p = tacit_sim::default_scenario_dir().join("manipulator").join("b1-sinusoid-1d.toml");
-    tacit_sim::manip_1d::pair::ManipScenario::load(&p).unwrap().follower
-}
-
-/// `estimator.gain_mps = 1e30` and `target_inertia_kg = 1e-45` were accepted, and the next
-/// `Fault`/`NON_FINITE` reply carried `funnel_margin = NaN`. Both are refused now, naming the key
-/// and the interval, and at the limits every reply field is finite.
-#[test]
-fn b1_follower_bounds_its_gain_and_target_inertia() {
-    let cfg = |params| Configure { control_rate_hz: 1000.0, hold_ticks: 20, params };
-    let mut p = b1_follower();
-    if let Estimator::Ppc { gain_mps, .. } = &mut p.estimator {
-        *gain_mps = 1e30;
-    }
-    let e = ManipFollower::new().configure(&cfg(p)).unwrap_err();
-    assert_eq!(e.param, "gain_mps");
-    assert!(matches!(e.reason, Reason::OutOfRange { hi, .. } if hi == manip::one_d::ESTIMATOR_GAIN_MAX), "{e:?}");
-    let mut p = b1_follower();
-    p.impedance.target_inertia_kg = 1e-45;
-    let e = ManipFollower::new().configure(&cfg(p)).unwrap_err();
-    assert_eq!(e.param, "target_inertia_kg");
-    let m_o = p.impedance.object_mass_kg;
-    assert_eq!(e.reason, Reason::OutOfRange { lo: 0.1 * m_o, hi: 1000.0 * m_o });
-    // At the limits, far from the funnel and the force range's edge: finite, and a fault's margin is 1.
-    let mut p = b1_follower();
-    p.impedance.target_inertia_kg = 0.1 * m_o;
-    if let Estimator::Ppc { gain_mps, .. } = &mut p.estimator {
-        *gain_mps = manip::one_d::ESTIMATOR_GAIN_MAX;
-    }
-    let mut f = ManipFollower::new();
-    f.configure(&cfg(p)).unwrap();
-    for k in 0..2000 {
-        let x = if k % 2 == 0 { 99.0 } else { -99.0 };
-        let c = f.step(&ManipSensors { position_m: x, velocity_mps: -x / 10.0, force_n: 999.0 });
-        let fields = [c.force_n, c.desired_m, c.object_mass_kg, c.status.funnel_margin];
-        assert!(fields.iter().all(|v| v.is_finite()), "tick {k}: {c:?}");
-        if c.status.mode != Mode::Running {
-            assert_eq!(c.status.funnel_margin, 1.0, "tick {k}: {c:?}");
-        }
-    }
 }
 
 /// The readings a sweep steps on: each field alone at each extreme (then a zero frame, which shows

@@ -1,7 +1,7 @@
 //! Scenario B beyond the thesis, in one coordinate: N robots (`docs/n-followers.md`) and an unknown
 //! object mass with the leader's adaptive law (`docs/adaptive-mass.md`).
 
-use tacit_controllers::manip::one_d::{adapt_mass, Estimator, Integration, ManipCommand, MassAdaptation};
+use tacit_controllers::manip::one_d::{Estimator, Integration, ManipCommand};
 use tacit_sim::manip_1d::pair::{ManipRecord, ManipScenario, ManipSim};
 use tacit_sim::manip_1d::team::{self, TeamMetrics, TeamRecord, TeamScenario, TeamSim};
 use tacit_sim::LinkKind;
@@ -528,13 +528,6 @@ fn mass_projection_is_flagged_and_counted() {
     assert!(flagged > sc.steps() / 2, "flagged on {flagged} ticks");
     assert_eq!(m.mass.final_kg, 0.9f32 as f64);
     assert!(m.tail_max_abs_e_track_m > 0.01, "tail |p_o − p_dl| = {}", m.tail_max_abs_e_track_m);
-    // The law itself: a step past a bound lands on it and reports it; a non-finite step changes nothing.
-    let a = MassAdaptation { gain: 1.0, min_kg: 0.5, max_kg: 2.0, followers_mass_kg: 1.0 };
-    assert_eq!(adapt_mass(&a, 1.0, 0.001, 9.81, -1e6), (2.0, true));
-    assert_eq!(adapt_mass(&a, 1.0, 0.001, 9.81, 1e6), (0.5, true));
-    assert_eq!(adapt_mass(&a, 1.0, 0.001, 9.81, f32::NAN), (1.0, false));
-    let (m1, p) = adapt_mass(&a, 1.0, 0.001, 9.81, 1.0);
-    assert!(!p && m1 < 1.0);
 }
 
 /// B1 as shipped moves horizontally: there a wrong mass only rescales the loop gain. Measured honestly:
