@@ -207,18 +207,26 @@ pub trait Member: Family {
 /// Loads `path` as a file of family `F`, refusing a file of another family with a sentence saying
 /// what `command` takes (e.g. `tacit compare` takes B1 files).
 pub fn load_as<F: Member>(path: &Path, command: &str) -> Result<F, ScenarioError> {
-    let src = Source::read(path)?;
+    take_as(Source::read(path)?, &format!("`tacit {command}`"))
+}
+
+/// Parses `text` (from `origin`) as a file of family `F`, refusing a text of another family: what
+/// the report does with the shipped files (and edited copies of them) each of its sections reads.
+pub fn parse_as<F: Member>(text: &str, origin: &str) -> Result<F, ScenarioError> {
+    take_as(Source::of_text(text.to_string(), origin.to_string())?, "this section")
+}
+
+/// `src` parsed as a file of family `F` (`who` takes only those).
+fn take_as<F: Member>(src: Source, who: &str) -> Result<F, ScenarioError> {
     if src.kind != F::FAMILY {
         return Err(ScenarioError::Parse {
             path: src.origin,
-            message: format!("`tacit {command}` takes {} files; this one is a {} file", F::SHORT, src.kind.describe()),
+            message: format!("{who} takes {} files; this one is a {} file", F::SHORT, src.kind.describe()),
         });
     }
-    F::from_any(src.parse()?).ok_or_else(|| unreachable_kind(path))
-}
-
-fn unreachable_kind(path: &Path) -> ScenarioError {
-    ScenarioError::Parse { path: path.display().to_string(), message: "the file changed its kind while loading".into() }
+    let origin = src.origin.clone();
+    F::from_any(src.parse()?)
+        .ok_or_else(|| ScenarioError::Parse { path: origin, message: "the file changed its kind while loading".into() })
 }
 
 #[cfg(test)]

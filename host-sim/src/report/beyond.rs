@@ -180,14 +180,14 @@ pub fn tracking_study(files: &[(&'static str, &str)], tick: impl Fn() + Sync) ->
             let origin = format!("{file} with {} = {value}", param.key);
             let mut t: toml::Table = text.parse().with_context(|| format!("{file}: not TOML"))?;
             sweep::set_key(&mut t, param.key, value)?;
-            let base = crate::Scenario::parse(&toml::to_string(&t)?, &origin)?;
+            let base = crate::dispatch::parse_as::<crate::Scenario>(&toml::to_string(&t)?, &origin)?;
             let speed = match base.leader {
                 tacit_controllers::LeaderParams::Tracking(p) => p.speed_x_mps as f64,
                 _ => anyhow::bail!("{origin}: the tracking study needs a tracking leader"),
             };
             let duration_s = (TRACKING_TRAVEL_M / speed).round();
             sweep::set_key(&mut t, "sim.duration_s", duration_s)?;
-            let sc = crate::Scenario::parse(&toml::to_string(&t)?, &origin)?;
+            let sc = crate::dispatch::parse_as::<crate::Scenario>(&toml::to_string(&t)?, &origin)?;
             let m = crate::mobile::run::metrics_in_memory(&sc)?;
             tick();
             let tr = m.tracking.clone().unwrap_or_default();

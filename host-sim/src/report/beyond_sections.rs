@@ -45,7 +45,7 @@ pub fn tracking(runs: &ThesisRuns, claims: &mut Vec<Row>, tick: &(dyn Fn() + Syn
 pub fn teams(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section> {
     let team = |rel: &str| -> Result<crate::manip_1d::team::TeamScenario> {
         let (t, o) = read(rel)?;
-        Ok(crate::manip_1d::team::TeamScenario::parse(&t, &o)?)
+        Ok(crate::dispatch::parse_as::<crate::manip_1d::team::TeamScenario>(&t, &o)?)
     };
     let b4 = gallery::run_team(&team("manipulator/b4-three-robots-1d.toml")?, "B4")?;
     tick();
@@ -218,14 +218,19 @@ pub fn arm_team(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Secti
         Ok(judge_team(sc, &m).iter().map(|c| c.to_claim()).collect())
     };
     let (text, origin) = read("manipulator/b6-three-arms-planar.toml")?;
-    let b6 = TeamArmScenario::parse(&text, &origin)?;
+    let b6 = crate::dispatch::parse_as::<TeamArmScenario>(&text, &origin)?;
     claims.extend(rows(&b6.name, "B6", judged(&b6)?));
     let (h_text, h_origin) = read("manipulator/b6-three-arms-horizontal.toml")?;
-    let horizontal = TeamArmScenario::parse(&h_text, &h_origin)?;
+    let horizontal = crate::dispatch::parse_as::<TeamArmScenario>(&h_text, &h_origin)?;
     claims.extend(rows(&horizontal.name, "B6", judged(&horizontal)?));
     let sweep: Vec<(String, TeamArmScenario)> = B6_SHARE_SWEEP
         .iter()
-        .map(|c| Ok((format!("c = {c:?}"), TeamArmScenario::parse(&b6_with_shares(&text, *c), &origin)?)))
+        .map(|c| {
+            Ok((
+                format!("c = {c:?}"),
+                crate::dispatch::parse_as::<TeamArmScenario>(&b6_with_shares(&text, *c), &origin)?,
+            ))
+        })
         .collect::<Result<_>>()?;
     let cells: Vec<(String, Vec<Claim>)> =
         sweep.par_iter().map(|(label, sc)| Ok((label.clone(), judged(sc)?))).collect::<Result<_>>()?;
@@ -235,7 +240,7 @@ pub fn arm_team(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Secti
         claims.extend(rows(&b6.name, &format!("share sweep, {label}"), kept));
     }
     let (m_text, m_origin) = read("manipulator/b2-unknown-mass-vertical.toml")?;
-    let mass = super::gallery::run_arm(&crate::arms::PlanarScenario::parse(&m_text, &m_origin)?)?;
+    let mass = super::gallery::run_arm(&crate::dispatch::parse_as::<crate::arms::PlanarScenario>(&m_text, &m_origin)?)?;
     tick();
     let mass_claims = mass.claims.into_iter().map(|(text, holds, measured)| Claim { text, holds, measured });
     claims.extend(rows(&mass.name, "B2, adaptive mass", mass_claims.collect()));

@@ -95,12 +95,12 @@ fn read(rel: &str) -> Result<(String, String)> {
 
 fn mobile(rel: &str) -> Result<MobileRun> {
     let (text, origin) = read(rel)?;
-    gallery::run_mobile(&crate::Scenario::parse(&text, &origin)?)
+    gallery::run_mobile(&crate::dispatch::parse_as::<crate::Scenario>(&text, &origin)?)
 }
 
 fn manip(rel: &str) -> Result<ManipRun> {
     let (text, origin) = read(rel)?;
-    gallery::run_manip(&crate::manip_1d::pair::ManipScenario::parse(&text, &origin)?)
+    gallery::run_manip(&crate::dispatch::parse_as::<crate::manip_1d::pair::ManipScenario>(&text, &origin)?)
 }
 
 /// Runs everything and builds the figures and the claims table; `tick` is called after each run.

@@ -124,10 +124,10 @@ fn mujoco_summary(dir: &Path, scenario: &str, max_steps: u64) -> Result<MujocoSu
 fn name_and_steps(rel: &str) -> Result<(String, u64)> {
     let (text, origin) = read(rel)?;
     if rel.starts_with("mobile/") {
-        let sc = crate::Scenario::parse(&text, &origin)?;
+        let sc = crate::dispatch::parse_as::<crate::Scenario>(&text, &origin)?;
         Ok((sc.name.clone(), sc.steps()))
     } else {
-        let sc = crate::arms::PlanarScenario::parse(&text, &origin)?;
+        let sc = crate::dispatch::parse_as::<crate::arms::PlanarScenario>(&text, &origin)?;
         Ok((sc.name.clone(), sc.steps()))
     }
 }
@@ -154,12 +154,12 @@ pub fn check(dir: &Path) -> Result<()> {
 fn tacit_claims(rel: &str, steps: u64) -> Result<Vec<Claim>> {
     let (text, origin) = read(rel)?;
     if rel.starts_with("mobile/") {
-        let mut sc = crate::Scenario::parse(&text, &origin)?;
+        let mut sc = crate::dispatch::parse_as::<crate::Scenario>(&text, &origin)?;
         sc.sim.duration_s = steps as f64 / sc.sim.control_rate_hz;
         let run = super::gallery::run_mobile(&sc)?;
         Ok(crate::mobile::claims::all(&sc, &run.metrics))
     } else {
-        let mut sc = crate::arms::PlanarScenario::parse(&text, &origin)?;
+        let mut sc = crate::dispatch::parse_as::<crate::arms::PlanarScenario>(&text, &origin)?;
         sc.sim.duration_s = steps as f64 / sc.sim.control_rate_hz;
         let m = crate::arms::run(&sc, crate::LinkKind::InProc, &crate::link::qemu::QemuOptions::default(), |_| {})?;
         let claims = crate::arms::claims(&sc, &m);

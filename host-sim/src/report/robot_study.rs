@@ -149,7 +149,7 @@ pub fn robot_study(
 ) -> Result<(RobotBase, Vec<RobotCell>)> {
     let mut clean: toml::Table = text.parse()?;
     clean.remove("faults");
-    let sc = crate::Scenario::parse(&toml::to_string(&clean)?, origin)?;
+    let sc = crate::dispatch::parse_as::<crate::Scenario>(&toml::to_string(&clean)?, origin)?;
     let opts = crate::RunOptions::in_memory(crate::LinkKind::InProc);
     let peak_speed = crate::run_scenario(&sc, &opts)?.summary.metrics.max_abs_u_f_mps;
     let dt = 1.0 / sc.sim.control_rate_hz;

@@ -107,7 +107,7 @@ pub fn rate_estimate(stiffness: f64, k_f: f64, rho_inf: f64, v: f64) -> f64 {
 /// between [`RATE_LO`] and [`RATE_HI`] until the bracket's ratio is below `grids.rate_ratio`.
 /// It assumes the funnel, once held, holds at every higher rate.
 pub fn rate_study(a1_text: &str, origin: &str, grids: &Grids, tick: impl Fn() + Sync) -> Result<Vec<RateCell>> {
-    let base = crate::Scenario::parse(a1_text, origin)?;
+    let base = crate::dispatch::parse_as::<crate::Scenario>(a1_text, origin)?;
     let v = match base.leader {
         tacit_controllers::LeaderParams::Scripted(p) => p.speed_mps as f64,
         _ => return Err(anyhow!("{origin}: the rate study needs the scripted A1 leader")),
@@ -379,7 +379,7 @@ pub fn estimator_study(ppc_text: &str, grids: &Grids, tick: impl Fn() + Sync) ->
         Param { key: "follower.estimator.rho_inf_m".into(), values: grids.rho_inf.clone() },
         Param { key: "follower.estimator.gain_mps".into(), values: grids.gain.clone() },
     ];
-    let sc = crate::manip_1d::pair::ManipScenario::parse(ppc_text, "B1")?;
+    let sc = crate::dispatch::parse_as::<crate::manip_1d::pair::ManipScenario>(ppc_text, "B1")?;
     let (kappa, dt) = (sc.kappa(), 1.0 / sc.sim.control_rate_hz);
     let spec = Spec::from_text("B1", ppc_text.to_string(), params, 1)?;
     let rows = sweep::run(&spec, Shard::ALL, &tick);

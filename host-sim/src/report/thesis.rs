@@ -72,10 +72,14 @@ pub fn run_all(tick: &(dyn Fn() + Sync)) -> Result<ThesisRuns> {
                 Job::Mobile(Box::new(mobile(rel)?))
             } else if rel == PLANAR_FILE {
                 let (t, o) = read(rel)?;
-                Job::Arm(Box::new(gallery::run_arm(&crate::arms::PlanarScenario::parse(&t, &o)?)?))
+                Job::Arm(Box::new(gallery::run_arm(&crate::dispatch::parse_as::<crate::arms::PlanarScenario>(
+                    &t, &o,
+                )?)?))
             } else if rel == SPATIAL_FILE {
                 let (t, o) = read(rel)?;
-                Job::Arm(Box::new(gallery::run_arm(&crate::arms::SpatialScenario::parse(&t, &o)?)?))
+                Job::Arm(Box::new(gallery::run_arm(&crate::dispatch::parse_as::<crate::arms::SpatialScenario>(
+                    &t, &o,
+                )?)?))
             } else {
                 Job::Manip(Box::new(manip(rel)?))
             };
