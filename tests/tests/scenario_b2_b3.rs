@@ -26,8 +26,8 @@ fn run<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, link: LinkKind) -
 }
 
 fn assert_claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) {
-    for (claim, ok, _) in arms::claims(sc, m) {
-        assert!(ok, "{}: `{claim}` does not hold: {m:#?}", sc.name);
+    for c in arms::claims(sc, m) {
+        assert!(c.holds, "{}: `{}` does not hold: {m:#?}", sc.name, c.text);
     }
 }
 

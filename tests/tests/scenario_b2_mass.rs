@@ -22,7 +22,7 @@ fn run(sc: &PlanarScenario) -> ArmMetrics {
 }
 
 fn claims_hold(sc: &PlanarScenario, m: &ArmMetrics) -> Vec<(String, bool)> {
-    arms::claims(sc, m).into_iter().map(|(c, ok, _)| (c, ok)).collect()
+    arms::claims(sc, m).into_iter().map(|c| (c.text, c.holds)).collect()
 }
 
 fn without_adaptation(mut sc: PlanarScenario) -> PlanarScenario {

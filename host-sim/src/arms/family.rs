@@ -57,7 +57,7 @@ impl<const R: usize, const N: usize> Family for ArmScenario<R, N> {
                 flag(m.diverged_at_s.is_some()),
                 fraction(m.funnel_violations, m.steps),
             ],
-            claims_hold: super::claims(self, &m).iter().all(|c| c.1),
+            claims_hold: super::judge(self, &m).iter().all(|c| c.holds()),
         })
     }
 }

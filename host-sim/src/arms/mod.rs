@@ -15,7 +15,7 @@ mod scenario;
 mod sim;
 mod team;
 
-use crate::output::claim::{Judged, Reach, Window};
+use crate::output::claim::{Claim, Judged, Reach, Window};
 use crate::output::columns::Cell;
 pub use run::*;
 pub use scenario::*;
@@ -307,8 +307,8 @@ pub fn judge<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetr
 
 /// The claims, each with whether this run kept it (a claim not evaluated is not kept) and what was
 /// measured.
-pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<(String, bool, String)> {
-    judge(sc, m).into_iter().map(|c| (c.text.clone(), c.holds(), c.measured)).collect()
+pub fn claims<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, m: &ArmMetrics) -> Vec<Claim> {
+    judge(sc, m).iter().map(Judged::to_claim).collect()
 }
 
 /// The coordinate suffixes of the trace columns.

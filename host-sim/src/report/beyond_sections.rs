@@ -242,7 +242,7 @@ pub fn arm_team(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Secti
     let (m_text, m_origin) = read("manipulator/b2-unknown-mass-vertical.toml")?;
     let mass = super::gallery::run_arm(&crate::dispatch::parse_as::<crate::arms::PlanarScenario>(&m_text, &m_origin)?)?;
     tick();
-    let mass_claims = mass.claims.into_iter().map(|(text, holds, measured)| Claim { text, holds, measured });
+    let mass_claims = mass.claims.into_iter();
     claims.extend(rows(&mass.name, "B2, adaptive mass", mass_claims.collect()));
     Ok(section(
         "Beyond the thesis: three arms carrying one plate (B6), and B2 with an unknown mass",

@@ -162,8 +162,7 @@ fn tacit_claims(rel: &str, steps: u64) -> Result<Vec<Claim>> {
         let mut sc = crate::dispatch::parse_as::<crate::arms::PlanarScenario>(&text, &origin)?;
         sc.sim.duration_s = steps as f64 / sc.sim.control_rate_hz;
         let m = crate::arms::run(&sc, crate::LinkKind::InProc, &crate::link::qemu::QemuOptions::default(), |_| {})?;
-        let claims = crate::arms::claims(&sc, &m);
-        Ok(claims.into_iter().map(|(text, holds, measured)| Claim { text, holds, measured }).collect())
+        Ok(crate::arms::claims(&sc, &m))
     }
 }
 

@@ -152,13 +152,13 @@ pub fn sections(runs: &ThesisRuns, claims: &mut Vec<Row>) -> Vec<Section> {
         }],
     ));
     for a in [&b2, &b3] {
-        for (text, holds, measured) in &a.claims {
+        for c in &a.claims {
             claims.push(Row {
                 scenario: a.name.clone(),
-                claim: text.clone(),
+                claim: c.text.clone(),
                 figure: "frames".into(),
-                measured: measured.clone(),
-                holds: *holds,
+                measured: c.measured.clone(),
+                holds: c.holds,
             });
         }
     }

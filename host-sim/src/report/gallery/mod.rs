@@ -302,7 +302,7 @@ pub struct ArmRun {
     pub obstacles: Vec<[f64; 3]>,
     pub metrics: crate::arms::ArmMetrics,
     /// (claim, holds, measured).
-    pub claims: Vec<(String, bool, String)>,
+    pub claims: Vec<crate::output::claim::Claim>,
 }
 
 /// Runs a B2/B3 scenario in-process, keeping about [`POINTS`] drawable samples.
