@@ -86,9 +86,8 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
         }
         let counts = [crate::link::faults::Counts::default(), crate::link::faults::Counts::default()];
         let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
-        let l = crate::link::faults::make_link(link, TransportLeader::new(), "leader", li, f, rate, opts, &counts[0])?;
-        let fl =
-            crate::link::faults::make_link(link, TransportFollower::new(), "follower", fi, f, rate, opts, &counts[1])?;
+        let l = crate::link::make_link(link, TransportLeader::new(), "leader", li, f, rate, opts, &counts[0])?;
+        let fl = crate::link::make_link(link, TransportFollower::new(), "follower", fi, f, rate, opts, &counts[1])?;
         let mut sim = Self::with_links(sc, l, fl)?;
         sim.fault_counts = counts;
         Ok(sim)

@@ -444,21 +444,13 @@ impl TeamArmSim {
         let opts = crate::link::qemu::QemuOptions::default();
         let rate = sc.sim.control_rate_hz;
         let counts = crate::link::faults::Counts::default();
-        let mut leader = crate::link::faults::make_link(
-            link,
-            TransportLeader::new(),
-            "leader",
-            "arm-leader",
-            None,
-            rate,
-            &opts,
-            &counts,
-        )?;
+        let mut leader =
+            crate::link::make_link(link, TransportLeader::new(), "leader", "arm-leader", None, rate, &opts, &counts)?;
         let hold = sc.sim.hold_ticks;
         leader.configure(&Configure { control_rate_hz: rate as f32, hold_ticks: hold, params: sc.leader.clone() })?;
         let mut followers = Vec::new();
         for p in &sc.followers {
-            let mut f = crate::link::faults::make_link(
+            let mut f = crate::link::make_link(
                 link,
                 TransportFollower::new(),
                 "follower",

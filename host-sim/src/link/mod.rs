@@ -1,10 +1,13 @@
 //! Links between the simulator and one robot's controller. The simulator speaks to every kind the
 //! same way: one `Configure`, then per tick one sensor frame out and one command back.
 
+mod factory;
 pub mod faults;
 pub mod free;
 pub mod qemu;
 pub mod replay;
+
+pub use factory::make_link;
 
 use embedded_io::{ErrorType, Read, Write};
 use serde::de::DeserializeOwned;

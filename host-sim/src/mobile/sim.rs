@@ -116,9 +116,8 @@ impl Simulation {
         let counts = [crate::link::faults::Counts::default(), crate::link::faults::Counts::default()];
         let f = sc.faults.as_ref();
         let rate = sc.sim.control_rate_hz;
-        let l = crate::link::faults::make_link(link, Leader::new(), "leader", "leader", f, rate, opts, &counts[0])?;
-        let fl =
-            crate::link::faults::make_link(link, Follower::new(), "follower", "follower", f, rate, opts, &counts[1])?;
+        let l = crate::link::make_link(link, Leader::new(), "leader", "leader", f, rate, opts, &counts[0])?;
+        let fl = crate::link::make_link(link, Follower::new(), "follower", "follower", f, rate, opts, &counts[1])?;
         let mut sim = Simulation::with_links(sc, l, fl)?;
         sim.fault_counts = counts;
         Ok(sim)

@@ -67,16 +67,7 @@ impl TeamSim {
         }
         let counts: Vec<Counts> = (0..sc.robots()).map(|_| Counts::default()).collect();
         let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
-        let l = crate::link::faults::make_link(
-            link,
-            ManipLeader::new(),
-            "leader",
-            "manip-leader",
-            f,
-            rate,
-            opts,
-            &counts[0],
-        )?;
+        let l = crate::link::make_link(link, ManipLeader::new(), "leader", "manip-leader", f, rate, opts, &counts[0])?;
         let mut fl = Vec::with_capacity(sc.followers.len());
         for k in 0..sc.followers.len() {
             // Faults (two-robot scenarios only) reach the first follower.
@@ -87,7 +78,7 @@ impl TeamSim {
             if k > 0 {
                 o.log_name = Some(format!("manip-follower-{}", k + 1));
             }
-            fl.push(crate::link::faults::make_link(
+            fl.push(crate::link::make_link(
                 link,
                 ManipFollower::new(),
                 name,
