@@ -1,4 +1,4 @@
-//! Helpers shared by the CLI tests that run the `tacit` binary (exit codes, outputs, messages).
+//! Helpers shared by the CLI tests that run the `tacit` binary.
 #![allow(dead_code)] // each test file uses its own subset
 
 use std::path::{Path, PathBuf};
@@ -37,4 +37,14 @@ pub fn edited(dir: &Path, shipped: &str, name: &str, edits: &[(&str, &str)]) -> 
 /// What a run printed, for an assertion's message.
 pub fn said(o: &Output) -> String {
     format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A1 shortened to 2 s, so the test is quick.
+pub fn short_a1(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(scenarios().join("mobile/a1-follower-manoeuvres.toml")).unwrap();
+    let text = text.replace("duration_s = 25.0", "duration_s = 2.0");
+    assert!(text.contains("duration_s = 2.0"));
+    let p = dir.join("a1-short.toml");
+    std::fs::write(&p, text).unwrap();
+    p
 }
