@@ -1,12 +1,14 @@
 //! `tacit._tacit`: the native half of the `tacit` Python package.
 //!
 //! - [`scenario`]: loading, checking and running scenario files of every kind `tacit run` takes;
-//! - [`controllers`]: the Scenario A leader and follower and the Scenario B1 pair, stepped from Python.
+//! - [`controllers`]: the Scenario A leader and follower and the Scenario B1 pair, stepped from Python;
+//! - [`params`]: controller parameters as Python dicts, both ways (the controllers and the scenarios' tables use them).
 //!
 //! The Python half (`tacit/__init__.py`) wraps the run's columns in a `Trace` and its summary in a
 //! `Run`; everything that can fail here raises one of the exceptions below, never panics.
 
 mod controllers;
+mod params;
 mod scenario;
 
 use pyo3::prelude::*;

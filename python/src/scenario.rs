@@ -1,6 +1,8 @@
 //! Scenario files from Python: `load`, `check` and `run`, dispatched on the file's kind as `tacit run`
 //! does (host-sim/src/bin/tacit/run.rs).
 
+mod tables;
+
 use crate::{RunError, ScenarioError};
 use anyhow::Context;
 use numpy::PyArray1;
@@ -216,20 +218,20 @@ impl PyScenario {
     /// The `[follower]` table as the controller takes it (Scenario A and B1 files).
     #[getter]
     fn follower_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::controllers::follower_params(py, &self.sc)
+        tables::follower_params(py, &self.sc)
     }
 
     /// The `[leader]` table as the controller takes it (Scenario A and B1 files).
     #[getter]
     fn leader_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::controllers::leader_params(py, &self.sc)
+        tables::leader_params(py, &self.sc)
     }
 
     /// The arms' initial joint positions and velocities, `{"leader": {"q": [...], "qd": [...]}, "follower": ...}`
     /// (B2 and B3 files).
     #[getter]
     fn initial_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::controllers::initial_joints(py, &self.sc)
+        tables::initial_joints(py, &self.sc)
     }
 
     fn __repr__(&self) -> String {
