@@ -27,6 +27,21 @@ pub struct Facts<'a> {
     pub faults: Option<&'a Faults>,
 }
 
+/// The [`Facts`] of a scenario whose struct has the usual `name`, `description`, `sim` and `faults`
+/// fields and a `steps()` method.
+macro_rules! facts_of {
+    ($s:expr) => {
+        $crate::family::Facts {
+            name: &$s.name,
+            description: &$s.description,
+            sim: &$s.sim,
+            steps: $s.steps(),
+            faults: $s.faults.as_ref(),
+        }
+    };
+}
+pub(crate) use facts_of;
+
 /// What one `tacit run` of a file gave back, whatever its family.
 #[derive(Debug)]
 pub struct Outcome {

@@ -138,7 +138,13 @@ impl PyScenario {
 
     fn __repr__(&self) -> String {
         let f = self.sc.facts();
-        format!("Scenario({:?}, kind={:?}, {} ticks at {} Hz)", f.name, self.sc.kind().name(), f.steps, f.sim.control_rate_hz)
+        format!(
+            "Scenario({:?}, kind={:?}, {} ticks at {} Hz)",
+            f.name,
+            self.sc.kind().name(),
+            f.steps,
+            f.sim.control_rate_hz
+        )
     }
 }
 

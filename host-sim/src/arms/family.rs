@@ -5,7 +5,7 @@ use super::{
     run_arm_scenario, run_team_arm_scenario, ArmRunOutput, ArmScenario, TeamArmRunOutput, TeamArmScenario, PLANAR_KIND,
     SPATIAL_KIND, TEAM_KIND,
 };
-use crate::family::{flag, fraction, tail, Facts, Family, Measured, Outcome};
+use crate::family::{facts_of, flag, fraction, tail, Facts, Family, Measured, Outcome};
 use crate::link::LinkKind;
 use crate::output::run::RunOptions;
 use crate::ScenarioError;
@@ -30,13 +30,7 @@ impl<const R: usize, const N: usize> Family for ArmScenario<R, N> {
     }
 
     fn facts(&self) -> Facts<'_> {
-        Facts {
-            name: &self.name,
-            description: &self.description,
-            sim: &self.sim,
-            steps: self.steps(),
-            faults: self.faults.as_ref(),
-        }
+        facts_of!(self)
     }
 
     fn run(&self, opts: &RunOptions) -> anyhow::Result<Outcome> {

@@ -1,7 +1,7 @@
 //! Scenario A as a [`Family`]: its loader, its run as `tacit run` prints it, what a sweep measures
 //! of it and what a robustness study follows.
 
-use crate::family::{flag, fraction, judged, Facts, Family, Measured, Outcome, RobustChannels};
+use crate::family::{facts_of, flag, fraction, judged, Facts, Family, Measured, Outcome, RobustChannels};
 use crate::link::faults::Faults;
 use crate::link::LinkKind;
 use crate::mobile::claims;
@@ -36,13 +36,7 @@ impl Family for Scenario {
     }
 
     fn facts(&self) -> Facts<'_> {
-        Facts {
-            name: &self.name,
-            description: &self.description,
-            sim: &self.sim,
-            steps: self.steps(),
-            faults: self.faults.as_ref(),
-        }
+        facts_of!(self)
     }
 
     fn run(&self, opts: &RunOptions) -> anyhow::Result<Outcome> {

@@ -1,6 +1,5 @@
 //! Scenario B2's and B3's arms from Python: joint vectors in as lists or arrays, NumPy arrays out.
 
-use super::commands::StatusOut;
 use crate::params::{configure, params_from};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -31,8 +30,8 @@ macro_rules! arm_classes {
         #[derive(Clone, Copy, Debug)]
         pub(super) struct $cmd(ArmCommand<$r, $n>);
 
-        #[pymethods]
-        impl $cmd {
+        super::commands::command_methods!($cmd, margin = "Follower: 1 − max |ξ_j|, ≤ 0 outside its funnels; leader: 1.",
+            repr = |c| format!("{}(mode={:?}, flags={:?})", $cmd_name, c.mode(), c.flag_names()), {
             /// τ_i, one per joint (N or N·m).
             #[getter]
             fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
@@ -54,35 +53,7 @@ macro_rules! arm_classes {
             fn object_mass_kg(&self) -> f64 {
                 self.0.object_mass_kg as f64
             }
-            /// The mode's name.
-            #[getter]
-            fn mode(&self) -> &'static str {
-                self.0.status.mode.name()
-            }
-            /// The flag bits (see `tacit.FLAGS`).
-            #[getter]
-            fn flags(&self) -> u16 {
-                self.0.status.flags
-            }
-            /// The names of the flags set.
-            #[getter]
-            fn flag_names(&self) -> Vec<&'static str> {
-                StatusOut(self.0.status).flag_names()
-            }
-            /// Follower: 1 − max |ξ_j|, ≤ 0 outside its funnels; leader: 1.
-            #[getter]
-            fn funnel_margin(&self) -> f64 {
-                self.0.status.funnel_margin as f64
-            }
-            /// `mode << 16 | flags`.
-            #[getter]
-            fn status_word(&self) -> u32 {
-                self.0.status.word()
-            }
-            fn __repr__(&self) -> String {
-                format!("{}(mode={:?}, flags={:?})", $cmd_name, self.mode(), self.flag_names())
-            }
-        }
+        });
 
         $(
             #[doc = $doc]

@@ -2,7 +2,7 @@
 //! what a robustness study follows.
 
 use super::{run_manip_scenario, ManipRunOutput, ManipScenario};
-use crate::family::{flag, fraction, judged, tail, Facts, Family, Measured, Outcome, RobustChannels};
+use crate::family::{facts_of, flag, fraction, judged, tail, Facts, Family, Measured, Outcome, RobustChannels};
 use crate::link::faults::Faults;
 use crate::link::LinkKind;
 use crate::output::run::RunOptions;
@@ -28,13 +28,7 @@ impl Family for ManipScenario {
     }
 
     fn facts(&self) -> Facts<'_> {
-        Facts {
-            name: &self.name,
-            description: &self.description,
-            sim: &self.sim,
-            steps: self.steps(),
-            faults: self.faults.as_ref(),
-        }
+        facts_of!(self)
     }
 
     fn run(&self, opts: &RunOptions) -> anyhow::Result<Outcome> {

@@ -2,7 +2,7 @@
 //! prints it (a sweep and a robustness study do not run it).
 
 use super::{run_team_scenario, TeamRunOutput, TeamScenario};
-use crate::family::{Facts, Family, Outcome};
+use crate::family::{facts_of, Facts, Family, Outcome};
 use crate::output::run::RunOptions;
 use crate::ScenarioError;
 
@@ -17,13 +17,7 @@ impl Family for TeamScenario {
     }
 
     fn facts(&self) -> Facts<'_> {
-        Facts {
-            name: &self.name,
-            description: &self.description,
-            sim: &self.sim,
-            steps: self.steps(),
-            faults: self.faults.as_ref(),
-        }
+        facts_of!(self)
     }
 
     fn run(&self, opts: &RunOptions) -> anyhow::Result<Outcome> {
