@@ -256,7 +256,8 @@ fn defmt_golden<C>(
     C::Sensors: serde::Serialize + serde::de::DeserializeOwned + Copy,
     C::Command: serde::Serialize,
 {
-    let images = tacit_sim::default_scenario_dir().join("../firmware/target/defmt/thumbv7em-none-eabihf/release");
+    let images =
+        tacit_sim::default_scenario_dir().join("../boards/mps2-an386/target/defmt/thumbv7em-none-eabihf/release");
     let stream = script::<C::Params, C::Sensors>(bad, cfg, sensors, nan);
     let host = host_replies(ctrl, &stream);
     let replies = host.iter().filter(|&&b| b == 0).count();

@@ -259,7 +259,7 @@ fn images_on_the_wrong_channel_are_named() {
     };
     let uart_images = QemuOptions { channel: qemu::Channel::Semihosting, ..options(None) };
     let e = hello(&uart_images);
-    assert!(e.contains("over the semihosting channel") && e.contains("firmware/target/semihosting"), "{e}");
+    assert!(e.contains("over the semihosting channel") && e.contains("boards/mps2-an386/target/semihosting"), "{e}");
     let dir = std::env::temp_dir().join(format!("tacit-wrong-channel-{}", std::process::id()));
     let semihosting_images = QemuOptions { channel: qemu::Channel::Uart, log_dir: Some(dir.clone()), ..semihosting() };
     let e = hello(&semihosting_images);

@@ -13,11 +13,12 @@ use tacit_tests::qemu_io::{decode_all, decode_replies, enc, log_dir, read_frames
 
 type Msg = ToRobot<FollowerParams, FollowerSensors>;
 
-/// The highest rate the timer images accept (firmware/src/lib.rs, `TIMER_MAX_RATE_HZ`).
+/// The highest rate the timer images accept (boards/mps2-an386/src/lib.rs, `TIMER_MAX_RATE_HZ`).
 const MAX_RATE_HZ: f32 = 2000.0;
 
 fn timer_options(log_dir: Option<std::path::PathBuf>) -> QemuOptions {
-    let images = tacit_sim::default_scenario_dir().join("../firmware/target/timer/thumbv7em-none-eabihf/release");
+    let images =
+        tacit_sim::default_scenario_dir().join("../boards/mps2-an386/target/timer/thumbv7em-none-eabihf/release");
     for img in ["follower-timer", "leader-timer"] {
         assert!(images.join(img).is_file(), "{} missing: build it with `cargo xtask firmware`", images.display());
     }

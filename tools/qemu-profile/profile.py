@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 # Usage (a short B2 run against the bench images, then one trace per robot):
 #   tacit run b2-short.toml --link qemu --no-plots --icount-shift 10 \
-#       --images firmware/target/bench/thumbv7em-none-eabihf/release --qemu tools/qemu-profile/qemu-trace.sh
-#   tools/qemu-profile/profile.py trace-<pid>.log firmware/target/bench/thumbv7em-none-eabihf/release/arm-leader
+#       --images boards/mps2-an386/target/bench/thumbv7em-none-eabihf/release --qemu tools/qemu-profile/qemu-trace.sh
+#   tools/qemu-profile/profile.py trace-<pid>.log boards/mps2-an386/target/bench/thumbv7em-none-eabihf/release/arm-leader
 """Per-function instruction counts of the controller's step from a QEMU `-d exec,nochain,in_asm` trace.
 
 A step is everything executed from entering `Timed<..>::step` until the caller (run_lockstep) runs

@@ -31,7 +31,7 @@ const GOAL_TICK_B3: f64 = 40_000.0;
 const TIMER_RATE_HZ: u32 = 100;
 const README_START: &str = "<!-- budget:start -->";
 const README_END: &str = "<!-- budget:end -->";
-/// Where `firmware/BUDGET.md`'s hand-written notes begin; everything from it on is kept.
+/// Where `boards/mps2-an386/BUDGET.md`'s hand-written notes begin; everything from it on is kept.
 const NOTES_MARKER: &str = "<!-- notes: written by hand, kept by cargo xtask budget -->";
 
 /// One measured run: a scenario, optionally at another control rate.
@@ -215,7 +215,7 @@ fn pct(instr: f64, rate: f64, cpi: f64) -> f64 {
     100.0 * instr * cpi * rate / CPU_HZ
 }
 
-/// Builds the bench images, runs the scenarios in QEMU, writes `firmware/BUDGET.md` and the README table.
+/// Builds the bench images, runs the scenarios in QEMU, writes `boards/mps2-an386/BUDGET.md` and the README table.
 ///
 /// With `only` (`cargo xtask budget --only b3`), runs just the scenarios whose names contain one of
 /// those words, skips the timer-driven rows, and prints the tables without writing either file: for
@@ -281,10 +281,10 @@ pub(crate) fn run(only: &[String]) -> Result {
     let md = tables(&rows, &stack, only.is_empty())?;
     if !only.is_empty() {
         eprintln!("\n{md}");
-        eprintln!("(--only: firmware/BUDGET.md and the README left as they are)");
+        eprintln!("(--only: boards/mps2-an386/BUDGET.md and the README left as they are)");
         return Ok(());
     }
-    let budget_md = root().join("firmware/BUDGET.md");
+    let budget_md = root().join("boards/mps2-an386/BUDGET.md");
     // The notes below the tables (why a goal is missed, what was measured to find out) are written by
     // hand: kept as they are, from their marker on.
     let notes = std::fs::read_to_string(&budget_md)

@@ -14,7 +14,7 @@ pub(crate) const MAX_LINES: usize = 600;
 
 /// The crates whose `src/` folder is scanned for cycles, and every folder scanned for long files.
 const CRATES: [&str; 7] =
-    ["controllers", "firmware-core", "host-sim", "firmware", "boards/nucleo-f446re", "python", "xtask"];
+    ["controllers", "firmware-core", "host-sim", "boards/mps2-an386", "boards/nucleo-f446re", "python", "xtask"];
 /// Folders of test and example sources, scanned for long files only.
 const OTHER: [&str; 5] =
     ["tests", "host-sim/tests", "controllers/tests", "firmware-core/tests", "controllers/examples"];

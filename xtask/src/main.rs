@@ -5,9 +5,9 @@
 //!   package's tests (python/).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
 //! - `firmware`: build the images (plus the `bench`, `defmt`, `timer`, `ast1030` and `semihosting` variants).
-//! - `size [--update]`: flash and RAM of each image against `firmware/size-snapshot.json`.
+//! - `size [--update]`: flash and RAM of each image against `boards/mps2-an386/size-snapshot.json`.
 //! - `budget [--only WORD,...]`: instruction counts per step under QEMU `-icount`, into
-//!   `firmware/BUDGET.md` and the README (with `--only`, just the matching scenarios, printed).
+//!   `boards/mps2-an386/BUDGET.md` and the README (with `--only`, just the matching scenarios, printed).
 //! - `python`: the Python package's part of `ci` (fmt, clippy, the wheel built and installed, pytest).
 //! - `layout`: no source file over 600 lines and no import cycle between a crate's top-level modules,
 //!   beyond the known ones in `xtask/layout-known.txt` (which may only shrink).
@@ -51,9 +51,13 @@ fn main() {
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
             eprintln!("  thumb     build tacit-controllers for {TARGET}");
             eprintln!("  firmware  build the images (release, bench, defmt, timer, ast1030 and semihosting variants)");
-            eprintln!("  size      flash/RAM per image against firmware/size-snapshot.json (--update rewrites it)");
+            eprintln!(
+                "  size      flash/RAM per image against boards/mps2-an386/size-snapshot.json (--update rewrites it)"
+            );
             eprintln!("  nucleo    build the NUCLEO-F446RE images (boards/nucleo-f446re) and check their sizes");
-            eprintln!("  budget    instruction counts per step under QEMU -icount: firmware/BUDGET.md, README table");
+            eprintln!(
+                "  budget    instruction counts per step under QEMU -icount: boards/mps2-an386/BUDGET.md, README table"
+            );
             eprintln!("            (--only b3,b2: just those scenarios, printed, nothing written)");
             eprintln!("  setup     install the Debian cross toolchain pieces, QEMU, a font and chromium (needs root)");
             eprintln!("  fuzz      the fuzz targets: --runs N (default 200000) or --seconds S, --seed K (default 1)");
@@ -97,8 +101,8 @@ fn ci() -> Result {
     fmt.args(["fmt", "--all", "--", "--check"]);
     run("cargo fmt --check", fmt)?;
     let mut fmt = cargo();
-    fmt.args(["fmt", "--all", "--manifest-path", "firmware/Cargo.toml", "--", "--check"]);
-    run("cargo fmt --check (firmware)", fmt)?;
+    fmt.args(["fmt", "--all", "--manifest-path", "boards/mps2-an386/Cargo.toml", "--", "--check"]);
+    run("cargo fmt --check (boards/mps2-an386)", fmt)?;
     let mut fmt = cargo();
     fmt.args(["fmt", "--all", "--manifest-path", "boards/nucleo-f446re/Cargo.toml", "--", "--check"]);
     run("cargo fmt --check (boards/nucleo-f446re)", fmt)?;
@@ -420,7 +424,7 @@ impl Variant {
         [Variant::Release, Variant::Bench, Variant::Defmt, Variant::Timer, Variant::Ast1030, Variant::Semihosting];
 
     fn target_dir(self) -> PathBuf {
-        let fw = root().join("firmware/target");
+        let fw = root().join("boards/mps2-an386/target");
         match self {
             Variant::Release => fw,
             Variant::Bench => fw.join("bench"),
@@ -442,7 +446,7 @@ impl Variant {
 pub(crate) fn firmware(variants: &[Variant]) -> Result {
     let tc = toolchain()?;
     for &v in variants {
-        let mut c = cross_build(&root().join("firmware"), tc, &v.target_dir());
+        let mut c = cross_build(&root().join("boards/mps2-an386"), tc, &v.target_dir());
         match v {
             Variant::Release => {}
             Variant::Bench => {

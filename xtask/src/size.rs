@@ -21,7 +21,7 @@ pub(crate) const IMAGES: [&str; 8] = [
     "arm6-leader",
     "arm6-follower",
 ];
-/// Images known to miss the 64 KiB / 16 KiB goal, with the reason (measured in firmware/BUDGET.md):
+/// Images known to miss the 64 KiB / 16 KiB goal, with the reason (measured in boards/mps2-an386/BUDGET.md):
 /// the check prints them as over the goal but does not fail on them; the 10% growth check still
 /// applies. B3's 9-joint spatial arm: its law, fully unrolled for 9 joints and 6 coordinates, and
 /// the endpoint's Configure handling for a 9-link DH table take 36 KB of text on their own.
@@ -31,7 +31,7 @@ pub(crate) const FLASH_GOAL: u64 = 64 * 1024;
 pub(crate) const RAM_GOAL: u64 = 16 * 1024;
 
 fn snapshot_path() -> std::path::PathBuf {
-    root().join("firmware/size-snapshot.json")
+    root().join("boards/mps2-an386/size-snapshot.json")
 }
 
 /// Reads the section sizes of an mps2-an386 image.
@@ -107,7 +107,7 @@ pub(crate) fn check(update: bool) -> Result {
         if s.flash > FLASH_GOAL || s.ram > RAM_GOAL {
             let what = format!("{img} (defmt): {} B flash, {} B static RAM", s.flash, s.ram);
             if KNOWN_OVER_GOAL.contains(&img) {
-                eprintln!("  over the goal, known (see firmware/BUDGET.md): {what}");
+                eprintln!("  over the goal, known (see boards/mps2-an386/BUDGET.md): {what}");
             } else {
                 over.push(what);
             }

@@ -51,7 +51,7 @@ from .postcard import f32
 from .schema import schema_hash
 
 REPO = Path(__file__).resolve().parents[3]
-DEFAULT_IMAGE = REPO / "firmware/target/thumbv7em-none-eabihf/release/follower"
+DEFAULT_IMAGE = REPO / "boards/mps2-an386/target/thumbv7em-none-eabihf/release/follower"
 DEFAULT_SCENARIO = REPO / "scenarios/mobile/a1-follower-manoeuvres-1khz.toml"
 # README, "Faults and bad input": `[sim] hold_ticks`, default 20.
 DEFAULT_HOLD_TICKS = 20

@@ -13,13 +13,13 @@ DOCS = REPO / "docs"
 VECTORS = DOCS / "protocol-vectors.txt"
 SCHEMAS = DOCS / "protocol-schema"
 # $TACIT_FIRMWARE_DIR as tacit itself reads it; $TACIT_BIN for another build of the CLI.
-IMAGES = Path(os.environ.get("TACIT_FIRMWARE_DIR") or REPO / "firmware/target/thumbv7em-none-eabihf/release")
+IMAGES = Path(os.environ.get("TACIT_FIRMWARE_DIR") or REPO / "boards/mps2-an386/target/thumbv7em-none-eabihf/release")
 # The timer-driven images (`cargo xtask firmware` builds them beside the lockstep ones).
-TIMER_IMAGES = REPO / "firmware/target/timer/thumbv7em-none-eabihf/release"
+TIMER_IMAGES = REPO / "boards/mps2-an386/target/timer/thumbv7em-none-eabihf/release"
 TACIT = Path(os.environ.get("TACIT_BIN") or REPO / "target/release/tacit")
 
 # Which firmware image (file name, and `tacit replay --image` value) speaks which section's protocol.
-# protocol.md names images by (task, role) only; these are the names under firmware/src/bin.
+# protocol.md names images by (task, role) only; these are the names under boards/mps2-an386/src/bin.
 IMAGE_OF_SECTION = {
     "mobile-follower": "follower",
     "mobile-leader": "leader",

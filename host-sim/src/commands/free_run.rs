@@ -39,7 +39,7 @@ pub fn sensor_faults_only(f: &Faults) -> Faults {
 pub fn default_images() -> std::path::PathBuf {
     crate::input::checkout_dir()
         .unwrap_or_else(|| std::path::PathBuf::from("."))
-        .join("firmware/target/timer/thumbv7em-none-eabihf/release")
+        .join("boards/mps2-an386/target/timer/thumbv7em-none-eabihf/release")
 }
 
 /// The ticks a free run of `sc` for `seconds` has: `seconds` (at most the file's duration) at its rate.

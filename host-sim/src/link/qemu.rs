@@ -151,7 +151,7 @@ pub fn image_dir_for(machine: Machine, channel: Channel) -> PathBuf {
 }
 
 fn checkout_firmware_target() -> PathBuf {
-    crate::input::checkout_dir().unwrap_or_else(|| PathBuf::from(".")).join("firmware/target")
+    crate::input::checkout_dir().unwrap_or_else(|| PathBuf::from(".")).join("boards/mps2-an386/target")
 }
 
 /// The QEMUs running now, by pid (0: a free slot). The signal handler reads it, so it is a fixed

@@ -33,7 +33,7 @@ pub(crate) enum Board {
     /// The CMSDK UART, a byte per hand-over; the images the budgets measure.
     Mps2An386,
     /// A 16550 UART with a 16-byte FIFO, under `-icount shift=4,sleep=off`: about twice the rate
-    /// (the `ast1030` images, firmware/target/ast1030/…).
+    /// (the `ast1030` images, boards/mps2-an386/target/ast1030/…).
     Ast1030Evb,
 }
 
@@ -52,7 +52,7 @@ pub(crate) enum Wire {
     /// The board's UART: what a robot has.
     Uart,
     /// Semihosting on mps2-an386: a whole frame per host system call, for PIL at speed (the
-    /// `semihosting` images, firmware/target/semihosting/…); a robot cannot use it.
+    /// `semihosting` images, boards/mps2-an386/target/semihosting/…); a robot cannot use it.
     Semihosting,
 }
 
@@ -91,9 +91,9 @@ pub(crate) enum Cmd {
         #[arg(long)]
         animate: bool,
         /// With --link qemu: directory holding the `leader` and `follower` images
-        /// [default: firmware/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR;
-        /// with --machine ast1030-evb, firmware/target/ast1030/thumbv7em-none-eabihf/release; with
-        /// --channel semihosting, firmware/target/semihosting/thumbv7em-none-eabihf/release].
+        /// [default: boards/mps2-an386/target/thumbv7em-none-eabihf/release, or $TACIT_FIRMWARE_DIR;
+        /// with --machine ast1030-evb, boards/mps2-an386/target/ast1030/thumbv7em-none-eabihf/release; with
+        /// --channel semihosting, boards/mps2-an386/target/semihosting/thumbv7em-none-eabihf/release].
         #[arg(long)]
         images: Option<PathBuf>,
         /// With --link qemu: the emulator to run.
@@ -203,7 +203,7 @@ pub(crate) enum Cmd {
         #[arg(long)]
         rate_hz: Option<f64>,
         /// The directory holding `leader-timer` and `follower-timer`
-        /// [default: firmware/target/timer/thumbv7em-none-eabihf/release].
+        /// [default: boards/mps2-an386/target/timer/thumbv7em-none-eabihf/release].
         #[arg(long)]
         images: Option<PathBuf>,
         /// The emulator to run.
