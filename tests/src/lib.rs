@@ -2,6 +2,7 @@
 
 pub mod qemu_io;
 pub mod schema;
+pub mod wire_by_hand;
 
 use std::path::PathBuf;
 use tacit_sim::manip_1d::team::TeamRecord;
@@ -29,6 +30,11 @@ pub const MOBILE: [&str; 14] = [
 /// Path of a shipped scenario.
 pub fn scenario_path(name: &str) -> PathBuf {
     tacit_sim::default_scenario_dir().join("mobile").join(format!("{name}.toml"))
+}
+
+/// Path of a shipped Scenario B file (`scenarios/manipulator/NAME.toml`).
+pub fn manip_path(name: &str) -> PathBuf {
+    tacit_sim::default_scenario_dir().join("manipulator").join(format!("{name}.toml"))
 }
 
 /// Loads a shipped scenario; panics with the loader's message if it is invalid.

@@ -2,7 +2,7 @@
 //! writes each value's *shape* (struct and field names in order, primitive types, enum variants with
 //! their postcard tags, array lengths) instead of its bytes.
 //!
-//! `tests/tests/protocol.rs` hashes this text (FNV-1a) and checks it against each controller's
+//! `tests/tests/protocol_schema.rs` hashes this text (FNV-1a) and checks it against each controller's
 //! `SCHEMA` constant, so the hash an image reports in its `Identity` changes whenever a byte layout
 //! does, and writes it to `docs/protocol-schema/`, which the protocol document points to.
 

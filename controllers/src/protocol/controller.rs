@@ -27,7 +27,7 @@ pub trait Controller {
     /// The task shape of its messages.
     const TASK: Task;
     /// FNV-1a of its message schema text, `docs/protocol-schema/<role>-<task>.txt`
-    /// (`tests/tests/protocol.rs` derives the text from the types and checks this value).
+    /// (`tests/tests/protocol_schema.rs` derives the text from the types and checks this value).
     const SCHEMA: u32;
     /// The off-line parameters [`Controller::configure`] takes, inside a [`Configure`].
     type Params;

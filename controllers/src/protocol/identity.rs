@@ -45,7 +45,7 @@ pub struct Identity {
 }
 
 /// The schema hashes of the shipped controllers: FNV-1a of the schema texts in
-/// `docs/protocol-schema/`, which `tests/tests/protocol.rs` derives from the message types (a change
+/// `docs/protocol-schema/`, which `tests/tests/protocol_schema.rs` derives from the message types (a change
 /// of any field, type or order changes the text, and the test names the new hash).
 pub mod schema {
     use super::{Role, Task};

@@ -17,7 +17,7 @@ pub use super::identity::{fnv1a32, schema, Identity, Role, Task};
 
 /// Largest payload (postcard bytes + 4 CRC bytes) of any frame: sized for the largest `Configure`,
 /// B3's leader: a 9-joint DH table with its impedance, posture, 8 waypoints, 4 obstacles and the
-/// mass adaptation, at most 984 bytes (`docs/protocol.md`; a test in `tests/tests/protocol.rs` checks it fits).
+/// mass adaptation, at most 984 bytes (`docs/protocol.md`; a test in `tests/tests/protocol_framing.rs` checks it fits).
 pub const MAX_PAYLOAD: usize = 1024;
 /// Largest encoded frame, COBS overhead and the `0x00` delimiter included.
 pub const MAX_FRAME: usize = corncobs::max_encoded_len(MAX_PAYLOAD);
