@@ -3,7 +3,8 @@
 //! which knows no family: the kinds and headers come from the families.)
 
 use tacit_sim::arms::columns::{PLANAR_TRACE, SPATIAL_TRACE, TEAM_TRACE as ARMS_TEAM_TRACE};
-use tacit_sim::manip_1d::columns::{PAIR_TRACE, TEAM_TRACE};
+use tacit_sim::manip_1d::pair::PAIR_TRACE;
+use tacit_sim::manip_1d::team::TEAM_TRACE;
 use tacit_sim::mobile::trace::TRACE as MOBILE_TRACE;
 use tacit_sim::output::columns::{column, sidecar, TraceKind};
 

@@ -12,7 +12,7 @@ pub struct Configure<P> {
     /// The fixed control rate; one `step` is one period 1/rate.
     pub control_rate_hz: f32,
     /// Ticks without a new sensor frame on which the last one is reused, before the robot brakes
-    /// to zero and reports `LinkLost` (see [`crate::protocol::endpoint::Endpoint`]).
+    /// to zero and reports `LinkLost` (the endpoint applies it: `endpoint.rs`).
     pub hold_ticks: u16,
     /// The controller's own parameters (its [`Controller::Params`]).
     pub params: P,
@@ -27,7 +27,7 @@ pub trait Controller {
     /// The task shape of its messages.
     const TASK: Task;
     /// FNV-1a of its message schema text, `docs/protocol-schema/<role>-<task>.txt`
-    /// (`tests/tests/protocol.rs` derives the text from the types and checks this value).
+    /// (`tests/tests/protocol_schema.rs` derives the text from the types and checks this value).
     const SCHEMA: u32;
     /// The off-line parameters [`Controller::configure`] takes, inside a [`Configure`].
     type Params;

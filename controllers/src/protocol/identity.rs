@@ -31,7 +31,7 @@ pub enum Task {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Identity {
-    /// [`crate::protocol::wire::PROTOCOL_VERSION`].
+    /// The wire protocol's version, `wire::PROTOCOL_VERSION`.
     pub protocol: u16,
     /// Which robot it controls.
     pub role: Role,
@@ -40,12 +40,12 @@ pub struct Identity {
     /// FNV-1a (32-bit) of the image's message schema text (`docs/protocol-schema/`): two sides agree
     /// on every byte layout exactly when their hashes agree.
     pub schema: u32,
-    /// The largest frame payload it accepts ([`crate::protocol::wire::MAX_PAYLOAD`]).
+    /// The largest frame payload it accepts (`wire::MAX_PAYLOAD`).
     pub max_payload: u16,
 }
 
 /// The schema hashes of the shipped controllers: FNV-1a of the schema texts in
-/// `docs/protocol-schema/`, which `tests/tests/protocol.rs` derives from the message types (a change
+/// `docs/protocol-schema/`, which `tests/tests/protocol_schema.rs` derives from the message types (a change
 /// of any field, type or order changes the text, and the test names the new hash).
 pub mod schema {
     use super::{Role, Task};

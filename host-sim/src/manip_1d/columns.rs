@@ -1,15 +1,10 @@
 //! The units and meanings of the one-coordinate runs' `trace.csv` columns (B1 and the N-robot
-//! team), for `trace.columns.json`.
+//! team, each of which names its trace kind with them), for `trace.columns.json`.
 
-use crate::output::columns::{col, numbered, Column, TraceKind, STATUS};
-
-/// B1's trace kind.
-pub const PAIR_TRACE: TraceKind = TraceKind { name: super::pair::KIND, columns: one_d };
-/// The N-robot team's trace kind (B4/B5): B1's columns, each follower's numbered.
-pub const TEAM_TRACE: TraceKind = TraceKind { name: super::team::KIND, columns: one_d };
+use crate::output::columns::{col, numbered, Column, STATUS};
 
 /// The unit and meaning of a one-coordinate column but `t` (the team's per-follower columns numbered).
-fn one_d(name: &str) -> Option<Column> {
+pub fn one_d(name: &str) -> Option<Column> {
     let (base, k) = numbered(name);
     let follower = k.map_or("the follower".to_string(), |k| format!("follower {k}"));
     match base {

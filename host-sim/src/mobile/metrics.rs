@@ -275,7 +275,7 @@ pub struct Summary {
     pub funnel_violations: u64,
     pub funnel_violations_after_first: u64,
     pub max_abs_phi_l: f64,
-    /// `"ok"`, or `"failed"` when a claim of [`crate::mobile::claims::all`] does not hold, with `failures`.
+    /// `"ok"`, or `"failed"` when a claim of Scenario A (`claims::all`) does not hold, with `failures`.
     pub status: &'static str,
     pub failures: Vec<String>,
     /// Every claim of the run's kind and leader law, judged on it.

@@ -9,7 +9,7 @@ pub mod canvas;
 pub mod claim;
 pub mod columns;
 pub mod figure;
-pub mod judged;
+
 pub mod mcap;
 pub mod outdir;
 pub mod plot;

@@ -66,7 +66,8 @@ pub fn teams(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section>
         tick();
     }
     let b1_bound = 1.1
-        * crate::manip_1d::claims::b1_track_bound(&b5.followers[0]).ok_or(anyhow!("B5 must run the PPC estimator"))?;
+        * crate::manip_1d::pair::claims::b1_track_bound(&b5.followers[0])
+            .ok_or(anyhow!("B5 must run the PPC estimator"))?;
     let bm = &b4.metrics;
     let b4_bound = b4.sc.track_bound().unwrap_or(0.0);
     let b4_violations: u64 = bm.followers.iter().map(|f| f.funnel_violations).sum();

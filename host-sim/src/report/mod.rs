@@ -13,7 +13,6 @@ mod study_sections;
 pub mod thesis;
 
 pub use html::write;
-pub use thesis::THESIS_RUNS;
 
 use crate::output::claim::Claim;
 use crate::output::figure::Figure;
@@ -82,6 +81,15 @@ impl Report {
         self.figures().find(|f| f.thesis == Some(number))
     }
 }
+
+/// The runs [`build`] makes before the studies: the thesis scenarios, the beyond-thesis sections' runs.
+pub const THESIS_RUNS: u64 = (thesis::MOBILE_FILES.len()
+    + thesis::MOBILE_1KHZ.len()
+    + thesis::TRACKING_FILES.len()
+    + thesis::MANIP_FILES.len()
+    + 2
+    + beyond_sections::ARM_TEAM_RUNS) as u64
+    + beyond::RUNS;
 
 fn scenario_dir() -> PathBuf {
     crate::default_scenario_dir()

@@ -32,15 +32,6 @@ pub(super) const MANIP_FILES: [&str; 2] =
 pub(super) const PLANAR_FILE: &str = "manipulator/b2-planar-transport.toml";
 pub(super) const SPATIAL_FILE: &str = "manipulator/b3-spatial-transport.toml";
 
-/// The thesis-scenario runs [`build`] makes before the studies.
-pub const THESIS_RUNS: u64 = (MOBILE_FILES.len()
-    + MOBILE_1KHZ.len()
-    + TRACKING_FILES.len()
-    + MANIP_FILES.len()
-    + 2
-    + super::beyond_sections::ARM_TEAM_RUNS) as u64
-    + super::beyond::RUNS;
-
 /// Every thesis run, by its scenario's name in the thesis.
 pub struct ThesisRuns {
     pub a1: MobileRun,
@@ -137,7 +128,7 @@ pub fn sections(runs: &ThesisRuns, claims: &mut Vec<Row>) -> Vec<Section> {
             ),
         }],
     ));
-    claims.extend(rows(&b1.sc.name, "3.3", crate::manip_1d::claims::manip(&b1.sc, &b1.metrics)));
+    claims.extend(rows(&b1.sc.name, "3.3", crate::manip_1d::pair::claims::manip(&b1.sc, &b1.metrics)));
     let ratio = b1_base.metrics.tail_max_abs_e_est_m / b1.metrics.tail_max_abs_e_est_m.max(1e-12);
     claims.extend(rows(
         "B1 vs baseline",

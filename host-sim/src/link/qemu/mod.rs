@@ -28,9 +28,9 @@ pub use options::{
     default_ast1030_image_dir, default_image_dir, default_semihosting_image_dir, image_dir_for, image_path, Channel,
     Machine, QemuOptions,
 };
-pub use process::{spawn, QemuProcess};
+pub use process::QemuProcess;
 pub use signals::{handle_signals_elsewhere, interrupt_exit_code, interrupted, stop_all};
-pub use transport::{QemuIoError, QemuTransport};
+pub use transport::{spawn, QemuIoError, QemuTransport};
 
 use crate::link::{Framed, LinkError};
 

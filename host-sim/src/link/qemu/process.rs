@@ -1,15 +1,15 @@
-//! One QEMU process: started with its image ([`spawn`]), its stderr and semihosting log kept for the
+//! One QEMU process: booted with its image ([`boot`]) and connected (the socket file its UART
+//! chardev connects to, or the semihosting pair), its stderr and semihosting log kept for the
 //! link's errors, killed when dropped.
 
 use super::options::{image_path, Channel, Machine, QemuOptions};
 use super::signals::{install_interrupt_handler, register, tie_to_parent, unregister};
-use super::transport::{End, QemuTransport, SocketFile};
 use crate::link::LinkError;
-use embedded_io_adapters::std::FromStd;
 use std::io::Read as _;
-use std::os::unix::net::UnixStream;
+use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -131,9 +131,10 @@ fn discard_empty_log(log: Option<&Path>) {
     }
 }
 
-/// Boots `robot`'s image in QEMU and connects to its UART. On failure it leaves no empty log (nor a
-/// log directory it made and left empty) behind.
-pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, LinkError> {
+/// Boots `robot`'s image in QEMU and connects to its UART (or takes our end of the semihosting
+/// pair): the process and the stream to it. On failure it leaves no empty log (nor a log directory
+/// it made and left empty) behind.
+pub(super) fn boot(opts: &QemuOptions, robot: &'static str) -> Result<(QemuProcess, UnixStream), LinkError> {
     let made_dir = opts.log_dir.as_ref().filter(|d| !d.exists());
     let mut log = None;
     let r = start(opts, robot, &mut log);
@@ -147,7 +148,11 @@ pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, L
     r
 }
 
-fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> Result<QemuTransport, LinkError> {
+fn start(
+    opts: &QemuOptions,
+    robot: &'static str,
+    log: &mut Option<PathBuf>,
+) -> Result<(QemuProcess, UnixStream), LinkError> {
     let err = |detail: String| LinkError::Qemu { robot, detail };
     if opts.channel == Channel::Semihosting && opts.machine != Machine::Mps2An386 {
         return Err(err(format!(
@@ -232,6 +237,47 @@ fn start(opts: &QemuOptions, robot: &'static str, log: &mut Option<PathBuf>) -> 
             stream
         }
     };
-    stream.set_read_timeout(Some(opts.timeout)).map_err(|e| err(e.to_string()))?;
-    Ok(QemuTransport { io: FromStd::new(stream), process, timeout: opts.timeout, channel: opts.channel })
+    Ok((process, stream))
+}
+
+/// The listening end of a robot's UART: a Unix-domain socket, non-blocking, whose file is removed
+/// when this is dropped (once QEMU has connected, or on failure). A Unix socket rather than TCP on
+/// 127.0.0.1: QEMU's UART model passes one byte per write, and a byte costs less on it.
+pub(super) struct SocketFile {
+    pub(super) listener: UnixListener,
+    path: PathBuf,
+}
+
+impl SocketFile {
+    pub(super) fn new(robot: &str) -> std::io::Result<SocketFile> {
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        // Short: a socket's path is limited to 107 bytes. `robot` is an image name (letters, '-').
+        let name = format!("tacit-{}-{n}-{robot}.sock", std::process::id());
+        let path = std::env::temp_dir().join(name);
+        let _ = std::fs::remove_file(&path);
+        let listener = UnixListener::bind(&path)?;
+        let socket = SocketFile { listener, path };
+        socket.listener.set_nonblocking(true)?;
+        Ok(socket)
+    }
+
+    /// QEMU's `-chardev` for it. A `,` in the path would end the option; QEMU doubles it to escape.
+    pub(super) fn chardev(&self) -> String {
+        format!("socket,id=u0,path={},server=off", self.path.display().to_string().replace(',', ",,"))
+    }
+}
+
+impl Drop for SocketFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Our end of a robot's link while QEMU starts.
+pub(super) enum End {
+    /// The UART's socket, until QEMU connects to it.
+    Listening(SocketFile),
+    /// Our end of the semihosting channel's socket pair (QEMU's standard input is the other).
+    Paired(UnixStream),
 }

@@ -1,12 +1,13 @@
-//! A robot's UART (or semihosting channel) as a byte stream: reads and writes with the reply
-//! timeout, failures told with QEMU's side of the story, and the socket QEMU connects to.
+//! A robot's UART (or semihosting channel) as a byte stream ([`spawn`] boots it): reads and writes
+//! with the reply timeout, failures told with QEMU's side of the story.
 
+use super::options::QemuOptions;
 use super::options::{default_semihosting_image_dir, Channel};
-use super::process::QemuProcess;
+use super::process::{boot, QemuProcess};
+use crate::link::LinkError;
 use embedded_io_adapters::std::FromStd;
-use std::os::unix::net::{UnixListener, UnixStream};
-use std::path::PathBuf;
-use std::sync::atomic::Ordering;
+use std::os::unix::net::UnixStream;
+
 use std::time::Duration;
 
 /// An I/O error on a robot's UART, with QEMU's side of the story. Its `Debug` is its message, as the
@@ -114,44 +115,10 @@ impl embedded_io::Write for QemuTransport {
     }
 }
 
-/// The listening end of a robot's UART: a Unix-domain socket, non-blocking, whose file is removed
-/// when this is dropped (once QEMU has connected, or on failure). A Unix socket rather than TCP on
-/// 127.0.0.1: QEMU's UART model passes one byte per write, and a byte costs less on it.
-pub(super) struct SocketFile {
-    pub(super) listener: UnixListener,
-    path: PathBuf,
-}
-
-impl SocketFile {
-    pub(super) fn new(robot: &str) -> std::io::Result<SocketFile> {
-        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        // Short: a socket's path is limited to 107 bytes. `robot` is an image name (letters, '-').
-        let name = format!("tacit-{}-{n}-{robot}.sock", std::process::id());
-        let path = std::env::temp_dir().join(name);
-        let _ = std::fs::remove_file(&path);
-        let listener = UnixListener::bind(&path)?;
-        let socket = SocketFile { listener, path };
-        socket.listener.set_nonblocking(true)?;
-        Ok(socket)
-    }
-
-    /// QEMU's `-chardev` for it. A `,` in the path would end the option; QEMU doubles it to escape.
-    pub(super) fn chardev(&self) -> String {
-        format!("socket,id=u0,path={},server=off", self.path.display().to_string().replace(',', ",,"))
-    }
-}
-
-impl Drop for SocketFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
-}
-
-/// Our end of a robot's link while QEMU starts.
-pub(super) enum End {
-    /// The UART's socket, until QEMU connects to it.
-    Listening(SocketFile),
-    /// Our end of the semihosting channel's socket pair (QEMU's standard input is the other).
-    Paired(UnixStream),
+/// Boots `robot`'s image in QEMU and connects to its UART (or its semihosting channel): the link's
+/// transport. On failure it leaves no empty log (nor a log directory it made and left empty) behind.
+pub fn spawn(opts: &QemuOptions, robot: &'static str) -> Result<QemuTransport, LinkError> {
+    let (process, stream) = boot(opts, robot)?;
+    stream.set_read_timeout(Some(opts.timeout)).map_err(|e| LinkError::Qemu { robot, detail: e.to_string() })?;
+    Ok(QemuTransport { io: FromStd::new(stream), process, timeout: opts.timeout, channel: opts.channel })
 }

@@ -5,9 +5,14 @@
 //! grasp forces (no spring stands in for the grasp). The wrist sensors report the grasp force as a
 //! real sensor would: at the sample instant, under the command held over the last period.
 
+pub mod claims;
 mod family;
 mod run;
 pub use run::*;
+
+/// B1's trace kind.
+pub const PAIR_TRACE: crate::output::columns::TraceKind =
+    crate::output::columns::TraceKind { name: KIND, columns: crate::manip_1d::columns::one_d };
 
 use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};

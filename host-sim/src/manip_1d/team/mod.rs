@@ -4,7 +4,7 @@
 //! The plant is B1's rigid closed chain with N bodies: every body shares the object's acceleration,
 //! each substep solves the constrained dynamics for it and for the N grasp forces, and each wrist
 //! reports its grasp force at the sample, under the command held over the last period. The
-//! two-robot [`crate::manip_1d::pair::ManipSim`] runs on this plant, so B1 and an N = 2 team are one code path.
+//! two-robot `pair::ManipSim` (B1) runs on this plant, so B1 and an N = 2 team are one code path.
 
 mod family;
 mod metrics;
@@ -16,6 +16,10 @@ pub use metrics::*;
 pub use run::*;
 pub use scenario::*;
 pub use sim::*;
+
+/// The N-robot team's trace kind (B4/B5): B1's columns, each follower's numbered.
+pub const TEAM_TRACE: crate::output::columns::TraceKind =
+    crate::output::columns::TraceKind { name: KIND, columns: crate::manip_1d::columns::one_d };
 
 use crate::input::{invalid, ScenarioError, SimSection};
 use crate::link::faults::{Counts, FaultCounts, Faults};

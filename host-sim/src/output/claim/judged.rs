@@ -2,7 +2,7 @@
 //! short for the window the claim is over, or its funnel had not settled there): the verdict, and a
 //! measured value that names every reason a claim does not hold.
 
-use super::claim::{sig, Claim, Verdict};
+use super::{sig, Claim, Verdict};
 
 /// How close to ρ_∞ the performance function ρ(t) must be before a claim against the ultimate bound
 /// ρ_∞ is judged: ρ(t) ≤ (1 + tolerance)·ρ_∞.

@@ -96,7 +96,8 @@ impl Verdict {
     }
 }
 
-pub use super::judged::{settled_from_s, Judged, Reach, Window, SETTLED_TOLERANCE};
+mod judged;
+pub use judged::{settled_from_s, Judged, Reach, Window, SETTLED_TOLERANCE};
 
 /// The failures of `tacit run` for judged claims: one line per claim that does not hold, with its
 /// verdict (`FAILS` or `not evaluated`) and what was measured.
