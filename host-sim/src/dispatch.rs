@@ -118,8 +118,8 @@ macro_rules! families {
 
 families! {
     Mobile(crate::mobile::scenario::Scenario),
-    Pair(crate::manip_1d::pair::ManipScenario),
-    Team(crate::manip_1d::team::TeamScenario),
+    Pair(crate::one_d::pair::ManipScenario),
+    Team(crate::one_d::team::TeamScenario),
     Planar(crate::arms::PlanarScenario),
     Spatial(crate::arms::SpatialScenario),
     TeamArms(crate::arms::TeamArmScenario),

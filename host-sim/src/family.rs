@@ -1,5 +1,5 @@
 //! What a scenario family is: the one trait each family (Scenario A in `mobile/`, B1 and the
-//! N-robot team in `manip_1d/`, the two-arm and three-arm kinds in `arms/`) implements once, and
+//! N-robot team in `one_d/`, the two-arm and three-arm kinds in `arms/`) implements once, and
 //! what its run gives back. The dispatcher over every family (`dispatch.rs`, above the families)
 //! is built on it; the CLI's commands, the studies, the report and the Python package reach a
 //! family through them.

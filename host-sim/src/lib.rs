@@ -11,7 +11,7 @@
 //!   `trace.mcap`, claims, plots, figures, the animation player);
 //! - [`family`]: the [`family::Family`] trait each scenario family implements once;
 //! - the scenario families, each with its loader, plant, lockstep runner, metrics, claims, trace
-//!   columns and figures: [`mobile`] (Scenario A), [`manip_1d`] (Scenario B in one coordinate: B1
+//!   columns and figures: [`mobile`] (Scenario A), [`one_d`] (Scenario B in one coordinate: B1
 //!   and the N-robot team), [`arms`] (B2, B3, B6);
 //! - [`dispatch`]: the one dispatcher over every family ([`dispatch::AnyScenario`]);
 //! - [`report`]: `tacit report` (the thesis figures, the gallery, the studies);
@@ -24,8 +24,8 @@ pub mod exit;
 pub mod family;
 pub mod input;
 pub mod link;
-pub mod manip_1d;
 pub mod mobile;
+pub mod one_d;
 pub mod output;
 pub mod report;
 
@@ -36,7 +36,7 @@ pub use mobile::sim::{Record, Simulation};
 
 pub use arms::{run_arm_scenario, run_team_arm_scenario, ArmRunOutput, TeamArmRunOutput};
 pub use input::{checkout_dir, default_scenario_dir, resolve_scenario, scenario_files, shipped_scenarios};
-pub use manip_1d::pair::{manip_points, run_manip_scenario, ManipRunOutput};
-pub use manip_1d::team::{run_team_scenario, TeamRunOutput};
 pub use mobile::run::{run_scenario, RunOutput};
+pub use one_d::pair::{manip_points, run_manip_scenario, ManipRunOutput};
+pub use one_d::team::{run_team_scenario, TeamRunOutput};
 pub use output::run::{progress_bar, RunOptions};

@@ -3,9 +3,9 @@
 //! which knows no family: the kinds and headers come from the families.)
 
 use tacit_sim::arms::columns::{PLANAR_TRACE, SPATIAL_TRACE, TEAM_TRACE as ARMS_TEAM_TRACE};
-use tacit_sim::manip_1d::pair::PAIR_TRACE;
-use tacit_sim::manip_1d::team::TEAM_TRACE;
 use tacit_sim::mobile::trace::TRACE as MOBILE_TRACE;
+use tacit_sim::one_d::pair::PAIR_TRACE;
+use tacit_sim::one_d::team::TEAM_TRACE;
 use tacit_sim::output::columns::{column, sidecar, TraceKind};
 
 /// Every header each kind writes, with its kind.
@@ -13,13 +13,13 @@ fn headers() -> Vec<(TraceKind, Vec<String>)> {
     let owned = |h: &[&str]| h.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let mut out = vec![
         (MOBILE_TRACE, owned(&tacit_sim::mobile::trace::TRACE_COLUMNS)),
-        (PAIR_TRACE, owned(&tacit_sim::manip_1d::pair::TRACE_COLUMNS)),
+        (PAIR_TRACE, owned(&tacit_sim::one_d::pair::TRACE_COLUMNS)),
         (PLANAR_TRACE, tacit_sim::arms::trace_columns::<3>()),
         (SPATIAL_TRACE, tacit_sim::arms::trace_columns::<6>()),
         (ARMS_TEAM_TRACE, tacit_sim::arms::team_trace_columns()),
     ];
     for n in 1..=12 {
-        out.push((TEAM_TRACE, tacit_sim::manip_1d::team::trace_columns(n)));
+        out.push((TEAM_TRACE, tacit_sim::one_d::team::trace_columns(n)));
     }
     out
 }

@@ -5,8 +5,8 @@ pub mod schema;
 pub mod wire_by_hand;
 
 use std::path::PathBuf;
-use tacit_sim::manip_1d::team::TeamRecord;
 use tacit_sim::mobile::metrics::Metrics;
+use tacit_sim::one_d::team::TeamRecord;
 use tacit_sim::{LinkKind, Record, RunOptions, Scenario, Simulation};
 
 /// Every shipped Scenario A file name, without the extension.

@@ -118,7 +118,7 @@ proptest! {
         use tacit_controllers::manip::one_d::{ManipFollower, ManipLeader, ManipSensors};
         use tacit_controllers::manip::arms::{ArmSensors, PlanarFollower, PlanarLeader};
         let dir = tacit_sim::default_scenario_dir().join("manipulator");
-        let b1 = tacit_sim::manip_1d::pair::ManipScenario::load(&dir.join("b1-sinusoid-1d.toml")).unwrap();
+        let b1 = tacit_sim::one_d::pair::ManipScenario::load(&dir.join("b1-sinusoid-1d.toml")).unwrap();
         let mut ml = ManipLeader::new();
         ml.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params: b1.leader }).unwrap();
         let mut mf = ManipFollower::new();

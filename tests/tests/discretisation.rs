@@ -2,7 +2,7 @@
 //! has converged, and the shipped default is the form the study measures closest to it.
 
 use tacit_controllers::manip::one_d::{Estimator, Integration};
-use tacit_sim::manip_1d::pair::ManipScenario;
+use tacit_sim::one_d::pair::ManipScenario;
 use tacit_sim::report::discretisation::{self as d, FORMS};
 
 fn b1() -> ManipScenario {

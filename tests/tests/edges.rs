@@ -2,7 +2,7 @@
 //! `[leader]` that must name their key, and plots that must not hang on any finite data.
 
 use std::time::Duration;
-use tacit_sim::manip_1d::pair::ManipScenario;
+use tacit_sim::one_d::pair::ManipScenario;
 use tacit_sim::Scenario;
 use tacit_tests::scenario_path;
 

@@ -46,7 +46,7 @@ fn opts(out: &std::path::Path) -> tacit_sim::RunOptions {
 fn the_run_plots_of_scenario_b_keep_their_legends_off_the_data() {
     let dir = tacit_sim::default_scenario_dir().join("manipulator");
     for name in ["b1-sinusoid-1d", "b1-sinusoid-1d-baseline"] {
-        let sc = tacit_sim::manip_1d::pair::ManipScenario::load(&dir.join(format!("{name}.toml"))).unwrap();
+        let sc = tacit_sim::one_d::pair::ManipScenario::load(&dir.join(format!("{name}.toml"))).unwrap();
         let out = scratch(name);
         legends_of(name, || {
             tacit_sim::run_manip_scenario(&sc, &opts(&out)).expect("the run");

@@ -88,7 +88,7 @@ fn pil_follower_only_is_bit_exact_with_the_host() {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_b1_is_bit_exact_with_the_host() {
-    use tacit_sim::manip_1d::pair::{ManipScenario, ManipSim};
+    use tacit_sim::one_d::pair::{ManipScenario, ManipSim};
     let p = tacit_sim::default_scenario_dir().join("manipulator/b1-sinusoid-1d.toml");
     let mut sc = ManipScenario::load(&p).unwrap();
     sc.sim.duration_s = 5.0;
@@ -100,7 +100,7 @@ fn pil_b1_is_bit_exact_with_the_host() {
         match (on_chip.step().unwrap().copied(), on_host.step().unwrap().copied()) {
             (None, None) => break,
             (Some(a), Some(b)) => {
-                let bits = |r: &tacit_sim::manip_1d::pair::ManipRecord| {
+                let bits = |r: &tacit_sim::one_d::pair::ManipRecord| {
                     (r.p_o.to_bits(), r.f_l.to_bits(), r.f_f.to_bits(), r.cmd_l, r.cmd_f)
                 };
                 assert!(
@@ -123,7 +123,7 @@ fn pil_b1_is_bit_exact_with_the_host() {
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn pil_team_b4_b5_are_bit_exact_with_the_host() {
-    use tacit_sim::manip_1d::team::{TeamScenario, TeamSim};
+    use tacit_sim::one_d::team::{TeamScenario, TeamSim};
     use tacit_tests::team_record_bits;
     for name in ["b4-three-robots-1d", "b5-unknown-mass-1d"] {
         let p = tacit_sim::default_scenario_dir().join(format!("manipulator/{name}.toml"));

@@ -2,7 +2,7 @@
 //! force loop, load sharing, and link equivalence.
 
 use tacit_controllers::manip::one_d::Estimator;
-use tacit_sim::manip_1d::pair::{self, ManipRecord, ManipScenario, ManipSim};
+use tacit_sim::one_d::pair::{self, ManipRecord, ManipScenario, ManipSim};
 use tacit_sim::LinkKind;
 
 fn load(name: &str) -> ManipScenario {

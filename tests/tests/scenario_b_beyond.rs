@@ -2,8 +2,8 @@
 //! object mass with the leader's adaptive law (`docs/adaptive-mass.md`).
 
 use tacit_controllers::manip::one_d::{Estimator, Integration, ManipCommand};
-use tacit_sim::manip_1d::pair::{ManipRecord, ManipScenario, ManipSim};
-use tacit_sim::manip_1d::team::{self, TeamMetrics, TeamRecord, TeamScenario, TeamSim};
+use tacit_sim::one_d::pair::{ManipRecord, ManipScenario, ManipSim};
+use tacit_sim::one_d::team::{self, TeamMetrics, TeamRecord, TeamScenario, TeamSim};
 use tacit_sim::LinkKind;
 use tacit_tests::team_record_bits;
 
@@ -89,7 +89,7 @@ fn b1_as_team_toml(sc: &ManipScenario) -> String {
     };
     let est = match sc.follower.estimator {
         Estimator::Ppc { rho0_m, rho_inf_m, decay_per_s, gain_mps, integration } => {
-            let form = tacit_sim::manip_1d::team::integration_name(integration);
+            let form = tacit_sim::one_d::team::integration_name(integration);
             format!(
                 "kind = \"ppc\"\nrho0_m = {rho0_m:?}\nrho_inf_m = {rho_inf_m:?}\ndecay_per_s = {decay_per_s:?}\ngain_mps = {gain_mps:?}\nintegration = \"{form}\"\n"
             )

@@ -6,8 +6,8 @@
 use std::path::{Path, PathBuf};
 use tacit_controllers::manip::one_d::Estimator;
 use tacit_sim::arms::{PlanarScenario, TeamArmScenario};
-use tacit_sim::manip_1d::pair::{ManipMetrics, ManipScenario};
-use tacit_sim::manip_1d::team::TeamScenario;
+use tacit_sim::one_d::pair::{ManipMetrics, ManipScenario};
+use tacit_sim::one_d::team::TeamScenario;
 use tacit_sim::{LinkKind, RunOptions};
 
 fn manip(name: &str) -> PathBuf {
@@ -84,7 +84,7 @@ fn b1_claims_name_every_reason_they_fail() {
         max_abs_xi: 1.2,
         ..Default::default()
     };
-    let claims = tacit_sim::manip_1d::pair::claims::manip(&sc, &m);
+    let claims = tacit_sim::one_d::pair::claims::manip(&sc, &m);
     let bounded = &claims[0];
     assert!(!bounded.holds);
     assert!(
@@ -176,7 +176,7 @@ fn zero_tick_runs_evaluate_no_claim() {
         assert!(!c.holds && c.measured.starts_with("not evaluated"), "A: {c:?}");
     }
     let b1 = ManipScenario::load(&manip("b1-sinusoid-1d")).unwrap();
-    for c in tacit_sim::manip_1d::pair::claims::manip(&b1, &ManipMetrics::default()) {
+    for c in tacit_sim::one_d::pair::claims::manip(&b1, &ManipMetrics::default()) {
         assert!(!c.holds && c.measured.starts_with("not evaluated"), "B1: {c:?}");
     }
     let dir = out_dir("zero");

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """An f64 simulation of one leader and N - 1 followers, written from docs/n-followers.md and the thesis
-(3.5), (3.8), (3.10)-(3.14), (3.18)-(3.19), not from host-sim/src/manip_1d/team.rs.
+(3.5), (3.8), (3.10)-(3.14), (3.18)-(3.19), not from host-sim/src/one_d/team/.
 
 Two plants:
   * "sampled": B4's rigid chain at 1/dt with a zero-order hold, each wrist force measured at the sample

@@ -68,7 +68,7 @@ pub struct ArmMetrics {
     pub tail_max_load_n: f64,
     pub kappa: f64,
     /// The leader's M̂_o over the run (constant without `[leader.mass_adaptation]`).
-    pub mass: crate::manip_1d::team::MassMetrics,
+    pub mass: crate::one_d::team::MassMetrics,
 }
 
 fn segment_clearance(a: [f64; 2], b: [f64; 2], c: [f64; 3]) -> f64 {
@@ -165,7 +165,7 @@ pub fn run_observed<const R: usize, const N: usize>(
         max_abs_e_track: vec![0.0; R],
         tail_max_abs_e_track: vec![0.0; R],
         tail_max_abs_e_est: vec![0.0; R],
-        mass: crate::manip_1d::team::MassMetrics::new(sc.plant.object_mass_kg, sc.leader.arm.object.mass_kg as f64),
+        mass: crate::one_d::team::MassMetrics::new(sc.plant.object_mass_kg, sc.leader.arm.object.mass_kg as f64),
         ..Default::default()
     };
     // The previous sample's state and acceleration: a wrench at a sample was measured under them.

@@ -122,7 +122,7 @@ struct LeaderToml<const R: usize, const N: usize> {
     path: PathToml<R>,
     /// `[leader.mass_adaptation]`: the leader adapts M̂_o (docs/adaptive-mass.md §5).
     #[serde(default)]
-    mass_adaptation: Option<crate::manip_1d::input::MassAdaptationToml>,
+    mass_adaptation: Option<crate::one_d::input::MassAdaptationToml>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -3,8 +3,8 @@
 //! N-robot team over N × c_l, and the adaptive object mass over M̂_o(0) × c_l.
 
 use crate::commands::sweep;
-use crate::manip_1d::team::{self, TeamMetrics, TeamScenario};
 use crate::mobile::claims;
+use crate::one_d::team::{self, TeamMetrics, TeamScenario};
 use crate::output::claim::Judged;
 use crate::output::claim::{sig, Claim};
 use crate::output::figure::{Figure, Panel, Series, Style};

@@ -43,9 +43,9 @@ pub fn tracking(runs: &ThesisRuns, claims: &mut Vec<Row>, tick: &(dyn Fn() + Syn
 
 /// N robots and the unknown mass (one coordinate): B4, B5 and their studies.
 pub fn teams(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section> {
-    let team = |rel: &str| -> Result<crate::manip_1d::team::TeamScenario> {
+    let team = |rel: &str| -> Result<crate::one_d::team::TeamScenario> {
         let (t, o) = read(rel)?;
-        Ok(crate::dispatch::parse_as::<crate::manip_1d::team::TeamScenario>(&t, &o)?)
+        Ok(crate::dispatch::parse_as::<crate::one_d::team::TeamScenario>(&t, &o)?)
     };
     let b4 = gallery::run_team(&team("manipulator/b4-three-robots-1d.toml")?, "B4")?;
     tick();
@@ -66,7 +66,7 @@ pub fn teams(claims: &mut Vec<Row>, tick: &(dyn Fn() + Sync)) -> Result<Section>
         tick();
     }
     let b1_bound = 1.1
-        * crate::manip_1d::pair::claims::b1_track_bound(&b5.followers[0])
+        * crate::one_d::pair::claims::b1_track_bound(&b5.followers[0])
             .ok_or(anyhow!("B5 must run the PPC estimator"))?;
     let bm = &b4.metrics;
     let b4_bound = b4.sc.track_bound().unwrap_or(0.0);

@@ -8,8 +8,8 @@
 //! (3.18)–(3.19) with the exact derivative, as `tacit_controllers::manip::one_d` states them; a test
 //! checks that at 1 kHz they agree with the f32 controllers to f32 rounding.
 
-use crate::manip_1d::pair::{self, ManipScenario};
-use crate::manip_1d::team::integration_name;
+use crate::one_d::pair::{self, ManipScenario};
+use crate::one_d::team::integration_name;
 use crate::LinkKind;
 use anyhow::Result;
 use rayon::prelude::*;
@@ -135,7 +135,7 @@ fn impedance(p: &ImpedanceParams, po: f64, vo: f64, d: (f64, f64, f64), force: f
 }
 
 /// The closed loop of B1 with both laws in f64 at `rate_hz`, sampled every `every` steps: the
-/// plant of [`crate::manip_1d::team`] (rigid chain, zero-order hold, the wrists reading the force
+/// plant of [`crate::one_d::team`] (rigid chain, zero-order hold, the wrists reading the force
 /// under the previous command) and the estimator (3.18)–(3.19) with a second-order step (the loop's
 /// error is O(Δt), from the force's one-period delay; [`CHECK_HZ`] measures it).
 pub fn run_f64(sc: &ManipScenario, rate_hz: f64, every: usize) -> Samples {

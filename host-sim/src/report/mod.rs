@@ -108,7 +108,7 @@ fn mobile(rel: &str) -> Result<MobileRun> {
 
 fn manip(rel: &str) -> Result<ManipRun> {
     let (text, origin) = read(rel)?;
-    gallery::run_manip(&crate::dispatch::parse_as::<crate::manip_1d::pair::ManipScenario>(&text, &origin)?)
+    gallery::run_manip(&crate::dispatch::parse_as::<crate::one_d::pair::ManipScenario>(&text, &origin)?)
 }
 
 /// Runs everything and builds the figures and the claims table; `tick` is called after each run.

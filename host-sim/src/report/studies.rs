@@ -379,11 +379,11 @@ pub fn estimator_study(ppc_text: &str, grids: &Grids, tick: impl Fn() + Sync) ->
         Param { key: "follower.estimator.rho_inf_m".into(), values: grids.rho_inf.clone() },
         Param { key: "follower.estimator.gain_mps".into(), values: grids.gain.clone() },
     ];
-    let sc = crate::dispatch::parse_as::<crate::manip_1d::pair::ManipScenario>(ppc_text, "B1")?;
+    let sc = crate::dispatch::parse_as::<crate::one_d::pair::ManipScenario>(ppc_text, "B1")?;
     let (kappa, dt) = (sc.kappa(), 1.0 / sc.sim.control_rate_hz);
     let spec = Spec::from_text("B1", ppc_text.to_string(), params, 1)?;
     let rows = sweep::run(&spec, Shard::ALL, &tick);
-    let names = <crate::manip_1d::pair::ManipScenario as crate::family::Family>::SWEEP_METRICS;
+    let names = <crate::one_d::pair::ManipScenario as crate::family::Family>::SWEEP_METRICS;
     let col = |n: &str| names.iter().position(|m| *m == n).unwrap_or(0);
     let mut cells = Vec::new();
     for r in rows {

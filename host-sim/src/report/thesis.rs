@@ -128,7 +128,7 @@ pub fn sections(runs: &ThesisRuns, claims: &mut Vec<Row>) -> Vec<Section> {
             ),
         }],
     ));
-    claims.extend(rows(&b1.sc.name, "3.3", crate::manip_1d::pair::claims::manip(&b1.sc, &b1.metrics)));
+    claims.extend(rows(&b1.sc.name, "3.3", crate::one_d::pair::claims::manip(&b1.sc, &b1.metrics)));
     let ratio = b1_base.metrics.tail_max_abs_e_est_m / b1.metrics.tail_max_abs_e_est_m.max(1e-12);
     claims.extend(rows(
         "B1 vs baseline",

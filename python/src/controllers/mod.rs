@@ -5,18 +5,18 @@
 //!
 //! - [`commands`]: the commands and the status word they carry;
 //! - [`mobile`]: Scenario A's leader and follower;
-//! - [`manip_1d`]: Scenario B1's pair;
+//! - [`one_d`]: Scenario B1's pair;
 //! - [`arms`]: Scenario B2's and B3's arms.
 
 mod arms;
 mod commands;
-mod manip_1d;
 mod mobile;
+mod one_d;
 
 use arms::{PyPlanarCommand, PyPlanarFollower, PyPlanarLeader, PySpatialCommand, PySpatialFollower, PySpatialLeader};
 use commands::{flag_table, PyCommand, PyManipCommand};
-use manip_1d::{PyManipFollower, PyManipLeader};
 use mobile::{PyFollower, PyLeader};
+use one_d::{PyManipFollower, PyManipLeader};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tacit_controllers::Mode;

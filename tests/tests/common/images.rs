@@ -140,8 +140,8 @@ fn manip(name: &str) -> std::path::PathBuf {
 /// file has (the planar/spatial baseline estimator).
 pub fn images() -> Vec<Image> {
     use tacit_sim::arms::{PlanarScenario, SpatialScenario, TeamArmScenario};
-    use tacit_sim::manip_1d::pair::ManipScenario;
-    use tacit_sim::manip_1d::team::TeamScenario;
+    use tacit_sim::one_d::pair::ManipScenario;
+    use tacit_sim::one_d::team::TeamScenario;
     let mut im: Vec<Image> = IMAGES
         .iter()
         .map(|&name| {

@@ -46,10 +46,9 @@ fn coordinate_sensors() -> (Vec<one_d::ManipSensors>, one_d::ManipSensors) {
 }
 
 pub(super) fn coordinate_leader() -> Subject<ManipLeader> {
-    let load = |n: &str| tacit_sim::manip_1d::pair::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
+    let load = |n: &str| tacit_sim::one_d::pair::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
     let b1 = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("b1-sinusoid-1d").leader };
-    let b5 =
-        tacit_sim::manip_1d::team::TeamScenario::load(&manip("b5-unknown-mass-1d")).unwrap_or_else(|e| panic!("{e}"));
+    let b5 = tacit_sim::one_d::team::TeamScenario::load(&manip("b5-unknown-mass-1d")).unwrap_or_else(|e| panic!("{e}"));
     let adaptive = Configure { params: b5.leader, ..b1 };
     let mut bad = b1;
     bad.params.impedance.damping_per_s = -1.0;
@@ -58,7 +57,7 @@ pub(super) fn coordinate_leader() -> Subject<ManipLeader> {
 }
 
 pub(super) fn coordinate_follower() -> Subject<ManipFollower> {
-    let load = |n: &str| tacit_sim::manip_1d::pair::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
+    let load = |n: &str| tacit_sim::one_d::pair::ManipScenario::load(&manip(n)).unwrap_or_else(|e| panic!("{e}"));
     let ppc = Configure { control_rate_hz: 1000.0, hold_ticks: 3, params: load("b1-sinusoid-1d").follower };
     let baseline = Configure { params: load("b1-sinusoid-1d-baseline").follower, ..ppc };
     // Every discrete form of the estimator, each a layout of its own (B1 ships the default, Taylor2).

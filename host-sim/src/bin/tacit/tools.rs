@@ -56,7 +56,7 @@ pub(crate) fn check(scenarios: &[PathBuf], link: Link) -> Result<()> {
 
 /// `tacit compare`: two B1 files' estimation errors in one figure.
 pub(crate) fn compare(first: &Path, second: &Path, out: &Path) -> Result<()> {
-    use tacit_sim::manip_1d::pair::ManipScenario;
+    use tacit_sim::one_d::pair::ManipScenario;
     let a: ManipScenario = tacit_sim::dispatch::load_as(first, "compare")?;
     let b: ManipScenario = tacit_sim::dispatch::load_as(second, "compare")?;
     let pa = tacit_sim::manip_points(&a, LinkKind::InProc)?;

@@ -8,8 +8,8 @@ mod frames;
 
 pub use frames::*;
 
-use crate::manip_1d::pair::{ManipMetrics, ManipRecord, ManipScenario};
 use crate::mobile::metrics::Metrics;
+use crate::one_d::pair::{ManipMetrics, ManipRecord, ManipScenario};
 use crate::output::figure::{decimate, Figure, Panel, Series, Shape, Style};
 use crate::{LinkKind, Record, Scenario, Simulation};
 use anyhow::Result;
@@ -68,7 +68,7 @@ pub struct ManipRun {
 
 pub fn run_manip(sc: &ManipScenario) -> Result<ManipRun> {
     let mut all = Vec::with_capacity(sc.steps() as usize);
-    let metrics = crate::manip_1d::pair::run(sc, LinkKind::InProc, |r| all.push(*r))?;
+    let metrics = crate::one_d::pair::run(sc, LinkKind::InProc, |r| all.push(*r))?;
     Ok(ManipRun { sc: sc.clone(), records: decimate(&all, POINTS), metrics })
 }
 
@@ -378,15 +378,15 @@ pub fn tracking_errors(runs: &[&MobileRun]) -> Figure {
 #[derive(Clone, Debug)]
 pub struct TeamRun {
     pub label: String,
-    pub sc: crate::manip_1d::team::TeamScenario,
-    pub records: Vec<crate::manip_1d::team::TeamRecord>,
-    pub metrics: crate::manip_1d::team::TeamMetrics,
+    pub sc: crate::one_d::team::TeamScenario,
+    pub records: Vec<crate::one_d::team::TeamRecord>,
+    pub metrics: crate::one_d::team::TeamMetrics,
 }
 
-pub fn run_team(sc: &crate::manip_1d::team::TeamScenario, label: &str) -> Result<TeamRun> {
+pub fn run_team(sc: &crate::one_d::team::TeamScenario, label: &str) -> Result<TeamRun> {
     let every = (sc.steps() / POINTS as u64).max(1);
     let mut records = Vec::new();
-    let metrics = crate::manip_1d::team::run(sc, LinkKind::InProc, &Default::default(), |r| {
+    let metrics = crate::one_d::team::run(sc, LinkKind::InProc, &Default::default(), |r| {
         if r.tick % every == 0 {
             records.push(r.clone());
         }
@@ -397,8 +397,8 @@ pub fn run_team(sc: &crate::manip_1d::team::TeamScenario, label: &str) -> Result
 fn team_t(
     label: &str,
     style: Style,
-    rs: &[crate::manip_1d::team::TeamRecord],
-    f: impl Fn(&crate::manip_1d::team::TeamRecord) -> f64,
+    rs: &[crate::one_d::team::TeamRecord],
+    f: impl Fn(&crate::one_d::team::TeamRecord) -> f64,
 ) -> Series {
     Series::new(label, style, rs.iter().map(|r| (r.t, f(r))).collect())
 }

@@ -84,7 +84,7 @@ pub struct TeamMetrics {
     pub max_follower_disagreement_m: f64,
     pub followers: Vec<FollowerMetrics>,
     /// The last quarter once ρ has settled, where the claims against ρ_∞ (N.7), (N.8) are judged.
-    pub settled: crate::manip_1d::settled::Settled,
+    pub settled: crate::one_d::settled::Settled,
     pub mass: MassMetrics,
     /// The state left the physical range or went non-finite; the run was stopped there.
     pub diverged_at_s: Option<f64>,
@@ -126,7 +126,7 @@ pub fn run_checked(
         leader_weight: sc.leader_weight(),
         track_bound_m: sc.track_bound(),
         followers: vec![FollowerMetrics::default(); nf],
-        settled: crate::manip_1d::settled::Settled::new(&sc.followers[0].estimator, steps, sc.sim.control_rate_hz),
+        settled: crate::one_d::settled::Settled::new(&sc.followers[0].estimator, steps, sc.sim.control_rate_hz),
         mass: MassMetrics::new(m_o, m0),
         ..Default::default()
     };
@@ -140,7 +140,7 @@ pub fn run_checked(
         m.steps += 1;
         sink(r)?;
         if !(r.p_o.is_finite()
-            && r.p_o.abs() < crate::manip_1d::input::POSITION_LIMIT_M
+            && r.p_o.abs() < crate::one_d::input::POSITION_LIMIT_M
             && r.forces.iter().all(|f| f.abs() < 1e6))
         {
             m.diverged_at_s = Some(r.t);

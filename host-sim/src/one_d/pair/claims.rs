@@ -21,8 +21,8 @@ pub fn b1_track_bound(f: &tacit_controllers::manip::one_d::ManipFollowerParams) 
 /// and the bounds against ρ_∞ are judged only where ρ has settled ([`Settled`]): a claim over what
 /// the run did not reach is not evaluated, and so does not hold.
 ///
-/// [`Settled`]: crate::manip_1d::settled::Settled
-pub fn manip(sc: &crate::manip_1d::pair::ManipScenario, m: &crate::manip_1d::pair::ManipMetrics) -> Vec<Claim> {
+/// [`Settled`]: crate::one_d::settled::Settled
+pub fn manip(sc: &crate::one_d::pair::ManipScenario, m: &crate::one_d::pair::ManipMetrics) -> Vec<Claim> {
     let reach = Reach::of(m.diverged_at_s, m.steps, sc.steps());
     let mut why = Vec::new();
     if let Some(t) = m.diverged_at_s {

@@ -12,7 +12,7 @@ pub use run::*;
 
 /// B1's trace kind.
 pub const PAIR_TRACE: crate::output::columns::TraceKind =
-    crate::output::columns::TraceKind { name: KIND, columns: crate::manip_1d::columns::one_d };
+    crate::output::columns::TraceKind { name: KIND, columns: crate::one_d::columns::column };
 
 use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
@@ -25,8 +25,8 @@ use tacit_controllers::manip::one_d::{
 use tacit_controllers::{Configure, Reply};
 
 use crate::input::{invalid, ScenarioError, SimSection};
-use crate::manip_1d::input::{plausible_1d, EstimatorToml, LeaderToml, ManipInitial, POSITION_LIMIT_M};
-use crate::manip_1d::team::{TeamPlant, TeamScenario};
+use crate::one_d::input::{plausible_1d, EstimatorToml, LeaderToml, ManipInitial, POSITION_LIMIT_M};
+use crate::one_d::team::{TeamPlant, TeamScenario};
 
 /// `[plant]` of a manipulator scenario.
 #[derive(Clone, Debug, Deserialize)]
@@ -141,7 +141,7 @@ impl ManipScenario {
             &Configure { control_rate_hz: rate, hold_ticks: self.sim.hold_ticks, params: self.leader },
         )
         .map_err(|e| {
-            invalid(origin, &crate::manip_1d::team::leader_key(e.param, "follower"), crate::input::refusal_reason(&e))
+            invalid(origin, &crate::one_d::team::leader_key(e.param, "follower"), crate::input::refusal_reason(&e))
         })?;
         let mut f = ManipFollower::new();
         tacit_controllers::Controller::configure(
@@ -188,12 +188,12 @@ impl ManipScenario {
 
     /// ρ(t) of the PPC estimator, or `None` for the baseline.
     pub fn rho(&self, t: f64) -> Option<f64> {
-        crate::manip_1d::team::rho_of(&self.follower.estimator, t)
+        crate::one_d::team::rho_of(&self.follower.estimator, t)
     }
 
     /// The same two robots as a team scenario (the N-robot path; `docs/n-followers.md`).
-    pub fn team(&self) -> crate::manip_1d::team::TeamScenario {
-        crate::manip_1d::team::TeamScenario::from(self)
+    pub fn team(&self) -> crate::one_d::team::TeamScenario {
+        crate::one_d::team::TeamScenario::from(self)
     }
 }
 
@@ -223,28 +223,28 @@ impl ManipRecord {
     }
 }
 
-/// The closed chain, the clock and the two links: [`crate::manip_1d::team::TeamSim`] with one follower.
+/// The closed chain, the clock and the two links: [`crate::one_d::team::TeamSim`] with one follower.
 pub struct ManipSim {
-    inner: crate::manip_1d::team::TeamSim,
+    inner: crate::one_d::team::TeamSim,
     record: Option<ManipRecord>,
 }
 
 impl ManipSim {
     pub fn new(sc: &ManipScenario, link: LinkKind) -> Result<Self, LinkError> {
-        Ok(Self::wrap(crate::manip_1d::team::TeamSim::new(&sc.team(), link)?))
+        Ok(Self::wrap(crate::one_d::team::TeamSim::new(&sc.team(), link)?))
     }
 
     /// Against the `manip-leader` and `manip-follower` firmware images in QEMU.
     pub fn new_qemu(sc: &ManipScenario, opts: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
-        Ok(Self::wrap(crate::manip_1d::team::TeamSim::new_qemu(&sc.team(), opts)?))
+        Ok(Self::wrap(crate::one_d::team::TeamSim::new_qemu(&sc.team(), opts)?))
     }
 
     /// On `link`; `qemu` says how to start the images and is read only for [`LinkKind::Qemu`].
     pub fn open(sc: &ManipScenario, link: LinkKind, qemu: &crate::link::qemu::QemuOptions) -> Result<Self, LinkError> {
-        Ok(Self::wrap(crate::manip_1d::team::TeamSim::open(&sc.team(), link, qemu)?))
+        Ok(Self::wrap(crate::one_d::team::TeamSim::open(&sc.team(), link, qemu)?))
     }
 
-    fn wrap(inner: crate::manip_1d::team::TeamSim) -> Self {
+    fn wrap(inner: crate::one_d::team::TeamSim) -> Self {
         ManipSim { inner, record: None }
     }
 
@@ -259,7 +259,7 @@ impl ManipSim {
         leader: Box<dyn RobotLink<ManipLeader>>,
         follower: Box<dyn RobotLink<ManipFollower>>,
     ) -> Result<Self, LinkError> {
-        Ok(Self::wrap(crate::manip_1d::team::TeamSim::with_links(&sc.team(), leader, vec![follower])?))
+        Ok(Self::wrap(crate::one_d::team::TeamSim::with_links(&sc.team(), leader, vec![follower])?))
     }
 
     pub fn steps(&self) -> u64 {

@@ -19,13 +19,13 @@ pub use sim::*;
 
 /// The N-robot team's trace kind (B4/B5): B1's columns, each follower's numbered.
 pub const TEAM_TRACE: crate::output::columns::TraceKind =
-    crate::output::columns::TraceKind { name: KIND, columns: crate::manip_1d::columns::one_d };
+    crate::output::columns::TraceKind { name: KIND, columns: crate::one_d::columns::column };
 
 use crate::input::{invalid, ScenarioError, SimSection};
 use crate::link::faults::{Counts, FaultCounts, Faults};
 use crate::link::LinkKind;
 use crate::link::{LinkError, RobotLink};
-use crate::manip_1d::input::{EstimatorToml, LeaderToml, ManipInitial};
+use crate::one_d::input::{EstimatorToml, LeaderToml, ManipInitial};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tacit_controllers::manip::one_d::{

@@ -50,7 +50,7 @@ impl Family for ManipScenario {
                 flag(m.diverged_at_s.is_some()),
                 fraction(m.funnel_violations, m.steps),
             ],
-            claims_hold: crate::manip_1d::pair::claims::manip(self, &m).iter().all(|c| c.holds),
+            claims_hold: crate::one_d::pair::claims::manip(self, &m).iter().all(|c| c.holds),
         })
     }
 
@@ -67,7 +67,7 @@ impl Family for ManipScenario {
         let mut sc = self.clone();
         sc.faults = Some(faults);
         let m = super::run(&sc, link, |_| {})?;
-        let bound = crate::manip_1d::pair::claims::b1_track_bound(&sc.follower).unwrap_or(f64::INFINITY);
+        let bound = crate::one_d::pair::claims::b1_track_bound(&sc.follower).unwrap_or(f64::INFINITY);
         let bounded = m.diverged_at_s.is_none() && m.fault_ticks == 0;
         // (3.17)/(3.27): |e_track| → ((c_f + 1)/3)ρ_∞; allow twice that (the baseline has no bound).
         let tracking = bounded && m.tail_max_abs_e_track_m <= 2.0 * bound;

@@ -146,7 +146,7 @@ impl TeamScenario {
         if !p.gravity_mps2.is_finite() {
             return Err(invalid(origin, "plant.gravity_mps2", "must be finite".into()));
         }
-        crate::manip_1d::input::plausible_1d(origin, p.gravity_mps2, &p.grasp_offset_m, &self.initial, |k| {
+        crate::one_d::input::plausible_1d(origin, p.gravity_mps2, &p.grasp_offset_m, &self.initial, |k| {
             format!("plant.grasp_offset_m[{k}]")
         })?;
         self.configure_all(origin, |k| format!("follower[{k}]"))?;

@@ -27,7 +27,7 @@ pub fn run_team_scenario(sc: &TeamScenario, opts: &RunOptions) -> Result<TeamRun
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
         let header = trace_columns(sc.followers.len());
-        let kind = (crate::manip_1d::team::TEAM_TRACE, &header[..]);
+        let kind = (crate::one_d::team::TEAM_TRACE, &header[..]);
         let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(TeamTrace::new(f, sc)?))?
             .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
             .start(Ops {

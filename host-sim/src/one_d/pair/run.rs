@@ -14,7 +14,7 @@ use std::time::Instant;
 #[derive(Debug)]
 pub struct ManipRunOutput {
     pub metrics: ManipMetrics,
-    /// Every claim of the one-coordinate kind ([`crate::manip_1d::pair::claims::manip`]), judged on this run.
+    /// Every claim of the one-coordinate kind ([`crate::one_d::pair::claims::manip`]), judged on this run.
     pub claims: Vec<Claim>,
     pub wall_s: f64,
     pub files: Vec<PathBuf>,
@@ -39,7 +39,7 @@ pub fn run_manip_scenario(sc: &ManipScenario, opts: &RunOptions) -> Result<Manip
     let ((metrics, claims, wall_s, failures), files) = in_out_dir(opts, |dir, files| {
         let steps = sc.steps();
         let header = super::TRACE_COLUMNS.map(String::from);
-        let kind = (crate::manip_1d::pair::PAIR_TRACE, &header[..]);
+        let kind = (crate::one_d::pair::PAIR_TRACE, &header[..]);
         let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(super::ManipTrace::new(f)?))?
             .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
             .start(Ops {
@@ -60,7 +60,7 @@ pub fn run_manip_scenario(sc: &ManipScenario, opts: &RunOptions) -> Result<Manip
         })?;
         let wall_s = start.elapsed().as_secs_f64();
         trace.finish()?;
-        let claims = crate::manip_1d::pair::claims::manip(sc, &metrics);
+        let claims = crate::one_d::pair::claims::manip(sc, &metrics);
         let mut failures = stop_failures(metrics.diverged_at_s, metrics.tail_samples, steps, sc.sim.control_rate_hz);
         failures.extend(crate::output::claim::failures(&claims));
         let run = RunFacts::of(&sc.name, &sc.description, &sc.sim, opts, wall_s, metrics.steps);

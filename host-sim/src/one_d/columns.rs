@@ -4,7 +4,7 @@
 use crate::output::columns::{col, numbered, Column, STATUS};
 
 /// The unit and meaning of a one-coordinate column but `t` (the team's per-follower columns numbered).
-pub fn one_d(name: &str) -> Option<Column> {
+pub fn column(name: &str) -> Option<Column> {
     let (base, k) = numbered(name);
     let follower = k.map_or("the follower".to_string(), |k| format!("follower {k}"));
     match base {
