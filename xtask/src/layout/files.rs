@@ -1,9 +1,9 @@
-//! The source files the guard scans for length, and the ones over their limit.
+//! The source files the guard scans for length (Rust, and Python), and the ones over their limit.
 
 use std::path::{Path, PathBuf};
 
 use super::known::Known;
-use super::{CRATES, MAX_LINES, OTHER};
+use super::{CRATES, MAX_LINES, OTHER, PYTHON};
 
 /// Every `.rs` file under `dir`, `target/` folders left out.
 pub(super) fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -20,11 +20,32 @@ pub(super) fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// Folders a Python walk does not enter: build output and virtual environments.
+const NOT_PYTHON_SOURCES: [&str; 4] = ["target", ".venv", "venv", "__pycache__"];
+
+/// Every `.py` file under `dir`, [`NOT_PYTHON_SOURCES`] folders left out.
+pub(super) fn python_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            if p.file_name().is_some_and(|n| !NOT_PYTHON_SOURCES.iter().any(|x| n == *x)) {
+                python_files(&p, out);
+            }
+        } else if p.extension().is_some_and(|x| x == "py") {
+            out.push(p);
+        }
+    }
+}
+
 /// The files over their limit, as messages.
 pub(crate) fn long_files(root: &Path, known: &Known) -> Vec<String> {
     let mut files = Vec::new();
     for d in CRATES.iter().map(|c| format!("{c}/src")).chain(OTHER.iter().map(|s| s.to_string())) {
         rust_files(&root.join(d), &mut files);
+    }
+    for d in PYTHON {
+        python_files(&root.join(d), &mut files);
     }
     files.sort();
     files.dedup();

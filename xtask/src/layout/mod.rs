@@ -1,5 +1,5 @@
 //! `cargo xtask layout`: the guard that keeps the house built. It fails on
-//! - a Rust source file over [`MAX_LINES`] lines, and
+//! - a Rust or Python source file over [`MAX_LINES`] lines, and
 //! - an import cycle between the top-level modules (the folders and files under `src/`) of a crate,
 //!   or between the sibling modules of any module folder in it (`report/beyond_sections.rs` ⇄
 //!   `report/thesis.rs`, through `crate::`, `self::` or `super::` paths),
@@ -32,6 +32,8 @@ const CRATES: [&str; 7] =
 /// Folders of test and example sources, scanned for long files only.
 const OTHER: [&str; 5] =
     ["tests", "host-sim/tests", "controllers/tests", "firmware-core/tests", "controllers/examples"];
+/// Folders of Python sources (`*.py`), scanned for long files only, with the same limit.
+const PYTHON: [&str; 5] = ["clients", "python", "sims", "tests/python", "tools"];
 
 /// The guard: long files and cycles beyond `xtask/layout-known.txt`.
 pub(crate) fn check() -> crate::Result {

@@ -35,6 +35,32 @@ fn a_new_long_file_fails_and_a_known_one_may_only_shrink() {
 }
 
 #[test]
+fn a_long_python_file_fails_but_not_one_in_a_venv_or_target() {
+    let long = "x = 1\n".repeat(MAX_LINES + 1);
+    let root = tree(
+        "python",
+        &[
+            ("clients/python/tacit_client/big.py", long.clone()),
+            ("clients/python/tacit_client/small.py", "x = 1\n".into()),
+            ("tests/python/test_big.py", long.clone()),
+            ("tools/.venv/lib/site.py", long.clone()),
+            ("sims/venv/lib/site.py", long.clone()),
+            ("python/target/wheels/gen.py", long.clone()),
+            ("clients/python/__pycache__/big.py", long.clone()),
+            ("docs/far.py", long.clone()),
+        ],
+    );
+    let mut bad = long_files(&root, &Known::default());
+    bad.sort();
+    assert_eq!(bad.len(), 2, "{bad:?}");
+    assert!(bad[0].starts_with("clients/python/tacit_client/big.py: "), "{bad:?}");
+    assert!(bad[1].starts_with("tests/python/test_big.py: "), "{bad:?}");
+    let known = parse_known(&format!("file clients/python/tacit_client/big.py {}\n", MAX_LINES + 1)).unwrap();
+    assert_eq!(long_files(&root, &known).len(), 1, "a known long .py file passes like a .rs one");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
 fn a_new_import_cycle_fails_and_a_known_one_may_not_grow() {
     let root = tree(
         "top",
