@@ -4,24 +4,14 @@
 use super::*;
 use crate::arms::mcap::ArmMcap;
 use crate::output::mcap::{nanos, McapLog};
-use crate::output::run::{finish_judged, in_out_dir, progress_bar, RunFacts, RunOptions};
+use crate::output::run::{finish_judged, in_out_dir, progress_bar, Ran, RunFacts, RunOptions};
 use crate::output::trace::{Ops, Setup};
 use crate::output::{animation, plot};
 use anyhow::Result;
-use std::path::PathBuf;
 use std::time::Instant;
 
-/// What one B2/B3 run produced.
-#[derive(Debug)]
-pub struct ArmRunOutput {
-    pub metrics: ArmMetrics,
-    /// Each claim of the scenario's `[claims]` table, judged on this run.
-    pub claims: Vec<Judged>,
-    pub wall_s: f64,
-    pub files: Vec<PathBuf>,
-    /// Why the run failed (a claim failed or was not evaluated, the run stopped early); empty if not.
-    pub failures: Vec<String>,
-}
+/// What one B2/B3 run produced (each claim of the scenario's `[claims]` table).
+pub type ArmRunOutput = Ran<ArmMetrics>;
 
 /// Runs a B2/B3 scenario, writing `trace.csv`, `summary.json` and plots, with a progress bar.
 pub fn run_arm_scenario<const R: usize, const N: usize>(
@@ -78,16 +68,8 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
     Ok(ArmRunOutput { metrics, claims, wall_s, files, failures })
 }
 
-/// What a B6 run gives back.
-pub struct TeamArmRunOutput {
-    pub metrics: TeamArmMetrics,
-    /// Each claim of the B6 kind, judged on this run.
-    pub claims: Vec<Judged>,
-    pub wall_s: f64,
-    pub files: Vec<PathBuf>,
-    /// Why the run failed; empty if it did not.
-    pub failures: Vec<String>,
-}
+/// What a B6 run gives back (each claim of the B6 kind).
+pub type TeamArmRunOutput = Ran<TeamArmMetrics>;
 
 /// Runs a B6 scenario (three arms), writing `trace.csv` and `summary.json` (no figures: B6 draws
 /// none yet), with a progress bar.

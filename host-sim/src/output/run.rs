@@ -3,6 +3,7 @@
 
 use crate::input;
 use crate::link::{qemu, LinkKind};
+use crate::output::claim::Judged;
 use crate::output::outdir;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -234,4 +235,17 @@ pub fn progress_bar(steps: u64, name: &str, show: bool) -> indicatif::ProgressBa
     );
     bar.set_message(name.to_string());
     bar
+}
+
+/// What a run of a Scenario B kind gives back: its metrics `M`, each claim of its kind judged on it
+/// (`C`: a [`Judged`] verdict, or B1's two-valued claim), the wall time, the files written and why
+/// the run failed (it diverged, it never reached the last quarter, a claim did not hold); empty if
+/// it did not.
+#[derive(Debug)]
+pub struct Ran<M, C = Judged> {
+    pub metrics: M,
+    pub claims: Vec<C>,
+    pub wall_s: f64,
+    pub files: Vec<PathBuf>,
+    pub failures: Vec<String>,
 }

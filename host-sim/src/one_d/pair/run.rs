@@ -4,23 +4,13 @@ use super::*;
 use crate::output::claim::Claim;
 use crate::output::mcap::{nanos, McapLog};
 use crate::output::plot;
-use crate::output::run::{finish_b, in_out_dir, stop_failures, RunFacts, RunOptions};
+use crate::output::run::{finish_b, in_out_dir, stop_failures, Ran, RunFacts, RunOptions};
 use crate::output::trace::{Ops, Setup};
 use anyhow::Result;
-use std::path::PathBuf;
 use std::time::Instant;
 
-/// What one manipulator run produced.
-#[derive(Debug)]
-pub struct ManipRunOutput {
-    pub metrics: ManipMetrics,
-    /// Every claim of the one-coordinate kind ([`crate::one_d::pair::claims::manip`]), judged on this run.
-    pub claims: Vec<Claim>,
-    pub wall_s: f64,
-    pub files: Vec<PathBuf>,
-    /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
-    pub failures: Vec<String>,
-}
+/// What one B1 run produced; its claims are B1's two-valued ones (a B1 run always reaches its end).
+pub type ManipRunOutput = Ran<ManipMetrics, Claim>;
 
 /// Decimated plot samples of a one-coordinate manipulator run (in memory, nothing written).
 pub fn manip_points(sc: &ManipScenario, link: LinkKind) -> Result<Vec<plot::ManipPoint>> {

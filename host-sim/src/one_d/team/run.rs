@@ -3,23 +3,13 @@
 use super::*;
 use crate::output::mcap::{nanos, McapLog};
 use crate::output::plot;
-use crate::output::run::{finish_judged, in_out_dir, RunFacts, RunOptions};
+use crate::output::run::{finish_judged, in_out_dir, Ran, RunFacts, RunOptions};
 use crate::output::trace::{Ops, Setup};
 use anyhow::Result;
-use std::path::PathBuf;
 use std::time::Instant;
 
-/// What one N-robot manipulator run produced.
-#[derive(Debug)]
-pub struct TeamRunOutput {
-    pub metrics: TeamMetrics,
-    /// Every claim of the team kind ([`judge`]), judged on this run.
-    pub claims: Vec<crate::output::claim::Judged>,
-    pub wall_s: f64,
-    pub files: Vec<PathBuf>,
-    /// Why the run failed (it diverged, it never reached the last quarter); empty if it did not.
-    pub failures: Vec<String>,
-}
+/// What one N-robot manipulator run produced (the team kind's claims, [`judge`]).
+pub type TeamRunOutput = Ran<TeamMetrics>;
 
 /// Runs an N-robot one-coordinate scenario, writing `trace.csv`, `summary.json` and plots (the
 /// plots show the first follower).
