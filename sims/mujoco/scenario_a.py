@@ -74,37 +74,36 @@ def initial_poses(ini: dict, plant: Plant) -> tuple[tuple[float, float, float], 
     return leader, follower, length
 
 
+def robot_xml(name: str, pose, opts: Options, extra: str = "") -> str:
+    """One differential-drive robot at `pose` (x, y, θ): the base, two driven wheels, two casters;
+    `extra` goes inside its body (the bar, on the leader)."""
+    z0 = WHEEL_RADIUS_M
+    hx, hy, hz = CHASSIS_HALF
+    armature = 0.002
+    wheel_mass = 0.5
+    x, y, th = pose
+    qz = f"{math.cos(th / 2)} 0 0 {math.sin(th / 2)}"
+    return f"""
+<body name="{name}" pos="{x} {y} {z0}" quat="{qz}">
+  <freejoint name="{name}_root"/>
+  <geom type="box" size="{hx} {hy} {hz}" pos="0 0 {hz}" mass="{MASS_KG}" rgba="{'0.2 0.4 0.9 1' if name == 'leader' else '0.9 0.3 0.2 1'}" contype="0" conaffinity="0"/>
+  <geom name="{name}_caster_f" type="sphere" size="{z0 / 2}" pos="{hx - 0.03} 0 {-z0 / 2}" mass="0.05" friction="0 0 0" condim="1" priority="1"/>
+  <geom name="{name}_caster_r" type="sphere" size="{z0 / 2}" pos="{-hx + 0.03} 0 {-z0 / 2}" mass="0.05" friction="0 0 0" condim="1" priority="1"/>
+  <body name="{name}_wl" pos="0 {TRACK_M / 2} 0">
+    <joint name="{name}_wl" type="hinge" axis="0 1 0" armature="{armature}" damping="0"/>
+    <geom type="cylinder" size="{WHEEL_RADIUS_M} 0.015" quat="0.7071068 0.7071068 0 0" mass="{wheel_mass}" friction="{opts.friction} 0.005 0.0001" condim="3"/>
+  </body>
+  <body name="{name}_wr" pos="0 {-TRACK_M / 2} 0">
+    <joint name="{name}_wr" type="hinge" axis="0 1 0" armature="{armature}" damping="0"/>
+    <geom type="cylinder" size="{WHEEL_RADIUS_M} 0.015" quat="0.7071068 0.7071068 0 0" mass="{wheel_mass}" friction="{opts.friction} 0.005 0.0001" condim="3"/>
+  </body>
+  {extra}
+</body>"""
+
+
 def model_xml(leader, follower, theta: float, length: float, opts: Options) -> str:
     """The MJCF of both robots and the bar, in their initial configuration (the point constraint
     holds there)."""
-    wheel_mass = 0.5
-    # The robot's mass reflected to one wheel (half the base, translational) sets the motor's load.
-    reflected = 0.5 * MASS_KG * WHEEL_RADIUS_M**2 + 0.5 * wheel_mass * WHEEL_RADIUS_M**2
-    armature = 0.002
-    del reflected
-    z0 = WHEEL_RADIUS_M
-    hx, hy, hz = CHASSIS_HALF
-
-    def robot(name: str, pose, extra: str = "") -> str:
-        x, y, th = pose
-        qz = f"{math.cos(th / 2)} 0 0 {math.sin(th / 2)}"
-        return f"""
-    <body name="{name}" pos="{x} {y} {z0}" quat="{qz}">
-      <freejoint name="{name}_root"/>
-      <geom type="box" size="{hx} {hy} {hz}" pos="0 0 {hz}" mass="{MASS_KG}" rgba="{'0.2 0.4 0.9 1' if name == 'leader' else '0.9 0.3 0.2 1'}" contype="0" conaffinity="0"/>
-      <geom name="{name}_caster_f" type="sphere" size="{z0 / 2}" pos="{hx - 0.03} 0 {-z0 / 2}" mass="0.05" friction="0 0 0" condim="1" priority="1"/>
-      <geom name="{name}_caster_r" type="sphere" size="{z0 / 2}" pos="{-hx + 0.03} 0 {-z0 / 2}" mass="0.05" friction="0 0 0" condim="1" priority="1"/>
-      <body name="{name}_wl" pos="0 {TRACK_M / 2} 0">
-        <joint name="{name}_wl" type="hinge" axis="0 1 0" armature="{armature}" damping="0"/>
-        <geom type="cylinder" size="{WHEEL_RADIUS_M} 0.015" quat="0.7071068 0.7071068 0 0" mass="{wheel_mass}" friction="{opts.friction} 0.005 0.0001" condim="3"/>
-      </body>
-      <body name="{name}_wr" pos="0 {-TRACK_M / 2} 0">
-        <joint name="{name}_wr" type="hinge" axis="0 1 0" armature="{armature}" damping="0"/>
-        <geom type="cylinder" size="{WHEEL_RADIUS_M} 0.015" quat="0.7071068 0.7071068 0 0" mass="{wheel_mass}" friction="{opts.friction} 0.005 0.0001" condim="3"/>
-      </body>
-      {extra}
-    </body>"""
-
     # The bar: a hinge at the leader's reference point (φ_l = θ_l − θ), its x axis along θ; the
     # sleeve slides along −x to the follower's reference point (coordinate L).
     phi_l = wrap(leader[2] - theta)
@@ -122,8 +121,8 @@ def model_xml(leader, follower, theta: float, length: float, opts: Options) -> s
   <option timestep="{TIMESTEP_S}" integrator="implicitfast" gravity="0 0 -9.81"/>
   <worldbody>
     <geom name="floor" type="plane" size="50 50 0.1" friction="{opts.friction} 0.005 0.0001"/>
-    {robot("leader", leader, bar)}
-    {robot("follower", follower)}
+    {robot_xml("leader", leader, opts, bar)}
+    {robot_xml("follower", follower, opts)}
   </worldbody>
   <equality>
     <connect body1="sleeve" body2="follower" anchor="0 0 0" solref="0.002 1"/>

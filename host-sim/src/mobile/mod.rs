@@ -4,6 +4,7 @@
 
 pub mod animation;
 pub mod claims;
+pub mod drive;
 mod family;
 pub use family::ROBUST_CHANNELS;
 pub mod mcap;

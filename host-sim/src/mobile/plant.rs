@@ -200,6 +200,9 @@ pub struct Integrator {
     heading_f: (f64, (f64, f64)),
     /// The wheel motors' lag, if the plant has one.
     lag: Option<MotorLag>,
+    /// The traction- and torque-limited drive with the robots' actual speeds, if the plant has
+    /// acceleration limits (it then carries the lag too).
+    limited: Option<(super::drive::Drive, Inputs)>,
 }
 
 fn cos_sin(th: f64) -> (f64, f64) {
@@ -216,7 +219,26 @@ impl Integrator {
             heading_l: (f64::NAN, (1.0, 0.0)),
             heading_f: (f64::NAN, (1.0, 0.0)),
             lag: None,
+            limited: None,
         }
+    }
+
+    /// The same, with the wheels' acceleration limited to `max_accel_mps2` on u and
+    /// `max_yaw_accel_radps2` on r (0: no limit on that one; both 0: none), through the motor lag set
+    /// before (see [`super::drive`]). The robots start at rest.
+    pub fn with_accel_limits(mut self, max_accel_mps2: f64, max_yaw_accel_radps2: f64) -> Self {
+        use super::drive::{Axis, Drive};
+        if max_accel_mps2 <= 0.0 && max_yaw_accel_radps2 <= 0.0 {
+            return self;
+        }
+        let tau_s = self.lag.map_or(0.0, |l| l.tau_s);
+        let limit = |a: f64| if a > 0.0 { a } else { f64::INFINITY };
+        let drive = Drive {
+            u: Axis { tau_s, max_rate: limit(max_accel_mps2) },
+            r: Axis { tau_s, max_rate: limit(max_yaw_accel_radps2) },
+        };
+        self.limited = Some((drive, Inputs::default()));
+        self
     }
 
     /// The same, with a first-order motor lag of `tau_s` (none when it is 0). The robots start at rest.
@@ -227,7 +249,11 @@ impl Integrator {
 
     /// The robots' actual speeds: the lagged ones, or the command when there is no lag.
     pub fn actual(&self, commanded: &Inputs) -> Inputs {
-        self.lag.map_or(*commanded, |l| l.actual)
+        match (self.limited, self.lag) {
+            (Some((_, actual)), _) => actual,
+            (None, Some(l)) => l.actual,
+            (None, None) => *commanded,
+        }
     }
 
     fn start(cache: (f64, (f64, f64)), th: f64, refresh: bool) -> (f64, f64) {
@@ -241,6 +267,15 @@ impl Integrator {
     /// Advances `s` by `dt` under inputs held constant.
     pub fn advance(&mut self, s: &mut State, inp: &Inputs, dt: f64) {
         let h = dt / self.substeps as f64;
+        if let Some((drive, a)) = self.limited.as_mut() {
+            for _ in 0..self.substeps {
+                let pose_l = (&mut s.x_l, &mut s.y_l, &mut s.theta_l);
+                super::drive::step(drive, (inp.u_l, inp.r_l), (&mut a.u_l, &mut a.r_l), pose_l, h);
+                let pose_f = (&mut s.x_f, &mut s.y_f, &mut s.theta_f);
+                super::drive::step(drive, (inp.u_f, inp.r_f), (&mut a.u_f, &mut a.r_f), pose_f, h);
+            }
+            return;
+        }
         if let Some(lag) = self.lag.as_mut() {
             let tau = lag.tau_s;
             let a = &mut lag.actual;

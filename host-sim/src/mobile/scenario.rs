@@ -28,6 +28,14 @@ pub struct PlantSection {
     /// the lag acts on (u, r) alike (the wheel speeds are linear in them).
     #[serde(default)]
     pub motor_lag_s: f64,
+    /// The largest forward acceleration |u̇| the wheels give (m/s²: traction μ·g, or the motors'
+    /// torque 2τ_m/(m·R), the smaller); absent or 0: none. The actual u then ramps at most this fast
+    /// towards the command (through `motor_lag_s`), on both robots.
+    #[serde(default)]
+    pub max_accel_mps2: f64,
+    /// The largest yaw acceleration |ṙ| (rad/s²); absent or 0: none.
+    #[serde(default)]
+    pub max_yaw_accel_radps2: f64,
 }
 
 /// `[initial]`: the thesis's initial configuration (x_l, y_l, φ_l, θ, F, T).
@@ -273,6 +281,12 @@ impl Scenario {
         }
         if p.motor_lag_s != 0.0 {
             in_range(origin, "plant.motor_lag_s", p.motor_lag_s, 1e-6, 10.0, "s")?;
+        }
+        if p.max_accel_mps2 != 0.0 {
+            in_range(origin, "plant.max_accel_mps2", p.max_accel_mps2, 1e-3, 1e4, "m/s²")?;
+        }
+        if p.max_yaw_accel_radps2 != 0.0 {
+            in_range(origin, "plant.max_yaw_accel_radps2", p.max_yaw_accel_radps2, 1e-3, 1e5, "rad/s²")?;
         }
         let i = &self.initial;
         for (key, v) in

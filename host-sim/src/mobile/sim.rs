@@ -140,7 +140,9 @@ impl Simulation {
         let contact = Contact::from(&sc.plant);
         Ok(Simulation {
             contact,
-            integrator: Integrator::new(sc.sim.substeps).with_motor_lag(sc.plant.motor_lag_s),
+            integrator: Integrator::new(sc.sim.substeps)
+                .with_motor_lag(sc.plant.motor_lag_s)
+                .with_accel_limits(sc.plant.max_accel_mps2, sc.plant.max_yaw_accel_radps2),
             state: State::initial(&sc.initial, &contact),
             funnels: Funnels::new(&sc.follower),
             leader,
