@@ -59,6 +59,11 @@ class Options:
     motor_bandwidth_hz: float = 30.0
     friction: float = 1.0
     duration_s: float | None = None
+    # Apply the file's `[faults]` too: each robot's `latency_ticks` (it acts on the reading of that
+    # many ticks ago) and the follower's sensor noise (white, σ as `noise_sigma` on `force_n` and
+    # `torque_nm`), drawn from a generator seeded with the table's `seed`. tacit draws its own noise,
+    # so the two runs share its statistics, not its samples.
+    faults: bool = False
 
 
 
@@ -170,6 +175,35 @@ class Result:
     summary: dict = field(default_factory=dict)
 
 
+class Sensed:
+    """What each controller reads: the true values, or with `[faults]` applied (see `Options.faults`)."""
+
+    def __init__(self, faults: dict | None):
+        faults = faults or {}
+        self.rng = np.random.default_rng(faults.get("seed", 0))
+        lf, ff = faults.get("leader", {}), faults.get("follower", {})
+        self.latency = {"leader": int(lf.get("latency_ticks", 0)), "follower": int(ff.get("latency_ticks", 0))}
+        sigma = {s["channel"]: s.get("noise_sigma", 0.0) for s in ff.get("sensor", [])}
+        self.sigma = (sigma.get("force_n", 0.0), sigma.get("torque_nm", 0.0))
+        self.past: dict[str, list] = {"leader": [], "follower": []}
+
+    def _late(self, who: str, reading: tuple) -> tuple:
+        past = self.past[who]
+        past.append(reading)
+        n = self.latency[who]
+        if len(past) > n + 1:
+            past.pop(0)
+        return past[0]
+
+    def follower(self, force: float, torque: float) -> tuple[float, float]:
+        noisy = (force + self.rng.normal(0.0, self.sigma[0]) if self.sigma[0] else force,
+                 torque + self.rng.normal(0.0, self.sigma[1]) if self.sigma[1] else torque)
+        return self._late("follower", noisy)
+
+    def leader(self, x: float, y: float, th: float, phi_l: float) -> tuple[float, float, float, float]:
+        return self._late("leader", (x, y, th, phi_l))
+
+
 def run(scenario_path: str, opts: Options) -> Result:
     """Steps MuJoCo and both controllers in lockstep at the file's control rate."""
     text = Path(scenario_path).read_text()
@@ -187,6 +221,7 @@ def run(scenario_path: str, opts: Options) -> Result:
 
     rate, dt, sub, ticks = lockstep(sc, TIMESTEP_S, opts.duration_s)
     lea, fol = configured(sc, tacit.Leader(), tacit.Follower())
+    sensed = Sensed(doc.get("faults") if opts.faults else None)
     fp = sc.follower_params
 
     b_leader, b_follower, b_bar = (m.body(n).id for n in ("leader", "follower", "bar"))
@@ -229,8 +264,8 @@ def run(scenario_path: str, opts: Options) -> Result:
         xf, yf = float(d.xpos[b_follower][0]), float(d.xpos[b_follower][1])
         th_l, th_f = yaw(d, b_leader), yaw(d, b_follower)
         phi_l, phi_f = wrap(th_l - theta), wrap(theta - th_f)
-        cf = fol.step(force, torque)
-        cl = lea.step(xl, yl, th_l, phi_l)
+        cf = fol.step(*sensed.follower(force, torque))
+        cl = lea.step(*sensed.leader(xl, yl, th_l, phi_l))
         rho_f = (fp["rho_f0_n"] - fp["rho_f_inf_n"]) * math.exp(-fp["rho_f_decay_per_s"] * t) + fp["rho_f_inf_n"]
         rho_t = (fp["rho_tau0_nm"] - fp["rho_tau_inf_nm"]) * math.exp(-fp["rho_tau_decay_per_s"] * t) + fp["rho_tau_inf_nm"]
         e = force - fp["force_desired_n"]
@@ -371,9 +406,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=None, help="run this long instead of the file's duration")
     ap.add_argument("--motor-bandwidth-hz", type=float, default=30.0)
     ap.add_argument("--friction", type=float, default=1.0)
+    ap.add_argument("--faults", action="store_true", help="apply the file's [faults] (latency, sensor noise) too")
     ap.add_argument("--out", type=Path, default=None, help="folder for trace.csv and summary.json")
     a = ap.parse_args(argv)
-    r = run(a.scenario, Options(a.motor_bandwidth_hz, a.friction, a.seconds))
+    r = run(a.scenario, Options(a.motor_bandwidth_hz, a.friction, a.seconds, a.faults))
     return write_run(r.summary, r.rows, COLUMNS, a.out)
 
 if __name__ == "__main__":

@@ -1,0 +1,142 @@
+"""A Scenario A file from starts it was not tuned for, on three plants: tacit's own (the robots move
+as commanded, or through the file's lag), tacit's with the wheels' limits identified from MuJoCo
+(`identify_drive.py`), and MuJoCo's with the file's `[faults]` applied too (its latency and sensor
+noise; see `scenario_a.Options.faults`). For each start: whether the follower keeps its funnel
+(Theorem 2.1) and the contact holds on each, and on MuJoCo when the funnel first breaks; then how
+often each of tacit's plants predicts MuJoCo's verdict.
+
+The starts are the file's `[initial]` moved by a seeded uniform draw: x_l and y_l by up to ±`--spread`
+m, θ by up to ±0.4 rad (φ_l, F and T as the file has them). Each run is `--seconds` long (the
+funnel breaks, when it does, within the first second or two).
+
+Run: ``python3 sims/mujoco/grid_a.py scenarios/mobile/a5-closed-loop-backward-pos-robot.toml --starts 30``
+(the tacit side runs the `tacit` binary: `$TACIT_BIN`, else `target/release/tacit`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, asdict
+from pathlib import Path
+
+import numpy as np
+
+import identify_drive
+import scenario_a
+
+ROOT = Path(__file__).resolve().parents[2]
+FUNNEL = "Theorem 2.1"
+
+
+@dataclass
+class Start:
+    x_l_m: float
+    y_l_m: float
+    theta_rad: float
+
+
+@dataclass
+class Verdicts:
+    """One start on the three plants: (funnel kept, contact held) on each, and MuJoCo's first break."""
+
+    start: Start
+    tacit: tuple[bool, bool]
+    limited: tuple[bool, bool]
+    mujoco: tuple[bool, bool]
+    mujoco_first_break_s: float | None
+
+
+def starts(text: str, n: int, spread: float, seed: int) -> list[Start]:
+    """`n` starts around the file's own, drawn with `seed`."""
+    ini = dict(re.findall(r"^(x_l_m|y_l_m|theta_rad) = (\S+)$", text.split("[initial]", 1)[1], re.M))
+    rng = np.random.default_rng(seed)
+    base = Start(float(ini["x_l_m"]), float(ini["y_l_m"]), float(ini["theta_rad"]))
+    return [
+        Start(base.x_l_m + rng.uniform(-spread, spread), base.y_l_m + rng.uniform(-spread, spread),
+              base.theta_rad + rng.uniform(-0.4, 0.4))
+        for _ in range(n)
+    ]
+
+
+def variant(text: str, s: Start, seconds: float, plant_lines: str = "") -> str:
+    """`text` started at `s`, `seconds` long, with `plant_lines` added to its `[plant]` table."""
+    head, ini = text.split("[initial]", 1)
+    for key, v in asdict(s).items():
+        ini = re.sub(rf"^{key} = \S+$", f"{key} = {v!r}", ini, count=1, flags=re.M)
+    head = re.sub(r"^duration_s = \S+$", f"duration_s = {seconds!r}", head, count=1, flags=re.M)
+    head = head.replace("[plant]\n", "[plant]\n" + plant_lines, 1)
+    return head + "[initial]" + ini
+
+
+def tacit_verdict(path: Path, out: Path) -> tuple[bool, bool]:
+    """(funnel kept, contact held) of `tacit run` of `path` in-process."""
+    exe = os.environ.get("TACIT_BIN", str(ROOT / "target/release/tacit"))
+    subprocess.run([exe, "run", str(path), "--no-plots", "--out", str(out)], capture_output=True, check=False)
+    summary = json.loads((out / "summary.json").read_text())
+    claims = {c["claim"]: c["holds"] for c in summary["claims"]}
+    funnel = next(v for k, v in claims.items() if FUNNEL in k)
+    return funnel, summary["metrics"]["contact_failure_ticks"] == 0
+
+
+def mujoco_verdict(path: Path, seconds: float) -> tuple[tuple[bool, bool], float | None]:
+    """(funnel kept, contact held) on MuJoCo, and when the funnel first broke."""
+    r = scenario_a.run(str(path), scenario_a.Options(duration_s=seconds, faults=True))
+    claims = {c["claim"]: c["holds"] for c in r.summary["claims"]}
+    funnel = next(v for k, v in claims.items() if FUNNEL in k)
+    contact = next(v for k, v in claims.items() if k.startswith("the contact holds"))
+    col = {c: i for i, c in enumerate(scenario_a.COLUMNS)}
+    first = next((row[0] for row in r.rows[1:] if abs(row[col["xi_f"]]) >= 1 or abs(row[col["xi_tau"]]) >= 1), None)
+    return (funnel, contact), first
+
+
+def study(path: Path, n: int, seconds: float, spread: float, seed: int, limits: dict) -> list[Verdicts]:
+    text = path.read_text()
+    plant_lines = "".join(f"{k} = {v}\n" for k, v in limits.items() if not (k == "motor_lag_s" and "motor_lag_s" in text))
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for k, s in enumerate(starts(text, n, spread, seed)):
+            plain, limited = tmp / f"s{k}.toml", tmp / f"s{k}-limited.toml"
+            plain.write_text(variant(text, s, seconds))
+            limited.write_text(variant(text, s, seconds, plant_lines))
+            mj, first = mujoco_verdict(plain, seconds)
+            out.append(Verdicts(s, tacit_verdict(plain, tmp / f"o{k}"), tacit_verdict(limited, tmp / f"o{k}l"), mj, first))
+    return out
+
+
+def agreement(rows: list[Verdicts], side: str) -> float:
+    """The share of starts whose funnel verdict on tacit's `side` plant is MuJoCo's."""
+    return sum(getattr(r, side)[0] == r.mujoco[0] for r in rows) / max(1, len(rows))
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", type=Path)
+    ap.add_argument("--starts", type=int, default=30)
+    ap.add_argument("--seconds", type=float, default=8.0)
+    ap.add_argument("--spread", type=float, default=1.5, help="largest offset of x_l and y_l (m)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out", type=Path, help="write every start's verdicts as JSON here")
+    a = ap.parse_args(argv)
+    limits = identify_drive.identify()["plant"]
+    rows = study(a.scenario, a.starts, a.seconds, a.spread, a.seed, limits)
+    held = {side: sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")}
+    print(f"{a.scenario.name}: {len(rows)} starts, {a.seconds} s each; identified {limits}")
+    for side, label in (("tacit", "tacit's plant"), ("limited", "tacit's limited plant"), ("mujoco", "MuJoCo")):
+        print(f"  funnel kept on {label}: {held[side]} of {len(rows)}")
+    print(f"  tacit's plant predicts MuJoCo's verdict on {agreement(rows, 'tacit'):.0%} of the starts, "
+          f"the limited plant on {agreement(rows, 'limited'):.0%}")
+    if a.out:
+        a.out.write_text(json.dumps([asdict(r) for r in rows], indent=1))
+        print(f"  wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,48 @@
+"""The grid study of unseen starts: its starts are drawn around the file's own and reproducible, each
+start runs on the three plants, and MuJoCo's side applies the file's latency and noise."""
+
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[2]
+sys.path.insert(0, str(HERE.parent))
+
+import grid_a  # noqa: E402
+import scenario_a  # noqa: E402
+
+A5K = ROOT / "scenarios/mobile/a5-closed-loop-backward-pos-1khz.toml"
+
+
+def test_starts_are_seeded_and_within_their_spread():
+    text = A5K.read_text()
+    a, b = grid_a.starts(text, 5, 1.5, 7), grid_a.starts(text, 5, 1.5, 7)
+    assert a == b and grid_a.starts(text, 5, 1.5, 8) != a
+    base = grid_a.starts(text, 1, 0.0, 1)[0]
+    for s in a:
+        assert abs(s.x_l_m - base.x_l_m) <= 1.5 and abs(s.y_l_m - base.y_l_m) <= 1.5
+    v = grid_a.variant(text, a[0], 2.0, "max_accel_mps2 = 6.0\n")
+    assert f"x_l_m = {a[0].x_l_m!r}" in v and "duration_s = 2.0" in v and "[plant]\nmax_accel_mps2 = 6.0\n" in v
+
+
+def test_latency_delays_each_robots_reading_and_noise_is_seeded():
+    faults = {"seed": 3, "leader": {"latency_ticks": 2}, "follower": {"sensor": [{"channel": "force_n", "noise_sigma": 0.5}]}}
+    s = scenario_a.Sensed(faults)
+    got = [s.leader(k, 0.0, 0.0, 0.0)[0] for k in range(5)]
+    assert got == [0, 0, 0, 1, 2]
+    f1 = [s.follower(10.0, 1.0) for _ in range(3)]
+    s2 = scenario_a.Sensed(faults)
+    assert f1 == [s2.follower(10.0, 1.0) for _ in range(3)]
+    assert all(t == 1.0 for _, t in f1) and any(f != 10.0 for f, _ in f1)
+    clean = scenario_a.Sensed(None)
+    assert clean.follower(10.0, 1.0) == (10.0, 1.0) and clean.leader(1.0, 2.0, 3.0, 4.0) == (1.0, 2.0, 3.0, 4.0)
+
+
+def test_a_short_study_runs_every_start_on_the_three_plants():
+    limits = {"motor_lag_s": 0.01, "max_accel_mps2": 6.0, "max_yaw_accel_radps2": 50.0}
+    rows = grid_a.study(A5K, 3, 2.0, 1.0, 1, limits)
+    assert len(rows) == 3
+    for r in rows:
+        for side in (r.tacit, r.limited, r.mujoco):
+            assert len(side) == 2 and all(isinstance(v, bool) for v in side)
+    assert 0.0 <= grid_a.agreement(rows, "limited") <= 1.0
