@@ -46,3 +46,27 @@ def test_a_short_study_runs_every_start_on_the_three_plants():
         for side in (r.tacit, r.limited, r.mujoco):
             assert len(side) == 2 and all(isinstance(v, bool) for v in side)
     assert 0.0 <= grid_a.agreement(rows, "limited") <= 1.0
+
+
+def _row(name):
+    limits = {"motor_lag_s": 0.0099, "max_accel_mps2": 6.319, "max_yaw_accel_radps2": 56.211}
+    rows = grid_a.study(ROOT / "scenarios/mobile" / f"{name}.toml", 30, 8.0, 1.5, 1, limits)
+    return [sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")], rows
+
+
+def test_the_readme_rows_of_the_grid_study():
+    # README, "Real wheels are also traction- and torque-limited": the rows of A5-1khz and A1-robot.
+    held, rows = _row("a5-closed-loop-backward-pos-1khz")
+    assert held == [30, 30, 29], held
+    held, rows = _row("a1-follower-manoeuvres-robot")
+    assert held == [30, 30, 6], held
+    assert round(grid_a.agreement(rows, "limited") * 100) == 20
+
+
+def test_the_robot_grade_a1_breaks_on_mujoco_with_its_own_faults_from_its_shipped_start():
+    path = str(ROOT / "scenarios/mobile/a1-follower-manoeuvres-robot.toml")
+    faulty = scenario_a.run(path, scenario_a.Options(duration_s=8.0, faults=True))
+    clean = scenario_a.run(path, scenario_a.Options(duration_s=8.0))
+    funnel = lambda r: next(c for c in r.summary["claims"] if "Theorem 2.1" in c["claim"])  # noqa: E731
+    assert not funnel(faulty)["holds"] and funnel(clean)["holds"]
+    assert faulty.summary["funnel_violations_after_first"] == 68
