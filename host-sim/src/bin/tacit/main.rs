@@ -94,6 +94,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.chain().any(|c| c.is::<StdoutClosed>()) => ExitCode::SUCCESS,
         Err(_) if tacit_sim::link::qemu::interrupted() => {
+            // The signal thread stopped QEMU, so the run failed here: that thread is marking the
+            // output folder FAILED and exits the process itself. Racing it to exit could cut its
+            // cleanup short (and two threads in exit(3) at once is undefined): wait for it, and
+            // exit here only if it never does.
+            std::thread::sleep(std::time::Duration::from_secs(5));
             eprintln!("\ninterrupted: QEMU processes stopped");
             ExitCode::from(tacit_sim::link::qemu::interrupt_exit_code())
         }
