@@ -126,7 +126,22 @@ impl Run {
         let _ = images_present();
         let out = temp_dir(tag);
         let scenario = tacit_tests::scenario_path("a1-follower-manoeuvres-1khz");
-        let child = Command::new(tacit())
+        let mut cmd = Command::new(tacit());
+        // tacit leaves a signal ignored when it started ignored (nohup), as it should; these tests
+        // are about the signals it catches, so its child gets the default dispositions whatever
+        // this test process inherited.
+        use std::os::unix::process::CommandExt;
+        // SAFETY: the closure runs in the forked child before exec and only calls signal(2), which
+        // is async-signal-safe, allocating nothing.
+        unsafe {
+            cmd.pre_exec(|| {
+                for sig in [libc::SIGHUP, libc::SIGINT, libc::SIGTERM] {
+                    libc::signal(sig, libc::SIG_DFL);
+                }
+                Ok(())
+            });
+        }
+        let child = cmd
             .arg("run")
             .arg(&scenario)
             .args(["--link", "qemu", "--no-plots", "--out"])
