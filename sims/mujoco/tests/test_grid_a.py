@@ -54,8 +54,8 @@ def _row(name):
     return [sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")], rows
 
 
-def test_the_readme_rows_of_the_grid_study():
-    # README, "Real wheels are also traction- and torque-limited": the rows of A5-1khz and A1-robot.
+def test_the_documented_rows_of_the_grid_study():
+    # docs/wheels-on-mujoco.md's table: the rows of A5-1khz and A1-robot.
     held, rows = _row("a5-closed-loop-backward-pos-1khz")
     assert held == [30, 30, 29], held
     held, rows = _row("a1-follower-manoeuvres-robot")
