@@ -1,9 +1,13 @@
 """Runs the four files the report compares on MuJoCo (A1-1khz, A5-1khz, A8 and B2) and writes each
 run's trace.csv and summary.json into OUT/<scenario>/, for `tacit report --mujoco OUT`.
 
-    python3 sims/mujoco/compare.py --out out/mujoco            # whole runs, about a minute
-    python3 sims/mujoco/compare.py --out out/mujoco --seconds 3
+    python3 sims/mujoco/compare.py --out out/mujoco            # whole runs and the grid, minutes
+    python3 sims/mujoco/compare.py --out out/mujoco --seconds 3 --grid-starts 0
     tacit report --mujoco out/mujoco
+
+It also runs the grid study of unseen starts (`grid_a.py`, `REPORT_GRID`: each 1 kHz follower tuning
+under every leader law, `--grid-starts` starts of `--grid-seconds` each, on tacit's plain and
+identified plants and on MuJoCo) and writes it to OUT/grid-a.json, which the report shows too.
 
 The report runs tacit's own plant over the same number of ticks and sets each claim side by side.
 """
@@ -11,6 +15,7 @@ The report runs tacit's own plant over the same number of ticks and sets each cl
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -19,6 +24,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 
+import grid_a  # noqa: E402
 import scenario_a  # noqa: E402
 import scenario_b2  # noqa: E402
 from common import write_run  # noqa: E402
@@ -37,6 +43,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("out/mujoco"), help="folder of the runs (default out/mujoco)")
     ap.add_argument("--seconds", type=float, default=None, help="run each this long instead of its file's duration")
     ap.add_argument("--scenarios", type=Path, default=ROOT / "scenarios", help="the scenario folder")
+    ap.add_argument("--grid-starts", type=int, default=30, help="starts per entry of the grid study (0: no grid)")
+    ap.add_argument("--grid-seconds", type=float, default=8.0, help="length of each grid run (s)")
     a = ap.parse_args(argv)
     for rel, runner in FILES:
         path = a.scenarios / rel
@@ -44,6 +52,14 @@ def main(argv: list[str] | None = None) -> int:
         r = runner.run(str(path), runner.Options(duration_s=a.seconds))
         print(f"{r.summary['scenario']}: {r.summary['steps']} ticks on MuJoCo in {time.monotonic() - start:.1f} s")
         write_run(r.summary, r.rows, runner.COLUMNS, a.out / r.summary["scenario"])
+    if a.grid_starts > 0:
+        start = time.monotonic()
+        grid = grid_a.report_grid(a.scenarios, a.grid_starts, a.grid_seconds)
+        a.out.mkdir(parents=True, exist_ok=True)
+        tmp = a.out / "grid-a.json.partial"
+        tmp.write_text(json.dumps(grid, indent=1))
+        tmp.replace(a.out / "grid-a.json")
+        print(f"grid study: {len(grid['grids'])} entries × {a.grid_starts} starts in {time.monotonic() - start:.0f} s")
     # A claim that fails here is a finding of the comparison, not an error of this tool.
     print(f"next: tacit report --mujoco {a.out}")
     return 0

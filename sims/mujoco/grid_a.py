@@ -1,6 +1,6 @@
 """A Scenario A file from starts it was not tuned for, on three plants: tacit's own (the robots move
-as commanded, or through the file's lag), tacit's with the wheels' limits identified from MuJoCo
-(`identify_drive.py`), and MuJoCo's with the file's `[faults]` applied too (its latency and sensor
+as commanded, or through the file's lag), tacit's with the wheels identified from MuJoCo
+(`identify_drive.py`: their lag, in place of the file's, and their acceleration limits), and MuJoCo's with the file's `[faults]` applied too (its latency and sensor
 noise; see `scenario_a.Options.faults`). For each start: whether the follower keeps its funnel
 (Theorem 2.1) and the contact holds on each, and on MuJoCo when the funnel first breaks; then how
 often each of tacit's plants predicts MuJoCo's verdict.
@@ -64,12 +64,42 @@ def starts(text: str, n: int, spread: float, seed: int) -> list[Start]:
     ]
 
 
+def _top(header: str) -> str:
+    """The top-level table a header line opens: `leader` for `[leader]` and `[[leader.turns]]`."""
+    return header.strip("[] \n").split(".")[0]
+
+
+def chunks(text: str) -> list[tuple[str, str]]:
+    """`text` cut before every table header, each piece with its top-level table's name (`""` for
+    the keys before the first header)."""
+    parts = re.split(r"(?m)^(?=\[)", text)
+    return [(_top(p.split("\n", 1)[0]) if p.startswith("[") else "", p) for p in parts]
+
+
+def with_leader_of(text: str, other: str) -> str:
+    """`text` (its follower, plant, rate and faults) with the `[leader]` (and its sub-tables) and
+    `[initial]` of `other`: one follower tuning under another leader law, from that law's start."""
+    taken = [c for name, c in chunks(other) if name in ("leader", "initial")]
+    out, placed = [], False
+    for name, c in chunks(text):
+        if name in ("leader", "initial"):
+            if not placed:
+                out.extend(t if t.endswith("\n\n") else t.rstrip("\n") + "\n\n" for t in taken)
+                placed = True
+            continue
+        out.append(c)
+    return "".join(out)
+
+
 def variant(text: str, s: Start, seconds: float, plant_lines: str = "") -> str:
     """`text` started at `s`, `seconds` long, with `plant_lines` added to its `[plant]` table."""
     head, ini = text.split("[initial]", 1)
     for key, v in asdict(s).items():
         ini = re.sub(rf"^{key} = \S+$", f"{key} = {v!r}", ini, count=1, flags=re.M)
     head = re.sub(r"^duration_s = \S+$", f"duration_s = {seconds!r}", head, count=1, flags=re.M)
+    for line in plant_lines.splitlines():
+        # A key the file sets (its own `motor_lag_s`) gives way to the identified value.
+        head = re.sub(rf"^{line.split(' = ')[0]} = .*\n", "", head, flags=re.M)
     head = head.replace("[plant]\n", "[plant]\n" + plant_lines, 1)
     return head + "[initial]" + ini
 
@@ -95,9 +125,12 @@ def mujoco_verdict(path: Path, seconds: float) -> tuple[tuple[bool, bool], float
     return (funnel, contact), first
 
 
-def study(path: Path, n: int, seconds: float, spread: float, seed: int, limits: dict) -> list[Verdicts]:
+def study(path: Path, n: int, seconds: float, spread: float, seed: int, limits: dict,
+          leader_from: Path | None = None) -> list[Verdicts]:
     text = path.read_text()
-    plant_lines = "".join(f"{k} = {v}\n" for k, v in limits.items() if not (k == "motor_lag_s" and "motor_lag_s" in text))
+    if leader_from is not None:
+        text = with_leader_of(text, leader_from.read_text())
+    plant_lines = "".join(f"{k} = {v}\n" for k, v in limits.items())
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -110,9 +143,53 @@ def study(path: Path, n: int, seconds: float, spread: float, seed: int, limits: 
     return out
 
 
+# The report's grid (`compare.py --grid-starts N`): each follower tuning of the 1 kHz files under every
+# leader law of Scenario A, from the law's own start: closed-loop backward (A5) and forward (A4),
+# open-loop forward (A2) and backward (A3), and the scripted manoeuvres (A1).
+REPORT_GRID = [
+    (follower, law)
+    for follower in ("a5-closed-loop-backward-pos-1khz", "a5-closed-loop-backward-pos-robot")
+    for law in (None, "a4-closed-loop-forward-pos", "a2-open-loop-forward", "a3-open-loop-backward")
+] + [
+    ("a5-closed-loop-backward-pos-robot-500hz", None),
+    ("a1-follower-manoeuvres-1khz", None),
+    ("a1-follower-manoeuvres-robot", None),
+]
+
+
+def report_grid(scenarios: Path, n: int, seconds: float, spread: float = 1.5, seed: int = 1,
+                grid=REPORT_GRID, progress=print) -> dict:
+    """Every entry of `grid` (file, leader law's file or None) over `n` starts: what
+    `tacit report --mujoco` reads from `grid-a.json`."""
+    limits = identify_drive.identify()["plant"]
+    out = {"identified": limits, "starts": n, "seconds": seconds, "spread_m": spread, "seed": seed, "grids": []}
+    for file, law in grid:
+        mobile = scenarios / "mobile"
+        rows = study(mobile / f"{file}.toml", n, seconds, spread, seed, limits,
+                     None if law is None else mobile / f"{law}.toml")
+        out["grids"].append({"file": file, "leader_from": law, "rows": [asdict(r) for r in rows]})
+        progress(f"grid: {file}{'' if law is None else ' under ' + law}: funnel kept on MuJoCo from "
+                 f"{sum(r.mujoco[0] for r in rows)} of {len(rows)} starts")
+    return out
+
+
 def agreement(rows: list[Verdicts], side: str) -> float:
     """The share of starts whose funnel verdict on tacit's `side` plant is MuJoCo's."""
     return sum(getattr(r, side)[0] == r.mujoco[0] for r in rows) / max(1, len(rows))
+
+
+def table(grid: dict) -> str:
+    """The markdown table of a `report_grid` result, as docs/wheels-on-mujoco.md shows it."""
+    lines = ["| follower tuning | leader law | tacit | limited | MuJoCo | agreement (plain, limited) |",
+             "|---|---|---:|---:|---:|---:|"]
+    for e in grid["grids"]:
+        rows = [Verdicts(Start(**r["start"]), tuple(r["tacit"]), tuple(r["limited"]), tuple(r["mujoco"]),
+                         r["mujoco_first_break_s"]) for r in e["rows"]]
+        held = [sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")]
+        law = "its own" if e["leader_from"] is None else e["leader_from"]
+        lines.append(f"| {e['file']} | {law} | {held[0]} | {held[1]} | {held[2]} | "
+                     f"{agreement(rows, 'tacit'):.0%}, {agreement(rows, 'limited'):.0%} |")
+    return "\n".join(lines)
 
 
 def main(argv: list[str]) -> int:
@@ -122,12 +199,19 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--seconds", type=float, default=8.0)
     ap.add_argument("--spread", type=float, default=1.5, help="largest offset of x_l and y_l (m)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--leader-from", type=Path, help="take the [leader] law and [initial] start of this file instead")
     ap.add_argument("--out", type=Path, help="write every start's verdicts as JSON here")
+    ap.add_argument("--table", action="store_true",
+                    help="print the markdown table of the grid-a.json given as SCENARIO (compare.py writes it)")
     a = ap.parse_args(argv)
+    if a.table:
+        print(table(json.loads(a.scenario.read_text())))
+        return 0
     limits = identify_drive.identify()["plant"]
-    rows = study(a.scenario, a.starts, a.seconds, a.spread, a.seed, limits)
+    rows = study(a.scenario, a.starts, a.seconds, a.spread, a.seed, limits, a.leader_from)
     held = {side: sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")}
-    print(f"{a.scenario.name}: {len(rows)} starts, {a.seconds} s each; identified {limits}")
+    law = f" under the leader of {a.leader_from.name}" if a.leader_from else ""
+    print(f"{a.scenario.name}{law}: {len(rows)} starts, {a.seconds} s each; identified {limits}")
     for side, label in (("tacit", "tacit's plant"), ("limited", "tacit's limited plant"), ("mujoco", "MuJoCo")):
         print(f"  funnel kept on {label}: {held[side]} of {len(rows)}")
     print(f"  tacit's plant predicts MuJoCo's verdict on {agreement(rows, 'tacit'):.0%} of the starts, "

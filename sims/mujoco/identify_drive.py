@@ -57,7 +57,7 @@ def measure(u_cmd: float, r_cmd: float, duration_s: float, friction: float = 1.0
     every millisecond."""
     opts = scenario_a.Options(friction=friction)
     xml = f"""<mujoco model="tacit-drive-identification">
-  <option timestep="{scenario_a.TIMESTEP_S}" integrator="implicitfast" gravity="0 0 -9.81"/>
+  <option timestep="{scenario_a.TIMESTEP_S}" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
   <worldbody>
     <geom name="floor" type="plane" size="50 50 0.1" friction="{friction} 0.005 0.0001"/>
     {scenario_a.robot_xml("robot", (0.0, 0.0, 0.0), opts)}

@@ -123,7 +123,7 @@ def model_xml(leader, follower, theta: float, length: float, opts: Options) -> s
         </body>
       </body>"""
     return f"""<mujoco model="tacit-scenario-a">
-  <option timestep="{TIMESTEP_S}" integrator="implicitfast" gravity="0 0 -9.81"/>
+  <option timestep="{TIMESTEP_S}" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
   <worldbody>
     <geom name="floor" type="plane" size="50 50 0.1" friction="{opts.friction} 0.005 0.0001"/>
     {robot_xml("leader", leader, opts, bar)}
@@ -388,6 +388,7 @@ def summarise(sc, doc, plant: Plant, rows, violations, min_margin, max_compressi
         "motor_bandwidth_hz": opts.motor_bandwidth_hz,
         "friction": opts.friction,
         "funnel_violations_after_first": violations,
+        "min_funnel_margin": min_margin,
         "max_abs_phi_l": max_phi_l,
         "max_compression_m": max_compression,
         **({"tracking": tracking} if tracking else {}),

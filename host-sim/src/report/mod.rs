@@ -7,6 +7,7 @@ pub mod discretisation;
 pub mod gallery;
 mod html;
 pub mod mujoco;
+pub mod mujoco_grid;
 pub mod robot_study;
 pub mod studies;
 mod study_sections;

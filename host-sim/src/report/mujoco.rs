@@ -238,6 +238,18 @@ pub fn section_for(dir: Option<&Path>, tick: &(dyn Fn() + Sync)) -> Result<Secti
         }
         prose.push_str("</table>");
     }
+    match super::mujoco_grid::read(dir)? {
+        Some(g) => prose.push_str(&super::mujoco_grid::prose(&g)),
+        None => {
+            let _ = write!(
+                prose,
+                "<p>The grid study of unseen starts is not included: <code>python3 sims/mujoco/compare.py</code> writes \
+                 it to {}/{} unless run with <code>--grid-starts 0</code>.</p>",
+                super::html::esc(&dir.display().to_string()),
+                super::mujoco_grid::FILE
+            );
+        }
+    }
     Ok(section(TITLE, &prose, Vec::new()))
 }
 

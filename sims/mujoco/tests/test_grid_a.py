@@ -49,24 +49,53 @@ def test_a_short_study_runs_every_start_on_the_three_plants():
 
 
 def _row(name):
-    limits = {"motor_lag_s": 0.0099, "max_accel_mps2": 6.319, "max_yaw_accel_radps2": 56.211}
+    limits = {"motor_lag_s": 0.0088, "max_accel_mps2": 6.319, "max_yaw_accel_radps2": 56.211}
     rows = grid_a.study(ROOT / "scenarios/mobile" / f"{name}.toml", 30, 8.0, 1.5, 1, limits)
     return [sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")], rows
 
 
 def test_the_documented_rows_of_the_grid_study():
-    # docs/wheels-on-mujoco.md's table: the rows of A5-1khz and A1-robot.
+    # docs/wheels-on-mujoco.md's table: the rows of A5-1khz and of the retuned robot-grade A1.
     held, rows = _row("a5-closed-loop-backward-pos-1khz")
-    assert held == [30, 30, 29], held
+    assert held == [30, 30, 30], held
     held, rows = _row("a1-follower-manoeuvres-robot")
-    assert held == [30, 30, 6], held
-    assert round(grid_a.agreement(rows, "limited") * 100) == 20
+    assert held == [30, 30, 30], held
+    assert grid_a.agreement(rows, "limited") == 1.0
 
 
-def test_the_robot_grade_a1_breaks_on_mujoco_with_its_own_faults_from_its_shipped_start():
-    path = str(ROOT / "scenarios/mobile/a1-follower-manoeuvres-robot.toml")
-    faulty = scenario_a.run(path, scenario_a.Options(duration_s=8.0, faults=True))
-    clean = scenario_a.run(path, scenario_a.Options(duration_s=8.0))
-    funnel = lambda r: next(c for c in r.summary["claims"] if "Theorem 2.1" in c["claim"])  # noqa: E731
-    assert not funnel(faulty)["holds"] and funnel(clean)["holds"]
-    assert faulty.summary["funnel_violations_after_first"] == 68
+def _margin(path: Path, theta: float) -> float:
+    text = grid_a.variant(path.read_text(), grid_a.Start(2.0, 0.0, theta), 1.0)
+    tmp = HERE / f".heading-{theta}.toml"
+    tmp.write_text(text)
+    try:
+        r = scenario_a.run(str(tmp), scenario_a.Options(duration_s=1.0))
+    finally:
+        tmp.unlink()
+    return r.summary["min_funnel_margin"]
+
+
+def test_the_robots_physics_does_not_depend_on_their_heading():
+    # With MuJoCo's default pyramidal friction cone a wheel's traction depended on the direction it
+    # pushed in, and the same start turned by 0.7 rad came nearer the funnel's edge (margin 1 − |ξ|
+    # of 0.05 against 0.19 at 0 rad); elliptic cones are isotropic.
+    path = ROOT / "scenarios/mobile/a1-follower-manoeuvres-1khz.toml"
+    margins = [_margin(path, th) for th in (0.0, 0.7, 1.5, 3.0)]
+    assert max(margins) - min(margins) < 2e-3, margins
+
+
+def test_a_follower_tuning_runs_under_another_leader_law_from_that_laws_start():
+    mobile = ROOT / "scenarios/mobile"
+    text = grid_a.with_leader_of((mobile / "a5-closed-loop-backward-pos-robot.toml").read_text(),
+                                 (mobile / "a2-open-loop-forward.toml").read_text())
+    import tomllib
+    doc = tomllib.loads(text)
+    own = tomllib.loads((mobile / "a5-closed-loop-backward-pos-robot.toml").read_text())
+    law = tomllib.loads((mobile / "a2-open-loop-forward.toml").read_text())
+    assert doc["leader"] == law["leader"] and doc["initial"] == law["initial"]
+    assert doc["follower"] == own["follower"] and doc["faults"] == own["faults"] and doc["plant"] == own["plant"]
+    g = grid_a.report_grid(ROOT / "scenarios", 1, 0.5, grid=[("a5-closed-loop-backward-pos-robot", "a2-open-loop-forward")],
+                           progress=lambda _: None)
+    assert g["starts"] == 1 and set(g["identified"]) == {"motor_lag_s", "max_accel_mps2", "max_yaw_accel_radps2"}
+    (entry,) = g["grids"]
+    assert entry["leader_from"] == "a2-open-loop-forward" and len(entry["rows"]) == 1
+    assert set(entry["rows"][0]) == {"start", "tacit", "limited", "mujoco", "mujoco_first_break_s"}
