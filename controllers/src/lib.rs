@@ -137,6 +137,7 @@
 //!     bar_length_desired_m: 0.98,
 //!     bar_length_natural_m: 1.0,
 //!     position_range_m: 1000.0,
+//!     shaping: Default::default(),
 //! });
 //! let mut leader = Leader::new();
 //! assert!(leader.configure(&Configure { control_rate_hz: 1000.0, hold_ticks: 20, params }).is_ok());
@@ -172,7 +173,8 @@ pub mod protocol;
 pub use config::ConfigError;
 pub use mobile::follower::{Follower, FollowerParams, FollowerSensors};
 pub use mobile::leader::{
-    ClosedLoopParams, Leader, LeaderParams, LeaderSensors, OpenLoopParams, ScriptedParams, TrackingParams, Turn,
+    ClosedLoopParams, Leader, LeaderParams, LeaderSensors, OpenLoopParams, ScriptedParams, Shaping, TrackingParams,
+    Turn,
 };
 pub use protocol::controller::{Configure, Controller, Reply};
 pub use protocol::status::{flags, Command, Mode, Status};

@@ -113,6 +113,7 @@ fn open_loop_commands_are_2_55() {
         eigenvalues_per_s: [-0.5, -0.7],
         stop_epsilon_mps: 0.01,
         position_range_m: 1000.0,
+        shaping: Default::default(),
     };
     let g = design3(p.k_per_s, p.eigenvalues_per_s).unwrap();
     let (k, p2, p3) = (p.k_per_s as f64, g.p.x as f64, g.p.y as f64);
@@ -174,6 +175,7 @@ fn closed_loop_commands_are_2_59_to_2_66_with_the_b1_stop() {
         bar_length_desired_m: 0.98,
         bar_length_natural_m: 1.0,
         position_range_m: 1000.0,
+        shaping: Default::default(),
     };
     let g = design4(p.k_per_s, p.eigenvalues_per_s).unwrap();
     let (k, p2, p3, p4) = (p.k_per_s as f64, g.p.x as f64, g.p.y as f64, g.p.z as f64);
@@ -215,7 +217,8 @@ fn scripted_turns_turn_by_their_angle() {
         Turn::default(),
     ];
     assert_eq!(turns.len(), MAX_TURNS);
-    let p = ScriptedParams { speed_mps: 0.25, turns, turn_count: 2, position_range_m: 1000.0 };
+    let p =
+        ScriptedParams { speed_mps: 0.25, turns, turn_count: 2, position_range_m: 1000.0, shaping: Default::default() };
     let rate = 1000.0;
     let mut l = configured(LeaderParams::Scripted(p), rate);
     let (mut first, mut second, mut between) = (0.0f64, 0.0f64, 0.0f64);
@@ -242,4 +245,35 @@ fn scripted_turns_turn_by_their_angle() {
     assert!((first - std::f64::consts::FRAC_PI_2).abs() < 1e-4, "first turn: {first}");
     assert!((second + 1.0).abs() < 1e-4, "second turn: {second}");
     assert!(between.abs() < 1e-4, "between the turns: {between}");
+}
+
+/// Command shaping (controllers/src/mobile/shaping.rs): from rest, a shaped scripted leader ramps its
+/// speed at a·T per tick, flagged `SATURATED` while the limit binds, and then sends the law's own
+/// commands unflagged; the turn's yaw rate, slower than its limit, passes unchanged. A negative limit
+/// is refused naming its key.
+#[test]
+fn a_shaped_leader_ramps_to_the_laws_command_and_then_sends_it() {
+    let turns =
+        [Turn { start_s: 1.0, duration_s: 2.0, angle_rad: 1.0 }, Turn::default(), Turn::default(), Turn::default()];
+    let shaping = Shaping { max_accel_mps2: 1.0, max_yaw_accel_radps2: 10.0 };
+    let p = ScriptedParams { speed_mps: 0.25, turns, turn_count: 1, position_range_m: 1000.0, shaping };
+    let rate = 1000.0;
+    let mut shaped = configured(LeaderParams::Scripted(p), rate);
+    let mut plain = configured(LeaderParams::Scripted(ScriptedParams { shaping: Shaping::default(), ..p }), rate);
+    for k in 0..3000u32 {
+        let (c, want) = (shaped.step(&sensors(0.0, 0.0, 0.0, 0.0)), plain.step(&sensors(0.0, 0.0, 0.0, 0.0)));
+        if k < 249 {
+            assert!((c.u_mps - 0.001 * (k + 1) as f32).abs() < 1e-5, "tick {k}: u {}", c.u_mps);
+            assert_eq!(c.status.flags & flags::SATURATED, flags::SATURATED, "tick {k}");
+        } else if k > 250 {
+            assert_eq!((c.u_mps, c.r_radps, c.status.flags), (want.u_mps, want.r_radps, 0), "tick {k}");
+        }
+    }
+    let bad = ScriptedParams { shaping: Shaping { max_accel_mps2: -1.0, max_yaw_accel_radps2: 0.0 }, ..p };
+    let e = Leader::new().configure(&Configure {
+        control_rate_hz: rate,
+        hold_ticks: 20,
+        params: LeaderParams::Scripted(bad),
+    });
+    assert_eq!(e.unwrap_err().param, "shaping.max_accel_mps2");
 }

@@ -21,6 +21,7 @@ fn params() -> TrackingParams {
         bar_length_desired_m: 0.98,
         bar_length_natural_m: 1.0,
         position_range_m: 1000.0,
+        shaping: Default::default(),
     }
 }
 

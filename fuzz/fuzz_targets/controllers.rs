@@ -20,7 +20,7 @@ use tacit_controllers::manip::one_d::{
 };
 use tacit_controllers::{
     ClosedLoopParams, Configure, Controller, Follower, FollowerParams, FollowerSensors, Leader, LeaderParams,
-    LeaderSensors, OpenLoopParams, Reply, ScriptedParams, TrackingParams, Turn,
+    LeaderSensors, OpenLoopParams, Reply, ScriptedParams, Shaping, TrackingParams, Turn,
 };
 
 struct Input<'a> {
@@ -143,8 +143,7 @@ fuzz_target!(|data: &[u8]| {
                 let mass_adaptation = adaptation(&mut i);
                 let mut c = PlanarLeader::new();
                 let params = ArmLeaderParams { arm, path, mass_adaptation };
-                if c.configure(&Configure { control_rate_hz: rate, hold_ticks, params }).is_ok()
-                {
+                if c.configure(&Configure { control_rate_hz: rate, hold_ticks, params }).is_ok() {
                     while i.more() {
                         let s = sensors(&mut i);
                         ok(&c.step(&s));
@@ -206,6 +205,7 @@ fuzz_target!(|data: &[u8]| {
                     eigenvalues_per_s: [i.f32(), i.f32()],
                     stop_epsilon_mps: i.f32(),
                     position_range_m: i.f32(),
+                    shaping: Shaping { max_accel_mps2: i.f32(), max_yaw_accel_radps2: i.f32() },
                 }),
                 2 => LeaderParams::ClosedLoop(ClosedLoopParams {
                     k_per_s: i.f32(),
@@ -214,12 +214,14 @@ fuzz_target!(|data: &[u8]| {
                     bar_length_desired_m: i.f32(),
                     bar_length_natural_m: i.f32(),
                     position_range_m: i.f32(),
+                    shaping: Shaping { max_accel_mps2: i.f32(), max_yaw_accel_radps2: i.f32() },
                 }),
                 3 => LeaderParams::Scripted(ScriptedParams {
                     speed_mps: i.f32(),
                     turns: [Turn { start_s: i.f32(), duration_s: i.f32(), angle_rad: i.f32() }; 4],
                     turn_count: i.byte(),
                     position_range_m: i.f32(),
+                    shaping: Shaping { max_accel_mps2: i.f32(), max_yaw_accel_radps2: i.f32() },
                 }),
                 _ => LeaderParams::Tracking(TrackingParams {
                     k1_per_s: i.f32(),
@@ -233,6 +235,7 @@ fuzz_target!(|data: &[u8]| {
                     bar_length_desired_m: i.f32(),
                     bar_length_natural_m: i.f32(),
                     position_range_m: i.f32(),
+                    shaping: Shaping { max_accel_mps2: i.f32(), max_yaw_accel_radps2: i.f32() },
                 }),
             };
             let mut c = Leader::new();

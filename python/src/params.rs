@@ -52,6 +52,8 @@ struct ScriptedDict {
     #[serde(default)]
     turns: Vec<Turn>,
     position_range_m: f32,
+    #[serde(default)]
+    shaping: tacit_controllers::mobile::shaping::Shaping,
 }
 
 /// The laws a leader's `law` key names.
@@ -90,6 +92,7 @@ pub(crate) fn leader_params_from(params: &Bound<'_, PyAny>) -> PyResult<LeaderPa
                 turns,
                 turn_count: s.turns.len() as u8,
                 position_range_m: s.position_range_m,
+                shaping: s.shaping,
             })
         }
         other => {

@@ -63,6 +63,7 @@ fn leader_msg() -> impl Strategy<Value = ToLeader> {
                     bar_length_desired_m: a,
                     bar_length_natural_m: b,
                     position_range_m: c,
+                    shaping: Default::default(),
                 }),
             })
         }),
@@ -75,6 +76,7 @@ fn leader_msg() -> impl Strategy<Value = ToLeader> {
                     turns: [Turn { start_s: a, duration_s: s, angle_rad: a }; 4],
                     turn_count: n,
                     position_range_m: a,
+                    shaping: Default::default(),
                 }),
             })
         }),

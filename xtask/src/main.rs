@@ -144,7 +144,17 @@ fn ci() -> Result {
     python_package()?;
     // The MuJoCo side of the report's comparison, 3 s of each file (the whole runs take about a minute).
     let mut mujoco = Command::new("python3");
-    mujoco.current_dir(root()).args(["sims/mujoco/compare.py", "--seconds", "3", "--grid-starts", "1", "--grid-seconds", "1", "--out", "target/mujoco-ci"]);
+    mujoco.current_dir(root()).args([
+        "sims/mujoco/compare.py",
+        "--seconds",
+        "3",
+        "--grid-starts",
+        "1",
+        "--grid-seconds",
+        "1",
+        "--out",
+        "target/mujoco-ci",
+    ]);
     run("python3 sims/mujoco/compare.py --seconds 3 --grid-starts 1 --grid-seconds 1", mujoco)?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();

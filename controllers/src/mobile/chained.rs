@@ -6,6 +6,8 @@
 //! [`design_tracking`] chooses the gains of [`TrackingGains::law`] from the roots of a Hurwitz cubic.
 
 use crate::config::{self, ConfigError, Reason};
+use crate::math::sincos;
+use crate::mobile::leader::COS_MIN;
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3, Vector4};
 
 /// Gains for n = 3: k and (p₂, p₃).
@@ -146,5 +148,47 @@ impl TrackingGains {
         let a = u1d.abs();
         let k = &self.k;
         Vector2::new(u1d - self.k1 * e.x, u2d - k.x * a * e.y - k.y * u1d * e.z - k.z * a * e.w)
+    }
+}
+
+/// The car (2.58) with wheelbase l at heading θ and steering φ, in the chart of the chained form (2.59).
+#[derive(Clone, Copy, Debug)]
+pub struct CarChart {
+    pub(crate) l: f32,
+    pub(crate) sin_t: f32,
+    pub(crate) cos_t: f32,
+    pub(crate) sin_p: f32,
+    pub(crate) cos_p: f32,
+    pub(crate) sec_t: f32,
+    pub(crate) tan_t: f32,
+    pub(crate) tan_p: f32,
+}
+
+impl CarChart {
+    /// The chart at (θ, φ); `None` where (2.59) is singular: |cos θ| < [`COS_MIN`], or cos φ < [`COS_MIN`]
+    /// (which also catches |φ| ≥ π/2, a jack-knife, where the car model no longer holds).
+    pub fn new(l: f32, theta: f32, phi: f32) -> Option<CarChart> {
+        let (sin_t, cos_t) = sincos(theta);
+        let (sin_p, cos_p) = sincos(phi);
+        if cos_t.abs() < COS_MIN || cos_p < COS_MIN {
+            return None;
+        }
+        let sec_t = 1.0 / cos_t;
+        Some(CarChart { l, sin_t, cos_t, sin_p, cos_p, sec_t, tan_t: sin_t * sec_t, tan_p: sin_p / cos_p })
+    }
+
+    /// Chained form (2.59) at rear point (x, y): z = (x, sec³θ tan φ / l, tan θ, y).
+    pub fn z(&self, x: f32, y: f32) -> Vector4<f32> {
+        let sec_t = self.sec_t;
+        Vector4::new(x, sec_t * sec_t * sec_t * self.tan_p / self.l, self.tan_t, y)
+    }
+
+    /// Car inputs from chained inputs: u = v₁/(cos φ cos θ) (2.63), r = −(3/l) sin²φ tan θ sec θ·v₁ + l cos²φ cos³θ·v₂ (2.64).
+    pub fn inputs(&self, v: &Vector2<f32>) -> (f32, f32) {
+        let (l, sin_p, cos_p, cos_t) = (self.l, self.sin_p, self.cos_p, self.cos_t);
+        let u = v.x / (cos_p * cos_t);
+        let r = -(3.0 / l) * sin_p * sin_p * self.tan_t * self.sec_t * v.x
+            + l * cos_p * cos_p * cos_t * cos_t * cos_t * v.y;
+        (u, r)
     }
 }

@@ -7,7 +7,9 @@
 
 use crate::config::{self, ConfigError, Reason};
 use crate::math::{sincos, wrap_angle};
+pub use crate::mobile::chained::CarChart;
 use crate::mobile::chained::{design3, design4, design_tracking, Gains3, Gains4, TrackingGains};
+pub use crate::mobile::shaping::Shaping;
 use crate::mobile::ANGLE_RANGE_RAD;
 use crate::protocol::controller::{tick_time, Configure, Controller};
 use crate::protocol::status::{flags, Command, Mode, Status};
@@ -48,6 +50,9 @@ pub struct OpenLoopParams {
     pub stop_epsilon_mps: f32,
     /// Localisation range: |x|, |y| above it is a sensor fault (m).
     pub position_range_m: f32,
+    /// Command shaping ([`Shaping`]): off unless set.
+    #[serde(default)]
+    pub shaping: Shaping,
 }
 
 /// Closed-loop car-like point stabilisation, §2.3.3–2.3.4. `law = "closed-loop"`.
@@ -67,6 +72,9 @@ pub struct ClosedLoopParams {
     pub bar_length_natural_m: f32,
     /// Localisation range (m).
     pub position_range_m: f32,
+    /// Command shaping ([`Shaping`]): off unless set.
+    #[serde(default)]
+    pub shaping: Shaping,
 }
 
 /// Closed-loop car-like trajectory tracking, `law = "tracking"`: the formation, seen as the car (2.58)
@@ -101,6 +109,9 @@ pub struct TrackingParams {
     pub bar_length_natural_m: f32,
     /// Localisation range (m).
     pub position_range_m: f32,
+    /// Command shaping ([`Shaping`]): off unless set.
+    #[serde(default)]
+    pub shaping: Shaping,
 }
 
 /// The reference car at one instant: its chained state (2.59) and chained inputs (2.62).
@@ -147,6 +158,9 @@ pub struct ScriptedParams {
     pub turn_count: u8,
     /// Localisation range (m).
     pub position_range_m: f32,
+    /// Command shaping ([`Shaping`]): off unless set.
+    #[serde(default)]
+    pub shaping: Shaping,
 }
 
 /// Which leader law to run, with its parameters.
@@ -269,6 +283,17 @@ impl LeaderParams {
             }
             LeaderParams::Scripted(p) => p.validate(),
             LeaderParams::Tracking(p) => p.validate(),
+        }?;
+        self.shaping().validate()
+    }
+
+    /// The law's command shaping.
+    pub fn shaping(&self) -> Shaping {
+        match self {
+            LeaderParams::OpenLoop(p) => p.shaping,
+            LeaderParams::ClosedLoop(p) => p.shaping,
+            LeaderParams::Scripted(p) => p.shaping,
+            LeaderParams::Tracking(p) => p.shaping,
         }
     }
 
@@ -295,6 +320,9 @@ struct Active {
     law: Law,
     position_range_m: f32,
     dt_s: f32,
+    shaping: Shaping,
+    /// The last command sent while running, from rest: what [`Shaping`] limits the next one against.
+    last: (f32, f32),
 }
 
 /// The leader controller.
@@ -325,48 +353,6 @@ fn open_loop(p: &OpenLoopParams, g: &Gains3, s: &LeaderSensors) -> Out {
     let v = g.law(&z);
     // Inputs (2.54): u_l = v₁/cos θ_l, r_l = v₂ cos²θ_l; with (2.51) this is (2.55).
     Out::Run(v.x / cos_t, v.y * cos_t * cos_t)
-}
-
-/// The car (2.58) with wheelbase l at heading θ and steering φ, in the chart of the chained form (2.59).
-#[derive(Clone, Copy, Debug)]
-pub struct CarChart {
-    l: f32,
-    sin_t: f32,
-    cos_t: f32,
-    sin_p: f32,
-    cos_p: f32,
-    sec_t: f32,
-    tan_t: f32,
-    tan_p: f32,
-}
-
-impl CarChart {
-    /// The chart at (θ, φ); `None` where (2.59) is singular: |cos θ| < [`COS_MIN`], or cos φ < [`COS_MIN`]
-    /// (which also catches |φ| ≥ π/2, a jack-knife, where the car model no longer holds).
-    pub fn new(l: f32, theta: f32, phi: f32) -> Option<CarChart> {
-        let (sin_t, cos_t) = sincos(theta);
-        let (sin_p, cos_p) = sincos(phi);
-        if cos_t.abs() < COS_MIN || cos_p < COS_MIN {
-            return None;
-        }
-        let sec_t = 1.0 / cos_t;
-        Some(CarChart { l, sin_t, cos_t, sin_p, cos_p, sec_t, tan_t: sin_t * sec_t, tan_p: sin_p / cos_p })
-    }
-
-    /// Chained form (2.59) at rear point (x, y): z = (x, sec³θ tan φ / l, tan θ, y).
-    pub fn z(&self, x: f32, y: f32) -> Vector4<f32> {
-        let sec_t = self.sec_t;
-        Vector4::new(x, sec_t * sec_t * sec_t * self.tan_p / self.l, self.tan_t, y)
-    }
-
-    /// Car inputs from chained inputs: u = v₁/(cos φ cos θ) (2.63), r = −(3/l) sin²φ tan θ sec θ·v₁ + l cos²φ cos³θ·v₂ (2.64).
-    pub fn inputs(&self, v: &Vector2<f32>) -> (f32, f32) {
-        let (l, sin_p, cos_p, cos_t) = (self.l, self.sin_p, self.cos_p, self.cos_t);
-        let u = v.x / (cos_p * cos_t);
-        let r = -(3.0 / l) * sin_p * sin_p * self.tan_t * self.sec_t * v.x
-            + l * cos_p * cos_p * cos_t * cos_t * cos_t * v.y;
-        (u, r)
-    }
 }
 
 /// The formation as the leader sees it: object heading θ = θ_l − φ_l, the car chart at (θ, φ_l) with
@@ -453,14 +439,19 @@ impl Controller for Leader {
                 Law::Tracking { p, g: design_tracking(p.k1_per_s, p.eigenvalues_per_m)?, path: p.path() }
             }
         };
-        self.active =
-            Some(Active { law, position_range_m: cfg.params.position_range_m(), dt_s: 1.0 / cfg.control_rate_hz });
+        self.active = Some(Active {
+            law,
+            position_range_m: cfg.params.position_range_m(),
+            dt_s: 1.0 / cfg.control_rate_hz,
+            shaping: cfg.params.shaping(),
+            last: (0.0, 0.0),
+        });
         self.tick = 0;
         Ok(())
     }
 
     fn step(&mut self, s: &LeaderSensors) -> Command {
-        let Some(a) = &self.active else {
+        let Some(a) = &mut self.active else {
             return Command::zero(Mode::Unconfigured, flags::NOT_CONFIGURED);
         };
         let t = tick_time(self.tick, a.dt_s);
@@ -471,6 +462,7 @@ impl Controller for Leader {
             && s.x_m.abs() <= a.position_range_m
             && s.y_m.abs() <= a.position_range_m;
         if !ok {
+            a.last = (0.0, 0.0);
             return Command::zero(Mode::Fault, flags::SENSOR_FAULT);
         }
         let out = match &a.law {
@@ -479,17 +471,23 @@ impl Controller for Leader {
             Law::Scripted { p } => scripted(p, t),
             Law::Tracking { p, g, path } => tracking(p, g, path, s, t),
         };
-        match out {
+        let cmd = match out {
             // Finite sensors and |cos| ≥ COS_MIN keep these finite, but a command is checked once more
             // before it leaves: a non-finite value would be a bug, and it must not reach a motor.
-            Out::Run(u, r) if u.is_finite() && r.is_finite() => Command {
-                u_mps: u,
-                r_radps: r,
-                status: Status { mode: Mode::Running, flags: 0, funnel_margin: 1.0, frame_errors: 0 },
-            },
+            Out::Run(u, r) if u.is_finite() && r.is_finite() => {
+                let ((u, r), limited) = a.shaping.limit(a.dt_s, a.last, (u, r));
+                let flags = if limited { flags::SATURATED } else { 0 };
+                Command {
+                    u_mps: u,
+                    r_radps: r,
+                    status: Status { mode: Mode::Running, flags, funnel_margin: 1.0, frame_errors: 0 },
+                }
+            }
             Out::Run(..) => Command::zero(Mode::Fault, flags::NON_FINITE),
             Out::Singular => Command::zero(Mode::Fault, flags::SINGULAR),
             Out::Stop => Command::zero(Mode::Stopped, 0),
-        }
+        };
+        a.last = (cmd.u_mps, cmd.r_radps);
+        cmd
     }
 }

@@ -5,6 +5,7 @@
 pub mod chained;
 pub mod follower;
 pub mod leader;
+pub mod shaping;
 
 use crate::protocol::status::Command;
 use crate::protocol::wire::{FromRobot, ToRobot};

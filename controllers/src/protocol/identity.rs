@@ -50,7 +50,7 @@ pub struct Identity {
 pub mod schema {
     use super::{Role, Task};
     /// Scenario A leader.
-    pub const MOBILE_LEADER: u32 = 0xE35A_2497;
+    pub const MOBILE_LEADER: u32 = 0x4E67_5F2F;
     /// Scenario A follower.
     pub const MOBILE_FOLLOWER: u32 = 0x8BB1_06DD;
     /// Scenario B, one coordinate, leader.

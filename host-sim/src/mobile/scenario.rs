@@ -57,6 +57,8 @@ struct ScriptedToml {
     position_range_m: f32,
     #[serde(default)]
     turns: Vec<Turn>,
+    #[serde(default)]
+    shaping: tacit_controllers::mobile::shaping::Shaping,
 }
 
 /// The laws `[leader] law = "…"` names.
@@ -188,6 +190,7 @@ fn parse_leader(text: &str, origin: &str, table: &toml::Table) -> Result<LeaderP
                 turns,
                 turn_count: s.turns.len() as u8,
                 position_range_m: s.position_range_m,
+                shaping: s.shaping,
             })
         }
         other => {

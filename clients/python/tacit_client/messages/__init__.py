@@ -38,6 +38,7 @@ from .mobile import (
     MobileCommand,
     OpenLoopParams,
     ScriptedParams,
+    Shaping,
     TrackingParams,
     Turn,
 )

@@ -55,11 +55,20 @@ class LeaderSensors(Struct):
 
 
 @dataclass
+class Shaping(Struct):
+    """The leader's command shaping: the largest change per second of u and r (0: none)."""
+
+    max_accel_mps2: float = wire(F32)
+    max_yaw_accel_radps2: float = wire(F32)
+
+
+@dataclass
 class OpenLoopParams(Struct):
     k_per_s: float = wire(F32)
     eigenvalues_per_s: list = wire(Array(F32, 2))
     stop_epsilon_mps: float = wire(F32)
     position_range_m: float = wire(F32)
+    shaping: Shaping = wire(Shaping)
 
 
 @dataclass
@@ -70,6 +79,7 @@ class ClosedLoopParams(Struct):
     bar_length_desired_m: float = wire(F32)
     bar_length_natural_m: float = wire(F32)
     position_range_m: float = wire(F32)
+    shaping: Shaping = wire(Shaping)
 
 
 @dataclass
@@ -88,6 +98,7 @@ class ScriptedParams(Struct):
     turns: list = wire(Array(Turn, MAX_TURNS))
     turn_count: int = wire(U8)
     position_range_m: float = wire(F32)
+    shaping: Shaping = wire(Shaping)
 
 
 @dataclass
@@ -103,6 +114,7 @@ class TrackingParams(Struct):
     bar_length_desired_m: float = wire(F32)
     bar_length_natural_m: float = wire(F32)
     position_range_m: float = wire(F32)
+    shaping: Shaping = wire(Shaping)
 
 
 LEADER_PARAMS = Union(
