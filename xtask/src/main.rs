@@ -7,13 +7,16 @@
 //! - `firmware`: build the images (plus the `bench`, `defmt`, `timer`, `ast1030` and `semihosting` variants).
 //! - `size [--update]`: flash and RAM of each image against `boards/mps2-an386/size-snapshot.json`.
 //! - `budget [--only WORD,...]`: instruction counts per step under QEMU `-icount`, into
-//!   `boards/mps2-an386/BUDGET.md` and the README (with `--only`, just the matching scenarios, printed).
+//!   `boards/mps2-an386/BUDGET.md` and the guide's budgets page (with `--only`, just the matching scenarios, printed).
 //! - `python`: the Python package's part of `ci` (fmt, clippy, the wheel built and installed, pytest).
 //! - `layout`: no source file over 600 lines and no import cycle between a crate's top-level modules,
 //!   beyond the known ones in `xtask/layout-known.txt` (which may only shrink).
+//! - `book`: build the user guide (`book/`, mdBook, installed from crates.io if missing) and check
+//!   that every relative link and anchor in it resolves.
 //! - `setup`: install what the suite needs (Debian cross toolchain pieces, QEMU, fonts for plots, pip,
 //!   chromium for the HTML player's test, GNU parallel for the sharded-sweep example).
 
+mod book;
 mod budget;
 mod fuzz;
 mod layout;
@@ -46,8 +49,9 @@ fn main() {
         Some("fuzz") => fuzz::fuzz(&args[1..]),
         Some("python") => python_package(),
         Some("layout") => layout::check(),
+        Some("book") => book::build(),
         _ => {
-            eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz|python>");
+            eprintln!("usage: cargo xtask <ci|thumb|firmware|size|nucleo|budget|setup|fuzz|python|layout|book>");
             eprintln!("  ci        fmt --check, clippy -D warnings, thumbv7em builds, size snapshots, all tests");
             eprintln!("  thumb     build tacit-controllers for {TARGET}");
             eprintln!("  firmware  build the images (release, bench, defmt, timer, ast1030 and semihosting variants)");
@@ -56,7 +60,7 @@ fn main() {
             );
             eprintln!("  nucleo    build the NUCLEO-F446RE images (boards/nucleo-f446re) and check their sizes");
             eprintln!(
-                "  budget    instruction counts per step under QEMU -icount: boards/mps2-an386/BUDGET.md, README table"
+                "  budget    instruction counts per step under QEMU -icount: boards/mps2-an386/BUDGET.md, the guide's table"
             );
             eprintln!("            (--only b3,b2: just those scenarios, printed, nothing written)");
             eprintln!("  setup     install the Debian cross toolchain pieces, QEMU, a font and chromium (needs root)");
@@ -64,6 +68,7 @@ fn main() {
             eprintln!("  python    the Python package (python/): fmt, clippy, its wheel built and installed, pytest");
             eprintln!("  layout    no source file over 600 lines, no import cycle between a crate's modules");
             eprintln!("            (beyond the known ones in xtask/layout-known.txt, which may only shrink)");
+            eprintln!("  book      build the user guide (book/, installing mdBook if missing) and check its links");
             exit(2);
         }
     };
@@ -108,6 +113,7 @@ fn ci() -> Result {
     run("cargo fmt --check (boards/nucleo-f446re)", fmt)?;
     eprintln!("\n==> cargo xtask layout");
     layout::check()?;
+    book::build()?;
     let mut clippy = cargo();
     clippy.args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]);
     run("cargo clippy --all-targets -- -D warnings", clippy)?;
@@ -305,7 +311,7 @@ fn setup() -> Result {
     if !python_has_pip() {
         missing.push(PIP_PACKAGE);
     }
-    // GNU parallel: the README's sharded-sweep example, which a test runs.
+    // GNU parallel: the guide's sharded-sweep example, which a test runs.
     if !on_path("parallel") {
         missing.push("parallel");
     }
