@@ -3,7 +3,7 @@
 
 Alternates `tacit run <file> --no-plots` with each build on its own checkout's scenario file,
 `--runs` times each, timing each process from start to exit, and prints the minimum and median of
-each and the ratio of the minima. Used for the README's table against 273069c:
+each and the ratio of the minima. Used for the guide's benchmark table (book/src/budgets.md) against an older commit:
 
     git worktree add /tmp/wt-base 273069c
     CARGO_TARGET_DIR=/tmp/wt-base-target cargo build --release -p tacit-sim

@@ -91,7 +91,7 @@ fn an_installed_tacit_works_from_anywhere() {
     // A second run finds them in place and says nothing.
     let (ok, _, stderr) = run(&["list"]);
     assert!(ok && !stderr.contains("unpacked"), "{stderr}");
-    // By name, and by the checkout-relative path the README uses.
+    // By name, and by the checkout-relative path the README and the guide use.
     for arg in ["a2-open-loop-forward", "scenarios/mobile/a2-open-loop-forward.toml"] {
         let (ok, stdout, stderr) = run(&["run", arg, "--no-plots", "--out", "o"]);
         assert!(ok, "{arg}: {stderr}");

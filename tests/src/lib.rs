@@ -27,6 +27,12 @@ pub const MOBILE: [&str; 14] = [
     "a9-closed-loop-tracking-backward",
 ];
 
+/// The text of a page of the user guide, `book/src/<page>` (where the measured tables live).
+pub fn guide_page(page: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../book/src").join(page);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 /// Path of a shipped scenario.
 pub fn scenario_path(name: &str) -> PathBuf {
     tacit_sim::default_scenario_dir().join("mobile").join(format!("{name}.toml"))

@@ -192,8 +192,8 @@ fn the_structured_and_dense_solves_agree() {
 /// The integration step of the shipped B2 and B3 files is fine enough: under the torques a
 /// closed-loop run commanded, replayed open loop from the same start for `ticks`, the plant at the
 /// file's integrator and substeps stays where it is at eight times as many, to far less than the run-to-run
-/// spread the f32 controllers' rounding gives the closed loop (10⁻⁴ m, README "A plant three times
-/// faster"). Returns the worst object-position and joint differences.
+/// spread the f32 controllers' rounding gives the closed loop (10⁻⁴ m, the guide's
+/// "Budgets and benchmarks"). Returns the worst object-position and joint differences.
 fn replay_against_fine<const R: usize, const N: usize>(sc: &ArmScenario<R, N>, ticks: usize) -> (f64, f64) {
     use tacit_sim::arms::closed_chain::Periods;
     let mut sim = tacit_sim::arms::ArmSim::new(sc, tacit_sim::LinkKind::InProc).unwrap();

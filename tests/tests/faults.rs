@@ -1,4 +1,4 @@
-//! Faults: each kind injected by the simulator does what the README's table says, the robots
+//! Faults: each kind injected by the simulator does what the guide's table (book/src/faults.md) says, the robots
 //! answer missing frames by holding then braking (`LinkLost`) and recover, and nothing panics or
 //! commands a NaN.
 
@@ -337,9 +337,12 @@ fn robot_grade_files_keep_every_claim_with_noise_latency_and_motor_lag_at_once()
         if name.starts_with("a1") {
             assert_eq!(claims[2], "contact intact");
         }
-        // The README's table is this study's, verbatim.
-        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+        // The guide's table (book/src/faults.md) is this study's, verbatim.
+        let page = tacit_tests::guide_page("faults.md");
         let table = tacit_sim::commands::robustness::table(&subject, &points);
-        assert!(readme.contains(&table), "README's robustness table for {name} differs from the study's:\n{table}");
+        assert!(
+            page.contains(&table),
+            "book/src/faults.md's robustness table for {name} differs from the study's:\n{table}"
+        );
     }
 }

@@ -223,11 +223,11 @@ fn a_period_the_image_cannot_keep_is_flagged_overrun() {
 /// it (at most `IN_FLIGHT` unread).
 ///
 /// The funnel (Theorem 2.1) is judged against the measured timing, not hoped for: the tuning keeps it
-/// with σ = 1 N at 5 ticks of latency (`tacit robustness`, README "How much it survives"), so when
+/// with σ = 1 N at 5 ticks of latency (`tacit robustness`, the guide's "Faults and bad input"), so when
 /// both robots' median sensor age is within 5 periods the funnel must hold at every sample. A run
 /// whose link was slower than that (a loaded machine) is outside what the tuning claims: it is
 /// printed as not judged, with its ages. Six 25–40 s runs of A5 and A1 on an idle machine had median
-/// ages of 2.0–3.2 ms and all held (README, "Free-running SIL").
+/// ages of 2.0–3.2 ms and all held (the guide's "Hardware in the loop").
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
 fn free_running_sil_reports_jitter_and_sensor_age() {

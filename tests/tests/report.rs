@@ -3,7 +3,7 @@
 //!
 //! The tests by concept: `report/thesis_figures.rs` (the thesis's figures and the formation
 //! drawings), `report/beyond_figures.rs` (the figures beyond the thesis), `report/claims.rs` (the
-//! claims, the page, and the README tables they back); here, the shared report, the figure count
+//! claims, the page, and the guide's tables they back); here, the shared report, the figure count
 //! and the legends.
 
 #[path = "report/beyond_figures.rs"]

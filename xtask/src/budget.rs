@@ -29,8 +29,10 @@ const GOAL_TICK_B3: f64 = 40_000.0;
 /// The timer-driven rows' control rate: under `-icount shift=10` an instruction is 1.024 µs of
 /// virtual time, so a period must hold the tick and the receiver's per-byte interrupts.
 const TIMER_RATE_HZ: u32 = 100;
-const README_START: &str = "<!-- budget:start -->";
-const README_END: &str = "<!-- budget:end -->";
+/// The guide's page that shows the budget table, between these markers.
+const GUIDE_PAGE: &str = "book/src/budgets.md";
+const TABLE_START: &str = "<!-- budget:start -->";
+const TABLE_END: &str = "<!-- budget:end -->";
 /// Where `boards/mps2-an386/BUDGET.md`'s hand-written notes begin; everything from it on is kept.
 const NOTES_MARKER: &str = "<!-- notes: written by hand, kept by cargo xtask budget -->";
 
@@ -215,7 +217,7 @@ fn pct(instr: f64, rate: f64, cpi: f64) -> f64 {
     100.0 * instr * cpi * rate / CPU_HZ
 }
 
-/// Builds the bench images, runs the scenarios in QEMU, writes `boards/mps2-an386/BUDGET.md` and the README table.
+/// Builds the bench images, runs the scenarios in QEMU, writes `boards/mps2-an386/BUDGET.md` and the guide's table (book/src/budgets.md).
 ///
 /// With `only` (`cargo xtask budget --only b3`), runs just the scenarios whose names contain one of
 /// those words, skips the timer-driven rows, and prints the tables without writing either file: for
@@ -281,7 +283,7 @@ pub(crate) fn run(only: &[String]) -> Result {
     let md = tables(&rows, &stack, only.is_empty())?;
     if !only.is_empty() {
         eprintln!("\n{md}");
-        eprintln!("(--only: boards/mps2-an386/BUDGET.md and the README left as they are)");
+        eprintln!("(--only: boards/mps2-an386/BUDGET.md and book/src/budgets.md left as they are)");
         return Ok(());
     }
     let budget_md = root().join("boards/mps2-an386/BUDGET.md");
@@ -293,13 +295,18 @@ pub(crate) fn run(only: &[String]) -> Result {
         .unwrap_or_default();
     std::fs::write(&budget_md, format!("# Firmware budgets\n\n{md}{notes}"))
         .map_err(|e| format!("{}: {e}", budget_md.display()))?;
-    let readme = root().join("README.md");
-    let text = std::fs::read_to_string(&readme).map_err(|e| format!("{}: {e}", readme.display()))?;
-    if let (Some(a), Some(b)) = (text.find(README_START), text.find(README_END)) {
-        let new = format!("{}{README_START}\n{md}{}", &text[..a], &text[b..]);
-        std::fs::write(&readme, new).map_err(|e| format!("{}: {e}", readme.display()))?;
-        eprintln!("updated the budget table in README.md");
-    }
+    let page = root().join(GUIDE_PAGE);
+    let text = std::fs::read_to_string(&page).map_err(|e| format!("{}: {e}", page.display()))?;
+    let (Some(a), Some(b)) = (text.find(TABLE_START), text.find(TABLE_END)) else {
+        return Err(format!(
+            "{}: no `{TABLE_START}` … `{TABLE_END}` markers, so the budget table has nowhere to go \
+             (boards/mps2-an386/BUDGET.md was written)",
+            page.display()
+        ));
+    };
+    let new = format!("{}{TABLE_START}\n{md}{}", &text[..a], &text[b..]);
+    std::fs::write(&page, new).map_err(|e| format!("{}: {e}", page.display()))?;
+    eprintln!("updated the budget table in {GUIDE_PAGE}");
     eprintln!("\n{md}");
     eprintln!("wrote {}", budget_md.display());
     Ok(())

@@ -145,7 +145,7 @@ where
 /// The highest control rate the timer-driven images accept ([`Core::with_max_rate_hz`]): a
 /// `Configure` above it is refused (`control_rate_hz`, rule `ABOVE_IMAGE_RATE`, on the wire).
 /// Measured in QEMU (mps2-an386, 2-core host, a concurrent build running) with `tacit free-run` of
-/// the robot-grade A5 file on images built without the limit (README, "The rate a timer image
+/// the robot-grade A5 file on images built without the limit (the guide, "The rate a timer image
 /// accepts"): the share of periods flagged `OVERRUN` is at most 1% up to 1 kHz, 1–4% at 2 kHz, 7–9%
 /// at 4 kHz and 18–25% at 6 kHz, and the emulated UART carries about 2,000 fresh sensor frames a
 /// second per robot whatever the rate, so above 2 kHz the added periods only step on held frames.

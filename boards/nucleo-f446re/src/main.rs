@@ -10,7 +10,7 @@
 //!
 //! A panic or a HardFault drops the enable line before anything else, and reports over defmt.
 //!
-//! Built and size-checked in CI; not run on a board here (there is none). See the README.
+//! Built and size-checked in CI; not run on a board here (there is none). See the guide's "Hardware in the loop".
 #![no_std]
 #![no_main]
 

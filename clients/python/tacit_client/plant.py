@@ -1,4 +1,4 @@
-"""A small Scenario A plant, written from the README's description (not from tacit-sim's code):
+"""A small Scenario A plant, written from the guide's description (not from tacit-sim's code):
 two unicycles joined by a compliant bar.
 
 - leader at p_l = (x_l, y_l) with heading theta_l, follower at p_f with heading theta_f; each moves

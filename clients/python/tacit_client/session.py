@@ -53,7 +53,7 @@ from .schema import schema_hash
 REPO = Path(__file__).resolve().parents[3]
 DEFAULT_IMAGE = REPO / "boards/mps2-an386/target/thumbv7em-none-eabihf/release/follower"
 DEFAULT_SCENARIO = REPO / "scenarios/mobile/a1-follower-manoeuvres-1khz.toml"
-# README, "Faults and bad input": `[sim] hold_ticks`, default 20.
+# The guide, "Faults and bad input": `[sim] hold_ticks`, default 20.
 DEFAULT_HOLD_TICKS = 20
 DEFAULT_TIMEOUT_S = 20.0
 

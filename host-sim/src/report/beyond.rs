@@ -55,7 +55,7 @@ pub const TRACKING_PARAMS: [TrackingParam; 5] = [
     },
 ];
 
-/// The range over which the README states that every claim of the tracking leader holds, per file
+/// The range over which the guide (book/src/scenario-a.md) states that every claim of the tracking leader holds, per file
 /// and parameter (the other parameters at the file's own values): `(file, key, lo, hi)`.
 pub const TRACKING_RANGES: [(&str, &str, f64, f64); 10] = [
     ("A8", "leader.amplitude_m", 0.0, 2.0),
@@ -70,7 +70,7 @@ pub const TRACKING_RANGES: [(&str, &str, f64, f64); 10] = [
     ("A9", "initial.theta_rad", -1.0, 1.0),
 ];
 
-/// The README's table of [`TRACKING_RANGES`], one line per parameter (a test checks the README
+/// The guide's table of [`TRACKING_RANGES`], one line per parameter (a test checks the guide
 /// carries it verbatim).
 pub fn tracking_ranges_table() -> String {
     let mut out = String::from(
@@ -122,7 +122,7 @@ impl TrackingCell {
         self.claims.iter().all(|c| c.holds)
     }
 
-    /// Inside the range the README states for this file and parameter.
+    /// Inside the range the guide states for this file and parameter.
     pub fn inside(&self) -> bool {
         tracking_range(self.file, self.param.key).is_some_and(|(lo, hi)| self.value >= lo && self.value <= hi)
     }

@@ -36,7 +36,7 @@ pub fn tracking(runs: &ThesisRuns, claims: &mut Vec<Row>, tick: &(dyn Fn() + Syn
          LNCIS 229, Springer 1998), on the same chained form (2.59) as the point stabiliser. A9 runs it in \
          reverse, where the open loop jack-knifes. The follower is unchanged and keeps its funnels. The study \
          varies the reference's amplitude, wavelength and speed and the start, one at a time, and judges every \
-         claim in every cell (rows \"tracking study\"); the README states the ranges.",
+         claim in every cell (rows \"tracking study\"); the user guide (Scenario A) states the ranges.",
         tracking_figs,
     ))
 }

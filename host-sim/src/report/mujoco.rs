@@ -206,7 +206,7 @@ pub fn section_for(dir: Option<&Path>, tick: &(dyn Fn() + Sync)) -> Result<Secti
             TITLE,
             "Not included in this report. Run <code>python3 sims/mujoco/compare.py --out out/mujoco</code> (the unchanged \
              controllers on MuJoCo's wheeled robots and arms, through the <code>tacit</code> Python package), then \
-             <code>tacit report --mujoco out/mujoco</code>. The README's MuJoCo section says what differs and why.",
+             <code>tacit report --mujoco out/mujoco</code>. The user guide's MuJoCo chapter says what differs and why.",
             Vec::new(),
         ));
     };
@@ -216,7 +216,7 @@ pub fn section_for(dir: Option<&Path>, tick: &(dyn Fn() + Sync)) -> Result<Secti
          B2's rigid closed chain) and MuJoCo's (sims/mujoco/: wheeled robots on friction contacts with PI wheel \
          drives at 30 Hz bandwidth and frictionless casters; B2's chains built from the file's DH table holding the \
          bar through stiff grasps of 2·10⁴ N/m). Each tacit run covers the ticks MuJoCo's did. A claim only one plant \
-         judges says so. The README's MuJoCo section explains the differences (drive stiffness, wheel slip at the \
+         judges says so. The user guide's MuJoCo chapter explains the differences (drive stiffness, wheel slip at the \
          start, the grasps' compliance) and the studies of wheel-drive bandwidth and grasp stiffness.",
     );
     for c in &rows {

@@ -173,7 +173,7 @@ fn thousands(v: f64) -> String {
     out
 }
 
-/// Study 1 as the README prints it: one row per k_f, one column per ρ_f,∞, each cell the lowest rate
+/// Study 1 as the guide (book/src/studies.md) prints it: one row per k_f, one column per ρ_f,∞, each cell the lowest rate
 /// that holds (Hz) with the estimate in brackets.
 pub fn rate_table_markdown(cells: &[RateCell], k_f: &[f64], rho_f_inf: &[f64]) -> String {
     let mut out = String::from("| k_f (m/s) |");

@@ -23,8 +23,8 @@ pub fn studies(runs: &ThesisRuns, grids: &Grids, claims: &mut Vec<Row>, tick: &(
             "study 1",
             "study 1",
             vec![Claim {
-                text: "with k_f = 0.1, ρ_∞ = 0.1 N the funnel breaks at ≤ 2 kHz and holds at 5 kHz (README, \
-                       \"The sampled-data fact\")"
+                text: "with k_f = 0.1, ρ_∞ = 0.1 N the funnel breaks at ≤ 2 kHz and holds at 5 kHz (the user \
+                       guide, \"Tuning for a real robot\")"
                     .into(),
                 holds: in_band,
                 measured: format!(

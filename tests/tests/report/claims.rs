@@ -1,5 +1,5 @@
 //! The report's claims: the studies show what their claims say, every claim holds and states its
-//! measured value cleanly, the page is written, and the README's tables (tracking ranges, the
+//! measured value cleanly, the page is written, and the guide's tables (tracking ranges, the
 //! sampled loop's limit) are the ones the report computes.
 
 use tacit_sim::output::figure::Series;
@@ -73,7 +73,7 @@ fn every_claim_of_the_report_holds_and_the_page_is_written() {
 }
 
 #[test]
-fn the_tracking_study_judges_every_cell_and_the_readme_states_its_ranges() {
+fn the_tracking_study_judges_every_cell_and_the_guide_states_its_ranges() {
     use tacit_sim::report::beyond::{tracking_range, tracking_ranges_table, TRACKING_PARAMS};
     let r = report();
     let rows: Vec<_> = r.claims.iter().filter(|c| c.figure == "tracking study").collect();
@@ -99,10 +99,10 @@ fn the_tracking_study_judges_every_cell_and_the_readme_states_its_ranges() {
             }
         }
     }
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    let page = tacit_tests::guide_page("scenario-a.md");
     assert!(
-        readme.contains(&tracking_ranges_table()),
-        "README's tracking-range table differs from:\n{}",
+        page.contains(&tracking_ranges_table()),
+        "book/src/scenario-a.md's tracking-range table differs from:\n{}",
         tracking_ranges_table()
     );
     for slug in ["study-tracking-a8", "study-tracking-a9"] {
@@ -170,20 +170,21 @@ fn every_claim_shows_its_measured_value_cleanly() {
     assert!(bad.is_empty(), "{} claims:\n{}", bad.len(), bad.join("\n"));
 }
 
-/// The README's table of the sampled loop's limit p*(n, τ/T) is what `loop_limit` computes.
+/// The guide's table of the sampled loop's limit p*(n, τ/T) (book/src/tuning.md) is what
+/// `loop_limit` computes.
 #[test]
-fn the_readmes_loop_limit_table_is_computed() {
+fn the_guides_loop_limit_table_is_computed() {
     use tacit_sim::report::robot_study::loop_limit;
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
-    let start = readme.find("| latency n (ticks) | no lag |").expect("the p* table");
+    let page = tacit_tests::guide_page("tuning.md");
+    let start = page.find("| latency n (ticks) | no lag |").expect("the p* table in book/src/tuning.md");
     let lags = [0.0, 5.0, 10.0, 20.0, 40.0];
     let mut rows = 0;
-    for line in readme[start..].lines().skip(2).take_while(|l| l.starts_with('|')) {
+    for line in page[start..].lines().skip(2).take_while(|l| l.starts_with('|')) {
         let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
         let n: usize = cells[0].parse().unwrap();
         for (cell, lag) in cells[1..].iter().zip(lags) {
             let want = format!("{:.3}", loop_limit(n, lag));
-            assert_eq!(*cell, want, "p*({n}, {lag}) in the README");
+            assert_eq!(*cell, want, "p*({n}, {lag}) in book/src/tuning.md");
         }
         rows += 1;
     }

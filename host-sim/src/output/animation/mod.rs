@@ -1,5 +1,5 @@
 //! The run in motion: `animation.html`, a self-contained player (scrub, play, pause, speed), and
-//! `animation.gif`, the same for a README.
+//! `animation.gif`, the same for a README or a guide page.
 //!
 //! A run becomes a [`Scene`]: a few fixed facts (names, colours, the drawing's bounds, the funnel
 //! plots) and at most [`MAX_FRAMES`] [`Frame`]s, evenly spaced in ticks, plus the last. The player

@@ -1,29 +1,25 @@
-//! The README's measured tables are what the commands that make them print (issue 14: Study 1's
-//! table and the `rate-study` counts had drifted from the code). Each table is recomputed here and
-//! compared with the README's text.
+//! The guide's measured tables are what the commands that make them print: Study 1's table
+//! (book/src/studies.md) and the `rate-study` counts (book/src/tuning.md) are recomputed here and
+//! compared with the pages' text.
 
 use tacit_sim::report::studies::{self, Grids};
 
-fn readme() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap()
-}
-
 /// The markdown table whose header line starts with `header`, its lines trimmed.
-fn table(readme: &str, header: &str) -> String {
-    let start = readme.find(header).unwrap_or_else(|| panic!("no table `{header}` in the README"));
-    let lines: Vec<&str> = readme[start..].lines().map(str::trim).take_while(|l| l.starts_with('|')).collect();
+fn table(page: &str, header: &str) -> String {
+    let start = page.find(header).unwrap_or_else(|| panic!("no table `{header}` on the guide's page"));
+    let lines: Vec<&str> = page[start..].lines().map(str::trim).take_while(|l| l.starts_with('|')).collect();
     lines.join("\n")
 }
 
-/// Study 1 ("The studies", `tacit report`): the full grid's bisection, cell for cell.
+/// Study 1 (book/src/studies.md, `tacit report`): the full grid's bisection, cell for cell.
 #[test]
-fn the_readmes_study_1_table_is_what_the_study_measures() {
+fn the_guides_study_1_table_is_what_the_study_measures() {
     let text = std::fs::read_to_string(tacit_tests::scenario_path("a1-follower-manoeuvres")).unwrap();
     let grids = Grids::full();
     let cells = studies::rate_study(&text, "A1", &grids, || {}).unwrap();
     let want = studies::rate_table_markdown(&cells, &grids.k_f, &grids.rho_f_inf);
-    let got = table(&readme(), "| k_f (m/s) | ρ_f,∞ = 0.1 N |");
-    assert_eq!(got, want, "the README's Study 1 table (left) is not what the study measures (right)");
+    let got = table(&tacit_tests::guide_page("studies.md"), "| k_f (m/s) | ρ_f,∞ = 0.1 N |");
+    assert_eq!(got, want, "book/src/studies.md's Study 1 table (left) is not what the study measures (right)");
 }
 
 /// A rate-study cell: "2 kHz", "250 Hz", "2 kHz (10,966 samples)", "3 kHz (margin 0.05; 0.15 from 4 kHz)".
@@ -45,12 +41,12 @@ fn count_before(cell: &str, word: &str) -> Option<u64> {
     Some(n.replace(',', "").parse().unwrap())
 }
 
-/// "The sampled-data fact": at the rate a row says the funnel breaks, `tacit rate-study` counts the
+/// "The sampled-data fact" (book/src/tuning.md): at the rate a row says the funnel breaks, `tacit rate-study` counts the
 /// violations the row gives; at the rate it says the funnel holds, none, with the margins given.
 #[test]
-fn the_readmes_rate_study_table_is_what_rate_study_prints() {
-    let readme = readme();
-    let t = table(&readme, "| scenario (gains) | broken at | holds from | shipped at |");
+fn the_guides_rate_study_table_is_what_rate_study_prints() {
+    let page = tacit_tests::guide_page("tuning.md");
+    let t = table(&page, "| scenario (gains) | broken at | holds from | shipped at |");
     let files: [(&str, &[&str]); 5] = [
         ("A1, thesis", &["a1-follower-manoeuvres"]),
         ("A5, thesis", &["a5-closed-loop-backward-pos"]),
