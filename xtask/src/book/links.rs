@@ -229,6 +229,50 @@ pub(crate) fn check_dir(dir: &Path) -> Result<(usize, usize)> {
     }
 }
 
+/// The relative link targets of a markdown text (`[text](target)` and `![alt](target)`), outside
+/// code: each without its `#anchor`; web links (with a scheme) and bare anchors are left out.
+pub(crate) fn markdown_links(md: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut fence = false;
+    for line in md.lines() {
+        if line.trim_start().starts_with("```") {
+            fence = !fence;
+            continue;
+        }
+        if fence {
+            continue;
+        }
+        // Inline code spans are dropped first: `[x](y)` inside backticks is not a link.
+        let text: String = line.split('`').step_by(2).collect::<Vec<_>>().join(" ");
+        let mut rest = text.as_str();
+        while let Some(at) = rest.find("](") {
+            rest = &rest[at + 2..];
+            let Some(end) = rest.find(')') else { break };
+            let target = rest[..end].split_whitespace().next().unwrap_or("");
+            let path = target.split('#').next().unwrap_or("");
+            if !path.is_empty() && is_relative(path) {
+                out.push(percent_decode(path));
+            }
+            rest = &rest[end..];
+        }
+    }
+    out
+}
+
+/// The links of `README.md` (at `root`) that name no file, relative to `root`.
+pub(crate) fn check_readme(root: &Path) -> Result<usize> {
+    let path = root.join("README.md");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let links = markdown_links(&text);
+    let bad: Vec<&String> = links.iter().filter(|l| !root.join(l).exists()).collect();
+    if bad.is_empty() {
+        Ok(links.len())
+    } else {
+        let list: Vec<&str> = bad.iter().map(|s| s.as_str()).collect();
+        Err(format!("README.md links to {} files that do not exist: {}", bad.len(), list.join(", ")))
+    }
+}
+
 #[cfg(test)]
 #[path = "links_tests.rs"]
 mod tests;

@@ -64,3 +64,23 @@ fn check_dir_fails_on_a_broken_link_in_a_folder() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn markdown_links_skip_code_web_links_and_anchors() {
+    let md = "See [a](book/src/a.md#x), ![p](img/a%20b.gif) and [w](https://x.org/y).\n\
+              `[not](code.md)` [top](#top)\n```\n[fenced](f.md)\n```\n[b](LICENSE-MIT)";
+    assert_eq!(markdown_links(md), vec!["book/src/a.md", "img/a b.gif", "LICENSE-MIT"]);
+}
+
+#[test]
+fn check_readme_names_a_missing_file() {
+    let dir = std::env::temp_dir().join(format!("xtask-readme-check-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("LICENSE-MIT"), "MIT").unwrap();
+    std::fs::write(dir.join("README.md"), "[l](LICENSE-MIT)").unwrap();
+    assert_eq!(check_readme(&dir), Ok(1));
+    std::fs::write(dir.join("README.md"), "[l](LICENSE-MIT) [g](book/src/gone.md#a)").unwrap();
+    assert_eq!(check_readme(&dir), Err("README.md links to 1 files that do not exist: book/src/gone.md".to_string()));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

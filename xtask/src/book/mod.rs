@@ -1,5 +1,6 @@
 //! `cargo xtask book`: the user guide (`book/`, mdBook) built into `book/book`, then every relative
-//! link and `#anchor` of the generated HTML checked (mdBook itself does not fail on a broken link).
+//! link and `#anchor` of the generated HTML checked (mdBook itself does not fail on a broken link),
+//! and every relative link of `README.md` (into the guide's sources) checked to name a file.
 //!
 //! mdBook is not in Debian, so this installs the pinned version from crates.io with
 //! `cargo install` when the `mdbook` found is missing or another version.
@@ -61,5 +62,7 @@ pub(crate) fn build() -> Result {
     eprintln!("\n==> the guide's links ({})", out.display());
     let (pages, links) = links::check_dir(&out)?;
     eprintln!("{links} relative links and anchors in {pages} pages, all resolve");
+    let readme = links::check_readme(&root())?;
+    eprintln!("{readme} relative links in README.md, all name a file");
     Ok(())
 }
