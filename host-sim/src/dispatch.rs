@@ -11,6 +11,7 @@ use crate::input::{read_text, ScenarioError};
 use crate::link::faults::Faults;
 use crate::link::LinkKind;
 use crate::output::run::RunOptions;
+use crate::overrides::Override;
 use std::path::Path;
 
 /// Builds [`AnyScenario`] and [`Kind`] from the list of families, each `Variant(Type)` with `Type`
@@ -184,11 +185,35 @@ impl Source {
     pub fn parse(&self) -> Result<AnyScenario, ScenarioError> {
         self.kind.parse(&self.text, &self.origin)
     }
+
+    /// The text with `overrides` applied (see [`crate::overrides::apply`]), its family found again
+    /// (an override may set `kind`).
+    pub fn with(self, overrides: &[Override]) -> Result<Source, ScenarioError> {
+        if overrides.is_empty() {
+            return Ok(self);
+        }
+        let text = crate::overrides::apply(&self.text, &self.origin, overrides)?;
+        Source::of_text(text, self.origin)
+    }
+
+    /// [`Source::parse`] of a text `overrides` were applied to: a key one of them added that the
+    /// family does not take is refused with the nearest keys the file has.
+    pub fn parse_with(&self, overrides: &[Override]) -> Result<AnyScenario, ScenarioError> {
+        self.parse().map_err(|e| crate::overrides::with_nearest(e, &self.text, overrides))
+    }
 }
 
 /// Reads and loads `path`, whatever its family.
 pub fn load(path: &Path) -> Result<AnyScenario, ScenarioError> {
     Source::read(path)?.parse()
+}
+
+/// Reads `path`, applies `overrides` to its TOML and loads the result: the effective source (its
+/// text is what ran) and the scenario.
+pub fn load_with(path: &Path, overrides: &[Override]) -> Result<(Source, AnyScenario), ScenarioError> {
+    let src = Source::read(path)?.with(overrides)?;
+    let sc = src.parse_with(overrides)?;
+    Ok((src, sc))
 }
 
 /// Parses a scenario text of any family (`origin` names it in errors).
@@ -207,17 +232,22 @@ pub trait Member: Family {
 /// Loads `path` as a file of family `F`, refusing a file of another family with a sentence saying
 /// what `command` takes (e.g. `tacit compare` takes B1 files).
 pub fn load_as<F: Member>(path: &Path, command: &str) -> Result<F, ScenarioError> {
-    take_as(Source::read(path)?, &format!("`tacit {command}`"))
+    load_as_with(path, command, &[])
+}
+
+/// [`load_as`] with `overrides` applied to the file's TOML first.
+pub fn load_as_with<F: Member>(path: &Path, command: &str, overrides: &[Override]) -> Result<F, ScenarioError> {
+    take_as(Source::read(path)?.with(overrides)?, &format!("`tacit {command}`"), overrides)
 }
 
 /// Parses `text` (from `origin`) as a file of family `F`, refusing a text of another family: what
 /// the report does with the shipped files (and edited copies of them) each of its sections reads.
 pub fn parse_as<F: Member>(text: &str, origin: &str) -> Result<F, ScenarioError> {
-    take_as(Source::of_text(text.to_string(), origin.to_string())?, "this section")
+    take_as(Source::of_text(text.to_string(), origin.to_string())?, "this section", &[])
 }
 
-/// `src` parsed as a file of family `F` (`who` takes only those).
-fn take_as<F: Member>(src: Source, who: &str) -> Result<F, ScenarioError> {
+/// `src` (with `overrides` applied) parsed as a file of family `F` (`who` takes only those).
+fn take_as<F: Member>(src: Source, who: &str, overrides: &[Override]) -> Result<F, ScenarioError> {
     if src.kind != F::FAMILY {
         return Err(ScenarioError::Parse {
             path: src.origin,
@@ -225,7 +255,7 @@ fn take_as<F: Member>(src: Source, who: &str) -> Result<F, ScenarioError> {
         });
     }
     let origin = src.origin.clone();
-    F::from_any(src.parse()?)
+    F::from_any(src.parse_with(overrides)?)
         .ok_or_else(|| ScenarioError::Parse { path: origin, message: "the file changed its kind while loading".into() })
 }
 

@@ -19,13 +19,17 @@ pub enum ScenarioError {
     Parse { path: String, message: String },
     #[error("{path}: `{key}` {reason}")]
     Invalid { path: String, key: String, reason: String },
+    /// TOML's own refusal of one key (an unknown field, a value of the wrong type), worded as TOML
+    /// words it, with the dotted key it was found at.
+    #[error("{path}: {message}")]
+    Key { path: String, key: String, message: String },
 }
 
 impl ScenarioError {
     /// The offending key, when the error is about one.
     pub fn key(&self) -> Option<&str> {
         match self {
-            ScenarioError::Invalid { key, .. } => Some(key),
+            ScenarioError::Invalid { key, .. } | ScenarioError::Key { key, .. } => Some(key),
             _ => None,
         }
     }
@@ -130,9 +134,22 @@ impl SimSection {
 }
 
 /// Parses TOML into `T`; the error carries toml's own message, which names the key.
+/// A refusal about one key (an unknown field, a wrong type) names it in [`ScenarioError::Key`].
 pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, ScenarioError> {
-    toml::from_str(text)
-        .map_err(|e| ScenarioError::Parse { path: origin.to_string(), message: e.to_string().trim_end().to_string() })
+    let parse = |e: toml::de::Error| ScenarioError::Parse {
+        path: origin.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    };
+    let de = toml::Deserializer::parse(text).map_err(parse)?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let key = e.path().to_string();
+        let message = e.inner().to_string().trim_end().to_string();
+        if key == "." || key.is_empty() {
+            ScenarioError::Parse { path: origin.to_string(), message }
+        } else {
+            ScenarioError::Key { path: origin.to_string(), key, message }
+        }
+    })
 }
 
 /// A refusal naming `key`.

@@ -9,6 +9,7 @@
 //!   injection on them, and the replay of a recorded byte stream;
 //! - [`output`]: the family-independent writers (the output folder, `trace.csv` and its columns,
 //!   `trace.mcap`, claims, plots, figures, the animation player);
+//! - [`overrides`]: `KEY=VALUE` overrides of a scenario's TOML (`--set`, Python's overrides);
 //! - [`family`]: the [`family::Family`] trait each scenario family implements once;
 //! - the scenario families, each with its loader, plant, lockstep runner, metrics, claims, trace
 //!   columns and figures: [`mobile`] (Scenario A), [`one_d`] (Scenario B in one coordinate: B1
@@ -27,6 +28,7 @@ pub mod link;
 pub mod mobile;
 pub mod one_d;
 pub mod output;
+pub mod overrides;
 pub mod report;
 
 pub use input::ScenarioError;

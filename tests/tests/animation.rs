@@ -163,6 +163,7 @@ fn the_player_loads_plays_and_puts_the_robots_where_the_trace_does() {
         animate: true,
         progress: false,
         qemu: Default::default(),
+        provenance: None,
     };
     let run = tacit_sim::run_scenario(&sc, &opts).unwrap_or_else(|e| panic!("{e:#}"));
     let html = dir.join("animation.html");

@@ -118,7 +118,12 @@ impl Subject {
     /// Loads a file of any family (read once, its kind checked first); a family without
     /// robustness claims is refused with a sentence.
     pub fn load(path: &Path) -> Result<Subject> {
-        let any = crate::dispatch::load(path)?;
+        Subject::load_with(path, &[])
+    }
+
+    /// [`Subject::load`] with `overrides` applied to the file's TOML first.
+    pub fn load_with(path: &Path, overrides: &[crate::overrides::Override]) -> Result<Subject> {
+        let (_, any) = crate::dispatch::load_with(path, overrides)?;
         if any.robust_claims().is_empty() {
             return Err(crate::exit::BadInput(format!(
                 "{}: `tacit robustness` sweeps Scenario A and B1 files; this one is a {} file",

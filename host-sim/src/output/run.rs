@@ -25,6 +25,43 @@ pub struct RunOptions {
     pub progress: bool,
     /// For `LinkKind::Qemu`.
     pub qemu: qemu::QemuOptions,
+    /// What the run is to record of its scenario (see [`Provenance`]); `None` records nothing.
+    pub provenance: Option<Provenance>,
+}
+
+/// What an output folder records so that its run can be reproduced: summary.json's `overrides`
+/// (each as `--set` takes it back), and with any override, the effective scenario as `scenario.toml`.
+#[derive(Clone, Debug, Default)]
+pub struct Provenance {
+    /// The scenario's TOML text as it ran (the overrides applied).
+    pub text: String,
+    pub overrides: Vec<crate::overrides::Override>,
+}
+
+/// The effective scenario's file in an output folder with overrides.
+pub const EFFECTIVE_SCENARIO: &str = "scenario.toml";
+
+impl Provenance {
+    /// Into the run's folder `dir` (before it is committed): `scenario.toml` when there are
+    /// overrides, and summary.json's `overrides` (and `scenario_file`).
+    fn record(&self, dir: &Path, files: &mut Vec<PathBuf>) -> Result<()> {
+        let summary = dir.join("summary.json");
+        let text = std::fs::read_to_string(&summary).with_context(|| format!("cannot read {}", summary.display()))?;
+        let mut json: serde_json::Value =
+            serde_json::from_str(&text).with_context(|| format!("{} is not JSON", summary.display()))?;
+        let m = json.as_object_mut().with_context(|| format!("{} is not a JSON object", summary.display()))?;
+        let list: Vec<String> = self.overrides.iter().map(|o| o.to_string()).collect();
+        m.insert("overrides".into(), serde_json::json!(list));
+        if !self.overrides.is_empty() {
+            let p = dir.join(EFFECTIVE_SCENARIO);
+            std::fs::write(&p, &self.text).with_context(|| format!("cannot write {}", p.display()))?;
+            files.push(p);
+            m.insert("scenario_file".into(), serde_json::json!(EFFECTIVE_SCENARIO));
+        }
+        std::fs::write(&summary, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("cannot write {}", summary.display()))?;
+        Ok(())
+    }
 }
 
 impl RunOptions {
@@ -40,6 +77,7 @@ impl RunOptions {
             animate: false,
             progress: false,
             qemu: Default::default(),
+            provenance: None,
         }
     }
 }
@@ -62,7 +100,11 @@ pub fn in_out_dir<T>(
         out.fail(&e);
         return Err(e);
     }
-    match body(Some(out.path()), &mut files) {
+    let ran = body(Some(out.path()), &mut files).and_then(|t| match &opts.provenance {
+        Some(p) => p.record(out.path(), &mut files).map(|()| t),
+        None => Ok(t),
+    });
+    match ran {
         Ok(t) => Ok((t, out.commit(&files)?)),
         Err(e) => {
             out.fail(&e);

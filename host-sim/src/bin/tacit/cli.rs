@@ -1,6 +1,6 @@
 //! The command line: every subcommand, its arguments and their help text.
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use tacit_sim::link::replay;
 use tacit_sim::LinkKind;
@@ -15,6 +15,20 @@ use tacit_sim::LinkKind;
 pub(crate) struct Cli {
     #[command(subcommand)]
     pub(crate) cmd: Cmd,
+}
+
+/// `--set KEY=VALUE`, on every command that takes a scenario.
+#[derive(Args, Clone, Default)]
+pub(crate) struct Sets {
+    /// Override one value of the scenario's TOML before it is loaded (repeatable): KEY is a dotted
+    /// key (follower.k_f_mps, leader.eigenvalues_per_s.0), VALUE a TOML value (0.3, [-10,0,0],
+    /// '"closed-loop"'). Validated as the file would be.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    pub(crate) set: Vec<tacit_sim::overrides::Override>,
+}
+
+fn parse_override(s: &str) -> Result<tacit_sim::overrides::Override, String> {
+    s.parse()
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -109,6 +123,8 @@ pub(crate) enum Cmd {
         /// ast1030-evb runs with 4 unless told).
         #[arg(long)]
         icount_shift: Option<u32>,
+        #[command(flatten)]
+        sets: Sets,
     },
     /// List the shipped scenarios, one line each.
     List {
@@ -128,6 +144,8 @@ pub(crate) enum Cmd {
         /// Output directory [default: out/robustness]; each scenario writes into <dir>/<name>/.
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        sets: Sets,
     },
     /// Run a scenario at several control rates and report where the follower's funnel holds.
     RateStudy {
@@ -135,6 +153,8 @@ pub(crate) enum Cmd {
         /// Control rates to try (Hz), comma-separated.
         #[arg(long, value_delimiter = ',', default_values_t = vec![1000.0, 2000.0, 5000.0, 10000.0, 20000.0, 50000.0])]
         rates_hz: Vec<f64>,
+        #[command(flatten)]
+        sets: Sets,
     },
     /// Superimpose the estimation errors of two one-coordinate manipulator scenarios in one PNG
     /// (e.g. B1 against its baseline, as the thesis's Figure 3.5).
@@ -143,6 +163,8 @@ pub(crate) enum Cmd {
         second: PathBuf,
         #[arg(long, default_value = "comparison.png")]
         out: PathBuf,
+        #[command(flatten)]
+        sets: Sets,
     },
     /// Validate scenario files without running them: everything `tacit run` refuses before a run
     /// on the same link.
@@ -151,6 +173,8 @@ pub(crate) enum Cmd {
         /// The link the files are meant for (byte damage in `[faults]` needs bytes or qemu).
         #[arg(long, value_enum, default_value = "inproc")]
         link: Link,
+        #[command(flatten)]
+        sets: Sets,
     },
     /// Run the shipped scenarios and the studies, regenerate the thesis's figures, judge every claim,
     /// and write one self-contained HTML page (index.html) with the PNG/SVG figures beside it.
@@ -190,6 +214,8 @@ pub(crate) enum Cmd {
         /// Output directory [default: out/sweep/<scenario file stem>].
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        sets: Sets,
     },
     /// Run a Scenario A file free-running against the timer-driven images in QEMU (each robot's
     /// timer clocks its law; the host paces the plant in real time, sends a sensor frame every period
@@ -219,6 +245,8 @@ pub(crate) enum Cmd {
         /// Where summary.json goes [default: out/<scenario name>-free-run].
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        sets: Sets,
     },
     /// Feed a recorded host byte stream to one image's in-process endpoint and write its replies.
     Replay {

@@ -161,6 +161,7 @@ fn real_main() -> Result<()> {
             machine,
             channel,
             icount_shift,
+            sets,
         } => {
             let args = run::RunArgs {
                 link: link.kind(),
@@ -176,21 +177,21 @@ fn real_main() -> Result<()> {
                 channel: channel.channel(),
                 icount_shift,
             };
-            run::run(&scenario, args)
+            run::run(&scenario, args, &sets.set)
         }
         Cmd::List { dir } => tools::list(dir),
-        Cmd::Robustness { scenarios, seed, out } => studies::robustness(scenarios, seed, out),
-        Cmd::RateStudy { scenario, rates_hz } => studies::rate_study(&scenario, rates_hz),
-        Cmd::Compare { first, second, out } => tools::compare(&first, &second, &out),
+        Cmd::Robustness { scenarios, seed, out, sets } => studies::robustness(scenarios, seed, out, &sets.set),
+        Cmd::RateStudy { scenario, rates_hz, sets } => studies::rate_study(&scenario, rates_hz, &sets.set),
+        Cmd::Compare { first, second, out, sets } => tools::compare(&first, &second, &out, &sets.set),
         Cmd::Report { out, quick, mujoco } => studies::report(&out, quick, mujoco.as_deref()),
-        Cmd::Sweep { scenario, params, seed, shard, metric, out } => {
-            studies::sweep(&scenario, params, seed, shard, metric, out)
+        Cmd::Sweep { scenario, params, seed, shard, metric, out, sets } => {
+            studies::sweep(&scenario, params, seed, shard, metric, out, &sets.set)
         }
         Cmd::Replay { image, sent, replies } => {
             out!("{}", tacit_sim::link::replay::run(image, &sent, &replies)?);
             Ok(())
         }
-        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs, icount_shift, out } => {
+        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs, icount_shift, out, sets } => {
             let opts = tacit_sim::link::qemu::QemuOptions {
                 qemu,
                 images: images.unwrap_or_else(tacit_sim::commands::free_run::default_images),
@@ -198,9 +199,9 @@ fn real_main() -> Result<()> {
                 icount_shift,
                 ..Default::default()
             };
-            studies::free_run(&scenario, seconds, rate_hz, &opts, out)
+            studies::free_run(&scenario, seconds, rate_hz, &opts, out, &sets.set)
         }
         Cmd::SweepMerge { shards, metric, out } => studies::sweep_merge(&shards, metric, out),
-        Cmd::Check { scenarios, link } => tools::check(&scenarios, link),
+        Cmd::Check { scenarios, link, sets } => tools::check(&scenarios, link, &sets.set),
     }
 }

@@ -45,7 +45,14 @@ impl RunArgs {
     /// The run's options, announced on stderr: output in `out/<file stem>` unless given (so that an
     /// edited copy of a file never overwrites the original's outputs), and the firmware's
     /// semihosting logs next to the trace.
-    fn options(self, name: &str, steps: u64, rate_hz: f64, progress: bool) -> RunOptions {
+    fn options(
+        self,
+        name: &str,
+        steps: u64,
+        rate_hz: f64,
+        progress: bool,
+        provenance: tacit_sim::output::run::Provenance,
+    ) -> RunOptions {
         let out = self.out.unwrap_or_else(|| PathBuf::from("out").join(&self.stem));
         announce(name, steps, rate_hz, self.link);
         let trace_every = self.trace_every.unwrap_or_else(|| {
@@ -76,6 +83,7 @@ impl RunArgs {
             animate: self.animate,
             progress,
             qemu,
+            provenance: Some(provenance),
         }
     }
 }
@@ -112,8 +120,10 @@ fn fail_if(name: &str, failures: &[String]) -> Result<()> {
 
 /// `tacit run`: loads the file (read once, its kind checked first) and runs it on the asked link,
 /// whatever its family: the run's figures, each claim's verdict, the files it wrote.
-pub(crate) fn run(scenario: &Path, args: RunArgs) -> Result<()> {
-    let sc = tacit_sim::dispatch::load(scenario)?;
+/// `sets` are applied to the file's TOML before it loads; the output folder records them (and with
+/// any, the effective scenario as scenario.toml).
+pub(crate) fn run(scenario: &Path, args: RunArgs, sets: &[tacit_sim::overrides::Override]) -> Result<()> {
+    let (src, sc) = tacit_sim::dispatch::load_with(scenario, sets)?;
     let facts = sc.facts();
     check_faults(facts.faults, scenario, args.link)?;
     if args.animate && !sc.kind().animated() {
@@ -123,7 +133,11 @@ pub(crate) fn run(scenario: &Path, args: RunArgs) -> Result<()> {
         );
     }
     preflight(&args)?;
-    let opts = args.options(facts.name, facts.steps, facts.sim.control_rate_hz, true);
+    for o in sets {
+        eprintln!("set {o}");
+    }
+    let provenance = tacit_sim::output::run::Provenance { text: src.text, overrides: sets.to_vec() };
+    let opts = args.options(facts.name, facts.steps, facts.sim.control_rate_hz, true, provenance);
     let r = sc.run(&opts)?;
     for line in &r.lines {
         out!("{line}");

@@ -7,6 +7,7 @@ use anyhow::Result;
 use std::path::{Path, PathBuf};
 use tacit_sim::exit::{BadInput, ClaimsFailed};
 use tacit_sim::output::outdir::OutDir;
+use tacit_sim::overrides::Override;
 
 /// An error of a command's input, as bad input (exit 2), its whole message kept.
 fn bad(e: anyhow::Error) -> anyhow::Error {
@@ -14,12 +15,12 @@ fn bad(e: anyhow::Error) -> anyhow::Error {
 }
 
 /// `tacit robustness`: each file's fault sweep, its table and figure, in `<out>/<file stem>/`.
-pub(crate) fn robustness(scenarios: Vec<PathBuf>, seed: u64, out: Option<PathBuf>) -> Result<()> {
+pub(crate) fn robustness(scenarios: Vec<PathBuf>, seed: u64, out: Option<PathBuf>, sets: &[Override]) -> Result<()> {
     use tacit_sim::commands::robustness::{study, table, write, Axis, Subject};
     let out = out.unwrap_or_else(|| PathBuf::from("out/robustness"));
     // Every file loaded before the first study runs.
     let subjects: Vec<(Subject, String)> =
-        scenarios.iter().map(|p| Ok((Subject::load(p)?, crate::stem(p)))).collect::<Result<_>>()?;
+        scenarios.iter().map(|p| Ok((Subject::load_with(p, sets)?, crate::stem(p)))).collect::<Result<_>>()?;
     for (subject, stem) in subjects {
         let dir = OutDir::claim(&out.join(&stem))?;
         dir.begin()?;
@@ -41,8 +42,8 @@ pub(crate) fn robustness(scenarios: Vec<PathBuf>, seed: u64, out: Option<PathBuf
 
 /// `tacit rate-study`: the funnel at each control rate (printed; it writes no folder). Every rate is
 /// checked before the first run.
-pub(crate) fn rate_study(scenario: &Path, rates_hz: Vec<f64>) -> Result<()> {
-    let sc = tacit_sim::dispatch::load_as::<tacit_sim::Scenario>(scenario, "rate-study")?;
+pub(crate) fn rate_study(scenario: &Path, rates_hz: Vec<f64>, sets: &[Override]) -> Result<()> {
+    let sc = tacit_sim::dispatch::load_as_with::<tacit_sim::Scenario>(scenario, "rate-study", sets)?;
     let runs: Vec<(f64, tacit_sim::Scenario)> =
         rates_hz.iter().map(|&r| Ok((r, sc.with_control_rate(r)?))).collect::<Result<_>>()?;
     out!("{}: funnel violations after the first sample, by control rate", sc.name);
@@ -113,9 +114,13 @@ pub(crate) fn sweep(
     shard: Option<tacit_sim::commands::sweep::Shard>,
     metric: Option<String>,
     out: Option<PathBuf>,
+    sets: &[Override],
 ) -> Result<()> {
     use tacit_sim::commands::sweep;
-    let spec = sweep::Spec::new(scenario, params, seed).map_err(bad)?;
+    // The overrides first, the file loaded with them (a refused one is named as `tacit run` names it);
+    // the study's text is the overridden one, which sweep.json records.
+    let (src, _) = tacit_sim::dispatch::load_with(scenario, sets)?;
+    let spec = sweep::Spec::from_text(&src.origin, src.text, params, seed).map_err(bad)?;
     let shard = shard.unwrap_or(sweep::Shard::ALL);
     let metric = metric.unwrap_or_else(|| sweep::DEFAULT_METRIC.to_string());
     if shard.count == 1 {
@@ -269,6 +274,7 @@ pub(crate) fn free_run(
     rate_hz: Option<f64>,
     opts: &tacit_sim::link::qemu::QemuOptions,
     out: Option<PathBuf>,
+    sets: &[Override],
 ) -> Result<()> {
     use tacit_sim::commands::free_run;
     if !(seconds > 0.0 && seconds.is_finite()) {
@@ -278,7 +284,7 @@ pub(crate) fn free_run(
         ))
         .into());
     }
-    let mut sc = tacit_sim::dispatch::load_as::<tacit_sim::Scenario>(scenario, "free-run")?;
+    let mut sc = tacit_sim::dispatch::load_as_with::<tacit_sim::Scenario>(scenario, "free-run", sets)?;
     if let Some(hz) = rate_hz {
         sc = sc.with_control_rate(hz)?;
     }
@@ -302,6 +308,7 @@ pub(crate) fn free_run(
         "control_rate_hz": sc.sim.control_rate_hz,
         "status": if failures.is_empty() { "ok" } else { "failed" },
         "failures": failures,
+        "overrides": sets.iter().map(ToString::to_string).collect::<Vec<_>>(),
         "free_run": r,
     });
     let p = dir.path().join("summary.json");

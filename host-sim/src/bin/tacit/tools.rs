@@ -5,6 +5,7 @@ use crate::run::check_faults;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 use tacit_sim::exit::BadInput;
+use tacit_sim::overrides::Override;
 use tacit_sim::{scenario_files, LinkKind};
 
 /// `tacit list`: every scenario file under `dir`, one line each, by the name `tacit run` takes
@@ -32,10 +33,10 @@ pub(crate) fn list(dir: Option<PathBuf>) -> Result<()> {
 }
 
 /// `tacit check`: loads each file as `tacit run` would, refusing what it would refuse.
-pub(crate) fn check(scenarios: &[PathBuf], link: Link) -> Result<()> {
+pub(crate) fn check(scenarios: &[PathBuf], link: Link, sets: &[Override]) -> Result<()> {
     let mut bad = 0;
     for p in scenarios {
-        let loaded = tacit_sim::dispatch::load(p).and_then(|s| {
+        let loaded = tacit_sim::dispatch::load_with(p, sets).and_then(|(_, s)| {
             let facts = s.facts();
             check_faults(facts.faults, p, link.kind())?;
             Ok((facts.name.to_string(), facts.steps))
@@ -55,10 +56,11 @@ pub(crate) fn check(scenarios: &[PathBuf], link: Link) -> Result<()> {
 }
 
 /// `tacit compare`: two B1 files' estimation errors in one figure.
-pub(crate) fn compare(first: &Path, second: &Path, out: &Path) -> Result<()> {
+/// `sets` apply to both files.
+pub(crate) fn compare(first: &Path, second: &Path, out: &Path, sets: &[Override]) -> Result<()> {
     use tacit_sim::one_d::pair::ManipScenario;
-    let a: ManipScenario = tacit_sim::dispatch::load_as(first, "compare")?;
-    let b: ManipScenario = tacit_sim::dispatch::load_as(second, "compare")?;
+    let a: ManipScenario = tacit_sim::dispatch::load_as_with(first, "compare", sets)?;
+    let b: ManipScenario = tacit_sim::dispatch::load_as_with(second, "compare", sets)?;
     let pa = tacit_sim::manip_points(&a, LinkKind::InProc)?;
     let pb = tacit_sim::manip_points(&b, LinkKind::InProc)?;
     tacit_sim::output::plot::write_comparison(out, (&a.name, &pa), (&b.name, &pb))?;
