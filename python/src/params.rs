@@ -59,7 +59,11 @@ const LAWS: [&str; 4] = ["open-loop", "closed-loop", "scripted", "tracking"];
 
 /// A `[leader]` dict (with its `law`) as [`LeaderParams`].
 pub(crate) fn leader_params_from(params: &Bound<'_, PyAny>) -> PyResult<LeaderParams> {
-    let dict = params.cast::<PyDict>().map_err(|_| config_err("params: expected a dict".into(), None))?.copy()?;
+    // Any mapping (a dict, or a scenario's read-only `leader_params`), copied so `law` can be taken out.
+    let mapping =
+        params.cast::<pyo3::types::PyMapping>().map_err(|_| config_err("params: expected a dict".into(), None))?;
+    let dict = PyDict::new(params.py());
+    dict.update(mapping)?;
     let law: String = match dict.get_item("law")? {
         Some(l) => l.extract().map_err(|_| config_err("params: `law` must be a string".into(), Some("law")))?,
         None => {

@@ -1,44 +1,30 @@
-//! Scenario files from Python: `load`, `check` and `run`, through the simulator's one dispatcher
-//! (`tacit_sim::dispatch`), as `tacit check` and `tacit run` do.
+//! Scenarios from Python: `load` (a path, a shipped name, TOML text or a dict, with overrides),
+//! their parameters read and set by dotted key, `check`, `list` and `run`, through the simulator's
+//! one dispatcher (`tacit_sim::dispatch`) and its overrides (`tacit_sim::overrides`), as
+//! `tacit check`, `tacit list` and `tacit run --set` do.
 
+mod errors;
+mod run;
 mod tables;
 
-use crate::{RunError, ScenarioError};
-use anyhow::Context;
-use numpy::PyArray1;
+use errors::{frozen, overrides_of, scenario_err, toml_value};
+use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
-use tacit_sim::{LinkKind, RunOptions};
+use tacit_sim::dispatch::Source;
+use tacit_sim::overrides::Override;
+use tacit_sim::LinkKind;
 
 /// A loaded scenario file of any family, through the simulator's one dispatcher.
 pub(crate) use tacit_sim::dispatch::AnyScenario as Any;
 
 /// Refuses a `[faults]` table the link cannot carry out, with `tacit check`'s message.
-fn check_link(sc: &Any, path: &Path, link: LinkKind) -> Result<(), tacit_sim::ScenarioError> {
+fn check_link(sc: &Any, origin: &str, link: LinkKind) -> Result<(), tacit_sim::ScenarioError> {
     match sc.facts().faults {
-        Some(f) => f.check_link(&path.display().to_string(), link),
+        Some(f) => f.check_link(origin, link),
         None => Ok(()),
     }
-}
-
-/// A scenario error as the Python `ScenarioError`: the message `tacit check` prints, with `path`
-/// and `key` (the offending key, or None).
-pub(crate) fn scenario_err(e: &tacit_sim::ScenarioError) -> PyErr {
-    let err = ScenarioError::new_err(e.to_string());
-    Python::attach(|py| {
-        let v = err.value(py);
-        let path = match e {
-            tacit_sim::ScenarioError::Io { path, .. }
-            | tacit_sim::ScenarioError::TooLarge { path }
-            | tacit_sim::ScenarioError::Parse { path, .. }
-            | tacit_sim::ScenarioError::Invalid { path, .. } => path.clone(),
-        };
-        // Setting attributes on a fresh exception instance cannot fail short of memory exhaustion;
-        // the message is what matters, so a failure here is not worth masking it.
-        let _ = v.setattr("path", path);
-        let _ = v.setattr("key", e.key());
-    });
-    err
 }
 
 /// The link a name asks for: `inproc` or `bytes` (QEMU needs the firmware images: use `tacit run`).
@@ -52,19 +38,59 @@ fn link_kind(name: &str) -> PyResult<LinkKind> {
     }
 }
 
-/// A validated scenario file.
-#[pyclass(module = "tacit._tacit", name = "Scenario", frozen)]
+/// A validated scenario: its effective TOML text (the overrides applied), where it came from, the
+/// overrides set on it, and the loaded scenario. Every set goes through the loader at once.
+#[pyclass(module = "tacit._tacit", name = "Scenario")]
 #[derive(Clone, Debug)]
 pub(crate) struct PyScenario {
     pub(crate) sc: Any,
-    path: PathBuf,
+    /// The file it was read from (None for text or a dict).
+    path: Option<PathBuf>,
+    origin: String,
+    text: String,
+    overrides: Vec<Override>,
+}
+
+impl PyScenario {
+    /// `src` with `overrides` applied, loaded.
+    fn new(src: Source, path: Option<PathBuf>, overrides: Vec<Override>) -> PyResult<PyScenario> {
+        let src = src.with(&overrides).map_err(|e| scenario_err(&e))?;
+        let sc = src.parse_with(&overrides).map_err(|e| scenario_err(&e))?;
+        Ok(PyScenario { sc, path, origin: src.origin, text: src.text, overrides })
+    }
+
+    /// The effective text as a table.
+    fn table(&self) -> PyResult<toml::Table> {
+        self.text.parse().map_err(|e: toml::de::Error| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    }
+
+    /// Applies `more` on top of what was set, all validated before anything changes.
+    fn apply(&mut self, more: Vec<Override>) -> PyResult<()> {
+        if more.is_empty() {
+            return Ok(());
+        }
+        let src = Source::of_text(self.text.clone(), self.origin.clone()).map_err(|e| scenario_err(&e))?;
+        let next = PyScenario::new(src, self.path.clone(), more.clone())?;
+        self.sc = next.sc;
+        self.text = next.text;
+        for o in more {
+            self.overrides.retain(|p| p.key != o.key);
+            self.overrides.push(o);
+        }
+        Ok(())
+    }
+
+    /// The run's provenance: its text and overrides.
+    pub(crate) fn provenance(&self) -> tacit_sim::output::run::Provenance {
+        tacit_sim::output::run::Provenance { text: self.text.clone(), overrides: self.overrides.clone() }
+    }
 }
 
 #[pymethods]
 impl PyScenario {
-    /// The file it was loaded from.
+    /// The file it was loaded from (None for a scenario given as text or a dict).
     #[getter]
-    fn path(&self) -> PathBuf {
+    fn path(&self) -> Option<PathBuf> {
         self.path.clone()
     }
 
@@ -117,29 +143,87 @@ impl PyScenario {
         self.sc.facts().faults.is_some()
     }
 
-    /// The `[follower]` table as the controller takes it (Scenario A and B1 files).
+    /// The overrides set on it, each as `tacit run --set` takes it (`follower.k_f_mps=0.3`).
     #[getter]
-    fn follower_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        tables::follower_params(py, &self.sc)
+    fn overrides(&self) -> Vec<String> {
+        self.overrides.iter().map(ToString::to_string).collect()
     }
 
-    /// The `[leader]` table as the controller takes it (Scenario A and B1 files).
+    /// The `[follower]` table as the controller takes it (Scenario A and B1 files), read-only.
+    #[getter]
+    fn follower_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        freeze(py, tables::follower_params(py, &self.sc)?, "follower")
+    }
+
+    /// The `[leader]` table as the controller takes it (Scenario A and B1 files), read-only.
     #[getter]
     fn leader_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        tables::leader_params(py, &self.sc)
+        freeze(py, tables::leader_params(py, &self.sc)?, "leader")
     }
 
     /// The arms' initial joint positions and velocities, `{"leader": {"q": [...], "qd": [...]}, "follower": ...}`
-    /// (B2 and B3 files).
+    /// (B2 and B3 files), read-only.
     #[getter]
     fn initial_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        tables::initial_joints(py, &self.sc)
+        freeze(py, tables::initial_joints(py, &self.sc)?, "initial_joints")
+    }
+
+    /// Every dotted key of the effective TOML (array elements of tables by index).
+    fn keys(&self) -> PyResult<Vec<String>> {
+        Ok(tacit_sim::overrides::keys(&self.table()?))
+    }
+
+    /// The effective scenario as TOML text (the file's, with the overrides applied): what a run of
+    /// it runs, and what `tacit run` takes back.
+    fn to_toml(&self) -> String {
+        self.text.clone()
+    }
+
+    fn __contains__(&self, key: &str) -> PyResult<bool> {
+        Ok(tacit_sim::overrides::get(&self.table()?, key).is_some())
+    }
+
+    /// The value at a dotted key (`sc["follower.k_f_mps"]`); tables and arrays come read-only.
+    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        let table = self.table()?;
+        match tacit_sim::overrides::get(&table, key) {
+            Some(v) => frozen(py, key, v),
+            None => Err(unknown(&table, key)),
+        }
+    }
+
+    /// Sets one value by dotted key, validated at once by the scenario's loader (`ScenarioError`).
+    fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let o = Override::new(key, toml_value(key, value)?).map_err(PyKeyError::new_err)?;
+        self.apply(vec![o])
+    }
+
+    /// Sets several values at once, `sc.set({"follower.k_f_mps": 0.3})` and/or as keywords of the
+    /// top-level tables' keys with `__` for the dots (`sc.set(follower__k_f_mps=0.3)`); all are
+    /// validated together, and nothing changes if one is refused. Returns the scenario.
+    #[pyo3(signature = (values = None, **kwargs))]
+    fn set<'py>(
+        mut slf: PyRefMut<'py, Self>,
+        values: Option<&Bound<'py, PyAny>>,
+        kwargs: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<PyRefMut<'py, Self>> {
+        let mut all = overrides_of(values)?;
+        if let Some(kw) = kwargs {
+            for (k, v) in kw.iter() {
+                let key = k.extract::<String>()?.replace("__", ".");
+                all.push(Override::new(&key, toml_value(&key, &v)?).map_err(PyKeyError::new_err)?);
+            }
+        }
+        slf.apply(all)?;
+        Ok(slf)
     }
 
     fn __repr__(&self) -> String {
         let f = self.sc.facts();
+        let set =
+            if self.overrides.is_empty() { String::new() } else { format!(", set {}", self.overrides().join(" ")) };
         format!(
-            "Scenario({:?}, kind={:?}, {} ticks at {} Hz)",
+            "Scenario({:?}, kind={:?}, {} ticks at {} Hz{set})",
             f.name,
             self.sc.kind().name(),
             f.steps,
@@ -148,127 +232,75 @@ impl PyScenario {
     }
 }
 
-/// Loads and validates a scenario file of any kind; raises `ScenarioError` with `tacit check`'s message.
-#[pyfunction]
-fn load(path: PathBuf) -> PyResult<PyScenario> {
-    let sc = tacit_sim::dispatch::load(&path).map_err(|e| scenario_err(&e))?;
-    Ok(PyScenario { sc, path })
+/// `tacit._views.freeze` of a table read by [`tables`].
+fn freeze<'py>(py: Python<'py>, v: Bound<'py, PyAny>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("tacit._views")?.getattr("freeze")?.call1((v, key))
 }
 
-/// `tacit check` of one file: its `ok` line, or `ScenarioError` with the message it prints.
+/// `KeyError` for a key the scenario does not have, with the nearest keys it has.
+fn unknown(table: &toml::Table, key: &str) -> PyErr {
+    let near = tacit_sim::overrides::nearest(table, key);
+    let hint = if near.is_empty() { String::new() } else { format!("; did you mean {}?", near.join(" or ")) };
+    PyKeyError::new_err(format!("the scenario has no key `{key}`{hint} (sc.keys() lists them)"))
+}
+
+/// What `load` reads: a path, a shipped name, TOML text or a dict, as a source and its file.
+fn source_of(source: &Bound<'_, PyAny>) -> PyResult<(Source, Option<PathBuf>)> {
+    let err = |e: tacit_sim::ScenarioError| scenario_err(&e);
+    if source.cast::<pyo3::types::PyMapping>().is_ok() {
+        let table = pythonize::depythonize::<toml::Table>(source).map_err(|e| {
+            pyo3::exceptions::PyTypeError::new_err(format!("the scenario dict is not a TOML document: {e}"))
+        })?;
+        let text = toml::to_string(&table).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        return Ok((Source::of_text(text, "<dict>".into()).map_err(err)?, None));
+    }
+    if let Ok(s) = source.extract::<String>() {
+        // TOML text has a `=` or a newline; a path or a shipped name has neither.
+        if s.contains('=') || s.contains('\n') {
+            return Ok((Source::of_text(s, "<text>".into()).map_err(err)?, None));
+        }
+    }
+    let arg: PathBuf = source.extract().map_err(|_| {
+        pyo3::exceptions::PyTypeError::new_err(
+            "load takes a path, a shipped scenario's name (tacit.list()), TOML text or a dict",
+        )
+    })?;
+    let path = tacit_sim::resolve_scenario(&arg).map_err(err)?;
+    Ok((Source::read(&path).map_err(err)?, Some(path)))
+}
+
+/// Loads and validates a scenario (a path, a shipped name, TOML text or a dict), with `overrides`
+/// (`{dotted key: value}`) applied first; raises `ScenarioError` with `tacit check`'s message.
 #[pyfunction]
-#[pyo3(signature = (path, link = "inproc"))]
-fn check(path: PathBuf, link: &str) -> PyResult<String> {
+#[pyo3(signature = (source, overrides = None))]
+fn load(source: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyAny>>) -> PyResult<PyScenario> {
+    let (src, path) = source_of(source)?;
+    PyScenario::new(src, path, overrides_of(overrides)?)
+}
+
+/// `tacit check` of one scenario: its `ok` line, or `ScenarioError` with the message it prints.
+#[pyfunction]
+#[pyo3(signature = (source, link = "inproc", overrides = None))]
+fn check(source: &Bound<'_, PyAny>, link: &str, overrides: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
     let kind = link_kind(link)?;
-    let sc = tacit_sim::dispatch::load(&path).map_err(|e| scenario_err(&e))?;
-    check_link(&sc, &path, kind).map_err(|e| scenario_err(&e))?;
-    let f = sc.facts();
-    Ok(format!("{}: ok ({}, {} ticks)", path.display(), f.name, f.steps))
+    let (src, path) = source_of(source)?;
+    let sc = PyScenario::new(src, path, overrides_of(overrides)?)?;
+    check_link(&sc.sc, &sc.origin, kind).map_err(|e| scenario_err(&e))?;
+    let f = sc.sc.facts();
+    Ok(format!("{}: ok ({}, {} ticks)", sc.origin, f.name, f.steps))
 }
 
-/// The file's text with `[sim] duration_s` replaced, parsed again (so a duration the scenario
-/// cannot take is refused as the file would be).
-fn with_duration(sc: &Any, path: &Path, duration_s: f64) -> Result<Any, tacit_sim::ScenarioError> {
-    let origin = format!("{} with duration_s = {duration_s}", path.display());
-    let text = tacit_sim::input::read_text(path)?;
-    let bad = |message: String| tacit_sim::ScenarioError::Parse { path: origin.clone(), message };
-    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
-    match table.get_mut("sim") {
-        Some(toml::Value::Table(sim)) => {
-            sim.insert("duration_s".into(), toml::Value::Float(duration_s));
-        }
-        _ => return Err(bad("has no [sim] table".into())),
-    }
-    let text = toml::to_string(&table).map_err(|e| bad(e.to_string()))?;
-    sc.kind().parse(&text, &origin)
-}
-
-/// What a run hands to the Python `Run`: summary.json's text, the trace's column names and columns,
-/// trace.columns.json's text (units and meanings) if written, the files it kept.
-type Ran<'py> = (String, Vec<String>, Vec<Bound<'py, PyArray1<f64>>>, Option<String>, Vec<PathBuf>);
-
-/// Runs a scenario into `out` (a temporary folder when None) and reads its trace and summary back.
-///
-/// The GIL is released for the run itself.
+/// The shipped scenarios, as `tacit list` names them: (name, kind, description, path under `scenarios/`).
 #[pyfunction]
-#[pyo3(signature = (scenario, link = "inproc", duration_s = None, trace_every = 1, out = None, plots = false, mcap = false))]
-#[allow(clippy::too_many_arguments)] // each one is a keyword argument of `tacit.run`
-fn run<'py>(
-    py: Python<'py>,
-    scenario: &Bound<'py, PyAny>,
-    link: &str,
-    duration_s: Option<f64>,
-    trace_every: u64,
-    out: Option<PathBuf>,
-    plots: bool,
-    mcap: bool,
-) -> PyResult<Ran<'py>> {
-    let kind = link_kind(link)?;
-    if trace_every == 0 {
-        return Err(pyo3::exceptions::PyValueError::new_err("trace_every must be ≥ 1"));
-    }
-    let loaded = match scenario.cast::<PyScenario>() {
-        Ok(s) => s.get().clone(),
-        Err(_) => load(scenario.extract::<PathBuf>()?)?,
-    };
-    let mut sc = loaded.sc;
-    if let Some(d) = duration_s {
-        sc = with_duration(&sc, &loaded.path, d).map_err(|e| scenario_err(&e))?;
-    }
-    check_link(&sc, &loaded.path, kind).map_err(|e| scenario_err(&e))?;
-    // A temporary folder, removed once read back, unless the run is to be kept in `out`.
-    let (dir, tmp) = match out {
-        Some(o) => (o, None),
-        None => {
-            let t =
-                tempfile::tempdir().map_err(|e| RunError::new_err(format!("cannot create a temporary folder: {e}")))?;
-            // A fixed name: the scenario's own `name` is not a path to trust.
-            (t.path().join("run"), Some(t))
-        }
-    };
-    let opts = RunOptions {
-        link: kind,
-        out: Some(dir.clone()),
-        trace_every,
-        mcap,
-        animate: false,
-        plots,
-        progress: false,
-        qemu: Default::default(),
-    };
-    let read = py.detach(move || -> anyhow::Result<_> {
-        let written = sc.run(&opts)?.files;
-        let summary = std::fs::read_to_string(dir.join("summary.json")).context("reading summary.json back")?;
-        let (names, columns) = read_trace(&dir.join("trace.csv"))?;
-        let sidecar = std::fs::read_to_string(dir.join("trace.columns.json")).ok();
-        // The temporary folder goes with `tmp`, here: its files are not the caller's.
-        let files = if tmp.is_some() { Vec::new() } else { written };
-        drop(tmp);
-        Ok((summary, names, columns, sidecar, files))
-    });
-    let (summary, names, columns, sidecar, files) = read.map_err(|e| RunError::new_err(format!("{e:#}")))?;
-    let arrays = columns.into_iter().map(|c| PyArray1::from_vec(py, c)).collect();
-    Ok((summary, names, arrays, sidecar, files))
-}
-
-/// `trace.csv` as columns of f64 (the status words are integers below 2²⁴, exact in f64).
-fn read_trace(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let mut r = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    let names: Vec<String> = r.headers()?.iter().map(str::to_string).collect();
-    let mut columns = vec![Vec::new(); names.len()];
-    for (row, rec) in r.records().enumerate() {
-        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
-        for (k, field) in rec.iter().enumerate() {
-            let v: f64 = match field {
-                "" => f64::NAN,
-                f => f.parse().with_context(|| {
-                    format!("{} row {}: column `{}` is `{f}`, not a number", path.display(), row + 2, names[k])
-                })?,
-            };
-            columns[k].push(v);
-        }
-    }
-    Ok((names, columns))
+fn list_scenarios() -> PyResult<Vec<(String, &'static str, String, &'static str)>> {
+    tacit_sim::shipped_scenarios()
+        .iter()
+        .map(|(rel, text)| {
+            let sc = tacit_sim::dispatch::parse(text, rel).map_err(|e| scenario_err(&e))?;
+            let name = Path::new(rel).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            Ok((name, sc.kind().name(), sc.facts().description.to_string(), *rel))
+        })
+        .collect()
 }
 
 /// Adds this module's functions and classes.
@@ -276,6 +308,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
-    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(list_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(run::run, m)?)?;
     Ok(())
 }

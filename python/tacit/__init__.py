@@ -1,7 +1,10 @@
 """The tacit simulator and controllers from Python.
 
-- ``load(path)`` / ``check(path)``: a scenario file of any kind ``tacit run`` takes, validated;
-  a refusal raises ``ScenarioError`` with the message ``tacit check`` prints.
+- ``load(source, overrides=...)`` / ``check(source)``: a scenario of any kind ``tacit run`` takes
+  (a path, a shipped name, TOML text or a dict), validated; a refusal raises ``ScenarioError``
+  with the message ``tacit check`` prints and the offending ``key``. Its parameters are read and
+  set by dotted key: ``sc["follower.k_f_mps"] = 0.3``, each set validated at once.
+- ``list()``: the shipped scenarios, with their name, kind and description.
 - ``run(scenario, link="inproc")``: the run, its trace as NumPy columns (``Run.trace``) and its
   summary.json as a dict (``Run.summary``).
 - ``Follower``, ``Leader`` (Scenario A), ``ManipLeader``, ``ManipFollower`` (B1) and the arms
@@ -11,9 +14,10 @@
 
 from __future__ import annotations
 
+import builtins
 import json
 import os
-from typing import Any, Dict, Iterator, List, Mapping, Optional, Union
+from typing import Any, Dict, Iterator, List, Mapping, NamedTuple, Optional, Union
 
 import numpy as np
 
@@ -40,6 +44,7 @@ from ._tacit import (
     check,
     load,
 )
+from ._views import ReadOnly
 
 __all__ = [
     "FLAGS",
@@ -61,8 +66,11 @@ __all__ = [
     "SpatialArmCommand",
     "SpatialArmFollower",
     "SpatialArmLeader",
+    "ReadOnly",
+    "Shipped",
     "Trace",
     "check",
+    "list",
     "load",
     "run",
 ]
@@ -72,7 +80,7 @@ class Trace(Mapping[str, np.ndarray]):
     """A run's trace.csv: column name → 1-D float64 array, one row per traced tick."""
 
     def __init__(self, columns: List[str], arrays: List[np.ndarray], info: Optional[Dict[str, Any]] = None) -> None:
-        self._columns = list(columns)
+        self._columns = builtins.list(columns)
         self._data: Dict[str, np.ndarray] = dict(zip(self._columns, arrays))
         described = (info or {}).get("columns", [])
         self._units: Dict[str, str] = {c["name"]: c["unit"] for c in described}
@@ -93,7 +101,7 @@ class Trace(Mapping[str, np.ndarray]):
     @property
     def columns(self) -> List[str]:
         """The column names, in the file's order."""
-        return list(self._columns)
+        return builtins.list(self._columns)
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -116,21 +124,42 @@ class Trace(Mapping[str, np.ndarray]):
         """The trace as one 2-D array, rows × columns (in ``columns`` order)."""
         return np.column_stack([self._data[c] for c in self._columns])
 
-    def to_pandas(self) -> Any:  # a pandas.DataFrame; Any so that pandas stays optional
-        """The trace as a pandas DataFrame (needs pandas)."""
+    def integer_columns(self) -> List[str]:
+        """The columns that hold integers: the status words (unit ``bits``, ``mode << 16 | flags``)."""
+        return [c for c in self._columns if self._units.get(c) == "bits" or c.startswith("status_")]
+
+    def _typed(self, name: str) -> np.ndarray:
+        """Column ``name``, as int64 if it holds integers (exact: they are below 2²⁴)."""
+        a = self._data[name]
+        if name in self.integer_columns():
+            return a.astype(np.int64)
+        return a
+
+    def to_pandas(self, index: Optional[str] = "t") -> Any:  # a pandas.DataFrame; Any so that pandas stays optional
+        """The trace as a pandas DataFrame (needs pandas): indexed by ``index`` (the time ``t``
+        unless told; None keeps a RangeIndex), the status words as int64, and ``df.attrs`` holding
+        ``units`` and ``meanings`` by column (from trace.columns.json) and the trace's ``kind``."""
         try:
             import pandas as pd  # type: ignore[import-untyped, unused-ignore]
         except ImportError as e:
             raise ImportError("Trace.to_pandas needs pandas: pip install pandas") from e
-        return pd.DataFrame({c: self._data[c] for c in self._columns})
+        df = pd.DataFrame({c: self._typed(c) for c in self._columns})
+        if index is not None:
+            if index not in self._data:
+                raise KeyError(f"no column {index!r} to index by; the trace has {', '.join(self._columns)}")
+            df = df.set_index(index)
+        df.attrs["units"] = dict(self._units)
+        df.attrs["meanings"] = dict(self._meanings)
+        df.attrs["kind"] = self.info.get("kind")
+        return df
 
     def to_polars(self) -> Any:  # a polars.DataFrame
-        """The trace as a polars DataFrame (needs polars)."""
+        """The trace as a polars DataFrame (needs polars), the status words as int64."""
         try:
             import polars as pl  # type: ignore[import-not-found, unused-ignore]
         except ImportError as e:
             raise ImportError("Trace.to_polars needs polars: pip install polars") from e
-        return pl.DataFrame({c: self._data[c] for c in self._columns})
+        return pl.DataFrame({c: self._typed(c) for c in self._columns})
 
     def __repr__(self) -> str:
         return f"Trace({self.rows} rows × {len(self._columns)} columns: {', '.join(self._columns)})"
@@ -152,7 +181,7 @@ class Run:
     @property
     def failures(self) -> List[str]:
         """Why the run failed; empty if it did not."""
-        return list(self.summary.get("failures", []))
+        return builtins.list(self.summary.get("failures", []))
 
     @property
     def ok(self) -> bool:
@@ -168,16 +197,18 @@ def run(
     link: str = "inproc",
     *,
     duration_s: Optional[float] = None,
-    trace_every: int = 1,
+    trace_every: Optional[int] = None,
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
     plots: bool = False,
     mcap: bool = False,
 ) -> Run:
-    """Runs a scenario (a loaded ``Scenario`` or a path) to the end on ``link`` (``"inproc"`` or
-    ``"bytes"``), as ``tacit run`` does.
+    """Runs a scenario (a loaded ``Scenario``, a path or a shipped name) to the end on ``link``
+    (``"inproc"`` or ``"bytes"``), as ``tacit run`` does.
 
-    ``duration_s`` replaces the file's ``[sim] duration_s``; ``trace_every`` keeps every n-th tick
-    (and the last). The run writes into ``out`` (kept, with figures if ``plots`` and trace.mcap if
+    ``duration_s`` sets ``sim.duration_s`` (an override, recorded as one); ``trace_every`` keeps
+    every n-th tick (and the last); by default, as ``tacit run``, at most 1,000 rows per simulated
+    second (every ⌈rate / 1000⌉-th tick; ``trace_every=1`` keeps every tick). The folder records
+    the run's overrides in summary.json (and with any, the effective scenario as scenario.toml). The run writes into ``out`` (kept, with figures if ``plots`` and trace.mcap if
     ``mcap``) or a temporary folder (removed); its trace.csv, trace.columns.json and summary.json
     are read back. A run whose claims fail returns
     normally with ``status == "failed"``; a run that cannot be carried out raises ``RunError``, a
@@ -194,3 +225,19 @@ def run(
     )
     trace = Trace(columns, arrays, None if info is None else json.loads(info))
     return Run(json.loads(text), trace, [os.fspath(f) for f in files])
+
+
+class Shipped(NamedTuple):
+    """A shipped scenario, as ``tacit list`` names it."""
+
+    name: str
+    """The name ``load`` and ``tacit run`` take (the file's stem)."""
+    kind: str
+    description: str
+    path: str
+    """Its path under ``scenarios/``."""
+
+
+def list() -> List[Shipped]:  # noqa: A001 (tacit.list, as `tacit list`)
+    """The shipped scenarios, one ``Shipped(name, kind, description, path)`` each, in ``tacit list``'s order."""
+    return [Shipped(*s) for s in _tacit.list_scenarios()]

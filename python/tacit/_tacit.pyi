@@ -2,12 +2,14 @@
 
 import os
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 _Path = Union[str, "os.PathLike[str]"]
+_Source = Union[str, "os.PathLike[str]", Mapping[str, Any]]
+"""A path, a shipped scenario's name, TOML text or a dict of the TOML document."""
 
 FLAGS: Dict[str, int]
 """Every flag bit of a command's status, by name (SENSOR_FAULT, FUNNEL_EXIT_FORCE, …)."""
@@ -19,6 +21,11 @@ class ScenarioError(ValueError):
 
     path: str
     key: Optional[str]
+    """The offending dotted key (``follower.k_f_mps``), or None when the refusal is not about one key."""
+    reason: str
+    """The refusal without the path and key."""
+    assumption: Optional[str]
+    """The thesis assumption violated (``"2.1"``), when the loader names one."""
 
 class ConfigError(ValueError):
     """A controller refused its configuration; ``param`` names the offending key (None for a missing one)."""
@@ -29,10 +36,26 @@ class RunError(RuntimeError):
     """A run could not be carried out (a link error, an output that could not be written)."""
 
 class Scenario:
-    """A validated scenario file of any kind."""
+    """A validated scenario of any kind; its parameters are read and set by dotted key, each set
+    validated at once by the scenario's loader (``ScenarioError``, nothing changed)."""
 
     @property
-    def path(self) -> Path: ...
+    def path(self) -> Optional[Path]:
+        """The file it was loaded from; None for TOML text or a dict."""
+    @property
+    def overrides(self) -> List[str]:
+        """The overrides set on it, as ``tacit run --set`` takes them (``follower.k_f_mps=0.3``)."""
+    def keys(self) -> List[str]:
+        """Every dotted key of the effective TOML (array elements of tables by index)."""
+    def to_toml(self) -> str:
+        """The effective scenario as TOML text (the file's, overrides applied, comments kept)."""
+    def __contains__(self, key: str) -> bool: ...
+    def __getitem__(self, key: str) -> Any:
+        """The value at a dotted key; tables come as read-only mappings, arrays as tuples."""
+    def __setitem__(self, key: str, value: Any) -> None:
+        """Sets one value, validated at once; raises ``ScenarioError`` (with ``key``) if refused."""
+    def set(self, values: Optional[Mapping[str, Any]] = None, **kwargs: Any) -> "Scenario":
+        """Sets several values at once (keywords: ``follower__k_f_mps=0.3``); all or nothing."""
     @property
     def kind(self) -> str:
         """``mobile``, ``manipulator-1d``, ``manipulator-1d-team``, ``manipulator-planar``, ``manipulator-spatial`` or ``manipulator-planar-team`` (B6)."""
@@ -51,26 +74,30 @@ class Scenario:
     @property
     def has_faults(self) -> bool: ...
     @property
-    def initial_joints(self) -> Dict[str, Dict[str, List[float]]]:
-        """B2/B3: ``{"leader": {"q": [...], "qd": [...]}, "follower": {...}}``, the arms' initial joints."""
+    def initial_joints(self) -> Mapping[str, Mapping[str, Tuple[float, ...]]]:
+        """B2/B3: ``{"leader": {"q": (...), "qd": (...)}, "follower": {...}}``, the arms' initial joints (read-only)."""
     @property
-    def follower_params(self) -> Dict[str, Any]:
-        """The ``[follower]`` table as ``Follower.configure`` / ``ManipFollower.configure`` take it."""
+    def follower_params(self) -> Mapping[str, Any]:
+        """The ``[follower]`` table as ``Follower.configure`` / ``ManipFollower.configure`` take it (read-only)."""
     @property
-    def leader_params(self) -> Dict[str, Any]:
-        """The ``[leader]`` table as ``Leader.configure`` / ``ManipLeader.configure`` take it."""
+    def leader_params(self) -> Mapping[str, Any]:
+        """The ``[leader]`` table as ``Leader.configure`` / ``ManipLeader.configure`` take it (read-only)."""
 
-def load(path: _Path) -> Scenario:
-    """Loads and validates a scenario file; raises ``ScenarioError``."""
+def load(source: _Source, overrides: Optional[Mapping[str, Any]] = None) -> Scenario:
+    """Loads and validates a scenario (a path, a shipped name, TOML text or a dict), ``overrides``
+    (``{dotted key: value}``) applied first; raises ``ScenarioError``."""
 
-def check(path: _Path, link: str = "inproc") -> str:
-    """``tacit check`` of one file: its ``ok`` line, or ``ScenarioError``."""
+def check(source: _Source, link: str = "inproc", overrides: Optional[Mapping[str, Any]] = None) -> str:
+    """``tacit check`` of one scenario: its ``ok`` line, or ``ScenarioError``."""
+
+def list_scenarios() -> List[Tuple[str, str, str, str]]:
+    """The shipped scenarios: (name, kind, description, path under ``scenarios/``)."""
 
 def run(
     scenario: Union[Scenario, _Path],
     link: str = "inproc",
     duration_s: Optional[float] = None,
-    trace_every: int = 1,
+    trace_every: Optional[int] = None,
     out: Optional[str] = None,
     plots: bool = False,
     mcap: bool = False,

@@ -114,7 +114,11 @@ def test_to_pandas():
     r = tacit.run(A5, duration_s=0.1)
     df = r.trace.to_pandas()
     assert isinstance(df, pd.DataFrame)
-    assert list(df.columns) == r.trace.columns and len(df) == 100
+    # Indexed by the time, the other columns in the file's order.
+    assert df.index.name == "t" and list(df.columns) == r.trace.columns[1:] and len(df) == 100
+    assert np.array_equal(df.index.to_numpy(), r.trace["t"])
+    flat = r.trace.to_pandas(index=None)
+    assert list(flat.columns) == r.trace.columns
 
 
 def test_to_polars():

@@ -80,14 +80,16 @@ def test_a_syntax_error_and_a_missing_file(tmp_path):
     p = broken(tmp_path, "[follower]", "[follower")
     with pytest.raises(tacit.ScenarioError, match=str(p)):
         tacit.load(p)
-    with pytest.raises(tacit.ScenarioError, match="cannot read"):
+    # A path that is neither a file nor a shipped name, refused as `tacit run` refuses it.
+    with pytest.raises(tacit.ScenarioError, match="no such file, and no shipped scenario of that name"):
         tacit.load(tmp_path / "nothing-here.toml")
 
 
 def test_an_unknown_key_is_refused(tmp_path):
     p = broken(tmp_path, "k_f_mps = 0.5", "k_f_mps = 0.5\nk_f_mpss = 0.5")
-    with pytest.raises(tacit.ScenarioError, match="k_f_mpss"):
+    with pytest.raises(tacit.ScenarioError, match="k_f_mpss") as e:
         tacit.load(p)
+    assert e.value.key == "follower.k_f_mpss"
 
 
 def test_byte_damage_needs_a_byte_link(tmp_path):

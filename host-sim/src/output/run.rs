@@ -29,6 +29,21 @@ pub struct RunOptions {
     pub provenance: Option<Provenance>,
 }
 
+/// The most trace rows per simulated second a run writes unless asked for more (`tacit run`, and
+/// `tacit.run` in Python).
+pub const DEFAULT_TRACE_RATE_HZ: f64 = 1000.0;
+
+/// Without `--trace-every`: every ⌈rate / 1000⌉-th tick, at most 1,000 rows per simulated second
+/// (A2–A7, 40 s at 20 kHz, would otherwise write 320 MB each).
+pub fn default_trace_every(rate_hz: f64) -> u64 {
+    let every = (rate_hz / DEFAULT_TRACE_RATE_HZ).ceil();
+    if every.is_finite() && every >= 1.0 {
+        every as u64
+    } else {
+        1
+    }
+}
+
 /// What an output folder records so that its run can be reproduced: summary.json's `overrides`
 /// (each as `--set` takes it back), and with any override, the effective scenario as `scenario.toml`.
 #[derive(Clone, Debug, Default)]

@@ -3,6 +3,7 @@
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 use tacit_sim::exit::{BadInput, NotStarted};
+use tacit_sim::output::run::default_trace_every;
 use tacit_sim::{LinkKind, RunOptions};
 
 fn announce(name: &str, steps: u64, rate_hz: f64, link: LinkKind) {
@@ -27,19 +28,6 @@ pub(crate) struct RunArgs {
     pub(crate) icount_shift: Option<u32>,
 }
 
-/// The most trace rows per simulated second `tacit run` writes unless asked for more.
-const DEFAULT_TRACE_RATE_HZ: f64 = 1000.0;
-
-/// Without `--trace-every`: every ⌈rate / 1000⌉-th tick, at most 1,000 rows per simulated second
-/// (A2–A7, 40 s at 20 kHz, would otherwise write 320 MB each).
-pub(crate) fn default_trace_every(rate_hz: f64) -> u64 {
-    let every = (rate_hz / DEFAULT_TRACE_RATE_HZ).ceil();
-    if every.is_finite() && every >= 1.0 {
-        every as u64
-    } else {
-        1
-    }
-}
 
 impl RunArgs {
     /// The run's options, announced on stderr: output in `out/<file stem>` unless given (so that an
