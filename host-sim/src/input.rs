@@ -144,12 +144,37 @@ pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &st
     serde_path_to_error::deserialize(de).map_err(|e| {
         let key = e.path().to_string();
         let message = e.inner().to_string().trim_end().to_string();
-        if key == "." || key.is_empty() {
-            ScenarioError::Parse { path: origin.to_string(), message }
-        } else {
-            ScenarioError::Key { path: origin.to_string(), key, message }
-        }
+        let top = key == "." || key.is_empty();
+        // An unknown field's path may stop at its table: the field's own key is the one to name.
+        let key = match unknown_field_key(text, &message) {
+            Some(k) if top || k.starts_with(&format!("{key}.")) => k,
+            _ if top => return ScenarioError::Parse { path: origin.to_string(), message },
+            _ => key,
+        };
+        ScenarioError::Key { path: origin.to_string(), key, message }
     })
+}
+
+/// The dotted key of toml's "unknown field `x`" when serde's path was lost (a table read through a
+/// visitor of its own, as Scenario A's `[leader]`): the one key of the document named `x`.
+fn unknown_field_key(text: &str, message: &str) -> Option<String> {
+    let (_, rest) = message.split_once("unknown field `")?;
+    let (field, _) = rest.split_once('`')?;
+    fn find(prefix: &str, t: &toml::Table, field: &str, out: &mut Vec<String>) {
+        for (k, v) in t {
+            let here = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            if k == field {
+                out.push(here.clone());
+            }
+            if let toml::Value::Table(inner) = v {
+                find(&here, inner, field, out);
+            }
+        }
+    }
+    let table: toml::Table = text.parse().ok()?;
+    let mut found = Vec::new();
+    find("", &table, field, &mut found);
+    (found.len() == 1).then(|| found.remove(0))
 }
 
 /// A refusal naming `key`.

@@ -247,3 +247,60 @@ fn remove(table: &mut toml::Table, key: &str) {
     }
     cur.remove(leaf);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(text: &str, sets: &[&str]) -> Result<String, ScenarioError> {
+        let o: Vec<Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
+        apply(text, "t.toml", &o)
+    }
+
+    #[test]
+    fn parses_key_equals_toml_value() {
+        let o: Override = "follower.k_f_mps=0.3".parse().unwrap();
+        assert_eq!((o.key.as_str(), o.value.clone()), ("follower.k_f_mps", toml::Value::Float(0.3)));
+        let o: Override = "leader.internal_wrench=[-10,0,0]".parse().unwrap();
+        assert_eq!(o.to_string(), "leader.internal_wrench=[-10, 0, 0]");
+        let o: Override = "leader.law=\"tracking\"".parse().unwrap();
+        assert_eq!(o.value, toml::Value::String("tracking".into()));
+        assert!("k".parse::<Override>().unwrap_err().contains("expected KEY=VALUE"));
+        assert!("k=fast".parse::<Override>().unwrap_err().contains("a string is quoted"));
+        assert!("a..b=1".parse::<Override>().unwrap_err().contains("dotted TOML path"));
+        assert!("=1".parse::<Override>().is_err());
+    }
+
+    #[test]
+    fn sets_values_keeping_comments_and_adds_missing_keys() {
+        let text = "# top\n[a]\nx = 1.0 # the x\nv = [1.0, 2.0]\n\n[[t]]\ny = 1\n[[t]]\ny = 2\n";
+        let out = set(text, &["a.x=2.5", "a.v.1=3.0", "t.1.y=5", "a.new=true", "b.c=1"]).unwrap();
+        assert!(out.starts_with("# top\n[a]\nx = 2.5 # the x\nv = [1.0, 3.0]\n"), "{out}");
+        let t: toml::Table = out.parse().unwrap();
+        assert_eq!(get(&t, "t.1.y"), Some(&toml::Value::Integer(5)));
+        assert_eq!(get(&t, "t.0.y"), Some(&toml::Value::Integer(1)));
+        assert_eq!(get(&t, "a.new"), Some(&toml::Value::Boolean(true)));
+        assert_eq!(get(&t, "b.c"), Some(&toml::Value::Integer(1)));
+        assert_eq!(keys(&t), ["a.new", "a.v", "a.x", "b.c", "t.0.y", "t.1.y"]); // sorted, as toml::Table is
+        assert_eq!(set(text, &[]).unwrap(), text);
+    }
+
+    #[test]
+    fn refuses_a_path_through_a_value_or_past_an_array() {
+        let text = "[a]\nx = 1.0\nv = [1.0, 2.0]\n";
+        let e = set(text, &["a.v.2=1"]).unwrap_err();
+        assert_eq!(e.key(), Some("a.v.2"));
+        assert!(e.to_string().contains("`a.v` has 2 elements; there is no element 2"), "{e}");
+        let e = set(text, &["a.v.x=1"]).unwrap_err();
+        assert!(e.to_string().contains("index it by number"), "{e}");
+        let e = set(text, &["a.x.y=1"]).unwrap_err();
+        assert!(e.to_string().contains("`a.x` is a float, not a table or an array"), "{e}");
+    }
+
+    #[test]
+    fn names_the_nearest_keys_of_an_unknown_one() {
+        let t: toml::Table = "[follower]\nk_f_mps = 0.5\nk_tau_radps = 0.2\n".parse().unwrap();
+        assert_eq!(nearest(&t, "follower.k_f_mp"), ["follower.k_f_mps"]);
+        assert!(nearest(&t, "plant.mass_kg").is_empty());
+    }
+}

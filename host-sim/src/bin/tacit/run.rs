@@ -28,7 +28,6 @@ pub(crate) struct RunArgs {
     pub(crate) icount_shift: Option<u32>,
 }
 
-
 impl RunArgs {
     /// The run's options, announced on stderr: output in `out/<file stem>` unless given (so that an
     /// edited copy of a file never overwrites the original's outputs), and the firmware's
