@@ -1,6 +1,7 @@
 //! `tacit._tacit`: the native half of the `tacit` Python package.
 //!
-//! - [`scenario`]: loading, checking and running scenario files of every kind `tacit run` takes;
+//! - [`scenario`]: loading (a path, a shipped name, TOML text or a dict, with overrides), reading and
+//!   setting parameters by dotted key, checking, listing and running scenarios of every kind `tacit run` takes;
 //! - [`controllers`]: the Scenario A leader and follower and the Scenario B1 pair, stepped from Python;
 //! - [`params`]: controller parameters as Python dicts, both ways (the controllers and the scenarios' tables use them).
 //!
@@ -17,7 +18,7 @@ pyo3::create_exception!(
     _tacit,
     ScenarioError,
     pyo3::exceptions::PyValueError,
-    "A scenario file was refused: the message is the one `tacit check` prints."
+    "A scenario was refused: the message is the one `tacit check` prints; `key` names the dotted key (None when the refusal is about no one key), `reason` is the refusal alone, `assumption` the thesis assumption violated when the loader names one."
 );
 pyo3::create_exception!(
     _tacit,

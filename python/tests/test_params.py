@@ -140,6 +140,9 @@ def test_the_shipped_list():
         assert (SCENARIOS / s.path).is_file(), s
         sc = tacit.load(s.name)
         assert sc.kind == s.kind and sc.description == s.description
+        # Every family loads from its text, and a set of a value it has goes through its loader.
+        again = tacit.load(sc.to_toml(), overrides={"sim.duration_s": 0.5})
+        assert again.kind == s.kind and again.path is None and again.duration_s == 0.5, s
 
 
 def test_the_list_is_the_one_tacit_list_prints():
