@@ -19,13 +19,17 @@ pub enum ScenarioError {
     Parse { path: String, message: String },
     #[error("{path}: `{key}` {reason}")]
     Invalid { path: String, key: String, reason: String },
+    /// TOML's own refusal of one key (an unknown field, a value of the wrong type), worded as TOML
+    /// words it, with the dotted key it was found at.
+    #[error("{path}: {message}")]
+    Key { path: String, key: String, message: String },
 }
 
 impl ScenarioError {
     /// The offending key, when the error is about one.
     pub fn key(&self) -> Option<&str> {
         match self {
-            ScenarioError::Invalid { key, .. } => Some(key),
+            ScenarioError::Invalid { key, .. } | ScenarioError::Key { key, .. } => Some(key),
             _ => None,
         }
     }
@@ -130,9 +134,47 @@ impl SimSection {
 }
 
 /// Parses TOML into `T`; the error carries toml's own message, which names the key.
+/// A refusal about one key (an unknown field, a wrong type) names it in [`ScenarioError::Key`].
 pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, ScenarioError> {
-    toml::from_str(text)
-        .map_err(|e| ScenarioError::Parse { path: origin.to_string(), message: e.to_string().trim_end().to_string() })
+    let parse = |e: toml::de::Error| ScenarioError::Parse {
+        path: origin.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    };
+    let de = toml::Deserializer::parse(text).map_err(parse)?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let key = e.path().to_string();
+        let message = e.inner().to_string().trim_end().to_string();
+        let top = key == "." || key.is_empty();
+        // An unknown field's path may stop at its table: the field's own key is the one to name.
+        let key = match unknown_field_key(text, &message) {
+            Some(k) if top || k.starts_with(&format!("{key}.")) => k,
+            _ if top => return ScenarioError::Parse { path: origin.to_string(), message },
+            _ => key,
+        };
+        ScenarioError::Key { path: origin.to_string(), key, message }
+    })
+}
+
+/// The dotted key of toml's "unknown field `x`" when serde's path was lost (a table read through a
+/// visitor of its own, as Scenario A's `[leader]`): the one key of the document named `x`.
+fn unknown_field_key(text: &str, message: &str) -> Option<String> {
+    let (_, rest) = message.split_once("unknown field `")?;
+    let (field, _) = rest.split_once('`')?;
+    fn find(prefix: &str, t: &toml::Table, field: &str, out: &mut Vec<String>) {
+        for (k, v) in t {
+            let here = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            if k == field {
+                out.push(here.clone());
+            }
+            if let toml::Value::Table(inner) = v {
+                find(&here, inner, field, out);
+            }
+        }
+    }
+    let table: toml::Table = text.parse().ok()?;
+    let mut found = Vec::new();
+    find("", &table, field, &mut found);
+    (found.len() == 1).then(|| found.remove(0))
 }
 
 /// A refusal naming `key`.
