@@ -25,12 +25,12 @@ die() {
     exit 1
 }
 
-# The pid in pid file $1 if that process is alive.
+# The pid in pid file $1 if that process is alive and is daemon $2 (not a recycled pid).
 alive() {
     local pid
     [ -s "$1" ] || return 1
     pid=$(cat "$1")
-    [[ $pid =~ ^[0-9]+$ ]] && kill -0 "$pid" 2>/dev/null && echo "$pid"
+    [[ $pid =~ ^[0-9]+$ ]] && [ "$(cat "/proc/$pid/comm" 2>/dev/null)" = "$2" ] && echo "$pid"
 }
 
 munge_works() {
@@ -146,14 +146,14 @@ start() {
     install_if_missing
     mkdir -p "$dir"
     start_munge
-    if alive "$dir/slurmctld.pid" >/dev/null && alive "$dir/slurmd.pid" >/dev/null && [ -f "$conf" ]; then
+    if alive "$dir/slurmctld.pid" slurmctld >/dev/null && alive "$dir/slurmd.pid" slurmd >/dev/null && [ -f "$conf" ]; then
         echo "slurm-local: already running ($conf)" >&2
     else
         write_conf
-        if ! alive "$dir/slurmctld.pid" >/dev/null; then
+        if ! alive "$dir/slurmctld.pid" slurmctld >/dev/null; then
             slurmctld -f "$conf" || { log_tails; die "slurmctld did not start"; }
         fi
-        if ! alive "$dir/slurmd.pid" >/dev/null; then
+        if ! alive "$dir/slurmd.pid" slurmd >/dev/null; then
             slurmd -f "$conf" -N "$node" || { log_tails; die "slurmd did not start"; }
         fi
     fi
@@ -176,7 +176,7 @@ start() {
 # Stops the daemon whose pid file is $2 (named $1), waiting up to 10 s for it to exit.
 stop_one() {
     local pid i
-    pid=$(alive "$2") || return 0
+    pid=$(alive "$2" "$1") || return 0
     kill -TERM "$pid"
     for i in $(seq 1 100); do
         kill -0 "$pid" 2>/dev/null || return 0
@@ -206,7 +206,7 @@ stop() {
 status() {
     local d pid up=0
     for d in slurmctld slurmd; do
-        if pid=$(alive "$dir/$d.pid"); then echo "$d: running (pid $pid)"; else echo "$d: not running"; fi
+        if pid=$(alive "$dir/$d.pid" "$d"); then echo "$d: running (pid $pid)"; else echo "$d: not running"; fi
     done
     if munge_works; then echo "munged: running"; else echo "munged: not running"; fi
     if [ -f "$conf" ] && command -v sinfo >/dev/null; then

@@ -2,7 +2,8 @@
 //!
 //! - `ci`: the whole suite: fmt, clippy, the thumbv7em builds, size snapshots, all tests (QEMU included),
 //!   the Python client's tests (clients/python), the MCAP read-back (tests/python) and the Python
-//!   package's tests (python/).
+//!   package's tests (python/), and the sweep as a real Slurm array job on a one-node Slurm
+//!   (tools/cluster/slurm-local.sh, tests/cluster/test_slurm.sh; needs root).
 //! - `thumb`: build `tacit-controllers` for `thumbv7em-none-eabihf` (Cortex-M4F).
 //! - `firmware`: build the images (plus the `bench`, `defmt`, `timer`, `ast1030` and `semihosting` variants).
 //! - `size [--update]`: flash and RAM of each image against `boards/mps2-an386/size-snapshot.json`.
@@ -19,6 +20,7 @@ mod fuzz;
 mod layout;
 mod nucleo;
 mod size;
+mod slurm;
 
 use std::env;
 use std::path::{Path, PathBuf};
@@ -139,12 +141,23 @@ fn ci() -> Result {
     let mut build = cargo();
     build.args(["build", "--release", "-p", "tacit-sim"]);
     run("cargo build --release -p tacit-sim", build)?;
+    slurm::array_job()?;
     python_client()?;
     mcap_readback()?;
     python_package()?;
     // The MuJoCo side of the report's comparison, 3 s of each file (the whole runs take about a minute).
     let mut mujoco = Command::new("python3");
-    mujoco.current_dir(root()).args(["sims/mujoco/compare.py", "--seconds", "3", "--grid-starts", "1", "--grid-seconds", "1", "--out", "target/mujoco-ci"]);
+    mujoco.current_dir(root()).args([
+        "sims/mujoco/compare.py",
+        "--seconds",
+        "3",
+        "--grid-starts",
+        "1",
+        "--grid-seconds",
+        "1",
+        "--out",
+        "target/mujoco-ci",
+    ]);
     run("python3 sims/mujoco/compare.py --seconds 3 --grid-starts 1 --grid-seconds 1", mujoco)?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();
@@ -260,7 +273,7 @@ fn deb_toolchain_ready() -> bool {
         && Path::new("/usr/lib/rustlib/src/rust/library/core").is_dir()
 }
 
-fn is_root() -> bool {
+pub(crate) fn is_root() -> bool {
     Command::new("id").arg("-u").output().map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0").unwrap_or(false)
 }
 
