@@ -33,6 +33,7 @@ sinfo -h >/dev/null 2>&1 || {
 }
 work=$(mktemp -d /tmp/tacit-slurm-test.XXXXXX)
 trap 'rm -rf "$work"' EXIT
+# shellcheck disable=SC2054 # 0.5,1 is one value: a list of two grid points
 study=("$root/scenarios/mobile/a1-follower-manoeuvres-1khz.toml"
     --param follower.k_f_mps=0.1..0.5:3 --param follower.rho_f_inf_n=0.5,1)
 
@@ -85,7 +86,9 @@ submit failing --array=1-3 --cpus-per-task=1 --export="ALL,TACIT=$work/failing-t
     "$root/tools/cluster/sweep-slurm.sbatch" "${study[@]}"
 [ "$rc" != 0 ] || fail "array job $jid with a failing task: sbatch --wait exited 0"
 [ ! -e "$work/bad/sweep-2-of-3.csv" ] || fail "the failing task 2 wrote a shard"
-[ -s "$work/bad/sweep-1-of-3.csv" ] && [ -s "$work/bad/sweep-3-of-3.csv" ] || fail "tasks 1 and 3 wrote no shard"
+if [ ! -s "$work/bad/sweep-1-of-3.csv" ] || [ ! -s "$work/bad/sweep-3-of-3.csv" ]; then
+    fail "tasks 1 and 3 of array job $jid did not both write their shard"
+fi
 failing=$jid failing_rc=$rc
 submit badmerge --dependency="afterok:$failing" --cpus-per-task=1 \
     --wrap="'$tacit' sweep-merge '$work'/bad/sweep-*-of-3.csv"

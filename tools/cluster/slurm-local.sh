@@ -86,8 +86,7 @@ start_munge() {
     runuser -u munge -- /usr/sbin/munged || die "munged did not start: $(tail -n 5 /var/log/munge/munged.log 2>/dev/null)"
     # Ours to stop: stop leaves a munged it did not start alone.
     touch "$dir/munged.ours"
-    local i
-    for i in $(seq 1 50); do
+    for _ in $(seq 1 50); do
         munge_works && return 0
         sleep 0.1
     done
@@ -173,25 +172,33 @@ start() {
     echo "slurm-local: node $node is $state; export SLURM_CONF=$conf" >&2
 }
 
-# Stops the daemon whose pid file is $2 (named $1), waiting up to 10 s for it to exit.
-stop_one() {
-    local pid i
-    pid=$(alive "$2" "$1") || return 0
-    kill -TERM "$pid"
-    for i in $(seq 1 100); do
-        kill -0 "$pid" 2>/dev/null || return 0
+# Stops daemons together, each given as NAME=PIDFILE, waiting up to 10 s for them to exit.
+stop_daemons() {
+    local arg pid left
+    local -A pids=()
+    for arg in "$@"; do
+        pid=$(alive "${arg#*=}" "${arg%%=*}") || continue
+        kill -TERM "$pid"
+        pids[$pid]=${arg%%=*}
+    done
+    for _ in $(seq 1 100); do
+        left=0
+        for pid in "${!pids[@]}"; do kill -0 "$pid" 2>/dev/null && left=1; done
+        [ "$left" = 0 ] && return 0
         sleep 0.1
     done
-    echo "slurm-local: $1 (pid $pid) did not exit after SIGTERM; sending SIGKILL" >&2
-    kill -KILL "$pid" 2>/dev/null || true
+    for pid in "${!pids[@]}"; do
+        kill -0 "$pid" 2>/dev/null || continue
+        echo "slurm-local: ${pids[$pid]} (pid $pid) did not exit after SIGTERM; sending SIGKILL" >&2
+        kill -KILL "$pid" 2>/dev/null || true
+    done
 }
 
 stop() {
     [ "$(id -u)" = 0 ] || die "stop needs root"
-    stop_one slurmd "$dir/slurmd.pid"
-    stop_one slurmctld "$dir/slurmctld.pid"
+    stop_daemons slurmd="$dir/slurmd.pid" slurmctld="$dir/slurmctld.pid"
     if [ -f "$dir/munged.ours" ]; then
-        stop_one munged /run/munge/munged.pid
+        stop_daemons munged=/run/munge/munged.pid
     fi
     # Only a directory this script made (its slurm.conf says so) is deleted.
     if [ -d "$dir" ]; then
