@@ -10,6 +10,7 @@ pub mod closed_chain;
 pub mod columns;
 mod family;
 pub mod mcap;
+mod plant_toml;
 mod run;
 mod scenario;
 mod sim;
@@ -17,6 +18,7 @@ mod team;
 
 use crate::output::claim::{Claim, Judged, Reach, Window};
 use crate::output::columns::Cell;
+pub(crate) use plant_toml::*;
 pub use run::*;
 pub use scenario::*;
 pub use sim::*;

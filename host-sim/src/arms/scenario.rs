@@ -53,15 +53,6 @@ pub struct ObjectToml {
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(crate) struct PlantToml {
-    pub(crate) baumgarte_per_s: f64,
-    /// `"rk4"` (the default) or `"rk3"`.
-    #[serde(default)]
-    pub(crate) integrator: crate::arms::closed_chain::Integrator,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct InitialToml<const R: usize, const N: usize> {
     /// Planar (x, y, yaw); spatial (x, y, z, rotation vector).
     #[serde(deserialize_with = "vector")]
@@ -332,6 +323,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
             object_inertia_kgm2: v3(o.inertia_kgm2),
             gravity: g,
             baumgarte_per_s: raw.plant.baumgarte_per_s,
+            compliance: raw.plant.compliance(origin)?,
             solver: Default::default(),
             integrator: raw.plant.integrator,
         };
@@ -355,6 +347,7 @@ impl<const R: usize, const N: usize> ArmScenario<R, N> {
         }
         let initial =
             ChainState { q, qd: [SVector::zeros(); 2], p: p0, rot: rot0, v: Vector3::zeros(), w: Vector3::zeros() };
+        check_grasp_substeps(&plant, &initial, &raw.sim, origin)?;
         let posture =
             |i: usize, k: SVector<f32, N>, d: f32| Posture { rest: q[i].map(|v| v as f32), stiffness: k, damping: d };
         let arm = |i: usize, c: f32, w: SVector<f32, R>, k: SVector<f32, N>, d: f32| ArmParams {

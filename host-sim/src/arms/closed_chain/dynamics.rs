@@ -165,15 +165,17 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     }
 
     /// [`Self::solve`] with the state's factorisation ([`Self::factor`]) at hand: only the parts that
-    /// depend on `tau` are computed. Without it (or with [`KktSolver::Dense`]) the dense solve.
+    /// depend on `tau` are computed. Without it (or with [`KktSolver::Dense`]) the dense solve; with
+    /// compliant grasps the free-body dynamics ([`GraspCompliance`]).
     pub fn solve_with(
         &self,
         factored: Option<&Factored<R, N, K>>,
         s: &ChainState<N, K>,
         tau: &[SVector<f64, N>; K],
     ) -> Option<Solved<R, N, K>> {
-        let sol = match (self.solver, factored) {
-            (KktSolver::Structured, Some(f)) => f.solve(tau),
+        let sol = match (self.compliance, self.solver, factored) {
+            (Some(c), _, _) => self.solve_compliant(&c, s, tau),
+            (None, KktSolver::Structured, Some(f)) => f.solve(tau),
             _ => self.solve_dense(s, tau),
         }?;
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
@@ -184,7 +186,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     }
 
     /// The object's mass matrix and its right-hand side −(C_o ṗ_o + G_o) (3.8), task rows.
-    fn object_terms(&self, s: &ChainState<N, K>) -> (SMatrix<f64, R, R>, SVector<f64, R>) {
+    pub(super) fn object_terms(&self, s: &ChainState<N, K>) -> (SMatrix<f64, R, R>, SVector<f64, R>) {
         let i_w = self.object_inertia_world(&s.rot);
         let mo: SMatrix<f64, R, R> = block_diagonal_rows(&(Matrix3::identity() * self.object_mass_kg), &i_w);
         let bias_o = select::<f64, R>(&stack(&(-self.gravity * self.object_mass_kg), &s.w.cross(&(i_w * s.w))));
@@ -224,7 +226,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     }
 
     /// The structured factorisation of the constrained dynamics at `s` ([`KktSolver::Structured`]):
-    /// everything but the torques. `None` with [`KktSolver::Dense`], or where an LDLᵀ fails (a
+    /// everything but the torques. `None` with [`KktSolver::Dense`] or compliant grasps, or where an LDLᵀ fails (a
     /// singular arm; `solve` then takes the dense LU).
     ///
     /// In the object-frame form (P_i = J_oi⁻¹, Ĵ_i = P_i J_i, F̂_i = J_oiᵀF_i, see [`FactoredRobot`]),
@@ -239,7 +241,7 @@ impl<const R: usize, const N: usize, const K: usize> ClosedChain<R, N, K> {
     /// [`Self::factor`] into `f`, all of it overwritten, with nothing built on the stack and moved:
     /// false where `factor` gives `None` (and `f` is then unusable).
     pub fn factor_into(&self, s: &ChainState<N, K>, f: &mut Factored<R, N, K>) -> bool {
-        if self.solver == KktSolver::Dense {
+        if self.solver == KktSolver::Dense || self.compliance.is_some() {
             return false;
         }
         let (mo, bo) = self.object_terms(s);

@@ -12,6 +12,8 @@
 //! ```
 //!
 //! J̇_i q̇_i comes from the Newton–Euler forward pass (exact), J̇_oi ṗ_o = (ω × (ω × l_i); 0).
+//! With [`ClosedChain::compliance`] the grasps are spring-dampers instead and the object a free
+//! body ([`GraspCompliance`]).
 //! The object's orientation is a rotation matrix, integrated through the exponential map.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, SMatrix, SVector, Vector3};
@@ -20,10 +22,12 @@ use tacit_controllers::manip::arms::{
 };
 use tacit_controllers::manip::chain::{Chain, Dynamics, Ldlt};
 
+mod compliant;
 mod dynamics;
 mod geometry;
 mod integrate;
 
+pub use compliant::*;
 pub use dynamics::*;
 pub use geometry::*;
 pub use integrate::*;
@@ -47,8 +51,10 @@ pub struct ClosedChain<const R: usize, const N: usize, const K: usize = 2> {
     pub object_inertia_kgm2: Vector3<f64>,
     /// Gravity in world axes (also each chain's `gravity`).
     pub gravity: Vector3<f64>,
-    /// Baumgarte rate α (1/s).
+    /// Baumgarte rate α (1/s) of the rigid grasps (unused with [`Self::compliance`]).
     pub baumgarte_per_s: f64,
+    /// Spring-damper grasps instead of rigid ones ([`GraspCompliance`]); `None`: rigid.
+    pub compliance: Option<GraspCompliance>,
     /// How [`ClosedChain::solve`] solves the constrained dynamics.
     pub solver: KktSolver,
     /// How [`ClosedChain::step`] integrates them.

@@ -2,7 +2,8 @@
 //! closed chain and the controllers' parameters, and the model numbers the run and claims read.
 
 use super::*;
-use crate::arms::scenario::{chain_f64, rpy, vector, EstimatorToml, ImpedanceToml, PathToml, PlantToml, RobotToml};
+use crate::arms::scenario::{chain_f64, rpy, vector, EstimatorToml, ImpedanceToml, PathToml, RobotToml};
+use crate::arms::PlantToml;
 use tacit_controllers::manip::arms::{team_kappa, ArmTeam};
 
 /// One robot of the team: where it holds the object, how it starts, its share and set point.
@@ -192,6 +193,7 @@ impl TeamArmScenario {
             object_inertia_kgm2: v3(raw.object.inertia_kgm2),
             gravity: v3(raw.robot.gravity_mps2),
             baumgarte_per_s: raw.plant.baumgarte_per_s,
+            compliance: raw.plant.compliance(origin)?,
             solver: Default::default(),
             integrator: raw.plant.integrator,
         };
@@ -214,6 +216,7 @@ impl TeamArmScenario {
         }
         let initial =
             ChainState { q, qd: [SVector::zeros(); K], p: p0, rot: rot0, v: Vector3::zeros(), w: Vector3::zeros() };
+        check_grasp_substeps(&plant, &initial, &raw.sim, origin)?;
         let team = ArmTeam { robots: K as u8, leader_load_share: raw.leader.load_share };
         let arm = |i: usize| {
             let m = members[i].0;
