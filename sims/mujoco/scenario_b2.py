@@ -44,6 +44,20 @@ class Options:
     grasp_stiffness_nm_per_rad: float = 2.0e3
     grasp_damping_ratio: float = 0.7
     duration_s: float | None = None
+    # The physics step (s); a stiffer grasp needs a shorter one (the springs are held over a step).
+    timestep_s: float = TIMESTEP_S
+
+    @staticmethod
+    def from_file(doc: dict, duration_s: float | None = None) -> "Options":
+        """The grasp of the file's `[plant]` keys (tacit's compliant closed chain, the same model)
+        when it has them, else the defaults."""
+        p = doc.get("plant", {})
+        o = Options(duration_s=duration_s)
+        if "grasp_stiffness_n_per_m" in p:
+            o.grasp_stiffness_n_per_m = float(p["grasp_stiffness_n_per_m"])
+            o.grasp_stiffness_nm_per_rad = float(p["grasp_stiffness_nm_per_rad"])
+            o.grasp_damping_ratio = float(p["grasp_damping_ratio"])
+        return o
 
 
 def dh_transform(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
@@ -86,7 +100,7 @@ def robot_xml(name: str, robot: dict) -> str:
     return out + close
 
 
-def model_xml(doc: dict, object_pose) -> str:
+def model_xml(doc: dict, object_pose, timestep_s: float = TIMESTEP_S) -> str:
     robot, obj = doc["robot"], doc["object"]
     g = robot.get("gravity_mps2", [0.0, 0.0, 0.0])
     x, y, yaw = object_pose
@@ -98,7 +112,7 @@ def model_xml(doc: dict, object_pose) -> str:
         f'<motor name="{who}_m{i + 1}" joint="{who}_q{i + 1}"/>' for who in ("leader", "follower") for i in range(6)
     )
     return f"""<mujoco model="tacit-scenario-b2">
-  <option timestep="{TIMESTEP_S}" integrator="RK4" gravity="{vec(g)}"/>
+  <option timestep="{timestep_s}" integrator="RK4" gravity="{vec(g)}"/>
   <worldbody>
     {robot_xml("leader", robot)}
     {robot_xml("follower", robot)}
@@ -128,7 +142,7 @@ def run(scenario_path: str, opts: Options) -> Result:
     if sc.kind != "manipulator-planar":
         raise SystemExit(f"{scenario_path}: a {sc.kind} file; this runner takes B2 (manipulator-planar) files")
     obj = doc["object"]
-    m = mujoco.MjModel.from_xml_string(model_xml(doc, doc["initial"]["object_pose"]))
+    m = mujoco.MjModel.from_xml_string(model_xml(doc, doc["initial"]["object_pose"], opts.timestep_s))
     d = mujoco.MjData(m)
     ini = sc.initial_joints
     q_adr = {w: [m.jnt_qposadr[m.joint(f"{w}_q{i + 1}").id] for i in range(6)] for w in ("leader", "follower")}
@@ -143,7 +157,7 @@ def run(scenario_path: str, opts: Options) -> Result:
         d.qpos[o_q[k]] = v
     mujoco.mj_forward(m, d)
 
-    rate, dt, sub, ticks = lockstep(sc, TIMESTEP_S, opts.duration_s)
+    rate, dt, sub, ticks = lockstep(sc, opts.timestep_s, opts.duration_s)
     lead, fol = configured(sc, tacit.PlanarArmLeader(), tacit.PlanarArmFollower())
 
     hands = {w: m.body(f"{w}_6").id for w in ("leader", "follower")}
@@ -266,10 +280,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario")
     ap.add_argument("--seconds", type=float, default=None, help="run this long instead of the file's duration")
-    ap.add_argument("--grasp-stiffness", type=float, default=2.0e4, help="N/m (the rotational one is a tenth, N·m/rad)")
+    ap.add_argument("--grasp-stiffness", type=float, default=None,
+                    help="N/m (the rotational one is a tenth, N·m/rad); default: the file's [plant] grasp keys, else 2e4")
     ap.add_argument("--out", type=Path, default=None, help="folder for trace.csv and summary.json")
     a = ap.parse_args(argv)
-    opts = Options(a.grasp_stiffness, a.grasp_stiffness / 10, duration_s=a.seconds)
+    opts = Options.from_file(tomllib.loads(Path(a.scenario).read_text()), a.seconds)
+    if a.grasp_stiffness is not None:
+        opts.grasp_stiffness_n_per_m, opts.grasp_stiffness_nm_per_rad = a.grasp_stiffness, a.grasp_stiffness / 10
     r = run(a.scenario, opts)
     return write_run(r.summary, r.rows, COLUMNS, a.out)
 
