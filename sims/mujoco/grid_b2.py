@@ -91,8 +91,27 @@ def variant(text: str, c: Case, seconds: float, plant_lines: str = "", substeps:
     return head + "[object]" + obj + "[plant]\n" + plant_lines + lead.lstrip("\n") + "[follower]" + fol
 
 
-def grasp_lines(k: float) -> str:
-    return f"grasp_stiffness_n_per_m = {k!r}\ngrasp_stiffness_nm_per_rad = {k / 10!r}\ngrasp_damping_ratio = {DAMPING_RATIO}\n"
+def grasp_lines(k: float, zeta: float = DAMPING_RATIO) -> str:
+    return f"grasp_stiffness_n_per_m = {k!r}\ngrasp_stiffness_nm_per_rad = {k / 10!r}\ngrasp_damping_ratio = {zeta!r}\n"
+
+
+def least_damping(path: Path, c: Case, seconds: float, steps: int = 6, top: float = 8.0) -> float | None:
+    """The least damping ratio ζ (to a factor (top/0.05)^(1/2^steps)) at which case `c` keeps every
+    claim on tacit's plant, by bisection in log ζ between 0.05 and `top`; 0.05 if it holds there,
+    `None` if not even at `top`. Assumes one crossing (checked at the ends only)."""
+    text = path.read_text()
+    claims = tomllib.loads(text)["claims"]
+    with tempfile.TemporaryDirectory() as tmp:
+        ok = lambda z: tacit_side(text, c, seconds, Path(tmp), claims, z).claims  # noqa: E731
+        lo, hi = 0.05, top
+        if not ok(hi):
+            return None
+        if ok(lo):
+            return lo
+        for _ in range(steps):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+        return hi
 
 
 def first_failure(times, e_track, forces, moments, claims: dict) -> tuple[str | None, float | None]:
@@ -110,15 +129,16 @@ def first_failure(times, e_track, forces, moments, claims: dict) -> tuple[str | 
     return None, None
 
 
-def tacit_side(text: str, c: Case, seconds: float, tmp: Path, claims: dict) -> Side:
-    """Case `c` on tacit's compliant plant, with the fewest substeps tacit accepts for it."""
+def tacit_side(text: str, c: Case, seconds: float, tmp: Path, claims: dict, zeta: float = DAMPING_RATIO) -> Side:
+    """Case `c` on tacit's compliant plant (damping ratio `zeta`), with the fewest substeps tacit
+    accepts for it."""
     exe = os.environ.get("TACIT_BIN", str(ROOT / "target/release/tacit"))
     path, out = tmp / "case.toml", tmp / "out"
-    path.write_text(variant(text, c, seconds, grasp_lines(c.stiffness_n_per_m)))
+    path.write_text(variant(text, c, seconds, grasp_lines(c.stiffness_n_per_m, zeta)))
     r = subprocess.run([exe, "run", str(path), "--no-plots", "--out", str(out)], capture_output=True, text=True)
     need = re.search(r"set sim\.substeps = (\d+) or more", r.stderr)
     if need:
-        path.write_text(variant(text, c, seconds, grasp_lines(c.stiffness_n_per_m), int(need.group(1))))
+        path.write_text(variant(text, c, seconds, grasp_lines(c.stiffness_n_per_m, zeta), int(need.group(1))))
         r = subprocess.run([exe, "run", str(path), "--no-plots", "--out", str(out)], capture_output=True, text=True)
     if not (out / "summary.json").exists():
         raise RuntimeError(f"tacit run failed on {c}: {r.stderr}")
@@ -139,8 +159,9 @@ def tacit_side(text: str, c: Case, seconds: float, tmp: Path, claims: dict) -> S
 
 def mujoco_timestep(k: float) -> float:
     """MuJoCo's physics step for grasp stiffness `k`: the runner's 0.1 ms up to 10⁵ N/m, shorter as
-    √k above it (the springs are held over a step, so the step must follow the grasp's rate)."""
-    return scenario_b2.TIMESTEP_S * min(1.0, math.sqrt(1.0e5 / k))
+    1/k above it (the springs are held over a step: at 10⁶ N/m a step of 0.1 ms/√10 lets B2 lose its
+    tracking bound within 3 s on MuJoCo alone, 0.01 ms keeps it)."""
+    return scenario_b2.TIMESTEP_S * min(1.0, 1.0e5 / k)
 
 
 def mujoco_side(text: str, c: Case, seconds: float, tmp: Path, claims: dict) -> Side:
@@ -166,8 +187,22 @@ def mujoco_side(text: str, c: Case, seconds: float, tmp: Path, claims: dict) -> 
     return Side(all(x["holds"] for x in s["claims"]), stable, what, when, list(s["max_abs_e_track"]), fmax, faults)
 
 
-def study(path: Path, cases: list[Case], seconds: float, log=print) -> list[Row]:
-    text = path.read_text()
+def with_settings(text: str, settings: list[str]) -> str:
+    """`text` with each `table.key=value` of `settings` set (the key must be in the file, its value
+    on one line)."""
+    for item in settings:
+        name, _, value = item.partition("=")
+        table, _, key = name.rpartition(".")
+        head, sep, body = text.partition(f"\n[{table}]\n")
+        new, n = re.subn(rf"^{re.escape(key)} = .*$", f"{key} = {value}", body, count=1, flags=re.M)
+        if not sep or n == 0:
+            raise SystemExit(f"--set {item}: no `{key}` in [{table}]")
+        text = head + sep + new
+    return text
+
+
+def study(path: Path, cases: list[Case], seconds: float, log=print, settings: list[str] = ()) -> list[Row]:
+    text = with_settings(path.read_text(), list(settings))
     claims = tomllib.loads(text)["claims"]
     out = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -216,13 +251,25 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--stiffnesses", type=floats, default=STIFFNESSES, help="k_t (N/m), comma-separated")
     ap.add_argument("--seconds", type=float, default=12.0)
     ap.add_argument("--out", type=Path, help="write every case as JSON here")
+    ap.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                    help="change a key of the file first, e.g. impedance.target_inertia_ratio=2.0 (repeatable)")
+    ap.add_argument("--least-damping", action="store_true",
+                    help="instead: the least grasp damping ratio at which each case holds on tacit's plant")
     a = ap.parse_args(argv)
     for name, vals, ok in (("--load-shares", a.load_shares, lambda v: 0 < v < 1),
                            ("--masses", a.masses, lambda v: v > 0), ("--stiffnesses", a.stiffnesses, lambda v: v > 0)):
         bad = [v for v in vals if not (math.isfinite(v) and ok(v))]
         if bad:
             ap.error(f"{name}: {bad} out of range")
-    rows = study(a.scenario, grid(a.load_shares, a.masses, a.stiffnesses), a.seconds)
+    if a.least_damping:
+        print("| k_t (N/m) | c_l | m_o (kg) | least ζ | c_t = 2ζ√(k_t·1 kg) (N·s/m) |\n|---|---|---|---|---|")
+        for c in grid(a.load_shares, a.masses, a.stiffnesses):
+            z = least_damping(a.scenario, c, a.seconds)
+            ct = "–" if z is None else f"{2 * z * math.sqrt(c.stiffness_n_per_m):.0f}"
+            zs = "> 8" if z is None else f"{z:.2f}"
+            print(f"| {c.stiffness_n_per_m:.0e} | {c.load_share_l:g} | {c.mass_kg:g} | {zs} | {ct} |", flush=True)
+        return 0
+    rows = study(a.scenario, grid(a.load_shares, a.masses, a.stiffnesses), a.seconds, settings=a.set)
     print(table(rows))
     agree = sum(r.agree() for r in rows)
     print(f"{a.scenario.name}: {len(rows)} cases, {a.seconds} s each; the plants agree on {agree} of {len(rows)}")

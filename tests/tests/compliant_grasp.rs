@@ -104,13 +104,13 @@ fn the_static_deflection_under_a_squeeze_is_f_over_k() {
         });
         s = cc.step(&s, &tau, h).expect("solvable");
     }
-    for i in 0..2 {
+    let wrists = cc.grasp_wrenches(&s).unwrap();
+    for (i, (ui, w)) in u.iter().zip(&wrists).enumerate() {
         let e = cc.grasp_error(&s, i);
-        let want = u[i] / k;
+        let want = ui / k;
         eprintln!("robot {i}: deflection {e:?}, u/k {want:?}");
         assert!((e - want).norm() < 1e-3 * want.norm(), "robot {i}: deflection {e:?}, u/k = {want:?}");
-        let w = cc.grasp_wrenches(&s).unwrap()[i];
-        assert!((w + u[i]).norm() < 1e-3 * u[i].norm(), "robot {i}: wrist {w:?} against push {:?}", u[i]);
+        assert!((w + ui).norm() < 1e-3 * ui.norm(), "robot {i}: wrist {w:?} against push {ui:?}");
     }
 }
 
