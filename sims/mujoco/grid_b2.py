@@ -251,6 +251,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--stiffnesses", type=floats, default=STIFFNESSES, help="k_t (N/m), comma-separated")
     ap.add_argument("--seconds", type=float, default=12.0)
     ap.add_argument("--out", type=Path, help="write every case as JSON here")
+    ap.add_argument("--mujoco-step-s", type=float, default=None,
+                    help="MuJoCo's physics step for every case (default: mujoco_timestep's rule)")
     ap.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                     help="change a key of the file first, e.g. impedance.target_inertia_ratio=2.0 (repeatable)")
     ap.add_argument("--least-damping", action="store_true",
@@ -261,6 +263,12 @@ def main(argv: list[str]) -> int:
         bad = [v for v in vals if not (math.isfinite(v) and ok(v))]
         if bad:
             ap.error(f"{name}: {bad} out of range")
+    if a.mujoco_step_s is not None:
+        if not (math.isfinite(a.mujoco_step_s) and 0 < a.mujoco_step_s <= 1e-3):
+            ap.error(f"--mujoco-step-s: {a.mujoco_step_s} must lie in (0, 1e-3] s")
+        global mujoco_timestep
+        step_s = a.mujoco_step_s
+        mujoco_timestep = lambda k: step_s  # noqa: E731
     if a.least_damping:
         print("| k_t (N/m) | c_l | m_o (kg) | least ζ | c_t = 2ζ√(k_t·1 kg) (N·s/m) |\n|---|---|---|---|---|")
         for c in grid(a.load_shares, a.masses, a.stiffnesses):

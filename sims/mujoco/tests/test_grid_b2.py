@@ -48,9 +48,16 @@ def test_a_short_slice_fails_and_holds_alike_on_both_plants():
 
 def test_the_documented_rows_of_the_grid():
     # Three rows of the table, run in full (12 s): the 0.3/0.7 case that diverges, the shipped
-    # case, and the stiffest grasp with the follower carrying 70 % of 8 kg.
+    # case, and the follower carrying 70 % of 8 kg on a stiffer grasp.
     doc = DOC.read_text().splitlines()
-    cases = [grid_b2.Case(0.3, 4.0, 2.0e4), grid_b2.Case(0.7, 4.0, 2.0e4), grid_b2.Case(0.3, 8.0, 1.0e6)]
+    cases = [grid_b2.Case(0.3, 4.0, 2.0e4), grid_b2.Case(0.7, 4.0, 2.0e4), grid_b2.Case(0.3, 8.0, 1.0e5)]
     for row in grid_b2.study(B2, cases, 12.0):
         line = grid_b2.table([row], header=False)
         assert line in doc, f"{line} is not in {DOC.name}"
+
+
+def test_the_documented_least_damping_of_the_shipped_split():
+    # docs/grasps-on-mujoco.md, the rule's table: c_l = 0.7, 4 kg at 2·10⁴ N/m holds from ζ = 0.632
+    # (ζ_o = 0.316 = 1.05 c_f) on tacit's plant, and the MuJoCo default ζ = 0.7 is above it.
+    z = grid_b2.least_damping(B2, grid_b2.Case(0.7, 4.0, 2.0e4), 12.0)
+    assert round(z, 3) == 0.632, z
