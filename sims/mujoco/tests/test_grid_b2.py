@@ -61,3 +61,14 @@ def test_the_documented_least_damping_of_the_shipped_split():
     # (ζ_o = 0.316 = 1.05 c_f) on tacit's plant, and the MuJoCo default ζ = 0.7 is above it.
     z = grid_b2.least_damping(B2, grid_b2.Case(0.7, 4.0, 2.0e4), 12.0)
     assert round(z, 3) == 0.632, z
+
+
+def test_the_mujoco_runner_takes_the_grasp_from_the_files_plant_keys():
+    import scenario_b2
+
+    text = B2.read_text()
+    o = scenario_b2.Options.from_file(tomllib.loads(grid_b2.variant(text, grid_b2.Case(0.7, 4.0, 5.0e4), 3.0,
+                                                                    grid_b2.grasp_lines(5.0e4, 0.3))), 3.0)
+    assert (o.grasp_stiffness_n_per_m, o.grasp_stiffness_nm_per_rad, o.grasp_damping_ratio, o.duration_s) == \
+        (5.0e4, 5.0e3, 0.3, 3.0)
+    assert scenario_b2.Options.from_file(tomllib.loads(text)) == scenario_b2.Options()
