@@ -25,6 +25,7 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 
 import grid_a  # noqa: E402
+import grid_b2  # noqa: E402
 import scenario_a  # noqa: E402
 import scenario_b2  # noqa: E402
 from common import write_run  # noqa: E402
@@ -45,6 +46,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenarios", type=Path, default=ROOT / "scenarios", help="the scenario folder")
     ap.add_argument("--grid-starts", type=int, default=30, help="starts per entry of the grid study (0: no grid)")
     ap.add_argument("--grid-seconds", type=float, default=8.0, help="length of each grid run (s)")
+    ap.add_argument("--grid-b2-shares", type=grid_b2.floats, default=grid_b2.LOAD_SHARES,
+                    help="B2's grid: the leader's load shares, comma-separated (with --grid-starts 0: no grid)")
+    ap.add_argument("--grid-b2-masses", type=grid_b2.floats, default=grid_b2.MASSES_KG, help="B2's grid: masses (kg)")
+    ap.add_argument("--grid-b2-stiffnesses", type=grid_b2.floats, default=[5.0e3, 2.0e4, 1.0e5],
+                    help="B2's grid: grasp stiffnesses (N/m)")
+    ap.add_argument("--grid-b2-seconds", type=float, default=12.0, help="length of each B2 grid run (s)")
     a = ap.parse_args(argv)
     for rel, runner in FILES:
         path = a.scenarios / rel
@@ -60,6 +67,17 @@ def main(argv: list[str] | None = None) -> int:
         tmp.write_text(json.dumps(grid, indent=1))
         tmp.replace(a.out / "grid-a.json")
         print(f"grid study: {len(grid['grids'])} entries × {a.grid_starts} starts in {time.monotonic() - start:.0f} s")
+        start = time.monotonic()
+        cases = grid_b2.grid(a.grid_b2_shares, a.grid_b2_masses, a.grid_b2_stiffnesses)
+        rows = grid_b2.study(a.scenarios / "manipulator/b2-planar-transport.toml", cases, a.grid_b2_seconds,
+                             log=lambda *_, **__: None)
+        b2 = {"seconds": a.grid_b2_seconds, "damping_ratio": grid_b2.DAMPING_RATIO,
+              "rows": [grid_b2.asdict(r) for r in rows]}
+        tmp = a.out / "grid-b2.json.partial"
+        tmp.write_text(json.dumps(b2, indent=1))
+        tmp.replace(a.out / "grid-b2.json")
+        print(f"B2 grid: {len(rows)} cases, the plants agree on {sum(r.agree() for r in rows)}, "
+              f"in {time.monotonic() - start:.0f} s")
     # A claim that fails here is a finding of the comparison, not an error of this tool.
     print(f"next: tacit report --mujoco {a.out}")
     return 0

@@ -161,10 +161,18 @@ fn ci() -> Result {
         "1",
         "--grid-seconds",
         "1",
+        "--grid-b2-shares",
+        "0.7",
+        "--grid-b2-masses",
+        "4",
+        "--grid-b2-stiffnesses",
+        "20000",
+        "--grid-b2-seconds",
+        "1",
         "--out",
         "target/mujoco-ci",
     ]);
-    run("python3 sims/mujoco/compare.py --seconds 3 --grid-starts 1 --grid-seconds 1", mujoco)?;
+    run("python3 sims/mujoco/compare.py --seconds 3, grids of 1 start / 1 case of 1 s", mujoco)?;
     // The report as a user runs it, on the reduced grids: it fails if any claim in its table fails.
     let mut report = cargo();
     report.args(["run", "--release", "-p", "tacit-sim", "--", "report", "--quick", "--out", "target/report-ci"]);

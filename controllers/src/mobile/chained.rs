@@ -7,8 +7,10 @@
 
 use crate::config::{self, ConfigError, Reason};
 use crate::math::sincos;
-use crate::mobile::leader::COS_MIN;
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3, Vector4};
+
+/// |cos| below this makes a leader law singular (u ∝ 1/cos): commands go to zero, flagged `SINGULAR`.
+pub const COS_MIN: f32 = 1.0e-3;
 
 /// Gains for n = 3: k and (p₂, p₃).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,8 +7,8 @@
 
 use crate::config::{self, ConfigError, Reason};
 use crate::math::{sincos, wrap_angle};
-pub use crate::mobile::chained::CarChart;
 use crate::mobile::chained::{design3, design4, design_tracking, Gains3, Gains4, TrackingGains};
+pub use crate::mobile::chained::{CarChart, COS_MIN};
 pub use crate::mobile::shaping::Shaping;
 use crate::mobile::ANGLE_RANGE_RAD;
 use crate::protocol::controller::{tick_time, Configure, Controller};
@@ -17,8 +17,6 @@ use core::f32::consts::{PI, TAU};
 use nalgebra::{Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
-/// |cos| below this makes a leader law singular (u ∝ 1/cos): commands go to zero, flagged `SINGULAR`.
-pub const COS_MIN: f32 = 1.0e-3;
 /// The most turns a scripted leader holds.
 pub const MAX_TURNS: usize = 4;
 

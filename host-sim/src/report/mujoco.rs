@@ -238,6 +238,9 @@ pub fn section_for(dir: Option<&Path>, tick: &(dyn Fn() + Sync)) -> Result<Secti
         }
         prose.push_str("</table>");
     }
+    if let Some(g) = super::mujoco_grid::read_b2(dir)? {
+        prose.push_str(&super::mujoco_grid::b2_prose(&g));
+    }
     match super::mujoco_grid::read(dir)? {
         Some(g) => prose.push_str(&super::mujoco_grid::prose(&g)),
         None => {

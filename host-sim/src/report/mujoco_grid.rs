@@ -63,18 +63,8 @@ impl Entry {
 /// `dir/grid-a.json`, if there, checked: within [`MAX_BYTES`], at most 64 entries of at most 10,000
 /// starts, each entry with the number of starts the grid says, times finite and non-negative.
 pub fn read(dir: &Path) -> Result<Option<Grid>> {
-    use std::io::Read;
     let p = dir.join(FILE);
-    let f = match std::fs::File::open(&p) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", p.display())),
-    };
-    let mut bytes = Vec::new();
-    f.take(MAX_BYTES + 1).read_to_end(&mut bytes).with_context(|| format!("cannot read {}", p.display()))?;
-    if bytes.len() as u64 > MAX_BYTES {
-        bail!("{}: larger than {} MiB; a grid study is a few hundred kilobytes", p.display(), MAX_BYTES >> 20);
-    }
+    let Some(bytes) = bounded(&p)? else { return Ok(None) };
     let g: Grid = serde_json::from_slice(&bytes).with_context(|| format!("{}: not a grid study", p.display()))?;
     if g.grids.len() > 64 || g.starts > 10_000 {
         bail!("{}: {} entries of {} starts: not a grid study", p.display(), g.grids.len(), g.starts);
@@ -91,6 +81,22 @@ pub fn read(dir: &Path) -> Result<Option<Grid>> {
         }
     }
     Ok(Some(g))
+}
+
+/// The bytes of `p` within [`MAX_BYTES`]; `None` if there is no such file.
+fn bounded(p: &Path) -> Result<Option<Vec<u8>>> {
+    use std::io::Read;
+    let f = match std::fs::File::open(p) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", p.display())),
+    };
+    let mut bytes = Vec::new();
+    f.take(MAX_BYTES + 1).read_to_end(&mut bytes).with_context(|| format!("cannot read {}", p.display()))?;
+    if bytes.len() as u64 > MAX_BYTES {
+        bail!("{}: larger than {} MiB; a grid study is a few hundred kilobytes", p.display(), MAX_BYTES >> 20);
+    }
+    Ok(Some(bytes))
 }
 
 fn law(e: &Entry) -> String {
@@ -141,6 +147,107 @@ pub fn prose(g: &Grid) -> String {
     s
 }
 
+/// The file `compare.py` writes B2's grid to (`sims/mujoco/grid_b2.py`).
+pub const B2_FILE: &str = "grid-b2.json";
+
+/// One plant's verdict on one B2 case.
+#[derive(Clone, Debug, serde::Deserialize)]
+pub struct B2Side {
+    /// Every claim of the file held.
+    pub claims: bool,
+    /// No controller fault, the run ended, grasp forces within ten times the file's bound.
+    pub stable: bool,
+    pub first_failure: Option<String>,
+    pub first_failure_s: Option<f64>,
+    pub max_grasp_force_n: f64,
+}
+
+/// One B2 case: the leader's load share, the object's mass, the grasp's stiffness.
+#[derive(Clone, Debug, serde::Deserialize)]
+pub struct B2Case {
+    pub load_share_l: f64,
+    pub mass_kg: f64,
+    pub stiffness_n_per_m: f64,
+}
+
+#[derive(Clone, Debug, serde::Deserialize)]
+pub struct B2Row {
+    pub case: B2Case,
+    pub tacit: B2Side,
+    pub mujoco: B2Side,
+}
+
+/// B2's grid as `compare.py` writes it.
+#[derive(Clone, Debug, serde::Deserialize)]
+pub struct B2Grid {
+    pub seconds: f64,
+    pub damping_ratio: f64,
+    pub rows: Vec<B2Row>,
+}
+
+/// `dir/grid-b2.json`, if there, checked like [`read`]'s: size, at most 10,000 cases, sane names.
+pub fn read_b2(dir: &Path) -> Result<Option<B2Grid>> {
+    let p = dir.join(B2_FILE);
+    let Some(bytes) = bounded(&p)? else { return Ok(None) };
+    let g: B2Grid = serde_json::from_slice(&bytes).with_context(|| format!("{}: not a B2 grid study", p.display()))?;
+    if g.rows.len() > 10_000 {
+        bail!("{}: {} cases: not a B2 grid study", p.display(), g.rows.len());
+    }
+    let long = |s: &B2Side| s.first_failure.as_ref().is_some_and(|f| f.len() > 200);
+    if g.rows.iter().any(|r| long(&r.tacit) || long(&r.mujoco)) {
+        bail!("{}: a first failure's name is longer than 200 bytes: not a B2 grid study", p.display());
+    }
+    Ok(Some(g))
+}
+
+fn b2_verdict(s: &B2Side) -> String {
+    let v = if s.claims {
+        "holds"
+    } else if s.stable {
+        "stable"
+    } else {
+        "fails"
+    };
+    match (&s.first_failure, s.first_failure_s) {
+        (Some(f), Some(t)) => format!("{v} ({f} {t:.2} s)"),
+        _ => v.to_string(),
+    }
+}
+
+/// B2's grid as the report's prose.
+pub fn b2_prose(g: &B2Grid) -> String {
+    let esc = super::html::esc;
+    let agree =
+        g.rows.iter().filter(|r| r.tacit.claims == r.mujoco.claims && r.tacit.stable == r.mujoco.stable).count();
+    let mut s = format!(
+        "<h3>B2 with grasps that give, on two plants</h3><p>B2 with the leader's load share c_l, the object's mass \
+         and a spring-damper grasp (k_t N/m, k_r = k_t/10 N·m/rad, damping ratio {}), {} s each, on tacit's \
+         compliant closed chain and on MuJoCo. <i>holds</i>: every claim; <i>stable</i>: a bound broke but no \
+         fault, and grasp forces stayed within ten times the file's bound; <i>fails</i>: neither. The plants agree \
+         on {agree} of {} cases.</p><table><tr><th>k_t (N/m)</th><th>c_l</th><th>m_o (kg)</th><th>tacit</th>\
+         <th>MuJoCo</th><th>largest grasp force, tacit / MuJoCo (N)</th></tr>",
+        g.damping_ratio,
+        g.seconds,
+        g.rows.len()
+    );
+    for r in &g.rows {
+        let c = &r.case;
+        let _ = write!(
+            s,
+            "<tr><td>{:.0e}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3} / {:.3}</td></tr>",
+            c.stiffness_n_per_m,
+            c.load_share_l,
+            c.mass_kg,
+            esc(&b2_verdict(&r.tacit)),
+            esc(&b2_verdict(&r.mujoco)),
+            r.tacit.max_grasp_force_n,
+            r.mujoco.max_grasp_force_n
+        );
+    }
+    s.push_str("</table>");
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -176,6 +283,40 @@ mod tests {
         assert!(p.contains("<td>a1-follower-manoeuvres-robot</td><td>its own</td><td>2/2</td><td>1/2</td><td>1/2</td><td>50%, 100%</td><td>0.19</td>"), "{p}");
         assert!(p.contains("<td>a4-closed-loop-forward-pos's</td>"), "{p}");
         assert!(p.contains("motor_lag_s = 0.0088"), "{p}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_b2_grid_is_shown_per_case_with_the_plants_agreement() {
+        let d = dir("b2");
+        assert!(read_b2(&d).unwrap().is_none());
+        let side = |claims: bool, f: &str| {
+            format!(
+                r#"{{"claims": {claims}, "stable": true, "first_failure": {f}, "first_failure_s": {},
+                    "max_e_track": [0.01, 0.0, 0.0], "max_grasp_force_n": 13.7, "fault_ticks": 0}}"#,
+                if claims { "null" } else { "1.25" }
+            )
+        };
+        let row = |cl: f64, a: bool, b: bool| {
+            format!(
+                r#"{{"case": {{"load_share_l": {cl}, "mass_kg": 4.0, "stiffness_n_per_m": 20000.0}},
+                    "tacit": {}, "mujoco": {}}}"#,
+                side(a, if a { "null" } else { "\"tracking\"" }),
+                side(b, if b { "null" } else { "\"tracking\"" })
+            )
+        };
+        let text = format!(
+            r#"{{"seconds": 12.0, "damping_ratio": 0.7, "rows": [{}, {}]}}"#,
+            row(0.7, true, true),
+            row(0.3, false, true)
+        );
+        std::fs::write(d.join(B2_FILE), text).unwrap();
+        let p = b2_prose(&read_b2(&d).unwrap().unwrap());
+        assert!(p.contains("The plants agree on 1 of 2 cases"), "{p}");
+        assert!(p.contains("<td>2e4</td><td>0.3</td><td>4</td><td>stable (tracking 1.25 s)</td><td>holds</td>"), "{p}");
+        std::fs::write(d.join(B2_FILE), "[]").unwrap();
+        let e = format!("{:#}", read_b2(&d).unwrap_err());
+        assert!(e.contains("grid-b2.json: not a B2 grid study"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
 
