@@ -130,13 +130,14 @@ def test_to_polars():
 
 
 def test_the_gil_is_released_during_a_run():
-    # While a run of 100 000 ticks (A5 at 20 kHz for 5 s) goes on in a thread, this one keeps running
-    # Python: its beats fall inside the run's span.
+    # While a run of 800 000 ticks (A5 at 20 kHz for 40 s) goes on in a thread, this one keeps running
+    # Python: its beats fall inside the run's span. (At 5 s the run, its trace thinned to 1,000 rows
+    # per simulated second, lasted 25 ms: too short a span to see beats in.)
     span = {}
 
     def work():
         span["start"] = time.perf_counter()
-        tacit.run(SCENARIOS / "mobile" / "a5-closed-loop-backward-pos.toml", duration_s=5.0)
+        tacit.run(SCENARIOS / "mobile" / "a5-closed-loop-backward-pos.toml", duration_s=40.0)
         span["end"] = time.perf_counter()
 
     t = threading.Thread(target=work)
