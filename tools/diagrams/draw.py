@@ -99,6 +99,12 @@ def rect(c, a, length, width):
     return [(c[0] + ca * x - sa * y, c[1] + sa * x + ca * y) for x, y in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
 
 
+def legend(s, at, step, lines):
+    """`lines` from `at` upwards, `step` apart: a figure's key to its symbols."""
+    for k, line in enumerate(lines):
+        s.text((at[0], at[1] - step * k), line, INK, 12.5, "start", italic=False)
+
+
 def unicycle(s, c, heading, color, name):
     """A differential-drive robot: body, two wheels, its heading arrow and its own x axis label."""
     s.poly(rect(c, heading, 70, 46), color, opacity=0.18, stroke=color)
@@ -162,19 +168,15 @@ def scenario_a():
     s.arc(pf, 42, math.radians(250), math.radians(330), FORCE, arrow="force")
     s.text(along(pf, math.radians(290), 58), "T", FORCE, 17)
     # The legend.
-    lx, ly = 560, 150
-    for k, line in enumerate(
-        (
-            "θ   the bar's angle in the inertial frame",
-            "φ_l = θ_l − θ   (2.4), measured by the leader",
-            "φ_f = θ − θ_f   (2.5)",
-            "L   the robots' distance; L_o at rest",
-            "F = F(L_o − L) ≥ 0, along the bar   (2.6)",
-            "T = T(φ_f), about the follower's axis   (2.10)",
-            "the follower senses F, T and its own odometry",
-        )
-    ):
-        s.text((lx, ly - 19 * k), line, INK, 12.5, "start", italic=False)
+    legend(s, (560, 150), 19, (
+        "θ   the bar's angle in the inertial frame",
+        "φ_l = θ_l − θ   (2.4), measured by the leader",
+        "φ_f = θ − θ_f   (2.5)",
+        "L   the robots' distance; L_o at rest",
+        "F = F(L_o − L) ≥ 0, along the bar   (2.6)",
+        "T = T(φ_f), about the follower's axis   (2.10)",
+        "the follower senses F, T and its own odometry",
+    ))
     return s.render()
 
 
@@ -230,16 +232,12 @@ def scenario_b():
         s.text(label, f"{role}: q_{i}, wrist wrench F_{i}", color, 12.5, italic=False)
     s.text(along(along(po, rz, 70), rz - math.pi / 2, 14), "l_l", INK, 14)
     s.text(along(along(po, rz + math.pi, 70), rz - math.pi / 2, 14), "l_f", INK, 14)
-    lx, ly = 250, 410
-    for k, line in enumerate(
-        (
-            "base: two prismatic joints and a revolute one, then the arm: q_i",
-            "p_i = f(q_i): the hand's pose, i ∈ {l, f}   (3.1)",
-            "p_o = p_i − l_i: the object's pose from each grasp   (3.2)",
-            "ṗ_i = J_oi ṗ_o: rigid grasps   (3.3); each robot senses only q_i and F_i",
-        )
-    ):
-        s.text((lx, ly - 18 * k), line, INK, 12.5, "start", italic=False)
+    legend(s, (250, 410), 18, (
+        "base: two prismatic joints and a revolute one, then the arm: q_i",
+        "p_i = f(q_i): the hand's pose, i ∈ {l, f}   (3.1)",
+        "p_o = p_i − l_i: the object's pose from each grasp   (3.2)",
+        "ṗ_i = J_oi ṗ_o: rigid grasps   (3.3); each robot senses only q_i and F_i",
+    ))
     return s.render()
 
 
