@@ -39,6 +39,14 @@ FILES = [
 ]
 
 
+def write_json(path: Path, data) -> None:
+    """`data` as JSON at `path`, whole or not at all (written beside it, then renamed)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".partial")
+    tmp.write_text(json.dumps(data, indent=1))
+    tmp.replace(path)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("out/mujoco"), help="folder of the runs (default out/mujoco)")
@@ -62,10 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.grid_starts > 0:
         start = time.monotonic()
         grid = grid_a.report_grid(a.scenarios, a.grid_starts, a.grid_seconds)
-        a.out.mkdir(parents=True, exist_ok=True)
-        tmp = a.out / "grid-a.json.partial"
-        tmp.write_text(json.dumps(grid, indent=1))
-        tmp.replace(a.out / "grid-a.json")
+        write_json(a.out / "grid-a.json", grid)
         print(f"grid study: {len(grid['grids'])} entries × {a.grid_starts} starts in {time.monotonic() - start:.0f} s")
         start = time.monotonic()
         cases = grid_b2.grid(a.grid_b2_shares, a.grid_b2_masses, a.grid_b2_stiffnesses)
@@ -73,9 +78,7 @@ def main(argv: list[str] | None = None) -> int:
                              log=lambda *_, **__: None)
         b2 = {"seconds": a.grid_b2_seconds, "damping_ratio": grid_b2.DAMPING_RATIO,
               "rows": [grid_b2.asdict(r) for r in rows]}
-        tmp = a.out / "grid-b2.json.partial"
-        tmp.write_text(json.dumps(b2, indent=1))
-        tmp.replace(a.out / "grid-b2.json")
+        write_json(a.out / "grid-b2.json", b2)
         print(f"B2 grid: {len(rows)} cases, the plants agree on {sum(r.agree() for r in rows)}, "
               f"in {time.monotonic() - start:.0f} s")
     # A claim that fails here is a finding of the comparison, not an error of this tool.
