@@ -51,3 +51,31 @@ fn a_limited_leader_starts_no_faster_than_its_limit() {
     let d_lim = lim[lim.len() - 1].1;
     assert!(d_free > 2.0 * d_lim, "at t = {t}: {d_free} m free against {d_lim} m limited");
 }
+
+#[test]
+fn the_bars_push_needs_a_yielding_drive_and_a_mass_in_range() {
+    let e = a2_with("robot_mass_kg = 9.5\n").unwrap_err();
+    assert_eq!(e.key(), Some("plant.robot_mass_kg"), "{e}");
+    assert!(e.to_string().contains("motor_lag_s"), "{e}");
+    let e = a2_with("motor_lag_s = 0.01\nrobot_yaw_inertia_kgm2 = -1.0\n").unwrap_err();
+    assert_eq!(e.key(), Some("plant.robot_yaw_inertia_kgm2"), "{e}");
+    assert!(a2_with("motor_lag_s = 0.01\nrobot_mass_kg = 9.5\nrobot_yaw_inertia_kgm2 = 0.23\n").is_ok());
+}
+
+#[test]
+fn the_compressed_bar_pushes_a_leader_at_its_limit_ahead_by_f_over_m() {
+    // A2's leader starts at its wheels' limit a while the bar, compressed by F ≈ F_d, pushes it along
+    // its heading: with a mass m it ramps at about a + F·cos φ_l/m, not a, and the distance after t
+    // is past ½·a·t² by about ½·(F/m)·t² (F falls a little as the leader pulls away).
+    let (a, m) = (2.0, 9.5);
+    let lines = |mass: &str| format!("motor_lag_s = 0.001\nmax_accel_mps2 = {a}\n{mass}");
+    let pushed = a2_with(&lines(&format!("robot_mass_kg = {m}\n"))).unwrap();
+    let unpushed = a2_with(&lines("")).unwrap();
+    let ticks = (0.1 * pushed.sim.control_rate_hz) as u64;
+    let (t, d_pushed) = *leader_travel(&pushed, ticks).last().unwrap();
+    let (_, d_unpushed) = *leader_travel(&unpushed, ticks).last().unwrap();
+    let force = pushed.initial.force_n * pushed.initial.phi_l_rad.cos();
+    let gain = d_pushed - d_unpushed;
+    let expected = 0.5 * force / m * t * t;
+    assert!(gain > 0.5 * expected && gain < 1.05 * expected, "gain {gain} m against ½·(F/m)·t² = {expected} m");
+}

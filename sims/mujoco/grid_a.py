@@ -1,6 +1,7 @@
 """A Scenario A file from starts it was not tuned for, on three plants: tacit's own (the robots move
 as commanded, or through the file's lag), tacit's with the wheels identified from MuJoCo
-(`identify_drive.py`: their lag, in place of the file's, and their acceleration limits), and MuJoCo's with the file's `[faults]` applied too (its latency and sensor
+(`identify_drive.py`: their lag, in place of the file's, their acceleration limits, and the masses the
+bar's force and torque push), and MuJoCo's with the file's `[faults]` applied too (its latency and sensor
 noise; see `scenario_a.Options.faults`). For each start: whether the follower keeps its funnel
 (Theorem 2.1) and the contact holds on each, and on MuJoCo when the funnel first breaks; then how
 often each of tacit's plants predicts MuJoCo's verdict.
@@ -125,11 +126,20 @@ def mujoco_verdict(path: Path, seconds: float) -> tuple[tuple[bool, bool], float
     return (funnel, contact), first
 
 
+def shaped(text: str, shaping: tuple[float, float] | None) -> str:
+    """`text` with its leader's commands shaped (`[leader.shaping]`: the largest u̇ in m/s² and ṙ in
+    rad/s²), or as it is for `None`."""
+    if shaping is None:
+        return text
+    return text.rstrip("\n") + f"\n\n[leader.shaping]\nmax_accel_mps2 = {shaping[0]}\nmax_yaw_accel_radps2 = {shaping[1]}\n"
+
+
 def study(path: Path, n: int, seconds: float, spread: float, seed: int, limits: dict,
-          leader_from: Path | None = None) -> list[Verdicts]:
+          leader_from: Path | None = None, shaping: tuple[float, float] | None = None) -> list[Verdicts]:
     text = path.read_text()
     if leader_from is not None:
         text = with_leader_of(text, leader_from.read_text())
+    text = shaped(text, shaping)
     plant_lines = "".join(f"{k} = {v}\n" for k, v in limits.items())
     out = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -143,34 +153,46 @@ def study(path: Path, n: int, seconds: float, spread: float, seed: int, limits: 
     return out
 
 
+# The leader shaping the grid tries on the forward laws: 1 m/s² and 2 rad/s², well inside the wheels'
+# limits, so that the follower, which the bar pushes back while it pushes the leader on, keeps up.
+FORWARD_SHAPING = (1.0, 2.0)
+
 # The report's grid (`compare.py --grid-starts N`): each follower tuning of the 1 kHz files under every
 # leader law of Scenario A, from the law's own start: closed-loop backward (A5) and forward (A4),
-# open-loop forward (A2) and backward (A3), and the scripted manoeuvres (A1).
+# open-loop forward (A2) and backward (A3), and the scripted manoeuvres (A1); the forward laws also
+# with their commands shaped. Entries: (file, leader law's file or None, shaping or None).
+FOLLOWERS = ("a5-closed-loop-backward-pos-1khz", "a5-closed-loop-backward-pos-robot")
+FORWARD = ("a4-closed-loop-forward-pos", "a2-open-loop-forward")
 REPORT_GRID = [
-    (follower, law)
-    for follower in ("a5-closed-loop-backward-pos-1khz", "a5-closed-loop-backward-pos-robot")
-    for law in (None, "a4-closed-loop-forward-pos", "a2-open-loop-forward", "a3-open-loop-backward")
-] + [
-    ("a5-closed-loop-backward-pos-robot-500hz", None),
-    ("a1-follower-manoeuvres-1khz", None),
-    ("a1-follower-manoeuvres-robot", None),
+    (follower, law, None)
+    for follower in FOLLOWERS
+    for law in (None, *FORWARD, "a3-open-loop-backward")
+] + [(follower, law, FORWARD_SHAPING) for follower in FOLLOWERS for law in FORWARD] + [
+    ("a5-closed-loop-backward-pos-robot-500hz", None, None),
+    ("a1-follower-manoeuvres-1khz", None, None),
+    ("a1-follower-manoeuvres-robot", None, None),
 ]
 
 
 def report_grid(scenarios: Path, n: int, seconds: float, spread: float = 1.5, seed: int = 1,
                 grid=REPORT_GRID, progress=print) -> dict:
-    """Every entry of `grid` (file, leader law's file or None) over `n` starts: what
+    """Every entry of `grid` (file, leader law's file or None, shaping or None) over `n` starts: what
     `tacit report --mujoco` reads from `grid-a.json`."""
     limits = identify_drive.identify()["plant"]
     out = {"identified": limits, "starts": n, "seconds": seconds, "spread_m": spread, "seed": seed, "grids": []}
-    for file, law in grid:
+    for file, law, shaping in grid:
         mobile = scenarios / "mobile"
         rows = study(mobile / f"{file}.toml", n, seconds, spread, seed, limits,
-                     None if law is None else mobile / f"{law}.toml")
-        out["grids"].append({"file": file, "leader_from": law, "rows": [asdict(r) for r in rows]})
-        progress(f"grid: {file}{'' if law is None else ' under ' + law}: funnel kept on MuJoCo from "
-                 f"{sum(r.mujoco[0] for r in rows)} of {len(rows)} starts")
+                     None if law is None else mobile / f"{law}.toml", shaping)
+        out["grids"].append({"file": file, "leader_from": law, "shaping": None if shaping is None else list(shaping),
+                             "rows": [asdict(r) for r in rows]})
+        progress(f"grid: {file}{'' if law is None else ' under ' + law}{_shaping_label(shaping)}: funnel kept on "
+                 f"MuJoCo from {sum(r.mujoco[0] for r in rows)} of {len(rows)} starts")
     return out
+
+
+def _shaping_label(shaping) -> str:
+    return "" if not shaping else f", shaped to {shaping[0]} m/s², {shaping[1]} rad/s²"
 
 
 def agreement(rows: list[Verdicts], side: str) -> float:
@@ -186,7 +208,7 @@ def table(grid: dict) -> str:
         rows = [Verdicts(Start(**r["start"]), tuple(r["tacit"]), tuple(r["limited"]), tuple(r["mujoco"]),
                          r["mujoco_first_break_s"]) for r in e["rows"]]
         held = [sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")]
-        law = "its own" if e["leader_from"] is None else e["leader_from"]
+        law = ("its own" if e["leader_from"] is None else e["leader_from"]) + _shaping_label(e.get("shaping"))
         lines.append(f"| {e['file']} | {law} | {held[0]} | {held[1]} | {held[2]} | "
                      f"{agreement(rows, 'tacit'):.0%}, {agreement(rows, 'limited'):.0%} |")
     return "\n".join(lines)
@@ -200,6 +222,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--spread", type=float, default=1.5, help="largest offset of x_l and y_l (m)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--leader-from", type=Path, help="take the [leader] law and [initial] start of this file instead")
+    ap.add_argument("--shaping", type=float, nargs=2, metavar=("ACCEL", "YAW_ACCEL"),
+                    help="shape the leader's commands: the largest u̇ (m/s²) and ṙ (rad/s²)")
     ap.add_argument("--out", type=Path, help="write every start's verdicts as JSON here")
     ap.add_argument("--table", action="store_true",
                     help="print the markdown table of the grid-a.json given as SCENARIO (compare.py writes it)")
@@ -208,9 +232,10 @@ def main(argv: list[str]) -> int:
         print(table(json.loads(a.scenario.read_text())))
         return 0
     limits = identify_drive.identify()["plant"]
-    rows = study(a.scenario, a.starts, a.seconds, a.spread, a.seed, limits, a.leader_from)
+    shaping = tuple(a.shaping) if a.shaping else None
+    rows = study(a.scenario, a.starts, a.seconds, a.spread, a.seed, limits, a.leader_from, shaping)
     held = {side: sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")}
-    law = f" under the leader of {a.leader_from.name}" if a.leader_from else ""
+    law = (f" under the leader of {a.leader_from.name}" if a.leader_from else "") + _shaping_label(shaping)
     print(f"{a.scenario.name}{law}: {len(rows)} starts, {a.seconds} s each; identified {limits}")
     for side, label in (("tacit", "tacit's plant"), ("limited", "tacit's limited plant"), ("mujoco", "MuJoCo")):
         print(f"  funnel kept on {label}: {held[side]} of {len(rows)}")

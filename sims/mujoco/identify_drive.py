@@ -52,9 +52,11 @@ def response(tau: float, a: float, vc: float, t: np.ndarray) -> np.ndarray:
     return np.where(t <= t1, ramp, lag)
 
 
-def measure(u_cmd: float, r_cmd: float, duration_s: float, friction: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def measure(u_cmd: float, r_cmd: float, duration_s: float, friction: float = 1.0,
+            push: tuple[float, float] = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One robot from rest under the held command (u, r): times, forward speeds and yaw rates, at
-    every millisecond."""
+    every millisecond. `push` (N along its heading, N·m about the vertical) acts on it throughout,
+    where the bar acts on a robot of `scenario_a.py`: at its reference point, at the bar's height."""
     opts = scenario_a.Options(friction=friction)
     xml = f"""<mujoco model="tacit-drive-identification">
   <option timestep="{scenario_a.TIMESTEP_S}" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
@@ -90,8 +92,34 @@ def measure(u_cmd: float, r_cmd: float, duration_s: float, friction: float = 1.0
         for _ in range(per_ms):
             for n, dof in dofs.items():
                 d.ctrl[m.actuator(n).id] = drives[n].torque(target[n], float(d.qvel[dof]), scenario_a.TIMESTEP_S)
+            d.qfrc_applied[:] = 0.0
+            if push != (0.0, 0.0):
+                th = scenario_a.yaw(d, body)
+                at = d.xpos[body] + np.array([0.0, 0.0, scenario_a.BAR_HEIGHT_M])
+                force = np.array([push[0] * math.cos(th), push[0] * math.sin(th), 0.0])
+                mujoco.mj_applyFT(m, d, force, np.array([0.0, 0.0, push[1]]), at, body, d.qfrc_applied)
             step(mujoco, m, d)
     return np.array(ts), np.array(us), np.array(rs)
+
+
+def slope(t: np.ndarray, v: np.ndarray, window: tuple[float, float]) -> float:
+    """The least-squares rate of `v` over the times in `window`."""
+    keep = (t >= window[0]) & (t <= window[1])
+    return float(np.polyfit(t[keep], v[keep], 1)[0])
+
+
+def inertia(u_cmd: float, r_cmd: float, pushes: tuple[float, ...], window: tuple[float, float], yaw: bool,
+            friction: float = 1.0) -> float:
+    """What a push accelerates on a robot whose wheels are at their limit (a step far above the
+    band a·τ, measured over `window`): push / (its ramp's rate with the push − without), averaged
+    over `pushes`. Forward pushes give the mass (kg), yaw torques the yaw inertia (kg·m²)."""
+    pick = 2 if yaw else 1
+    base = slope(*measure(u_cmd, r_cmd, window[1], friction)[::pick][:2], window)
+    out = []
+    for p in pushes:
+        pushed = measure(u_cmd, r_cmd, window[1], friction, (0.0, p) if yaw else (p, 0.0))
+        out.append(p / (slope(pushed[0], pushed[pick], window) - base))
+    return float(np.mean(out))
 
 
 def fit(steps: list[tuple[float, np.ndarray, np.ndarray]]) -> Fit:
@@ -117,6 +145,11 @@ def identify(u_steps=(0.5, 1.0, 1.5), r_steps=(1.0, 2.0, 3.0), duration_s: float
     u = [(vc, *measure(vc, 0.0, duration_s, friction)[:2]) for vc in u_steps]
     r = [(vc, *measure(0.0, vc, duration_s, friction)[::2]) for vc in r_steps]
     fu, fr = fit(u), fit(r)
+    # The bar's force and torque on the bodies: pushes during a saturated start, where the wheels
+    # give their limit and only the body's inertia takes the rest (pushes of the size of the
+    # scenarios' F_d and of T's band).
+    mass = inertia(1.5, 0.0, (-20.0, 20.0), (0.02, 0.12), yaw=False, friction=friction)
+    yaw_inertia = inertia(0.0, 8.0, (-2.0, 2.0), (0.01, 0.08), yaw=True, friction=friction)
     return {
         "forward": fu.__dict__,
         "yaw": fr.__dict__,
@@ -124,6 +157,8 @@ def identify(u_steps=(0.5, 1.0, 1.5), r_steps=(1.0, 2.0, 3.0), duration_s: float
             "motor_lag_s": round(fu.tau_s, 4),
             "max_accel_mps2": round(fu.max_rate, 3),
             "max_yaw_accel_radps2": round(fr.max_rate, 3),
+            "robot_mass_kg": round(mass, 2),
+            "robot_yaw_inertia_kgm2": round(yaw_inertia, 4),
         },
         "steps": {"u_mps": list(u_steps), "r_radps": list(r_steps), "duration_s": duration_s, "friction": friction},
     }

@@ -201,8 +201,36 @@ pub struct Integrator {
     /// The wheel motors' lag, if the plant has one.
     lag: Option<MotorLag>,
     /// The traction- and torque-limited drive with the robots' actual speeds, if the plant has
-    /// acceleration limits (it then carries the lag too).
+    /// acceleration limits or the bar pushes the robots (it then carries the lag too).
     limited: Option<(super::drive::Drive, Inputs)>,
+    /// How the bar's force and torque move the robots through their drives, if they do.
+    push: Option<BarPush>,
+}
+
+/// The bar acting on the robots' bodies, not only on their sensors: its compression F pushes the
+/// leader forward along the bar and the follower back, each through the component along its heading
+/// (F·cos φ_l, −F·cos φ_f, over the robot's mass), and its torque T turns the follower (T over its
+/// yaw inertia); the leader's hinge passes no torque. The lateral parts act at the wheel axle and
+/// are held by the wheels. F and T are held over each substep.
+#[derive(Clone, Copy, Debug)]
+pub struct BarPush {
+    /// The mass the bar's force accelerates (kg); infinite: none.
+    pub mass_kg: f64,
+    /// The follower's yaw inertia the torque accelerates (kg·m²); infinite: none.
+    pub yaw_inertia_kgm2: f64,
+    pub contact: Contact,
+}
+
+impl BarPush {
+    /// The pushes (leader's u̇, follower's u̇, follower's ṙ) at state `s`.
+    fn at(&self, s: &State) -> (f64, f64, f64) {
+        let d = s.derive(&self.contact);
+        (
+            d.force * d.phi_l.cos() / self.mass_kg,
+            -d.force * d.phi_f.cos() / self.mass_kg,
+            d.torque / self.yaw_inertia_kgm2,
+        )
+    }
 }
 
 fn cos_sin(th: f64) -> (f64, f64) {
@@ -220,7 +248,24 @@ impl Integrator {
             heading_f: (f64::NAN, (1.0, 0.0)),
             lag: None,
             limited: None,
+            push: None,
         }
+    }
+
+    /// The same, with the bar pushing the robots (see [`BarPush`]): `mass_kg` and `yaw_inertia_kgm2`
+    /// (0: that one does not), through the motor lag and limits set before. The robots start at rest.
+    pub fn with_bar_push(mut self, mass_kg: f64, yaw_inertia_kgm2: f64, contact: Contact) -> Self {
+        use super::drive::{Axis, Drive};
+        if mass_kg <= 0.0 && yaw_inertia_kgm2 <= 0.0 {
+            return self;
+        }
+        let or_none = |v: f64| if v > 0.0 { v } else { f64::INFINITY };
+        self.push = Some(BarPush { mass_kg: or_none(mass_kg), yaw_inertia_kgm2: or_none(yaw_inertia_kgm2), contact });
+        if self.limited.is_none() {
+            let axis = Axis { tau_s: self.lag.map_or(0.0, |l| l.tau_s), max_rate: f64::INFINITY };
+            self.limited = Some((Drive { u: axis, r: axis }, Inputs::default()));
+        }
+        self
     }
 
     /// The same, with the wheels' acceleration limited to `max_accel_mps2` on u and
@@ -269,10 +314,11 @@ impl Integrator {
         let h = dt / self.substeps as f64;
         if let Some((drive, a)) = self.limited.as_mut() {
             for _ in 0..self.substeps {
+                let (pl, pf, pr) = self.push.map_or((0.0, 0.0, 0.0), |p| p.at(s));
                 let pose_l = (&mut s.x_l, &mut s.y_l, &mut s.theta_l);
-                super::drive::step(drive, (inp.u_l, inp.r_l), (&mut a.u_l, &mut a.r_l), pose_l, h);
+                super::drive::step(drive, (inp.u_l, inp.r_l), (pl, 0.0), (&mut a.u_l, &mut a.r_l), pose_l, h);
                 let pose_f = (&mut s.x_f, &mut s.y_f, &mut s.theta_f);
-                super::drive::step(drive, (inp.u_f, inp.r_f), (&mut a.u_f, &mut a.r_f), pose_f, h);
+                super::drive::step(drive, (inp.u_f, inp.r_f), (pf, pr), (&mut a.u_f, &mut a.r_f), pose_f, h);
             }
             return;
         }

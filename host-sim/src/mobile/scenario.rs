@@ -36,6 +36,15 @@ pub struct PlantSection {
     /// The largest yaw acceleration |ṙ| (rad/s²); absent or 0: none.
     #[serde(default)]
     pub max_yaw_accel_radps2: f64,
+    /// The mass the bar's force accelerates on each robot (kg): with it, the compression F pushes
+    /// the leader forward and the follower back through their drives, which yield through
+    /// `motor_lag_s` (needed) and slide past `max_accel_mps2`; absent or 0: the bar moves neither
+    /// robot (the thesis's kinematic unicycles).
+    #[serde(default)]
+    pub robot_mass_kg: f64,
+    /// The follower's yaw inertia the bar's torque T turns (kg·m²); absent or 0: none.
+    #[serde(default)]
+    pub robot_yaw_inertia_kgm2: f64,
 }
 
 /// `[initial]`: the thesis's initial configuration (x_l, y_l, φ_l, θ, F, T).
@@ -290,6 +299,22 @@ impl Scenario {
         }
         if p.max_yaw_accel_radps2 != 0.0 {
             in_range(origin, "plant.max_yaw_accel_radps2", p.max_yaw_accel_radps2, 1e-3, 1e5, "rad/s²")?;
+        }
+        for (key, v, unit) in [
+            ("plant.robot_mass_kg", p.robot_mass_kg, "kg"),
+            ("plant.robot_yaw_inertia_kgm2", p.robot_yaw_inertia_kgm2, "kg·m²"),
+        ] {
+            if v != 0.0 {
+                in_range(origin, key, v, 1e-3, 1e6, unit)?;
+                if p.motor_lag_s == 0.0 {
+                    return bad(
+                        key,
+                        "needs `plant.motor_lag_s`: a drive with no lag holds its command against any force, so \
+                         the bar could not move the robot"
+                            .into(),
+                    );
+                }
+            }
         }
         let i = &self.initial;
         for (key, v) in

@@ -142,7 +142,8 @@ impl Simulation {
             contact,
             integrator: Integrator::new(sc.sim.substeps)
                 .with_motor_lag(sc.plant.motor_lag_s)
-                .with_accel_limits(sc.plant.max_accel_mps2, sc.plant.max_yaw_accel_radps2),
+                .with_accel_limits(sc.plant.max_accel_mps2, sc.plant.max_yaw_accel_radps2)
+                .with_bar_push(sc.plant.robot_mass_kg, sc.plant.robot_yaw_inertia_kgm2, contact),
             state: State::initial(&sc.initial, &contact),
             funnels: Funnels::new(&sc.follower),
             leader,

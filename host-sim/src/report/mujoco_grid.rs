@@ -30,6 +30,9 @@ pub struct Start {
 pub struct Entry {
     pub file: String,
     pub leader_from: Option<String>,
+    /// The leader's commands shaped to (u̇, ṙ) at most (m/s², rad/s²), or as the law gives them.
+    #[serde(default)]
+    pub shaping: Option<[f64; 2]>,
     pub rows: Vec<Start>,
 }
 
@@ -100,9 +103,13 @@ fn bounded(p: &Path) -> Result<Option<Vec<u8>>> {
 }
 
 fn law(e: &Entry) -> String {
-    match &e.leader_from {
+    let law = match &e.leader_from {
         None => "its own".into(),
         Some(l) => format!("{l}'s"),
+    };
+    match e.shaping {
+        None => law,
+        Some([a, y]) => format!("{law}, shaped to {a} m/s² and {y} rad/s²"),
     }
 }
 
@@ -114,7 +121,7 @@ pub fn prose(g: &Grid) -> String {
         "<h3>Unseen starts on three plants</h3><p>Each follower tuning under a leader law, from {} seeded starts \
          around the law's own (x_l, y_l within ±{} m, θ within ±0.4 rad; seed {}), {} s each, on tacit's plant, on \
          tacit's plant with the wheels identified from MuJoCo (<code>{}</code>, the identified lag in place of the \
-         file's), and on MuJoCo with the file's latency and sensor noise applied there too. A start counts when the \
+         file's, and the bar's force and torque pushing the robots' bodies through their drives), and on MuJoCo with the file's latency and sensor noise applied there too. A start counts when the \
          funnel of Theorem 2.1 holds after the first sample. Agreement: the share of starts on which a tacit plant's \
          verdict is MuJoCo's.</p><table><tr><th>follower tuning</th><th>leader law</th><th>tacit</th>\
          <th>limited</th><th>MuJoCo</th><th>agreement (plain, limited)</th><th>MuJoCo's first breaks (s)</th></tr>",
@@ -268,7 +275,7 @@ mod tests {
             r#"{{"identified": {{"motor_lag_s": 0.0088}}, "starts": {starts}, "seconds": 8.0, "spread_m": 1.5,
                "seed": 1, "grids": [{{"file": "a1-follower-manoeuvres-robot", "leader_from": null, "rows": [{rows}]}},
                {{"file": "a5-closed-loop-backward-pos-robot", "leader_from": "a4-closed-loop-forward-pos",
-                 "rows": [{rows}]}}]}}"#
+                 "shaping": [1.0, 2.0], "rows": [{rows}]}}]}}"#
         )
     }
 
@@ -281,7 +288,7 @@ mod tests {
         assert_eq!(g.grids[0].agreement(), (0.5, 1.0));
         let p = prose(&g);
         assert!(p.contains("<td>a1-follower-manoeuvres-robot</td><td>its own</td><td>2/2</td><td>1/2</td><td>1/2</td><td>50%, 100%</td><td>0.19</td>"), "{p}");
-        assert!(p.contains("<td>a4-closed-loop-forward-pos's</td>"), "{p}");
+        assert!(p.contains("<td>a4-closed-loop-forward-pos's, shaped to 1 m/s² and 2 rad/s²</td>"), "{p}");
         assert!(p.contains("motor_lag_s = 0.0088"), "{p}");
         let _ = std::fs::remove_dir_all(&d);
     }

@@ -49,7 +49,8 @@ def test_a_short_study_runs_every_start_on_the_three_plants():
 
 
 def _row(name):
-    limits = {"motor_lag_s": 0.0088, "max_accel_mps2": 6.319, "max_yaw_accel_radps2": 56.211}
+    limits = {"motor_lag_s": 0.0088, "max_accel_mps2": 6.319, "max_yaw_accel_radps2": 56.211,
+              "robot_mass_kg": 9.49, "robot_yaw_inertia_kgm2": 0.2342}
     rows = grid_a.study(ROOT / "scenarios/mobile" / f"{name}.toml", 30, 8.0, 1.5, 1, limits)
     return [sum(getattr(r, side)[0] for r in rows) for side in ("tacit", "limited", "mujoco")], rows
 
@@ -93,9 +94,14 @@ def test_a_follower_tuning_runs_under_another_leader_law_from_that_laws_start():
     law = tomllib.loads((mobile / "a2-open-loop-forward.toml").read_text())
     assert doc["leader"] == law["leader"] and doc["initial"] == law["initial"]
     assert doc["follower"] == own["follower"] and doc["faults"] == own["faults"] and doc["plant"] == own["plant"]
-    g = grid_a.report_grid(ROOT / "scenarios", 1, 0.5, grid=[("a5-closed-loop-backward-pos-robot", "a2-open-loop-forward")],
+    g = grid_a.report_grid(ROOT / "scenarios", 1, 0.5, grid=[("a5-closed-loop-backward-pos-robot", "a2-open-loop-forward", (1.0, 2.0))],
                            progress=lambda _: None)
-    assert g["starts"] == 1 and set(g["identified"]) == {"motor_lag_s", "max_accel_mps2", "max_yaw_accel_radps2"}
+    assert g["starts"] == 1 and set(g["identified"]) == {"motor_lag_s", "max_accel_mps2", "max_yaw_accel_radps2",
+                                                          "robot_mass_kg", "robot_yaw_inertia_kgm2"}
     (entry,) = g["grids"]
     assert entry["leader_from"] == "a2-open-loop-forward" and len(entry["rows"]) == 1
+    assert entry["shaping"] == [1.0, 2.0]
+    shaped = tomllib.loads(grid_a.shaped(text, (1.0, 2.0)))
+    assert shaped["leader"]["shaping"] == {"max_accel_mps2": 1.0, "max_yaw_accel_radps2": 2.0}
+    assert grid_a.shaped(text, None) == text
     assert set(entry["rows"][0]) == {"start", "tacit", "limited", "mujoco", "mujoco_first_break_s"}
