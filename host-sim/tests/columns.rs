@@ -77,3 +77,14 @@ fn each_trace_kind_is_named_as_its_family_and_its_files() {
     }
     assert_eq!(TEAM_TRACE.name(), "manipulator-1d-team");
 }
+
+#[test]
+fn the_sidecar_names_every_flag_bit_a_status_word_can_carry() {
+    // `OVERRUN` included: the timer-driven images set it, and a free-run trace carries it.
+    let s = sidecar(MOBILE_TRACE, &tacit_sim::mobile::trace::TRACE_COLUMNS.map(String::from)).unwrap();
+    let named = s["status_word"]["flags"].as_object().unwrap();
+    for (name, bit) in tacit_controllers::flags::ALL {
+        assert_eq!(named[&bit.trailing_zeros().to_string()], *name, "{s}");
+    }
+    assert_eq!(named.len(), tacit_controllers::flags::ALL.len());
+}

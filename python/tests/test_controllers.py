@@ -228,3 +228,11 @@ def test_the_arms_refuse_bad_input(name, Leader, Follower, r, n):
     assert c.mode == "Fault" and "SENSOR_FAULT" in c.flag_names and not np.any(c.torque)
     assert f.step(j["q"], j["qd"], [0.0] * r).mode == "Running"
     assert f.tick == 2
+
+
+def test_every_flag_bit_has_its_name_overrun_included():
+    # The timer-driven images set OVERRUN (bit 12); a status word read from a free-run trace must be
+    # nameable. The bits are distinct single bits.
+    assert tacit.FLAGS["OVERRUN"] == 1 << 12
+    bits = list(tacit.FLAGS.values())
+    assert len(set(bits)) == len(bits) and all(b & (b - 1) == 0 for b in bits)

@@ -467,13 +467,35 @@ impl Variant {
     pub(crate) fn image_dir(self) -> PathBuf {
         self.target_dir().join(TARGET).join("release")
     }
+
+    /// Where cargo builds it. The variants whose flags are the same share one folder, so that `core`
+    /// (built from source here), nalgebra and the controllers build once for all of them, and their
+    /// images are copied to [`Variant::image_dir`]; defmt's linker flag would rebuild every crate, so
+    /// it keeps a folder of its own.
+    fn build_dir(self) -> PathBuf {
+        match self {
+            Variant::Defmt => self.target_dir(),
+            _ => root().join("boards/mps2-an386/target/build"),
+        }
+    }
 }
 
 /// Builds the firmware images.
 pub(crate) fn firmware(variants: &[Variant]) -> Result {
     let tc = toolchain()?;
     for &v in variants {
-        let mut c = cross_build(&root().join("boards/mps2-an386"), tc, &v.target_dir());
+        let timer = matches!(v, Variant::Timer | Variant::TimerBench);
+        let timer_images = if timer { &["leader-timer", "follower-timer"][..] } else { &[] };
+        let images: Vec<&str> = size::IMAGES.iter().copied().chain(timer_images.iter().copied()).collect();
+        let built = v.build_dir().join(TARGET).join("release");
+        if v.build_dir() != v.target_dir() {
+            // An image left by another variant must not pass for this one's: cargo links again
+            // what is missing.
+            for img in &images {
+                let _ = std::fs::remove_file(built.join(img));
+            }
+        }
+        let mut c = cross_build(&root().join("boards/mps2-an386"), tc, &v.build_dir());
         match v {
             Variant::Release => {}
             Variant::Bench => {
@@ -501,12 +523,18 @@ pub(crate) fn firmware(variants: &[Variant]) -> Result {
             }
         }
         run(&format!("firmware images, {v:?} ({tc:?} toolchain)"), c)?;
-        let timer = matches!(v, Variant::Timer | Variant::TimerBench);
-        let timer_images = if timer { &["leader-timer", "follower-timer"][..] } else { &[] };
-        for img in size::IMAGES.iter().chain(timer_images) {
-            let p = v.image_dir().join(img);
-            if !p.is_file() {
-                return Err(format!("build reported success but {} is missing", p.display()));
+        std::fs::create_dir_all(v.image_dir()).map_err(|e| format!("{}: {e}", v.image_dir().display()))?;
+        for img in &images {
+            let (from, to) = (built.join(img), v.image_dir().join(img));
+            if !from.is_file() {
+                return Err(format!("build reported success but {} is missing", from.display()));
+            }
+            if from != to {
+                // Written beside, then renamed: a reader never sees half an image.
+                let part = to.with_extension("part");
+                std::fs::copy(&from, &part)
+                    .and_then(|_| std::fs::rename(&part, &to))
+                    .map_err(|e| format!("{} -> {}: {e}", from.display(), to.display()))?;
             }
         }
         eprintln!("images in {}", v.image_dir().display());

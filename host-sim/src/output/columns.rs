@@ -113,9 +113,9 @@ pub fn numbered(name: &str) -> (&str, Option<&str>) {
 /// The modes and flag bits of a status word, for `trace.columns.json`.
 fn status_word() -> serde_json::Value {
     use tacit_controllers::{flags, Mode};
-    // `OVERRUN` (bit 12, set by timer-driven images only) has never been listed here: left out so
-    // that the sidecar stays byte-identical.
-    let bits = flags::ALL.iter().filter(|(_, b)| *b != flags::OVERRUN);
+    // Every bit, `OVERRUN` (bit 12, set by the timer-driven images only) included: a `free-run`
+    // trace carries it, and a reader must be able to name it.
+    let bits = flags::ALL.iter();
     serde_json::json!({
         "layout": "mode << 16 | flags",
         "modes": Mode::ALL.iter().map(|m| ((*m as u8).to_string(), serde_json::Value::from(m.name())))

@@ -5,11 +5,11 @@ use pyo3::prelude::*;
 use tacit_controllers::manip::one_d::ManipCommand;
 use tacit_controllers::{flags, Command, Status};
 
-/// Every flag bit by its name, as `tacit_controllers::flags` spells it. `OVERRUN` (bit 12, set by
-/// timer-driven images only, never by an in-process controller) has never been in `tacit.FLAGS`:
-/// left out so that the package's tables stay as they were.
+/// Every flag bit by its name, as `tacit_controllers::flags` spells it, `OVERRUN` (bit 12, set by
+/// the timer-driven images only, never by an in-process controller) included, so that a status word
+/// read from a `free-run` trace can be named.
 pub(super) fn flag_table() -> impl Iterator<Item = &'static (&'static str, u16)> {
-    flags::ALL.iter().filter(|(_, b)| *b != flags::OVERRUN)
+    flags::ALL.iter()
 }
 
 /// The status word a command carries: mode, flags and funnel margin.
