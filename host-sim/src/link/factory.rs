@@ -1,4 +1,5 @@
-//! The link factory: one robot's link of a [`LinkKind`] (in-process, bytes, or its image in QEMU)
+//! The link factory: one robot's link of a [`LinkKind`] (in-process, bytes, its image in QEMU, or its
+//! board on a serial port)
 //! with that robot's `[faults]`, the robot (leader or follower) told by its controller's role.
 
 use crate::link::faults::{wire, wrap, Channels, Counts, Faults};
@@ -8,7 +9,7 @@ use serde::Serialize;
 use tacit_controllers::protocol::identity::Role;
 use tacit_controllers::Controller;
 
-/// One robot's link of `kind` with its faults: `bytes` and `qemu` get the faulty wire, any link the
+/// One robot's link of `kind` with its faults: `bytes`, `qemu` and `serial` get the faulty wire, any link the
 /// faulty delivery. Byte damage on `inproc` is refused (there are no bytes to damage).
 #[allow(clippy::too_many_arguments)]
 pub fn make_link<C>(
@@ -61,6 +62,23 @@ where
                 None => l,
             })
         }
+        LinkKind::Serial => match qemu.serial.port_of(robot) {
+            Some(port) => {
+                let l = crate::link::serial::link::<C>(&qemu.serial, port, robot)?;
+                Box::new(match w {
+                    Some(w) => l.with_wire(w),
+                    None => l,
+                })
+            }
+            None => {
+                eprintln!("{robot}: no serial port given for it, so it runs in-process (over bytes)");
+                let l = bytes(ctrl, robot);
+                Box::new(match w {
+                    Some(w) => l.with_wire(w),
+                    None => l,
+                })
+            }
+        },
     };
     Ok(wrap(inner, faults, index, rate_hz, counts))
 }

@@ -12,6 +12,7 @@ pub mod free;
 mod loopback;
 pub mod qemu;
 pub mod replay;
+pub mod serial;
 
 pub use factory::make_link;
 pub use framed::{Framed, Tap, Wire, HELLO_ATTEMPTS};
@@ -30,6 +31,8 @@ pub enum LinkKind {
     Bytes,
     /// Each robot's firmware image in QEMU, over an emulated UART (see [`crate::link::qemu`]).
     Qemu,
+    /// Each robot's board on a serial port (see [`crate::link::serial`]); a robot without one, in-process over bytes.
+    Serial,
 }
 
 impl LinkKind {
@@ -38,6 +41,7 @@ impl LinkKind {
             LinkKind::InProc => "inproc",
             LinkKind::Bytes => "bytes",
             LinkKind::Qemu => "qemu",
+            LinkKind::Serial => "serial",
         }
     }
 }
@@ -55,6 +59,8 @@ pub enum LinkError {
     Closed { robot: &'static str },
     #[error("{robot}: reply answers frame {got}, expected {sent}")]
     WrongSeq { robot: &'static str, sent: u32, got: u32 },
+    #[error("{robot} on {port}: {detail}")]
+    Serial { robot: &'static str, port: String, detail: String },
     #[error("{robot}: {detail}")]
     Qemu { robot: &'static str, detail: String },
     #[error("{robot}: the controller refused its configuration: {detail}")]

@@ -66,7 +66,7 @@ pub fn team_holding_torques(sc: &TeamArmScenario) -> [SVector<f64, 6>; K] {
 impl TeamArmSim {
     /// On `link` (in-process or bytes; B6 has no firmware image).
     pub fn new(sc: &TeamArmScenario, link: LinkKind) -> Result<Self, LinkError> {
-        if link == LinkKind::Qemu {
+        if matches!(link, LinkKind::Qemu | LinkKind::Serial) {
             return Err(LinkError::Unsupported {
                 robot: "leader",
                 detail: "B6 (three arms) has no firmware image run: use --link inproc or --link bytes".into(),

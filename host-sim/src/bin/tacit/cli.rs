@@ -31,6 +31,39 @@ fn parse_override(s: &str) -> Result<tacit_sim::overrides::Override, String> {
     s.parse()
 }
 
+/// The boards' ports for `--link serial`.
+#[derive(Args, Clone, Default)]
+pub(crate) struct SerialArgs {
+    /// With --link serial: the follower's board (the NUCLEO image's default build), the leader in-process.
+    #[arg(long, conflicts_with = "follower_port")]
+    pub(crate) port: Option<PathBuf>,
+    /// With --link serial: the leader's board.
+    #[arg(long)]
+    pub(crate) leader_port: Option<PathBuf>,
+    /// With --link serial: a follower's board (repeatable: follower, follower 2, ... in order).
+    #[arg(long)]
+    pub(crate) follower_port: Vec<PathBuf>,
+    /// With --link serial: the ports' baud rate (8N1).
+    #[arg(long, default_value_t = tacit_sim::link::serial::DEFAULT_BAUD)]
+    pub(crate) baud: u32,
+    /// With --link serial: how long to wait for any one reply, in milliseconds.
+    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub(crate) reply_timeout_ms: u64,
+}
+
+impl SerialArgs {
+    pub(crate) fn options(self) -> tacit_sim::link::serial::SerialOptions {
+        let mut followers = self.follower_port;
+        followers.extend(self.port);
+        tacit_sim::link::serial::SerialOptions {
+            leader: self.leader_port,
+            followers,
+            baud: self.baud,
+            timeout: std::time::Duration::from_millis(self.reply_timeout_ms),
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum Link {
     /// Direct calls into the controllers.
@@ -39,6 +72,9 @@ pub(crate) enum Link {
     Bytes,
     /// The firmware images in QEMU (mps2-an386, or --machine), one per robot, over an emulated UART.
     Qemu,
+    /// Boards on serial ports (hardware in the loop, lockstep): --port, --leader-port, --follower-port;
+    /// a robot without a port runs in-process over bytes.
+    Serial,
 }
 
 /// The emulated board for `--link qemu`.
@@ -123,6 +159,8 @@ pub(crate) enum Cmd {
         /// ast1030-evb runs with 4 unless told).
         #[arg(long)]
         icount_shift: Option<u32>,
+        #[command(flatten)]
+        serial: SerialArgs,
         #[command(flatten)]
         sets: Sets,
     },
@@ -285,6 +323,7 @@ impl Link {
             Link::Inproc => LinkKind::InProc,
             Link::Bytes => LinkKind::Bytes,
             Link::Qemu => LinkKind::Qemu,
+            Link::Serial => LinkKind::Serial,
         }
     }
 }

@@ -161,6 +161,7 @@ fn real_main() -> Result<()> {
             machine,
             channel,
             icount_shift,
+            serial,
             sets,
         } => {
             let args = run::RunArgs {
@@ -176,6 +177,7 @@ fn real_main() -> Result<()> {
                 machine: machine.machine(),
                 channel: channel.channel(),
                 icount_shift,
+                serial: serial.options(),
             };
             run::run(&scenario, args, &sets.set)
         }

@@ -26,6 +26,7 @@ pub(crate) struct RunArgs {
     pub(crate) machine: tacit_sim::link::qemu::Machine,
     pub(crate) channel: tacit_sim::link::qemu::Channel,
     pub(crate) icount_shift: Option<u32>,
+    pub(crate) serial: tacit_sim::link::serial::SerialOptions,
 }
 
 impl RunArgs {
@@ -58,6 +59,7 @@ impl RunArgs {
             channel: self.channel,
             icount_shift: self.icount_shift,
             log_dir: Some(out.clone()),
+            serial: self.serial,
             ..Default::default()
         };
         qemu.images = self.images.unwrap_or_else(|| tacit_sim::link::qemu::image_dir_for(self.machine, self.channel));
@@ -138,9 +140,45 @@ pub(crate) fn run(scenario: &Path, args: RunArgs, sets: &[tacit_sim::overrides::
     fail_if(facts.name, &r.failures)
 }
 
+/// With `--link serial`, at least one port, each of them there (bad input, exit 2, naming it); without
+/// it, no port at all.
+fn preflight_serial(args: &RunArgs) -> Result<()> {
+    let ports: Vec<&Path> = args.serial.ports().collect();
+    if args.link != LinkKind::Serial {
+        return match ports.first() {
+            Some(p) => Err(BadInput(format!(
+                "a serial port ({}) was given, but the link is {}: add --link serial",
+                p.display(),
+                args.link.name()
+            ))
+            .into()),
+            None => Ok(()),
+        };
+    }
+    if ports.is_empty() {
+        return Err(BadInput(
+            "--link serial needs a board's port: --port PATH (the follower's board), or --leader-port / \
+             --follower-port"
+                .into(),
+        )
+        .into());
+    }
+    for p in ports {
+        if !p.exists() {
+            return Err(BadInput(format!(
+                "serial port {} not found (is the board plugged in? `ls /dev/ttyACM*`)",
+                p.display()
+            ))
+            .into());
+        }
+    }
+    Ok(())
+}
+
 /// With `--link qemu`, what must be there before a run starts (and before its output folder is
 /// touched): the images' folder (bad input when missing, exit 2) and the emulator (exit 3).
 fn preflight(args: &RunArgs) -> Result<()> {
+    preflight_serial(args)?;
     if args.link != LinkKind::Qemu {
         return Ok(());
     }

@@ -79,6 +79,8 @@ pub struct QemuOptions {
     /// between its I/O thread and its vCPU thread; on one CPU that is a plain switch, across two a
     /// cross-CPU wake-up, which on this machine made a lockstep tick about twice as slow.
     pub pin_cpus: bool,
+    /// For `--link serial` (the options every link reads travel here): each robot's port.
+    pub serial: crate::link::serial::SerialOptions,
 }
 
 impl Default for QemuOptions {
@@ -93,6 +95,7 @@ impl Default for QemuOptions {
             log_name: None,
             timeout: Duration::from_secs(20),
             pin_cpus: true,
+            serial: Default::default(),
         }
     }
 }
