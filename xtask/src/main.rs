@@ -231,18 +231,21 @@ fn python_package() -> Result {
     run("python3 -m pytest python/tests sims/mujoco/tests -q", pytest)
 }
 
-/// `python3 -m pytest clients/python -q`, after installing pytest. Any non-zero exit fails, so
-/// pytest's 5 (no tests collected) does too.
+/// `python3 -m pytest clients/python -q`, after installing pytest and pyserial (its serial
+/// transport's test). Any non-zero exit fails, so pytest's 5 (no tests collected) does too.
 fn python_client() -> Result {
     let pip = |extra: &[&str]| {
         let mut c = Command::new("python3");
         c.current_dir(root()).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(extra);
-        c.arg("pytest");
+        c.args(["pytest", "pyserial"]);
         c
     };
-    if run("python3 -m pip install pytest", pip(&[])).is_err() {
+    if run("python3 -m pip install pytest pyserial", pip(&[])).is_err() {
         // A Debian python3 refuses to install next to its own packages (PEP 668) without this.
-        run("python3 -m pip install --break-system-packages pytest", pip(&["--break-system-packages"]))?;
+        run(
+            "python3 -m pip install --break-system-packages pytest pyserial",
+            pip(&["--break-system-packages"]),
+        )?;
     }
     let mut pytest = Command::new("python3");
     pytest.current_dir(root()).args(["-m", "pytest", "clients/python", "-q"]);

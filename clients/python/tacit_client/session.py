@@ -1,9 +1,11 @@
 """A lockstep host session against a firmware image in QEMU (docs/protocol.md sections 4 and 5).
 
     python3 -m tacit_client.session [--image PATH] [--scenario TOML] [--ticks N] [--out DIR]
+    python3 -m tacit_client.session --port /dev/ttyACM0 [--baud 921600] [...]
 
 boots the mobile follower image in `qemu-system-arm` (mps2-an386, its UART0 on a TCP socket this
-host listens on), sends `Hello` and checks the `Identity` (protocol 3, follower, mobile, the hash of
+host listens on), or with `--port` opens a board's serial port (pyserial, `serial_port.py`); sends
+`Hello` and checks the `Identity` (protocol 3, follower, mobile, the hash of
 docs/protocol-schema/mobile-follower.txt), sends `Configure` (the scenario's `[follower]` table,
 `[sim] control_rate_hz`, and `[sim] hold_ticks` or its default 20; a refused one raises
 `ConfigureRefused`, which prints the robot's reason as tacit does), then per control period
@@ -333,6 +335,28 @@ def run_in_qemu(image: Path = DEFAULT_IMAGE, scenario_path: Path = DEFAULT_SCENA
             raise SessionError(f"{e}; QEMU: {q.why() or 'no stderr'}") from e
 
 
+def run_on_port(port: str, baud: int | None = None, scenario_path: Path = DEFAULT_SCENARIO, ticks: int = 5000,
+                timeout: float = DEFAULT_TIMEOUT_S) -> SessionResult:
+    """The same session against a board on a serial port (`serial_port.SerialStream`, pyserial):
+    the NUCLEO follower image, or a lockstep image in QEMU with its UART on a pty. Errors name the port."""
+    from .serial_port import DEFAULT_BAUD, SerialStream
+
+    scenario = tomllib.loads(Path(scenario_path).read_text())
+    try:
+        stream = SerialStream(port, baud or DEFAULT_BAUD, timeout)
+    except OSError as e:
+        raise SessionError(str(e)) from e
+    with stream as s:
+        try:
+            return run_follower(s, scenario, ticks)
+        except ConfigureRefused:
+            raise
+        except SessionError as e:
+            raise SessionError(f"{port}: {e}") from e
+        except OSError as e:
+            raise SessionError(str(e)) from e
+
+
 def funnel_kept(result: SessionResult) -> list[str]:
     """What breaks the sanity claim: every tick Running, no FUNNEL_EXIT flag after the first tick, and
     no OVERRUN (a lockstep image's period is the host's Tick: it cannot fall behind it)."""
@@ -367,9 +391,14 @@ def main(argv=None) -> int:
     ap.add_argument("--qemu", default="qemu-system-arm")
     ap.add_argument("--out", type=Path, default=Path("out/python-session"))
     ap.add_argument("--log", type=Path, help="the firmware's semihosting log")
+    ap.add_argument("--port", help="a board's serial port (pyserial) instead of QEMU: /dev/ttyACM0, or a QEMU pty")
+    ap.add_argument("--baud", type=int, help="with --port: its baud rate (default 921600, the NUCLEO image's)")
     a = ap.parse_args(argv)
     try:
-        r = run_in_qemu(a.image, a.scenario, a.ticks, a.qemu, log=a.log)
+        if a.port:
+            r = run_on_port(a.port, a.baud, a.scenario, a.ticks)
+        else:
+            r = run_in_qemu(a.image, a.scenario, a.ticks, a.qemu, log=a.log)
     except ConfigureRefused as e:
         print(f"error: the robot refused the configuration: {e}", file=sys.stderr)
         return 1

@@ -135,7 +135,7 @@ where
             }
             (Phase::Tick(k), Some(PortFault::Failed(why))) => {
                 format!(
-                    "the port failed at tick {k} ({why}: cable pulled or board reset?); the run stopped at tick {k}"
+                    "the port failed at tick {k} ({why}; cable pulled or board reset?); the run stopped at tick {k}"
                 )
             }
             (Phase::Tick(k), None) if matches!(e, LinkError::Closed { .. }) => {
