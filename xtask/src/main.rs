@@ -242,10 +242,7 @@ fn python_client() -> Result {
     };
     if run("python3 -m pip install pytest pyserial", pip(&[])).is_err() {
         // A Debian python3 refuses to install next to its own packages (PEP 668) without this.
-        run(
-            "python3 -m pip install --break-system-packages pytest pyserial",
-            pip(&["--break-system-packages"]),
-        )?;
+        run("python3 -m pip install --break-system-packages pytest pyserial", pip(&["--break-system-packages"]))?;
     }
     let mut pytest = Command::new("python3");
     pytest.current_dir(root()).args(["-m", "pytest", "clients/python", "-q"]);
