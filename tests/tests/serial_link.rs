@@ -240,4 +240,8 @@ fn ports_without_the_serial_link_are_refused() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--link serial needs a board's port"), "{}", stderr(&o));
     assert!(!out.exists(), "the output folder was touched");
+    let o = run(&a1(1.0), &["--link", "serial", "--leader-port", "/dev/null", "--port", "/dev/null"], &out);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("serial port /dev/null is given to two robots"), "{}", stderr(&o));
+    assert!(!out.exists(), "the output folder was touched");
 }

@@ -163,7 +163,12 @@ fn preflight_serial(args: &RunArgs) -> Result<()> {
         )
         .into());
     }
-    for p in ports {
+    for (i, p) in ports.iter().enumerate() {
+        if ports[..i].contains(p) {
+            return Err(
+                BadInput(format!("serial port {} is given to two robots: each needs its own", p.display())).into()
+            );
+        }
         if !p.exists() {
             return Err(BadInput(format!(
                 "serial port {} not found (is the board plugged in? `ls /dev/ttyACM*`)",
