@@ -245,3 +245,31 @@ fn ports_without_the_serial_link_are_refused() {
     assert!(stderr(&o).contains("serial port /dev/null is given to two robots"), "{}", stderr(&o));
     assert!(!out.exists(), "the output folder was touched");
 }
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware images (cargo xtask firmware)"]
+fn free_run_drives_a_timer_driven_follower_on_its_port() {
+    use tacit_sim::commands::free_run;
+    let timer_image = free_run::default_images().join("follower-timer");
+    assert!(timer_image.is_file(), "{} missing: build it with `cargo xtask firmware`", timer_image.display());
+    let board = QemuBoard::boot(&timer_image);
+    let sc = tacit_tests::load("a5-closed-loop-backward-pos-robot");
+    let mut opts = tacit_tests::qemu_io::options(None);
+    opts.images = free_run::default_images();
+    opts.serial.followers = vec![board.port.clone()];
+    assert_eq!(
+        free_run::describe_link(&opts),
+        format!("timer-driven (free-running): leader in qemu, follower on serial {}", board.port.display())
+    );
+    let r = free_run::run(&sc, &opts, 2.0).unwrap();
+    println!("{}", free_run::describe(&r, sc.sim.control_rate_hz));
+    assert_eq!(r.ticks, 2000);
+    // The follower's image ran its own periods over the port: commands on fresh frames, every
+    // period's frame sent or withheld, as over QEMU's socket (tests/qemu_timer.rs). Its timing is
+    // the machine's, so the claims are not judged here.
+    let t = &r.follower;
+    assert!(t.fresh > 0, "no command on a fresh frame over the pty: {t:?}");
+    assert!(t.undecoded_frames <= 1, "{t:?}");
+    assert!(t.commands >= t.fresh + t.held + t.link_lost, "{t:?}");
+    assert_eq!(t.frames_sent + t.withheld_frames, r.ticks, "{t:?}");
+}

@@ -60,7 +60,17 @@ pub fn check(sc: &Scenario, seconds: f64, qemu: &QemuOptions) -> Result<()> {
         ))
         .into());
     }
-    if !qemu.images.is_dir() {
+    for p in qemu.serial.ports() {
+        if !p.exists() {
+            return Err(crate::exit::BadInput(format!(
+                "serial port {} not found (is the board plugged in? `ls /dev/ttyACM*`)",
+                p.display()
+            ))
+            .into());
+        }
+    }
+    let on_qemu = qemu.serial.leader.is_none() || qemu.serial.followers.is_empty();
+    if on_qemu && !qemu.images.is_dir() {
         return Err(crate::exit::BadInput(format!(
             "the timer-driven images' folder {} is not found; build them with `cargo xtask firmware` (or give --images)",
             qemu.images.display()
@@ -78,6 +88,45 @@ pub fn failures(r: &FreeRun) -> Vec<String> {
     crate::output::claim::failures(&r.claims)
 }
 
+/// What a free-running link observes, shared.
+type Seen = std::rc::Rc<std::cell::RefCell<crate::link::free::Observed>>;
+
+/// `robot`'s timer-driven image: on its board when `--port` gave it one (`qemu.serial`), else
+/// `image` in QEMU.
+fn free_link<C>(
+    qemu: &QemuOptions,
+    image: &'static str,
+    robot: &'static str,
+) -> Result<(Box<dyn crate::link::RobotLink<C>>, Seen), crate::link::LinkError>
+where
+    C: tacit_controllers::Controller + 'static,
+    C::Params: serde::Serialize + Clone,
+    C::Sensors: serde::Serialize + Copy,
+    C::Command: serde::de::DeserializeOwned,
+{
+    Ok(match qemu.serial.port_of(robot) {
+        Some(port) => {
+            let f = FreeRunning::<C, _>::on_port(&qemu.serial, port, robot)?;
+            let seen = f.observed();
+            (Box::new(f), seen)
+        }
+        None => {
+            let f = FreeRunning::<C>::spawn(qemu, image, robot)?;
+            let seen = f.observed();
+            (Box::new(f), seen)
+        }
+    })
+}
+
+/// Where each robot's timer-driven image runs, as summary.json's `link` says it.
+pub fn describe_link(qemu: &QemuOptions) -> String {
+    let on = |robot: &str| match qemu.serial.port_of(robot) {
+        Some(p) => format!("{robot} on serial {}", p.display()),
+        None => format!("{robot} in qemu"),
+    };
+    format!("timer-driven (free-running): {}, {}", on("leader"), on("follower"))
+}
+
 /// Runs `sc` free-running for `seconds` (at most its duration); a run of no tick is refused
 /// ([`check`]).
 pub fn run(sc: &Scenario, qemu: &QemuOptions, seconds: f64) -> Result<FreeRun> {
@@ -91,16 +140,15 @@ pub fn run(sc: &Scenario, qemu: &QemuOptions, seconds: f64) -> Result<FreeRun> {
     }
     let mut sc = sc.clone();
     sc.sim.duration_s = sc.sim.duration_s.min(seconds);
-    let leader = FreeRunning::<Leader>::spawn(qemu, "leader-timer", "leader")?;
-    let follower = FreeRunning::<Follower>::spawn(qemu, "follower-timer", "follower")?;
-    let (lo, fo) = (leader.observed(), follower.observed());
+    let (leader, lo) = free_link::<Leader>(qemu, "leader-timer", "leader")?;
+    let (follower, fo) = free_link::<Follower>(qemu, "follower-timer", "follower")?;
     // The file's sensor faults (noise, bias, …) apply; its latency and drops do not: here the link's
     // own timing is the latency, and it is what this run measures.
     let faults = sc.faults.as_ref().map(sensor_faults_only);
     let counts = crate::link::faults::Counts::default();
     let rate = sc.sim.control_rate_hz;
-    let leader = crate::link::faults::wrap(Box::new(leader), faults.as_ref(), 0, rate, &counts);
-    let follower = crate::link::faults::wrap(Box::new(follower), faults.as_ref(), 1, rate, &counts);
+    let leader = crate::link::faults::wrap(leader, faults.as_ref(), 0, rate, &counts);
+    let follower = crate::link::faults::wrap(follower, faults.as_ref(), 1, rate, &counts);
     let mut sim = Simulation::with_links(&sc, leader, follower)?;
     let mut metrics = Metrics::new(&sc);
     let period = Duration::from_secs_f64(1.0 / sc.sim.control_rate_hz);

@@ -1,4 +1,5 @@
-//! Free-running SIL: a robot's timer-driven image in QEMU, clocked by its own timer, not by the host.
+//! Free-running SIL: a robot's timer-driven image in QEMU (or on a board, over its serial port: see
+//! [`FreePort`]), clocked by its own timer, not by the host.
 //!
 //! The host sends a sensor frame every period and never a `Tick`; the image answers every period of
 //! its own with the command it computed on the newest frame it had. [`FreeRunning::receive`] returns
@@ -86,9 +87,43 @@ impl Observed {
     }
 }
 
-/// A timer-driven image over its UART.
-pub struct FreeRunning<C: Controller> {
-    link: Framed<C, QemuTransport>,
+/// A byte stream a free-running link reads and writes without waiting, once the session is set up.
+pub trait FreePort: embedded_io::Read + embedded_io::Write {
+    /// From now on, [`FreePort::read_now`] and [`FreePort::write_now`] never wait.
+    fn stop_waiting(&mut self) -> std::io::Result<()>;
+    /// What has arrived; `WouldBlock` when nothing has, `Ok(0)` when the stream has closed.
+    fn read_now(&mut self, buf: &mut [u8]) -> std::io::Result<usize>;
+    /// All of `buf`; `WouldBlock` when the stream's buffer is full.
+    fn write_now(&mut self, buf: &[u8]) -> std::io::Result<()>;
+}
+
+impl FreePort for QemuTransport {
+    fn stop_waiting(&mut self) -> std::io::Result<()> {
+        self.stream().set_nonblocking(true)
+    }
+    fn read_now(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.stream().read(buf)
+    }
+    fn write_now(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        self.stream().write_all(buf)
+    }
+}
+
+impl FreePort for crate::link::serial::SerialTransport {
+    fn stop_waiting(&mut self) -> std::io::Result<()> {
+        crate::link::serial::SerialTransport::stop_waiting(self)
+    }
+    fn read_now(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        crate::link::serial::SerialTransport::read_now(self, buf)
+    }
+    fn write_now(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        crate::link::serial::SerialTransport::write_now(self, buf)
+    }
+}
+
+/// A timer-driven image over its UART (QEMU's, or a board's serial port).
+pub struct FreeRunning<C: Controller, T = QemuTransport> {
+    link: Framed<C, T>,
     robot: &'static str,
     seq: u32,
     encoder: Box<Encoder>,
@@ -113,8 +148,38 @@ where
 {
     /// Boots `image` (a `*-timer` image) as `robot`.
     pub fn spawn(opts: &QemuOptions, image: &'static str, robot: &'static str) -> Result<Self, LinkError> {
-        let link = Framed::new(crate::link::qemu::spawn(opts, image)?, robot);
-        Ok(FreeRunning {
+        Ok(FreeRunning::over(Framed::new(crate::link::qemu::spawn(opts, image)?, robot), robot))
+    }
+}
+
+impl<C> FreeRunning<C, crate::link::serial::SerialTransport>
+where
+    C: Controller,
+    C::Params: Serialize + Clone,
+    C::Sensors: Serialize + Copy,
+    C::Command: DeserializeOwned,
+{
+    /// `robot`'s timer-driven image on a board, on `port`.
+    pub fn on_port(
+        opts: &crate::link::serial::SerialOptions,
+        port: &std::path::Path,
+        robot: &'static str,
+    ) -> Result<Self, LinkError> {
+        let t = crate::link::serial::SerialTransport::open(opts, port, robot)?;
+        Ok(FreeRunning::over(Framed::new(t, robot), robot))
+    }
+}
+
+impl<C, T> FreeRunning<C, T>
+where
+    C: Controller,
+    C::Params: Serialize + Clone,
+    C::Sensors: Serialize + Copy,
+    C::Command: DeserializeOwned,
+    T: FreePort,
+{
+    fn over(link: Framed<C, T>, robot: &'static str) -> Self {
+        FreeRunning {
             link,
             robot,
             seq: 0,
@@ -127,7 +192,7 @@ where
             used: None,
             withheld_run: 0,
             seen: Rc::default(),
-        })
+        }
     }
 
     /// What this link observes, shared (it stays readable after the link is boxed into a run).
@@ -144,7 +209,7 @@ where
         let mut buf = [0u8; 512];
         let mut got = false;
         loop {
-            let n = match self.link.transport_mut().stream().read(&mut buf) {
+            let n = match self.link.transport_mut().read_now(&mut buf) {
                 Ok(0) => return Err(LinkError::Closed { robot: self.robot }),
                 Ok(n) => n,
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => return Ok(got),
@@ -202,12 +267,13 @@ fn min_max(v: &[f64]) -> (f64, f64) {
     v.iter().fold((f64::NAN, f64::NAN), |(lo, hi), &x| (lo.min(x), hi.max(x)))
 }
 
-impl<C> RobotLink<C> for FreeRunning<C>
+impl<C, T> RobotLink<C> for FreeRunning<C, T>
 where
     C: Controller,
     C::Params: Serialize + Clone,
     C::Sensors: Serialize + Copy,
     C::Command: DeserializeOwned,
+    T: FreePort,
 {
     /// `Hello` and `Configure` as on every link (the image's timer starts at the acknowledgement);
     /// from then on the UART is read without waiting.
@@ -215,8 +281,8 @@ where
         self.link.configure(cfg)?;
         // The sensor frames go on from the link's Hello and Configure.
         self.seq = self.link.seq();
-        let stream = self.link.transport_mut().stream();
-        stream.set_nonblocking(true).map_err(|e| LinkError::Io { robot: self.robot, detail: e.to_string() })?;
+        let robot = self.robot;
+        self.link.transport_mut().stop_waiting().map_err(|e| LinkError::Io { robot, detail: e.to_string() })?;
         Ok(())
     }
 
@@ -237,7 +303,7 @@ where
         let robot = self.robot;
         let msg = ToRobot::<C::Params, C::Sensors>::Sensors(*sensors);
         let n = self.encoder.encode(self.seq, &msg, &mut self.out[..]).map_err(|_| LinkError::Encode { robot })?;
-        let r = self.link.transport_mut().stream().write_all(&self.out[..n]);
+        let r = self.link.transport_mut().write_now(&self.out[..n]);
         r.map_err(|e| match e.kind() {
             // The socket is non-blocking: a full send buffer means the image reads its UART slower
             // than the host sends.

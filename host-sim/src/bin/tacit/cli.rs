@@ -34,19 +34,19 @@ fn parse_override(s: &str) -> Result<tacit_sim::overrides::Override, String> {
 /// The boards' ports for `--link serial`.
 #[derive(Args, Clone, Default)]
 pub(crate) struct SerialArgs {
-    /// With --link serial: the follower's board (the NUCLEO image's default build), the leader in-process.
+    /// With --link serial (or free-run): the follower's board; the leader in-process (free-run: in QEMU).
     #[arg(long, conflicts_with = "follower_port")]
     pub(crate) port: Option<PathBuf>,
-    /// With --link serial: the leader's board.
+    /// With --link serial (or free-run): the leader's board.
     #[arg(long)]
     pub(crate) leader_port: Option<PathBuf>,
-    /// With --link serial: a follower's board (repeatable: follower, follower 2, ... in order).
+    /// With --link serial (or free-run): a follower's board (repeatable: follower, follower 2, ... in order).
     #[arg(long)]
     pub(crate) follower_port: Vec<PathBuf>,
-    /// With --link serial: the ports' baud rate (8N1).
+    /// With a port: the ports' baud rate (8N1).
     #[arg(long, default_value_t = tacit_sim::link::serial::DEFAULT_BAUD)]
     pub(crate) baud: u32,
-    /// With --link serial: how long to wait for any one reply, in milliseconds.
+    /// With a port: how long to wait for any one reply (free-run: for Hello and Configure), in milliseconds.
     #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u64).range(1..))]
     pub(crate) reply_timeout_ms: u64,
 }
@@ -283,6 +283,9 @@ pub(crate) enum Cmd {
         /// Where summary.json goes [default: out/<scenario name>-free-run].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// A robot given a port (--port: the follower) runs its timer-driven image on that board.
+        #[command(flatten)]
+        serial: SerialArgs,
         #[command(flatten)]
         sets: Sets,
     },

@@ -193,12 +193,13 @@ fn real_main() -> Result<()> {
             out!("{}", tacit_sim::link::replay::run(image, &sent, &replies)?);
             Ok(())
         }
-        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs, icount_shift, out, sets } => {
+        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs, icount_shift, out, serial, sets } => {
             let opts = tacit_sim::link::qemu::QemuOptions {
                 qemu,
                 images: images.unwrap_or_else(tacit_sim::commands::free_run::default_images),
                 log_dir: logs,
                 icount_shift,
+                serial: serial.options(),
                 ..Default::default()
             };
             studies::free_run(&scenario, seconds, rate_hz, &opts, out, &sets.set)

@@ -304,7 +304,11 @@ pub(crate) fn free_run(
     let failures = free_run::failures(&r);
     let summary = serde_json::json!({
         "scenario": sc.name,
-        "link": "qemu, timer-driven (free-running)",
+        "link": if opts.serial.ports().next().is_some() {
+            free_run::describe_link(opts)
+        } else {
+            "qemu, timer-driven (free-running)".into()
+        },
         "control_rate_hz": sc.sim.control_rate_hz,
         "status": if failures.is_empty() { "ok" } else { "failed" },
         "failures": failures,

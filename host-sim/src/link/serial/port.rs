@@ -153,5 +153,32 @@ impl embedded_io::Write for SerialTransport {
     }
 }
 
+impl SerialTransport {
+    /// From now on, reads and writes never wait: "nothing yet" is `WouldBlock` (free-running links).
+    pub fn stop_waiting(&mut self) -> std::io::Result<()> {
+        self.port.set_timeout(Duration::ZERO).map_err(std::io::Error::from)
+    }
+
+    /// What has arrived, without waiting once [`SerialTransport::stop_waiting`] was called.
+    pub fn read_now(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        // With no timeout, "nothing yet" comes back as a timeout.
+        match self.port.read(buf) {
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => Err(std::io::ErrorKind::WouldBlock.into()),
+            r => r,
+        }
+    }
+
+    /// All of `buf`; `WouldBlock` when the port's output buffer is full.
+    pub fn write_now(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        self.port.write_all(buf).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::TimedOut {
+                std::io::ErrorKind::WouldBlock.into()
+            } else {
+                e
+            }
+        })
+    }
+}
+
 /// The reply timeout when none is given.
 pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(3);
