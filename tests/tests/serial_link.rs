@@ -224,7 +224,7 @@ fn a_busy_port_is_refused_as_busy() {
     args.extend(port_args(&pty.port));
     let o = run(&args, &["--reply-timeout-ms", "300"], &out);
     let err = stderr(&o);
-    assert_ne!(o.status.code(), Some(0), "{err}");
+    assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains(&format!("follower on {}: the port is busy", pty.port.display())), "{err}");
     let _ = std::fs::remove_dir_all(out);
 }
