@@ -244,6 +244,16 @@ fn ports_without_the_serial_link_are_refused() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("serial port /dev/null is given to two robots"), "{}", stderr(&o));
     assert!(!out.exists(), "the output folder was touched");
+    // A1 has one follower: a second follower port would go unused.
+    let pty = Pty::open();
+    let second = pty.port.display().to_string();
+    let o = run(&a1(1.0), &["--link", "serial", "--follower-port", "/dev/tty", "--follower-port", &second], &out);
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("2 follower ports given, but the scenario has 1 follower: {second} would go unused")),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]

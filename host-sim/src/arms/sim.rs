@@ -84,6 +84,9 @@ impl<const R: usize, const N: usize> ArmSim<R, N> {
             crate::link::qemu::image_path(opts, li)?;
             crate::link::qemu::image_path(opts, fi)?;
         }
+        if link == LinkKind::Serial {
+            opts.serial.check_followers(1)?;
+        }
         let counts = [crate::link::faults::Counts::default(), crate::link::faults::Counts::default()];
         let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
         let l = crate::link::make_link(link, TransportLeader::new(), "leader", li, f, rate, opts, &counts[0])?;

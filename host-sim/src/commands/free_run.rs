@@ -69,6 +69,7 @@ pub fn check(sc: &Scenario, seconds: f64, qemu: &QemuOptions) -> Result<()> {
             .into());
         }
     }
+    qemu.serial.check_followers(1)?;
     let on_qemu = qemu.serial.leader.is_none() || qemu.serial.followers.is_empty();
     if on_qemu && !qemu.images.is_dir() {
         return Err(crate::exit::BadInput(format!(

@@ -113,6 +113,9 @@ impl Simulation {
             crate::link::qemu::image_path(opts, "leader")?;
             crate::link::qemu::image_path(opts, "follower")?;
         }
+        if link == LinkKind::Serial {
+            opts.serial.check_followers(1)?;
+        }
         let counts = [crate::link::faults::Counts::default(), crate::link::faults::Counts::default()];
         let f = sc.faults.as_ref();
         let rate = sc.sim.control_rate_hz;

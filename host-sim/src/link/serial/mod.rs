@@ -57,6 +57,22 @@ impl SerialOptions {
         self.followers.get(k).map(PathBuf::as_path)
     }
 
+    /// Refuses more follower ports than the scenario has followers (one would go unused).
+    pub fn check_followers(&self, followers: usize) -> Result<(), LinkError> {
+        match self.followers.get(followers) {
+            Some(p) => Err(LinkError::Unsupported {
+                robot: "follower",
+                detail: format!(
+                    "{} follower ports given, but the scenario has {followers} follower{}: {} would go unused",
+                    self.followers.len(),
+                    if followers == 1 { "" } else { "s" },
+                    p.display()
+                ),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Every port, leader first.
     pub fn ports(&self) -> impl Iterator<Item = &Path> {
         self.leader.iter().chain(&self.followers).map(PathBuf::as_path)

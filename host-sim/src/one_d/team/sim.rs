@@ -65,6 +65,9 @@ impl TeamSim {
             crate::link::qemu::image_path(opts, "manip-leader")?;
             crate::link::qemu::image_path(opts, "manip-follower")?;
         }
+        if link == LinkKind::Serial {
+            opts.serial.check_followers(sc.followers.len())?;
+        }
         let counts: Vec<Counts> = (0..sc.robots()).map(|_| Counts::default()).collect();
         let (f, rate) = (sc.faults.as_ref(), sc.sim.control_rate_hz);
         let l = crate::link::make_link(link, ManipLeader::new(), "leader", "manip-leader", f, rate, opts, &counts[0])?;
