@@ -161,6 +161,7 @@ fn real_main() -> Result<()> {
             machine,
             channel,
             icount_shift,
+            serial,
             sets,
         } => {
             let args = run::RunArgs {
@@ -176,6 +177,7 @@ fn real_main() -> Result<()> {
                 machine: machine.machine(),
                 channel: channel.channel(),
                 icount_shift,
+                serial: serial.options(),
             };
             run::run(&scenario, args, &sets.set)
         }
@@ -191,12 +193,13 @@ fn real_main() -> Result<()> {
             out!("{}", tacit_sim::link::replay::run(image, &sent, &replies)?);
             Ok(())
         }
-        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs, icount_shift, out, sets } => {
+        Cmd::FreeRun { scenario, seconds, rate_hz, images, qemu, logs, icount_shift, out, serial, sets } => {
             let opts = tacit_sim::link::qemu::QemuOptions {
                 qemu,
                 images: images.unwrap_or_else(tacit_sim::commands::free_run::default_images),
                 log_dir: logs,
                 icount_shift,
+                serial: serial.options(),
                 ..Default::default()
             };
             studies::free_run(&scenario, seconds, rate_hz, &opts, out, &sets.set)
