@@ -171,3 +171,32 @@ pub fn legend_covers_no_data(
     }
     Ok(())
 }
+
+/// The `tacit` binary: `$TACIT_BIN`, or built once next to the calling test executable
+/// (target/<profile>), for the tests that run the binary itself (signals, serial ports).
+pub fn tacit_binary() -> &'static std::path::Path {
+    use std::path::Path;
+    static BIN: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BIN.get_or_init(|| {
+        if let Some(p) = std::env::var_os("TACIT_BIN") {
+            return PathBuf::from(p);
+        }
+        let exe = std::env::current_exe().unwrap();
+        // target/<profile>/deps/<test>-<hash> → target/<profile>
+        let profile_dir = exe.parent().and_then(Path::parent).unwrap().to_path_buf();
+        let target_dir = profile_dir.parent().unwrap();
+        let mut build = std::process::Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
+        build
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(["build", "--quiet", "-p", "tacit-sim", "--bin", "tacit", "--target-dir"])
+            .arg(target_dir);
+        if profile_dir.file_name().is_some_and(|n| n == "release") {
+            build.arg("--release");
+        }
+        let status = build.status().expect("cannot run cargo to build tacit");
+        assert!(status.success(), "building tacit failed ({status})");
+        let bin = profile_dir.join("tacit");
+        assert!(bin.is_file(), "{} missing after the build", bin.display());
+        bin
+    })
+}

@@ -10,38 +10,15 @@
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 use tacit_sim::link::qemu::{self, QemuOptions};
 
 /// How long a process may take to die: generous, for a loaded machine.
 const DEATH_WAIT: Duration = Duration::from_secs(10);
 
-/// The `tacit` binary: `$TACIT_BIN`, or built once next to this test executable (target/release).
+/// The `tacit` binary (see [`tacit_tests::tacit_binary`]).
 fn tacit() -> &'static Path {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        if let Some(p) = std::env::var_os("TACIT_BIN") {
-            return PathBuf::from(p);
-        }
-        let exe = std::env::current_exe().unwrap();
-        // target/<profile>/deps/qemu_process-<hash> → target/<profile>
-        let profile_dir = exe.parent().and_then(Path::parent).unwrap().to_path_buf();
-        let target_dir = profile_dir.parent().unwrap();
-        let mut build = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
-        build
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .args(["build", "--quiet", "-p", "tacit-sim", "--bin", "tacit", "--target-dir"])
-            .arg(target_dir);
-        if profile_dir.file_name().is_some_and(|n| n == "release") {
-            build.arg("--release");
-        }
-        let status = build.status().expect("cannot run cargo to build tacit");
-        assert!(status.success(), "building tacit failed ({status})");
-        let bin = profile_dir.join("tacit");
-        assert!(bin.is_file(), "{} missing after the build", bin.display());
-        bin
-    })
+    tacit_tests::tacit_binary()
 }
 
 fn images_present() -> QemuOptions {
