@@ -33,11 +33,12 @@ fn run_to_end(sc: &Scenario, opts: &RunOptions, dir: Option<&Path>, files: &mut 
     let steps = sim.steps();
     let mut metrics = Metrics::new(sc);
     let header = trace::TRACE_COLUMNS.map(String::from);
-    let kind = (trace::TRACE, &header[..]);
-    let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(trace::TraceWriter::new(f)?))?
+    let kind = (trace::TRACE, &header[..], &sc.name[..]);
+    let mut trace = Setup::create(dir, files, opts, steps, kind, |f| Ok(trace::TraceWriter::new(f)?))?
         .with_mcap(opts.mcap, dir, files, |d, f| MobileMcap::create(d, f, sc))?
         .start(Ops {
             write: |w, r| w.write(r),
+            cells: trace::trace_cells,
             log: |m, r| m.write(r),
             flush: |w| w.finish(),
             close: |m| m.finish(),

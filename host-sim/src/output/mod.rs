@@ -1,6 +1,6 @@
 //! The family-independent machinery every run writes with: the [`run`]'s options and its output
 //! folder ([`outdir`], all or nothing), the [`trace`] writer and its [`columns`] (`trace.csv`,
-//! `trace.columns.json`), the [`mcap`] log, the [`claim`]s judged on a run, [`plot`]s, the
+//! `trace.columns.json`), the [`parquet`] trace, the [`mcap`] log, the [`claim`]s judged on a run, [`plot`]s, the
 //! [`animation`] player and the report's [`figure`] renderer. Nothing here knows a scenario family:
 //! each family gives its own columns, records and figures' samples to these writers.
 
@@ -12,6 +12,7 @@ pub mod figure;
 
 pub mod mcap;
 pub mod outdir;
+pub mod parquet;
 pub mod plot;
 pub mod run;
 pub mod trace;

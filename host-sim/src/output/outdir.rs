@@ -33,8 +33,9 @@ const PARTIAL: &str = ".tacit-partial-";
 
 /// Every name a `tacit run` writes, of any scenario kind: cleared before a run even without a
 /// manifest (a folder written before manifests existed).
-const RUN_FILES: [&str; 14] = [
+const RUN_FILES: [&str; 15] = [
     "trace.csv",
+    crate::output::parquet::FILE,
     "trace.columns.json",
     "trace.mcap",
     "summary.json",

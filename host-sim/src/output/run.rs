@@ -16,6 +16,8 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     /// Write every n-th tick to `trace.csv` (1 = every tick).
     pub trace_every: u64,
+    /// `trace.csv`, `trace.parquet` or both (see [`crate::output::parquet`]).
+    pub trace_format: crate::output::trace::TraceFormat,
     /// Also write the trace as `trace.mcap` (see [`crate::output::mcap`]).
     pub mcap: bool,
     pub plots: bool,
@@ -87,6 +89,7 @@ impl RunOptions {
             link,
             out: None,
             trace_every: 1,
+            trace_format: Default::default(),
             mcap: false,
             plots: false,
             animate: false,

@@ -1,6 +1,9 @@
-//! A run's `trace.csv` (and `trace.mcap`) as it is written: every kept tick handed to a thread of
-//! its own, so the run does not wait for the formatting, and the first write error ends the run.
+//! A run's `trace.csv` (or `trace.parquet`, or both; and `trace.mcap`) as it is written: every kept
+//! tick handed to a thread of its own, so the run does not wait for the formatting, and the first
+//! write error ends the run.
 
+use crate::output::parquet::{self, ParquetTrace};
+use crate::output::columns::Cell;
 use crate::output::{columns, mcap};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -21,6 +24,51 @@ pub struct Stopping {
     failed: bool,
 }
 
+impl Stopping {
+    pub fn new(file: std::fs::File) -> Self {
+        Stopping { file, failed: false }
+    }
+}
+
+/// Which files a run's trace goes to (`tacit run --trace-format`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TraceFormat {
+    /// `trace.csv` only.
+    #[default]
+    Csv,
+    /// `trace.parquet` only.
+    Parquet,
+    /// Both.
+    Both,
+}
+
+impl TraceFormat {
+    pub fn csv(self) -> bool {
+        self != TraceFormat::Parquet
+    }
+
+    pub fn parquet(self) -> bool {
+        self != TraceFormat::Csv
+    }
+
+    /// The name `--trace-format` and `tacit.run(trace_format=...)` take.
+    pub fn name(self) -> &'static str {
+        match self {
+            TraceFormat::Csv => "csv",
+            TraceFormat::Parquet => "parquet",
+            TraceFormat::Both => "both",
+        }
+    }
+
+    /// The format named `s` (`csv`, `parquet` or `both`).
+    pub fn parse(s: &str) -> Result<Self> {
+        [TraceFormat::Csv, TraceFormat::Parquet, TraceFormat::Both]
+            .into_iter()
+            .find(|f| f.name() == s)
+            .with_context(|| format!("unknown trace format {s:?}: expected csv, parquet or both"))
+    }
+}
+
 impl std::io::Write for Stopping {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         if self.failed {
@@ -37,18 +85,21 @@ impl std::io::Write for Stopping {
     }
 }
 
-/// A run's `trace.csv` (and, with `--mcap`, `trace.mcap`) before its writing starts: the files
-/// made, nothing written yet ([`Setup::start`] starts it).
+/// A run's `trace.csv` and/or `trace.parquet` (and, with `--mcap`, `trace.mcap`) before its
+/// writing starts: the files made, nothing written yet ([`Setup::start`] starts it).
 pub struct Setup<T, M> {
     writer: Option<T>,
+    table: Option<ParquetTrace>,
     log: Option<M>,
     every: u64,
     steps: u64,
 }
 
-/// How one kind of run writes a record into its trace and its MCAP log, and finishes both.
+/// How one kind of run writes a record into its trace and its MCAP log, and finishes both; `cells`
+/// is its row of the trace (as `write` writes it), for `trace.parquet`.
 pub struct Ops<Rec, T, M> {
     pub write: fn(&mut T, &Rec) -> csv::Result<()>,
+    pub cells: fn(&Rec, &mut Vec<Cell>),
     pub log: fn(&mut M, &Rec) -> Result<()>,
     pub flush: fn(T) -> std::io::Result<()>,
     pub close: fn(M) -> Result<()>,
@@ -78,25 +129,29 @@ pub type Worker<Rec> = (std::sync::mpsc::SyncSender<Batch<Rec>>, std::thread::Jo
 pub type Batch<Rec> = Vec<(u64, f64, Rec)>;
 
 impl<T, M> Setup<T, M> {
-    /// Every `every`-th of `steps` ticks into `dir/trace.csv`, through the writer `make` puts around
-    /// the file (noted in `files`), with `dir/trace.columns.json` for a `kind` trace with `header`
-    /// beside it; nothing without `dir`.
+    /// Every `every`-th of `steps` ticks (`opts.trace_every`) into `dir/trace.csv`, through the
+    /// writer `make` puts around the file, and/or `dir/trace.parquet` (`opts.trace_format`; the
+    /// files noted in `files`), with `dir/trace.columns.json` for a `kind` trace with `header`
+    /// beside them; nothing without `dir`. `scenario` is the scenario's name, for trace.parquet.
     pub fn create(
         dir: Option<&Path>,
         files: &mut Vec<PathBuf>,
-        every: u64,
+        opts: &crate::output::run::RunOptions,
         steps: u64,
-        (kind, header): (columns::TraceKind, &[String]),
+        (kind, header, scenario): (columns::TraceKind, &[String], &str),
         make: impl FnOnce(std::io::BufWriter<Stopping>) -> Result<T>,
     ) -> Result<Self> {
-        let writer = match dir {
-            Some(dir) => {
-                files.push(columns::write_sidecar(dir, kind, header)?);
-                Some(make(trace_file(dir, files)?)?)
+        let (mut writer, mut table) = (None, None);
+        if let Some(dir) = dir {
+            files.push(columns::write_sidecar(dir, kind, header)?);
+            if opts.trace_format.csv() {
+                writer = Some(make(trace_file(dir, files)?)?);
             }
-            None => None,
-        };
-        Ok(Setup { writer, log: None, every: every.max(1), steps })
+            if opts.trace_format.parquet() {
+                table = Some(ParquetTrace::create(dir, files, (kind, header), scenario)?);
+            }
+        }
+        Ok(Setup { writer, table, log: None, every: opts.trace_every.max(1), steps })
     }
 
     /// With `on` (and an output folder), also writes the kept ticks into the MCAP log `open` creates.
@@ -120,10 +175,10 @@ impl<T, M> Setup<T, M> {
         M: Send + 'static,
     {
         let (every, steps) = (self.every, self.steps);
-        let Some(mut writer) = self.writer else {
+        if self.writer.is_none() && self.table.is_none() {
             return Ok(Sampled { every, steps, batch: Vec::new(), worker: None });
-        };
-        let mut log = self.log;
+        }
+        let (mut writer, mut table, mut log) = (self.writer, self.table, self.log);
         let (tx, rx) = std::sync::mpsc::sync_channel::<Batch<Rec>>(IN_FLIGHT);
         let failed = move |e: &dyn std::fmt::Display, file: &str, tick: u64, t: f64| {
             anyhow::anyhow!("writing {file}: {e}; the write of tick {tick} of {steps} (t = {t} s) failed")
@@ -133,19 +188,30 @@ impl<T, M> Setup<T, M> {
             .spawn(move || -> Result<()> {
                 for batch in rx {
                     for (tick, t, r) in &batch {
-                        (ops.write)(&mut writer, r).map_err(|e| failed(&e, "trace.csv", *tick, *t))?;
+                        if let Some(w) = writer.as_mut() {
+                            (ops.write)(w, r).map_err(|e| failed(&e, "trace.csv", *tick, *t))?;
+                        }
+                        if let Some(p) = table.as_mut() {
+                            (ops.cells)(r, &mut p.row);
+                            p.push_row().map_err(|e| failed(&format!("{e:#}"), parquet::FILE, *tick, *t))?;
+                        }
                         if let Some(m) = log.as_mut() {
                             (ops.log)(m, r).map_err(|e| failed(&format!("{e:#}"), mcap::FILE, *tick, *t))?;
                         }
                     }
                 }
-                (ops.flush)(writer).context("writing trace.csv")?;
+                if let Some(w) = writer {
+                    (ops.flush)(w).context("writing trace.csv")?;
+                }
+                if let Some(p) = table {
+                    p.finish().context("writing trace.parquet")?;
+                }
                 if let Some(m) = log {
                     (ops.close)(m).context("writing trace.mcap")?;
                 }
                 Ok(())
             })
-            .context("cannot start the thread that writes trace.csv")?;
+            .context("cannot start the thread that writes the trace")?;
         Ok(Sampled { every, steps, batch: Vec::with_capacity(BATCH), worker: Some((tx, thread)) })
     }
 }
@@ -170,7 +236,7 @@ impl<Rec: Send + 'static> Sampled<Rec> {
             return Ok(());
         }
         // The thread ended early: only a write error ends it.
-        let e = self.join().err().unwrap_or_else(|| anyhow::anyhow!("the thread writing trace.csv ended early"));
+        let e = self.join().err().unwrap_or_else(|| anyhow::anyhow!("the thread writing the trace ended early"));
         Err(e.context(format!("the run stopped at tick {tick} of {}", self.steps)))
     }
 
@@ -189,7 +255,7 @@ impl<Rec: Send + 'static> Sampled<Rec> {
         match self.worker.take() {
             Some((tx, thread)) => {
                 drop(tx);
-                thread.join().map_err(|_| anyhow::anyhow!("the thread writing trace.csv panicked"))?
+                thread.join().map_err(|_| anyhow::anyhow!("the thread writing the trace panicked"))?
             }
             None => Ok(()),
         }

@@ -60,6 +60,28 @@ impl Board {
     }
 }
 
+/// Which files a run's trace goes to.
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Format {
+    /// trace.csv.
+    Csv,
+    /// trace.parquet: the same columns and values, typed, with their units as field metadata.
+    Parquet,
+    /// trace.csv and trace.parquet.
+    Both,
+}
+
+impl Format {
+    pub(crate) fn format(self) -> tacit_sim::output::trace::TraceFormat {
+        use tacit_sim::output::trace::TraceFormat;
+        match self {
+            Format::Csv => TraceFormat::Csv,
+            Format::Parquet => TraceFormat::Parquet,
+            Format::Both => TraceFormat::Both,
+        }
+    }
+}
+
 /// How the frames reach the images for `--link qemu`.
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum Wire {
@@ -95,6 +117,10 @@ pub(crate) enum Cmd {
         /// [default: at most 1,000 rows per simulated second, ⌈rate / 1000⌉].
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         trace_every: Option<u64>,
+        /// The trace's file: trace.csv, trace.parquet (typed columns, units as field metadata;
+        /// for pandas, polars, DuckDB) or both.
+        #[arg(long, value_enum, default_value = "csv")]
+        trace_format: Format,
         /// Also write trace.mcap: the trace as typed channels for Foxglove (poses, scene, signals).
         #[arg(long)]
         mcap: bool,

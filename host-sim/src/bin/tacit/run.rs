@@ -18,6 +18,7 @@ pub(crate) struct RunArgs {
     pub(crate) out: Option<PathBuf>,
     /// `None`: [`default_trace_every`].
     pub(crate) trace_every: Option<u64>,
+    pub(crate) trace_format: tacit_sim::output::trace::TraceFormat,
     pub(crate) mcap: bool,
     pub(crate) no_plots: bool,
     pub(crate) animate: bool,
@@ -65,6 +66,7 @@ impl RunArgs {
             link: self.link,
             out: Some(out),
             trace_every,
+            trace_format: self.trace_format,
             mcap: self.mcap,
             plots: !self.no_plots,
             animate: self.animate,

@@ -30,10 +30,12 @@ pub fn run_manip_scenario(sc: &ManipScenario, opts: &RunOptions) -> Result<Manip
         let steps = sc.steps();
         let header = super::TRACE_COLUMNS.map(String::from);
         let kind = (crate::one_d::pair::PAIR_TRACE, &header[..]);
-        let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(super::ManipTrace::new(f)?))?
+        let spec = (kind.0, kind.1, &sc.name[..]);
+        let mut trace = Setup::create(dir, files, opts, steps, spec, |f| Ok(super::ManipTrace::new(f)?))?
             .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
             .start(Ops {
                 write: |w, r| w.write(r),
+                cells: super::trace_cells,
                 log: |m, r: &super::ManipRecord| m.row_with(nanos(r.t), |out| super::trace_cells(r, out)),
                 flush: |w| w.finish(),
                 close: |m| m.finish(),

@@ -18,10 +18,12 @@ pub fn run_team_scenario(sc: &TeamScenario, opts: &RunOptions) -> Result<TeamRun
         let steps = sc.steps();
         let header = trace_columns(sc.followers.len());
         let kind = (crate::one_d::team::TEAM_TRACE, &header[..]);
-        let mut trace = Setup::create(dir, files, opts.trace_every, steps, kind, |f| Ok(TeamTrace::new(f, sc)?))?
+        let spec = (kind.0, kind.1, &sc.name[..]);
+        let mut trace = Setup::create(dir, files, opts, steps, spec, |f| Ok(TeamTrace::new(f, sc)?))?
             .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
             .start(Ops {
                 write: |w, r| w.write(r),
+                cells: trace_cells,
                 log: |m, r: &TeamRecord| m.row_with(nanos(r.t), |out| trace_cells(r, out)),
                 flush: |w| w.finish(),
                 close: |m| m.finish(),
