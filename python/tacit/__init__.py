@@ -161,6 +161,25 @@ class Trace(Mapping[str, np.ndarray]):
             raise ImportError("Trace.to_polars needs polars: pip install polars") from e
         return pl.DataFrame({c: self._typed(c) for c in self._columns})
 
+    def to_arrow(self) -> Any:  # a pyarrow.Table
+        """The trace as a pyarrow Table (needs pyarrow), typed as trace.parquet is: float64 columns,
+        the status words as uint32, each field's ``unit`` and ``meaning`` as its metadata, the
+        trace's ``kind`` as the schema's (``tacit.kind``)."""
+        try:
+            import pyarrow as pa  # type: ignore[import-not-found, unused-ignore]
+        except ImportError as e:
+            raise ImportError("Trace.to_arrow needs pyarrow: pip install pyarrow") from e
+        ints = set(self.integer_columns())
+        fields, arrays = [], []
+        for c in self._columns:
+            kind = pa.uint32() if c in ints else pa.float64()
+            meta = {"unit": self._units.get(c, ""), "meaning": self._meanings.get(c, "")}
+            fields.append(pa.field(c, kind, nullable=False, metadata=meta))
+            arrays.append(pa.array(self._data[c].astype(np.uint32) if c in ints else self._data[c], type=kind))
+        kind_name = self.info.get("kind")
+        schema = pa.schema(fields, metadata=None if kind_name is None else {"tacit.kind": str(kind_name)})
+        return pa.Table.from_arrays(arrays, schema=schema)
+
     def __repr__(self) -> str:
         return f"Trace({self.rows} rows × {len(self._columns)} columns: {', '.join(self._columns)})"
 
@@ -201,6 +220,7 @@ def run(
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
     plots: bool = False,
     mcap: bool = False,
+    trace_format: str = "csv",
 ) -> Run:
     """Runs a scenario (a loaded ``Scenario``, a path or a shipped name) to the end on ``link``
     (``"inproc"`` or ``"bytes"``), as ``tacit run`` does.
@@ -210,7 +230,8 @@ def run(
     second (every ⌈rate / 1000⌉-th tick; ``trace_every=1`` keeps every tick). The folder records
     the run's overrides in summary.json (and with any, the effective scenario as scenario.toml). The run writes into ``out`` (kept, with figures if ``plots`` and trace.mcap if
     ``mcap``) or a temporary folder (removed); its trace.csv, trace.columns.json and summary.json
-    are read back. A run whose claims fail returns
+    are read back. ``trace_format`` is ``tacit run --trace-format``: ``"csv"``, ``"parquet"``
+    (trace.parquet instead of trace.csv, read back from it) or ``"both"``. A run whose claims fail returns
     normally with ``status == "failed"``; a run that cannot be carried out raises ``RunError``, a
     file that is refused raises ``ScenarioError``. The GIL is released while it runs.
     """
@@ -222,6 +243,7 @@ def run(
         out=None if out is None else os.fspath(out),
         plots=plots,
         mcap=mcap,
+        trace_format=trace_format,
     )
     trace = Trace(columns, arrays, None if info is None else json.loads(info))
     return Run(json.loads(text), trace, [os.fspath(f) for f in files])

@@ -101,6 +101,7 @@ def run(
     out: Optional[str] = None,
     plots: bool = False,
     mcap: bool = False,
+    trace_format: str = "csv",
 ) -> Tuple[str, List[str], List[npt.NDArray[np.float64]], Optional[str], List[Path]]:
     """The run's summary.json text, trace column names, columns, trace.columns.json text and kept files
     (see ``tacit.run``)."""

@@ -22,16 +22,15 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let steps = sc.steps();
         let header = trace_columns::<R>();
         let k = columns::trace_kind::<R>();
-        let mut trace =
-            Setup::create(dir, files, opts, steps, (k, &header, &sc.name), |f| Ok(ArmTrace::new::<R>(f)?))?
-                .with_mcap(opts.mcap, dir, files, |d, f| ArmMcap::create(d, f, sc))?
-                .start(Ops {
-                    write: |w, r| w.write(r),
-                    cells: trace_cells,
-                    log: |m, r| m.write(r),
-                    flush: |w| w.finish(),
-                    close: |m| m.finish(),
-                })?;
+        let mut trace = Setup::create(dir, files, opts, steps, (k, &header, &sc.name), |f| Ok(ArmTrace::new::<R>(f)?))?
+            .with_mcap(opts.mcap, dir, files, |d, f| ArmMcap::create(d, f, sc))?
+            .start(Ops {
+                write: |w, r| w.write(r),
+                cells: trace_cells,
+                log: |m, r| m.write(r),
+                flush: |w| w.finish(),
+                close: |m| m.finish(),
+            })?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));

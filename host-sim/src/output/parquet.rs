@@ -7,7 +7,7 @@
 //! field carries its `unit` and `meaning` (trace.columns.json's) as Arrow field metadata, which
 //! arrow-rs stores in the file's Arrow schema and pyarrow reads back; the file's key-value metadata
 //! holds the scenario's name, the trace's kind, tacit's version and trace.columns.json whole.
-//! Snappy-compressed, in row groups of [`ROW_GROUP`] rows.
+//! Snappy-compressed, the floats byte-stream-split, in row groups of [`ROW_GROUP`] rows.
 
 use crate::output::columns::{self, Cell, TraceKind};
 use crate::output::trace::Stopping;
@@ -15,9 +15,10 @@ use anyhow::{bail, Context, Result};
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, RecordBatchReader, UInt32Array};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
+use parquet::basic::{Compression, Encoding};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -86,7 +87,16 @@ impl ParquetTrace {
             (KEY_VERSION, env!("CARGO_PKG_VERSION").to_string()),
             (KEY_COLUMNS, sidecar),
         ];
-        let props = WriterProperties::builder()
+        let mut props = WriterProperties::builder();
+        for f in schema.fields().iter().filter(|f| f.data_type() == &DataType::Float64) {
+            // A float's bytes split into streams (its exponents together, …), which snappy can
+            // shrink; the plain layout it barely can. Dictionaries suit the status words only.
+            let path = ColumnPath::from(f.name().as_str());
+            props = props
+                .set_column_dictionary_enabled(path.clone(), false)
+                .set_column_encoding(path, Encoding::BYTE_STREAM_SPLIT);
+        }
+        let props = props
             .set_compression(Compression::SNAPPY)
             .set_max_row_group_row_count(Some(ROW_GROUP))
             .set_created_by(format!("tacit {}", env!("CARGO_PKG_VERSION")))

@@ -2,8 +2,8 @@
 //! tick handed to a thread of its own, so the run does not wait for the formatting, and the first
 //! write error ends the run.
 
-use crate::output::parquet::{self, ParquetTrace};
 use crate::output::columns::Cell;
+use crate::output::parquet::{self, ParquetTrace};
 use crate::output::{columns, mcap};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};

@@ -6,6 +6,7 @@ use anyhow::Context;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
+use tacit_sim::output::trace::TraceFormat;
 use tacit_sim::overrides::Override;
 use tacit_sim::RunOptions;
 
@@ -15,11 +16,13 @@ type Ran<'py> = (String, Vec<String>, Vec<Bound<'py, PyArray1<f64>>>, Option<Str
 
 /// Runs a scenario into `out` (a temporary folder when None) and reads its trace and summary back.
 /// `duration_s` is an override of `sim.duration_s` (recorded as one); `trace_every` None keeps at
-/// most 1,000 rows per simulated second, as `tacit run` does.
+/// most 1,000 rows per simulated second, as `tacit run` does. `trace_format` (`csv`, `parquet`,
+/// `both`) is `tacit run --trace-format`: which trace files the folder gets; the trace is read back
+/// from trace.csv, or from trace.parquet when that is the only one.
 ///
 /// The GIL is released for the run itself.
 #[pyfunction]
-#[pyo3(signature = (scenario, link = "inproc", duration_s = None, trace_every = None, out = None, plots = false, mcap = false))]
+#[pyo3(signature = (scenario, link = "inproc", duration_s = None, trace_every = None, out = None, plots = false, mcap = false, trace_format = "csv"))]
 #[allow(clippy::too_many_arguments)] // each one is a keyword argument of `tacit.run`
 pub(crate) fn run<'py>(
     py: Python<'py>,
@@ -30,8 +33,11 @@ pub(crate) fn run<'py>(
     out: Option<PathBuf>,
     plots: bool,
     mcap: bool,
+    trace_format: &str,
 ) -> PyResult<Ran<'py>> {
     let kind = link_kind(link)?;
+    let trace_format = TraceFormat::parse(trace_format)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("trace_format: {e:#}")))?;
     if trace_every == Some(0) {
         return Err(pyo3::exceptions::PyValueError::new_err("trace_every must be ≥ 1"));
     }
@@ -61,6 +67,7 @@ pub(crate) fn run<'py>(
         link: kind,
         out: Some(dir.clone()),
         trace_every: trace_every.unwrap_or_else(|| tacit_sim::output::run::default_trace_every(rate)),
+        trace_format,
         mcap,
         animate: false,
         plots,
@@ -71,7 +78,11 @@ pub(crate) fn run<'py>(
     let read = py.detach(move || -> anyhow::Result<_> {
         let written = sc.run(&opts)?.files;
         let summary = std::fs::read_to_string(dir.join("summary.json")).context("reading summary.json back")?;
-        let (names, columns) = read_trace(&dir.join("trace.csv"))?;
+        let (names, columns) = if trace_format.csv() {
+            read_trace(&dir.join("trace.csv"))?
+        } else {
+            tacit_sim::output::parquet::read_columns(&dir.join(tacit_sim::output::parquet::FILE))?
+        };
         let sidecar = std::fs::read_to_string(dir.join("trace.columns.json")).ok();
         // The temporary folder goes with `tmp`, here: its files are not the caller's.
         let files = if tmp.is_some() { Vec::new() } else { written };
