@@ -158,6 +158,7 @@ fn the_player_loads_plays_and_puts_the_robots_where_the_trace_does() {
         link: tacit_sim::LinkKind::InProc,
         out: Some(dir.clone()),
         trace_every: 1,
+        trace_format: Default::default(),
         mcap: false,
         plots: false,
         animate: true,

@@ -200,7 +200,7 @@ fn pip_install(packages: &[&str]) -> Result {
 /// The Python package (python/, its own cargo workspace): fmt and clippy, the wheel built by maturin
 /// and installed, then its pytest suite (which compares `tacit check`'s messages with the binary's).
 fn python_package() -> Result {
-    pip_install(&["maturin>=1.9.4,<2", "numpy", "pytest", "matplotlib", "pandas", "mujoco>=3.2,<4"])?;
+    pip_install(&["maturin>=1.9.4,<2", "numpy", "pytest", "matplotlib", "pandas", "pyarrow", "mujoco>=3.2,<4"])?;
     let manifest = "python/Cargo.toml";
     let mut fmt = cargo();
     fmt.args(["fmt", "--manifest-path", manifest, "--", "--check"]);
@@ -250,24 +250,25 @@ fn python_client() -> Result {
 }
 
 /// `python3 -m pytest tests/python -q`: `tacit run --mcap` read back with PyPI's `mcap` (installed
-/// here with jsonschema, as [`python_client`] installs pytest) and compared with trace.csv.
+/// here with jsonschema, as [`python_client`] installs pytest), and `--trace-format both` read back
+/// with pyarrow and pandas, each compared with trace.csv.
 fn mcap_readback() -> Result {
-    const PACKAGES: [&str; 3] = ["mcap", "jsonschema", "pytest"];
+    const PACKAGES: [&str; 6] = ["mcap", "jsonschema", "pytest", "numpy", "pandas", "pyarrow"];
     let pip = |extra: &[&str]| {
         let mut c = Command::new("python3");
         c.current_dir(root()).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(extra);
         c.args(PACKAGES);
         c
     };
-    if run("python3 -m pip install mcap jsonschema pytest", pip(&[])).is_err() {
+    if run("python3 -m pip install mcap jsonschema pytest numpy pandas pyarrow", pip(&[])).is_err() {
         run(
-            "python3 -m pip install --break-system-packages mcap jsonschema pytest",
+            "python3 -m pip install --break-system-packages mcap jsonschema pytest numpy pandas pyarrow",
             pip(&["--break-system-packages"]),
         )?;
     }
     let mut pytest = Command::new("python3");
     pytest.current_dir(root()).args(["-m", "pytest", "tests/python", "-q"]);
-    run("python3 -m pytest tests/python -q (trace.mcap against trace.csv)", pytest)
+    run("python3 -m pytest tests/python -q (trace.mcap and trace.parquet against trace.csv)", pytest)
 }
 
 fn has_rustup_target() -> bool {
