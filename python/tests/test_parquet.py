@@ -37,7 +37,7 @@ def test_trace_format_csv_is_the_default(tmp_path):
 
 
 def test_an_unknown_trace_format_is_refused(tmp_path):
-    with pytest.raises(ValueError, match="trace_format.*'feather'.*csv, parquet or both"):
+    with pytest.raises(ValueError, match='trace_format: unknown trace format "feather": expected csv, parquet or both'):
         tacit.run(A5, duration_s=0.1, out=tmp_path / "a5", trace_format="feather")
     assert not (tmp_path / "a5").exists()
 

@@ -209,7 +209,10 @@ fn a_write_that_fails_leaves_no_trace_parquet() {
     assert!(out.status.success() && text.contains("1 passed"), "the child run: {text}");
     let left: Vec<String> =
         std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
-    assert!(!left.iter().any(|n| n == "trace.parquet" || n == "trace.csv" || n.starts_with(".tacit-partial")), "{left:?}");
+    assert!(
+        !left.iter().any(|n| n == "trace.parquet" || n == "trace.csv" || n.starts_with(".tacit-partial")),
+        "{left:?}"
+    );
     let failed = std::fs::read_to_string(dir.join("FAILED")).unwrap();
     assert!(failed.contains("writing trace.parquet"), "{failed}");
     let _ = std::fs::remove_dir_all(&dir);

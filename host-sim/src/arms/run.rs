@@ -22,7 +22,10 @@ pub fn run_arm_scenario<const R: usize, const N: usize>(
         let steps = sc.steps();
         let header = trace_columns::<R>();
         let k = columns::trace_kind::<R>();
-        let mut trace = Setup::create(dir, files, opts, steps, (k, &header, &sc.name), |f| Ok(ArmTrace::new::<R>(f)?))?
+        let mut trace =
+            Setup::create(dir, files, (opts.trace_every, opts.trace_format), steps, (k, &header, &sc.name), |f| {
+                Ok(ArmTrace::new::<R>(f)?)
+            })?
             .with_mcap(opts.mcap, dir, files, |d, f| ArmMcap::create(d, f, sc))?
             .start(Ops {
                 write: |w, r| w.write(r),
@@ -79,15 +82,17 @@ pub fn run_team_arm_scenario(sc: &TeamArmScenario, opts: &RunOptions) -> Result<
         let header = team_trace_columns();
         let kind = (columns::TEAM_TRACE, &header[..]);
         let spec = (kind.0, kind.1, &sc.name[..]);
-        let mut trace = Setup::create(dir, files, opts, steps, spec, |f| Ok(TeamArmTrace::new(f)?))?
-            .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
-            .start(Ops {
-                write: |w, r| w.write(r),
-                cells: team_trace_cells,
-                log: |m, r: &TeamArmRecord| m.row_with(nanos(r.t), |out| team_trace_cells(r, out)),
-                flush: |w| w.finish(),
-                close: |m| m.finish(),
-            })?;
+        let mut trace = Setup::create(dir, files, (opts.trace_every, opts.trace_format), steps, spec, |f| {
+            Ok(TeamArmTrace::new(f)?)
+        })?
+        .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
+        .start(Ops {
+            write: |w, r| w.write(r),
+            cells: team_trace_cells,
+            log: |m, r: &TeamArmRecord| m.row_with(nanos(r.t), |out| team_trace_cells(r, out)),
+            flush: |w| w.finish(),
+            close: |m| m.finish(),
+        })?;
         let bar = progress_bar(steps, &sc.name, opts.progress);
         let start = Instant::now();
         let metrics = run_team_arms(sc, opts.link, |r, _| {

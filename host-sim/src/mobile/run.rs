@@ -34,15 +34,17 @@ fn run_to_end(sc: &Scenario, opts: &RunOptions, dir: Option<&Path>, files: &mut 
     let mut metrics = Metrics::new(sc);
     let header = trace::TRACE_COLUMNS.map(String::from);
     let kind = (trace::TRACE, &header[..], &sc.name[..]);
-    let mut trace = Setup::create(dir, files, opts, steps, kind, |f| Ok(trace::TraceWriter::new(f)?))?
-        .with_mcap(opts.mcap, dir, files, |d, f| MobileMcap::create(d, f, sc))?
-        .start(Ops {
-            write: |w, r| w.write(r),
-            cells: trace::trace_cells,
-            log: |m, r| m.write(r),
-            flush: |w| w.finish(),
-            close: |m| m.finish(),
-        })?;
+    let mut trace = Setup::create(dir, files, (opts.trace_every, opts.trace_format), steps, kind, |f| {
+        Ok(trace::TraceWriter::new(f)?)
+    })?
+    .with_mcap(opts.mcap, dir, files, |d, f| MobileMcap::create(d, f, sc))?
+    .start(Ops {
+        write: |w, r| w.write(r),
+        cells: trace::trace_cells,
+        log: |m, r| m.write(r),
+        flush: |w| w.finish(),
+        close: |m| m.finish(),
+    })?;
     let mut plot =
         PlotData::new(steps, 4000, sc.follower.force_desired_n as f64).with_reference(TrackingReference::of(sc));
     let mut frames = (opts.animate && dir.is_some()).then(|| animation::Recorder::new(steps));

@@ -15,4 +15,5 @@ pub mod outdir;
 pub mod parquet;
 pub mod plot;
 pub mod run;
+pub mod stopping;
 pub mod trace;

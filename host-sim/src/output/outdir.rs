@@ -35,7 +35,7 @@ const PARTIAL: &str = ".tacit-partial-";
 /// manifest (a folder written before manifests existed).
 const RUN_FILES: [&str; 15] = [
     "trace.csv",
-    crate::output::parquet::FILE,
+    "trace.parquet",
     "trace.columns.json",
     "trace.mcap",
     "summary.json",

@@ -10,7 +10,7 @@
 //! Snappy-compressed, the floats byte-stream-split, in row groups of [`ROW_GROUP`] rows.
 
 use crate::output::columns::{self, Cell, TraceKind};
-use crate::output::trace::Stopping;
+use crate::output::stopping::Stopping;
 use anyhow::{bail, Context, Result};
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, RecordBatchReader, UInt32Array};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};

@@ -4,6 +4,7 @@
 
 use crate::output::columns::Cell;
 use crate::output::parquet::{self, ParquetTrace};
+pub use crate::output::stopping::Stopping;
 use crate::output::{columns, mcap};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -14,20 +15,7 @@ fn trace_file(dir: &Path, files: &mut Vec<PathBuf>) -> Result<std::io::BufWriter
     let p = dir.join("trace.csv");
     let file = std::fs::File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
     files.push(p);
-    Ok(std::io::BufWriter::with_capacity(1 << 20, Stopping { file, failed: false }))
-}
-
-/// A file that, after its first failed write, refuses every later one at once, without a system
-/// call: the buffers above it would otherwise try their contents again at every flush and on drop.
-pub struct Stopping {
-    file: std::fs::File,
-    failed: bool,
-}
-
-impl Stopping {
-    pub fn new(file: std::fs::File) -> Self {
-        Stopping { file, failed: false }
-    }
+    Ok(std::io::BufWriter::with_capacity(1 << 20, Stopping::new(file)))
 }
 
 /// Which files a run's trace goes to (`tacit run --trace-format`).
@@ -66,22 +54,6 @@ impl TraceFormat {
             .into_iter()
             .find(|f| f.name() == s)
             .with_context(|| format!("unknown trace format {s:?}: expected csv, parquet or both"))
-    }
-}
-
-impl std::io::Write for Stopping {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        if self.failed {
-            return Err(std::io::Error::other("an earlier write to this file failed"));
-        }
-        self.file.write(buf).inspect_err(|_| self.failed = true)
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        if self.failed {
-            return Err(std::io::Error::other("an earlier write to this file failed"));
-        }
-        self.file.flush().inspect_err(|_| self.failed = true)
     }
 }
 
@@ -129,14 +101,13 @@ pub type Worker<Rec> = (std::sync::mpsc::SyncSender<Batch<Rec>>, std::thread::Jo
 pub type Batch<Rec> = Vec<(u64, f64, Rec)>;
 
 impl<T, M> Setup<T, M> {
-    /// Every `every`-th of `steps` ticks (`opts.trace_every`) into `dir/trace.csv`, through the
-    /// writer `make` puts around the file, and/or `dir/trace.parquet` (`opts.trace_format`; the
-    /// files noted in `files`), with `dir/trace.columns.json` for a `kind` trace with `header`
+    /// Every `every`-th of `steps` ticks into `dir/trace.csv`, through the writer `make` puts
+    /// around the file, and/or `dir/trace.parquet` (as `format` says; the files noted in `files`), with `dir/trace.columns.json` for a `kind` trace with `header`
     /// beside them; nothing without `dir`. `scenario` is the scenario's name, for trace.parquet.
     pub fn create(
         dir: Option<&Path>,
         files: &mut Vec<PathBuf>,
-        opts: &crate::output::run::RunOptions,
+        (every, format): (u64, TraceFormat),
         steps: u64,
         (kind, header, scenario): (columns::TraceKind, &[String], &str),
         make: impl FnOnce(std::io::BufWriter<Stopping>) -> Result<T>,
@@ -144,14 +115,14 @@ impl<T, M> Setup<T, M> {
         let (mut writer, mut table) = (None, None);
         if let Some(dir) = dir {
             files.push(columns::write_sidecar(dir, kind, header)?);
-            if opts.trace_format.csv() {
+            if format.csv() {
                 writer = Some(make(trace_file(dir, files)?)?);
             }
-            if opts.trace_format.parquet() {
+            if format.parquet() {
                 table = Some(ParquetTrace::create(dir, files, (kind, header), scenario)?);
             }
         }
-        Ok(Setup { writer, table, log: None, every: opts.trace_every.max(1), steps })
+        Ok(Setup { writer, table, log: None, every: every.max(1), steps })
     }
 
     /// With `on` (and an output folder), also writes the kept ticks into the MCAP log `open` creates.

@@ -31,15 +31,17 @@ pub fn run_manip_scenario(sc: &ManipScenario, opts: &RunOptions) -> Result<Manip
         let header = super::TRACE_COLUMNS.map(String::from);
         let kind = (crate::one_d::pair::PAIR_TRACE, &header[..]);
         let spec = (kind.0, kind.1, &sc.name[..]);
-        let mut trace = Setup::create(dir, files, opts, steps, spec, |f| Ok(super::ManipTrace::new(f)?))?
-            .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
-            .start(Ops {
-                write: |w, r| w.write(r),
-                cells: super::trace_cells,
-                log: |m, r: &super::ManipRecord| m.row_with(nanos(r.t), |out| super::trace_cells(r, out)),
-                flush: |w| w.finish(),
-                close: |m| m.finish(),
-            })?;
+        let mut trace = Setup::create(dir, files, (opts.trace_every, opts.trace_format), steps, spec, |f| {
+            Ok(super::ManipTrace::new(f)?)
+        })?
+        .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
+        .start(Ops {
+            write: |w, r| w.write(r),
+            cells: super::trace_cells,
+            log: |m, r: &super::ManipRecord| m.row_with(nanos(r.t), |out| super::trace_cells(r, out)),
+            flush: |w| w.finish(),
+            close: |m| m.finish(),
+        })?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();

@@ -19,15 +19,17 @@ pub fn run_team_scenario(sc: &TeamScenario, opts: &RunOptions) -> Result<TeamRun
         let header = trace_columns(sc.followers.len());
         let kind = (crate::one_d::team::TEAM_TRACE, &header[..]);
         let spec = (kind.0, kind.1, &sc.name[..]);
-        let mut trace = Setup::create(dir, files, opts, steps, spec, |f| Ok(TeamTrace::new(f, sc)?))?
-            .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
-            .start(Ops {
-                write: |w, r| w.write(r),
-                cells: trace_cells,
-                log: |m, r: &TeamRecord| m.row_with(nanos(r.t), |out| trace_cells(r, out)),
-                flush: |w| w.finish(),
-                close: |m| m.finish(),
-            })?;
+        let mut trace = Setup::create(dir, files, (opts.trace_every, opts.trace_format), steps, spec, |f| {
+            Ok(TeamTrace::new(f, sc)?)
+        })?
+        .with_mcap(opts.mcap, dir, files, |d, f| McapLog::create(d, f, kind.0, kind.1))?
+        .start(Ops {
+            write: |w, r| w.write(r),
+            cells: trace_cells,
+            log: |m, r: &TeamRecord| m.row_with(nanos(r.t), |out| trace_cells(r, out)),
+            flush: |w| w.finish(),
+            close: |m| m.finish(),
+        })?;
         let plot_every = (steps / 4000).max(1);
         let mut points = Vec::new();
         let start = Instant::now();
