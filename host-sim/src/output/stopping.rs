@@ -1,7 +1,5 @@
 //! The file under a run's trace writers, which stops at its first failed write.
 
-use std::io::Write;
-
 /// A file that, after its first failed write, refuses every later one at once, without a system
 /// call: the buffers above it would otherwise try their contents again at every flush and on drop.
 pub struct Stopping {
