@@ -128,9 +128,10 @@ impl ParquetTrace {
                 (Pending::F64(v), Cell::F64(x)) => v.push(x),
                 (Pending::F64(v), Cell::F32(x)) => v.push(widen(x)),
                 (Pending::U32(v), Cell::Word(x)) => v.push(x),
-                (_, c) => bail!("trace column {:?} is {}, but its value is {c:?}", self.schema.field(k).name(), {
-                    self.schema.field(k).data_type()
-                }),
+                (_, c) => {
+                    let f = self.schema.field(k);
+                    bail!("trace column {:?} is {}, but its value is {c:?}", f.name(), f.data_type())
+                }
             }
         }
         self.rows += 1;
