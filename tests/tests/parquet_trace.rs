@@ -20,7 +20,7 @@ fn out_dir(name: &str) -> PathBuf {
 
 /// Runs the shipped file `rel` (under scenarios/) for `duration` s into `dir`, every `every`-th
 /// tick traced in `format`.
-fn run(rel: &str, duration: &str, dir: &Path, every: u64, format: TraceFormat) -> anyhow::Result<Vec<PathBuf>> {
+fn run(rel: &str, duration: &str, dir: &Path, every: u64, format: TraceFormat) -> Result<Vec<PathBuf>, String> {
     let path = tacit_sim::default_scenario_dir().join(rel);
     let text = std::fs::read_to_string(&path).unwrap();
     let line = text.lines().find(|l| l.starts_with("duration_s")).expect("a duration_s line");
@@ -30,7 +30,7 @@ fn run(rel: &str, duration: &str, dir: &Path, every: u64, format: TraceFormat) -
     opts.out = Some(dir.to_path_buf());
     opts.trace_every = every;
     opts.trace_format = format;
-    Ok(sc.run(&opts)?.files)
+    sc.run(&opts).map(|o| o.files).map_err(|e| format!("{e:#}"))
 }
 
 /// trace.csv: its header and its columns, parsed as f64 (`NaN` for NaN).
@@ -192,7 +192,7 @@ fn a_write_that_fails_leaves_no_trace_parquet() {
         }
         let e = run("mobile/a5-closed-loop-backward-pos-1khz.toml", "20.0", &dir, 1, TraceFormat::Parquet)
             .expect_err("a 20 s trace is past 64 KiB");
-        let msg = format!("{e:#}");
+        let msg = e;
         assert!(msg.contains("writing trace.parquet") && msg.contains("File too large"), "{msg}");
         return;
     }
