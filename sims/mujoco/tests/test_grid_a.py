@@ -105,3 +105,13 @@ def test_a_follower_tuning_runs_under_another_leader_law_from_that_laws_start():
     assert shaped["leader"]["shaping"] == {"max_accel_mps2": 1.0, "max_yaw_accel_radps2": 2.0}
     assert grid_a.shaped(text, None) == text
     assert set(entry["rows"][0]) == {"start", "tacit", "limited", "mujoco", "mujoco_first_break_s"}
+
+
+def test_the_noise_diagnostic_silences_the_force_channel_only():
+    import tomllib
+    import noise_slip
+    text = (ROOT / "scenarios/mobile/a5-closed-loop-backward-pos-robot.toml").read_text()
+    quiet = tomllib.loads(noise_slip.without_force_noise(text))
+    sigma = {s["channel"]: s["noise_sigma"] for s in quiet["faults"]["follower"]["sensor"]}
+    assert sigma == {"force_n": 0.0, "torque_nm": 0.25}
+    assert quiet["faults"]["follower"]["latency_ticks"] == 2
