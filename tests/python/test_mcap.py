@@ -12,20 +12,12 @@ import json
 import math
 import os
 import subprocess
-from pathlib import Path
 
 import jsonschema
 import pytest
 from mcap.reader import make_reader
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def tacit_bin():
-    if os.environ.get("TACIT_BIN"):
-        return Path(os.environ["TACIT_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    return target / "release" / "tacit"
+from tacit_binary import ROOT, tacit_bin
 
 
 def run(tmp_path, scenario, every):

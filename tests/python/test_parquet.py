@@ -9,7 +9,6 @@ The binary: $TACIT_BIN, else target/release/tacit (`cargo build --release -p tac
 """
 
 import json
-import os
 import subprocess
 from pathlib import Path
 
@@ -19,14 +18,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def tacit_bin():
-    if os.environ.get("TACIT_BIN"):
-        return Path(os.environ["TACIT_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    return target / "release" / "tacit"
+from tacit_binary import ROOT, tacit_bin
 
 
 def run(tmp_path, scenario, duration, every, fmt="both"):
